@@ -1,0 +1,1 @@
+"""hsmm-study: HSMM learning of two-person social interactions."""

@@ -1,0 +1,1 @@
+"""hsmm_study.models"""
