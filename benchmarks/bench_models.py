@@ -1,0 +1,186 @@
+"""Model benchmark: EM speed against hmmlearn, filter-step time, HSMM fit memory.
+
+Run ``.venv/bin/python benchmarks/bench_models.py`` (one BLAS thread: the Makefile's
+``make bench`` sets it). The reference problem: 15 sequences x 250 steps, 12 dims,
+3/5/8 states, 40 EM iterations forced (``tol=-inf``; hmmlearn ``tol=0``... see
+``bench_hmmlearn_fit``); HSMM ``max_duration = 3 * ceil(250 / n_states)``, the package
+default. Each ``bench_*`` function returns rows ``(benchmark, setting, value, unit)``;
+:data:`BENCHMARKS` lists the ones :func:`main` runs, so other layers append theirs.
+"""
+
+import argparse
+import math
+import time
+import tracemalloc
+import warnings
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from hsmm_study.models import inference
+from hsmm_study.models.hmm import GaussianHMM
+from hsmm_study.models.hsmm import GaussianHSMM
+
+N_SEQUENCES, N_STEPS, N_DIMS, N_LEADER_DIMS, N_ITER = 15, 250, 12, 6, 40
+STATE_COUNTS = (3, 5, 8)
+MEMORY_LENGTHS = (250, 1000, 4000)
+
+
+def reference_data(n_sequences=N_SEQUENCES, n_steps=N_STEPS, n_dims=N_DIMS, seed=0):
+    """Smooth two-actor-like trajectories: phase-warped sinusoids plus noise."""
+    rng = np.random.default_rng(seed)
+    freq = rng.uniform(0.5, 2.0, n_dims)
+    phase = rng.uniform(0, 2 * np.pi, n_dims)
+    demos = []
+    for _ in range(n_sequences):
+        u = np.sort(rng.uniform(0, 1, n_steps))
+        u = np.linspace(0, 1, n_steps) * 0.7 + 0.3 * u
+        demos.append(np.sin(2 * np.pi * freq * u[:, None] + phase)
+                     + 0.05 * rng.standard_normal((n_steps, n_dims)))
+    return np.vstack(demos), np.full(n_sequences, n_steps)
+
+
+def max_duration_for(n_states, n_steps=N_STEPS):
+    return 3 * math.ceil(n_steps / n_states)
+
+
+def _best_time(fn, repeats):
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _warm_up():
+    X, lengths = reference_data(2, 30, 3)
+    GaussianHMM(2, n_iter=2).fit(X, lengths)
+    GaussianHSMM(2, n_iter=2, max_duration=10).fit(X, lengths)
+
+
+def bench_hmm_fit(repeats=2):
+    X, lengths = reference_data()
+    rows = []
+    for k in STATE_COUNTS:
+        model = GaussianHMM(k, n_iter=N_ITER, tol=-np.inf)
+        sec = _best_time(lambda m=model: m.fit(X, lengths), repeats)
+        rows.append(("hsmm_study GaussianHMM fit", f"K={k}", 1e3 * sec / N_ITER, "ms/iter"))
+    return rows
+
+
+def bench_hsmm_fit(repeats=2):
+    X, lengths = reference_data()
+    rows = []
+    for k in STATE_COUNTS:
+        d = max_duration_for(k)
+        model = GaussianHSMM(k, n_iter=N_ITER, tol=-np.inf, max_duration=d)
+        sec = _best_time(lambda m=model: m.fit(X, lengths), repeats)
+        rows.append(("hsmm_study GaussianHSMM fit", f"K={k} max_duration={d}",
+                     1e3 * sec / N_ITER, "ms/iter"))
+    return rows
+
+
+def bench_hmmlearn_fit(repeats=2):
+    """hmmlearn's GaussianHMM, covariance 'full', n_iter=40, tol=0 (no early stop here)."""
+    from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
+
+    X, lengths = reference_data()
+    rows = []
+    for k in STATE_COUNTS:
+        def fit(k=k):
+            model = HmmlearnHMM(n_components=k, covariance_type="full", n_iter=N_ITER,
+                                tol=0.0, random_state=0)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                model.fit(X, lengths)
+            return model
+
+        sec = _best_time(fit, repeats)
+        n_iter = len(fit().monitor_.history)
+        rows.append(("hmmlearn GaussianHMM fit", f"K={k} ({n_iter} iter)",
+                     1e3 * sec / n_iter, "ms/iter"))
+    return rows
+
+
+def bench_filter_step(repeats=2, n_steps=N_STEPS):
+    """``inference.filter_step`` on the 6-dim leader marginal of an 8-state HSMM."""
+    X, lengths = reference_data()
+    k = 8
+    params = GaussianHSMM(k, n_iter=5, max_duration=max_duration_for(k)).fit(X, lengths).params_
+    leader = params.marginal(np.arange(N_LEADER_DIMS))
+    log_b = inference.log_emission(leader, X[:n_steps, :N_LEADER_DIMS])
+
+    def run():
+        state = inference.filter_init(leader)
+        for row in log_b:
+            state, _, _ = inference.filter_step(leader, state, row)
+
+    sec = _best_time(run, repeats)
+    return [("inference.filter_step (HSMM, leader 6 dims)", f"K={k}",
+             1e6 * sec / n_steps, "us/step")]
+
+
+def bench_hsmm_memory(lengths=MEMORY_LENGTHS, n_states=8, n_iter=3):
+    """Peak traced memory of one HSMM fit on one sequence of T steps (max_duration fixed)."""
+    rows = []
+    d = max_duration_for(n_states)
+    for T in lengths:
+        X, _ = reference_data(1, T)
+        model = GaussianHSMM(n_states, n_iter=n_iter, tol=-np.inf, max_duration=d)
+        tracemalloc.start()
+        model.fit(X, [T])
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        rows.append(("GaussianHSMM fit peak memory", f"T={T} K={n_states} max_duration={d}",
+                     peak / 2**20, "MiB"))
+    return rows
+
+
+def bench_streaming_step(repeats=2, n_steps=N_STEPS):
+    """``StreamingPredictor.step`` (filter + GMR), 6-dim leader of a 12-dim joint HSMM."""
+    from hsmm_study.interaction.prediction import StreamingPredictor
+
+    X, lengths = reference_data()
+    leader_dims, follower_dims = np.arange(N_LEADER_DIMS), np.arange(N_LEADER_DIMS, N_DIMS)
+    rows = []
+    for k in STATE_COUNTS:
+        params = GaussianHSMM(k, n_iter=5, max_duration=max_duration_for(k)).fit(X, lengths).params_
+        predictor = StreamingPredictor(params, leader_dims, follower_dims)
+        leader = X[:n_steps, :N_LEADER_DIMS]
+
+        def run(predictor=predictor, leader=leader):
+            state = predictor.reset()
+            for row in leader:
+                state, _, _ = predictor.step(state, row)
+
+        run()
+        sec = _best_time(run, repeats)
+        rows.append(("StreamingPredictor.step (HSMM, leader 6 of 12 dims)", f"K={k}",
+                     1e6 * sec / n_steps, "us/step"))
+    return rows
+
+
+#: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
+BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_filter_step,
+              bench_hsmm_memory, bench_streaming_step]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="*", default=None,
+                        help="names of bench_* functions to run (default: all)")
+    args = parser.parse_args(argv)
+    selected = [b for b in BENCHMARKS if args.only is None or b.__name__ in args.only]
+    with threadpool_limits(1):
+        _warm_up()
+        rows = [row for bench in selected for row in bench()]
+    width = max(len(r[0]) for r in rows)
+    setting_width = max(len(r[1]) for r in rows)
+    print(f"{'benchmark':<{width}}  {'setting':<{setting_width}}  {'value':>10}  unit")
+    for name, setting, value, unit in rows:
+        print(f"{name:<{width}}  {setting:<{setting_width}}  {value:>10.3f}  {unit}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,30 @@
+# hsmm-study: the top-level config. Schemas: hsmm_study/config.py (a misspelt key fails).
+# `config_schema` only supplies the types; `_self_` comes before every group, so the
+# experiment files (`# @package _global_`) can change the top-level keys below.
+defaults:
+  - config_schema
+  - _self_
+  - dataset: synthetic
+  - model: hsmm
+  - experiment: headline
+  - optional study: default
+  - optional sim: default
+
+seed: 0        # every random draw of a run derives from this (np.random.SeedSequence)
+repeats: 3     # repeats on random training batches (100 in the reference)
+n_jobs: 1      # processes for the repeats inside one run (-1: all cores)
+
+hydra:
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        # n_jobs changes speed, not results: a sweep re-run with other n_jobs resumes
+        exclude_keys: [n_jobs, hydra.launcher.n_jobs]
+  run:
+    dir: outputs/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    # Fix this (hydra.sweep.dir=multirun/NAME) to resume a sweep: each job's folder is
+    # named by its overrides, so a re-run finds the jobs that already completed.
+    dir: multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.override_dirname}

@@ -1,0 +1,10 @@
+# Your own recordings in the tidy format (docs/data.md): set path, leader, follower, rate_hz.
+# Keys match hsmm_study.data.config.TidyDatasetConfig.
+name: tidy
+path: ???
+leader: ???
+follower: []
+rate_hz: ???
+split_unlabelled: true
+train_fraction: 0.8
+min_length: 2

@@ -1,0 +1,6 @@
+# Gaussian HMM with the same hyperparameters (geometric durations).
+defaults:
+  - model_schema
+  - _self_
+
+kind: hmm

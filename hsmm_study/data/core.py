@@ -1,0 +1,242 @@
+"""The in-memory form of interaction data: :class:`Demonstration` and :class:`Dataset`."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: Canonical interaction names, in the order of the source datasets' labels 0-3.
+INTERACTIONS = ("hand_wave", "handshake", "rocket_fist_bump", "parachute_fist_bump")
+
+_ALIASES = {
+    "hand_wave": "hand_wave",
+    "handwave": "hand_wave",
+    "wave": "hand_wave",
+    "waving": "hand_wave",
+    "handshake": "handshake",
+    "hand_shake": "handshake",
+    "shake": "handshake",
+    "rocket_fist_bump": "rocket_fist_bump",
+    "rocket": "rocket_fist_bump",
+    "rocket_fistbump": "rocket_fist_bump",
+    "parachute_fist_bump": "parachute_fist_bump",
+    "parachute": "parachute_fist_bump",
+    "parachute_fistbump": "parachute_fist_bump",
+}
+
+SPLITS = ("train", "test")
+
+
+def normalise_interaction(label: Any) -> str:
+    """Map a label of any source (name, alias or index 0-3) to its canonical name.
+
+    >>> normalise_interaction("Rocket")
+    'rocket_fist_bump'
+    >>> normalise_interaction(1.0)
+    'handshake'
+    """
+    if isinstance(label, bool):
+        raise TypeError(f"interaction label must be a name or an index 0-3, found bool {label!r}")
+    if isinstance(label, int | float | np.integer | np.floating):
+        value = float(label)
+        if value.is_integer() and 0 <= value < len(INTERACTIONS):
+            return INTERACTIONS[int(value)]
+        raise ValueError(
+            f"interaction index {value:g} is not one of 0..{len(INTERACTIONS) - 1} {INTERACTIONS}"
+        )
+    if not isinstance(label, str):
+        raise TypeError(
+            f"interaction label must be a str or an index, found {type(label).__name__}"
+        )
+    key = label.strip().lower().replace("-", "_").replace(" ", "_")
+    if key not in _ALIASES:
+        raise ValueError(
+            f"unknown interaction {label!r}: expected one of {INTERACTIONS} "
+            f"or an alias {sorted(_ALIASES)}"
+        )
+    return _ALIASES[key]
+
+
+def _as_frames(name: str, role: str, values: Any) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    if array.ndim != 2:
+        raise ValueError(
+            f"demo {name!r}: {role} must be a 2-D array (frames, values), found shape {array.shape}"
+        )
+    bad = ~np.isfinite(array).all(axis=1)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"demo {name!r}: {role} has non-finite values in {int(bad.sum())} frames, "
+            f"first at row {row}: {array[row].tolist()}"
+        )
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Demonstration:
+    """One recorded interaction: leader frames and (optionally) follower frames.
+
+    ``segments`` holds ground-truth segment indices per frame (synthetic data);
+    ``frame_labels`` per-frame activity labels of sources that have them (0 = active,
+    1 = not active, as in the Bütepage human-robot files). Both are ``None`` otherwise.
+    """
+
+    leader: np.ndarray
+    follower: np.ndarray | None
+    interaction: str
+    split: str | None
+    rate_hz: float
+    source_id: str
+    leader_columns: tuple[str, ...]
+    follower_columns: tuple[str, ...] = ()
+    segments: np.ndarray | None = None
+    frame_labels: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        name = self.source_id
+        set_ = object.__setattr__
+        set_(self, "interaction", normalise_interaction(self.interaction))
+        if self.split not in (None, *SPLITS):
+            raise ValueError(
+                f"demo {name!r}: split must be 'train', 'test' or None, found {self.split!r}"
+            )
+        if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise ValueError(
+                f"demo {name!r}: rate_hz must be a positive number, found {self.rate_hz!r}"
+            )
+        set_(self, "rate_hz", float(self.rate_hz))
+        leader = _as_frames(name, "leader", self.leader)
+        set_(self, "leader", leader)
+        set_(self, "leader_columns", tuple(self.leader_columns))
+        if len(self.leader_columns) != leader.shape[1]:
+            raise ValueError(
+                f"demo {name!r}: {len(self.leader_columns)} leader_columns for "
+                f"{leader.shape[1]} leader values per frame"
+            )
+        n_frames = leader.shape[0]
+        if n_frames == 0:
+            raise ValueError(f"demo {name!r} has no frames")
+        set_(self, "follower_columns", tuple(self.follower_columns))
+        if self.follower is not None:
+            follower = _as_frames(name, "follower", self.follower)
+            set_(self, "follower", follower)
+            if follower.shape[0] != n_frames:
+                raise ValueError(
+                    f"demo {name!r}: leader has {n_frames} frames but follower has "
+                    f"{follower.shape[0]}"
+                )
+            if len(self.follower_columns) != follower.shape[1]:
+                raise ValueError(
+                    f"demo {name!r}: {len(self.follower_columns)} follower_columns for "
+                    f"{follower.shape[1]} follower values per frame"
+                )
+        elif self.follower_columns:
+            raise ValueError(f"demo {name!r}: follower_columns given without follower frames")
+        for attr in ("segments", "frame_labels"):
+            labels = getattr(self, attr)
+            if labels is None:
+                continue
+            labels = np.array(labels)
+            if labels.shape != (n_frames,) or not np.issubdtype(labels.dtype, np.integer):
+                raise ValueError(
+                    f"demo {name!r}: {attr} must be integers of shape ({n_frames},), "
+                    f"found {labels.dtype} {labels.shape}"
+                )
+            labels.setflags(write=False)
+            set_(self, attr, labels)
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames T."""
+        return int(self.leader.shape[0])
+
+    def replace(self, **changes: Any) -> Demonstration:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True, eq=False)
+class Dataset:
+    """A named collection of demonstrations with its metadata."""
+
+    name: str
+    demos: tuple[Demonstration, ...]
+    rate_hz: float | None = None
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        demos = tuple(self.demos)
+        for demo in demos:
+            if not isinstance(demo, Demonstration):
+                raise TypeError(
+                    f"dataset {self.name!r}: demos must be Demonstration objects, found "
+                    f"{type(demo).__name__}"
+                )
+        object.__setattr__(self, "demos", demos)
+        if self.rate_hz is None:
+            rates = {d.rate_hz for d in demos}
+            object.__setattr__(self, "rate_hz", rates.pop() if len(rates) == 1 else None)
+        object.__setattr__(self, "metadata", dict(self.metadata))
+
+    def __len__(self) -> int:
+        return len(self.demos)
+
+    def __iter__(self) -> Iterator[Demonstration]:
+        return iter(self.demos)
+
+    def __getitem__(self, index: int) -> Demonstration:
+        return self.demos[index]
+
+    @property
+    def interactions(self) -> tuple[str, ...]:
+        """Interactions present, in canonical order."""
+        present = {d.interaction for d in self.demos}
+        return tuple(name for name in INTERACTIONS if name in present)
+
+    def by_interaction(self) -> dict[str, list[Demonstration]]:
+        """Demonstrations grouped by interaction (canonical order, file order within)."""
+        groups: dict[str, list[Demonstration]] = {name: [] for name in self.interactions}
+        for demo in self.demos:
+            groups[demo.interaction].append(demo)
+        return groups
+
+    def split(self, which: str) -> Dataset:
+        """The demonstrations whose ``split`` is ``which`` ("train" or "test")."""
+        if which not in SPLITS:
+            raise ValueError(f"split must be one of {SPLITS}, found {which!r}")
+        return self.with_demos(d for d in self.demos if d.split == which)
+
+    def with_demos(self, demos: Iterable[Demonstration]) -> Dataset:
+        """The same dataset (name, metadata) holding other demonstrations."""
+        return Dataset(self.name, tuple(demos), self.rate_hz, self.metadata)
+
+    def counts(self) -> dict[tuple[str, str | None], int]:
+        """Number of demonstrations per (interaction, split)."""
+        out: dict[tuple[str, str | None], int] = {}
+        for demo in self.demos:
+            key = (demo.interaction, demo.split)
+            out[key] = out.get(key, 0) + 1
+        return out
+
+
+def check_min_length(demos: Iterable[Demonstration], min_length: int, where: str) -> None:
+    """Raise when a demonstration has fewer than ``min_length`` frames."""
+    for demo in demos:
+        if demo.n_frames < min_length:
+            raise ValueError(
+                f"{where}: demo {demo.source_id!r} has {demo.n_frames} frames; "
+                f"min_length={min_length} needs at least {min_length}"
+            )
+
+
+def arm_columns(prefix: str = "right") -> tuple[str, ...]:
+    """Column names of shoulder, elbow and wrist xyz: ``right_shoulder_x`` ... ``right_wrist_z``."""
+    return tuple(
+        f"{prefix}_{joint}_{axis}" for joint in ("shoulder", "elbow", "wrist") for axis in "xyz"
+    )

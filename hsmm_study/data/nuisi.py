@@ -1,0 +1,266 @@
+"""Readers of the NuiSI dataset: the preprocessed ``traj_data.npz`` and raw Nuitrack text.
+
+Raw Nuitrack lines are ``frame, unix_ms, n_joints`` followed, when ``n_joints`` is 25, by
+25 joints x 8 values (type, confidence, projective x, y, depth, real x, y, z in mm).
+The published preprocessing reorders real xyz to (z, -x, y), scales to metres and
+expresses right shoulder, elbow and wrist in a body frame fixed at each segment's first
+frame (see :func:`body_frame_arm`).
+
+Truncated last line: a final line without a newline whose field count is wrong (the file
+was cut off while being written) is dropped with a warning naming the file and line when
+``repair_truncated=True`` (the default); with ``False`` it is an error. Any other malformed
+line is always an error naming the file and line.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hsmm_study.data.core import (
+    Dataset,
+    Demonstration,
+    arm_columns,
+    check_min_length,
+    normalise_interaction,
+)
+from hsmm_study.data.safe_npz import load_npz
+
+logger = logging.getLogger(__name__)
+
+N_JOINTS = 25
+VALUES_PER_JOINT = 8
+#: Nuitrack joint indices used by the preprocessing.
+JOINT = {
+    "waist": 4,
+    "left_shoulder": 6,
+    "right_collar": 11,
+    "right_shoulder": 12,
+    "right_elbow": 13,
+    "right_wrist": 14,
+}
+#: Frame rate of the NuiSI recordings (RealSense D435 with Nuitrack), about 29.4 Hz.
+NUISI_RATE_HZ = 29.4
+#: [start, stop) frames of the rocket fist bump session in ``raw/Rocket_p*.txt``.
+ROCKET_SEGMENTS = (
+    (110, 310), (340, 550), (570, 750), (770, 920), (940, 1120), (1140, 1300),
+    (1310, 1470), (1500, 1640), (1680, 1815), (1840, 2000), (2030, 2240), (2290, 2500),
+)  # fmt: skip
+NPZ_KEYS = ("train_data", "train_labels", "test_data", "test_labels")
+
+
+def read_nuisi_npz(
+    path: str | Path, rate_hz: float = NUISI_RATE_HZ, min_length: int = 2
+) -> Dataset:
+    """The preprocessed NuiSI file: person 1 is the leader, person 2 the follower."""
+    path = Path(path)
+    arrays = load_npz(path)
+    missing = [key for key in NPZ_KEYS if key not in arrays]
+    if missing:
+        raise ValueError(
+            f"{path}: missing keys {missing}; expected {NPZ_KEYS}, found {sorted(arrays)}"
+        )
+    columns = arm_columns()
+    demos = []
+    for split in ("train", "test"):
+        data, labels = arrays[f"{split}_data"], np.asarray(arrays[f"{split}_labels"])
+        if len(data) != len(labels):
+            raise ValueError(
+                f"{path}: {split}_data has {len(data)} trajectories but {split}_labels has "
+                f"{len(labels)} labels"
+            )
+        for i, (trajectory, label) in enumerate(zip(data, labels, strict=True)):
+            trajectory = np.asarray(trajectory, dtype=float)
+            if trajectory.ndim != 2 or trajectory.shape[1] != 18:
+                raise ValueError(
+                    f"{path}: {split}_data[{i}] has shape {trajectory.shape}; expected (T, 18)"
+                )
+            try:
+                interaction = normalise_interaction(label)
+            except (ValueError, TypeError) as error:
+                raise ValueError(f"{path}: {split}_labels[{i}]: {error}") from error
+            demos.append(
+                Demonstration(
+                    leader=trajectory[:, :9],
+                    follower=trajectory[:, 9:],
+                    interaction=interaction,
+                    split=split,
+                    rate_hz=rate_hz,
+                    source_id=f"nuisi-{split}-{i:03d}",
+                    leader_columns=columns,
+                    follower_columns=columns,
+                )
+            )
+    check_min_length(demos, min_length, str(path))
+    return Dataset("nuisi", tuple(demos), rate_hz, {"path": str(path)})
+
+
+@dataclass(frozen=True, eq=False)
+class NuitrackRecording:
+    """One raw Nuitrack file: per line the frame index, time, and 25 joints x 8 values.
+
+    ``joints`` is NaN on frames without a skeleton (``has_skeleton`` False); ``lines``
+    holds each frame's 1-based line number in ``path``.
+    """
+
+    path: Path
+    frame_index: np.ndarray
+    time_ms: np.ndarray
+    joints: np.ndarray
+    has_skeleton: np.ndarray
+    lines: np.ndarray
+
+    def real_positions_m(self, start: int, stop: int) -> np.ndarray:
+        """Real xyz (T, 25, 3) of frames [start, stop), reordered to (z, -x, y) and in metres."""
+        real = self.joints[start:stop, :, 5:8]
+        return np.stack([real[..., 2], -real[..., 0], real[..., 1]], axis=-1) / 1000.0
+
+
+def read_nuitrack_raw(path: str | Path, repair_truncated: bool = True) -> NuitrackRecording:
+    """Parse a raw Nuitrack text file (see the module docstring for the format and repairs)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"raw Nuitrack file not found: {path.resolve()}")
+    text = path.read_text()
+    lines = text.split("\n")
+    ends_with_newline = text.endswith("\n")
+    if ends_with_newline:
+        lines = lines[:-1]
+    full = 3 + N_JOINTS * VALUES_PER_JOINT
+    frames, times, joints, skeleton, line_numbers = [], [], [], [], []
+    for number, line in enumerate(lines, start=1):
+        fields = line.split(",")
+        is_last = number == len(lines)
+        problem = None
+        if len(fields) < 3:
+            problem = f"{len(fields)} fields, expected 3 or {full}"
+        else:
+            try:
+                count = int(fields[2])
+            except ValueError:
+                problem = f"joint count {fields[2]!r} is not an integer"
+            else:
+                expected = 3 if count == 0 else full
+                if count not in (0, N_JOINTS):
+                    problem = f"joint count {count}, expected 0 or {N_JOINTS}"
+                elif len(fields) != expected:
+                    problem = f"{len(fields)} fields for joint count {count}, expected {expected}"
+        if problem is not None:
+            if is_last and not ends_with_newline and repair_truncated:
+                logger.warning(
+                    "%s line %d is truncated (%s); dropped 1 incomplete last line",
+                    path,
+                    number,
+                    problem,
+                )
+                break
+            raise ValueError(f"{path} line {number}: {problem}")
+        try:
+            values = np.array(fields, dtype=float)
+        except ValueError as error:
+            raise ValueError(f"{path} line {number}: non-numeric value ({error})") from error
+        if not np.isfinite(values).all():
+            raise ValueError(f"{path} line {number}: non-finite value")
+        frames.append(int(values[0]))
+        times.append(values[1])
+        line_numbers.append(number)
+        if count == N_JOINTS:
+            block = values[3:].reshape(N_JOINTS, VALUES_PER_JOINT)
+            types = block[:, 0]
+            if not np.array_equal(types, np.arange(N_JOINTS)):
+                bad = int(np.flatnonzero(types != np.arange(N_JOINTS))[0])
+                raise ValueError(
+                    f"{path} line {number}: joint slot {bad} has joint type {types[bad]:g}; "
+                    f"expected the 25 Nuitrack joints in order 0..24"
+                )
+            joints.append(block)
+            skeleton.append(True)
+        else:
+            joints.append(np.full((N_JOINTS, VALUES_PER_JOINT), np.nan))
+            skeleton.append(False)
+    if not frames:
+        raise ValueError(f"{path}: no frames")
+    frame_index = np.array(frames)
+    if not np.array_equal(frame_index, np.arange(len(frame_index))):
+        bad = int(np.flatnonzero(frame_index != np.arange(len(frame_index)))[0])
+        raise ValueError(
+            f"{path} line {line_numbers[bad]}: frame index {frame_index[bad]}, expected {bad} "
+            f"(frames must be contiguous from 0)"
+        )
+    return NuitrackRecording(
+        path, frame_index, np.array(times), np.stack(joints), np.array(skeleton),
+        np.array(line_numbers),
+    )  # fmt: skip
+
+
+def body_frame_arm(positions: np.ndarray) -> np.ndarray:
+    """Right shoulder, elbow, wrist (T, 9) in the body frame of the first frame.
+
+    ``positions`` (T, 25, 3) are z-up metres. At frame 0: y = left - right shoulder,
+    x = (waist - right shoulder) x y, z = x x y, each normalised; origin at the right collar.
+    """
+    first = positions[0]
+    y = first[JOINT["left_shoulder"]] - first[JOINT["right_shoulder"]]
+    y = y / np.linalg.norm(y)
+    x = np.cross(first[JOINT["waist"]] - first[JOINT["right_shoulder"]], y)
+    x = x / np.linalg.norm(x)
+    z = np.cross(x, y)
+    z = z / np.linalg.norm(z)
+    rotation = np.stack([x, y, z], axis=1)
+    arm = positions[:, [JOINT["right_shoulder"], JOINT["right_elbow"], JOINT["right_wrist"]]]
+    return ((arm - first[JOINT["right_collar"]]) @ rotation).reshape(len(positions), 9)
+
+
+def rebuild_segments(
+    leader: NuitrackRecording,
+    follower: NuitrackRecording,
+    segments: tuple[tuple[int, int], ...] | list,
+    interaction: str,
+    train_fraction: float = 0.8,
+    rate_hz: float = NUISI_RATE_HZ,
+) -> list[Demonstration]:
+    """Cut two synchronous recordings into demonstrations; first ``train_fraction`` are train."""
+    interaction = normalise_interaction(interaction)
+    if len(leader.time_ms) != len(follower.time_ms) or not np.array_equal(
+        leader.time_ms, follower.time_ms
+    ):
+        raise ValueError(
+            f"{leader.path} and {follower.path} are not synchronous: {len(leader.time_ms)} and "
+            f"{len(follower.time_ms)} frames with different timestamps"
+        )
+    n_train = int(np.floor(train_fraction * len(segments) + 1e-9))
+    columns = arm_columns()
+    demos = []
+    for i, (start, stop) in enumerate(segments):
+        if not 0 <= start < stop <= len(leader.frame_index):
+            raise ValueError(
+                f"segment {i} [{start}, {stop}) is outside the {len(leader.frame_index)} frames "
+                f"of {leader.path}"
+            )
+        arms = []
+        for recording in (leader, follower):
+            missing = ~recording.has_skeleton[start:stop]
+            if missing.any():
+                frame = start + int(np.flatnonzero(missing)[0])
+                raise ValueError(
+                    f"{recording.path} line {recording.lines[frame]}: segment {i} [{start}, "
+                    f"{stop}) has {int(missing.sum())} frames without a skeleton, first frame "
+                    f"{frame}"
+                )
+            arms.append(body_frame_arm(recording.real_positions_m(start, stop)))
+        demos.append(
+            Demonstration(
+                leader=arms[0],
+                follower=arms[1],
+                interaction=interaction,
+                split="train" if i < n_train else "test",
+                rate_hz=rate_hz,
+                source_id=f"{leader.path.stem}-seg{i:02d}",
+                leader_columns=columns,
+                follower_columns=columns,
+            )
+        )
+    return demos

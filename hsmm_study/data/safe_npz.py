@@ -1,0 +1,93 @@
+"""Loading published ``.npz`` files without executing code from them.
+
+The NuiSI and Bütepage ``traj_data.npz`` files hold object arrays, i.e. pickles. A
+restricted unpickler admits only the globals needed to rebuild numpy arrays and dtypes;
+any other global (``os.system``, ``builtins.eval``, ...) is refused with a ValueError
+naming the file, the member and the global.
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+_ALLOWED = {
+    ("numpy", "ndarray"),
+    ("numpy", "dtype"),
+    ("numpy.core.multiarray", "_reconstruct"),
+    ("numpy._core.multiarray", "_reconstruct"),
+    ("numpy.core.multiarray", "scalar"),
+    ("numpy._core.multiarray", "scalar"),
+    ("builtins", "list"),
+    ("builtins", "dict"),
+    ("builtins", "tuple"),
+}
+
+
+class UnsafePickleError(ValueError):
+    """A pickle refers to a global outside the numpy-array allow-list."""
+
+
+class _RestrictedUnpickler(pickle.Unpickler):
+    def __init__(self, file, where: str):
+        super().__init__(file)
+        self._where = where
+
+    def find_class(self, module: str, name: str):
+        if (module, name) not in _ALLOWED:
+            raise UnsafePickleError(
+                f"{self._where}: refusing to unpickle global {module}.{name}; only numpy "
+                f"arrays, dtypes and plain containers are allowed"
+            )
+        return super().find_class(module, name)
+
+
+def _read_member(data: bytes, where: str) -> np.ndarray:
+    stream = io.BytesIO(data)
+    try:
+        version = np.lib.format.read_magic(stream)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(stream)
+        else:
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(stream)
+    except ValueError as error:
+        raise ValueError(f"{where}: not a .npy array ({error})") from error
+    if dtype.hasobject:
+        try:
+            array = _RestrictedUnpickler(stream, where).load()
+        except UnsafePickleError:
+            raise
+        except (pickle.UnpicklingError, EOFError, AttributeError, ImportError) as error:
+            raise ValueError(f"{where}: corrupt pickled object array ({error})") from error
+        if not isinstance(array, np.ndarray):
+            raise ValueError(
+                f"{where}: expected a pickled numpy array, found {type(array).__name__}"
+            )
+        return array
+    count = int(np.prod(shape, dtype=np.int64))
+    raw = stream.read()
+    if len(raw) < count * dtype.itemsize:
+        raise ValueError(
+            f"{where}: truncated array data: {len(raw)} bytes for {count} x {dtype} values"
+        )
+    array = np.frombuffer(raw, dtype=dtype, count=count)
+    return array.reshape(shape, order="F" if fortran else "C").copy()
+
+
+def load_npz(path: str | Path) -> dict[str, np.ndarray]:
+    """Every member of an ``.npz`` file; object arrays go through the restricted unpickler."""
+    path = Path(path)
+    try:
+        archive = zipfile.ZipFile(path)
+    except (OSError, zipfile.BadZipFile) as error:
+        raise ValueError(f"cannot open {path} as an .npz archive: {error}") from error
+    with archive:
+        out = {}
+        for member in archive.namelist():
+            key = member[:-4] if member.endswith(".npy") else member
+            out[key] = _read_member(archive.read(member), f"{path} member {member!r}")
+    return out

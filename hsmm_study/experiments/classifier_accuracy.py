@@ -1,0 +1,106 @@
+"""Classifier accuracy against the observed part of the leader's motion.
+
+Per repeat, one model per interaction (``model.kind``) is trained on a random batch of
+training demonstrations; each test demonstration's leader prefix of ``ceil(f * T)`` frames,
+for every fraction ``f`` in ``experiment.fractions``, is classified by every classifier in
+``experiment.methods`` (``hsmm_study.interaction.classification``). Works on leader-only data
+(no follower columns): the models then cover the leader only; with a follower they are
+fitted on the joint observation and classify with their leader marginal.
+
+Rows per repeat, classifier, fraction and interaction (and ``overall``): ``n_correct``,
+``n_test`` and ``accuracy = n_correct / n_test``. Writes ``accuracy.csv`` (mean accuracy
+over repeats) and ``classifier_accuracy.png``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from hsmm_study.experiments import _pipeline as P
+from hsmm_study.interaction.classification import METHODS, classify_prefixes
+from hsmm_study.results import atomic_write_csv
+
+
+def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: P.Observations):
+    exp = cfg.experiment
+    model_seed = int(rng.integers(2**31))
+    models = {}
+    for name in obs.interactions:
+        batch = P.batch_sequences(obs, name, P.draw_batch(obs, name, int(exp.batch_size), rng))
+        models[name] = P.fit_model(cfg.model, cfg.model.kind, batch,
+                                   P.n_states_for(cfg.model, name), model_seed)
+    labels = []
+    for truth, seqs in obs.test.items():
+        for seq in seqs:
+            table = classify_prefixes(models, seq[:, obs.leader_dims], list(exp.fractions),
+                                      leader_dims=obs.leader_dims, methods=list(exp.methods))
+            table["truth"] = truth
+            labels.append(table)
+    labels = pd.concat(labels, ignore_index=True)
+    labels["correct"] = labels["label"] == labels["truth"]
+    rows = []
+    for (method, fraction), block in labels.groupby(["method", "fraction"], sort=False):
+        groups = [(name, block[block["truth"] == name]) for name in obs.test]
+        for name, sub in [*groups, ("overall", block)]:
+            n_correct, n_test = int(sub["correct"].sum()), len(sub)
+            for metric, value in (("n_correct", n_correct), ("n_test", n_test),
+                                  ("accuracy", n_correct / n_test)):
+                rows.append({"interaction": name, "model": cfg.model.kind, "metric": metric,
+                             "value": float(value), "classifier": method,
+                             "fraction": float(fraction), "repeat": repeat})
+    return rows
+
+
+def accuracy_table(results: pd.DataFrame) -> pd.DataFrame:
+    """Mean and SD of accuracy over repeats per classifier, fraction and interaction."""
+    acc = results[results["metric"] == "accuracy"]
+    return (acc.groupby(["classifier", "fraction", "interaction"], sort=False)["value"]
+            .agg(mean="mean", sd="std", n_repeats="count").reset_index())
+
+
+def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
+    """Run the accuracy experiment; returns per-repeat tidy rows."""
+    output_dir = Path(output_dir)
+    exp = cfg.experiment
+    bad = [m for m in exp.methods if m not in METHODS]
+    if bad:
+        raise ValueError(f"experiment.methods {bad} unknown; expected some of {list(METHODS)}")
+    fractions = [float(f) for f in exp.fractions]
+    if not fractions or any(not 0.0 < f <= 1.0 for f in fractions):
+        raise ValueError(f"experiment.fractions must be in (0, 1], found {fractions}")
+    dataset, obs = P.load_observations(cfg, velocity=True)
+    obs = P.select_interactions(obs, exp.interactions)
+    if len(obs.interactions) < 2:
+        raise ValueError(f"classification needs at least 2 interactions, found {obs.interactions}")
+    per_repeat = P.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
+                               args=(cfg, obs), label="classifier_accuracy")
+    results = P.tidy([row for rows in per_repeat for row in rows], cfg, dataset.name)
+    table = accuracy_table(results)
+    atomic_write_csv(table, output_dir / "accuracy.csv")
+    fig, axes = P.new_figure(figsize=(6.0, 4.0))
+    from hsmm_study.report.plot_experiments import plot_classifier_accuracy
+
+    plot_classifier_accuracy(results[results["metric"] == "accuracy"], ax=axes[0, 0])
+    P.save_figure(fig, output_dir / "classifier_accuracy.png")
+    return results
+
+
+def summary(results: pd.DataFrame) -> pd.DataFrame:
+    """Overall accuracy (%) per classifier (rows) and observed fraction (columns)."""
+    acc = results[(results["metric"] == "accuracy") & (results["interaction"] == "overall")]
+    table = acc.pivot_table(index="classifier", columns="fraction", values="value",
+                            aggfunc="mean", sort=False) * 100
+    return table.reset_index()
+
+
+def headline(results: pd.DataFrame) -> list[dict]:
+    """Overall accuracy (%) per classifier and observed fraction."""
+    acc = results[(results["metric"] == "accuracy") & (results["interaction"] == "overall")]
+    return [{"experiment": "classifier_accuracy",
+             "quantity": f"{method}: accuracy at {fraction:.0%} observed (%)",
+             "value": 100 * float(block["value"].mean())}
+            for (method, fraction), block in acc.groupby(["classifier", "fraction"], sort=False)]

@@ -1,0 +1,148 @@
+"""Model comparison: which model predicts the follower best from the leader?
+
+Per repeat, a random batch of ``experiment.batch_size`` training demonstrations per
+interaction (all of them when fewer) trains each approach, and every test demonstration is
+predicted from its leader alone:
+
+* ``reference``: one HSMM per interaction on positions and velocities;
+* ``position_only``: the same on positions only;
+* ``single_model``: one HSMM over the batches of all interactions (positions and velocities);
+* ``hmm``: one HMM per interaction on positions and velocities;
+* ``mean_trajectory``: a baseline that ignores the leader: the training batch's frame-wise
+  mean follower trajectory (aligned at the first frame, each demo held at its last frame).
+
+Metrics (per approach, interaction and repeat), pooled over all steps of all test demos of
+the interaction: ``mse_position = sum_{demos, t, j} (yhat_tj - y_tj)^2 / (N_steps * d)``
+over the follower's position dims (m² for metric data), and ``mse_all`` over every follower
+dim of the model (positions and velocities, per-frame velocity units; not reported for
+``position_only``, whose follower block has positions only).
+
+Writes ``statistics.csv`` (mean, SD, min, max, Welch t-test against the reference per
+approach x interaction and the average over interactions) and ``model_comparison.png``.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from hsmm_study.experiments import _pipeline as P
+from hsmm_study.results import atomic_write_csv
+
+logger = logging.getLogger(__name__)
+REFERENCE = "reference"
+BASELINE = "mean_trajectory"
+
+
+def mean_trajectory(sequences, n_steps: int) -> np.ndarray:
+    """Frame-wise mean of ``sequences`` aligned at their first frame, each held at its last
+    frame beyond its end, for ``n_steps`` frames (uses neither the leader nor the test
+    demo's length)."""
+    held = [seq[np.minimum(np.arange(n_steps), len(seq) - 1)] for seq in sequences]
+    return np.mean(held, axis=0)
+
+
+def _errors(pairs, obs: P.Observations, position_only: bool) -> dict[str, float]:
+    out = {"mse_position": P.pooled_mse(pairs, obs.follower_position_dims)}
+    if not position_only:
+        out["mse_all"] = P.pooled_mse(pairs)
+    return out
+
+
+def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, approaches):
+    model_cfg = cfg.model
+    batch_size = int(cfg.experiment.batch_size)
+    # One batch of demo indices per interaction, shared by all approaches of this repeat.
+    batches = {name: P.draw_batch(obs_pv, name, batch_size, rng) for name in obs_pv.interactions}
+    rows = []
+
+    def add(approach, interaction, errors):
+        for metric, value in errors.items():
+            rows.append({"interaction": interaction, "model": approach, "metric": metric,
+                         "value": value, "repeat": repeat})
+
+    model_seed = int(rng.integers(2**31))
+    for approach in approaches:
+        obs = obs_p if approach == "position_only" else obs_pv
+        follower_test = {n: [s[:, obs.follower_dims] for s in seqs] for n, seqs in obs.test.items()}
+        if approach == "single_model":
+            train = [obs.train[n][i] for n in obs.interactions for i in batches[n]]
+            n_states = (int(cfg.experiment.single_model_n_states)
+                        if cfg.experiment.single_model_n_states is not None
+                        else sum(P.n_states_for(model_cfg, n) for n in obs.interactions))
+            params = P.fit_model(model_cfg, "hsmm", train, n_states, model_seed)
+        for name in obs.interactions:
+            train = [obs.train[name][i] for i in batches[name]]
+            if approach == BASELINE:
+                follower_train = [s[:, obs.follower_dims] for s in train]
+                predictions = [mean_trajectory(follower_train, len(t)) for t in follower_test[name]]
+            else:
+                if approach != "single_model":
+                    kind = "hmm" if approach == "hmm" else "hsmm"
+                    params = P.fit_model(model_cfg, kind, train, P.n_states_for(model_cfg, name),
+                                         model_seed)
+                predictions = [P.predict(params, s, obs) for s in obs.test[name]]
+            pairs = list(zip(predictions, follower_test[name], strict=True))
+            add(approach, name, _errors(pairs, obs, approach == "position_only"))
+    return rows
+
+
+def statistics(results: pd.DataFrame, alpha: float) -> pd.DataFrame:
+    """Mean/SD/min/max and Welch t-tests against the reference, per interaction and averaged."""
+    averaged = P.average_over_interactions(results, by=("model", "metric"))
+    both = pd.concat([results, averaged], ignore_index=True)
+    return P.describe_against(both, group="model", reference=REFERENCE, alpha=alpha)
+
+
+def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
+    """Run the comparison; returns the per-repeat tidy results."""
+    output_dir = Path(output_dir)
+    exp = cfg.experiment
+    approaches = list(exp.approaches)
+    if REFERENCE not in approaches:
+        raise ValueError(f"experiment.approaches must include {REFERENCE!r}, found {approaches}")
+    known = {REFERENCE, "position_only", "single_model", "hmm", BASELINE}
+    unknown = sorted(set(approaches) - known)
+    if unknown:
+        raise ValueError(f"unknown approaches {unknown}; expected some of {sorted(known)}")
+    dataset, obs_pv = P.load_observations(cfg, velocity=True)
+    obs_pv = P.select_interactions(obs_pv, exp.interactions)
+    if not obs_pv.has_follower:
+        raise ValueError(f"model_comparison needs follower columns; dataset {dataset.name!r} "
+                         "has none (choose a dataset with a follower)")
+    obs_p = P.select_interactions(P.build_observations(
+        dataset, P.feature_spec(cfg.features, dataset, velocity=False)), exp.interactions)
+    per_repeat = P.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
+                               args=(cfg, obs_pv, obs_p, approaches), label="model_comparison")
+    results = P.tidy([row for rows in per_repeat for row in rows], cfg, dataset.name)
+    table = statistics(results, float(exp.alpha))
+    atomic_write_csv(table, output_dir / "statistics.csv")
+    _figure(table, output_dir)
+    return results
+
+
+def _figure(table: pd.DataFrame, output_dir: Path) -> None:
+    from hsmm_study.report.plot_experiments import plot_model_comparison
+
+    fig, axes = P.new_figure(figsize=(9.0, 4.0))
+    plot_model_comparison(table, metric="mse_position", ax=axes[0, 0])
+    P.save_figure(fig, output_dir / "model_comparison.png")
+
+
+def summary(results: pd.DataFrame) -> pd.DataFrame:
+    """Mean position MSE per approach and interaction (rows: approach)."""
+    table = results[results["metric"] == "mse_position"]
+    return table.pivot_table(index="model", columns="interaction", values="value",
+                             aggfunc="mean", sort=False).reset_index()
+
+
+def headline(results: pd.DataFrame) -> list[dict]:
+    """Mean position MSE per approach, over interactions and repeats."""
+    table = results[results["metric"] == "mse_position"]
+    return [{"experiment": "model_comparison", "quantity": f"{model}: position MSE (m²)",
+             "value": float(block["value"].mean())}
+            for model, block in table.groupby("model", sort=False)]

@@ -1,0 +1,118 @@
+"""HSMM vs HMM when the leader carries no information: only timing can predict the follower.
+
+Per repeat, every leader value of the training batch and of the test demonstrations is
+replaced by independent Gaussian noise with SD ``experiment.noise_scale`` times that leader
+dim's SD over the training data (mean: the dim's training mean), and an HSMM and an HMM
+per interaction (same states, reg, batch) predict the follower of every test demo from the
+noise. Metrics as in the model comparison (``mse_position``, ``mse_all``, pooled over test
+steps). Welch t-tests of the HMM against the HSMM per interaction and averaged go to
+``statistics.csv`` whichever way they come out; ``noise_test.png`` shows the bars and an
+example prediction of both models against the ground truth.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from hsmm_study.experiments import _pipeline as P
+from hsmm_study.results import atomic_write_csv
+
+MODELS = ("hsmm", "hmm")
+
+
+def replace_leader(sequences, obs: P.Observations, mean: np.ndarray, sd: np.ndarray,
+                   rng: np.random.Generator):
+    """Copies of ``sequences`` whose leader dims are drawn from N(mean, sd²) per dim."""
+    out = []
+    for seq in sequences:
+        noisy = np.array(seq, dtype=float)
+        noisy[:, obs.leader_dims] = rng.normal(mean, sd, size=(len(seq), obs.leader_dims.size))
+        out.append(noisy)
+    return out
+
+
+def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: P.Observations):
+    exp = cfg.experiment
+    model_seed = int(rng.integers(2**31))
+    rows, example = [], None
+    for name in obs.interactions:
+        batch = P.batch_sequences(obs, name, P.draw_batch(obs, name, int(exp.batch_size), rng))
+        stacked = np.concatenate(batch)[:, obs.leader_dims]
+        mean = stacked.mean(axis=0)
+        sd = float(exp.noise_scale) * np.maximum(stacked.std(axis=0), 1e-9)
+        train = replace_leader(batch, obs, mean, sd, rng)
+        test = replace_leader(obs.test[name], obs, mean, sd, rng)
+        truth = [s[:, obs.follower_dims] for s in obs.test[name]]
+        predictions = {}
+        for kind in MODELS:
+            params = P.fit_model(cfg.model, kind, train, P.n_states_for(cfg.model, name),
+                                 model_seed)
+            predictions[kind] = [P.predict(params, s, obs) for s in test]
+            pairs = list(zip(predictions[kind], truth, strict=True))
+            for metric, value in (("mse_position", P.pooled_mse(pairs, obs.follower_position_dims)),
+                                  ("mse_all", P.pooled_mse(pairs))):
+                rows.append({"interaction": name, "model": kind, "metric": metric,
+                             "value": value, "repeat": repeat})
+        if example is None:
+            example = {"interaction": name, "truth": truth[0],
+                       **{kind: predictions[kind][0] for kind in MODELS}}
+    return rows, example
+
+
+def statistics(results: pd.DataFrame, alpha: float) -> pd.DataFrame:
+    """HMM against HSMM: mean/SD/min/max and Welch t-tests, per interaction and averaged."""
+    averaged = P.average_over_interactions(results, by=("model", "metric"))
+    both = pd.concat([results, averaged], ignore_index=True)
+    return P.describe_against(both, group="model", reference="hsmm", alpha=alpha)
+
+
+def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
+    """Run the noise test; returns per-repeat tidy rows."""
+    output_dir = Path(output_dir)
+    exp = cfg.experiment
+    if not exp.noise_scale > 0:
+        raise ValueError(f"experiment.noise_scale must be > 0, found {exp.noise_scale}")
+    dataset, obs = P.load_observations(cfg, velocity=True)
+    obs = P.select_interactions(obs, exp.interactions)
+    if not obs.has_follower:
+        raise ValueError(f"noise_test needs follower columns; dataset {dataset.name!r} has none")
+    outputs = P.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
+                            args=(cfg, obs), label="noise_test")
+    results = P.tidy([row for rows, _ in outputs for row in rows], cfg, dataset.name)
+    table = statistics(results, float(exp.alpha))
+    atomic_write_csv(table, output_dir / "statistics.csv")
+    from hsmm_study.report.plot_experiments import plot_noise_test, plot_prediction
+
+    example = outputs[0][1]
+    fig, axes = P.new_figure(1, 2, figsize=(12.0, 4.0))
+    plot_noise_test(table, ax=axes[0, 0])
+    plot_prediction(example["truth"], {k: example[k] for k in MODELS},
+                    dim=int(obs.follower_position_dims[0]), rate_hz=dataset.rate_hz,
+                    ax=axes[0, 1], ylabel=f"{obs.follower_columns[int(obs.follower_position_dims[0])]} (m)")
+    axes[0, 1].set_title(f"{example['interaction']}: first test demo, repeat 0")
+    P.save_figure(fig, output_dir / "noise_test.png")
+    return results
+
+
+def summary(results: pd.DataFrame) -> pd.DataFrame:
+    """Mean position MSE of HSMM and HMM per interaction."""
+    table = results[results["metric"] == "mse_position"]
+    return table.pivot_table(index="model", columns="interaction", values="value",
+                             aggfunc="mean", sort=False).reset_index()
+
+
+def headline(results: pd.DataFrame) -> list[dict]:
+    """Position MSE of HSMM and HMM (average over interactions) and the t-test's p."""
+    table = statistics(results, alpha=0.05)
+    avg = table[(table["interaction"] == "average") & (table["metric"] == "mse_position")]
+    rows = [{"experiment": "noise_test", "quantity": f"{r.model}: position MSE (m²)",
+             "value": float(r.mean)} for r in avg.itertuples()]
+    p = avg.loc[avg["model"] == "hmm", "p"]
+    if not p.empty:
+        rows.append({"experiment": "noise_test", "quantity": "HMM vs HSMM: Welch t-test p",
+                     "value": float(p.iloc[0])})
+    return rows

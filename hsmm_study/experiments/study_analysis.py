@@ -1,0 +1,173 @@
+"""User-study analysis experiment: questionnaire CSVs -> validated -> tables and figures.
+
+``hsmm-study experiment=study_analysis study.ratings=PATH [study.repeat=PATH]
+[study.participants=PATH] study.scale_min=1 study.scale_max=5`` validates the files, runs
+every analysis of ``hsmm_study.study.statistics`` and writes the tables and figures of
+``hsmm_study.study.analysis`` into the output folder. Relative paths are relative to the
+working directory; ``repeat``/``participants`` set to ``auto`` mean ``repeat.csv`` /
+``participants.csv`` beside the ratings file when present (null: none). The default is the
+shipped simulated example study (``examples/study/simulated``, run from the repository root).
+
+The returned tidy table has ``run_id, seed, dataset="user_study", interaction="all",
+model=<item>, metric, value`` plus ``analysis`` (``descriptives``, ``rm_anova``,
+``pairwise_ttest``, ``wilcoxon``, ``friedman``, ``mixed_anova``, ``would_repeat``,
+``mcnemar``), ``condition`` and ``contrast`` (``A-B``); would-repeat rows have
+``model="would_repeat"``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from hsmm_study.study.analysis import StudyResults, analyse
+from hsmm_study.study.validation import load_study
+
+logger = logging.getLogger(__name__)
+
+EXAMPLE_DIR = "examples/study/simulated"
+AUTO = "auto"
+
+
+@dataclass
+class StudyConfig:
+    """The ``study`` config group (registered as ``study/study_analysis_schema``)."""
+
+    ratings: str = f"{EXAMPLE_DIR}/ratings.csv"
+    repeat: str | None = AUTO
+    participants: str | None = AUTO
+    scale_min: int = 1
+    scale_max: int = 7
+    # Expected design; null: the values found in ratings.csv.
+    conditions: list[str] | None = None
+    items: list[str] | None = None
+    trials: list[int] | None = None
+    # Scale name -> its items, for Cronbach's alpha.
+    scales: dict[str, list[str]] = field(default_factory=dict)
+    # A per-participant column of ratings.csv (e.g. interaction) for a mixed ANOVA; null: none.
+    mixed_between: str | None = None
+    alpha: float = 0.05
+    likert: bool = True
+
+
+CONFIG_SCHEMA = StudyConfig
+
+_TIDY = ["run_id", "seed", "dataset", "interaction", "model", "metric", "value", "analysis",
+         "condition", "contrast"]
+
+
+def _companion(value: str | None, ratings: Path, name: str) -> Path | None:
+    if value is None:
+        return None
+    if value == AUTO:
+        candidate = ratings.parent / name
+        if candidate.is_file():
+            logger.info("study.%s=auto: using %s", Path(name).stem, candidate)
+            return candidate
+        logger.info("study.%s=auto: no %s beside %s, analysing without it", Path(name).stem,
+                    name, ratings)
+        return None
+    return Path(value)
+
+
+def resolve_inputs(study_cfg) -> tuple[Path, Path | None, Path | None]:
+    """The ratings, repeat and participants paths of a ``study`` config node."""
+    ratings = Path(study_cfg.ratings)
+    return (ratings, _companion(study_cfg.repeat, ratings, "repeat.csv"),
+            _companion(study_cfg.participants, ratings, "participants.csv"))
+
+
+def _run_id(cfg) -> str:
+    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    plain.pop("n_jobs", None)
+    digest = hashlib.sha1(json.dumps(plain, sort_keys=True, default=str).encode())
+    return f"study_analysis-{digest.hexdigest()[:10]}"
+
+
+def _melt(table: pd.DataFrame, analysis: str, metrics: list[str], model: pd.Series | str,
+          condition: pd.Series | str = "", contrast: pd.Series | str = "") -> pd.DataFrame:
+    frame = pd.DataFrame({"model": model, "analysis": analysis, "condition": condition,
+                          "contrast": contrast}, index=table.index)
+    frame = pd.concat([frame, table[metrics].astype(float)], axis=1)
+    long = frame.melt(id_vars=["model", "analysis", "condition", "contrast"], value_vars=metrics,
+                      var_name="metric", value_name="value")
+    return long[np.isfinite(long["value"])]
+
+
+def tidy_results(results: StudyResults, run_id: str, seed: int) -> pd.DataFrame:
+    """The study tables in the long ``run_id, seed, dataset, interaction, model, metric,
+    value`` form (plus ``analysis, condition, contrast``)."""
+    parts = [
+        _melt(results.descriptives, "descriptives", ["n", "mean", "SD", "median", "IQR"],
+              results.descriptives["item"], condition=results.descriptives["condition"]),
+        _melt(results.anova, "rm_anova",
+              ["n", "ddof1", "ddof2", "F", "p_unc", "np2", "ng2", "eps", "p_GG_corr", "W_spher",
+               "p_spher"], results.anova["item"]),
+    ]
+    pw = results.pairwise
+    parts.append(_melt(pw, "pairwise_ttest", ["n", "mean_diff", "T", "dof", "p_unc", "p_corr",
+                                              "cohen_dz", "CI95_low", "CI95_high"],
+                       pw["item"], contrast=pw["A"] + "-" + pw["B"]))
+    nonpar = results.nonparametric
+    wil = nonpar[nonpar["test"] == "wilcoxon"]
+    parts.append(_melt(wil, "wilcoxon", ["n", "statistic", "p_unc", "p_corr", "RBC"],
+                       wil["item"], contrast=wil["A"] + "-" + wil["B"]))
+    fri = nonpar[nonpar["test"] == "friedman"]
+    parts.append(_melt(fri, "friedman", ["n", "statistic", "ddof1", "p_unc", "kendall_W"],
+                       fri["item"]))
+    if results.mixed_anova is not None:
+        mixed = results.mixed_anova
+        metrics = [c for c in ("DF1", "DF2", "F", "p_unc", "np2", "eps") if c in mixed]
+        parts.append(_melt(mixed, "mixed_anova", metrics, mixed["item"],
+                           contrast=mixed["Source"]))
+    if results.would_repeat is not None:
+        counts = results.would_repeat
+        parts.append(_melt(counts, "would_repeat", ["n", "n_yes", "n_no", "proportion_yes"],
+                           "would_repeat", condition=counts["condition"]))
+        tests = results.would_repeat_tests
+        parts.append(_melt(tests, "mcnemar", ["n_pairs", "yes_A_no_B", "no_A_yes_B", "chi2",
+                                              "p_approx", "p_exact"], "would_repeat",
+                           contrast=tests["A"] + "-" + tests["B"]))
+    table = pd.concat(parts, ignore_index=True)
+    table.insert(0, "interaction", "all")
+    table.insert(0, "dataset", "user_study")
+    table.insert(0, "seed", int(seed))
+    table.insert(0, "run_id", run_id)
+    return table[_TIDY]
+
+
+def run(cfg, output_dir: Path) -> pd.DataFrame:
+    """Validate the configured CSVs, write every table and figure into ``output_dir`` and
+    return the tidy results. ``cfg`` is the full config (with a ``study`` node) or the
+    ``study`` node itself."""
+    study_cfg = cfg.study if "study" in cfg and cfg.study is not None else cfg
+    ratings, repeat, participants = resolve_inputs(study_cfg)
+    # ``study_cfg["items"]``: attribute access would find DictConfig.items.
+    conditions, items, trials = (study_cfg["conditions"], study_cfg["items"],
+                                 study_cfg["trials"])
+    study = load_study(
+        ratings, repeat, participants, scale_min=int(study_cfg.scale_min),
+        scale_max=int(study_cfg.scale_max),
+        conditions=None if conditions is None else [str(c) for c in conditions],
+        items=None if items is None else [str(i) for i in items],
+        trials=None if trials is None else [int(t) for t in trials])
+    scales = {str(k): [str(i) for i in v] for k, v in (study_cfg.scales or {}).items()}
+    results = analyse(study, output_dir, scales=scales, mixed_between=study_cfg.mixed_between,
+                      alpha=float(study_cfg.alpha), likert=bool(study_cfg.likert))
+    return tidy_results(results, _run_id(cfg), int(cfg.get("seed", 0) or 0))
+
+
+def summary(results: pd.DataFrame) -> pd.DataFrame:
+    """The ANOVA table (one row per item) from the tidy results, for the CLI to print."""
+    anova = results[results["analysis"] == "rm_anova"]
+    table = anova.pivot_table(index="model", columns="metric", values="value", sort=False)
+    columns = [c for c in ("n", "ddof1", "ddof2", "F", "p_unc", "np2", "ng2", "eps",
+                           "p_GG_corr") if c in table]
+    return table[columns].rename_axis(index="item", columns=None).reset_index()

@@ -1,0 +1,169 @@
+"""Which interaction is this? Compare one model per interaction on a partial leader sequence.
+
+Two classifiers, both causal (a prefix of the leader is enough):
+
+* ``majority_vote`` (the method): at every observed step each model scores the
+  predictive log-likelihood increment ``log p(o_t | o_1..t-1)`` of its leader marginal; the
+  model with the largest increment wins that step, and the interaction winning most steps
+  is the answer.
+* ``log_likelihood``: the model with the largest total ``log p(o_1..t)``.
+
+Tie rules (deterministic): a step whose best increment is shared goes to the model listed
+first in ``models``; models tied on votes are separated by their total log-likelihood, and a
+remaining tie goes to the model listed first. A log-likelihood tie goes to the model listed
+first.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+
+from hsmm_study.interaction.prediction import check_dims, check_leader, check_params
+from hsmm_study.models import gaussian, inference
+
+METHODS = ("majority_vote", "log_likelihood")
+
+
+class Classification(NamedTuple):
+    """The winning interaction and every model's score (votes, or total log-likelihood)."""
+
+    label: str
+    scores: dict[str, float]
+    method: str
+
+
+def _leader_dims_for(params, leader_dims, n_leader_cols: int) -> np.ndarray:
+    if leader_dims is None:
+        if params.n_dims != n_leader_cols:
+            raise ValueError(
+                f"leader_dims=None needs a model over the leader only ({n_leader_cols} dims), "
+                f"found a model over {params.n_dims} dims; pass leader_dims"
+            )
+        return np.arange(params.n_dims)
+    return check_dims(leader_dims, params.n_dims, "leader_dims")
+
+
+def step_log_likelihoods(params, leader, leader_dims=None) -> np.ndarray:
+    """Per-step predictive log-likelihoods ``log p(o_t | o_1..t-1)`` (T,) of the leader marginal.
+
+    ``leader_dims=None`` means ``params`` is a model over the leader dims only.
+    """
+    check_params(params)
+    obs = np.asarray(leader, dtype=float)
+    if obs.ndim != 2:
+        raise ValueError(f"leader must be 2-D (T, d_leader), found shape {obs.shape}")
+    dims = _leader_dims_for(params, leader_dims, obs.shape[1])
+    obs = check_leader(obs, dims.size)
+    leader_model = params.marginal(dims)
+    log_emission = gaussian.log_density(obs, leader_model.means, leader_model.covariances)
+    cumulative = inference.filter_states(leader_model, log_emission).log_likelihood
+    return np.diff(cumulative, prepend=0.0)
+
+
+def score_leader(params, leader, leader_dims=None) -> float:
+    """Log-likelihood ``log p(o_1..T)`` of a (partial) leader sequence under ``params``."""
+    return float(step_log_likelihoods(params, leader, leader_dims).sum())
+
+
+def _check_models(models) -> list[str]:
+    if not isinstance(models, dict) or not models:
+        raise ValueError(
+            f"models must be a non-empty dict {{interaction: params}}, found {models!r}"
+        )
+    names = list(models)
+    for name in names:
+        if not isinstance(name, str):
+            raise TypeError(f"model names must be str, found {name!r} ({type(name).__name__})")
+        check_params(models[name])
+    return names
+
+
+def _increments(models, leader, leader_dims) -> tuple[list[str], np.ndarray]:
+    names = _check_models(models)
+    rows = [step_log_likelihoods(models[name], leader, leader_dims) for name in names]
+    return names, np.vstack(rows)  # (n_models, T)
+
+
+def _vote(names: list[str], increments: np.ndarray) -> Classification:
+    winners = np.argmax(increments, axis=0)  # first listed model wins a tied step
+    votes = np.bincount(winners, minlength=len(names))
+    totals = increments.sum(axis=1)
+    best = max(range(len(names)), key=lambda i: (votes[i], totals[i], -i))
+    scores = {name: float(v) for name, v in zip(names, votes, strict=True)}
+    return Classification(label=names[best], scores=scores, method="majority_vote")
+
+
+def _by_likelihood(names: list[str], increments: np.ndarray) -> Classification:
+    totals = increments.sum(axis=1)
+    best = int(np.argmax(totals))  # first listed model wins a tie
+    scores = {name: float(v) for name, v in zip(names, totals, strict=True)}
+    return Classification(label=names[best], scores=scores, method="log_likelihood")
+
+
+_CLASSIFIERS = {"majority_vote": _vote, "log_likelihood": _by_likelihood}
+
+
+def _check_method(method: str) -> None:
+    if method not in _CLASSIFIERS:
+        raise ValueError(f"method must be one of {list(METHODS)}, found {method!r}")
+
+
+def classify(models, leader, leader_dims=None, method: str = "majority_vote") -> Classification:
+    """Classify a (partial) leader sequence (T, d_l) with ``method`` (see module docstring).
+
+    ``models`` maps interaction names to params over the same joint observation, of which
+    ``leader_dims`` are the leader's; ``leader_dims=None`` means the models are over the
+    leader only.
+    """
+    _check_method(method)
+    names, increments = _increments(models, leader, leader_dims)
+    return _CLASSIFIERS[method](names, increments)
+
+
+def majority_vote(models, leader, leader_dims=None) -> Classification:
+    """The method's classifier: the interaction whose model wins most observed steps."""
+    return classify(models, leader, leader_dims, method="majority_vote")
+
+
+def log_likelihood_classifier(models, leader, leader_dims=None) -> Classification:
+    """The interaction whose model gives the leader sequence the largest log-likelihood."""
+    return classify(models, leader, leader_dims, method="log_likelihood")
+
+
+def n_observed(fraction: float, n_frames: int) -> int:
+    """Frames observed at ``fraction`` of a sequence of ``n_frames``: ``ceil(fraction * T)``."""
+    if not (isinstance(fraction, int | float | np.floating) and 0.0 < fraction <= 1.0):
+        raise ValueError(f"observed fraction must be in (0, 1], found {fraction!r}")
+    return max(1, math.ceil(round(fraction * n_frames, 9)))
+
+
+def classify_prefixes(models, leader, fractions, leader_dims=None, methods=METHODS) -> pd.DataFrame:
+    """Labels of the prefixes ``leader[:ceil(f * T)]`` for every fraction ``f`` and method.
+
+    The filter runs once per model over the whole sequence (it is causal, so a prefix's
+    scores are the first steps of the full run). Returns a tidy frame with columns
+    ``fraction, n_observed, method, label`` plus one ``score_<interaction>`` column per model.
+    """
+    for method in methods:
+        _check_method(method)
+    fractions = list(np.atleast_1d(np.asarray(fractions, dtype=float)))
+    if not fractions:
+        raise ValueError("fractions is empty; expected observed fractions in (0, 1]")
+    names, increments = _increments(models, leader, leader_dims)
+    n_frames = increments.shape[1]
+    rows = []
+    for fraction in fractions:
+        n = n_observed(float(fraction), n_frames)
+        for method in methods:
+            result = _CLASSIFIERS[method](names, increments[:, :n])
+            row = {
+                "fraction": float(fraction),
+                "n_observed": n,
+                "method": method,
+                "label": result.label,
+            }
+            row.update({f"score_{name}": result.scores[name] for name in names})
+            rows.append(row)
+    return pd.DataFrame(rows)

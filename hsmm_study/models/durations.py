@@ -1,0 +1,163 @@
+"""Duration models over d = 1 … max_duration, as log-pmfs of shape (K, max_duration).
+
+Entry ``[k, d - 1]`` is ``log p_k(d)``. Each model builds an initial pmf from observed
+segment lengths and re-estimates the pmf from expected duration counts (K, max_duration)
+in the M-step of EM. :func:`survival`, :func:`hazard` and :func:`spread_censored` are the
+helpers that the inference and EM code share.
+"""
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import logsumexp
+
+logger = logging.getLogger(__name__)
+
+
+def log_survival(duration_logpmf: np.ndarray) -> np.ndarray:
+    """``log S_k(d) = log sum_{d' >= d} p_k(d')`` (K, max_duration)."""
+    logpmf = np.asarray(duration_logpmf, dtype=float)
+    with np.errstate(divide="ignore"):
+        return np.logaddexp.accumulate(logpmf[:, ::-1], axis=1)[:, ::-1]
+
+
+def survival(duration_logpmf: np.ndarray) -> np.ndarray:
+    """``S_k(d)``, the probability that a segment of state k lasts at least d steps."""
+    return np.exp(log_survival(duration_logpmf))
+
+
+def hazard(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(h, r)`` with ``h_k(d) = p_k(d) / S_k(d)`` (end now, given d steps so far) and
+    ``r_k(d) = S_k(d + 1) / S_k(d)`` (continue); both (K, max_duration), 1 and 0 where
+    ``S_k(d) = 0``."""
+    logpmf = np.asarray(duration_logpmf, dtype=float)
+    log_s = log_survival(logpmf)
+    alive = np.isfinite(log_s)
+    h = np.ones_like(logpmf)
+    h[alive] = np.exp(logpmf[alive] - log_s[alive])
+    log_next = np.concatenate([log_s[:, 1:], np.full((logpmf.shape[0], 1), -np.inf)], axis=1)
+    r = np.zeros_like(logpmf)
+    r[alive] = np.exp(log_next[alive] - log_s[alive])
+    return np.minimum(h, 1.0), np.minimum(r, 1.0)
+
+
+def spread_censored(
+    censored_counts: np.ndarray, duration_logpmf: np.ndarray
+) -> np.ndarray:
+    """Expected full-duration counts of right-censored segments.
+
+    ``censored_counts[k, d - 1]`` is the expected number of segments of state k seen for d
+    steps at the end of a sequence (still running); their full duration d' >= d is spread
+    in proportion to ``p_k(d')``: ``p_k(d') * sum_{d <= d'} c_k(d) / S_k(d)``.
+    """
+    logpmf = np.asarray(duration_logpmf, dtype=float)
+    s = survival(logpmf)
+    ratio = np.divide(censored_counts, s, out=np.zeros_like(s), where=s > 0)
+    return np.exp(logpmf) * np.cumsum(ratio, axis=1)
+
+
+def gaussian_logpmf(mean: np.ndarray, std: np.ndarray, max_duration: int) -> np.ndarray:
+    """Discretised normal per state, renormalised over d = 1 … max_duration: (K, max_duration)."""
+    mean = np.atleast_1d(np.asarray(mean, dtype=float))
+    std = np.atleast_1d(np.asarray(std, dtype=float))
+    if np.any(~np.isfinite(std)) or np.any(std <= 0):
+        raise ValueError(f"duration std must be positive and finite, found {std.tolist()}")
+    d = np.arange(1, max_duration + 1, dtype=float)
+    logits = -0.5 * ((d[None, :] - mean[:, None]) / std[:, None]) ** 2
+    return logits - logsumexp(logits, axis=1, keepdims=True)
+
+
+def _check_counts(counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
+    counts = np.asarray(counts, dtype=float)
+    if counts.shape != np.shape(previous_logpmf):
+        raise ValueError(
+            f"duration counts must have shape {np.shape(previous_logpmf)}, found {counts.shape}"
+        )
+    if np.any(~np.isfinite(counts)) or np.any(counts < -1e-9):
+        raise ValueError("duration counts must be finite and non-negative")
+    return np.maximum(counts, 0.0)
+
+
+@dataclass(frozen=True)
+class GaussianDurations:
+    """Discretised normal durations (the reference setting); std floored at ``min_std``."""
+
+    min_std: float = 1.0
+
+    def __post_init__(self):
+        if not np.isfinite(self.min_std) or self.min_std <= 0:
+            raise ValueError(f"min_std must be positive, found {self.min_std}")
+
+    def from_lengths(self, lengths: list[np.ndarray], max_duration: int) -> np.ndarray:
+        """Initial log-pmf from observed segment lengths per state (list of K arrays)."""
+        mean = np.array([np.mean(x) for x in lengths], dtype=float)
+        std = np.array([np.std(x) for x in lengths], dtype=float)
+        # equal bins give a near-zero spread: start broad, EM narrows it
+        std = np.maximum(std, np.maximum(self.min_std, 0.25 * mean))
+        return gaussian_logpmf(mean, std, max_duration)
+
+    def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
+        """Weighted mean and std of the expected counts; a state without counts keeps its pmf."""
+        counts = _check_counts(counts, previous_logpmf)
+        max_duration = counts.shape[1]
+        d = np.arange(1, max_duration + 1, dtype=float)
+        total = counts.sum(axis=1)
+        out = np.array(previous_logpmf, dtype=float)
+        has = total > 1e-10
+        if np.any(~has):
+            logger.info("duration states %s got no counts; keeping their pmf",
+                        np.flatnonzero(~has).tolist())
+        if np.any(has):
+            w = counts[has] / total[has, None]
+            mean = w @ d
+            var = np.einsum("kd,kd->k", w, (d[None, :] - mean[:, None]) ** 2)
+            std = np.maximum(np.sqrt(np.maximum(var, 0.0)), self.min_std)
+            out[has] = gaussian_logpmf(mean, std, max_duration)
+        return out
+
+
+@dataclass(frozen=True)
+class NonparametricDurations:
+    """A free pmf per state; ``floor`` mixes in that much of the uniform pmf (0: exact EM)."""
+
+    floor: float = 1e-3
+
+    def __post_init__(self):
+        if not 0.0 <= self.floor < 1.0:
+            raise ValueError(f"floor must be in [0, 1), found {self.floor}")
+
+    def _normalise(self, probs: np.ndarray) -> np.ndarray:
+        probs = probs / probs.sum(axis=1, keepdims=True)
+        probs = (1.0 - self.floor) * probs + self.floor / probs.shape[1]
+        with np.errstate(divide="ignore"):
+            return np.log(probs)
+
+    def from_lengths(self, lengths: list[np.ndarray], max_duration: int) -> np.ndarray:
+        """Initial log-pmf: the Gaussian initialisation, floored."""
+        return self._normalise(np.exp(GaussianDurations().from_lengths(lengths, max_duration)))
+
+    def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
+        """Normalised expected counts; a state without counts keeps its pmf."""
+        counts = _check_counts(counts, previous_logpmf)
+        total = counts.sum(axis=1)
+        out = np.array(previous_logpmf, dtype=float)
+        has = total > 1e-10
+        if np.any(~has):
+            logger.info("duration states %s got no counts; keeping their pmf",
+                        np.flatnonzero(~has).tolist())
+        if np.any(has):
+            out[has] = self._normalise(counts[has])
+        return out
+
+
+DURATION_MODELS = {"gaussian": GaussianDurations, "nonparametric": NonparametricDurations}
+
+
+def make_duration_model(name: str):
+    """The duration model called ``name`` ("gaussian" or "nonparametric")."""
+    if name not in DURATION_MODELS:
+        raise ValueError(
+            f"duration_model must be one of {sorted(DURATION_MODELS)}, found {name!r}"
+        )
+    return DURATION_MODELS[name]()

@@ -1,0 +1,281 @@
+"""The EM machinery shared by :class:`GaussianHMM` and :class:`GaussianHSMM`.
+
+The base class validates hyperparameters and data in ``fit``, initialises by k-bins, runs
+the E/M loop with one BLAS thread and one Cholesky per state per iteration, and keeps a
+:class:`ConvergenceMonitor`. Subclasses provide the E-step and the transition/duration
+M-step; the emission M-step (with ``reg``) lives here, once.
+"""
+
+import logging
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from hsmm_study.models import inference
+from hsmm_study.models.gaussian import cholesky, log_density
+
+logger = logging.getLogger(__name__)
+
+#: a log-likelihood drop larger than this (relative, plus the same absolute) is reported
+DECREASE_RTOL = 1e-9
+#: mass of the initial transition/initial distributions put off the left-to-right path
+#: when training is not strictly left-to-right (so EM can still move it)
+OFF_PATH_MASS = 1e-2
+#: states with less posterior mass than this keep their previous emission parameters
+MIN_STATE_MASS = 1e-8
+
+
+@dataclass(frozen=True)
+class ConvergenceMonitor:
+    """Log-likelihood after each E-step, iterations run, and whether ``tol`` was met."""
+
+    history: tuple[float, ...]
+    n_iter: int
+    converged: bool
+
+
+def regularised_covariances(covariances: np.ndarray, reg: float) -> np.ndarray:
+    """Symmetrised covariances with ``reg`` added to every diagonal (the only place it is)."""
+    covariances = 0.5 * (covariances + np.swapaxes(covariances, 1, 2))
+    return covariances + reg * np.eye(covariances.shape[-1])[None]
+
+
+def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariances=None):
+    """Emission M-step: per-state weighted means and covariances (+ ``reg``).
+
+    A state whose total weight is below ``MIN_STATE_MASS`` keeps its previous parameters.
+    """
+    mass = weights.sum(axis=0)
+    n_states, n_dims = weights.shape[1], X.shape[1]
+    means = np.empty((n_states, n_dims))
+    covariances = np.empty((n_states, n_dims, n_dims))
+    empty = mass < MIN_STATE_MASS
+    if np.any(empty) and previous_means is None:
+        raise ValueError(f"states {np.flatnonzero(empty).tolist()} have no data to initialise")
+    for k in range(n_states):
+        if empty[k]:
+            continue
+        w = weights[:, k]
+        means[k] = w @ X / mass[k]
+        diff = X - means[k]
+        covariances[k] = (diff * w[:, None]).T @ diff / mass[k]
+    covariances[~empty] = regularised_covariances(covariances[~empty], reg)
+    if np.any(empty):
+        logger.warning("states %s received no data; keeping their previous emissions",
+                       np.flatnonzero(empty).tolist())
+        means[empty] = previous_means[empty]
+        covariances[empty] = previous_covariances[empty]
+    return means, covariances
+
+
+def normalise_rows(counts: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    """Rows of ``counts`` normalised to sum to one; an all-zero row keeps ``previous``."""
+    counts = np.asarray(counts, dtype=float)
+    total = counts.sum(axis=-1, keepdims=True)
+    ok = total[..., 0] > 1e-300
+    out = np.array(previous, dtype=float)
+    out[ok] = counts[ok] / total[ok]
+    return out
+
+
+def k_bins(X: np.ndarray, starts: np.ndarray, ends: np.ndarray, n_states: int):
+    """Split every sequence into ``n_states`` equal time bins: (state labels (T,), bin
+    lengths (n_sequences, n_states))."""
+    labels = np.empty(X.shape[0], dtype=np.int64)
+    bin_lengths = np.empty((starts.size, n_states), dtype=np.int64)
+    for i, (t0, t1) in enumerate(zip(starts, ends, strict=True)):
+        edges = np.linspace(0, t1 - t0, n_states + 1).round().astype(int)
+        bin_lengths[i] = np.diff(edges)
+        labels[t0:t1] = np.repeat(np.arange(n_states), bin_lengths[i])
+    return labels, bin_lengths
+
+
+def _check_int(value, name: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, found {value!r}")
+    return int(value)
+
+
+def _check_real(value, name: str, positive: bool) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or np.isnan(value):
+        raise ValueError(f"{name} must be a real number, found {value!r}")
+    if positive and not (0 < value < np.inf):
+        raise ValueError(f"{name} must be positive and finite, found {value!r}")
+    return float(value)
+
+
+class GaussianEMModel:
+    """Base class of the full-covariance Gaussian HMM and HSMM (EM over ``X, lengths``)."""
+
+    _params_class = None
+
+    def __init__(self, n_states, n_iter=40, tol=1e-4, reg=1e-2, left_to_right=False,
+                 random_state=None):
+        self.n_states = n_states
+        self.n_iter = n_iter
+        self.tol = tol
+        self.reg = reg
+        self.left_to_right = left_to_right
+        self.random_state = random_state
+
+    # -- validation -----------------------------------------------------------------
+    def _validate_hyperparameters(self) -> None:
+        _check_int(self.n_states, "n_states", 1)
+        _check_int(self.n_iter, "n_iter", 1)
+        _check_real(self.tol, "tol", positive=False)
+        _check_real(self.reg, "reg", positive=True)
+        if not isinstance(self.left_to_right, (bool, np.bool_)):
+            raise ValueError(f"left_to_right must be True or False, found {self.left_to_right!r}")
+
+    def _validate_data(self, X, lengths, min_length: int):
+        X = np.asarray(X)
+        if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
+            raise ValueError(f"X must be a non-empty 2-d array (T, D), found shape {X.shape}")
+        if not np.issubdtype(X.dtype, np.number) or np.issubdtype(X.dtype, np.complexfloating):
+            raise ValueError(f"X must be real numbers, found dtype {X.dtype}")
+        X = np.ascontiguousarray(X, dtype=float)
+        if not np.all(np.isfinite(X)):
+            rows = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
+            raise ValueError(f"X contains NaN or inf (first at row {rows[0]})")
+        starts, ends = inference.sequence_bounds(lengths, X.shape[0])
+        short = np.flatnonzero(ends - starts < min_length)
+        if short.size:
+            i = short[0]
+            raise ValueError(
+                f"demo {i} has {ends[i] - starts[i]} frames; n_states={self.n_states} needs "
+                f"at least {min_length}"
+            )
+        return X, starts, ends
+
+    def _check_fitted(self):
+        if not hasattr(self, "params_"):
+            raise ValueError(f"{type(self).__name__} is not fitted; call fit(X, lengths) first")
+
+    # -- EM -------------------------------------------------------------------------
+    def fit(self, X, lengths=None):
+        """Estimate the parameters by EM from k-bins; returns ``self``."""
+        self._validate_hyperparameters()
+        X, starts, ends = self._validate_data(X, lengths, self.n_states)
+        with threadpool_limits(1):
+            labels, bin_lengths = k_bins(X, starts, ends, self.n_states)
+            weights = np.zeros((X.shape[0], self.n_states))
+            weights[np.arange(X.shape[0]), labels] = 1.0
+            means, covariances = weighted_gaussians(X, weights, self.reg)
+            state = self._initial_state(bin_lengths, starts, ends)
+            history: list[float] = []
+            converged = False
+            for iteration in range(self.n_iter):
+                chol = cholesky(covariances)
+                log_b = log_density(X, means, covariances, chol=chol)
+                post = self._e_step(log_b, starts, ends, state)
+                ll = float(post.log_likelihood.sum())
+                if not np.isfinite(ll):
+                    raise ValueError(
+                        f"log-likelihood became {ll} at iteration {iteration}; increase reg"
+                    )
+                if history:
+                    gain = ll - history[-1]
+                    if gain < -DECREASE_RTOL * (1.0 + abs(history[-1])):
+                        logger.warning(
+                            "%s: log-likelihood decreased by %.3g at iteration %d",
+                            type(self).__name__, -gain, iteration,
+                        )
+                    if gain < self.tol:
+                        history.append(ll)
+                        converged = True
+                        break
+                history.append(ll)
+                means, covariances = weighted_gaussians(
+                    X, post.state_probs, self.reg, means, covariances
+                )
+                state = self._m_step(post, state, starts.size)
+        self.params_ = self._params_class(
+            means=means, covariances=covariances, **state
+        )
+        self.monitor_ = ConvergenceMonitor(tuple(history), len(history), converged)
+        logger.info("%s fit: %d iterations, log-likelihood %.6g, converged=%s",
+                    type(self).__name__, len(history), history[-1], converged)
+        return self
+
+    def _initial_state_structure(self) -> np.ndarray:
+        """Non-zero pattern (K, K) of the initial transition matrix (EM keeps zeros)."""
+        return self._initial_transitions(np.full(self.n_states, 2.0)) > 0
+
+    def _initial_transitions(self, mean_bin_lengths: np.ndarray) -> np.ndarray:
+        raise TypeError(f"{type(self).__name__} does not define initial transitions")
+
+    def _initial_state(self, bin_lengths, starts, ends) -> dict:
+        raise TypeError(f"{type(self).__name__} does not define an initial state")
+
+    def _e_step(self, log_b, starts, ends, state):
+        raise TypeError(f"{type(self).__name__} does not define an E-step")
+
+    def _m_step(self, post, state, n_sequences) -> dict:
+        raise TypeError(f"{type(self).__name__} does not define an M-step")
+
+    def _initial_probs(self) -> np.ndarray:
+        pi = np.zeros(self.n_states)
+        pi[0] = 1.0
+        if not self.left_to_right and self.n_states > 1:
+            pi = (1.0 - OFF_PATH_MASS) * pi + OFF_PATH_MASS / self.n_states
+        return pi
+
+    def _m_step_start(self, post, state, n_sequences):
+        pi = post.initial_counts / n_sequences
+        A = normalise_rows(post.transition_counts, state["transition_matrix"])
+        return pi / pi.sum(), A
+
+    # -- using the fitted model -----------------------------------------------------
+    def _log_emission(self, X, lengths):
+        self._check_fitted()
+        X, starts, ends = self._validate_data(X, lengths, 1)
+        if X.shape[1] != self.params_.n_dims:
+            raise ValueError(f"X has {X.shape[1]} dims; the model was fitted on "
+                             f"{self.params_.n_dims}")
+        return inference.log_emission(self.params_, X), ends - starts
+
+    def score(self, X, lengths=None) -> float:
+        """Total log-likelihood of the sequences in ``X``."""
+        log_b, lengths = self._log_emission(X, lengths)
+        return inference.score(self.params_, log_b, lengths)
+
+    def predict(self, X, lengths=None) -> np.ndarray:
+        """Viterbi states (T,)."""
+        log_b, lengths = self._log_emission(X, lengths)
+        return inference.viterbi(self.params_, log_b, lengths).states
+
+    def predict_proba(self, X, lengths=None) -> np.ndarray:
+        """Smoothed state posteriors (T, K)."""
+        log_b, lengths = self._log_emission(X, lengths)
+        return inference.posteriors(self.params_, log_b, lengths).state_probs
+
+    def sample(self, n_steps: int, random_state=None) -> inference.Sample:
+        """Draw ``n_steps`` observations and states (``random_state`` defaults to the model's)."""
+        self._check_fitted()
+        seed = self.random_state if random_state is None else random_state
+        return inference.sample(self.params_, n_steps, random_state=seed)
+
+    def n_parameters(self) -> int:
+        """Free parameters: ``K*D`` means, ``K*D*(D+1)/2`` covariances, ``m - 1`` for each
+        row of the initial and transition distributions with ``m`` entries that training may
+        change (:meth:`_transition_support`), plus the duration parameters (HSMM)."""
+        self._check_fitted()
+        k, d = self.params_.n_states, self.params_.n_dims
+        initial, transitions = self._transition_support()
+        free = k * d + k * d * (d + 1) // 2
+        free += max(int(initial.sum()) - 1, 0)
+        free += int(np.maximum(transitions.sum(axis=1) - 1, 0).sum())
+        return free + self._n_duration_parameters()
+
+    def _transition_support(self) -> tuple[np.ndarray, np.ndarray]:
+        """Boolean masks (K,) and (K, K) of the initial/transition entries training can move."""
+        initial = np.ones(self.n_states, dtype=bool)
+        if self.left_to_right:
+            initial[1:] = False
+        transitions = np.asarray(self._initial_state_structure(), dtype=bool)
+        return initial, transitions
+
+    def _n_duration_parameters(self) -> int:
+        return 0

@@ -1,0 +1,95 @@
+"""Full-covariance Gaussian explicit-duration HSMM trained by HSMM Baum-Welch."""
+
+import logging
+import math
+
+import numpy as np
+
+from hsmm_study.models import inference
+from hsmm_study.models.durations import make_duration_model, spread_censored
+from hsmm_study.models.em import OFF_PATH_MASS, GaussianEMModel, _check_int
+from hsmm_study.models.params import HSMMParams
+
+logger = logging.getLogger(__name__)
+
+#: default max_duration = MAX_DURATION_FACTOR * ceil(mean training demo length / n_states)
+MAX_DURATION_FACTOR = 3
+
+
+class GaussianHSMM(GaussianEMModel):
+    """Explicit-duration Gaussian HSMM (zero self-transitions, durations 1 … max_duration).
+
+    EM re-estimates the duration pmfs from the expected segment durations (a censored final
+    segment spreads over d >= its observed length in proportion to p(d)). Parameters as
+    :class:`~hsmm_study.models.hmm.GaussianHMM` plus ``max_duration`` (``None``: three
+    times the mean training demo length over ``n_states``) and ``duration_model``
+    ("gaussian", the reference, or "nonparametric"). With ``left_to_right`` state k only
+    goes to k+1, and the last state back to the first (a successor is required without
+    self-transitions; a demo's final segment is censored, so this is rarely used).
+    """
+
+    _params_class = HSMMParams
+
+    def __init__(self, n_states, n_iter=40, tol=1e-4, reg=1e-2, max_duration=None,
+                 duration_model="gaussian", left_to_right=False, random_state=None):
+        super().__init__(n_states, n_iter=n_iter, tol=tol, reg=reg,
+                         left_to_right=left_to_right, random_state=random_state)
+        self.max_duration = max_duration
+        self.duration_model = duration_model
+
+    def _validate_hyperparameters(self) -> None:
+        super()._validate_hyperparameters()
+        if self.max_duration is not None:
+            _check_int(self.max_duration, "max_duration", 1)
+        if isinstance(self.duration_model, str):
+            self._durations = make_duration_model(self.duration_model)
+        elif hasattr(self.duration_model, "m_step") and hasattr(self.duration_model,
+                                                                "from_lengths"):
+            self._durations = self.duration_model
+        else:
+            raise ValueError(
+                "duration_model must be 'gaussian', 'nonparametric' or a duration model "
+                f"object, found {self.duration_model!r}"
+            )
+
+    def _initial_state(self, bin_lengths, starts, ends) -> dict:
+        max_duration = self.max_duration
+        if max_duration is None:
+            max_duration = MAX_DURATION_FACTOR * math.ceil(
+                float(np.mean(ends - starts)) / self.n_states
+            )
+            logger.info("max_duration=%d (%d x mean demo length / n_states)",
+                        max_duration, MAX_DURATION_FACTOR)
+        logpmf = self._durations.from_lengths(list(bin_lengths.T), max_duration)
+        return {"initial_probs": self._initial_probs(),
+                "transition_matrix": self._initial_transitions(bin_lengths.mean(axis=0)),
+                "duration_logpmf": logpmf}
+
+    def _initial_transitions(self, mean_bin_lengths: np.ndarray) -> np.ndarray:
+        """k -> k+1 (the last state -> the first), plus off-path mass unless strict."""
+        k = self.n_states
+        if k == 1:
+            return np.ones((1, 1))
+        A = np.zeros((k, k))
+        A[np.arange(k), (np.arange(k) + 1) % k] = 1.0
+        if not self.left_to_right:
+            A = (1.0 - OFF_PATH_MASS) * A + OFF_PATH_MASS * (1.0 - np.eye(k)) / (k - 1)
+        return A
+
+    def _e_step(self, log_b, starts, ends, state):
+        return inference.hsmm_posteriors_arrays(
+            log_b, starts, ends, state["initial_probs"], state["transition_matrix"],
+            state["duration_logpmf"],
+        )
+
+    def _m_step(self, post, state, n_sequences) -> dict:
+        pi, A = self._m_step_start(post, state, n_sequences)
+        old = state["duration_logpmf"]
+        counts = post.duration_counts + spread_censored(post.censored_counts, old)
+        return {"initial_probs": pi, "transition_matrix": A,
+                "duration_logpmf": self._durations.m_step(counts, old)}
+
+    def _n_duration_parameters(self) -> int:
+        k, d = self.params_.duration_logpmf.shape
+        name = self.duration_model if isinstance(self.duration_model, str) else ""
+        return 2 * k if name == "gaussian" else k * (d - 1)

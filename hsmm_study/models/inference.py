@@ -1,0 +1,312 @@
+"""Inference for Gaussian HMMs and explicit-duration HSMMs: pure functions, NamedTuple results.
+
+Every function takes a params object (:class:`HMMParams` or :class:`HSMMParams`) and the
+log-emissions (T, K) (see :func:`log_emission`); several sequences are passed concatenated
+with ``lengths``. An HSMM segment never crosses a sequence boundary, and the final segment
+of a sequence is right-censored: it may still be running at the last frame and contributes
+``S_k(d) = sum_{d' >= d} p_k(d')`` instead of ``p_k(d)``. With that convention an HSMM with
+geometric durations equals the HMM with the same self-transitions.
+
+The time recursions are compiled (``_kernels``); ``filter_step`` is plain numpy with
+constant work per step: O(K * max_duration + K^2) for an HSMM.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from hsmm_study.models import _kernels
+from hsmm_study.models.durations import hazard, log_survival
+from hsmm_study.models.gaussian import cholesky, log_density
+from hsmm_study.models.params import HMMParams, HSMMParams
+
+
+class FilterResult(NamedTuple):
+    """``state_probs[t] = p(s_t | o_1..t)`` (T, K); ``log_likelihood[t] = log p(o_1..t)`` (T,)."""
+
+    state_probs: np.ndarray
+    log_likelihood: np.ndarray
+
+
+class FilterState(NamedTuple):
+    """The online filter's state: normalised forward variable plus model constants.
+
+    ``probs`` is (K,) for an HMM and (K, max_duration) over (state, elapsed duration) for an
+    HSMM; ``hazard``/``continuation`` are the HSMM's per-(state, elapsed) end and continue
+    probabilities (empty for an HMM).
+    """
+
+    probs: np.ndarray
+    log_likelihood: float
+    n_steps: int
+    hazard: np.ndarray
+    continuation: np.ndarray
+
+
+class ForwardResult(NamedTuple):
+    """Filtered probs (T, K), per-step log normalisers (T,), log-likelihood per sequence."""
+
+    state_probs: np.ndarray
+    log_normalisers: np.ndarray
+    log_likelihood: np.ndarray
+
+
+class HMMPosteriors(NamedTuple):
+    """Smoothed ``p(s_t | o)`` (T, K), expected transition and initial counts, log-likelihoods."""
+
+    state_probs: np.ndarray
+    transition_counts: np.ndarray
+    initial_counts: np.ndarray
+    log_likelihood: np.ndarray
+
+
+class HSMMPosteriors(NamedTuple):
+    """Smoothed HSMM posteriors.
+
+    ``state_probs`` (T, K); ``start_probs[t, k]`` the posterior that a segment of k starts at
+    t (T, K); ``duration_counts[k, d-1]`` the expected number of complete segments of k with
+    duration d; ``censored_counts[k, d-1]`` the expected number of final (right-censored)
+    segments of k observed for d steps; expected transition and initial counts; the
+    log-likelihood per sequence.
+    """
+
+    state_probs: np.ndarray
+    start_probs: np.ndarray
+    duration_counts: np.ndarray
+    censored_counts: np.ndarray
+    transition_counts: np.ndarray
+    initial_counts: np.ndarray
+    log_likelihood: np.ndarray
+
+
+class ViterbiResult(NamedTuple):
+    """Most probable state path (T,) and its joint log-probability per sequence."""
+
+    states: np.ndarray
+    log_prob: np.ndarray
+
+
+class Sample(NamedTuple):
+    """Sampled observations (n_steps, D) and hidden states (n_steps,)."""
+
+    X: np.ndarray
+    states: np.ndarray
+
+
+def _check_params(params) -> None:
+    if not isinstance(params, HMMParams):
+        raise TypeError(f"params must be HMMParams or HSMMParams, found {type(params).__name__}")
+
+
+def _is_hsmm(params) -> bool:
+    _check_params(params)
+    return isinstance(params, HSMMParams)
+
+
+def sequence_bounds(lengths, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(starts, ends)`` of each sequence; ``lengths=None`` means one sequence."""
+    if lengths is None:
+        lengths = np.array([n_samples])
+    lengths = np.asarray(lengths)
+    if lengths.ndim != 1 or lengths.size == 0 or not np.issubdtype(lengths.dtype, np.integer):
+        raise ValueError(f"lengths must be a non-empty 1-d integer array, found {lengths!r}")
+    if np.any(lengths < 1):
+        raise ValueError(f"lengths must be positive, found {lengths.tolist()}")
+    if lengths.sum() != n_samples:
+        raise ValueError(f"lengths sum to {int(lengths.sum())}, but there are {n_samples} samples")
+    ends = np.cumsum(lengths).astype(np.int64)
+    return ends - lengths.astype(np.int64), ends
+
+
+def _check_log_emission(params, log_emission) -> np.ndarray:
+    log_b = np.ascontiguousarray(log_emission, dtype=float)
+    if log_b.ndim != 2 or log_b.shape[1] != params.n_states or log_b.shape[0] < 1:
+        raise ValueError(
+            f"log_emission must have shape (T, {params.n_states}), found {log_b.shape}"
+        )
+    if np.any(np.isnan(log_b)) or np.any(log_b == np.inf):
+        raise ValueError("log_emission contains NaN or +inf")
+    return log_b
+
+
+def log_emission(params, X: np.ndarray) -> np.ndarray:
+    """Log-densities (T, K) of observations ``X`` (T, D) under each state's Gaussian."""
+    _check_params(params)
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2 or X.shape[1] != params.n_dims:
+        raise ValueError(f"X must have shape (T, {params.n_dims}), found {X.shape}")
+    return log_density(X, params.means, params.covariances)
+
+
+def _hsmm_constants(params: HSMMParams) -> tuple[np.ndarray, np.ndarray]:
+    h, r = hazard(params.duration_logpmf)
+    return np.ascontiguousarray(h), np.ascontiguousarray(r)
+
+
+def _log_likelihood_per_sequence(log_c: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    return np.add.reduceat(log_c, starts) if log_c.size else np.zeros(0)
+
+
+def forward(params, log_emission, lengths=None) -> ForwardResult:
+    """Scaled forward pass (compiled) for either model kind."""
+    log_b = _check_log_emission(params, log_emission)
+    starts, ends = sequence_bounds(lengths, log_b.shape[0])
+    pi = np.ascontiguousarray(params.initial_probs)
+    A = np.ascontiguousarray(params.transition_matrix)
+    if _is_hsmm(params):
+        h, r = _hsmm_constants(params)
+        probs, log_c, _, _, _ = _kernels.hsmm_forward(log_b, starts, ends, pi, A, h, r)
+    else:
+        probs, log_c, _ = _kernels.hmm_forward(log_b, starts, ends, pi, A)
+    return ForwardResult(probs, log_c, _log_likelihood_per_sequence(log_c, starts))
+
+
+def filter_states(params, log_emission) -> FilterResult:
+    """The filtering distribution ``p(s_t | o_1..t)`` and ``log p(o_1..t)`` of one sequence."""
+    fwd = forward(params, log_emission)
+    return FilterResult(fwd.state_probs, np.cumsum(fwd.log_normalisers))
+
+
+def score(params, log_emission, lengths=None) -> float:
+    """Total log-likelihood of all sequences."""
+    return float(forward(params, log_emission, lengths).log_likelihood.sum())
+
+
+def hmm_posteriors_arrays(log_b, starts, ends, initial_probs, transition_matrix) -> HMMPosteriors:
+    """HMM forward-backward on raw arrays (no validation): the EM inner loop."""
+    A = np.ascontiguousarray(transition_matrix)
+    alpha, log_c, scaled_b = _kernels.hmm_forward(
+        log_b, starts, ends, np.ascontiguousarray(initial_probs), A
+    )
+    gamma, trans = _kernels.hmm_backward(alpha, scaled_b, starts, ends, A)
+    return HMMPosteriors(
+        gamma, trans, gamma[starts].sum(axis=0), _log_likelihood_per_sequence(log_c, starts)
+    )
+
+
+def hsmm_posteriors_arrays(
+    log_b, starts, ends, initial_probs, transition_matrix, duration_logpmf
+) -> HSMMPosteriors:
+    """HSMM forward-backward on raw arrays (no validation): the EM inner loop."""
+    A = np.ascontiguousarray(transition_matrix)
+    h, r = hazard(duration_logpmf)
+    _, log_c, scaled_b, start, end = _kernels.hsmm_forward(
+        log_b, starts, ends, np.ascontiguousarray(initial_probs), A,
+        np.ascontiguousarray(h), np.ascontiguousarray(r),
+    )
+    pmf = np.ascontiguousarray(np.exp(duration_logpmf))
+    surv = np.ascontiguousarray(np.exp(log_survival(duration_logpmf)))
+    gamma, bstart, dur, cens, trans = _kernels.hsmm_backward(
+        scaled_b, start, end, starts, ends, A, pmf, surv
+    )
+    start_probs = start * bstart
+    return HSMMPosteriors(
+        state_probs=gamma,
+        start_probs=start_probs,
+        duration_counts=dur,
+        censored_counts=cens,
+        transition_counts=trans,
+        initial_counts=start_probs[starts].sum(axis=0),
+        log_likelihood=_log_likelihood_per_sequence(log_c, starts),
+    )
+
+
+def posteriors(params, log_emission, lengths=None):
+    """Forward-backward: :class:`HMMPosteriors` or :class:`HSMMPosteriors`."""
+    log_b = _check_log_emission(params, log_emission)
+    starts, ends = sequence_bounds(lengths, log_b.shape[0])
+    if _is_hsmm(params):
+        return hsmm_posteriors_arrays(
+            log_b, starts, ends, params.initial_probs, params.transition_matrix,
+            params.duration_logpmf,
+        )
+    return hmm_posteriors_arrays(
+        log_b, starts, ends, params.initial_probs, params.transition_matrix
+    )
+
+
+def _safe_log(x: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return np.ascontiguousarray(np.log(x))
+
+
+def viterbi(params, log_emission, lengths=None) -> ViterbiResult:
+    """Most probable state path (HMM) or segmentation (HSMM, censored final segment)."""
+    log_b = _check_log_emission(params, log_emission)
+    starts, ends = sequence_bounds(lengths, log_b.shape[0])
+    log_pi = _safe_log(params.initial_probs)
+    log_A = _safe_log(params.transition_matrix)
+    if _is_hsmm(params):
+        path, best = _kernels.hsmm_viterbi(
+            log_b, starts, ends, log_pi, log_A,
+            np.ascontiguousarray(params.duration_logpmf),
+            np.ascontiguousarray(log_survival(params.duration_logpmf)),
+        )
+    else:
+        path, best = _kernels.hmm_viterbi(log_b, starts, ends, log_pi, log_A)
+    return ViterbiResult(path, best)
+
+
+def filter_init(params) -> FilterState:
+    """The filter before any observation."""
+    hsmm = _is_hsmm(params)
+    k = params.n_states
+    if hsmm:
+        h, r = _hsmm_constants(params)
+        return FilterState(np.zeros((k, params.max_duration)), 0.0, 0, h, r)
+    return FilterState(np.zeros(k), 0.0, 0, np.zeros((0, 0)), np.zeros((0, 0)))
+
+
+def filter_step(
+    params, state: FilterState, log_emission_row
+) -> tuple[FilterState, np.ndarray, float]:
+    """One filter step: ``(new_state, p(s_t | o_1..t) (K,), log p(o_t | o_1..t-1))``."""
+    hsmm = _is_hsmm(params)
+    log_b = np.asarray(log_emission_row, dtype=float)
+    if log_b.shape != (params.n_states,):
+        raise ValueError(
+            f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
+        )
+    if np.isnan(log_b).any() or (log_b == np.inf).any():
+        raise ValueError("log_emission_row contains NaN or +inf")
+    first = state.n_steps == 0
+    if hsmm:
+        probs, state_probs, log_c = _kernels.hsmm_filter_step(
+            state.probs, first, log_b, params.initial_probs, params.transition_matrix,
+            state.hazard, state.continuation,
+        )
+    else:
+        probs, state_probs, log_c = _kernels.hmm_filter_step(
+            state.probs, first, log_b, params.initial_probs, params.transition_matrix
+        )
+    new_state = FilterState(probs, state.log_likelihood + log_c, state.n_steps + 1,
+                            state.hazard, state.continuation)
+    return new_state, state_probs, log_c
+
+
+def sample(params, n_steps: int, random_state=None) -> Sample:
+    """Draw ``n_steps`` observations; an HSMM's last segment is cut at ``n_steps``."""
+    _check_params(params)
+    if not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+        raise ValueError(f"n_steps must be a positive integer, found {n_steps!r}")
+    rng = np.random.default_rng(random_state)
+    k = params.n_states
+    states = np.empty(n_steps, dtype=np.int64)
+    current = rng.choice(k, p=params.initial_probs)
+    if _is_hsmm(params):
+        pmf = np.exp(params.duration_logpmf)
+        pmf = pmf / pmf.sum(axis=1, keepdims=True)
+        t = 0
+        while t < n_steps:
+            d = 1 + rng.choice(params.max_duration, p=pmf[current])
+            states[t : t + d] = current
+            t += d
+            current = rng.choice(k, p=params.transition_matrix[current])
+    else:
+        for t in range(n_steps):
+            states[t] = current
+            current = rng.choice(k, p=params.transition_matrix[current])
+    chol = cholesky(params.covariances)
+    z = rng.standard_normal((n_steps, params.n_dims))
+    X = params.means[states] + np.einsum("tij,tj->ti", chol[states], z)
+    return Sample(X, states)

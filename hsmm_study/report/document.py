@@ -1,0 +1,210 @@
+"""The report as a list of blocks, rendered to Markdown and to self-contained HTML.
+
+Blocks: :class:`Heading`, :class:`Paragraph`, :class:`Table` (a DataFrame whose cells are
+already formatted, with the CSV that holds the full-precision numbers), :class:`Figure` (a
+PNG beside the report; embedded as base64 in the HTML), :class:`Code`. Numbers are
+formatted once, by :func:`format_number`, and :func:`parse_markdown_tables` reads the
+Markdown tables back.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+#: Significant digits of every number shown in the report.
+DIGITS = 4
+MISSING_CELL = "–"
+
+
+@dataclass(frozen=True)
+class Heading:
+    text: str
+    level: int = 2
+
+
+@dataclass(frozen=True)
+class Paragraph:
+    text: str
+
+
+@dataclass(frozen=True)
+class Code:
+    text: str
+
+
+@dataclass(frozen=True)
+class Table:
+    """A formatted table; ``csv`` is its full-precision file relative to the report."""
+
+    caption: str
+    frame: pd.DataFrame
+    csv: str
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A figure; ``png`` and ``pdf`` (None when the run wrote no PDF) relative to the report."""
+
+    caption: str
+    png: str
+    pdf: str | None = None
+
+
+Block = Heading | Paragraph | Code | Table | Figure
+
+
+def format_number(value, digits: int = DIGITS) -> str:
+    """``value`` with ``digits`` significant digits; integers as integers; NaN as ``–``."""
+    if value is None or isinstance(value, str):
+        return MISSING_CELL if value is None else value
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    number = float(value)
+    if math.isnan(number):
+        return MISSING_CELL
+    if math.isinf(number):
+        return "inf" if number > 0 else "-inf"
+    if number == int(number) and abs(number) < 10**digits:
+        return str(int(number))
+    return f"{number:.{digits}g}"
+
+
+def format_frame(frame: pd.DataFrame, digits: int = DIGITS) -> pd.DataFrame:
+    """Every cell of ``frame`` as text (numbers through :func:`format_number`)."""
+    return frame.apply(lambda col: col.map(lambda v: format_number(v, digits))).astype(str)
+
+
+def _escape_cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def markdown_table(frame: pd.DataFrame) -> str:
+    """A GitHub-flavoured Markdown table of already formatted cells."""
+    header = "| " + " | ".join(_escape_cell(c) for c in frame.columns) + " |"
+    rule = "|" + "|".join("---" for _ in frame.columns) + "|"
+    rows = ["| " + " | ".join(_escape_cell(v) for v in row) + " |"
+            for row in frame.itertuples(index=False)]
+    return "\n".join([header, rule, *rows])
+
+
+def to_markdown(blocks: list[Block]) -> str:
+    """The report as Markdown (figures linked to their PNG, tables inline)."""
+    out = []
+    for block in blocks:
+        if isinstance(block, Heading):
+            out.append(f"{'#' * block.level} {block.text}")
+        elif isinstance(block, Paragraph):
+            out.append(block.text)
+        elif isinstance(block, Code):
+            out.append(f"```\n{block.text}\n```")
+        elif isinstance(block, Table):
+            out.append(f"*{block.caption}* (full precision: [`{block.csv}`]({block.csv}))\n\n"
+                       + markdown_table(block.frame))
+        elif isinstance(block, Figure):
+            pdf = f" ([PDF]({block.pdf}))" if block.pdf else ""
+            out.append(f"![{block.caption}]({block.png})\n\n*{block.caption}*{pdf}")
+        else:
+            raise TypeError(f"unknown report block {type(block).__name__}")
+    return "\n\n".join(out) + "\n"
+
+
+_INLINE = [
+    (re.compile(r"`([^`]+)`"), r"<code>\1</code>"),
+    (re.compile(r"\*\*([^*]+)\*\*"), r"<strong>\1</strong>"),
+    (re.compile(r"\[([^\]]+)\]\(([^)\s]+)\)"), r'<a href="\2">\1</a>'),
+]
+
+
+def _inline_html(text: str) -> str:
+    text = html.escape(text, quote=False)
+    for pattern, replacement in _INLINE:
+        text = pattern.sub(replacement, text)
+    return text
+
+
+def _paragraph_html(text: str) -> str:
+    lines = text.splitlines()
+    if lines and all(line.startswith("- ") for line in lines):
+        items = "".join(f"<li>{_inline_html(line[2:])}</li>" for line in lines)
+        return f"<ul>{items}</ul>"
+    return f"<p>{_inline_html(text)}</p>"
+
+
+_CSS = """body{font-family:system-ui,sans-serif;max-width:62rem;margin:2rem auto;padding:0 1rem;
+line-height:1.45;color:#222}table{border-collapse:collapse;margin:.5rem 0 1.5rem;font-size:.85rem}
+th,td{border:1px solid #ccc;padding:.2rem .5rem;text-align:right}th{background:#f3f3f3}
+td:first-child,th:first-child{text-align:left}img{max-width:100%}figure{margin:1rem 0 2rem}
+figcaption,caption{font-style:italic;font-size:.9rem;text-align:left}code{background:#f3f3f3;
+padding:0 .2rem}pre{background:#f6f6f6;padding:.6rem;overflow-x:auto;font-size:.8rem}"""
+
+
+def to_html(blocks: list[Block], folder: Path, title: str) -> str:
+    """The report as one self-contained HTML page; PNGs under ``folder`` are embedded."""
+    body = []
+    for block in blocks:
+        if isinstance(block, Heading):
+            body.append(f"<h{block.level}>{_inline_html(block.text)}</h{block.level}>")
+        elif isinstance(block, Paragraph):
+            body.append(_paragraph_html(block.text))
+        elif isinstance(block, Code):
+            body.append(f"<pre>{html.escape(block.text)}</pre>")
+        elif isinstance(block, Table):
+            head = "".join(f"<th>{html.escape(str(c))}</th>" for c in block.frame.columns)
+            rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in row)
+                           + "</tr>" for row in block.frame.itertuples(index=False))
+            body.append(f"<table><caption>{_inline_html(block.caption)} (<code>"
+                        f"{html.escape(block.csv)}</code>)</caption><thead><tr>{head}</tr>"
+                        f"</thead><tbody>{rows}</tbody></table>")
+        elif isinstance(block, Figure):
+            data = base64.b64encode((Path(folder) / block.png).read_bytes()).decode("ascii")
+            body.append(f'<figure><img alt="{html.escape(block.caption)}" '
+                        f'src="data:image/png;base64,{data}"><figcaption>'
+                        f"{_inline_html(block.caption)}</figcaption></figure>")
+        else:
+            raise TypeError(f"unknown report block {type(block).__name__}")
+    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>"
+            f"{html.escape(title)}</title><style>{_CSS}</style></head><body>\n"
+            + "\n".join(body) + "\n</body></html>\n")
+
+
+def parse_markdown_tables(text: str) -> list[tuple[str | None, pd.DataFrame]]:
+    """Every Markdown table in ``text`` as ``(csv link of its caption or None, cells)``.
+
+    Cells stay text (``–`` for missing values); the CSV link is the one
+    :func:`to_markdown` writes in the caption line above the table.
+    """
+    tables = []
+    lines = text.splitlines()
+    i = 0
+    caption_link = re.compile(r"full precision: \[`([^`]+)`\]")
+    while i < len(lines):
+        if lines[i].startswith("| ") and i + 1 < len(lines) and lines[i + 1].startswith("|---"):
+            header = _split_row(lines[i])
+            rows = []
+            j = i + 2
+            while j < len(lines) and lines[j].startswith("| "):
+                rows.append(_split_row(lines[j]))
+                j += 1
+            link = None
+            for back in range(i - 1, max(i - 3, -1), -1):
+                match = caption_link.search(lines[back])
+                if match:
+                    link = match.group(1)
+                    break
+            tables.append((link, pd.DataFrame(rows, columns=header)))
+            i = j
+        else:
+            i += 1
+    return tables
+
+
+def _split_row(line: str) -> list[str]:
+    cells = re.split(r"(?<!\\)\|", line.strip())[1:-1]
+    return [c.strip().replace("\\|", "|") for c in cells]

@@ -1,0 +1,77 @@
+"""Figures of the simulated Pepper trials: a strip of rendered frames, hand distance over time."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+
+def _axes(ax):
+    if ax is not None:
+        return ax
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(8, 3)).subplots()
+
+
+def plot_frame_strip(images, times=None, ax=None, title: str | None = None, gap: int = 4):
+    """The rendered frames (each (H, W, 3) uint8) side by side, labelled with their times (s)."""
+    images = [np.asarray(image) for image in images]
+    if not images:
+        raise ValueError("plot_frame_strip needs at least one image, found none")
+    shape = images[0].shape
+    if len(shape) != 3 or shape[2] != 3 or any(image.shape != shape for image in images):
+        raise ValueError(
+            f"images must share one (H, W, 3) shape, found {[image.shape for image in images]}"
+        )
+    if times is not None and len(times) != len(images):
+        raise ValueError(f"{len(times)} times for {len(images)} images")
+    height, width, _ = shape
+    spacer = np.full((height, gap, 3), 255, dtype=np.uint8)
+    pieces = []
+    for i, image in enumerate(images):
+        pieces.append(image.astype(np.uint8))
+        if i < len(images) - 1:
+            pieces.append(spacer)
+    ax = _axes(ax)
+    ax.imshow(np.hstack(pieces))
+    ax.set_xticks([])
+    ax.set_yticks([])
+    if times is not None:
+        for i, t in enumerate(times):
+            ax.text(i * (width + gap) + width / 2, height - 6, f"t = {t:.1f} s",
+                    ha="center", va="bottom", fontsize=8,
+                    bbox={"facecolor": "white", "alpha": 0.7, "linewidth": 0})
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_hand_distance(data: pd.DataFrame, ax=None, contact_span=None,
+                       contact_distance: float | None = None, title: str | None = None):
+    """Hand-to-hand distance over time, one line per controller.
+
+    ``data`` has columns ``controller, time, distance`` (s, m); ``contact_span`` (start, stop)
+    shades the human's contact phase; ``contact_distance`` draws the contact threshold.
+    """
+    missing = {"controller", "time", "distance"} - set(data.columns)
+    if missing:
+        raise ValueError(
+            f"plot_hand_distance needs columns controller, time, distance; missing {sorted(missing)}"
+        )
+    if data.empty:
+        raise ValueError("plot_hand_distance got an empty table")
+    ax = _axes(ax)
+    if contact_span is not None:
+        ax.axvspan(*contact_span, color="0.9", label="human contact phase")
+    for controller, part in data.groupby("controller", sort=False):
+        ax.plot(part["time"], part["distance"], label=str(controller))
+    if contact_distance is not None:
+        ax.axhline(contact_distance, color="0.4", linestyle=":", label="contact threshold")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("hand-to-hand distance (m)")
+    ax.set_ylim(bottom=0.0)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    return ax

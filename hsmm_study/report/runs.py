@@ -1,0 +1,142 @@
+"""Find the collected runs that feed the report.
+
+A *run* is a folder holding a complete ``results.csv`` + ``manifest.json``
+(``hsmm_study.results.is_complete``), its figures and extra tables. The results folder may
+hold one folder per experiment, Hydra multirun folders (every complete job is a run), or a
+``headline`` run, whose rows carry an ``experiment`` column and whose sub-folders hold each
+experiment's figures: it is split into one run per experiment.
+"""
+
+from __future__ import annotations
+
+import logging
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from hsmm_study.results import MANIFEST_FILE, RESULTS_FILE, is_complete, read_manifest
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One complete run: its experiment, folder, tidy results and manifest."""
+
+    experiment: str
+    folder: Path
+    results: pd.DataFrame = field(repr=False)
+    manifest: dict = field(repr=False)
+    #: Hydra's command-line overrides (``.hydra/overrides.yaml``); None when not run by Hydra.
+    overrides: tuple[str, ...] | None = None
+    #: The headline run this run was split from (None for a run of its own).
+    parent: Path | None = None
+
+    @property
+    def config(self) -> dict:
+        """The resolved config the run recorded."""
+        return self.manifest.get("config", {}) or {}
+
+    @property
+    def dataset(self) -> str:
+        """The dataset name the rows report (config's when the table is empty)."""
+        names = self.results["dataset"].dropna().unique().tolist()
+        if names:
+            return ", ".join(str(n) for n in names)
+        return str((self.config.get("dataset") or {}).get("name", "unknown"))
+
+    def command(self, relative_to: Path | None = None) -> str | None:
+        """The ``hsmm-study`` command that regenerates this run, or None without overrides."""
+        if self.overrides is None:
+            return None
+        folder = self.parent if self.parent is not None else self.folder
+        if relative_to is not None:
+            folder = _relative(folder, relative_to)
+        parts = ["hsmm-study", *self.overrides, f"hydra.run.dir={folder.as_posix()}"]
+        return " ".join(shlex.quote(p) for p in parts)
+
+
+def _relative(path: Path, base: Path) -> Path:
+    path, base = Path(path).resolve(), Path(base).resolve()
+    try:
+        return path.relative_to(base)
+    except ValueError:
+        return path
+
+
+def read_overrides(folder: Path) -> tuple[str, ...] | None:
+    """Hydra's recorded command-line overrides of a job folder (None when absent)."""
+    path = Path(folder) / ".hydra" / "overrides.yaml"
+    if not path.is_file():
+        return None
+    items = yaml.safe_load(path.read_text(encoding="utf-8")) or []
+    return tuple(str(item) for item in items)
+
+
+def _experiment_name(manifest: dict, folder: Path) -> str:
+    experiment = (manifest.get("config") or {}).get("experiment") or {}
+    name = experiment.get("name") if isinstance(experiment, dict) else None
+    if not name:
+        raise ValueError(f"run {folder}: manifest config has no experiment.name; found "
+                         f"config keys {sorted((manifest.get('config') or {}).keys())}")
+    return str(name)
+
+
+def _split_headline(run: Run) -> list[Run]:
+    if "experiment" not in run.results.columns:
+        raise ValueError(f"headline run {run.folder}: results.csv lacks the 'experiment' "
+                         f"column; found {list(run.results.columns)}")
+    parts = []
+    for name, rows in run.results.groupby("experiment", sort=False):
+        sub_config = dict(run.config)
+        sub_config["experiment"] = {"name": str(name)}
+        manifest = {**run.manifest, "config": sub_config}
+        parts.append(Run(str(name), run.folder / str(name),
+                         rows.drop(columns="experiment").reset_index(drop=True), manifest,
+                         run.overrides, parent=run.folder))
+    return parts
+
+
+def load_run(folder: Path) -> list[Run]:
+    """The run(s) of one complete folder (a headline run gives one run per experiment)."""
+    folder = Path(folder)
+    if not is_complete(folder):
+        raise ValueError(f"{folder} is not a complete run: expected {RESULTS_FILE} and a "
+                         f"{MANIFEST_FILE} vouching for it")
+    manifest = read_manifest(folder) or {}
+    results = pd.read_csv(folder / RESULTS_FILE)
+    run = Run(_experiment_name(manifest, folder), folder, results, manifest,
+              read_overrides(folder))
+    return _split_headline(run) if run.experiment == "headline" else [run]
+
+
+def find_runs(results_dir: Path) -> dict[str, list[Run]]:
+    """Every complete run under ``results_dir``, grouped by experiment name (sorted paths).
+
+    Incomplete folders (a ``results.csv`` without a manifest vouching for it) are skipped
+    with a warning.
+    """
+    results_dir = Path(results_dir)
+    if not results_dir.is_dir():
+        raise ValueError(f"results_dir must be a folder of collected runs; {results_dir} is "
+                         "not a folder")
+    candidates = sorted({p.parent for p in results_dir.rglob(RESULTS_FILE)}
+                        | {p.parent for p in results_dir.rglob(MANIFEST_FILE)})
+    runs: dict[str, list[Run]] = {}
+    headline_dirs: list[Path] = []
+    for folder in candidates:
+        if any(folder.is_relative_to(h) and folder != h for h in headline_dirs):
+            continue  # an experiment sub-folder of a headline run (holds no results)
+        if not is_complete(folder):
+            logger.warning("skipping %s: results without a manifest vouching for them", folder)
+            continue
+        for run in load_run(folder):
+            if run.parent is not None:
+                headline_dirs.append(run.parent)
+            runs.setdefault(run.experiment, []).append(run)
+    logger.info("found %d run(s) under %s: %s", sum(map(len, runs.values())), results_dir,
+                {k: len(v) for k, v in runs.items()})
+    return runs

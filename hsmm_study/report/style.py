@@ -1,0 +1,88 @@
+"""Shared figure style: one colour per approach, model, controller, classifier and condition.
+
+Every figure of the package takes its colours from :data:`COLOURS` through :func:`colour`,
+so the same approach has the same colour in every figure of the report. :func:`save_figure`
+writes a figure as PNG and PDF, both atomically.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+from hsmm_study.results import atomic_write_bytes
+
+#: Name -> colour. HSMM-based methods are green, HMMs orange, baselines grey/brown.
+COLOURS = {
+    # model-comparison approaches and model kinds
+    "reference": "#1b9e77",
+    "hsmm": "#1b9e77",
+    "position_only": "#7570b3",
+    "single_model": "#e7298a",
+    "hmm": "#d95f02",
+    "mean_trajectory": "#999999",
+    # Pepper controllers and user-study conditions
+    "hsmm_ik": "#66a61e",
+    "hard_coded": "#a6761d",
+    # classifiers
+    "majority_vote": "#1f78b4",
+    "log_likelihood": "#e31a1c",
+    # ground truth and the reference study's own numbers
+    "truth": "#000000",
+    "reference_study": "#000000",
+}
+#: Colours for names not in :data:`COLOURS`, cycled by index.
+FALLBACK_COLOURS = ("#66a61e", "#e6ab02", "#a6761d", "#666666", "#1f78b4", "#b15928")
+#: Font sizes and grid used by every report figure.
+RC_PARAMS = {
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9,
+    "legend.fontsize": 8,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+}
+FIGURE_FORMATS = ("png", "pdf")
+DPI = 130
+
+
+def colour(name: str, index: int = 0) -> str:
+    """The colour of ``name`` (approach, model, controller, classifier, condition).
+
+    Names not in :data:`COLOURS` get ``FALLBACK_COLOURS[index % 6]``.
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"colour expects a name (str), found {type(name).__name__}")
+    return COLOURS.get(name, FALLBACK_COLOURS[index % len(FALLBACK_COLOURS)])
+
+
+def label(name: str) -> str:
+    """A readable legend label: ``rocket_fist_bump`` -> ``rocket fist bump``."""
+    return str(name).replace("_", " ")
+
+
+def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7.0, 4.0), **kwargs):
+    """A pyplot-free Figure in the report style and its axes array (always 2-D)."""
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    with matplotlib.rc_context(RC_PARAMS):
+        fig = Figure(figsize=figsize, layout="constrained")
+        axes = fig.subplots(nrows, ncols, squeeze=False, **kwargs)
+    return fig, axes
+
+
+def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
+    """Write ``fig`` to ``stem.png`` and ``stem.pdf`` (atomically); returns the paths."""
+    import matplotlib
+
+    stem = Path(stem)
+    written = []
+    with matplotlib.rc_context(RC_PARAMS):
+        for fmt in formats:
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format=fmt, dpi=DPI)
+            written.append(atomic_write_bytes(stem.with_suffix(f".{fmt}"), buffer.getvalue()))
+    return written

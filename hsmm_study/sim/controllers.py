@@ -1,0 +1,339 @@
+"""Controllers of Pepper's right arm: hard-coded baseline, HSMM, and HSMM + IK.
+
+Every controller has the same small interface (:class:`Controller`): ``reset(initial_angles)``
+before a trial, then ``command(observation, t)`` once per control step, returning the four
+right-arm angles (radians, :data:`~hsmm_study.data.pepper.RIGHT_ARM_JOINTS` order). Commands
+are returned unclipped, so that the trial can count joint-limit violations.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from hsmm_study.data.pepper import REST_POSE
+from hsmm_study.interaction.prediction import StreamingPredictor, StreamingState
+from hsmm_study.sim.ik import solve_ik
+from hsmm_study.sim.kinematics import forward_kinematics
+from hsmm_study.sim.scene import HumanPlacement
+
+logger = logging.getLogger(__name__)
+
+#: Slices of the wrist position in a NuiSI-style leader frame (shoulder, elbow, wrist xyz).
+SHOULDER, ELBOW, WRIST = slice(0, 3), slice(3, 6), slice(6, 9)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a controller sees at one control step.
+
+    ``leader_frame`` is the human's recorded frame shown at this step (body frame, shoulder,
+    elbow, wrist xyz); ``new_frame`` is True when it differs from the previous step's frame
+    (the recording advances at its own rate, slower than fast control loops). World-frame
+    positions are in the robot's world.
+    """
+
+    t: float
+    frame: int
+    new_frame: bool
+    leader_frame: np.ndarray
+    human_hand: np.ndarray
+    robot_angles: np.ndarray
+
+
+class Controller(Protocol):
+    name: str
+
+    def reset(self, initial_angles: np.ndarray) -> None: ...
+
+    def command(self, observation: Observation, t: float) -> np.ndarray: ...
+
+
+def leader_features(leader_frames: np.ndarray) -> np.ndarray:
+    """Model observations (T, 6) of the human: wrist position and its per-frame difference.
+
+    The difference of consecutive frames with the first frame repeated (so the first
+    velocity is 0), in metres per recorded frame; the streaming controller computes the same
+    from the previous frame it saw.
+    """
+    frames = np.atleast_2d(np.asarray(leader_frames, dtype=float))
+    if frames.shape[-1] < WRIST.stop:
+        raise ValueError(
+            f"expected leader frames with shoulder, elbow, wrist xyz (>= 9 columns), found "
+            f"shape {frames.shape}"
+        )
+    wrist = frames[:, WRIST]
+    velocity = np.diff(wrist, axis=0, prepend=wrist[:1])
+    return np.hstack([wrist, velocity])
+
+
+# -- hard-coded baseline ------------------------------------------------------------------
+
+#: The source's baseline goals (degrees): rest, reach, shake-up and fist-bump-up poses.
+BASELINE_POSES_DEG = {
+    "rest": (90.0, -1.0, 90.0, 1.0),
+    "reach": (51.0, -1.0, 74.0, 52.0),
+    "shake": (31.0, -1.0, 74.0, 52.0),
+    "bump": (-35.0, -1.0, 74.0, 19.0),
+    # the wave is not in the source's baseline: the raised arm swings sideways (shoulder roll)
+    "wave_out": (-30.0, -60.0, 90.0, 60.0),
+    "wave_in": (-30.0, -20.0, 90.0, 60.0),
+}
+#: The source blended ``q <- 0.3 q + 0.7 goal`` once per frame at 30 Hz.
+SOURCE_BLEND_RETENTION = 0.3
+SOURCE_CONTROL_RATE_HZ = 30.0
+#: The source switched shake poses every 8 control frames at 30 Hz.
+SOURCE_SHAKE_HALF_PERIOD_S = 8.0 / SOURCE_CONTROL_RATE_HZ
+
+
+@dataclass(frozen=True)
+class BaselineTiming:
+    """The baseline's schedule, in seconds after its start."""
+
+    reach_s: float = 1.0
+    shake_half_period_s: float = SOURCE_SHAKE_HALF_PERIOD_S
+    n_shakes: int = 3
+    bump_s: float = 1.5
+    wave_half_period_s: float = 0.4
+    n_waves: int = 3
+    hold_s: float = 0.5
+
+    def __post_init__(self):
+        for name in ("reach_s", "shake_half_period_s", "bump_s", "wave_half_period_s", "hold_s"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"BaselineTiming.{name} must be >= 0, found {getattr(self, name)}")
+        for name in ("n_shakes", "n_waves"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"BaselineTiming.{name} must be >= 0, found {getattr(self, name)}")
+
+
+def baseline_schedule(interaction: str, timing: BaselineTiming = BaselineTiming()):
+    """Goal changes ``[(seconds after start, goal angles (4,)), ...]`` of the baseline.
+
+    Handshake: reach, then alternate shake/reach ``n_shakes`` times, hold, rest. Both fist
+    bumps: reach, then bump, rest. Hand wave (not in the source): raise the arm, swing it
+    ``n_waves`` times, rest. Before the start the goal is the rest pose.
+    """
+    pose = {name: np.deg2rad(value) for name, value in BASELINE_POSES_DEG.items()}
+    steps: list[tuple[float, str]] = []
+    if interaction == "handshake":
+        steps.append((0.0, "reach"))
+        t = timing.reach_s
+        for _ in range(timing.n_shakes):
+            steps += [(t, "shake"), (t + timing.shake_half_period_s, "reach")]
+            t += 2 * timing.shake_half_period_s
+        steps.append((t + timing.hold_s, "rest"))
+    elif interaction in ("rocket_fist_bump", "parachute_fist_bump"):
+        steps += [(0.0, "reach"), (timing.reach_s, "bump"), (timing.reach_s + timing.bump_s, "rest")]
+    elif interaction == "hand_wave":
+        steps.append((0.0, "wave_in"))
+        t = timing.reach_s
+        for _ in range(timing.n_waves):
+            steps += [(t, "wave_out"), (t + timing.wave_half_period_s, "wave_in")]
+            t += 2 * timing.wave_half_period_s
+        steps.append((t + timing.hold_s, "rest"))
+    else:
+        raise ValueError(
+            f"no baseline for interaction {interaction!r}; expected hand_wave, handshake, "
+            "rocket_fist_bump or parachute_fist_bump"
+        )
+    return [(time, pose[name]) for time, name in steps]
+
+
+class HardCodedController:
+    """The source's hard-coded baseline, with its timing in seconds.
+
+    The goal is piecewise constant (:func:`baseline_schedule`); the command follows it as the
+    continuous first-order lag whose samples at 30 Hz are the source's per-frame blend
+    ``q <- 0.3 q + 0.7 goal`` (time constant ``(1/30) / ln(1/0.3)`` = 27.7 ms). The command is
+    evaluated in closed form at the step time, so it is the same at any control rate. The
+    human only matters through the start: the first step at which the human's hand has moved
+    more than ``start_displacement`` metres from where it was at the first step (``None``:
+    start at ``t = 0``).
+    """
+
+    def __init__(
+        self,
+        interaction: str,
+        timing: BaselineTiming = BaselineTiming(),
+        start_displacement: float | None = 0.05,
+        name: str = "hard_coded",
+    ):
+        self.schedule = baseline_schedule(interaction, timing)
+        if start_displacement is not None and not start_displacement >= 0:
+            raise ValueError(f"start_displacement must be >= 0 or None, found {start_displacement}")
+        self.interaction = interaction
+        self.start_displacement = start_displacement
+        self.name = name
+        self.time_constant = (1.0 / SOURCE_CONTROL_RATE_HZ) / np.log(1.0 / SOURCE_BLEND_RETENTION)
+        self.reset(REST_POSE)
+
+    def reset(self, initial_angles) -> None:
+        self._initial = np.array(initial_angles, dtype=float)
+        self._start: float | None = 0.0 if self.start_displacement is None else None
+        self._first_hand: np.ndarray | None = None
+
+    @property
+    def start_time(self) -> float | None:
+        """When the schedule started (seconds into the trial), or None before it did."""
+        return self._start
+
+    def command_at(self, t: float) -> np.ndarray:
+        """The command at trial time ``t`` (closed form, independent of the control rate)."""
+        if self._start is None or t < self._start:
+            return self._lag(self._initial, REST_POSE, t)
+        q = self._lag(self._initial, REST_POSE, self._start)
+        elapsed = t - self._start
+        times = [time for time, _ in self.schedule] + [np.inf]
+        for (t0, goal), t1 in zip(self.schedule, times[1:], strict=True):
+            if elapsed < t1:
+                return self._lag(q, goal, elapsed - t0)
+            q = self._lag(q, goal, t1 - t0)
+        return q
+
+    def _lag(self, q0: np.ndarray, goal: np.ndarray, dt: float) -> np.ndarray:
+        return goal + (q0 - goal) * np.exp(-max(dt, 0.0) / self.time_constant)
+
+    def command(self, observation: Observation, t: float) -> np.ndarray:
+        if self._start is None:
+            hand = np.asarray(observation.human_hand, dtype=float)
+            if self._first_hand is None:
+                self._first_hand = hand
+            if np.linalg.norm(hand - self._first_hand) > self.start_displacement:
+                self._start = float(t)
+                logger.debug("baseline %s started at t=%.3f s", self.interaction, t)
+        return self.command_at(t)
+
+
+# -- HSMM ---------------------------------------------------------------------------------
+
+
+class HSMMController:
+    """Pepper's angles predicted online by GMR on an HSMM (or HMM) of human + Pepper.
+
+    The model's leader dims are :func:`leader_features` of the human (wrist position and
+    per-frame difference, body frame), its follower dims Pepper's four angles (retargeted
+    follower data). The filter is stepped once per new recorded frame, so the model's
+    durations keep their meaning at any control rate. With ``smoothing_s > 0`` the command
+    is a first-order low-pass of the prediction with that time constant (exact discretisation
+    ``q <- q + (1 - exp(-dt / smoothing_s)) (prediction - q)``, dt the control period).
+    """
+
+    def __init__(self, params, leader_dims=range(6), follower_dims=range(6, 10),
+                 smoothing_s: float = 0.0, name: str = "hsmm"):
+        if not smoothing_s >= 0:
+            raise ValueError(f"smoothing_s must be >= 0, found {smoothing_s}")
+        self.predictor = StreamingPredictor(params, list(leader_dims), list(follower_dims))
+        if self.predictor.follower_dims.size != 4:
+            raise ValueError(
+                f"follower_dims must name Pepper's 4 right-arm angles, found "
+                f"{self.predictor.follower_dims.tolist()}"
+            )
+        if self.predictor.leader_dims.size != 6:
+            raise ValueError(
+                f"leader_dims must name the 6 wrist features of leader_features, found "
+                f"{self.predictor.leader_dims.tolist()}"
+            )
+        self.params = params
+        self.smoothing_s = float(smoothing_s)
+        self.name = name
+        # compile (or load) the filter kernels now, so that no control step pays for it
+        self.predictor.step(self.predictor.reset(), self.predictor.leader_model.means[0])
+        self.reset(REST_POSE)
+
+    def reset(self, initial_angles) -> None:
+        self.state: StreamingState = self.predictor.reset()
+        self.prediction = np.array(initial_angles, dtype=float)
+        self._output = self.prediction.copy()
+        self._previous_wrist: np.ndarray | None = None
+        self._last_t: float | None = None
+
+    @property
+    def state_probs(self) -> np.ndarray:
+        """p(state | human so far), (K,)."""
+        return self.state.state_probs
+
+    def command(self, observation: Observation, t: float) -> np.ndarray:
+        if observation.new_frame or self._previous_wrist is None:
+            wrist = np.asarray(observation.leader_frame, dtype=float)[WRIST]
+            previous = wrist if self._previous_wrist is None else self._previous_wrist
+            row = np.concatenate([wrist, wrist - previous])
+            self.state, mean, _ = self.predictor.step(self.state, row)
+            self.prediction = mean
+            self._previous_wrist = wrist
+        if self.smoothing_s > 0 and self._last_t is not None:
+            alpha = 1.0 - np.exp(-(t - self._last_t) / self.smoothing_s)
+            self._output = self._output + alpha * (self.prediction - self._output)
+        else:
+            self._output = self.prediction.copy()
+        self._last_t = t
+        return self._output.copy()
+
+
+def state_hand_distances(params, placement: HumanPlacement, wrist_dims=range(3),
+                         follower_dims=range(6, 10)) -> np.ndarray:
+    """Per state, the distance (m) between Pepper's hand at the state's mean angles and the
+    human's wrist at the state's mean (placed in the world by ``placement``)."""
+    means = np.asarray(params.means)
+    human = placement.to_world(means[:, list(wrist_dims)])
+    robot = forward_kinematics(means[:, list(follower_dims)])
+    return np.linalg.norm(robot - human, axis=1)
+
+
+def contact_states(params, placement: HumanPlacement, margin: float = 0.1, **dims) -> np.ndarray:
+    """The model's contact states: those whose predicted hands come within ``margin`` (m) of
+    the model's closest approach (:func:`state_hand_distances`)."""
+    if not margin >= 0:
+        raise ValueError(f"margin must be >= 0, found {margin}")
+    distance = state_hand_distances(params, placement, **dims)
+    return np.flatnonzero(distance <= distance.min() + margin)
+
+
+class HSMMIKController:
+    """HSMM posture, adapted by IK to reach the human's hand during contact states.
+
+    Per step: ``q_h`` from :class:`HSMMController`; ``w`` = the filter's probability of the
+    contact states; if ``w > 0``, the regularised IK (:func:`~hsmm_study.sim.ik.solve_ik`)
+    solves for the hand at the human's hand, starting from and regularised towards ``q_h``,
+    and the command is ``q_h + w (q_ik - q_h)``. Outside contact it is ``q_h``.
+    """
+
+    def __init__(self, hsmm: HSMMController, contact: np.ndarray, damping: float = 0.02,
+                 posture_weight: float = 1e-4, n_iter: int = 20, name: str = "hsmm_ik"):
+        contact = np.asarray(contact, dtype=int).ravel()
+        n_states = hsmm.params.n_states
+        if contact.size and (contact.min() < 0 or contact.max() >= n_states):
+            raise ValueError(f"contact states {contact.tolist()} out of range 0..{n_states - 1}")
+        if contact.size == 0:
+            logger.warning("HSMM+IK controller %r has no contact states: it equals the HSMM", name)
+        self.hsmm = hsmm
+        self.contact = contact
+        self.damping = damping
+        self.posture_weight = posture_weight
+        self.n_iter = n_iter
+        self.name = name
+        self.contact_weight = 0.0
+        # compile (or load) the IK kernel now, so that no control step pays for it
+        solve_ik(forward_kinematics(REST_POSE), REST_POSE, damping=damping,
+                 posture_weight=posture_weight, n_iter=n_iter)
+
+    def reset(self, initial_angles) -> None:
+        self.hsmm.reset(initial_angles)
+        self.contact_weight = 0.0
+
+    def command(self, observation: Observation, t: float) -> np.ndarray:
+        q_h = self.hsmm.command(observation, t)
+        self.contact_weight = float(self.hsmm.state_probs[self.contact].sum()) if self.contact.size else 0.0
+        if self.contact_weight <= 0.0:
+            return q_h
+        solution = solve_ik(
+            observation.human_hand,
+            q_ref=q_h,
+            damping=self.damping,
+            posture_weight=self.posture_weight,
+            n_iter=self.n_iter,
+        )
+        return q_h + self.contact_weight * (solution.angles - q_h)

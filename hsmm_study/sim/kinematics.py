@@ -1,0 +1,170 @@
+"""Pure-numpy forward kinematics and hand Jacobian of Pepper's arms.
+
+The same chain as ``pepper.urdf`` (a test checks that pybullet agrees): metres, radians,
+fixed-axis rpy, world frame on the floor under the torso, Pepper facing +x, right arm at -y.
+Angles are ordered as :data:`hsmm_study.data.pepper.RIGHT_ARM_JOINTS` (shoulder pitch,
+shoulder roll, elbow yaw, elbow roll); the wrist yaw is a separate argument (0 by default).
+"""
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+#: Height of the torso frame above the floor (m).
+TORSO_HEIGHT = 0.82
+#: Shoulder-pitch joint origin in the torso frame, right arm (m).
+SHOULDER_OFFSET = np.array([-0.057, -0.14974, 0.08682])
+#: Elbow-yaw joint origin in the bicep frame, right arm (m), and its fixed pitch (rad).
+ELBOW_OFFSET = np.array([0.1812, -0.015, 0.00013])
+ELBOW_PITCH = -0.157079
+#: Wrist-yaw joint origin in the forearm frame (m).
+WRIST_OFFSET = np.array([0.15, 0.0, 0.0])
+#: Hand frame beyond the wrist (m).
+HAND_OFFSET = np.array([0.025, 0.0, 0.0])
+#: Names of the points returned by :func:`arm_points`.
+ARM_POINTS = ("shoulder", "elbow", "wrist", "hand")
+
+_SIDES = ("right", "left")
+
+
+class ArmChain(NamedTuple):
+    """Joint origins and world joint axes of one arm, batched over leading dims."""
+
+    origins: np.ndarray  # (..., 5, 3): shoulder pitch, shoulder roll, elbow yaw, elbow roll, wrist
+    axes: np.ndarray  # (..., 5, 3): unit rotation axes in the world frame
+    hand: np.ndarray  # (..., 3): the hand frame's origin
+
+
+def _rotation(axis: int, angle: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) about the unit axis ``axis`` (0=x, 1=y, 2=z)."""
+    angle = np.asarray(angle, dtype=float)
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+def _check_side(side: str) -> float:
+    if side not in _SIDES:
+        raise ValueError(f"side must be one of {_SIDES}, found {side!r}")
+    return 1.0 if side == "right" else -1.0
+
+
+def _check_angles(angles) -> np.ndarray:
+    angles = np.asarray(angles, dtype=float)
+    if angles.ndim == 0 or angles.shape[-1] != 4:
+        raise ValueError(
+            f"expected arm angles with a last axis of 4 (shoulder pitch, shoulder roll, "
+            f"elbow yaw, elbow roll), found shape {angles.shape}"
+        )
+    return angles
+
+
+def arm_chain(angles, side: str = "right", wrist_yaw=0.0) -> ArmChain:
+    """Joint origins, world joint axes and hand position for arm angles (..., 4).
+
+    The left arm is the mirror image (joint origins with y negated, same axes), so the
+    left arm at (pitch, -roll, -yaw, -elbow roll) mirrors the right arm at
+    (pitch, roll, yaw, elbow roll).
+    """
+    mirror = _check_side(side)
+    angles = _check_angles(angles)
+    batch = angles.shape[:-1]
+    flip = np.array([1.0, mirror, 1.0])
+    rot = np.broadcast_to(np.eye(3), batch + (3, 3))
+    pos = np.broadcast_to(np.array([0.0, 0.0, TORSO_HEIGHT]), batch + (3,))
+    origins, axes = [], []
+
+    def advance(offset, fixed_rotation=None):
+        nonlocal rot, pos
+        pos = pos + np.einsum("...ij,j->...i", rot, offset * flip)
+        if fixed_rotation is not None:
+            rot = rot @ fixed_rotation
+
+    def revolute(axis, angle):
+        nonlocal rot
+        origins.append(pos)
+        axes.append(rot[..., :, axis])
+        rot = rot @ _rotation(axis, angle)
+
+    advance(SHOULDER_OFFSET)
+    revolute(1, angles[..., 0])
+    revolute(2, angles[..., 1])
+    advance(ELBOW_OFFSET, _rotation(1, np.float64(ELBOW_PITCH)))
+    revolute(0, angles[..., 2])
+    revolute(2, angles[..., 3])
+    advance(WRIST_OFFSET)
+    revolute(0, np.broadcast_to(np.asarray(wrist_yaw, dtype=float), batch))
+    hand = pos + np.einsum("...ij,j->...i", rot, HAND_OFFSET * flip)
+    return ArmChain(origins=np.stack(origins, axis=-2), axes=np.stack(axes, axis=-2), hand=hand)
+
+
+def forward_kinematics(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
+    """World position (..., 3) of the hand frame for arm angles (..., 4)."""
+    return arm_chain(angles, side, wrist_yaw).hand
+
+
+def arm_points(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
+    """World positions (..., 4, 3) of shoulder, elbow, wrist and hand (:data:`ARM_POINTS`)."""
+    chain = arm_chain(angles, side, wrist_yaw)
+    return np.concatenate([chain.origins[..., [0, 2, 4], :], chain.hand[..., None, :]], axis=-2)
+
+
+def hand_jacobian(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
+    """Jacobian (..., 3, 4) of the hand position with respect to the four arm angles."""
+    chain = arm_chain(angles, side, wrist_yaw)
+    lever = chain.hand[..., None, :] - chain.origins[..., :4, :]
+    columns = np.cross(chain.axes[..., :4, :], lever)  # (..., 4, 3)
+    return np.swapaxes(columns, -1, -2)
+
+
+@numba.njit(cache=True)
+def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no cover - compiled
+    c0, s0 = np.cos(q[0]), np.sin(q[0])
+    c1, s1 = np.cos(q[1]), np.sin(q[1])
+    c2, s2 = np.cos(q[2]), np.sin(q[2])
+    c3, s3 = np.cos(q[3]), np.sin(q[3])
+    ce, se = np.cos(elbow_pitch), np.sin(elbow_pitch)
+    r1 = np.array([[c0, 0.0, s0], [0.0, 1.0, 0.0], [-s0, 0.0, c0]])
+    r2 = r1 @ np.array([[c1, -s1, 0.0], [s1, c1, 0.0], [0.0, 0.0, 1.0]])
+    r2e = r2 @ np.array([[ce, 0.0, se], [0.0, 1.0, 0.0], [-se, 0.0, ce]])
+    r3 = r2e @ np.array([[1.0, 0.0, 0.0], [0.0, c2, -s2], [0.0, s2, c2]])
+    r4 = r3 @ np.array([[c3, -s3, 0.0], [s3, c3, 0.0], [0.0, 0.0, 1.0]])
+    p0 = shoulder
+    p2 = p0 + r2 @ elbow
+    hand = p2 + r4 @ reach
+    axes = np.empty((4, 3))
+    axes[0] = np.array([0.0, 1.0, 0.0])
+    axes[1] = r1[:, 2]
+    axes[2] = r2e[:, 0]
+    axes[3] = r3[:, 2]
+    jac = np.empty((3, 4))
+    for i in range(4):
+        lever = hand - (p0 if i < 2 else p2)
+        a = axes[i]
+        jac[0, i] = a[1] * lever[2] - a[2] * lever[1]
+        jac[1, i] = a[2] * lever[0] - a[0] * lever[2]
+        jac[2, i] = a[0] * lever[1] - a[1] * lever[0]
+    return hand, jac
+
+
+_SHOULDER_WORLD = SHOULDER_OFFSET + np.array([0.0, 0.0, TORSO_HEIGHT])
+_REACH = WRIST_OFFSET + HAND_OFFSET
+
+
+def hand_and_jacobian(angles) -> tuple[np.ndarray, np.ndarray]:
+    """Right hand position (3,) and Jacobian (3, 4) for one set of angles (4,), compiled.
+
+    The same numbers as :func:`forward_kinematics` and :func:`hand_jacobian` (wrist yaw does
+    not move the hand frame, which lies on the wrist-yaw axis), about 100x faster for one pose.
+    """
+    q = _check_angles(angles)
+    if q.shape != (4,):
+        raise ValueError(f"expected one set of 4 angles, found shape {q.shape}")
+    return _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _REACH, ELBOW_PITCH)

@@ -1,0 +1,134 @@
+"""Trial metrics: hand-to-hand distance in contact, smoothness, limits, lag, compute time.
+
+Definitions (all per trial):
+
+- contact phase (of the human, controller-independent): the longest run of recorded frames
+  in which the human's wrist is at least ``extension_fraction`` of its largest forward
+  displacement (body-frame x, from the first frame) out; the moment of contact is its first
+  frame.
+- ``distance_at_contact``, ``distance_min``, ``distance_mean``: Pepper's hand frame to the
+  human's hand point (m) at the moment of contact and over the contact phase.
+- ``time_to_first_contact``: seconds from the start until the distance first falls below
+  ``contact_distance`` (NaN when it never does; ``contact_reached`` is then 0).
+- ``limit_violation_fraction``: fraction of control steps whose command has any angle outside
+  Pepper's limits; ``limit_excess_max``: the largest excess (rad).
+- ``log_dimensionless_jerk``: ``-ln((T^3 / v_peak^2) * integral |jerk|^2 dt)`` of the executed
+  hand path (Balasubramanian et al. 2015's LDLJ; higher is smoother, independent of duration,
+  amplitude and sampling rate for a smooth path).
+- ``command_lag``: the delay (s) in ``[0, max_lag]`` that minimises the mean squared
+  difference between executed angles and delayed commands; ``tracking_rmse``: the RMS of
+  executed minus commanded angles at that delay (rad).
+- ``compute_median_ms``, ``compute_max_ms``: the controller's wall time per step;
+  ``compute_frame_median_ms``: its median over the steps at which a new recorded frame
+  arrived (where the HSMM controllers run their filter step).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
+
+
+def contact_phase(wrist_body: np.ndarray, extension_fraction: float = 0.8) -> np.ndarray:
+    """Boolean mask (T,) of the human's contact phase (see the module docstring)."""
+    wrist_body = np.asarray(wrist_body, dtype=float)
+    if wrist_body.ndim != 2 or wrist_body.shape[1] != 3 or len(wrist_body) == 0:
+        raise ValueError(f"expected wrist positions of shape (T, 3), found {wrist_body.shape}")
+    if not 0.0 < extension_fraction <= 1.0:
+        raise ValueError(f"extension_fraction must be in (0, 1], found {extension_fraction}")
+    forward = wrist_body[:, 0] - wrist_body[0, 0]
+    out = forward >= extension_fraction * forward.max()
+    if forward.max() <= 0:
+        out = np.zeros(len(forward), dtype=bool)
+        out[int(np.argmax(forward))] = True
+        return out
+    # keep the longest contiguous run
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], out.astype(int), [0]])))
+    starts, stops = edges[::2], edges[1::2]
+    best = int(np.argmax(stops - starts))
+    mask = np.zeros(len(forward), dtype=bool)
+    mask[starts[best] : stops[best]] = True
+    return mask
+
+
+def log_dimensionless_jerk(positions: np.ndarray, rate_hz: float) -> float:
+    """LDLJ of a sampled path (T, d) at ``rate_hz`` (see the module docstring)."""
+    positions = np.asarray(positions, dtype=float)
+    if positions.ndim == 1:
+        positions = positions[:, None]
+    if len(positions) < 5:
+        raise ValueError(f"need at least 5 samples for a jerk measure, found {len(positions)}")
+    dt = 1.0 / rate_hz
+    velocity = np.gradient(positions, dt, axis=0)
+    jerk = np.gradient(np.gradient(velocity, dt, axis=0), dt, axis=0)
+    duration = (len(positions) - 1) * dt
+    peak = np.linalg.norm(velocity, axis=1).max()
+    if peak <= 0:
+        return float("nan")
+    integral = np.trapezoid(np.sum(jerk**2, axis=1), dx=dt)
+    return float(-np.log(duration**3 / peak**2 * integral))
+
+
+def command_lag(commands: np.ndarray, executed: np.ndarray, rate_hz: float,
+                max_lag: float = 0.5) -> tuple[float, float]:
+    """``(lag seconds, RMS error rad)`` of executed angles behind commands (N, 4) (see above).
+
+    ``executed[k]`` is measured at step k before ``commands[k]`` is sent, so a perfect
+    tracker has a lag of one step.
+    """
+    commands = np.asarray(commands, dtype=float)
+    executed = np.asarray(executed, dtype=float)
+    if commands.shape != executed.shape or commands.ndim != 2:
+        raise ValueError(f"commands {commands.shape} and executed {executed.shape} must be equal (N, 4)")
+    n = len(commands)
+    max_steps = int(min(round(max_lag * rate_hz), n - 2))
+    if max_steps < 1:
+        raise ValueError(f"need more than 2 steps to measure a lag, found {n}")
+    errors = [np.mean((executed[k:] - commands[: n - k]) ** 2) for k in range(1, max_steps + 1)]
+    best = int(np.argmin(errors))
+    return (best + 1) / rate_hz, float(np.sqrt(errors[best]))
+
+
+def limit_violations(commands: np.ndarray) -> tuple[float, float]:
+    """``(fraction of steps with any angle outside the limits, largest excess rad)``."""
+    commands = np.asarray(commands, dtype=float)
+    below = RIGHT_ARM_LIMITS[:, 0] - commands
+    above = commands - RIGHT_ARM_LIMITS[:, 1]
+    excess = np.maximum(np.maximum(below, above), 0.0)
+    return float(np.mean(excess.max(axis=1) > 0)), float(excess.max())
+
+
+def trial_metrics(result, contact_distance: float = 0.1, extension_fraction: float = 0.8) -> dict:
+    """All metrics of a :class:`~hsmm_study.sim.trial.TrialResult` as ``{name: float}``."""
+    from hsmm_study.sim.kinematics import forward_kinematics
+
+    distance = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
+    phase_frames = contact_phase(result.human_wrist_body, extension_fraction)
+    in_phase = phase_frames[result.frames]
+    if not in_phase.any():
+        raise ValueError(
+            f"trial of {result.demo_id!r}: no control step falls in the contact phase "
+            f"(frames {np.flatnonzero(phase_frames)[[0, -1]].tolist()})"
+        )
+    reached = np.flatnonzero(distance <= contact_distance)
+    violation_fraction, excess = limit_violations(result.commands)
+    lag, rmse = command_lag(result.commands, result.executed, result.control_rate_hz)
+    hand_path = forward_kinematics(result.executed)
+    compute_ms = 1e3 * np.asarray(result.compute_seconds)
+    new_frame = np.diff(result.frames, prepend=-1) != 0
+    return {
+        "distance_at_contact": float(distance[np.argmax(in_phase)]),
+        "distance_min": float(distance[in_phase].min()),
+        "distance_mean": float(distance[in_phase].mean()),
+        "time_to_first_contact": float(result.times[reached[0]]) if reached.size else float("nan"),
+        "contact_reached": float(reached.size > 0),
+        "limit_violation_fraction": violation_fraction,
+        "limit_excess_max": excess,
+        "log_dimensionless_jerk": log_dimensionless_jerk(hand_path, result.control_rate_hz),
+        "command_lag": lag,
+        "tracking_rmse": rmse,
+        "compute_median_ms": float(np.median(compute_ms)),
+        "compute_max_ms": float(compute_ms.max()),
+        "compute_frame_median_ms": float(np.median(compute_ms[new_frame])),
+    }

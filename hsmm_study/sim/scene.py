@@ -1,0 +1,305 @@
+"""The pybullet scene: Pepper (``pepper.urdf``) and a recorded human's right arm facing it.
+
+Frames. The world frame is on the floor under Pepper's torso, x forward (Pepper faces +x),
+y to Pepper's left, z up. A human recording (NuiSI) is in the person's own body frame:
+x forward, y to the person's left, z up, origin at the right collar. :class:`HumanPlacement`
+puts that frame in the world facing Pepper: rotated by 180 degrees about z, its origin at
+``(distance, lateral, collar_height + height_offset)``. So a body-frame point (x, y, z) is at
+world ``(distance - x, lateral - y, collar_height + height_offset + z)``.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+import pybullet
+
+from hsmm_study.data.pepper import RIGHT_ARM_JOINTS, RIGHT_ARM_LIMITS
+
+logger = logging.getLogger(__name__)
+
+#: The package's own Pepper model (torso, head and both arms from primitive shapes).
+URDF_NAME = "pepper.urdf"
+
+
+def urdf_path() -> str:
+    """File path of the packaged ``pepper.urdf``."""
+    return str(resources.files("hsmm_study.sim").joinpath(URDF_NAME))
+
+
+@dataclass(frozen=True)
+class HumanPlacement:
+    """Where the human's body frame sits in the world (metres).
+
+    ``collar_height`` is the natural height of the right collar above the floor for a
+    standing adult; ``height_offset`` is added to it (negative lowers the arm to suit Pepper's
+    1.2 m height; 0 keeps the natural height). ``hand_length`` places the human's hand point
+    beyond the wrist along the forearm (the recordings end at the wrist).
+    """
+
+    distance: float = 0.85
+    lateral: float = -0.08
+    collar_height: float = 1.45
+    height_offset: float = -0.55
+    hand_length: float = 0.08
+
+    def __post_init__(self):
+        for name in ("distance", "lateral", "collar_height", "height_offset", "hand_length"):
+            value = getattr(self, name)
+            if not np.isfinite(value):
+                raise ValueError(f"HumanPlacement.{name} must be finite, found {value!r}")
+        if self.hand_length < 0:
+            raise ValueError(f"HumanPlacement.hand_length must be >= 0, found {self.hand_length}")
+
+    @property
+    def origin(self) -> np.ndarray:
+        """World position of the human's right collar (the body frame's origin)."""
+        return np.array([self.distance, self.lateral, self.collar_height + self.height_offset])
+
+    def to_world(self, points) -> np.ndarray:
+        """Body-frame points (..., 3) in the world frame (facing Pepper)."""
+        points = np.asarray(points, dtype=float)
+        if points.shape[-1] != 3:
+            raise ValueError(f"expected points with a last axis of 3, found shape {points.shape}")
+        return points * np.array([-1.0, -1.0, 1.0]) + self.origin
+
+    def hand_point(self, elbow, wrist) -> np.ndarray:
+        """The human's hand (..., 3): ``hand_length`` beyond the wrist along the forearm.
+
+        Works in either frame (the placement is rigid); both arguments in the same frame.
+        """
+        elbow = np.asarray(elbow, dtype=float)
+        wrist = np.asarray(wrist, dtype=float)
+        forearm = wrist - elbow
+        norm = np.linalg.norm(forearm, axis=-1, keepdims=True)
+        direction = np.divide(forearm, norm, out=np.zeros_like(forearm), where=norm > 1e-9)
+        return wrist + self.hand_length * direction
+
+
+def _quaternion_z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) rotating +z onto ``direction``."""
+    norm = np.linalg.norm(direction)
+    if norm < 1e-9:
+        return (0.0, 0.0, 0.0, 1.0)
+    d = direction / norm
+    axis = np.cross([0.0, 0.0, 1.0], d)
+    s = np.linalg.norm(axis)
+    angle = np.arctan2(s, d[2])
+    if s < 1e-9:
+        return (0.0, 0.0, 0.0, 1.0) if d[2] > 0 else (1.0, 0.0, 0.0, 0.0)
+    axis = axis / s * np.sin(angle / 2)
+    return (float(axis[0]), float(axis[1]), float(axis[2]), float(np.cos(angle / 2)))
+
+
+class PepperScene:
+    """A pybullet world with Pepper on a fixed base and a kinematic human arm.
+
+    ``gui=False`` (the default) uses DIRECT mode, which needs no display. The human arm is
+    visual only (no collision shapes), so it never pushes the robot; it is moved with
+    :meth:`set_human_arm`. Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self, physics_rate_hz: float = 240.0, gui: bool = False, gravity: float = -9.81):
+        if not physics_rate_hz > 0:
+            raise ValueError(f"physics_rate_hz must be > 0, found {physics_rate_hz!r}")
+        self.physics_rate_hz = float(physics_rate_hz)
+        self.client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
+        if self.client < 0:
+            raise ValueError(f"could not connect to pybullet (gui={gui})")
+        p = self._call
+        p(pybullet.resetSimulation)
+        p(pybullet.setGravity, 0.0, 0.0, gravity)
+        p(pybullet.setTimeStep, 1.0 / self.physics_rate_hz)
+        floor = p(pybullet.createCollisionShape, pybullet.GEOM_PLANE)
+        floor_visual = p(
+            pybullet.createVisualShape,
+            pybullet.GEOM_BOX,
+            halfExtents=[3.0, 3.0, 0.001],
+            rgbaColor=[0.82, 0.8, 0.76, 1.0],
+        )
+        p(pybullet.createMultiBody, 0.0, floor, floor_visual, [0.0, 0.0, 0.0])
+        self.robot = p(pybullet.loadURDF, urdf_path(), [0.0, 0.0, 0.0], useFixedBase=True)
+        self.joint_index = {}
+        self.link_index = {}
+        self.velocity_limits = {}
+        for j in range(p(pybullet.getNumJoints, self.robot)):
+            info = p(pybullet.getJointInfo, self.robot, j)
+            self.joint_index[info[1].decode()] = j
+            self.link_index[info[12].decode()] = j
+            self.velocity_limits[info[1].decode()] = info[11]
+        self.arm_joints = [self.joint_index[name] for name in RIGHT_ARM_JOINTS]
+        self.hand_link = self.link_index["r_hand"]
+        self._human: list[int] = []
+        self._human_lengths: tuple[float, float] | None = None
+
+    def _call(self, fn, *args, **kwargs):
+        return fn(*args, physicsClientId=self.client, **kwargs)
+
+    # -- lifetime -------------------------------------------------------------------------
+    def close(self) -> None:
+        """Disconnect from pybullet (idempotent)."""
+        if self.client is not None and self.client >= 0:
+            pybullet.disconnect(physicsClientId=self.client)
+        self.client = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- robot ----------------------------------------------------------------------------
+    def reset_arm(self, angles) -> None:
+        """Set the right arm to ``angles`` (4,) instantly, at zero velocity (and hold it)."""
+        angles = self._check_arm(angles)
+        for j, q in zip(self.arm_joints, angles, strict=True):
+            self._call(pybullet.resetJointState, self.robot, j, float(q), 0.0)
+        self.command_arm(angles)
+
+    def command_arm(self, angles, max_force: float = 20.0) -> None:
+        """Position-control the right arm towards ``angles`` (4,), within the URDF speed limits."""
+        angles = self._check_arm(angles)
+        for name, j, q in zip(RIGHT_ARM_JOINTS, self.arm_joints, angles, strict=True):
+            self._call(
+                pybullet.setJointMotorControl2,
+                self.robot,
+                j,
+                pybullet.POSITION_CONTROL,
+                targetPosition=float(q),
+                force=max_force,
+                maxVelocity=self.velocity_limits[name],
+            )
+
+    def arm_angles(self) -> np.ndarray:
+        """The executed right-arm angles (4,)."""
+        states = self._call(pybullet.getJointStates, self.robot, self.arm_joints)
+        return np.array([s[0] for s in states])
+
+    def hand_position(self) -> np.ndarray:
+        """World position (3,) of Pepper's right hand frame."""
+        state = self._call(pybullet.getLinkState, self.robot, self.hand_link, computeForwardKinematics=1)
+        return np.array(state[4])
+
+    def link_position(self, link_name: str) -> np.ndarray:
+        """World position (3,) of a named link frame of the robot."""
+        if link_name not in self.link_index:
+            raise ValueError(f"unknown link {link_name!r}; links are {sorted(self.link_index)}")
+        state = self._call(
+            pybullet.getLinkState, self.robot, self.link_index[link_name], computeForwardKinematics=1
+        )
+        return np.array(state[4])
+
+    def set_joint(self, name: str, angle: float) -> None:
+        """Reset any named joint (e.g. a left-arm or wrist joint) to ``angle``."""
+        if name not in self.joint_index:
+            raise ValueError(f"unknown joint {name!r}; joints are {sorted(self.joint_index)}")
+        self._call(pybullet.resetJointState, self.robot, self.joint_index[name], float(angle), 0.0)
+
+    def step(self) -> None:
+        """Advance the physics by one step of ``1 / physics_rate_hz`` seconds."""
+        self._call(pybullet.stepSimulation)
+
+    @staticmethod
+    def _check_arm(angles) -> np.ndarray:
+        angles = np.asarray(angles, dtype=float)
+        if angles.shape != (len(RIGHT_ARM_JOINTS),) or not np.isfinite(angles).all():
+            raise ValueError(
+                f"expected {len(RIGHT_ARM_JOINTS)} finite right-arm angles {RIGHT_ARM_JOINTS}, "
+                f"found {angles!r}"
+            )
+        return angles
+
+    # -- human ----------------------------------------------------------------------------
+    def add_human_arm(self, upper_arm_length: float, forearm_length: float, radius: float = 0.04):
+        """Create the human's right arm: shoulder sphere, upper-arm and forearm capsules, hand box."""
+        if self._human:
+            for body in self._human:
+                self._call(pybullet.removeBody, body)
+        p = self._call
+        skin = [0.85, 0.62, 0.5, 1.0]
+        sleeve = [0.25, 0.4, 0.7, 1.0]
+        shapes = [
+            p(pybullet.createVisualShape, pybullet.GEOM_SPHERE, radius=radius * 1.3, rgbaColor=sleeve),
+            p(
+                pybullet.createVisualShape,
+                pybullet.GEOM_CAPSULE,
+                radius=radius,
+                length=max(upper_arm_length, 1e-3),
+                rgbaColor=sleeve,
+            ),
+            p(
+                pybullet.createVisualShape,
+                pybullet.GEOM_CAPSULE,
+                radius=radius * 0.8,
+                length=max(forearm_length, 1e-3),
+                rgbaColor=skin,
+            ),
+            p(
+                pybullet.createVisualShape,
+                pybullet.GEOM_BOX,
+                halfExtents=[0.02, 0.045, 0.045],
+                rgbaColor=skin,
+            ),
+        ]
+        self._human = [
+            p(pybullet.createMultiBody, 0.0, -1, shape, [0.0, 0.0, -5.0]) for shape in shapes
+        ]
+        self._human_lengths = (upper_arm_length, forearm_length)
+
+    def set_human_arm(self, shoulder, elbow, wrist, hand) -> None:
+        """Move the human arm to world points (3,) of shoulder, elbow, wrist and hand."""
+        if not self._human:
+            raise ValueError("no human arm in the scene; call add_human_arm first")
+        shoulder, elbow, wrist, hand = (np.asarray(v, dtype=float) for v in (shoulder, elbow, wrist, hand))
+        poses = [
+            (shoulder, (0.0, 0.0, 0.0, 1.0)),
+            (0.5 * (shoulder + elbow), _quaternion_z_to(elbow - shoulder)),
+            (0.5 * (elbow + wrist), _quaternion_z_to(wrist - elbow)),
+            (hand, _quaternion_z_to(hand - wrist)),
+        ]
+        for body, (position, orientation) in zip(self._human, poses, strict=True):
+            self._call(pybullet.resetBasePositionAndOrientation, body, position.tolist(), orientation)
+
+    # -- pictures -------------------------------------------------------------------------
+    def render(
+        self,
+        width: int = 320,
+        height: int = 240,
+        target=(0.45, 0.0, 0.9),
+        distance: float = 1.9,
+        yaw: float = 60.0,
+        pitch: float = -12.0,
+    ) -> np.ndarray:
+        """An RGB image (height, width, 3) uint8 from pybullet's offscreen tiny renderer."""
+        if width < 1 or height < 1:
+            raise ValueError(f"image size must be positive, found {width}x{height}")
+        view = self._call(
+            pybullet.computeViewMatrixFromYawPitchRoll,
+            cameraTargetPosition=list(target),
+            distance=distance,
+            yaw=yaw,
+            pitch=pitch,
+            roll=0.0,
+            upAxisIndex=2,
+        )
+        projection = self._call(
+            pybullet.computeProjectionMatrixFOV, fov=50.0, aspect=width / height, nearVal=0.05, farVal=10.0
+        )
+        _, _, rgba, _, _ = self._call(
+            pybullet.getCameraImage,
+            width,
+            height,
+            viewMatrix=view,
+            projectionMatrix=projection,
+            renderer=pybullet.ER_TINY_RENDERER,
+        )
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+
+def within_limits(angles) -> np.ndarray:
+    """Boolean (..., 4): which right-arm angles lie inside ``RIGHT_ARM_LIMITS``."""
+    angles = np.asarray(angles, dtype=float)
+    return (angles >= RIGHT_ARM_LIMITS[:, 0]) & (angles <= RIGHT_ARM_LIMITS[:, 1])

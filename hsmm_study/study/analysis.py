@@ -1,0 +1,159 @@
+"""The whole user-study analysis: validated study in, tables and figures out.
+
+``analyse(study, output_dir)`` writes (each file atomically: a temporary file in the same
+folder, then a rename)
+
+* ``descriptives.csv``, ``anova.csv`` (one row per item), ``pairwise.csv``,
+  ``nonparametric.csv``: see ``hsmm_study.study.statistics``;
+* ``would_repeat.csv`` (counts) and ``would_repeat_tests.csv`` (McNemar) when answers exist;
+* ``demographics.csv`` when ``participants.csv`` was given, ``exclusions.csv`` always;
+* ``mixed_anova.csv`` when ``mixed_between`` is set, ``cronbach_alpha.csv`` when scales are;
+* ``item_means.png``, ``would_repeat.png`` and (``likert=True``) ``likert.png``.
+
+``analyse_files`` does the same from CSV paths.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from hsmm_study.results import atomic_write_bytes, atomic_write_csv
+from hsmm_study.study import statistics as stats
+from hsmm_study.study.schema import StudyData
+from hsmm_study.study.validation import load_study
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class StudyResults:
+    """Every table of one analysis (None where the input or the option was absent)."""
+
+    descriptives: pd.DataFrame
+    anova: pd.DataFrame
+    pairwise: pd.DataFrame
+    nonparametric: pd.DataFrame
+    exclusions: pd.DataFrame
+    would_repeat: pd.DataFrame | None = None
+    would_repeat_tests: pd.DataFrame | None = None
+    demographics: pd.DataFrame | None = None
+    mixed_anova: pd.DataFrame | None = None
+    cronbach_alpha: pd.DataFrame | None = None
+    files: list[Path] = field(default_factory=list)
+
+    def tables(self) -> dict[str, pd.DataFrame]:
+        """File stem -> table, for the tables that were computed."""
+        names = ("descriptives", "anova", "pairwise", "nonparametric", "would_repeat",
+                 "would_repeat_tests", "demographics", "exclusions", "mixed_anova",
+                 "cronbach_alpha")
+        return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
+
+
+def compute(study: StudyData, *, scales: Mapping[str, Sequence[str]] | None = None,
+            mixed_between: str | None = None) -> StudyResults:
+    """Run every analysis on a validated study (nothing is written).
+
+    ``mixed_between`` names a per-participant column of the ratings (``interaction``) or of
+    ``participants.csv`` (e.g. ``gender``).
+    """
+    means = stats.participant_means(study.ratings)
+    conditions = list(study.conditions)
+    results = StudyResults(
+        descriptives=stats.descriptives(means, conditions),
+        anova=stats.rm_anova(means, conditions),
+        pairwise=stats.pairwise_ttests(means, conditions),
+        nonparametric=stats.nonparametric(means, conditions),
+        exclusions=pd.DataFrame({"participant": list(study.excluded),
+                                 "reason": "included=no in participants.csv"},
+                                columns=["participant", "reason"]),
+    )
+    if study.repeat is not None:
+        results.would_repeat = stats.would_repeat_counts(study.repeat, conditions)
+        results.would_repeat_tests = stats.would_repeat_tests(study.repeat, conditions)
+    if study.participants is not None:
+        results.demographics = stats.demographics(study.participants)
+    if mixed_between:
+        if mixed_between not in means and study.participants is not None \
+                and mixed_between in study.participants:
+            groups = study.participants[["participant", mixed_between]]
+            means = means.merge(groups, on="participant", how="left", validate="many_to_one")
+        results.mixed_anova = stats.mixed_anova(means, mixed_between, conditions)
+    if scales:
+        results.cronbach_alpha = stats.cronbach_alphas(means, scales, conditions)
+    return results
+
+
+def _save_figure(fig, path: Path) -> Path:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=path.suffix.lstrip("."), dpi=110)
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+def write_figures(study: StudyData, results: StudyResults, output_dir: Path, *,
+                  alpha: float = 0.05, likert: bool = True) -> list[Path]:
+    """Render the study figures into ``output_dir``; returns the written paths."""
+    from matplotlib.figure import Figure
+
+    from hsmm_study.report import plot_study
+
+    written = []
+    n_items = len(study.items)
+    fig = Figure(figsize=(max(6.0, 1.2 * n_items), 4.5), layout="constrained")
+    plot_study.plot_item_means(results.descriptives, results.pairwise,
+                               conditions=study.conditions, alpha=alpha,
+                               scale=(study.scale_min, study.scale_max), ax=fig.subplots())
+    written.append(_save_figure(fig, output_dir / "item_means.png"))
+    if results.would_repeat is not None:
+        fig = Figure(figsize=(4.0, 4.0), layout="constrained")
+        plot_study.plot_would_repeat(results.would_repeat, ax=fig.subplots())
+        written.append(_save_figure(fig, output_dir / "would_repeat.png"))
+    if likert:
+        fig = Figure(figsize=(7.0, 0.35 * n_items * len(study.conditions) + 1.5),
+                     layout="constrained")
+        plot_study.plot_likert_stacked(study.ratings, study.scale_min, study.scale_max,
+                                       conditions=study.conditions, ax=fig.subplots())
+        written.append(_save_figure(fig, output_dir / "likert.png"))
+    return written
+
+
+def analyse(study: StudyData, output_dir: str | Path, *,
+            scales: Mapping[str, Sequence[str]] | None = None,
+            mixed_between: str | None = None, alpha: float = 0.05,
+            likert: bool = True) -> StudyResults:
+    """Compute every analysis and write the tables and figures into ``output_dir``."""
+    output_dir = Path(output_dir)
+    output_dir.mkdir(parents=True, exist_ok=True)
+    if study.excluded:
+        logger.info("%d participant(s) excluded: %s", len(study.excluded), list(study.excluded))
+    results = compute(study, scales=scales, mixed_between=mixed_between)
+    for name, table in results.tables().items():
+        results.files.append(atomic_write_csv(table, output_dir / f"{name}.csv"))
+    if study.repeat is None:
+        logger.info("no would-repeat answers: would_repeat.csv not written")
+    if study.participants is None:
+        logger.info("no participants.csv: demographics.csv not written")
+    results.files.extend(write_figures(study, results, output_dir, alpha=alpha, likert=likert))
+    logger.info("repeated-measures ANOVA per item (n=%d participants):\n%s",
+                len(study.participant_ids), results.anova.to_string(index=False))
+    return results
+
+
+def analyse_files(ratings: str | Path, output_dir: str | Path, *,
+                  repeat: str | Path | None = None, participants: str | Path | None = None,
+                  scale_min: int = 1, scale_max: int = 7,
+                  conditions: Sequence[str] | None = None, items: Sequence[str] | None = None,
+                  trials: Sequence[int] | None = None,
+                  scales: Mapping[str, Sequence[str]] | None = None,
+                  mixed_between: str | None = None, alpha: float = 0.05,
+                  likert: bool = True) -> StudyResults:
+    """``load_study`` then ``analyse``: the analysis without Hydra."""
+    study = load_study(ratings, repeat, participants, scale_min=scale_min, scale_max=scale_max,
+                       conditions=conditions, items=items, trials=trials)
+    return analyse(study, output_dir, scales=scales, mixed_between=mixed_between, alpha=alpha,
+                   likert=likert)

@@ -1,0 +1,384 @@
+"""The user-study analyses, one function per analysis, each returning a tidy DataFrame.
+
+Inputs are the participant-level table of ``participant_means`` (one row per participant,
+condition and item: the mean over that participant's trials) or the validated ratings.
+Column names follow pingouin (``p_unc``, ``p_corr``, ``p_GG_corr``, ``np2``, ``ng2``,
+``eps``, ``W_spher``, ``p_spher``, ``W_val``, ``RBC``). Every test that needs one row per
+participant and condition checks it first (pingouin would silently average repeated rows and
+drop incomplete participants; statsmodels' AnovaRM would return NaN).
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+import pingouin as pg
+import scipy.stats
+
+logger = logging.getLogger(__name__)
+
+#: Largest number of pairs for which the exact Wilcoxon distribution is used.
+WILCOXON_EXACT_MAX_N = 50
+
+
+def _conditions(means: pd.DataFrame, conditions: Sequence[str] | None) -> list[str]:
+    found = list(dict.fromkeys(means["condition"]))
+    if conditions is None:
+        return found
+    unknown = sorted(set(found) - set(conditions))
+    if unknown:
+        raise ValueError(f"conditions {unknown} are in the data but not in "
+                         f"conditions={list(conditions)}")
+    return list(conditions)
+
+
+def _items(means: pd.DataFrame) -> list[str]:
+    return list(dict.fromkeys(means["item"]))
+
+
+def participant_means(ratings: pd.DataFrame) -> pd.DataFrame:
+    """Mean rating per participant, condition and item over that participant's trials.
+
+    Returns ``participant, interaction, condition, item, rating, n_trials`` (``interaction``
+    only when present in ``ratings``). Raises ``ValueError`` if cells differ in trial count,
+    since their means would then not be comparable.
+    """
+    keys = [k for k in ("participant", "interaction", "condition", "item") if k in ratings]
+    grouped = ratings.groupby(keys, sort=False)["rating"]
+    means = grouped.mean().rename("rating").to_frame()
+    means["n_trials"] = grouped.size()
+    means = means.reset_index()
+    counts = means["n_trials"].unique()
+    if len(counts) > 1:
+        worst = means.loc[means["n_trials"] != means["n_trials"].max()].head(3)
+        raise ValueError(f"unbalanced trials: cells have {sorted(counts.tolist())} trials, "
+                         f"e.g. {worst[keys + ['n_trials']].to_dict('records')}")
+    return means
+
+
+def require_balanced(means: pd.DataFrame, conditions: Sequence[str] | None = None) -> None:
+    """Raise ``ValueError`` unless every participant has exactly one finite value for every
+    condition of every item (what a repeated-measures test needs)."""
+    conditions = _conditions(means, conditions)
+    key = ["participant", "condition", "item"]
+    problems = []
+    duplicated = means[means.duplicated(key, keep=False)].drop_duplicates(key)
+    for pid, cond, item in duplicated[key].itertuples(index=False, name=None):
+        problems.append(f"participant {pid!r} has several rows for condition {cond!r}, "
+                        f"item {item!r}")
+    expected = pd.MultiIndex.from_product(
+        [sorted(means["participant"].unique()), conditions, _items(means)], names=key)
+    for pid, cond, item in expected.difference(pd.MultiIndex.from_frame(means[key])):
+        problems.append(f"participant {pid!r} has no value for item {item!r}, "
+                        f"condition {cond!r}")
+    bad = means[~np.isfinite(means["rating"].astype(float))]
+    for pid, cond, item, value in bad[key + ["rating"]].itertuples(index=False, name=None):
+        problems.append(f"participant {pid!r} has a non-finite value {value!r} for item "
+                        f"{item!r}, condition {cond!r}")
+    if problems:
+        raise ValueError("unbalanced design, a repeated-measures test needs every participant "
+                         "in every condition:\n  " + "\n  ".join(problems))
+
+
+def descriptives(means: pd.DataFrame, conditions: Sequence[str] | None = None) -> pd.DataFrame:
+    """Per item and condition over participants: ``item, condition, n, mean, SD, median,
+    IQR`` (SD with ddof=1; IQR = 75th - 25th percentile, linear interpolation)."""
+    conditions = _conditions(means, conditions)
+    rows = []
+    for item in _items(means):
+        for cond in conditions:
+            values = means.loc[(means["item"] == item) & (means["condition"] == cond),
+                               "rating"].to_numpy(float)
+            q1, q3 = np.percentile(values, [25, 75]) if len(values) else (np.nan, np.nan)
+            rows.append({"item": item, "condition": cond, "n": len(values),
+                         "mean": values.mean() if len(values) else np.nan,
+                         "SD": values.std(ddof=1) if len(values) > 1 else np.nan,
+                         "median": np.median(values) if len(values) else np.nan,
+                         "IQR": q3 - q1})
+    return pd.DataFrame(rows)
+
+
+_ANOVA_COLUMNS = ["item", "Source", "n", "ddof1", "ddof2", "F", "p_unc", "np2", "ng2", "eps",
+                  "p_GG_corr", "sphericity", "W_spher", "p_spher"]
+
+
+def rm_anova(means: pd.DataFrame, conditions: Sequence[str] | None = None) -> pd.DataFrame:
+    """One-way repeated-measures ANOVA over conditions, one row per item.
+
+    Columns ``item, Source, n, ddof1, ddof2, F, p_unc, np2, ng2, eps, p_GG_corr,
+    sphericity, W_spher, p_spher``: partial and generalised eta squared, Greenhouse-Geisser
+    epsilon and corrected p, and Mauchly's W and p. With two conditions sphericity holds
+    trivially: ``eps`` is 1 and the Mauchly and GG columns are NaN.
+    """
+    conditions = _conditions(means, conditions)
+    require_balanced(means, conditions)
+    rows = []
+    for item in _items(means):
+        data = means[means["item"] == item]
+        three = len(conditions) >= 3
+        table = pg.rm_anova(data=data, dv="rating", within="condition",
+                            subject="participant", correction=three, effsize="ng2")
+        row = table.iloc[0].to_dict()
+        # one-way: partial eta squared = SS_effect / (SS_effect + SS_error) = F d1 / (F d1 + d2)
+        f_d1 = row["F"] * row["ddof1"]
+        row.update(item=item, n=data["participant"].nunique(), np2=f_d1 / (f_d1 + row["ddof2"]))
+        if not three:
+            row.update(p_GG_corr=np.nan, sphericity=np.nan, W_spher=np.nan, p_spher=np.nan)
+        rows.append(row)
+    table = pd.DataFrame(rows)[_ANOVA_COLUMNS]
+    return table.astype({"ddof1": int, "ddof2": int, "n": int})
+
+
+def _holm(p_values: pd.Series, method: str) -> pd.Series:
+    corrected = pd.Series(np.nan, index=p_values.index)
+    finite = p_values.notna()
+    if finite.any():
+        corrected[finite] = pg.multicomp(p_values[finite].to_numpy(float), method=method)[1]
+    return corrected
+
+
+def _wide(means: pd.DataFrame, item: str, conditions: Sequence[str]) -> pd.DataFrame:
+    data = means[means["item"] == item]
+    return data.pivot(index="participant", columns="condition", values="rating")[
+        list(conditions)].astype(float)
+
+
+def pairwise_ttests(means: pd.DataFrame, conditions: Sequence[str] | None = None, *,
+                    padjust: str = "holm") -> pd.DataFrame:
+    """Paired t-tests between every pair of conditions (in the given order) for every item.
+
+    Columns ``item, A, B, n, mean_A, mean_B, mean_diff, T, dof, alternative, p_unc, p_corr,
+    p_adjust, cohen_dz, CI95_low, CI95_high``. Differences are A - B; ``cohen_dz`` is
+    mean(A - B) / SD(A - B) (not pingouin's d_av); the t-based 95 % CI is that of the mean
+    difference (unrounded; pingouin's ``CI95`` is rounded to two decimals);
+    ``p_corr`` is corrected with ``padjust`` across all items and pairs together.
+    """
+    conditions = _conditions(means, conditions)
+    require_balanced(means, conditions)
+    rows = []
+    for item in _items(means):
+        wide = _wide(means, item, conditions)
+        for a, b in itertools.combinations(conditions, 2):
+            x, y = wide[a].to_numpy(), wide[b].to_numpy()
+            diff = x - y
+            sd = diff.std(ddof=1)
+            if sd == 0:
+                logger.warning("item %r, %s vs %s: all %d differences equal %.3g; t undefined",
+                               item, a, b, len(diff), diff[0])
+                result = {"T": np.nan, "dof": len(diff) - 1, "alternative": "two-sided",
+                          "p_unc": np.nan, "CI95_low": np.nan, "CI95_high": np.nan}
+            else:
+                test = pg.ttest(x, y, paired=True)
+                half = scipy.stats.t.ppf(0.975, len(diff) - 1) * sd / np.sqrt(len(diff))
+                result = {"T": float(test["T"].iloc[0]), "dof": int(test["dof"].iloc[0]),
+                          "alternative": test["alternative"].iloc[0],
+                          "p_unc": float(test["p_val"].iloc[0]),
+                          "CI95_low": diff.mean() - half, "CI95_high": diff.mean() + half}
+            rows.append({"item": item, "A": a, "B": b, "n": len(diff), "mean_A": x.mean(),
+                         "mean_B": y.mean(), "mean_diff": diff.mean(), **result,
+                         "cohen_dz": diff.mean() / sd if sd > 0 else np.nan})
+    table = pd.DataFrame(rows)
+    table["p_corr"] = _holm(table["p_unc"], padjust)
+    table["p_adjust"] = padjust
+    return table[["item", "A", "B", "n", "mean_A", "mean_B", "mean_diff", "T", "dof",
+                  "alternative", "p_unc", "p_corr", "p_adjust", "cohen_dz", "CI95_low",
+                  "CI95_high"]]
+
+
+def wilcoxon_method(diff: np.ndarray) -> str:
+    """``"exact"`` without zero or tied |differences| and n <= 50, else ``"asymptotic"``."""
+    nonzero = np.abs(diff[diff != 0])
+    exact = (len(nonzero) == len(diff) and len(np.unique(nonzero)) == len(nonzero)
+             and len(diff) <= WILCOXON_EXACT_MAX_N)
+    return "exact" if exact else "asymptotic"
+
+
+def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, *,
+                  padjust: str = "holm") -> pd.DataFrame:
+    """Wilcoxon signed-rank tests for every pair and a Friedman test per item.
+
+    Columns ``item, test, A, B, n, statistic, ddof1, p_unc, p_corr, p_adjust, RBC,
+    kendall_W, method``. Wilcoxon rows (``test="wilcoxon"``): ``statistic`` is pingouin's
+    W_val, zero differences are dropped (``zero_method="wilcox"``), ``method`` is
+    ``"exact"`` or ``"asymptotic"`` (normal approximation with tie and continuity
+    correction; see ``wilcoxon_method``), ``p_corr`` is corrected across items and pairs.
+    Friedman rows (``test="friedman"``, ``A``/``B`` empty): ``statistic`` is the chi-square
+    Q with ``ddof1`` = k - 1, ``kendall_W`` its Kendall's W, ``method="chisq"``.
+    """
+    conditions = _conditions(means, conditions)
+    require_balanced(means, conditions)
+    wilcoxon_rows, friedman_rows = [], []
+    for item in _items(means):
+        wide = _wide(means, item, conditions)
+        for a, b in itertools.combinations(conditions, 2):
+            diff = wide[a].to_numpy() - wide[b].to_numpy()
+            row = {"item": item, "test": "wilcoxon", "A": a, "B": b, "n": len(diff),
+                   "ddof1": np.nan, "kendall_W": np.nan}
+            if np.all(diff == 0):
+                logger.warning("item %r, %s vs %s: every difference is zero; Wilcoxon undefined",
+                               item, a, b)
+                row.update(statistic=np.nan, p_unc=np.nan, RBC=np.nan, method="undefined")
+            else:
+                method = wilcoxon_method(diff)
+                test = pg.wilcoxon(wide[a].to_numpy(), wide[b].to_numpy(), method=method,
+                                   correction=method == "asymptotic", zero_method="wilcox")
+                row.update(statistic=float(test["W_val"].iloc[0]),
+                           p_unc=float(test["p_val"].iloc[0]), RBC=float(test["RBC"].iloc[0]),
+                           method=method)
+            wilcoxon_rows.append(row)
+        data = means[means["item"] == item]
+        test = pg.friedman(data=data, dv="rating", within="condition", subject="participant",
+                           method="chisq")
+        friedman_rows.append({"item": item, "test": "friedman", "A": "", "B": "",
+                              "n": wide.shape[0], "statistic": float(test["Q"].iloc[0]),
+                              "ddof1": int(test["ddof1"].iloc[0]),
+                              "p_unc": float(test["p_unc"].iloc[0]), "RBC": np.nan,
+                              "kendall_W": float(test["W"].iloc[0]), "method": "chisq"})
+    wilcoxon_table = pd.DataFrame(wilcoxon_rows)
+    wilcoxon_table["p_corr"] = _holm(wilcoxon_table["p_unc"], padjust)
+    wilcoxon_table["p_adjust"] = padjust
+    friedman_table = pd.DataFrame(friedman_rows).assign(p_corr=np.nan, p_adjust="none")
+    columns = ["item", "test", "A", "B", "n", "statistic", "ddof1", "p_unc", "p_corr",
+               "p_adjust", "RBC", "kendall_W", "method"]
+    return pd.concat([wilcoxon_table[columns], friedman_table[columns]], ignore_index=True)
+
+
+def mixed_anova(means: pd.DataFrame, between: str = "interaction",
+                conditions: Sequence[str] | None = None) -> pd.DataFrame:
+    """Mixed ANOVA per item: conditions within, ``between`` (a per-participant column,
+    e.g. the interaction type) between.
+
+    Columns ``item`` plus pingouin's ``Source, SS, DF1, DF2, MS, F, p_unc, np2, eps`` (and
+    ``p_GG_corr, sphericity, W_spher, p_spher`` with three or more conditions); three rows
+    per item: the between factor, the within factor and ``Interaction``.
+    """
+    conditions = _conditions(means, conditions)
+    if between not in means:
+        raise ValueError(f"between factor {between!r} is not a column; found {list(means)}")
+    require_balanced(means, conditions)
+    if means[between].isna().any():
+        lacking = sorted(means.loc[means[between].isna(), "participant"].unique())
+        raise ValueError(f"participants {lacking} have no value of the between factor "
+                         f"{between!r}")
+    levels = means.groupby("participant")[between].nunique()
+    if (levels > 1).any():
+        raise ValueError(f"participants {levels[levels > 1].index.tolist()} have more than one "
+                         f"value of the between factor {between!r}")
+    sizes = means.drop_duplicates("participant")[between].value_counts()
+    if len(sizes) < 2 or (sizes < 2).any():
+        raise ValueError(f"the between factor {between!r} needs at least two levels with at "
+                         f"least two participants each; found {sizes.to_dict()}")
+    tables = []
+    for item in _items(means):
+        data = means[means["item"] == item]
+        table = pg.mixed_anova(data=data, dv="rating", within="condition",
+                               subject="participant", between=between,
+                               correction=len(conditions) >= 3, effsize="np2")
+        tables.append(table.assign(item=item))
+    result = pd.concat(tables, ignore_index=True)
+    return result[["item"] + [c for c in result.columns if c != "item"]]
+
+
+def cronbach_alphas(means: pd.DataFrame, scales: Mapping[str, Sequence[str]],
+                    conditions: Sequence[str] | None = None) -> pd.DataFrame:
+    """Cronbach's alpha of each configured scale (a group of items), per condition, over
+    participants' trial means. Columns ``scale, condition, n_items, n, cronbach_alpha,
+    CI95_low, CI95_high`` (pingouin's 95 % CI)."""
+    conditions = _conditions(means, conditions)
+    known = set(_items(means))
+    rows = []
+    for scale, items in scales.items():
+        items = list(items)
+        unknown = [i for i in items if i not in known]
+        if unknown or len(items) < 2:
+            raise ValueError(f"scale {scale!r} needs two or more known items; found {items} "
+                             f"(unknown: {unknown}; known items: {sorted(known)})")
+        for cond in conditions:
+            data = means[(means["condition"] == cond) & means["item"].isin(items)]
+            wide = data.pivot(index="participant", columns="item", values="rating")[items]
+            if wide.isna().any().any():
+                raise ValueError(f"scale {scale!r}, condition {cond!r}: participants "
+                                 f"{wide.index[wide.isna().any(axis=1)].tolist()} lack items")
+            alpha, ci = pg.cronbach_alpha(data=wide.astype(float))
+            rows.append({"scale": scale, "condition": cond, "n_items": len(items),
+                         "n": len(wide), "cronbach_alpha": float(alpha),
+                         "CI95_low": float(ci[0]), "CI95_high": float(ci[1])})
+    return pd.DataFrame(rows, columns=["scale", "condition", "n_items", "n", "cronbach_alpha",
+                                       "CI95_low", "CI95_high"])
+
+
+def would_repeat_counts(repeat: pd.DataFrame,
+                        conditions: Sequence[str] | None = None) -> pd.DataFrame:
+    """Yes/no counts per condition: ``condition, n, n_yes, n_no, proportion_yes``."""
+    conditions = _conditions(repeat, conditions)
+    rows = []
+    for cond in conditions:
+        answers = repeat.loc[repeat["condition"] == cond, "would_repeat"].astype(bool)
+        rows.append({"condition": cond, "n": len(answers), "n_yes": int(answers.sum()),
+                     "n_no": int((~answers).sum()),
+                     "proportion_yes": answers.mean() if len(answers) else np.nan})
+    return pd.DataFrame(rows)
+
+
+def would_repeat_tests(repeat: pd.DataFrame,
+                       conditions: Sequence[str] | None = None) -> pd.DataFrame:
+    """McNemar test per pair of conditions on the answers paired by participant and trial.
+
+    Columns ``A, B, n_pairs, both_yes, yes_A_no_B, no_A_yes_B, both_no, chi2, dof, p_approx,
+    p_exact``: pingouin's continuity-corrected chi-square and the exact binomial test on
+    the discordant pairs. With no discordant pair, chi2 and p_approx are NaN and p_exact 1.
+    """
+    conditions = _conditions(repeat, conditions)
+    wide = repeat.pivot(index=["participant", "trial"], columns="condition",
+                        values="would_repeat")
+    if wide[conditions].isna().any().any():
+        raise ValueError("unbalanced would-repeat answers: (participant, trial) pairs "
+                         f"{wide.index[wide[conditions].isna().any(axis=1)].tolist()} lack a "
+                         "condition")
+    rows = []
+    for a, b in itertools.combinations(conditions, 2):
+        x, y = wide[a].astype(bool).to_numpy(), wide[b].astype(bool).to_numpy()
+        b_count, c_count = int(np.sum(x & ~y)), int(np.sum(~x & y))
+        row = {"A": a, "B": b, "n_pairs": len(x), "both_yes": int(np.sum(x & y)),
+               "yes_A_no_B": b_count, "no_A_yes_B": c_count, "both_no": int(np.sum(~x & ~y)),
+               "dof": 1}
+        if b_count + c_count == 0:
+            row.update(chi2=np.nan, p_approx=np.nan, p_exact=1.0)
+        else:
+            frame = pd.DataFrame({"A": x.astype(int), "B": y.astype(int)})
+            _, stats = pg.chi2_mcnemar(frame, "A", "B")
+            exact = scipy.stats.binomtest(b_count, b_count + c_count, 0.5).pvalue
+            row.update(chi2=float(stats["chi2"].iloc[0]),
+                       p_approx=float(stats["p_approx"].iloc[0]), p_exact=float(exact))
+        rows.append(row)
+    return pd.DataFrame(rows, columns=["A", "B", "n_pairs", "both_yes", "yes_A_no_B",
+                                       "no_A_yes_B", "both_no", "chi2", "dof", "p_approx",
+                                       "p_exact"])
+
+
+def demographics(participants: pd.DataFrame) -> pd.DataFrame:
+    """Pre-questionnaire summary, one row per numeric variable or categorical level.
+
+    Columns ``variable, level, n, mean, SD, min, max, count, percent``: numeric columns fill
+    ``n`` (non-missing answers), ``mean``, ``SD`` (ddof=1), ``min``, ``max``; categorical
+    columns give one row per level with its ``count`` and ``percent`` of non-missing answers.
+    """
+    rows = []
+    for column in participants.columns.drop("participant", errors="ignore"):
+        values = participants[column].dropna()
+        if pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values):
+            values = values.astype(float)
+            rows.append({"variable": column, "level": "", "n": len(values),
+                         "mean": values.mean(), "SD": values.std(ddof=1) if len(values) > 1
+                         else np.nan, "min": values.min(), "max": values.max()})
+        else:
+            counts = values.astype(str).value_counts().sort_index()
+            for level, count in counts.items():
+                rows.append({"variable": column, "level": level, "n": len(values),
+                             "count": int(count), "percent": 100.0 * count / len(values)})
+    return pd.DataFrame(rows, columns=["variable", "level", "n", "mean", "SD", "min", "max",
+                                       "count", "percent"])

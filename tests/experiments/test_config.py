@@ -1,0 +1,58 @@
+"""Composition: schemas, group defaults and misspelt overrides."""
+
+import pytest
+from hydra.errors import ConfigCompositionException
+from omegaconf.errors import ValidationError
+
+from hsmm_study.config import EXPERIMENT_SCHEMAS, check_overrides
+from tests.experiments.conftest import compose_config
+
+
+def test_default_config_is_the_headline_on_synthetic_data():
+    cfg = compose_config([])
+    assert cfg.experiment.name == "headline"
+    assert cfg.dataset.name == "synthetic"
+    assert cfg.model.kind == "hsmm"
+    assert (cfg.seed, cfg.repeats, cfg.n_jobs) == (0, 3, 1)
+    assert dict(cfg.model.states_per_interaction) == {
+        "hand_wave": 4, "handshake": 4, "rocket_fist_bump": 8, "parachute_fist_bump": 3}
+
+
+@pytest.mark.parametrize("name", sorted(EXPERIMENT_SCHEMAS))
+def test_every_experiment_file_composes_with_its_schema(name):
+    cfg = compose_config([f"experiment={name}"])
+    assert cfg.experiment.name == name
+    assert cfg.experiment._metadata.object_type is EXPERIMENT_SCHEMAS[name]
+
+
+def test_a_misspelt_key_fails_at_composition():
+    with pytest.raises(ConfigCompositionException) as info:
+        compose_config(["experiment=model_comparison", "experiment.batchsize=3"])
+    assert "Key 'batchsize' not in 'ModelComparisonConfig'" in str(info.value.__cause__)
+
+
+def test_a_wrong_type_fails_at_composition():
+    with pytest.raises(ConfigCompositionException) as info:
+        compose_config(["model.n_states=many"])
+    assert isinstance(info.value.__cause__, ValidationError)
+
+
+def test_check_overrides_names_the_valid_keys():
+    with pytest.raises(ValueError, match="batchsize") as info:
+        check_overrides(["experiment=model_comparison", "experiment.batchsize=3"])
+    message = str(info.value)
+    for key in ("batch_size", "approaches", "alpha"):
+        assert key in message
+    with pytest.raises(ValueError, match="valid keys there: .*repeats"):
+        check_overrides(["repeat=5"])
+
+
+def test_check_overrides_uses_the_keys_of_swept_group_choices():
+    check_overrides(["experiment=regularisation,noise_test", "experiment.batch_size=4"])
+    with pytest.raises(ValueError, match="regs"):
+        check_overrides(["experiment=regularisation,noise_test", "experiment.regs=[0.1]"])
+
+
+def test_check_overrides_accepts_valid_and_hydra_overrides():
+    check_overrides(["experiment=classifier_accuracy", "experiment.fractions=[0.2,0.4]",
+                     "model.reg=1e-3,1e-6", "hydra.sweep.dir=x", "+extra=1", "seed=3"])

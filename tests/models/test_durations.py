@@ -1,0 +1,82 @@
+"""Duration models: normalisation, M-steps, censoring helpers."""
+
+import numpy as np
+import pytest
+
+from hsmm_study.models import durations as dm
+
+
+def test_gaussian_logpmf_is_normalised_and_centred():
+    logpmf = dm.gaussian_logpmf([5.0, 20.0], [1.5, 3.0], 40)
+    pmf = np.exp(logpmf)
+    np.testing.assert_allclose(pmf.sum(axis=1), 1.0, rtol=1e-12)
+    d = np.arange(1, 41)
+    np.testing.assert_allclose(pmf @ d, [5.0, 20.0], atol=0.05)
+    with pytest.raises(ValueError, match="std must be positive"):
+        dm.gaussian_logpmf([5.0], [0.0], 10)
+
+
+def test_gaussian_m_step_recovers_mean_and_floors_std():
+    d = np.arange(1, 31)
+    counts = np.vstack([np.exp(-0.5 * ((d - 12) / 2.5) ** 2), (d == 7).astype(float)])
+    model = dm.GaussianDurations(min_std=1.0)
+    logpmf = model.m_step(counts * 3.0, dm.gaussian_logpmf([5, 5], [1, 1], 30))
+    pmf = np.exp(logpmf)
+    mean = pmf @ d
+    std = np.sqrt(pmf @ d**2 - mean**2)
+    np.testing.assert_allclose(mean, [12.0, 7.0], atol=1e-3)
+    np.testing.assert_allclose(std[0], 2.5, rtol=1e-2)
+    assert 0.9 < std[1] < 1.1  # a single duration still gives a pmf of width min_std
+    assert np.all(np.isfinite(logpmf))
+
+
+def test_state_without_counts_keeps_its_pmf():
+    old = dm.gaussian_logpmf([4.0, 9.0], [1.0, 2.0], 15)
+    counts = np.zeros((2, 15))
+    counts[0, 5] = 2.0
+    for model in (dm.GaussianDurations(), dm.NonparametricDurations(floor=0.0)):
+        new = model.m_step(counts, old)
+        np.testing.assert_array_equal(new[1], old[1])
+        assert not np.allclose(new[0], old[0])
+
+
+def test_nonparametric_floor_and_exact_mode():
+    counts = np.array([[0.0, 2.0, 6.0, 0.0]])
+    exact = np.exp(dm.NonparametricDurations(floor=0.0).m_step(counts, np.zeros((1, 4)) - 1))
+    np.testing.assert_allclose(exact, [[0.0, 0.25, 0.75, 0.0]], atol=1e-15)
+    floored = np.exp(dm.NonparametricDurations(floor=0.1).m_step(counts, np.zeros((1, 4)) - 1))
+    assert floored.min() == pytest.approx(0.1 / 4)
+    np.testing.assert_allclose(floored.sum(), 1.0, rtol=1e-12)
+    with pytest.raises(ValueError, match="floor"):
+        dm.NonparametricDurations(floor=1.0)
+    with pytest.raises(ValueError, match="shape"):
+        dm.NonparametricDurations().m_step(np.ones((2, 3)), np.zeros((1, 4)))
+    with pytest.raises(ValueError, match="non-negative"):
+        dm.GaussianDurations().m_step(-np.ones((1, 4)), np.zeros((1, 4)))
+
+
+def test_survival_hazard_and_censored_spreading():
+    rng = np.random.default_rng(0)
+    pmf = rng.dirichlet(np.ones(6), size=3)
+    logpmf = np.log(pmf)
+    surv = dm.survival(logpmf)
+    np.testing.assert_allclose(surv, np.cumsum(pmf[:, ::-1], axis=1)[:, ::-1], rtol=1e-12)
+    h, r = dm.hazard(logpmf)
+    np.testing.assert_allclose(h + r, 1.0, rtol=1e-12)
+    np.testing.assert_allclose(h[:, -1], 1.0)
+    cens = np.zeros((3, 6))
+    cens[1, 2] = 1.5
+    spread = dm.spread_censored(cens, logpmf)
+    np.testing.assert_allclose(spread.sum(), 1.5, rtol=1e-12)
+    assert np.all(spread[1, :2] == 0) and np.all(spread[[0, 2]] == 0)
+    np.testing.assert_allclose(spread[1, 2:] / spread[1, 2:].sum(),
+                               pmf[1, 2:] / pmf[1, 2:].sum(), rtol=1e-12)
+
+
+def test_make_duration_model_names():
+    assert isinstance(dm.make_duration_model("gaussian"), dm.GaussianDurations)
+    assert isinstance(dm.make_duration_model("nonparametric"), dm.NonparametricDurations)
+    with pytest.raises(ValueError, match="poisson"):
+        dm.make_duration_model("poisson")
+    with pytest.raises(ValueError, match="min_std"):
+        dm.GaussianDurations(min_std=0.0)

@@ -1,0 +1,259 @@
+"""Inference oracles: brute-force enumeration, references, filter, HMM/HSMM/GMM equalities."""
+
+import itertools
+
+import numpy as np
+import pytest
+from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
+from scipy.special import logsumexp
+
+from hsmm_study.models import _reference
+from hsmm_study.models import inference as inf
+from hsmm_study.models.durations import log_survival
+from hsmm_study.models.params import HMMParams, HSMMParams
+from tests.models.helpers import left_to_right_hsmm, random_hmm, random_hsmm
+
+
+def _runs(path):
+    runs = []
+    for k, grp in itertools.groupby(path):
+        runs.append((k, len(list(grp))))
+    return runs
+
+
+def brute_force_hmm(params, log_b):
+    K = params.n_states
+    T = log_b.shape[0]
+    paths = np.array(list(itertools.product(range(K), repeat=T)))
+    with np.errstate(divide="ignore"):
+        lp = np.log(params.initial_probs)[paths[:, 0]] + log_b[np.arange(T), paths].sum(1)
+        lp += np.log(params.transition_matrix)[paths[:, :-1], paths[:, 1:]].sum(1)
+    ll = logsumexp(lp)
+    w = np.exp(lp - ll)
+    gamma = np.zeros((T, K))
+    for t in range(T):
+        np.add.at(gamma[t], paths[:, t], w)
+    return ll, gamma, paths[np.argmax(lp)]
+
+
+def brute_force_hsmm(params, log_b):
+    K, D = params.duration_logpmf.shape
+    T = log_b.shape[0]
+    logsurv = log_survival(params.duration_logpmf)
+    with np.errstate(divide="ignore"):
+        log_pi, log_A = np.log(params.initial_probs), np.log(params.transition_matrix)
+    scores, paths, segs = [], [], []
+    for path in itertools.product(range(K), repeat=T):
+        runs = _runs(path)
+        if any(d > D for _, d in runs):
+            continue
+        lp = log_pi[runs[0][0]] + log_b[np.arange(T), list(path)].sum()
+        for i, (k, d) in enumerate(runs):
+            last = i == len(runs) - 1
+            lp += logsurv[k, d - 1] if last else params.duration_logpmf[k, d - 1]
+            if not last:
+                lp += log_A[k, runs[i + 1][0]]
+        scores.append(lp)
+        paths.append(path)
+        segs.append(runs)
+    scores = np.array(scores)
+    ll = logsumexp(scores)
+    w = np.exp(scores - ll)
+    gamma = np.zeros((T, K))
+    dur = np.zeros((K, D))
+    cens = np.zeros((K, D))
+    for wi, path, runs in zip(w, paths, segs, strict=True):
+        gamma[np.arange(T), list(path)] += wi
+        for i, (k, d) in enumerate(runs):
+            (cens if i == len(runs) - 1 else dur)[k, d - 1] += wi
+    return ll, gamma, dur, cens, np.array(paths[int(np.argmax(scores))])
+
+
+@pytest.mark.parametrize("T", [1, 2, 4, 6])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_hmm_matches_brute_force(T, seed):
+    rng = np.random.default_rng(seed)
+    params = random_hmm(rng, n_states=3)
+    log_b = inf.log_emission(params, rng.normal(size=(T, 2)))
+    ll, gamma, best = brute_force_hmm(params, log_b)
+    post = inf.posteriors(params, log_b)
+    np.testing.assert_allclose(post.log_likelihood[0], ll, rtol=1e-12)
+    np.testing.assert_allclose(post.state_probs, gamma, atol=1e-12)
+    np.testing.assert_allclose(inf.score(params, log_b), ll, rtol=1e-12)
+    vit = inf.viterbi(params, log_b)
+    np.testing.assert_array_equal(vit.states, best)
+
+
+@pytest.mark.parametrize("T", [1, 3, 5, 6])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_hsmm_matches_brute_force(T, seed):
+    rng = np.random.default_rng(seed)
+    params = random_hsmm(rng, n_states=3, max_duration=4)
+    log_b = inf.log_emission(params, rng.normal(size=(T, 2)))
+    ll, gamma, dur, cens, best = brute_force_hsmm(params, log_b)
+    post = inf.posteriors(params, log_b)
+    np.testing.assert_allclose(post.log_likelihood[0], ll, rtol=1e-12)
+    np.testing.assert_allclose(post.state_probs, gamma, atol=1e-12)
+    np.testing.assert_allclose(post.duration_counts, dur, atol=1e-12)
+    np.testing.assert_allclose(post.censored_counts, cens, atol=1e-12)
+    np.testing.assert_allclose(post.start_probs.sum(), dur.sum() + cens.sum(), rtol=1e-12)
+    np.testing.assert_array_equal(inf.viterbi(params, log_b).states, best)
+
+
+def test_hsmm_multiple_sequences_never_cross_boundaries():
+    rng = np.random.default_rng(3)
+    params = random_hsmm(rng, n_states=2, max_duration=5)
+    X = rng.normal(size=(9, 2))
+    log_b = inf.log_emission(params, X)
+    post = inf.posteriors(params, log_b, lengths=[4, 5])
+    for t0, t1, i in ((0, 4, 0), (4, 9, 1)):
+        ll, gamma, dur, cens, _ = brute_force_hsmm(params, log_b[t0:t1])
+        np.testing.assert_allclose(post.log_likelihood[i], ll, rtol=1e-12)
+        np.testing.assert_allclose(post.state_probs[t0:t1], gamma, atol=1e-12)
+    np.testing.assert_allclose(post.transition_counts.sum(),
+                               post.start_probs.sum() - 2.0, rtol=1e-10)
+
+
+@pytest.mark.parametrize("kind", ["hmm", "hsmm"])
+def test_compiled_kernels_match_numpy_reference(kind):
+    rng = np.random.default_rng(7)
+    if kind == "hmm":
+        params = random_hmm(rng, n_states=4, n_dims=3)
+    else:
+        params = random_hsmm(rng, n_states=4, n_dims=3, max_duration=7)
+    lengths = np.array([15, 1, 22, 9])
+    log_b = inf.log_emission(params, 2.0 * rng.normal(size=(lengths.sum(), 3)))
+    starts, ends = inf.sequence_bounds(lengths, lengths.sum())
+    post = inf.posteriors(params, log_b, lengths)
+    if kind == "hmm":
+        ll, gamma, trans = _reference.hmm_reference(params, log_b, starts, ends)
+    else:
+        ll, gamma, dur, cens, trans = _reference.hsmm_reference(params, log_b, starts, ends)
+        np.testing.assert_allclose(post.duration_counts, dur, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(post.censored_counts, cens, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(post.log_likelihood, ll, rtol=1e-11)
+    np.testing.assert_allclose(post.state_probs, gamma, atol=1e-10)
+    np.testing.assert_allclose(post.transition_counts, trans, rtol=1e-9, atol=1e-12)
+
+
+def test_hsmm_with_geometric_durations_equals_hmm():
+    rng = np.random.default_rng(11)
+    hmm = random_hmm(rng, n_states=3)
+    stay = np.array([0.6, 0.8, 0.7])
+    A = hmm.transition_matrix.copy()
+    np.fill_diagonal(A, 0.0)
+    A /= A.sum(axis=1, keepdims=True)
+    hmm_A = stay[:, None] * np.eye(3) + (1 - stay)[:, None] * A
+    hmm = HMMParams(hmm.initial_probs, hmm_A, hmm.means, hmm.covariances)
+    max_duration = 400
+    d = np.arange(1, max_duration + 1)
+    logpmf = np.log(1 - stay)[:, None] + (d - 1)[None, :] * np.log(stay)[:, None]
+    logpmf -= logsumexp(logpmf, axis=1, keepdims=True)
+    hsmm = HSMMParams(hmm.initial_probs, A, hmm.means, hmm.covariances, logpmf)
+    log_b = inf.log_emission(hmm, rng.normal(size=(60, 2)))
+    p_hmm, p_hsmm = inf.posteriors(hmm, log_b, [25, 35]), inf.posteriors(hsmm, log_b, [25, 35])
+    np.testing.assert_allclose(p_hsmm.log_likelihood, p_hmm.log_likelihood, rtol=1e-10)
+    np.testing.assert_allclose(p_hsmm.state_probs, p_hmm.state_probs, atol=1e-9)
+    np.testing.assert_allclose(inf.filter_states(hsmm, log_b).state_probs,
+                               inf.filter_states(hmm, log_b).state_probs, atol=1e-9)
+
+
+def test_uniform_transitions_give_gmm_responsibilities():
+    rng = np.random.default_rng(5)
+    base = random_hmm(rng, n_states=4, n_dims=3)
+    weights = base.initial_probs
+    params = HMMParams(weights, np.tile(weights, (4, 1)), base.means, base.covariances)
+    log_b = inf.log_emission(params, rng.normal(size=(30, 3)))
+    joint = log_b + np.log(weights)
+    resp = np.exp(joint - logsumexp(joint, axis=1, keepdims=True))
+    post = inf.posteriors(params, log_b)
+    np.testing.assert_allclose(post.state_probs, resp, atol=1e-12)
+    np.testing.assert_allclose(post.log_likelihood[0], logsumexp(joint, axis=1).sum(), rtol=1e-12)
+
+
+def test_hmm_log_likelihood_equals_hmmlearn():
+    rng = np.random.default_rng(2)
+    params = random_hmm(rng, n_states=4, n_dims=3)
+    X = rng.normal(size=(80, 3))
+    lengths = [30, 50]
+    ref = HmmlearnHMM(n_components=4, covariance_type="full", init_params="", params="")
+    ref.startprob_ = params.initial_probs
+    ref.transmat_ = params.transition_matrix
+    ref.means_ = params.means
+    ref.covars_ = params.covariances
+    ours = inf.score(params, inf.log_emission(params, X), lengths)
+    np.testing.assert_allclose(ours, ref.score(X, lengths), rtol=1e-8)
+    np.testing.assert_allclose(inf.posteriors(params, inf.log_emission(params, X), lengths)
+                               .state_probs, ref.predict_proba(X, lengths), atol=1e-8)
+
+
+@pytest.mark.parametrize("kind", ["hmm", "hsmm"])
+def test_filter_step_loop_equals_filter_states(kind):
+    rng = np.random.default_rng(9)
+    params = random_hmm(rng, 4, 2) if kind == "hmm" else random_hsmm(rng, 4, 2, max_duration=9)
+    log_b = inf.log_emission(params, rng.normal(size=(50, 2)))
+    batch = inf.filter_states(params, log_b)
+    state = inf.filter_init(params)
+    probs, logliks = [], []
+    for row in log_b:
+        state, p, increment = inf.filter_step(params, state, row)
+        probs.append(p)
+        logliks.append(state.log_likelihood)
+    np.testing.assert_allclose(np.array(probs), batch.state_probs, atol=1e-10)
+    np.testing.assert_allclose(np.array(logliks), batch.log_likelihood, atol=1e-10, rtol=0)
+    np.testing.assert_allclose(batch.log_likelihood[-1], inf.score(params, log_b), rtol=1e-12)
+
+
+def test_filter_is_finite_for_an_observation_far_outside_the_data():
+    params = left_to_right_hsmm()
+    X = inf.sample(params, 40, random_state=0).X
+    X[20] = 1e4
+    log_b = inf.log_emission(params, X)
+    res = inf.filter_states(params, log_b)
+    assert np.all(np.isfinite(res.state_probs)) and np.all(np.isfinite(res.log_likelihood))
+    # mass below ~1e-300 may be dropped by the scaled emissions' exp clip
+    np.testing.assert_allclose(res.state_probs.sum(axis=1), 1.0, atol=1e-6)
+    post = inf.posteriors(params, log_b)
+    assert np.all(np.isfinite(post.state_probs))
+    state = inf.filter_init(params)
+    for row in log_b:
+        state, p, _ = inf.filter_step(params, state, row)
+        assert np.all(np.isfinite(p))
+    np.testing.assert_allclose(state.log_likelihood, res.log_likelihood[-1], rtol=1e-10)
+
+
+def test_sampling_reproducible_and_respects_structure():
+    params = left_to_right_hsmm()
+    a = inf.sample(params, 200, random_state=4)
+    b = inf.sample(params, 200, random_state=4)
+    np.testing.assert_array_equal(a.X, b.X)
+    runs = _runs(a.states)
+    assert all(d <= params.max_duration for _, d in runs)
+    assert all((k2 - k1) % 3 == 1 for (k1, _), (k2, _) in zip(runs, runs[1:], strict=False))
+    hmm = random_hmm(np.random.default_rng(0))
+    s = inf.sample(hmm, 5000, random_state=1)
+    counts = np.zeros((3, 3))
+    np.add.at(counts, (s.states[:-1], s.states[1:]), 1)
+    np.testing.assert_allclose(counts / counts.sum(1, keepdims=True), hmm.transition_matrix,
+                               atol=0.05)
+
+
+def test_inference_validation_errors():
+    params = random_hmm(np.random.default_rng(0))
+    log_b = np.zeros((5, 3))
+    with pytest.raises(ValueError, match="sum to 4"):
+        inf.posteriors(params, log_b, lengths=[2, 2])
+    with pytest.raises(ValueError, match=r"shape \(T, 3\)"):
+        inf.forward(params, np.zeros((5, 2)))
+    with pytest.raises(ValueError, match="NaN"):
+        inf.viterbi(params, np.full((5, 3), np.nan))
+    with pytest.raises(ValueError, match="positive"):
+        inf.score(params, log_b, lengths=[5, 0])
+    with pytest.raises(TypeError, match="HMMParams"):
+        inf.filter_init("model")
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        inf.filter_step(params, inf.filter_init(params), np.zeros(2))
+    with pytest.raises(ValueError, match="n_steps"):
+        inf.sample(params, 0)
+    with pytest.raises(ValueError, match=r"shape \(T, 2\)"):
+        inf.log_emission(params, np.zeros((4, 3)))

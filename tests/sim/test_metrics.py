@@ -1,0 +1,79 @@
+"""Trial metrics against analytic cases."""
+
+import numpy as np
+import pytest
+from numpy.polynomial import Polynomial
+
+from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
+from hsmm_study.sim.metrics import (
+    command_lag,
+    contact_phase,
+    limit_violations,
+    log_dimensionless_jerk,
+)
+
+MIN_JERK = Polynomial([0, 0, 0, 10, -15, 6])  # x(tau) for a unit minimum-jerk reach
+
+
+def _min_jerk_path(amplitude, duration, rate_hz):
+    tau = np.linspace(0.0, 1.0, int(round(duration * rate_hz)) + 1)
+    return amplitude * MIN_JERK(tau)[:, None] * np.array([[1.0, 0.5, 0.0]])
+
+
+def _exact_ldlj():
+    # for x = A p(t/T): integral of jerk^2 = A^2/T^5 int p'''^2, v_peak = A/T max p'
+    jerk = MIN_JERK.deriv(3)
+    integral = (jerk**2).integ()(1.0) - (jerk**2).integ()(0.0)
+    peak = MIN_JERK.deriv(1)(0.5)
+    return -np.log(integral / peak**2)
+
+
+@pytest.mark.parametrize("rate_hz", [30.0, 100.0, 1000.0])
+def test_ldlj_of_a_minimum_jerk_reach_is_close_to_exact_at_any_rate(rate_hz):
+    path = _min_jerk_path(0.3, 2.0, rate_hz)
+    # finite differences lose part of the jerk at the ends: 0.14 at 30 Hz, less above
+    assert log_dimensionless_jerk(path, rate_hz) == pytest.approx(_exact_ldlj(), abs=0.15)
+
+
+def test_ldlj_is_independent_of_amplitude_and_duration():
+    a = log_dimensionless_jerk(_min_jerk_path(0.1, 1.0, 500.0), 500.0)
+    b = log_dimensionless_jerk(_min_jerk_path(0.4, 3.0, 500.0), 500.0)
+    assert a == pytest.approx(b, abs=0.02)
+
+
+def test_ldlj_is_lower_for_a_jerky_path():
+    smooth = _min_jerk_path(0.3, 2.0, 100.0)
+    jerky = smooth + 0.005 * np.sin(np.linspace(0, 60, len(smooth)))[:, None]
+    assert log_dimensionless_jerk(jerky, 100.0) < log_dimensionless_jerk(smooth, 100.0) - 1.0
+
+
+def test_command_lag_finds_a_planted_delay(rng):
+    commands = np.cumsum(rng.normal(0.0, 0.05, (300, 4)), axis=0)
+    delay = 7
+    executed = np.vstack([np.repeat(commands[:1], delay, axis=0), commands[:-delay]])
+    lag, rmse = command_lag(commands, executed, 100.0)
+    assert lag == pytest.approx(delay / 100.0)
+    assert rmse == pytest.approx(0.0, abs=1e-12)
+
+
+def test_limit_violations_count_steps_and_excess():
+    inside = RIGHT_ARM_LIMITS.mean(axis=1)
+    commands = np.tile(inside, (10, 1))
+    commands[2, 1] = RIGHT_ARM_LIMITS[1, 1] + 0.2
+    commands[5, 3] = RIGHT_ARM_LIMITS[3, 0] - 0.05
+    fraction, excess = limit_violations(commands)
+    assert fraction == pytest.approx(0.2)
+    assert excess == pytest.approx(0.2)
+
+
+def test_contact_phase_is_the_longest_extended_run():
+    x = np.concatenate([np.zeros(10), np.full(3, 0.5), np.zeros(5), np.full(8, 0.48),
+                        np.zeros(4)])
+    wrist = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    mask = contact_phase(wrist, extension_fraction=0.8)
+    np.testing.assert_array_equal(np.flatnonzero(mask), np.arange(18, 26))
+
+
+def test_contact_phase_rejects_bad_shapes():
+    with pytest.raises(ValueError, match="shape"):
+        contact_phase(np.zeros((5, 2)))

@@ -1,0 +1,119 @@
+"""Headless trials of every controller, the scene, and offscreen rendering."""
+
+import numpy as np
+import pytest
+
+from hsmm_study.data.pepper import REST_POSE
+from hsmm_study.data.synthetic import synthetic_demo
+from hsmm_study.sim.controllers import (
+    HardCodedController,
+    HSMMController,
+    HSMMIKController,
+    contact_states,
+)
+from hsmm_study.sim.metrics import trial_metrics
+from hsmm_study.sim.scene import HumanPlacement, PepperScene
+from hsmm_study.sim.trial import TrialSettings, run_trial
+from hsmm_study.sim.training import trial_observations
+from tests.sim.conftest import segmented_params
+
+SETTINGS = TrialSettings(control_rate_hz=100.0, physics_rate_hz=240.0, max_seconds=3.0)
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return synthetic_demo("handshake", random_state=21)
+
+
+@pytest.fixture(scope="module")
+def params():
+    demos = [synthetic_demo("handshake", random_state=seed) for seed in range(4)]
+    return segmented_params(*trial_observations(demos), n_states=5)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    with PepperScene(physics_rate_hz=SETTINGS.physics_rate_hz) as s:
+        yield s
+
+
+def _controllers(params):
+    contact = contact_states(params, SETTINGS.placement)
+    return [
+        HardCodedController("handshake"),
+        HSMMController(params),
+        HSMMController(params, smoothing_s=0.05, name="hsmm_smooth"),
+        HSMMIKController(HSMMController(params), contact),
+    ]
+
+
+def test_every_controller_runs_headless_with_finite_metrics(demo, params, scene):
+    for controller in _controllers(params):
+        result = run_trial(demo, controller, SETTINGS, scene=scene)
+        assert len(result.times) == 300
+        metrics = trial_metrics(result)
+        for name, value in metrics.items():
+            if name == "time_to_first_contact":
+                assert np.isnan(value) == (metrics["contact_reached"] == 0.0)
+            else:
+                assert np.isfinite(value), (controller.name, name, value)
+        assert metrics["compute_max_ms"] >= metrics["compute_median_ms"] > 0
+        assert 0.0 <= metrics["limit_violation_fraction"] <= 1.0
+
+
+def test_the_human_replays_at_its_recorded_rate(demo, params, scene):
+    result = run_trial(demo, HSMMController(params), SETTINGS, scene=scene)
+    np.testing.assert_array_equal(result.frames, np.floor(result.times * demo.rate_hz + 1e-9))
+    placement = SETTINGS.placement
+    wrist = placement.to_world(demo.leader[result.frames, 6:9])
+    elbow = placement.to_world(demo.leader[result.frames, 3:6])
+    np.testing.assert_allclose(result.human_hand, placement.hand_point(elbow, wrist))
+
+
+def test_executed_angles_follow_the_commands(demo, scene):
+    result = run_trial(demo, HardCodedController("handshake", start_displacement=None),
+                       SETTINGS, scene=scene)
+    np.testing.assert_allclose(result.executed[0], REST_POSE, atol=1e-9)
+    lag_steps = 3
+    error = np.abs(result.executed[lag_steps:] - result.commands[:-lag_steps]).max()
+    assert error < 0.2
+    assert np.ptp(result.executed, axis=0).max() > 0.5
+
+
+def test_placement_maps_the_body_frame_to_face_the_robot():
+    placement = HumanPlacement(distance=0.9, lateral=-0.1, collar_height=1.4, height_offset=-0.5)
+    np.testing.assert_allclose(placement.to_world([0.0, 0.0, 0.0]), [0.9, -0.1, 0.9])
+    # the human's forward (+x body) is towards Pepper (-x world); their left is world -y
+    np.testing.assert_allclose(placement.to_world([0.3, 0.2, -0.1]), [0.6, -0.3, 0.8])
+    hand = placement.hand_point(np.array([0.0, 0.0, 0.0]), np.array([0.3, 0.0, 0.0]))
+    np.testing.assert_allclose(hand, [0.3 + placement.hand_length, 0.0, 0.0])
+
+
+def test_placement_rejects_non_finite_values():
+    with pytest.raises(ValueError, match="height_offset"):
+        HumanPlacement(height_offset=float("nan"))
+
+
+def test_offscreen_frames_show_robot_and_human(demo, params, scene):
+    result = run_trial(demo, HSMMController(params), SETTINGS, scene=scene,
+                       image_times=(0.0, 2.0), render_kwargs={"width": 64, "height": 48})
+    assert len(result.images) == 2 and result.image_times == (0.0, 2.0)
+    for image in result.images:
+        assert image.shape == (48, 64, 3) and image.dtype == np.uint8
+    # the arms moved between the two frames, so the pictures differ
+    assert np.abs(result.images[0].astype(int) - result.images[1].astype(int)).sum() > 0
+
+
+def test_human_arm_is_drawn(scene):
+    scene.add_human_arm(0.28, 0.26)
+    scene.set_human_arm([0.9, 0.0, -3.0], [0.9, 0.0, -3.2], [0.9, 0.0, -3.4], [0.9, 0.0, -3.5])
+    hidden = scene.render(width=80, height=60)
+    scene.set_human_arm([0.9, 0.1, 1.0], [0.8, 0.1, 0.8], [0.6, 0.0, 0.85], [0.55, 0.0, 0.85])
+    shown = scene.render(width=80, height=60)
+    assert np.abs(hidden.astype(int) - shown.astype(int)).sum() > 1000
+
+
+def test_too_short_trial_is_a_value_error(demo):
+    with pytest.raises(ValueError, match="control steps"):
+        run_trial(demo, HardCodedController("handshake"),
+                  TrialSettings(control_rate_hz=100.0, max_seconds=0.02))
