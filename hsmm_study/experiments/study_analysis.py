@@ -67,6 +67,8 @@ def _companion(value: str | None, ratings: Path, name: str) -> Path | None:
     if value is None:
         return None
     if value == AUTO:
+        if not ratings.is_file():
+            return None  # load_study reports the missing ratings file
         candidate = ratings.parent / name
         if candidate.is_file():
             logger.info("study.%s=auto: using %s", Path(name).stem, candidate)

@@ -134,7 +134,8 @@ def log_likelihood_classifier(models, leader, leader_dims=None) -> Classificatio
 
 def n_observed(fraction: float, n_frames: int) -> int:
     """Frames observed at ``fraction`` of a sequence of ``n_frames``: ``ceil(fraction * T)``."""
-    if not (isinstance(fraction, int | float | np.floating) and 0.0 < fraction <= 1.0):
+    is_number = isinstance(fraction, int | float | np.floating) and not isinstance(fraction, bool)
+    if not (is_number and 0.0 < fraction <= 1.0):
         raise ValueError(f"observed fraction must be in (0, 1], found {fraction!r}")
     return max(1, math.ceil(round(fraction * n_frames, 9)))
 
@@ -146,6 +147,9 @@ def classify_prefixes(models, leader, fractions, leader_dims=None, methods=METHO
     scores are the first steps of the full run). Returns a tidy frame with columns
     ``fraction, n_observed, method, label`` plus one ``score_<interaction>`` column per model.
     """
+    methods = list(methods)
+    if not methods:
+        raise ValueError(f"methods is empty; expected some of {list(METHODS)}")
     for method in methods:
         _check_method(method)
     fractions = list(np.atleast_1d(np.asarray(fractions, dtype=float)))

@@ -130,8 +130,12 @@ def predict_follower(params, leader, leader_dims, follower_dims) -> FollowerPred
 
 @numba.njit(cache=True)
 def _row_log_density(x, means, chol, log_norm):  # pragma: no cover - compiled
+    """Log-density of one row under every state, and whether the row is finite."""
     n_states, n_dims = means.shape
     out = np.empty(n_states)
+    for i in range(n_dims):
+        if not np.isfinite(x[i]):
+            return out, False
     z = np.empty(n_dims)
     for k in range(n_states):
         quad = 0.0
@@ -142,7 +146,7 @@ def _row_log_density(x, means, chol, log_norm):  # pragma: no cover - compiled
             z[i] = s / chol[k, i, i]
             quad += z[i] * z[i]
         out[k] = log_norm[k] - 0.5 * quad
-    return out
+    return out, True
 
 
 @numba.njit(cache=True)
@@ -213,11 +217,11 @@ class StreamingPredictor:
             raise ValueError(
                 f"leader_row must have shape ({self.leader_dims.size},), found {x.shape}"
             )
-        if not np.isfinite(x).all():
+        log_emission, finite = _row_log_density(x, self._means, self._chol, self._log_norm)
+        if not finite:
             raise ValueError(
                 f"leader_row at step {state.n_steps} contains NaN or inf: {x.tolist()}"
             )
-        log_emission = _row_log_density(x, self._means, self._chol, self._log_norm)
         filter_state, state_probs, increment = inference.filter_step(
             self.leader_model, state.filter_state, log_emission
         )

@@ -156,16 +156,21 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio):
                             start[t, k] += e * A[j, k]
                 for k in range(K):
                     c = scaled_b[t - 1, k]
-                    q_new[k, 0] = start[t, k]
+                    q_old_k = q[k]
+                    q_new_k = q_new[k]
+                    ratio_k = ratio[k]
+                    q_new_k[0] = start[t, k]
                     for d in range(1, D):
-                        q_new[k, d] = q[k, d - 1] * ratio[k, d - 1] * c
+                        q_new_k[d] = q_old_k[d - 1] * ratio_k[d - 1] * c
             for k in range(K):
                 mass = 0.0
                 hm = 0.0
+                q_new_k = q_new[k]
+                hazard_k = hazard[k]
                 for d in range(D):
-                    v = q_new[k, d]
+                    v = q_new_k[d]
                     mass += v
-                    hm += v * hazard[k, d]
+                    hm += v * hazard_k[d]
                 pred_mass[k] = mass
                 hend[k] = hm
             log_c[t] = _emit(pred_mass, log_b[t], scaled_b[t])
@@ -214,17 +219,23 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, surv):
             n_fin = t1 - t  # duration of a segment from t to the sequence end
             for k in range(K):
                 b = scaled_b[t, k]
-                P_new[k, 0] = b
+                # 1-d views let LLVM vectorise the duration loops
+                p_old = P[k]
+                p_new = P_new[k]
+                pmf_k = pmf[k]
+                bend_k = bend[k, t : t + D]
+                dur_k = dur[k]
+                p_new[0] = b
                 for d in range(1, D):
-                    P_new[k, d] = P[k, d - 1] * b
+                    p_new[d] = p_old[d - 1] * b
                 st = start[t, k]
                 acc = 0.0
                 for d in range(D):
-                    v = P_new[k, d] * pmf[k, d] * bend[k, t + d]
+                    v = p_new[d] * pmf_k[d] * bend_k[d]
                     acc += v
-                    dur[k, d] += st * v
+                    dur_k[d] += st * v
                 if n_fin <= D:
-                    v = P_new[k, n_fin - 1] * surv[k, n_fin - 1]
+                    v = p_new[n_fin - 1] * surv[k, n_fin - 1]
                     acc += v
                     cens[k, n_fin - 1] += st * v
                 bstart[t, k] = acc

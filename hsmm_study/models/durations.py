@@ -79,15 +79,92 @@ def _check_counts(counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray
     return np.maximum(counts, 0.0)
 
 
+def _expected_log_likelihood(counts: np.ndarray, logpmf: np.ndarray) -> float:
+    mask = counts > 0
+    return float(np.sum(counts[mask] * logpmf[mask]))
+
+
+def _fit_discretised_normal(counts, start, min_std, max_duration, max_iter=50):
+    """Maximise ``sum_d c_d log p(d)`` over the discretised, truncated normal family.
+
+    The family is exponential in ``(u, u^2)`` with ``u = (d - centre) / scale``, so the
+    objective is concave in its natural parameters ``(a, b)``; projected Newton steps with
+    backtracking from ``start`` (mean, std) never decrease it. ``min_std <= std <=
+    100 * max_duration`` is the box ``b_lo <= b <= b_hi`` with ``b = -scale^2 / (2 std^2)``.
+    """
+    d = np.arange(1, max_duration + 1, dtype=float)
+    centre, scale = 0.5 * (max_duration + 1), max(float(max_duration), 1.0)
+    u = (d - centre) / scale
+    feats = np.vstack([u, u * u])  # (2, D)
+    n = counts.sum()
+    target = feats @ counts / n
+    b_lo = -(scale**2) / (2.0 * min_std**2)
+    b_hi = -(scale**2) / (2.0 * (100.0 * max_duration) ** 2)
+
+    def natural(mean, std):
+        b = -(scale**2) / (2.0 * std**2)
+        return np.array([-2.0 * b * (mean - centre) / scale, b])
+
+    def logpmf_of(eta):
+        logits = eta @ feats
+        return logits - logsumexp(logits)
+
+    def objective(eta):
+        return n * float(target @ eta) - n * float(logsumexp(eta @ feats))
+
+    eta = natural(*start)
+    eta[1] = np.clip(eta[1], b_lo, b_hi)
+    value = objective(eta)
+    for _ in range(max_iter):
+        p = np.exp(logpmf_of(eta))
+        moments = feats @ p
+        cov = (feats * p) @ feats.T - np.outer(moments, moments)
+        grad = target - moments
+        try:
+            step = np.linalg.solve(cov + 1e-12 * np.eye(2), grad)
+        except np.linalg.LinAlgError:
+            break
+        at_lo = eta[1] <= b_lo * (1 - 1e-12) and step[1] < 0
+        at_hi = eta[1] >= b_hi * (1 + 1e-12) and step[1] > 0
+        if at_lo or at_hi:
+            step = np.array([grad[0] / max(cov[0, 0], 1e-300), 0.0])
+        improved = False
+        for _ in range(30):
+            trial = eta + step
+            trial[1] = np.clip(trial[1], b_lo, b_hi)
+            trial_value = objective(trial)
+            if trial_value >= value:
+                improved = trial_value > value
+                eta, value = trial, trial_value
+                break
+            step = 0.5 * step
+        if not improved or np.max(np.abs(step)) < 1e-10:
+            break
+    b = eta[1]
+    std = scale * np.sqrt(-1.0 / (2.0 * b))
+    mean = centre - scale * eta[0] / (2.0 * b)
+    return mean, std, logpmf_of(eta)
+
+
 @dataclass(frozen=True)
 class GaussianDurations:
-    """Discretised normal durations (the reference setting); std floored at ``min_std``."""
+    """Discretised normal durations (the reference setting); std floored at ``min_std``.
+
+    ``method="mle"`` maximises the expected duration log-likelihood over the discretised,
+    renormalised normal (starting from the better of the moment estimate and the previous
+    pmf, so EM never loses likelihood in this step); ``method="moments"`` sets mean and std
+    to the weighted moments of the counts (the usual shortcut, which ignores the
+    discretisation and the truncation at max_duration and so is not an exact M-step).
+    """
 
     min_std: float = 1.0
+    method: str = "mle"
 
     def __post_init__(self):
         if not np.isfinite(self.min_std) or self.min_std <= 0:
             raise ValueError(f"min_std must be positive, found {self.min_std}")
+        if self.method not in ("mle", "moments"):
+            raise ValueError(f"method must be 'mle' or 'moments', found {self.method!r}")
 
     def from_lengths(self, lengths: list[np.ndarray], max_duration: int) -> np.ndarray:
         """Initial log-pmf from observed segment lengths per state (list of K arrays)."""
@@ -98,7 +175,7 @@ class GaussianDurations:
         return gaussian_logpmf(mean, std, max_duration)
 
     def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
-        """Weighted mean and std of the expected counts; a state without counts keeps its pmf."""
+        """New log-pmf from expected counts; a state without counts keeps its pmf."""
         counts = _check_counts(counts, previous_logpmf)
         max_duration = counts.shape[1]
         d = np.arange(1, max_duration + 1, dtype=float)
@@ -108,12 +185,29 @@ class GaussianDurations:
         if np.any(~has):
             logger.info("duration states %s got no counts; keeping their pmf",
                         np.flatnonzero(~has).tolist())
-        if np.any(has):
-            w = counts[has] / total[has, None]
-            mean = w @ d
-            var = np.einsum("kd,kd->k", w, (d[None, :] - mean[:, None]) ** 2)
-            std = np.maximum(np.sqrt(np.maximum(var, 0.0)), self.min_std)
-            out[has] = gaussian_logpmf(mean, std, max_duration)
+        for k in np.flatnonzero(has):
+            w = counts[k] / total[k]
+            mean = float(w @ d)
+            std = max(float(np.sqrt(max(w @ (d - mean) ** 2, 0.0))), self.min_std)
+            moment_logpmf = gaussian_logpmf([mean], [std], max_duration)[0]
+            if self.method == "moments":
+                out[k] = moment_logpmf
+                continue
+            previous = out[k]
+            start = (mean, std)
+            if _expected_log_likelihood(counts[k], previous) > _expected_log_likelihood(
+                counts[k], moment_logpmf
+            ):
+                p = np.exp(previous)
+                prev_mean = float(p @ d)
+                prev_std = float(np.sqrt(max(p @ (d - prev_mean) ** 2, 0.0)))
+                start = (prev_mean, max(prev_std, self.min_std))
+            _, _, fitted = _fit_discretised_normal(counts[k], start, self.min_std,
+                                                   max_duration)
+            if _expected_log_likelihood(counts[k], fitted) >= _expected_log_likelihood(
+                counts[k], previous
+            ):
+                out[k] = fitted
         return out
 
 

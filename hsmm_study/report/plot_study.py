@@ -65,7 +65,7 @@ def plot_item_means(descriptives: pd.DataFrame, pairwise: pd.DataFrame | None = 
     ax.set_ylabel("mean rating (± SD)")
     if scale is not None:
         ax.set_ylim(scale[0] - 0.5 if scale[0] > 0 else 0, max(scale[1], tops.max()) + step)
-    ax.legend(title="condition")
+    ax.legend(title="condition", loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return ax
 
 

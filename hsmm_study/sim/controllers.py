@@ -308,7 +308,7 @@ class HSMMIKController:
         if contact.size and (contact.min() < 0 or contact.max() >= n_states):
             raise ValueError(f"contact states {contact.tolist()} out of range 0..{n_states - 1}")
         if contact.size == 0:
-            logger.warning("HSMM+IK controller %r has no contact states: it equals the HSMM", name)
+            logger.info("HSMM+IK controller %r has no contact states: it equals the HSMM", name)
         self.hsmm = hsmm
         self.contact = contact
         self.damping = damping

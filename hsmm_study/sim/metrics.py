@@ -2,7 +2,7 @@
 
 Definitions (all per trial):
 
-- contact phase (of the human, controller-independent): the longest run of recorded frames
+- contact phase (of the human, controller-independent): the longest run of replayed frames
   in which the human's wrist is at least ``extension_fraction`` of its largest forward
   displacement (body-frame x, from the first frame) out; the moment of contact is its first
   frame.
@@ -10,8 +10,8 @@ Definitions (all per trial):
   human's hand point (m) at the moment of contact and over the contact phase.
 - ``time_to_first_contact``: seconds from the start until the distance first falls below
   ``contact_distance`` (NaN when it never does; ``contact_reached`` is then 0).
-- ``limit_violation_fraction``: fraction of control steps whose command has any angle outside
-  Pepper's limits; ``limit_excess_max``: the largest excess (rad).
+- ``limit_violation_fraction``: fraction of control steps whose command has any angle more
+  than 1e-9 rad outside Pepper's limits; ``limit_excess_max``: the largest excess (rad).
 - ``log_dimensionless_jerk``: ``-ln((T^3 / v_peak^2) * integral |jerk|^2 dt)`` of the executed
   hand path (Balasubramanian et al. 2015's LDLJ; higher is smoother, independent of duration,
   amplitude and sampling rate for a smooth path).
@@ -90,13 +90,14 @@ def command_lag(commands: np.ndarray, executed: np.ndarray, rate_hz: float,
     return (best + 1) / rate_hz, float(np.sqrt(errors[best]))
 
 
-def limit_violations(commands: np.ndarray) -> tuple[float, float]:
-    """``(fraction of steps with any angle outside the limits, largest excess rad)``."""
+def limit_violations(commands: np.ndarray, atol: float = 1e-9) -> tuple[float, float]:
+    """``(fraction of steps with any angle more than atol outside the limits, largest excess
+    rad)``; ``atol`` ignores rounding at a limit."""
     commands = np.asarray(commands, dtype=float)
     below = RIGHT_ARM_LIMITS[:, 0] - commands
     above = commands - RIGHT_ARM_LIMITS[:, 1]
     excess = np.maximum(np.maximum(below, above), 0.0)
-    return float(np.mean(excess.max(axis=1) > 0)), float(excess.max())
+    return float(np.mean(excess.max(axis=1) > atol)), float(excess.max())
 
 
 def trial_metrics(result, contact_distance: float = 0.1, extension_fraction: float = 0.8) -> dict:
@@ -104,7 +105,8 @@ def trial_metrics(result, contact_distance: float = 0.1, extension_fraction: flo
     from hsmm_study.sim.kinematics import forward_kinematics
 
     distance = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
-    phase_frames = contact_phase(result.human_wrist_body, extension_fraction)
+    replayed = result.human_wrist_body[: int(result.frames.max()) + 1]
+    phase_frames = contact_phase(replayed, extension_fraction)
     in_phase = phase_frames[result.frames]
     if not in_phase.any():
         raise ValueError(

@@ -268,12 +268,16 @@ class PepperScene:
         self,
         width: int = 320,
         height: int = 240,
-        target=(0.45, 0.0, 0.9),
-        distance: float = 1.9,
-        yaw: float = 60.0,
-        pitch: float = -12.0,
+        target=(0.4, -0.05, 0.85),
+        distance: float = 1.35,
+        yaw: float = 55.0,
+        pitch: float = -10.0,
     ) -> np.ndarray:
-        """An RGB image (height, width, 3) uint8 from pybullet's offscreen tiny renderer."""
+        """An RGB image (height, width, 3) uint8 from pybullet's offscreen tiny renderer.
+
+        The camera looks at ``target`` from ``distance`` m at ``yaw``/``pitch`` degrees; the
+        default sees Pepper's right side and the human arm from the front-left.
+        """
         if width < 1 or height < 1:
             raise ValueError(f"image size must be positive, found {width}x{height}")
         view = self._call(

@@ -156,9 +156,10 @@ def simulate_study(
     return SimulatedStudy(rating_table, repeat_table, participants)
 
 
-def write_study(study: SimulatedStudy, folder: str | Path, *, command: str, seed: int) -> Path:
+def write_study(study: SimulatedStudy, folder: str | Path, *, command: str, seed: int,
+                parameters: Mapping[str, object] | None = None) -> Path:
     """Write ``ratings.csv``, ``repeat.csv``, ``participants.csv`` and a README naming
-    the generating command and seed into ``folder``."""
+    the generating command, seed and ``parameters`` into ``folder``."""
     folder = Path(folder)
     atomic_write_csv(study.ratings, folder / "ratings.csv")
     atomic_write_csv(study.repeat, folder / "repeat.csv")
@@ -176,6 +177,8 @@ def write_study(study: SimulatedStudy, folder: str | Path, *, command: str, seed
         f"items: {list(dict.fromkeys(study.ratings['item']))}; "
         f"trials per condition: {int(study.ratings['trial'].max())}\n"
     )
+    for name, value in (parameters or {}).items():
+        readme += f"- {name}: {value}\n"
     atomic_write_text(folder / "README.md", readme)
     logger.info("wrote simulated study to %s", folder)
     return folder
@@ -207,14 +210,19 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="CONDITION=SHIFT of the would-repeat log-odds")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    study = simulate_study(args.participants, n_trials=args.trials,
-                           effects=_parse_mapping(args.effect, "--effect"),
-                           repeat_effects=_parse_mapping(args.repeat_effect, "--repeat-effect"),
-                           scale_min=args.scale_min, scale_max=args.scale_max,
-                           n_excluded=args.excluded, random_state=args.seed)
+    effects = _parse_mapping(args.effect, "--effect")
+    repeat_effects = _parse_mapping(args.repeat_effect, "--repeat-effect")
+    study = simulate_study(args.participants, n_trials=args.trials, effects=effects,
+                           repeat_effects=repeat_effects, scale_min=args.scale_min,
+                           scale_max=args.scale_max, n_excluded=args.excluded,
+                           random_state=args.seed)
     shown = list(argv) if argv is not None else sys.argv[1:]
     command = "python -m hsmm_study.study.simulate " + shlex.join(shown)
-    write_study(study, args.out, command=command, seed=args.seed)
+    parameters = {"scale": f"{args.scale_min}..{args.scale_max}",
+                  "condition effects on every item (scale points)": effects,
+                  "would-repeat log-odds effects": repeat_effects,
+                  "other settings": "the defaults of simulate_study"}
+    write_study(study, args.out, command=command, seed=args.seed, parameters=parameters)
     return 0
 
 

@@ -57,7 +57,8 @@ def _lines_text(lines: Sequence[int]) -> str:
 def _read_csv(path: str | Path, problems: _Problems) -> pd.DataFrame | None:
     path = Path(path)
     if not path.is_file():
-        problems.add(str(path), "file not found")
+        where = "" if path.is_absolute() else f" (relative to the working directory {Path.cwd()})"
+        problems.add(str(path), f"file not found{where}")
         return None
     try:
         frame = pd.read_csv(path, dtype=str, keep_default_na=False)

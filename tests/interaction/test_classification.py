@@ -160,5 +160,9 @@ def test_validation_errors(rng):
     for fraction in (0.0, 1.5, -0.1):
         with pytest.raises(ValueError, match="observed fraction must be in"):
             classify_prefixes({"a": params}, leader, [fraction], LEADER)
+    with pytest.raises(ValueError, match="methods is empty"):
+        classify_prefixes({"a": params}, leader, [0.5], LEADER, methods=())
+    with pytest.raises(ValueError, match="observed fraction must be in"):
+        n_observed(True, 10)
     with pytest.raises(ValueError, match="fractions is empty"):
         classify_prefixes({"a": params}, leader, [], LEADER)

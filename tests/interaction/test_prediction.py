@@ -10,7 +10,7 @@ from hsmm_study.interaction.prediction import (
     predict_follower,
 )
 from hsmm_study.models import gaussian
-from hsmm_study.models.params import HMMParams
+from hsmm_study.models.params import HMMParams, HSMMParams
 from tests.interaction.helpers import (
     brute_force_filter,
     brute_force_gmr,
@@ -230,3 +230,26 @@ def test_prediction_is_causal(rng):
     prefix = predict_follower(params, leader[:7], LEADER, FOLLOWER)
     for full_part, prefix_part in zip(full, prefix, strict=True):
         np.testing.assert_allclose(full_part[:7], prefix_part, atol=1e-12)
+
+
+def test_left_to_right_hsmm_with_impossible_durations_equals_path_enumeration(rng):
+    with np.errstate(divide="ignore"):
+        duration_logpmf = np.log([[0.0, 0.5, 0.5], [0.0, 0.0, 1.0], [0.3, 0.7, 0.0]])
+    base = random_hsmm(3, 5, 3, rng)
+    params = HSMMParams(
+        initial_probs=[1.0, 0.0, 0.0],
+        transition_matrix=[[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]],
+        means=base.means,
+        covariances=base.covariances,
+        duration_logpmf=duration_logpmf,
+    )
+    leader = params.means[[0, 0, 1, 1, 1, 2]][:, LEADER] + 0.3 * rng.normal(size=(6, 3))
+    pred = predict_follower(params, leader, LEADER, FOLLOWER)
+    probs, _ = brute_force_filter(params.marginal(LEADER), leader)
+    np.testing.assert_allclose(pred.state_probs, probs, atol=1e-10)
+    np.testing.assert_allclose(pred.state_probs[:2], [[1, 0, 0], [1, 0, 0]], atol=1e-12)
+    predictor = StreamingPredictor(params, LEADER, FOLLOWER)
+    state = predictor.reset()
+    for t, row in enumerate(leader):
+        state, mean, _ = predictor.step(state, row)
+        np.testing.assert_allclose(mean, pred.mean[t], atol=1e-10)

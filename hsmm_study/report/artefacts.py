@@ -1,0 +1,625 @@
+"""One function per artefact of the report: collected runs in, figures and tables out.
+
+Each artefact is ``fn(ctx: Context) -> list[Block]``: it reads the runs of its experiment
+from ``ctx.runs``, writes its figures (PNG + PDF, ``figures/``) and tables (CSV + Markdown,
+``tables/``) under ``ctx.out_dir`` and returns the report blocks that show them beside the
+reference's number or finding. When the runs it needs are absent it returns a paragraph
+saying which results are missing and the command that produces them; it never invents a
+number. The statistics are the experiment modules' own functions; the drawing is the
+``plot_*`` functions'. ``analysis/`` holds one thin script per artefact.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from hsmm_study.report import reference as ref
+from hsmm_study.report import style
+from hsmm_study.report.document import (
+    Block,
+    Figure,
+    Paragraph,
+    Table,
+    format_frame,
+    format_number,
+    markdown_table,
+)
+from hsmm_study.report.runs import Run
+from hsmm_study.results import atomic_write_bytes, atomic_write_csv, atomic_write_text
+
+logger = logging.getLogger(__name__)
+
+FIGURES = "figures"
+TABLES = "tables"
+SIMULATED_STUDY_DIR = "examples/study/simulated"
+
+
+@dataclass
+class Context:
+    """Where the artefacts read (``runs``) and write (``out_dir``), and what they wrote."""
+
+    runs: dict[str, list[Run]]
+    out_dir: Path
+    results_dir: Path = Path("outputs/reproduce")
+    #: Every file written, relative to ``out_dir``.
+    written: list[str] = field(default_factory=list)
+
+    def runs_of(self, experiment: str) -> list[Run]:
+        return self.runs.get(experiment, [])
+
+    def _record(self, path: Path) -> str:
+        rel = Path(path).relative_to(self.out_dir).as_posix()
+        if rel not in self.written:
+            self.written.append(rel)
+        return rel
+
+    def figure(self, fig, name: str, caption: str) -> Figure:
+        """Save ``fig`` as ``figures/name.png`` and ``.pdf``; the block that shows it."""
+        png, pdf = style.save_figure(fig, self.out_dir / FIGURES / name)
+        return Figure(caption, self._record(png), self._record(pdf))
+
+    def copy_figure(self, run: Run, filename: str, name: str, caption: str) -> Figure | None:
+        """Copy a figure a run wrote (its PNG, and its PDF when present) into ``figures/``."""
+        source = run.folder / filename
+        if not source.is_file():
+            return None
+        png = atomic_write_bytes(self.out_dir / FIGURES / f"{name}.png", source.read_bytes())
+        pdf_source = source.with_suffix(".pdf")
+        pdf = None
+        if pdf_source.is_file():
+            pdf = self._record(atomic_write_bytes(self.out_dir / FIGURES / f"{name}.pdf",
+                                                  pdf_source.read_bytes()))
+        return Figure(caption, self._record(png), pdf)
+
+    def table(self, frame: pd.DataFrame, name: str, caption: str) -> Table:
+        """Write ``frame`` as ``tables/name.csv`` (full precision) and ``.md``."""
+        csv = atomic_write_csv(frame, self.out_dir / TABLES / f"{name}.csv")
+        shown = format_frame(frame)
+        md = atomic_write_text(self.out_dir / TABLES / f"{name}.md",
+                               f"{caption}\n\n{markdown_table(shown)}\n")
+        self._record(md)
+        return Table(caption, shown, self._record(csv))
+
+    def missing(self, experiment: str, what: str) -> Paragraph:
+        """The paragraph that names missing results and the command that produces them."""
+        from hsmm_study.report.reproduce import available, commands_for
+
+        commands = commands_for(experiment, self.results_dir) or [
+            f"hsmm-study experiment={experiment}"]
+        note = "" if available(experiment) else (
+            f" (the module `hsmm_study.experiments.{experiment}` is not installed yet)")
+        listed = "; ".join(f"`{c}`" for c in commands)
+        return Paragraph(f"**Missing:** {what}: no complete `{experiment}` run under the "
+                         f"results folder{note}. Produce it with {listed}, then rebuild the "
+                         "report with `make report`.")
+
+
+def _figure_grid(nrows=1, ncols=1, figsize=(7.0, 4.0), **kwargs):
+    return style.new_figure(nrows, ncols, figsize=figsize, **kwargs)
+
+
+def _concat(runs: list[Run]) -> pd.DataFrame:
+    return pd.concat([r.results for r in runs], ignore_index=True, sort=False)
+
+
+def _config_value(run: Run, *keys, default=None):
+    node = run.config
+    for key in keys:
+        if not isinstance(node, dict) or key not in node:
+            return default
+        node = node[key]
+    return node
+
+
+def _interaction_order(values) -> list[str]:
+    known = list(ref.STATES)
+    found = list(dict.fromkeys(values))
+    return [n for n in known if n in found] + [n for n in found if n not in known]
+
+
+# -- method and data ---------------------------------------------------------------------
+
+DATA_SOURCES = {
+    "synthetic": "built-in synthetic interactions (`hsmm_study.data.synthetic`), generated, "
+                 "not recorded",
+    "nuisi": "NuiSI human-human recordings (`../shared/data/nuisi/traj_data.npz`, 33 train / "
+             "11 test demonstrations, 29.4 Hz)",
+    "nuisi_raw": "NuiSI raw Nuitrack rocket fist bump session (`../shared/data/nuisi/raw`)",
+    "buetepage_hr": "Bütepage et al. human-robot data (`../shared/data/buetepage_hr`)",
+    "buetepage_hh": "Bütepage et al. human-human recordings (user-supplied)",
+    "tidy": "user-supplied tidy CSV",
+}
+
+
+def study_source(run: Run) -> str:
+    """Where a study run's ratings came from: the simulated example or the user's CSVs."""
+    ratings = str(_config_value(run, "study", "ratings", default=""))
+    if Path(ratings).as_posix().rstrip("/").endswith(f"{SIMULATED_STUDY_DIR}/ratings.csv"):
+        return ("SIMULATED example study (`examples/study/simulated`, generated by "
+                "`hsmm_study.study.simulate`; no person took part)")
+    return f"questionnaire CSVs given by the user (`{ratings}`)"
+
+
+def data_source(run: Run) -> str:
+    """A one-line description of the data a run used."""
+    if run.experiment == "study_analysis":
+        return study_source(run)
+    name = str(_config_value(run, "dataset", "name", default=run.dataset))
+    return DATA_SOURCES.get(name, f"dataset `{name}`")
+
+
+def data_table(ctx: Context) -> list[Block]:
+    """Table: every run with its experiment, dataset, data source, split and repeats."""
+    rows = []
+    for experiment, runs in ctx.runs.items():
+        for run in runs:
+            n_steps = _config_value(run, "features", "n_steps")
+            rows.append({
+                "experiment": experiment,
+                "run": _run_label(run, ctx.results_dir),
+                "dataset": run.dataset,
+                "data": data_source(run),
+                "repeats": _config_value(run, "repeats") if experiment not in (
+                    "study_analysis", "model_inspection") else None,
+                "resampled_steps": n_steps,
+                "seed": run.manifest.get("seed"),
+            })
+    if not rows:
+        return [Paragraph("**Missing:** no complete run under the results folder; run "
+                          "`make reproduce` to produce every result.")]
+    frame = pd.DataFrame(rows)
+    return [ctx.table(frame, "data_sources", "Table 1: the runs of this report and their data "
+                      "(`resampled_steps` empty: recorded lengths kept)")]
+
+
+def _run_label(run: Run, results_dir: Path) -> str:
+    folder = run.folder
+    try:
+        return Path(folder).resolve().relative_to(Path(results_dir).resolve()).as_posix()
+    except ValueError:
+        return Path(folder).name
+
+
+# -- hyperparameters ----------------------------------------------------------------------
+
+def _model_config(ctx: Context) -> tuple[dict | None, str | None]:
+    for experiment in ("model_comparison", "classifier_accuracy", "noise_test",
+                       "regularisation", "hyperparameters", "model_inspection"):
+        for run in ctx.runs_of(experiment):
+            model = _config_value(run, "model")
+            if isinstance(model, dict):
+                return model, experiment
+    return None, None
+
+
+def hyperparameters_table(ctx: Context) -> list[Block]:
+    """Table: states and reg per interaction (config) beside the reference's."""
+    model, source = _model_config(ctx)
+    if model is None:
+        return [ctx.missing("model_comparison", "the model hyperparameters used")]
+    per = model.get("states_per_interaction") or {}
+    rows = []
+    for name in _interaction_order([*ref.STATES, *per]):
+        states = model.get("n_states") or per.get(name)
+        rows.append({"interaction": name, "n_states": states,
+                     "n_states_reference": ref.STATES.get(name), "reg": model.get("reg"),
+                     "reg_reference": ref.REG, "model": model.get("kind"),
+                     "duration_model": model.get("duration_model")})
+    frame = pd.DataFrame(rows)
+    return [ctx.table(frame, "hyperparameters", f"Table 2: hyperparameters per interaction "
+                      f"(from the `{source}` run's config) beside the reference's")]
+
+
+def selection_scores(ctx: Context) -> list[Block]:
+    """Table and figure: model-selection scores over n_states (the hyperparameters run)."""
+    runs = ctx.runs_of("hyperparameters")
+    if not runs:
+        return [ctx.missing("hyperparameters", "the model-selection scores (BIC, held-out "
+                            "log-likelihood over n_states)")]
+    results = _concat(runs)
+    if "n_states" not in results.columns:
+        return [Paragraph("**Missing:** the `hyperparameters` results have no `n_states` "
+                          f"column (found {list(results.columns)}); no selection table.")]
+    scores = (results.groupby(["interaction", "metric", "n_states"], sort=False)["value"]
+              .mean().reset_index())
+    wide = scores.pivot_table(index=["interaction", "n_states"], columns="metric",
+                              values="value", sort=False).reset_index()
+    wide.columns.name = None
+    blocks: list[Block] = [ctx.table(wide, "model_selection", "Table 3: model-selection scores "
+                                     "per interaction and number of states (mean over "
+                                     "repeats)")]
+    from hsmm_study.report.plot_experiments import plot_selection_scores
+
+    metrics = list(dict.fromkeys(scores["metric"]))
+    fig, axes = _figure_grid(1, len(metrics), figsize=(4.2 * len(metrics), 3.6))
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        plot_selection_scores(scores, metric=metric, ax=ax)
+        ax.set_title(style.label(metric))
+    blocks.append(ctx.figure(fig, "model_selection", "Model-selection scores against the "
+                             "number of states; the reference used 4 / 4 / 8 / 3 states"))
+    return blocks
+
+
+# -- regularisation ------------------------------------------------------------------------
+
+def regularisation_figures(ctx: Context) -> list[Block]:
+    """Figures and table: MSE and jaggedness per reg, and predictions against ground truth."""
+    runs = ctx.runs_of("regularisation")
+    if not runs:
+        return [ctx.missing("regularisation", "the regularisation sweep")]
+    results = _concat(runs)
+    keep = results[results["metric"].isin(["mse_position", "jaggedness", "jaggedness_truth"])]
+    table = (keep.groupby(["interaction", "reg", "metric"], sort=False)["value"]
+             .agg(["mean", "std"]).reset_index())
+    wide = table.pivot_table(index=["interaction", "reg"], columns="metric",
+                             values=["mean", "std"], sort=False)
+    wide.columns = [f"{metric}_{stat}".replace("_std", "_sd") for stat, metric in wide.columns]
+    wide = wide.reset_index()
+    order = [c for m in ("mse_position", "jaggedness", "jaggedness_truth")
+             for c in (f"{m}_mean", f"{m}_sd") if c in wide.columns]
+    wide = wide[["interaction", "reg", *order]].sort_values(["interaction", "reg"],
+                                                             ascending=[True, False])
+    blocks: list[Block] = [ctx.table(wide, "regularisation", "Table 4: position MSE (m²) and "
+                                     "jaggedness (mean absolute second difference, m/step²) "
+                                     "per reg; reference reg = 1e-2")]
+    fig, axes = _figure_grid(1, 2, figsize=(10.0, 3.8))
+    for ax, metric, ylabel in ((axes[0, 0], "mse_position", "position MSE (m²)"),
+                               (axes[0, 1], "jaggedness", "jaggedness (m/step²)")):
+        for j, name in enumerate(_interaction_order(table["interaction"])):
+            block = table[(table["interaction"] == name) & (table["metric"] == metric)]
+            block = block.sort_values("reg")
+            ax.errorbar(block["reg"], block["mean"], yerr=block["std"], marker="o",
+                        capsize=2, label=style.label(name),
+                        color=style.FALLBACK_COLOURS[j % len(style.FALLBACK_COLOURS)])
+            if metric == "jaggedness":
+                truth = table[(table["interaction"] == name)
+                              & (table["metric"] == "jaggedness_truth")]["mean"]
+                if not truth.empty:
+                    ax.axhline(float(truth.iloc[0]), linestyle=":", linewidth=0.8,
+                               color=style.FALLBACK_COLOURS[j % len(style.FALLBACK_COLOURS)])
+        ax.set_xscale("log")
+        ax.set_xlabel("covariance regularisation reg")
+        ax.set_ylabel(ylabel)
+        ax.axvline(ref.REG, color=style.colour("reference_study"), linewidth=0.6,
+                   linestyle="--")
+    axes[0, 1].set_title("dotted: the recorded follower's jaggedness", fontsize=8)
+    axes[0, 0].legend()
+    blocks.append(ctx.figure(fig, "regularisation_metrics", "Position MSE and jaggedness "
+                             "against reg (mean ± SD over repeats; dashed line: the "
+                             "reference's reg = 1e-2)"))
+    copied = ctx.copy_figure(runs[0], "regularisation.png", "regularisation_predictions",
+                             "Predicted follower positions against the ground truth for each "
+                             "reg (first test demonstration, repeat 0; drawn by the run)")
+    if copied is not None:
+        blocks.append(copied)
+    return blocks
+
+
+# -- model inspection ----------------------------------------------------------------------
+
+def model_inspection_figures(ctx: Context) -> list[Block]:
+    """Figures and tables: a trained model per inspected interaction (handshake, rocket)."""
+    runs = ctx.runs_of("model_inspection")
+    if not runs:
+        return [ctx.missing("model_inspection", "the trained-model inspection")]
+    blocks: list[Block] = []
+    from hsmm_study.report.plot_experiments import plot_transition_matrix
+
+    for run in sorted(runs, key=lambda r: _interaction_order([r.results["interaction"].iloc[0]])):
+        results = run.results
+        name = str(results["interaction"].iloc[0])
+        rate = _config_value(run, "dataset", "rate_hz")
+        states = results[results["metric"].isin(["mean_duration_frames", "self_transition"])]
+        per_state = states.pivot_table(index="rank", columns="metric", values="value")
+        per_state = per_state.reset_index().rename(columns={"rank": "state"})
+        per_state.columns.name = None
+        if rate:
+            per_state["mean_duration_s"] = per_state["mean_duration_frames"] / float(rate)
+        blocks.append(ctx.table(per_state, f"model_{name}", f"Trained {run.dataset} model of "
+                                f"{style.label(name)}: states in temporal order, mean duration "
+                                "and self-transition probability"))
+        figure = ctx.copy_figure(run, "model_inspection.png", f"model_{name}",
+                                 f"{style.label(name)}: follower training trajectories with "
+                                 "the numbered Gaussians (2 SD), transition matrix and duration "
+                                 "distributions (drawn by the run)")
+        if figure is not None:
+            blocks.append(figure)
+        trans = results[results["metric"] == "transition_probability"]
+        if not trans.empty and "to_state" in trans.columns:
+            n = int(trans["state"].max()) + 1
+            matrix = np.zeros((n, n))
+            matrix[trans["state"].astype(int), trans["to_state"].astype(int)] = trans["value"]
+            rank = (results[results["metric"] == "temporal_rank"]
+                    .set_index("state")["value"].astype(int))
+            order = [int(s) for s in rank.sort_values().index]
+            fig, axes = _figure_grid(figsize=(4.6, 4.0))
+            plot_transition_matrix(matrix, order=order, ax=axes[0, 0])
+            axes[0, 0].set_title(f"{style.label(name)}: transition matrix")
+            blocks.append(ctx.figure(fig, f"transitions_{name}", f"{style.label(name)}: "
+                                     "transition probabilities between states numbered in "
+                                     "temporal order"))
+    names = {str(r.results["interaction"].iloc[0]) for r in runs}
+    for wanted in ("handshake", "rocket_fist_bump"):
+        if wanted not in names:
+            blocks.append(ctx.missing("model_inspection", f"the {style.label(wanted)} model"))
+    return blocks
+
+
+# -- model comparison ----------------------------------------------------------------------
+
+def _statistics_table(stats: pd.DataFrame, group: str) -> pd.DataFrame:
+    columns = ["interaction", group, "n", "mean", "sd", "min", "max", "t", "p", "significant"]
+    return stats[[c for c in columns if c in stats.columns]].reset_index(drop=True)
+
+
+def model_comparison_figures(ctx: Context) -> list[Block]:
+    """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
+    runs = ctx.runs_of("model_comparison")
+    if not runs:
+        return [ctx.missing("model_comparison", "the model comparison")]
+    from hsmm_study.experiments import model_comparison
+    from hsmm_study.report.plot_experiments import plot_model_comparison
+
+    results = _concat(runs)
+    alpha = float(_config_value(runs[0], "experiment", "alpha", default=0.05))
+    stats = model_comparison.statistics(results, alpha)
+    blocks: list[Block] = []
+    for metric, unit in (("mse_position", "m²"), ("mse_all", "mixed units")):
+        part = stats[stats["metric"] == metric]
+        if part.empty:
+            continue
+        blocks.append(ctx.table(_statistics_table(part, "model"), f"model_comparison_{metric}",
+                                f"Model comparison, {style.label(metric)} ({unit}): mean, SD, "
+                                f"min, max over {int(part['n'].max())} repeats; Welch t-test "
+                                f"against `reference` (significant: p < {alpha:g})"))
+    position = stats[stats["metric"] == "mse_position"]
+    per = position[position["interaction"] != "average"]
+    avg = position[position["interaction"] == "average"]
+    fig, axes = _figure_grid(1, 2, figsize=(12.0, 4.2), gridspec_kw={"width_ratios": [4, 1.3]})
+    plot_model_comparison(per, metric="mse_position", ax=axes[0, 0])
+    axes[0, 0].set_title("per interaction")
+    plot_model_comparison(avg, metric="mse_position", ax=axes[0, 1])
+    axes[0, 1].set_title("average over interactions")
+    axes[0, 1].legend().remove()
+    for ax in axes[0]:
+        ax.set_ylabel("follower position MSE (m²)")
+    blocks.append(ctx.figure(fig, "model_comparison", "Follower position MSE per approach: "
+                             "bars mean ± SD, thin lines min-max, * p < 0.05 against the "
+                             "reference approach (HSMM on positions and velocities)"))
+    return blocks
+
+
+# -- classifier accuracy -------------------------------------------------------------------
+
+def classifier_accuracy_table(ctx: Context) -> list[Block]:
+    """Table and figure: accuracy (%) vs observed fraction, both classifiers, reference."""
+    runs = ctx.runs_of("classifier_accuracy")
+    if not runs:
+        return [ctx.missing("classifier_accuracy", "the classifier accuracy")]
+    from hsmm_study.experiments import classifier_accuracy
+
+    results = _concat(runs)
+    acc = classifier_accuracy.accuracy_table(results)
+    wide = acc.pivot_table(index=["classifier", "fraction"], columns="interaction",
+                           values="mean", sort=False) * 100.0
+    interactions = _interaction_order([c for c in wide.columns if c != "overall"])
+    wide = wide[[*interactions, "overall"]].reset_index()
+    wide.columns.name = None
+    wide["observed_percent"] = wide["fraction"] * 100.0
+    wide["reference_overall"] = [ref.CLASSIFIER_ACCURACY.get(round(float(f), 6))
+                                 if c == ref.CLASSIFIER_METHOD else None
+                                 for c, f in zip(wide["classifier"], wide["fraction"],
+                                                 strict=True)]
+    wide = wide[["classifier", "observed_percent", *interactions, "overall",
+                 "reference_overall"]]
+    n_repeats = int(acc["n_repeats"].max())
+    blocks: list[Block] = [ctx.table(wide, "classifier_accuracy", "Table 5: correctly "
+                                     "classified test demonstrations (%) against the observed "
+                                     f"part of the leader's motion, mean over {n_repeats} "
+                                     "repeats; `reference_overall`: the reference's overall "
+                                     "accuracy (majority vote, Bütepage data resampled to 250 "
+                                     "steps)")]
+    fig, axes = _figure_grid(figsize=(6.5, 4.0))
+    ax = axes[0, 0]
+    overall = acc[acc["interaction"] == "overall"]
+    for method, block in overall.groupby("classifier", sort=False):
+        ax.errorbar(block["fraction"] * 100, block["mean"] * 100,
+                    yerr=np.nan_to_num(block["sd"].to_numpy() * 100), marker="o", capsize=2,
+                    label=f"{style.label(method)} (this package)", color=style.colour(method))
+    fractions = sorted(ref.CLASSIFIER_ACCURACY)
+    ax.plot(np.array(fractions) * 100, [ref.CLASSIFIER_ACCURACY[f] for f in fractions],
+            linestyle="--", marker="s", color=style.colour("reference_study"),
+            label="reference study (majority vote)")
+    n_classes = len(interactions)
+    if n_classes:
+        ax.axhline(100.0 / n_classes, color="grey", linewidth=0.6, linestyle=":",
+                   label=f"chance ({100.0 / n_classes:.0f} %)")
+    ax.set_xlabel("observed part of the leader's motion (%)")
+    ax.set_ylabel("correctly classified, overall (%)")
+    ax.set_ylim(0, 102)
+    ax.legend(loc="lower right")
+    blocks.append(ctx.figure(fig, "classifier_accuracy", "Overall classification accuracy "
+                             "against the observed part of the motion (mean ± SD over "
+                             "repeats) beside the reference's"))
+    return blocks
+
+
+# -- noise test ---------------------------------------------------------------------------
+
+def noise_test_figures(ctx: Context) -> list[Block]:
+    """Figure and table: HSMM vs HMM with the leader replaced by noise, and the verdict."""
+    runs = ctx.runs_of("noise_test")
+    if not runs:
+        return [ctx.missing("noise_test", "the HSMM-vs-HMM noise test")]
+    from hsmm_study.experiments import noise_test
+    from hsmm_study.report.plot_experiments import plot_noise_test
+
+    results = _concat(runs)
+    alpha = float(_config_value(runs[0], "experiment", "alpha", default=0.05))
+    stats = noise_test.statistics(results, alpha)
+    position = stats[stats["metric"] == "mse_position"]
+    blocks: list[Block] = [ctx.table(_statistics_table(position, "model"), "noise_test",
+                                     "Noise test, follower position MSE (m²): mean, SD, min, "
+                                     "max over repeats; Welch t-test of the HMM against the "
+                                     f"HSMM (significant: p < {alpha:g})")]
+    avg = position[position["interaction"] == "average"].set_index("model")
+    if {"hsmm", "hmm"} <= set(avg.index):
+        hsmm, hmm = float(avg.at["hsmm", "mean"]), float(avg.at["hmm", "mean"])
+        p = float(avg.at["hmm", "p"])
+        if not np.isfinite(p) or p >= alpha:
+            verdict = "not significantly different"
+        else:
+            verdict = "the HSMM better" if hsmm < hmm else "the HMM better"
+        blocks.append(Paragraph(
+            f"Measured here (average over interactions): HSMM {format_number(hsmm)} m², "
+            f"HMM {format_number(hmm)} m², Welch p = {format_number(p)}: {verdict}. "
+            f"Reference: {ref.NOISE_FINDING}."))
+    fig, axes = _figure_grid(figsize=(8.0, 4.0))
+    plot_noise_test(position, ax=axes[0, 0])
+    axes[0, 0].set_ylabel("follower position MSE (m²)")
+    blocks.append(ctx.figure(fig, "noise_test", "Leader replaced by Gaussian noise: follower "
+                             "position MSE of HSMM and HMM (mean ± SD, min-max, * p < 0.05)"))
+    copied = ctx.copy_figure(runs[0], "noise_test.png", "noise_test_example",
+                             "Noise test as drawn by the run: the bars and an example "
+                             "prediction of both models against the ground truth")
+    if copied is not None:
+        blocks.append(copied)
+    return blocks
+
+
+# -- simulation -----------------------------------------------------------------------------
+
+def simulation_figures(ctx: Context) -> list[Block]:
+    """Table and figures: per-controller trial metrics, frame strips, hand distance."""
+    runs = ctx.runs_of("pepper_trials")
+    if not runs:
+        return [ctx.missing("pepper_trials", "the simulated Pepper trials (frame strips, "
+                            "hand-distance plot, per-controller metrics)")]
+    results = _concat(runs)
+    table = (results.groupby(["interaction", "model", "metric"], sort=False)["value"]
+             .agg(["mean", "std", "count"]).reset_index()
+             .rename(columns={"model": "controller", "std": "sd", "count": "n_trials"}))
+    blocks: list[Block] = [ctx.table(table, "pepper_trials", "Trial metrics per controller and "
+                                     "interaction: mean and SD over the test demonstrations")]
+    for run in runs:
+        for png in sorted(run.folder.glob("*.png")):
+            copied = ctx.copy_figure(run, png.name, f"sim_{png.stem}",
+                                     f"Simulation ({run.dataset}): {style.label(png.stem)} "
+                                     "(drawn by the run)")
+            if copied is not None:
+                blocks.append(copied)
+    return blocks
+
+
+# -- user study ----------------------------------------------------------------------------
+
+def _study_csv(run: Run, name: str) -> pd.DataFrame | None:
+    path = run.folder / f"{name}.csv"
+    return pd.read_csv(path) if path.is_file() else None
+
+
+def user_study_tables(ctx: Context) -> list[Block]:
+    """Tables and figures of the user study, labelled with their data source."""
+    runs = ctx.runs_of("study_analysis")
+    if not runs:
+        return [ctx.missing("study_analysis", "the user-study analysis")]
+    run = runs[-1]
+    from hsmm_study.report import plot_study
+
+    blocks: list[Block] = [Paragraph(f"Data: {study_source(run)}.")]
+    descriptives = _study_csv(run, "descriptives")
+    pairwise = _study_csv(run, "pairwise")
+    alpha = float(_config_value(run, "study", "alpha", default=0.05))
+    scale = (int(_config_value(run, "study", "scale_min", default=1)),
+             int(_config_value(run, "study", "scale_max", default=7)))
+    if descriptives is not None:
+        blocks.append(ctx.table(descriptives, "study_descriptives", "User study: rating per "
+                                "item and condition (participant means over their trials)"))
+        fig, axes = _figure_grid(figsize=(8.0, 4.2))
+        plot_study.plot_item_means(descriptives, pairwise, alpha=alpha, scale=scale,
+                                   ax=axes[0, 0])
+        axes[0, 0].set_ylabel(f"mean rating ± SD ({scale[0]}–{scale[1]} scale)")
+        blocks.append(ctx.figure(fig, "study_item_means", "Item means ± SD per condition; "
+                                 f"* Holm-corrected paired t-test p < {alpha:g}"))
+    for name, caption in (("anova", "Repeated-measures ANOVA per item (pingouin columns)"),
+                          ("pairwise", "Paired t-tests per item (Holm-corrected `p_corr`, "
+                                       "Cohen's d_z)"),
+                          ("nonparametric", "Wilcoxon signed-rank and Friedman tests per item")):
+        frame = _study_csv(run, name)
+        if frame is not None:
+            blocks.append(ctx.table(frame, f"study_{name}", f"User study: {caption}"))
+    repeat = _study_csv(run, "would_repeat")
+    if repeat is not None:
+        repeat = repeat.copy()
+        repeat["reference"] = repeat["condition"].map(ref.STUDY_WOULD_REPEAT)
+        blocks.append(ctx.table(repeat, "study_would_repeat", "Would you like to have the "
+                                "interaction again: answers per condition beside the "
+                                "reference's (16 of 28 yes for the HSMM algorithm, slightly "
+                                "fewer than for the hard-coded one)"))
+        fig, axes = _figure_grid(figsize=(4.5, 4.0))
+        plot_study.plot_would_repeat(repeat, ax=axes[0, 0])
+        blocks.append(ctx.figure(fig, "study_would_repeat", "Would-repeat answers per "
+                                 "condition (yes / all answers)"))
+        tests = _study_csv(run, "would_repeat_tests")
+        if tests is not None:
+            blocks.append(ctx.table(tests, "study_would_repeat_tests", "McNemar test on the "
+                                    "paired would-repeat answers (`p_exact`: exact binomial)"))
+    demographics = _study_csv(run, "demographics")
+    if demographics is not None:
+        demographics = demographics.copy()
+        reference_cells = []
+        for row in demographics.itertuples(index=False):
+            if row.variable == "age":
+                reference_cells.append(f"{ref.STUDY_AGE_MEAN} ± {ref.STUDY_AGE_SD}")
+            elif row.variable == "gender" and str(row.level) in ref.STUDY_GENDER:
+                reference_cells.append(str(ref.STUDY_GENDER[str(row.level)]))
+            else:
+                reference_cells.append("")
+        demographics["reference"] = reference_cells
+        blocks.append(ctx.table(demographics, "study_demographics", "Pre-questionnaire "
+                                "(included participants) beside the reference's (14 "
+                                "analysed: age 24.29 ± 2.76, 3 female, 11 male)"))
+    exclusions = _study_csv(run, "exclusions")
+    if exclusions is not None:
+        listed = ", ".join(map(str, exclusions["participant"])) or "none"
+        blocks.append(Paragraph(f"Excluded participants: {len(exclusions)} ({listed}); the "
+                                f"reference recruited {ref.STUDY_RECRUITED} and analysed "
+                                f"{ref.STUDY_PARTICIPANTS}."))
+    return blocks
+
+
+#: Artefact name -> function; ``analysis/<name>.py`` runs one of them.
+ARTEFACTS: dict[str, Callable[[Context], list[Block]]] = {
+    "data_sources": data_table,
+    "hyperparameters_table": hyperparameters_table,
+    "model_selection": selection_scores,
+    "regularisation": regularisation_figures,
+    "model_inspection": model_inspection_figures,
+    "model_comparison": model_comparison_figures,
+    "classifier_accuracy": classifier_accuracy_table,
+    "noise_test": noise_test_figures,
+    "simulation": simulation_figures,
+    "user_study": user_study_tables,
+}
+
+
+def clean_stale(out_dir: Path, keep: list[str]) -> list[Path]:
+    """Remove files in ``figures/`` and ``tables/`` not written by this build."""
+    removed = []
+    keep_set = set(keep)
+    for sub in (FIGURES, TABLES):
+        folder = Path(out_dir) / sub
+        if not folder.is_dir():
+            continue
+        for path in folder.iterdir():
+            if path.is_file() and path.relative_to(out_dir).as_posix() not in keep_set:
+                path.unlink()
+                removed.append(path)
+    return removed
+

@@ -1,0 +1,48 @@
+"""The reference study's own numbers and findings, as the report quotes them beside ours.
+
+Only what the reference states is here; a section with no reference number says so.
+"""
+
+from __future__ import annotations
+
+from hsmm_study.config import REFERENCE_STATES
+
+#: The reference's main dataset and protocol.
+DATASET = ("the Bütepage et al. human-human recordings (hand wave, handshake, rocket fist "
+           "bump, parachute fist bump), 149 training / 39 test demonstrations")
+#: Repeats on random training batches of 15 demonstrations.
+REPEATS = 100
+BATCH_SIZE = 15
+
+#: States per interaction and the covariance regularisation of the reference experiments.
+STATES = dict(REFERENCE_STATES)
+REG = 1e-2
+
+#: Overall classifier accuracy (%) by observed fraction of the leader's motion (Bütepage
+#: human-human data, every demonstration resampled to 250 steps; majority-vote classifier).
+CLASSIFIER_ACCURACY = {0.1: 49.3, 0.2: 71.1, 0.3: 87.8, 0.4: 97.4, 0.5: 98.7, 0.6: 98.5}
+CLASSIFIER_METHOD = "majority_vote"
+
+NOISE_FINDING = ("with the leader replaced by pure Gaussian noise the HSMM predicted the "
+                 "follower clearly and significantly better than the HMM, while both "
+                 "performed about the same on real leader data")
+MODEL_COMPARISON_FINDING = ("HSMM and HMM performed about the same on real leader data; the "
+                            "figures show mean, SD and min-max per approach with asterisks "
+                            "for p < 0.05 against the reference approach (two-sample t-test)")
+REGULARISATION_VALUES = (1e-2, 1e-3, 1e-6)
+INSPECTION_FINDING = ("the reference shows a trained model of a repetitive interaction "
+                      "(handshake) and of a straight one (rocket fist bump): follower "
+                      "trajectories with numbered Gaussians and the transition matrix")
+SIMULATION_FINDING = ("the reference ran Pepper in simulation with the HSMM controller and a "
+                      "hard-coded baseline; adapting the HSMM posture with inverse kinematics "
+                      "to reach the human's hand is named there as the main open problem and "
+                      "is this package's extension")
+
+#: User study: within-subject, 15 recruited, 14 analysed, 2 algorithms x 2 trials each.
+STUDY_PARTICIPANTS = 14
+STUDY_RECRUITED = 15
+#: Would-repeat answers: 16 of 28 yes for the HSMM algorithm, slightly fewer than for the
+#: hard-coded one (whose count the reference gives only as "slightly more").
+STUDY_WOULD_REPEAT = {"hsmm": "16 of 28 yes", "hard_coded": "slightly more than 16 of 28 yes"}
+STUDY_AGE_MEAN, STUDY_AGE_SD = 24.29, 2.76
+STUDY_GENDER = {"female": 3, "male": 11}
