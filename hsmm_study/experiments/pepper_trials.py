@@ -36,8 +36,8 @@ from hsmm_study.sim.controllers import (
 )
 from hsmm_study.sim.metrics import contact_phase, trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
-from hsmm_study.sim.trial import TrialSettings, run_trial
 from hsmm_study.sim.training import trial_observations
+from hsmm_study.sim.trial import TrialSettings, run_trial
 
 logger = logging.getLogger(__name__)
 

@@ -42,26 +42,33 @@ def regularised_covariances(covariances: np.ndarray, reg: float) -> np.ndarray:
     return covariances + reg * np.eye(covariances.shape[-1])[None]
 
 
-def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariances=None):
+def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(centre, X - centre, outer products (T, D*D))``: the data part of the emission
+    M-step, computed once per fit."""
+    centre = X.mean(axis=0)
+    Xc = X - centre
+    return centre, Xc, (Xc[:, :, None] * Xc[:, None, :]).reshape(X.shape[0], -1)
+
+
+def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariances=None,
+                       moments=None):
     """Emission M-step: per-state weighted means and covariances (+ ``reg``).
 
-    A state whose total weight is below ``MIN_STATE_MASS`` keeps its previous parameters.
+    Second moments about the data mean, all states in one matrix product; ``moments``
+    (from :func:`centred_outer`) reuses them across iterations. A state whose total weight
+    is below ``MIN_STATE_MASS`` keeps its previous parameters.
     """
+    centre, Xc, outer = centred_outer(X) if moments is None else moments
     mass = weights.sum(axis=0)
     n_states, n_dims = weights.shape[1], X.shape[1]
-    means = np.empty((n_states, n_dims))
-    covariances = np.empty((n_states, n_dims, n_dims))
     empty = mass < MIN_STATE_MASS
     if np.any(empty) and previous_means is None:
         raise ValueError(f"states {np.flatnonzero(empty).tolist()} have no data to initialise")
-    for k in range(n_states):
-        if empty[k]:
-            continue
-        w = weights[:, k]
-        means[k] = w @ X / mass[k]
-        diff = X - means[k]
-        covariances[k] = (diff * w[:, None]).T @ diff / mass[k]
-    covariances[~empty] = regularised_covariances(covariances[~empty], reg)
+    safe = np.where(empty, 1.0, mass)
+    m = weights.T @ Xc / safe[:, None]
+    second = (weights.T @ outer).reshape(n_states, n_dims, n_dims) / safe[:, None, None]
+    covariances = regularised_covariances(second - m[:, :, None] * m[:, None, :], reg)
+    means = m + centre
     if np.any(empty):
         logger.warning("states %s received no data; keeping their previous emissions",
                        np.flatnonzero(empty).tolist())
@@ -162,9 +169,11 @@ class GaussianEMModel:
             labels, bin_lengths = k_bins(X, starts, ends, self.n_states)
             weights = np.zeros((X.shape[0], self.n_states))
             weights[np.arange(X.shape[0]), labels] = 1.0
-            means, covariances = weighted_gaussians(X, weights, self.reg)
+            moments = centred_outer(X)
+            means, covariances = weighted_gaussians(X, weights, self.reg, moments=moments)
             state = self._initial_state(bin_lengths, starts, ends)
             history: list[float] = []
+            decreases: list[tuple[int, float]] = []
             converged = False
             for iteration in range(self.n_iter):
                 chol = cholesky(covariances)
@@ -178,19 +187,23 @@ class GaussianEMModel:
                 if history:
                     gain = ll - history[-1]
                     if gain < -DECREASE_RTOL * (1.0 + abs(history[-1])):
-                        logger.warning(
-                            "%s: log-likelihood decreased by %.3g at iteration %d",
-                            type(self).__name__, -gain, iteration,
-                        )
+                        decreases.append((iteration, -gain))
                     if gain < self.tol:
                         history.append(ll)
                         converged = True
                         break
                 history.append(ll)
                 means, covariances = weighted_gaussians(
-                    X, post.state_probs, self.reg, means, covariances
+                    X, post.state_probs, self.reg, means, covariances, moments=moments
                 )
                 state = self._m_step(post, state, starts.size)
+        if decreases:
+            worst = max(decreases, key=lambda item: item[1])
+            logger.warning(
+                "%s: log-likelihood decreased in %d of %d iterations (first at iteration "
+                "%d; largest drop %.3g at iteration %d)", type(self).__name__, len(decreases),
+                len(history), decreases[0][0], worst[1], worst[0],
+            )
         self.params_ = self._params_class(
             means=means, covariances=covariances, **state
         )

@@ -162,7 +162,7 @@ def data_table(ctx: Context) -> list[Block]:
             n_steps = _config_value(run, "features", "n_steps")
             rows.append({
                 "experiment": experiment,
-                "run": _run_label(run, ctx.results_dir),
+                "run": folder_label(run.folder, ctx.results_dir),
                 "dataset": run.dataset,
                 "data": data_source(run),
                 "repeats": _config_value(run, "repeats") if experiment not in (
@@ -178,8 +178,8 @@ def data_table(ctx: Context) -> list[Block]:
                       "(`resampled_steps` empty: recorded lengths kept)")]
 
 
-def _run_label(run: Run, results_dir: Path) -> str:
-    folder = run.folder
+def folder_label(folder: Path, results_dir: Path) -> str:
+    """``folder`` relative to ``results_dir`` (its name when outside)."""
     try:
         return Path(folder).resolve().relative_to(Path(results_dir).resolve()).as_posix()
     except ValueError:

@@ -60,8 +60,10 @@ class Step:
         return " ".join(shlex.quote(p) for p in parts)
 
 
-def plan(profile: str = "full", extra: Sequence[str] = ()) -> list[Step]:
-    """The reproduction steps of ``profile``; ``extra`` overrides go to every step.
+def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None = None
+         ) -> list[Step]:
+    """The reproduction steps of ``profile``; ``extra`` overrides go to every step and
+    ``repeats`` (None: the profile's) to every repeated experiment.
 
     ``full``: NuiSI (``dataset=nuisi``) for every model experiment and the Pepper trials,
     ``repeats=100`` and ``n_jobs=2`` where repeats apply, the simulated example study.
@@ -71,7 +73,9 @@ def plan(profile: str = "full", extra: Sequence[str] = ()) -> list[Step]:
         raise ValueError(f"profile must be one of {PROFILES}, found {profile!r}")
     full = profile == "full"
     data = ("dataset=nuisi",) if full else ()
-    repeated = (f"repeats={FULL_REPEATS if full else QUICK_REPEATS}",
+    if repeats is None:
+        repeats = FULL_REPEATS if full else QUICK_REPEATS
+    repeated = (f"repeats={int(repeats)}",
                 "n_jobs=2" if full else "n_jobs=1")
     extra = tuple(extra)
     steps = [
@@ -142,7 +146,7 @@ def run_step_inprocess(step: Step, folder: Path) -> int:
 def reproduce(results_dir: Path = DEFAULT_RESULTS_DIR, profile: str = "full", *,
               extra: Sequence[str] = (), fresh: bool = False, out_dir: Path | None = None,
               runner: Callable[[Step, Path], int] = run_step_subprocess,
-              only: Sequence[str] | None = None) -> dict:
+              only: Sequence[str] | None = None, repeats: int | None = None) -> dict:
     """Run the steps of ``plan(profile, extra)`` into ``results_dir``, then build the report
     into ``out_dir`` (None: do not build). Returns the record written to ``reproduce.json``.
 
@@ -152,7 +156,7 @@ def reproduce(results_dir: Path = DEFAULT_RESULTS_DIR, profile: str = "full", *,
     """
     results_dir = Path(results_dir)
     absolute = results_dir if results_dir.is_absolute() else REPO_ROOT / results_dir
-    steps = plan(profile, extra)
+    steps = plan(profile, extra, repeats)
     if only is not None:
         unknown = sorted(set(only) - {s.name for s in steps})
         if unknown:
@@ -160,7 +164,8 @@ def reproduce(results_dir: Path = DEFAULT_RESULTS_DIR, profile: str = "full", *,
                              f"{[s.name for s in steps]}")
         steps = [s for s in steps if s.name in set(only)]
     absolute.mkdir(parents=True, exist_ok=True)
-    record = {"profile": profile, "extra_overrides": list(extra), "steps": []}
+    record = {"profile": profile, "extra_overrides": list(extra), "repeats": repeats,
+              "steps": []}
     start_all = time.perf_counter()
     for index, step in enumerate(steps, start=1):
         folder = absolute / step.name
@@ -209,11 +214,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--fresh", action="store_true",
                         help="delete the steps' folders first (recompute everything)")
     parser.add_argument("--only", nargs="+", default=None, help="run only these steps")
+    parser.add_argument("--repeats", type=int, default=None,
+                        help="repeats of the repeated experiments (default: the profile's)")
     parser.add_argument("overrides", nargs="*", help="extra overrides for every step")
     args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
     record = reproduce(args.results, args.profile, extra=args.overrides, fresh=args.fresh,
-                       out_dir=args.out, only=args.only)
+                       out_dir=args.out, only=args.only, repeats=args.repeats)
     failed = [s["name"] for s in record["steps"] if s["status"] == "failed"]
     if failed:
         logger.error("steps failed: %s (the report says which results are missing)", failed)

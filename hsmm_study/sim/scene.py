@@ -17,10 +17,12 @@ from importlib import resources
 import numpy as np
 import pybullet
 
-from hsmm_study.data.pepper import RIGHT_ARM_JOINTS, RIGHT_ARM_LIMITS
+from hsmm_study.data.pepper import REST_POSE, RIGHT_ARM_JOINTS, RIGHT_ARM_LIMITS
 
 logger = logging.getLogger(__name__)
 
+#: Pepper's left-arm joints, mirroring ``RIGHT_ARM_JOINTS``.
+LEFT_ARM_JOINTS = ("LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll")
 #: The package's own Pepper model (torso, head and both arms from primitive shapes).
 URDF_NAME = "pepper.urdf"
 
@@ -132,6 +134,12 @@ class PepperScene:
             self.velocity_limits[info[1].decode()] = info[11]
         self.arm_joints = [self.joint_index[name] for name in RIGHT_ARM_JOINTS]
         self.hand_link = self.link_index["r_hand"]
+        # the left arm hangs at the mirrored rest pose, held there by its motors
+        for name, q in zip(LEFT_ARM_JOINTS, REST_POSE * np.array([1.0, -1.0, -1.0, -1.0]),
+                           strict=True):
+            p(pybullet.resetJointState, self.robot, self.joint_index[name], float(q), 0.0)
+            p(pybullet.setJointMotorControl2, self.robot, self.joint_index[name],
+              pybullet.POSITION_CONTROL, targetPosition=float(q), force=20.0)
         self._human: list[int] = []
         self._human_lengths: tuple[float, float] | None = None
 
@@ -270,13 +278,13 @@ class PepperScene:
         height: int = 240,
         target=(0.4, -0.05, 0.85),
         distance: float = 1.35,
-        yaw: float = 55.0,
+        yaw: float = 15.0,
         pitch: float = -10.0,
     ) -> np.ndarray:
         """An RGB image (height, width, 3) uint8 from pybullet's offscreen tiny renderer.
 
         The camera looks at ``target`` from ``distance`` m at ``yaw``/``pitch`` degrees; the
-        default sees Pepper's right side and the human arm from the front-left.
+        default is a side view: Pepper on the left facing right, the human arm on the right.
         """
         if width < 1 or height < 1:
             raise ValueError(f"image size must be positive, found {width}x{height}")

@@ -80,3 +80,20 @@ def test_make_duration_model_names():
         dm.make_duration_model("poisson")
     with pytest.raises(ValueError, match="min_std"):
         dm.GaussianDurations(min_std=0.0)
+
+
+def test_gaussian_mle_recovers_a_truncated_discretised_normal():
+    # mean 3, std 4 on 1..20: the truncation at d=1 biases the moments, not the MLE
+    truth = dm.gaussian_logpmf([3.0], [4.0], 20)
+    counts = 50.0 * np.exp(truth)
+    start = dm.gaussian_logpmf([10.0], [2.0], 20)
+    mle = dm.GaussianDurations(method="mle").m_step(counts, start)
+    np.testing.assert_allclose(mle, truth, atol=1e-8)
+    moments = dm.GaussianDurations(method="moments").m_step(counts, start)
+    assert np.abs(moments - truth).max() > 1e-2
+    # the MLE step never lowers the expected log-likelihood below the previous pmf's
+    for prev in (start, truth):
+        new = dm.GaussianDurations().m_step(counts, prev)
+        assert counts @ new[0] >= counts @ prev[0] - 1e-9
+    with pytest.raises(ValueError, match="method"):
+        dm.GaussianDurations(method="median")

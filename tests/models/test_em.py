@@ -27,6 +27,7 @@ def test_em_never_decreases_the_log_likelihood(seed):
         GaussianHMM(3, n_iter=15, tol=-np.inf),
         GaussianHSMM(3, n_iter=15, tol=-np.inf, max_duration=10,
                      duration_model=NonparametricDurations(floor=0.0)),
+        GaussianHSMM(3, n_iter=15, tol=-np.inf, max_duration=10, duration_model="gaussian"),
     ]
     for model in models:
         history = np.array(model.fit(X, lengths).monitor_.history)
@@ -151,15 +152,15 @@ def test_monitor_logs_a_decrease(caplog, monkeypatch):
     real = em.weighted_gaussians
     calls = {"n": 0}
 
-    def sabotaged(X, weights, reg, means=None, covs=None):
+    def sabotaged(X, weights, reg, means=None, covs=None, moments=None):
         calls["n"] += 1
-        out_means, out_covs = real(X, weights, reg, means, covs)
+        out_means, out_covs = real(X, weights, reg, means, covs, moments=moments)
         return (out_means + 3.0, out_covs) if calls["n"] == 3 else (out_means, out_covs)
 
     monkeypatch.setattr(em, "weighted_gaussians", sabotaged)
     with caplog.at_level(logging.WARNING):
         GaussianHMM(3, n_iter=5, tol=-np.inf).fit(X, lengths)
-    assert "decreased" in caplog.text
+    assert "decreased in 1 of 5 iterations" in caplog.text
 
 
 @pytest.mark.parametrize(

@@ -13,8 +13,8 @@ from hsmm_study.sim.controllers import (
 )
 from hsmm_study.sim.metrics import trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
-from hsmm_study.sim.trial import TrialSettings, run_trial
 from hsmm_study.sim.training import trial_observations
+from hsmm_study.sim.trial import TrialSettings, run_trial
 from tests.sim.conftest import segmented_params
 
 SETTINGS = TrialSettings(control_rate_hz=100.0, physics_rate_hz=240.0, max_seconds=3.0)
