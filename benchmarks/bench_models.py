@@ -2,10 +2,11 @@
 
 Run ``.venv/bin/python benchmarks/bench_models.py`` (one BLAS thread: the Makefile's
 ``make bench`` sets it). The reference problem: 15 sequences x 250 steps, 12 dims,
-3/5/8 states, 40 EM iterations forced (``tol=-inf``; hmmlearn ``tol=0``... see
-``bench_hmmlearn_fit``); HSMM ``max_duration = 3 * ceil(250 / n_states)``, the package
-default. Each ``bench_*`` function returns rows ``(benchmark, setting, value, unit)``;
-:data:`BENCHMARKS` lists the ones :func:`main` runs, so other layers append theirs.
+3/5/8 states, 40 EM iterations forced (``tol=-inf`` here, ``tol=0`` for hmmlearn, whose
+row states the iterations it ran); HSMM ``max_duration = 3 * ceil(250 / n_states)``, the
+package default; times are the best of ``repeats`` fits after a compile warm-up. Each
+``bench_*`` function returns rows ``(benchmark, setting, value, unit)``; :data:`BENCHMARKS`
+lists the ones :func:`main` runs, so other layers append theirs.
 """
 
 import argparse

@@ -1,4 +1,7 @@
 # @package _global_
-# Keys: hsmm_study.config.HeadlineConfig
+# The default job (`hsmm-study` without arguments): model comparison, classifier accuracy
+# and the noise test on the built-in synthetic data. Keys: hsmm_study.config.HeadlineConfig
 defaults:
   - /experiment/headline_schema@experiment
+
+n_jobs: -1   # repeats in parallel on every core (never more processes than repeats)

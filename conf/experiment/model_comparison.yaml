@@ -1,4 +1,5 @@
 # @package _global_
+# Four approaches (+ a mean-trajectory baseline) on random training batches.
 # Keys: hsmm_study.config.ModelComparisonConfig
 defaults:
   - /experiment/model_comparison_schema@experiment

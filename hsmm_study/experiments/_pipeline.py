@@ -11,7 +11,9 @@ import dataclasses
 import hashlib
 import json
 import logging
+import os
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -248,11 +250,12 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
     """``[fn(repeat, rng, *args) for each repeat]`` over ``n_jobs`` processes.
 
     Each repeat gets its own generator from ``SeedSequence(seed).spawn``, so the results do
-    not depend on ``n_jobs``; BLAS runs one thread per process. Progress is logged per repeat.
+    not depend on ``n_jobs`` (-1: all cores, -2: all but one, as in joblib; never more
+    processes than repeats); BLAS runs one thread per process. Progress is logged per repeat.
     """
     seeds = repeat_seeds(seed, n_repeats)
     jobs = (delayed(_one_repeat)(fn, r, s, args) for r, s in enumerate(seeds))
-    n_workers = 1 if n_repeats == 1 else n_jobs
+    n_workers = min(n_repeats, n_jobs if n_jobs > 0 else max(1, (os.cpu_count() or 1) + 1 + n_jobs))
     outputs = []
     start = time.perf_counter()
     if n_workers == 1:
@@ -267,13 +270,19 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
 
 
 def t_test(sample: Sequence[float], reference: Sequence[float]) -> tuple[float, float]:
-    """Welch's two-sample t-test of ``sample`` against ``reference``: (t, p two-sided)."""
+    """Welch's two-sample t-test of ``sample`` against ``reference``: (t, p two-sided).
+
+    NaN when a sample has fewer than 2 values or both have zero variance (e.g. every repeat
+    trained on all demonstrations of a small dataset): the test is then undefined.
+    """
     a, b = np.asarray(sample, float), np.asarray(reference, float)
-    if a.size < 2 or b.size < 2:
+    if a.size < 2 or b.size < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
         return float("nan"), float("nan")
-    if np.allclose(a, a[0]) and np.allclose(b, b[0]) and np.isclose(a[0], b[0]):
-        return 0.0, 1.0
-    result = stats.ttest_ind(a, b, equal_var=False)
+    with warnings.catch_warnings():
+        # scipy warns of precision loss when one sample is (nearly) constant; the
+        # statistic is still the Welch statistic of the values given.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        result = stats.ttest_ind(a, b, equal_var=False)
     return float(result.statistic), float(result.pvalue)
 
 
@@ -339,3 +348,14 @@ def save_figure(fig, path) -> None:
     buffer = io.BytesIO()
     fig.savefig(buffer, format=path.suffix.lstrip("."), dpi=110)
     atomic_write_bytes(path, buffer.getvalue())
+
+
+def warn_full_batches(obs: Observations, batch_size: int, n_repeats: int) -> None:
+    """Log when repeats cannot differ: interactions with at most ``batch_size`` training demos
+    train on all of them in every repeat (fits are deterministic given the data)."""
+    full = [n for n in obs.interactions if len(obs.train[n]) <= batch_size]
+    if full and n_repeats > 1:
+        logger.warning(
+            "%s have at most batch_size=%d training demos: every one of the %d repeats trains "
+            "on all of them, so their repeats give the same numbers (SD 0, t-tests undefined)",
+            full, batch_size, n_repeats)

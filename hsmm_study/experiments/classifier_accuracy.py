@@ -74,6 +74,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
         raise ValueError(f"experiment.fractions must be in (0, 1], found {fractions}")
     dataset, obs = P.load_observations(cfg, velocity=True)
     obs = P.select_interactions(obs, exp.interactions)
+    P.warn_full_batches(obs, int(exp.batch_size), int(cfg.repeats))
     if len(obs.interactions) < 2:
         raise ValueError(f"classification needs at least 2 interactions, found {obs.interactions}")
     per_repeat = P.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),

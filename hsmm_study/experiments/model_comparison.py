@@ -114,6 +114,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     if not obs_pv.has_follower:
         raise ValueError(f"model_comparison needs follower columns; dataset {dataset.name!r} "
                          "has none (choose a dataset with a follower)")
+    P.warn_full_batches(obs_pv, int(exp.batch_size), int(cfg.repeats))
     obs_p = P.select_interactions(P.build_observations(
         dataset, P.feature_spec(cfg.features, dataset, velocity=False)), exp.interactions)
     per_repeat = P.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),

@@ -90,9 +90,10 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     example = outputs[0][1]
     fig, axes = P.new_figure(1, 2, figsize=(12.0, 4.0))
     plot_noise_test(table, ax=axes[0, 0])
-    plot_prediction(example["truth"], {k: example[k] for k in MODELS},
-                    dim=int(obs.follower_position_dims[0]), rate_hz=dataset.rate_hz,
-                    ax=axes[0, 1], ylabel=f"{obs.follower_columns[int(obs.follower_position_dims[0])]} (m)")
+    dim = int(obs.follower_position_dims[0])
+    plot_prediction(example["truth"], {k: example[k] for k in MODELS}, dim=dim,
+                    rate_hz=dataset.rate_hz, ax=axes[0, 1],
+                    ylabel=f"{obs.follower_columns[dim]} (m)")
     axes[0, 1].set_title(f"{example['interaction']}: first test demo, repeat 0")
     P.save_figure(fig, output_dir / "noise_test.png")
     return results

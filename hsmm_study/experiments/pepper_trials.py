@@ -8,9 +8,10 @@ with each controller (``hard_coded``, ``hsmm``, ``hsmm_ik``) at each human heigh
 are those of :mod:`hsmm_study.sim.metrics`.
 
 Writes into ``output_dir``: ``summary.csv`` (the mean of every metric over the test
-demonstrations per height offset x interaction x controller, see :func:`summary`), ``hand_distance.csv`` (every step of every trial:
-time, distance), ``frame_strip_<controller>.png`` (rendered frames of one trial per
-controller) and ``hand_distance.png`` (distance over time of that trial, all controllers).
+demonstrations per height offset x interaction x controller, see :func:`summary`),
+``hand_distance.csv`` (every step of every trial: time, distance),
+``frame_strip_<controller>.png`` (rendered frames of one trial per controller) and
+``hand_distance.png`` (distance over time of that trial, all controllers).
 """
 
 from __future__ import annotations
@@ -88,8 +89,18 @@ class PepperTrialsConfig:
 
 
 CONFIG_SCHEMA = PepperTrialsConfig
-TIDY_COLUMNS = ["run_id", "seed", "dataset", "interaction", "model", "metric", "value",
-                "demo", "controller", "height_offset"]
+TIDY_COLUMNS = [
+    "run_id",
+    "seed",
+    "dataset",
+    "interaction",
+    "model",
+    "metric",
+    "value",
+    "demo",
+    "controller",
+    "height_offset",
+]
 
 
 def _sim_config(cfg) -> PepperTrialsConfig:
@@ -98,11 +109,15 @@ def _sim_config(cfg) -> PepperTrialsConfig:
         raise ValueError("the config has no 'sim' node; expected the pepper_trials settings there")
     if isinstance(node, PepperTrialsConfig):
         return node
-    plain = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node)
+    plain = (
+        OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node)
+    )
     unknown = set(plain) - set(PepperTrialsConfig.__dataclass_fields__)
     if unknown:
-        raise ValueError(f"unknown sim keys {sorted(unknown)}; valid keys: "
-                         f"{sorted(PepperTrialsConfig.__dataclass_fields__)}")
+        raise ValueError(
+            f"unknown sim keys {sorted(unknown)}; valid keys: "
+            f"{sorted(PepperTrialsConfig.__dataclass_fields__)}"
+        )
     return PepperTrialsConfig(**plain)
 
 
@@ -114,9 +129,13 @@ def _run_id(cfg) -> str:
 
 
 def _placement(sim: PepperTrialsConfig, height_offset: float) -> HumanPlacement:
-    return HumanPlacement(distance=sim.distance, lateral=sim.lateral,
-                          collar_height=sim.collar_height, height_offset=height_offset,
-                          hand_length=sim.hand_length)
+    return HumanPlacement(
+        distance=sim.distance,
+        lateral=sim.lateral,
+        collar_height=sim.collar_height,
+        height_offset=height_offset,
+        hand_length=sim.hand_length,
+    )
 
 
 def _fit(cfg, interaction: str, train, random_state):
@@ -125,14 +144,18 @@ def _fit(cfg, interaction: str, train, random_state):
     X, lengths = trial_observations(train)
     sequences = np.split(X, np.cumsum(lengths)[:-1])
     kind = str(cfg.model.kind)
-    return P.fit_model(cfg.model, kind, sequences, P.n_states_for(cfg.model, interaction),
-                       random_state)
+    return P.fit_model(
+        cfg.model, kind, sequences, P.n_states_for(cfg.model, interaction), random_state
+    )
 
 
 def _controller(name: str, interaction: str, params, sim: PepperTrialsConfig, placement):
     if name == "hard_coded":
-        return HardCodedController(interaction, BaselineTiming(reach_s=sim.baseline_reach_s),
-                                   start_displacement=sim.start_displacement)
+        return HardCodedController(
+            interaction,
+            BaselineTiming(reach_s=sim.baseline_reach_s),
+            start_displacement=sim.start_displacement,
+        )
     if name == "hsmm":
         return HSMMController(params, smoothing_s=sim.smoothing_s)
     if name == "hsmm_ik":
@@ -142,11 +165,19 @@ def _controller(name: str, interaction: str, params, sim: PepperTrialsConfig, pl
             contact = contact_states(params, placement, margin=sim.contact_margin)
         else:
             contact = np.array([], dtype=int)
-        logger.info("%s: contact states %s at height offset %+.2f m", interaction,
-                    contact.tolist(), placement.height_offset)
-        return HSMMIKController(HSMMController(params, smoothing_s=sim.smoothing_s), contact,
-                                damping=sim.ik_damping, posture_weight=sim.ik_posture_weight,
-                                n_iter=sim.ik_n_iter)
+        logger.info(
+            "%s: contact states %s at height offset %+.2f m",
+            interaction,
+            contact.tolist(),
+            placement.height_offset,
+        )
+        return HSMMIKController(
+            HSMMController(params, smoothing_s=sim.smoothing_s),
+            contact,
+            damping=sim.ik_damping,
+            posture_weight=sim.ik_posture_weight,
+            n_iter=sim.ik_n_iter,
+        )
     raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLERS}")
 
 
@@ -163,7 +194,9 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     sim = _sim_config(cfg)
     for name in sim.controllers:
         if name not in CONTROLLERS:
-            raise ValueError(f"unknown controller {name!r} in sim.controllers; expected {CONTROLLERS}")
+            raise ValueError(
+                f"unknown controller {name!r} in sim.controllers; expected {CONTROLLERS}"
+            )
     output_dir = Path(output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     dataset = load_dataset(cfg.dataset)
@@ -174,17 +207,23 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     if sim.interactions:
         absent = sorted(set(sim.interactions) - set(groups))
         if absent:
-            raise ValueError(f"sim.interactions {absent} are not in dataset {dataset.name!r} "
-                             f"(it has {sorted(groups)})")
+            raise ValueError(
+                f"sim.interactions {absent} are not in dataset {dataset.name!r} "
+                f"(it has {sorted(groups)})"
+            )
     children = np.random.SeedSequence(seed).spawn(len(interactions))
     settings = {
-        offset: TrialSettings(control_rate_hz=sim.control_rate_hz,
-                              physics_rate_hz=sim.physics_rate_hz,
-                              placement=_placement(sim, offset), max_seconds=sim.max_seconds)
+        offset: TrialSettings(
+            control_rate_hz=sim.control_rate_hz,
+            physics_rate_hz=sim.physics_rate_hz,
+            placement=_placement(sim, offset),
+            max_seconds=sim.max_seconds,
+        )
         for offset in sim.height_offsets
     }
-    tests = {i: [d for d in groups[i] if d.split == "test"][: sim.max_test_demos]
-             for i in interactions}
+    tests = {
+        i: [d for d in groups[i] if d.split == "test"][: sim.max_test_demos] for i in interactions
+    }
     figure_demo = sim.figure_demo
     if figure_demo is None and interactions:
         first = "handshake" if tests.get("handshake") else interactions[0]
@@ -197,41 +236,76 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
             train = [d for d in demos if d.split == "train"]
             test = tests[interaction]
             if not train or not test:
-                raise ValueError(f"dataset {dataset.name!r}, {interaction}: {len(train)} train "
-                                 f"and {len(test)} test demonstrations; need at least one of each")
+                raise ValueError(
+                    f"dataset {dataset.name!r}, {interaction}: {len(train)} train "
+                    f"and {len(test)} test demonstrations; need at least one of each"
+                )
             params = _fit(cfg, interaction, train, np.random.default_rng(child))
             for offset, setting in settings.items():
-                controllers = [_controller(name, interaction, params, sim, setting.placement)
-                               for name in sim.controllers]
+                controllers = [
+                    _controller(name, interaction, params, sim, setting.placement)
+                    for name in sim.controllers
+                ]
                 for demo in test:
                     for controller in controllers:
                         model = "none" if controller.name == "hard_coded" else str(cfg.model.kind)
-                        figure = (sim.figures and demo.source_id == figure_demo
-                                  and offset == sim.height_offsets[0])
+                        figure = (
+                            sim.figures
+                            and demo.source_id == figure_demo
+                            and offset == sim.height_offsets[0]
+                        )
                         duration = min(demo.n_frames / demo.rate_hz, sim.max_seconds or np.inf)
-                        times = np.linspace(0.0, duration - 1.0 / sim.control_rate_hz,
-                                            sim.n_frames_in_strip) if figure else ()
-                        result = run_trial(demo, controller, setting, scene=scene,
-                                           image_times=times,
-                                           render_kwargs={"width": sim.image_width,
-                                                          "height": sim.image_height})
-                        metrics = trial_metrics(result, sim.contact_distance,
-                                                sim.extension_fraction)
+                        last = (np.floor(duration * sim.control_rate_hz + 1e-9) - 1) / (
+                            sim.control_rate_hz
+                        )
+                        times = np.linspace(0.0, last, sim.n_frames_in_strip) if figure else ()
+                        result = run_trial(
+                            demo,
+                            controller,
+                            setting,
+                            scene=scene,
+                            image_times=times,
+                            render_kwargs={"width": sim.image_width, "height": sim.image_height},
+                        )
+                        metrics = trial_metrics(
+                            result, sim.contact_distance, sim.extension_fraction
+                        )
                         for metric, value in metrics.items():
-                            rows.append({"run_id": run_id, "seed": seed, "dataset": dataset.name,
-                                         "interaction": interaction, "model": model,
-                                         "metric": metric, "value": value,
-                                         "demo": demo.source_id, "controller": controller.name,
-                                         "height_offset": offset})
+                            rows.append(
+                                {
+                                    "run_id": run_id,
+                                    "seed": seed,
+                                    "dataset": dataset.name,
+                                    "interaction": interaction,
+                                    "model": model,
+                                    "metric": metric,
+                                    "value": value,
+                                    "demo": demo.source_id,
+                                    "controller": controller.name,
+                                    "height_offset": offset,
+                                }
+                            )
                         distance = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
-                        steps.append(pd.DataFrame({
-                            "demo": demo.source_id, "interaction": interaction,
-                            "controller": controller.name, "height_offset": offset,
-                            "time": result.times, "distance": distance}))
+                        steps.append(
+                            pd.DataFrame(
+                                {
+                                    "demo": demo.source_id,
+                                    "interaction": interaction,
+                                    "controller": controller.name,
+                                    "height_offset": offset,
+                                    "time": result.times,
+                                    "distance": distance,
+                                }
+                            )
+                        )
                         if figure:
                             strip[controller.name] = (result, demo)
-                logger.info("%s, height offset %+.2f m: %d trials", interaction, offset,
-                            len(test) * len(controllers))
+                logger.info(
+                    "%s, height offset %+.2f m: %d trials",
+                    interaction,
+                    offset,
+                    len(test) * len(controllers),
+                )
     results = pd.DataFrame(rows, columns=TIDY_COLUMNS)
     atomic_write_csv(summary(results, metrics=None), output_dir / "summary.csv")
     atomic_write_csv(pd.concat(steps, ignore_index=True), output_dir / "hand_distance.csv")
@@ -241,8 +315,15 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
 
 
 #: The metrics of the printed summary (``summary.csv`` has all of them).
-KEY_METRICS = ("distance_mean", "distance_min", "time_to_first_contact", "contact_reached",
-               "log_dimensionless_jerk", "command_lag", "compute_frame_median_ms")
+KEY_METRICS = (
+    "distance_mean",
+    "distance_min",
+    "time_to_first_contact",
+    "contact_reached",
+    "log_dimensionless_jerk",
+    "command_lag",
+    "compute_frame_median_ms",
+)
 
 
 def summary(results: pd.DataFrame, metrics=KEY_METRICS) -> pd.DataFrame:
@@ -250,8 +331,9 @@ def summary(results: pd.DataFrame, metrics=KEY_METRICS) -> pd.DataFrame:
     per metric; ``metrics=None`` keeps all), with the number of demonstrations ``n_demos``."""
     table = results if metrics is None else results[results["metric"].isin(metrics)]
     keys = ["height_offset", "interaction", "controller"]
-    wide = table.pivot_table(index=keys, columns="metric", values="value", aggfunc="mean",
-                             sort=False)
+    wide = table.pivot_table(
+        index=keys, columns="metric", values="value", aggfunc="mean", sort=False
+    )
     order = [m for m in (metrics or wide.columns) if m in wide.columns]
     wide = wide[order].rename_axis(columns=None)
     counts = results.groupby(keys, sort=False)["demo"].nunique().rename("n_demos")
@@ -265,17 +347,32 @@ def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
 
     for name, (result, demo) in strip.items():
         fig = Figure(figsize=(2.2 * len(result.images), 2.2))
-        plot_frame_strip(result.images, result.image_times, ax=fig.subplots(),
-                         title=f"{name}: {demo.source_id} ({demo.interaction})")
+        plot_frame_strip(
+            result.images,
+            result.image_times,
+            ax=fig.subplots(),
+            title=f"{name}: {demo.source_id} ({demo.interaction})",
+        )
         _save_figure(fig, output_dir / f"frame_strip_{name}.png")
-    parts = [pd.DataFrame({"controller": name, "time": r.times,
-                           "distance": np.linalg.norm(r.robot_hand - r.human_hand, axis=1)})
-             for name, (r, _) in strip.items()]
+    parts = [
+        pd.DataFrame(
+            {
+                "controller": name,
+                "time": r.times,
+                "distance": np.linalg.norm(r.robot_hand - r.human_hand, axis=1),
+            }
+        )
+        for name, (r, _) in strip.items()
+    ]
     result, demo = next(iter(strip.values()))
     phase = np.flatnonzero(contact_phase(demo.leader[:, 6:9], sim.extension_fraction))
     span = (phase[0] / demo.rate_hz, (phase[-1] + 1) / demo.rate_hz)
     fig = Figure(figsize=(7, 3.2))
-    plot_hand_distance(pd.concat(parts, ignore_index=True), ax=fig.subplots(),
-                       contact_span=span, contact_distance=sim.contact_distance,
-                       title=f"{demo.source_id} ({demo.interaction})")
+    plot_hand_distance(
+        pd.concat(parts, ignore_index=True),
+        ax=fig.subplots(),
+        contact_span=span,
+        contact_distance=sim.contact_distance,
+        title=f"{demo.source_id} ({demo.interaction})",
+    )
     _save_figure(fig, output_dir / "hand_distance.png")

@@ -59,6 +59,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
         raise ValueError(f"experiment.regs must be positive numbers, found {regs}")
     dataset, obs = P.load_observations(cfg, velocity=True)
     obs = P.select_interactions(obs, exp.interactions)
+    P.warn_full_batches(obs, int(exp.batch_size), int(cfg.repeats))
     if not obs.has_follower:
         raise ValueError(f"regularisation needs follower columns; dataset {dataset.name!r} "
                          "has none")

@@ -92,20 +92,20 @@ def hmm_forward(log_b, starts, ends, pi, A):
 
 @njit(cache=True)
 def hmm_backward(alpha, scaled_b, starts, ends, A):
-    """Scaled backward: posteriors (T, K), transition counts (K, K)."""
+    """Scaled backward: posteriors (T, K), transition counts (K, K), messages (T, K)."""
     T, K = alpha.shape
     gamma = np.empty((T, K))
+    beta = np.empty((T, K))
     trans = np.zeros((K, K))
-    beta = np.empty(K)
     nxt = np.empty(K)
     for s in range(starts.shape[0]):
         t1 = ends[s] - 1
         for k in range(K):
-            beta[k] = 1.0
+            beta[t1, k] = 1.0
             gamma[t1, k] = alpha[t1, k]
         for t in range(t1 - 1, starts[s] - 1, -1):
             for j in range(K):
-                nxt[j] = scaled_b[t + 1, j] * beta[j]
+                nxt[j] = scaled_b[t + 1, j] * beta[t + 1, j]
             for i in range(K):
                 acc = 0.0
                 a = alpha[t, i]
@@ -113,9 +113,9 @@ def hmm_backward(alpha, scaled_b, starts, ends, A):
                     v = A[i, j] * nxt[j]
                     acc += v
                     trans[i, j] += a * v
-                beta[i] = acc
+                beta[t, i] = acc
                 gamma[t, i] = a * acc
-    return gamma, trans
+    return gamma, trans, beta
 
 
 @njit(cache=True, fastmath=_FLAGS)
@@ -412,3 +412,35 @@ def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv):
             k = j
             d = arg_dur[t, k]
     return path, score
+
+
+@njit(cache=True, fastmath=_FLAGS)
+def gaussian_log_density(X, means, chol):
+    """Log-density (T, K) of each row of X under N(means[k], chol[k] chol[k]^T), by forward
+    substitution with the lower Cholesky factors."""
+    T, D = X.shape
+    K = means.shape[0]
+    out = np.empty((T, K))
+    z = np.empty(D)
+    inv_diag = np.empty(D)
+    c0 = -0.5 * D * np.log(2.0 * np.pi)
+    for k in range(K):
+        L = chol[k]
+        mu = means[k]
+        half_log_det = 0.0
+        for i in range(D):
+            half_log_det += np.log(L[i, i])
+            inv_diag[i] = 1.0 / L[i, i]
+        for t in range(T):
+            x = X[t]
+            q = 0.0
+            for i in range(D):
+                acc = x[i] - mu[i]
+                row = L[i]
+                for j in range(i):
+                    acc -= row[j] * z[j]
+                zi = acc * inv_diag[i]
+                z[i] = zi
+                q += zi * zi
+            out[t, k] = c0 - half_log_det - 0.5 * q
+    return out

@@ -10,9 +10,15 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import logsumexp
 
 logger = logging.getLogger(__name__)
+
+
+def _logsumexp(x: np.ndarray, axis=None, keepdims: bool = False) -> np.ndarray:
+    """``log sum exp`` for finite-maximum inputs (scipy's has a large per-call overhead)."""
+    m = np.max(x, axis=axis, keepdims=True)
+    out = m + np.log(np.sum(np.exp(x - m), axis=axis, keepdims=True))
+    return out if keepdims else np.squeeze(out, axis=axis)
 
 
 def log_survival(duration_logpmf: np.ndarray) -> np.ndarray:
@@ -65,7 +71,7 @@ def gaussian_logpmf(mean: np.ndarray, std: np.ndarray, max_duration: int) -> np.
         raise ValueError(f"duration std must be positive and finite, found {std.tolist()}")
     d = np.arange(1, max_duration + 1, dtype=float)
     logits = -0.5 * ((d[None, :] - mean[:, None]) / std[:, None]) ** 2
-    return logits - logsumexp(logits, axis=1, keepdims=True)
+    return logits - _logsumexp(logits, axis=1, keepdims=True)
 
 
 def _check_counts(counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
@@ -107,10 +113,10 @@ def _fit_discretised_normal(counts, start, min_std, max_duration, max_iter=50):
 
     def logpmf_of(eta):
         logits = eta @ feats
-        return logits - logsumexp(logits)
+        return logits - _logsumexp(logits)
 
     def objective(eta):
-        return n * float(target @ eta) - n * float(logsumexp(eta @ feats))
+        return n * float(target @ eta) - n * float(_logsumexp(eta @ feats))
 
     eta = natural(*start)
     eta[1] = np.clip(eta[1], b_lo, b_hi)

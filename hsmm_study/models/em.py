@@ -8,13 +8,14 @@ M-step; the emission M-step (with ``reg``) lives here, once.
 
 import logging
 import numbers
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from hsmm_study.models import inference
-from hsmm_study.models.gaussian import cholesky, log_density
+from hsmm_study.models import _kernels, inference
+from hsmm_study.models.gaussian import cholesky
 
 logger = logging.getLogger(__name__)
 
@@ -113,7 +114,7 @@ def _check_real(value, name: str, positive: bool) -> float:
     return float(value)
 
 
-class GaussianEMModel:
+class GaussianEMModel(ABC):
     """Base class of the full-covariance Gaussian HMM and HSMM (EM over ``X, lengths``)."""
 
     _params_class = None
@@ -177,7 +178,7 @@ class GaussianEMModel:
             converged = False
             for iteration in range(self.n_iter):
                 chol = cholesky(covariances)
-                log_b = log_density(X, means, covariances, chol=chol)
+                log_b = _kernels.gaussian_log_density(X, means, np.ascontiguousarray(chol))
                 post = self._e_step(log_b, starts, ends, state)
                 ll = float(post.log_likelihood.sum())
                 if not np.isfinite(ll):
@@ -201,8 +202,10 @@ class GaussianEMModel:
             worst = max(decreases, key=lambda item: item[1])
             logger.warning(
                 "%s: log-likelihood decreased in %d of %d iterations (first at iteration "
-                "%d; largest drop %.3g at iteration %d)", type(self).__name__, len(decreases),
-                len(history), decreases[0][0], worst[1], worst[0],
+                "%d; largest drop %.3g at iteration %d); reg=%g added to the covariances "
+                "makes the M-step inexact when it is large against the data's variances",
+                type(self).__name__, len(decreases), len(history), decreases[0][0], worst[1],
+                worst[0], self.reg,
             )
         self.params_ = self._params_class(
             means=means, covariances=covariances, **state
@@ -216,17 +219,21 @@ class GaussianEMModel:
         """Non-zero pattern (K, K) of the initial transition matrix (EM keeps zeros)."""
         return self._initial_transitions(np.full(self.n_states, 2.0)) > 0
 
+    @abstractmethod
     def _initial_transitions(self, mean_bin_lengths: np.ndarray) -> np.ndarray:
-        raise TypeError(f"{type(self).__name__} does not define initial transitions")
+        """Initial transition matrix (K, K) from the mean k-bins lengths per state."""
 
+    @abstractmethod
     def _initial_state(self, bin_lengths, starts, ends) -> dict:
-        raise TypeError(f"{type(self).__name__} does not define an initial state")
+        """Non-emission parameters after k-bins (keyword arguments of the params class)."""
 
+    @abstractmethod
     def _e_step(self, log_b, starts, ends, state):
-        raise TypeError(f"{type(self).__name__} does not define an E-step")
+        """Posteriors (with ``state_probs`` and ``log_likelihood``) for log-emissions."""
 
+    @abstractmethod
     def _m_step(self, post, state, n_sequences) -> dict:
-        raise TypeError(f"{type(self).__name__} does not define an M-step")
+        """Re-estimated non-emission parameters from the posteriors."""
 
     def _initial_probs(self) -> np.ndarray:
         pi = np.zeros(self.n_states)

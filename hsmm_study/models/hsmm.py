@@ -6,7 +6,11 @@ import math
 import numpy as np
 
 from hsmm_study.models import inference
-from hsmm_study.models.durations import make_duration_model, spread_censored
+from hsmm_study.models.durations import (
+    GaussianDurations,
+    make_duration_model,
+    spread_censored,
+)
 from hsmm_study.models.em import OFF_PATH_MASS, GaussianEMModel, _check_int
 from hsmm_study.models.params import HSMMParams
 
@@ -42,10 +46,10 @@ class GaussianHSMM(GaussianEMModel):
         if self.max_duration is not None:
             _check_int(self.max_duration, "max_duration", 1)
         if isinstance(self.duration_model, str):
-            self._durations = make_duration_model(self.duration_model)
+            self.duration_model_ = make_duration_model(self.duration_model)
         elif hasattr(self.duration_model, "m_step") and hasattr(self.duration_model,
                                                                 "from_lengths"):
-            self._durations = self.duration_model
+            self.duration_model_ = self.duration_model
         else:
             raise ValueError(
                 "duration_model must be 'gaussian', 'nonparametric' or a duration model "
@@ -60,7 +64,7 @@ class GaussianHSMM(GaussianEMModel):
             )
             logger.info("max_duration=%d (%d x mean demo length / n_states)",
                         max_duration, MAX_DURATION_FACTOR)
-        logpmf = self._durations.from_lengths(list(bin_lengths.T), max_duration)
+        logpmf = self.duration_model_.from_lengths(list(bin_lengths.T), max_duration)
         return {"initial_probs": self._initial_probs(),
                 "transition_matrix": self._initial_transitions(bin_lengths.mean(axis=0)),
                 "duration_logpmf": logpmf}
@@ -87,9 +91,8 @@ class GaussianHSMM(GaussianEMModel):
         old = state["duration_logpmf"]
         counts = post.duration_counts + spread_censored(post.censored_counts, old)
         return {"initial_probs": pi, "transition_matrix": A,
-                "duration_logpmf": self._durations.m_step(counts, old)}
+                "duration_logpmf": self.duration_model_.m_step(counts, old)}
 
     def _n_duration_parameters(self) -> int:
         k, d = self.params_.duration_logpmf.shape
-        name = self.duration_model if isinstance(self.duration_model, str) else ""
-        return 2 * k if name == "gaussian" else k * (d - 1)
+        return 2 * k if isinstance(self.duration_model_, GaussianDurations) else k * (d - 1)

@@ -126,6 +126,9 @@ def _check_log_emission(params, log_emission) -> np.ndarray:
         )
     if np.any(np.isnan(log_b)) or np.any(log_b == np.inf):
         raise ValueError("log_emission contains NaN or +inf")
+    impossible = np.flatnonzero(np.all(log_b == -np.inf, axis=1))
+    if impossible.size:
+        raise ValueError(f"log_emission row {impossible[0]} is -inf for every state")
     return log_b
 
 
@@ -178,7 +181,7 @@ def hmm_posteriors_arrays(log_b, starts, ends, initial_probs, transition_matrix)
     alpha, log_c, scaled_b = _kernels.hmm_forward(
         log_b, starts, ends, np.ascontiguousarray(initial_probs), A
     )
-    gamma, trans = _kernels.hmm_backward(alpha, scaled_b, starts, ends, A)
+    gamma, trans, _ = _kernels.hmm_backward(alpha, scaled_b, starts, ends, A)
     return HMMPosteriors(
         gamma, trans, gamma[starts].sum(axis=0), _log_likelihood_per_sequence(log_c, starts)
     )
@@ -209,6 +212,27 @@ def hsmm_posteriors_arrays(
         initial_counts=start_probs[starts].sum(axis=0),
         log_likelihood=_log_likelihood_per_sequence(log_c, starts),
     )
+
+
+def backward(params, log_emission, lengths=None) -> np.ndarray:
+    """Scaled backward messages (T, K), divided by the forward normalisers after t.
+
+    HMM: ``beta[t, k] ∝ p(o_{t+1..} | s_t = k)`` (1 at each sequence's last frame), so
+    ``forward(...).state_probs * beta`` are the posteriors. HSMM: the segment-start message
+    ``∝ p(o_{t..} | a segment of k starts at t)`` (censored final segment).
+    """
+    log_b = _check_log_emission(params, log_emission)
+    starts, ends = sequence_bounds(lengths, log_b.shape[0])
+    pi = np.ascontiguousarray(params.initial_probs)
+    A = np.ascontiguousarray(params.transition_matrix)
+    if _is_hsmm(params):
+        h, r = _hsmm_constants(params)
+        _, _, scaled_b, start, end = _kernels.hsmm_forward(log_b, starts, ends, pi, A, h, r)
+        pmf = np.ascontiguousarray(np.exp(params.duration_logpmf))
+        surv = np.ascontiguousarray(np.exp(log_survival(params.duration_logpmf)))
+        return _kernels.hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, surv)[1]
+    alpha, _, scaled_b = _kernels.hmm_forward(log_b, starts, ends, pi, A)
+    return _kernels.hmm_backward(alpha, scaled_b, starts, ends, A)[2]
 
 
 def posteriors(params, log_emission, lengths=None):
@@ -247,6 +271,23 @@ def viterbi(params, log_emission, lengths=None) -> ViterbiResult:
     return ViterbiResult(path, best)
 
 
+def segments(states, lengths=None) -> np.ndarray:
+    """Runs of equal states per sequence: int array (n_segments, 4) of
+    ``(sequence, state, start, duration)``, ``start`` counted within the sequence."""
+    states = np.asarray(states)
+    if states.ndim != 1:
+        raise ValueError(f"states must be 1-d, found shape {states.shape}")
+    starts, ends = sequence_bounds(lengths, states.shape[0])
+    rows = []
+    for i, (t0, t1) in enumerate(zip(starts, ends, strict=True)):
+        path = states[t0:t1]
+        change = np.flatnonzero(np.diff(path)) + 1
+        first = np.concatenate([[0], change])
+        last = np.concatenate([change, [path.size]])
+        rows.append(np.column_stack([np.full(first.size, i), path[first], first, last - first]))
+    return np.vstack(rows).astype(np.int64)
+
+
 def filter_init(params) -> FilterState:
     """The filter before any observation."""
     hsmm = _is_hsmm(params)
@@ -267,7 +308,7 @@ def filter_step(
         raise ValueError(
             f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
         )
-    if np.isnan(log_b).any() or (log_b == np.inf).any():
+    if not (log_b < np.inf).all():  # one pass: False for NaN and +inf
         raise ValueError("log_emission_row contains NaN or +inf")
     first = state.n_steps == 0
     if hsmm:

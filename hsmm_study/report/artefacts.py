@@ -65,17 +65,17 @@ class Context:
         return Figure(caption, self._record(png), self._record(pdf))
 
     def copy_figure(self, run: Run, filename: str, name: str, caption: str) -> Figure | None:
-        """Copy a figure a run wrote (its PNG, and its PDF when present) into ``figures/``."""
+        """Copy a figure a run wrote into ``figures/``: its PNG, and its PDF when present
+        (else a PDF that holds the PNG); None when the run wrote no such file."""
         source = run.folder / filename
         if not source.is_file():
             return None
-        png = atomic_write_bytes(self.out_dir / FIGURES / f"{name}.png", source.read_bytes())
+        data = source.read_bytes()
+        png = atomic_write_bytes(self.out_dir / FIGURES / f"{name}.png", data)
         pdf_source = source.with_suffix(".pdf")
-        pdf = None
-        if pdf_source.is_file():
-            pdf = self._record(atomic_write_bytes(self.out_dir / FIGURES / f"{name}.pdf",
-                                                  pdf_source.read_bytes()))
-        return Figure(caption, self._record(png), pdf)
+        pdf_bytes = pdf_source.read_bytes() if pdf_source.is_file() else png_as_pdf(data)
+        pdf = atomic_write_bytes(self.out_dir / FIGURES / f"{name}.pdf", pdf_bytes)
+        return Figure(caption, self._record(png), self._record(pdf))
 
     def table(self, frame: pd.DataFrame, name: str, caption: str) -> Table:
         """Write ``frame`` as ``tables/name.csv`` (full precision) and ``.md``."""
@@ -98,6 +98,24 @@ class Context:
         return Paragraph(f"**Missing:** {what}: no complete `{experiment}` run under the "
                          f"results folder{note}. Produce it with {listed}, then rebuild the "
                          "report with `make report`.")
+
+
+def png_as_pdf(png: bytes, dpi: float = 110.0) -> bytes:
+    """A one-page PDF holding the raster image ``png`` at its pixel size / ``dpi``."""
+    import io
+
+    from matplotlib.figure import Figure as MplFigure
+    from matplotlib.image import imread
+
+    image = imread(io.BytesIO(png), format="png")
+    height, width = image.shape[:2]
+    fig = MplFigure(figsize=(width / dpi, height / dpi))
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    ax.imshow(image)
+    ax.set_axis_off()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="pdf", dpi=dpi)
+    return buffer.getvalue()
 
 
 def _figure_grid(nrows=1, ncols=1, figsize=(7.0, 4.0), **kwargs):
@@ -174,7 +192,7 @@ def data_table(ctx: Context) -> list[Block]:
         return [Paragraph("**Missing:** no complete run under the results folder; run "
                           "`make reproduce` to produce every result.")]
     frame = pd.DataFrame(rows)
-    return [ctx.table(frame, "data_sources", "Table 1: the runs of this report and their data "
+    return [ctx.table(frame, "data_sources", "The runs of this report and their data "
                       "(`resampled_steps` empty: recorded lengths kept)")]
 
 
@@ -189,8 +207,8 @@ def folder_label(folder: Path, results_dir: Path) -> str:
 # -- hyperparameters ----------------------------------------------------------------------
 
 def _model_config(ctx: Context) -> tuple[dict | None, str | None]:
-    for experiment in ("model_comparison", "classifier_accuracy", "noise_test",
-                       "regularisation", "hyperparameters", "model_inspection"):
+    for experiment in ("hyperparameters", "model_comparison", "classifier_accuracy",
+                       "noise_test", "regularisation", "model_inspection"):
         for run in ctx.runs_of(experiment):
             model = _config_value(run, "model")
             if isinstance(model, dict):
@@ -199,21 +217,31 @@ def _model_config(ctx: Context) -> tuple[dict | None, str | None]:
 
 
 def hyperparameters_table(ctx: Context) -> list[Block]:
-    """Table: states and reg per interaction (config) beside the reference's."""
+    """Table: states and reg per interaction beside the reference's, and the numbers of
+    states the model-selection scores pick (when a ``hyperparameters`` run exists)."""
     model, source = _model_config(ctx)
     if model is None:
-        return [ctx.missing("model_comparison", "the model hyperparameters used")]
+        return [ctx.missing("hyperparameters", "the model hyperparameters used")]
     per = model.get("states_per_interaction") or {}
+    selection = _concat(ctx.runs_of("hyperparameters")) if ctx.runs_of("hyperparameters") \
+        else None
     rows = []
     for name in _interaction_order([*ref.STATES, *per]):
-        states = model.get("n_states") or per.get(name)
-        rows.append({"interaction": name, "n_states": states,
-                     "n_states_reference": ref.STATES.get(name), "reg": model.get("reg"),
-                     "reg_reference": ref.REG, "model": model.get("kind"),
-                     "duration_model": model.get("duration_model")})
+        row = {"interaction": name, "n_states": model.get("n_states") or per.get(name),
+               "n_states_reference": ref.STATES.get(name), "reg": model.get("reg"),
+               "reg_reference": ref.REG}
+        if selection is not None:
+            for metric in ("best_n_states_bic", "best_n_states_heldout"):
+                hit = selection[(selection["interaction"] == name)
+                                & (selection["metric"] == metric)]["value"]
+                row[metric] = float(hit.iloc[0]) if not hit.empty else None
+        row.update({"model": model.get("kind"), "duration_model": model.get("duration_model")})
+        rows.append(row)
     frame = pd.DataFrame(rows)
-    return [ctx.table(frame, "hyperparameters", f"Table 2: hyperparameters per interaction "
-                      f"(from the `{source}` run's config) beside the reference's")]
+    picked = ("; `best_n_states_bic` / `best_n_states_heldout`: the states with the lowest "
+              "BIC / highest held-out log-likelihood" if selection is not None else "")
+    return [ctx.table(frame, "hyperparameters", f"Hyperparameters per interaction (from the "
+                      f"`{source}` run's config) beside the reference's{picked}")]
 
 
 def selection_scores(ctx: Context) -> list[Block]:
@@ -231,7 +259,7 @@ def selection_scores(ctx: Context) -> list[Block]:
     wide = scores.pivot_table(index=["interaction", "n_states"], columns="metric",
                               values="value", sort=False).reset_index()
     wide.columns.name = None
-    blocks: list[Block] = [ctx.table(wide, "model_selection", "Table 3: model-selection scores "
+    blocks: list[Block] = [ctx.table(wide, "model_selection", "Model-selection scores "
                                      "per interaction and number of states (mean over "
                                      "repeats)")]
     from hsmm_study.report.plot_experiments import plot_selection_scores
@@ -265,7 +293,7 @@ def regularisation_figures(ctx: Context) -> list[Block]:
              for c in (f"{m}_mean", f"{m}_sd") if c in wide.columns]
     wide = wide[["interaction", "reg", *order]].sort_values(["interaction", "reg"],
                                                              ascending=[True, False])
-    blocks: list[Block] = [ctx.table(wide, "regularisation", "Table 4: position MSE (m²) and "
+    blocks: list[Block] = [ctx.table(wide, "regularisation", "Position MSE (m²) and "
                                      "jaggedness (mean absolute second difference, m/step²) "
                                      "per reg; reference reg = 1e-2")]
     fig, axes = _figure_grid(1, 2, figsize=(10.0, 3.8))
@@ -276,13 +304,13 @@ def regularisation_figures(ctx: Context) -> list[Block]:
             block = block.sort_values("reg")
             ax.errorbar(block["reg"], block["mean"], yerr=block["std"], marker="o",
                         capsize=2, label=style.label(name),
-                        color=style.FALLBACK_COLOURS[j % len(style.FALLBACK_COLOURS)])
+                        color=style.colour(name, j))
             if metric == "jaggedness":
                 truth = table[(table["interaction"] == name)
                               & (table["metric"] == "jaggedness_truth")]["mean"]
                 if not truth.empty:
                     ax.axhline(float(truth.iloc[0]), linestyle=":", linewidth=0.8,
-                               color=style.FALLBACK_COLOURS[j % len(style.FALLBACK_COLOURS)])
+                               color=style.colour(name, j))
         ax.set_xscale("log")
         ax.set_xlabel("covariance regularisation reg")
         ax.set_ylabel(ylabel)
@@ -358,6 +386,17 @@ def _statistics_table(stats: pd.DataFrame, group: str) -> pd.DataFrame:
     return stats[[c for c in columns if c in stats.columns]].reset_index(drop=True)
 
 
+def constant_repeats_note(stats: pd.DataFrame) -> list[Block]:
+    """A warning when no value varied over the repeats (t-tests between constants)."""
+    if stats.empty or int(stats["n"].max()) < 2 or not (stats["sd"].fillna(0.0) == 0.0).all():
+        return []
+    return [Paragraph("**Note:** no value varied over the repeats (SD 0 for every approach "
+                      "and interaction), e.g. because every repeat trained on all training "
+                      "demonstrations when there are fewer than the batch size; t-tests "
+                      "between constants carry no information, so ignore the asterisks and "
+                      "p-values of this table.")]
+
+
 def model_comparison_figures(ctx: Context) -> list[Block]:
     """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
     runs = ctx.runs_of("model_comparison")
@@ -378,6 +417,7 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
                                 f"Model comparison, {style.label(metric)} ({unit}): mean, SD, "
                                 f"min, max over {int(part['n'].max())} repeats; Welch t-test "
                                 f"against `reference` (significant: p < {alpha:g})"))
+        blocks.extend(constant_repeats_note(part))
     position = stats[stats["metric"] == "mse_position"]
     per = position[position["interaction"] != "average"]
     avg = position[position["interaction"] == "average"]
@@ -419,7 +459,7 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
     wide = wide[["classifier", "observed_percent", *interactions, "overall",
                  "reference_overall"]]
     n_repeats = int(acc["n_repeats"].max())
-    blocks: list[Block] = [ctx.table(wide, "classifier_accuracy", "Table 5: correctly "
+    blocks: list[Block] = [ctx.table(wide, "classifier_accuracy", "Correctly "
                                      "classified test demonstrations (%) against the observed "
                                      f"part of the leader's motion, mean over {n_repeats} "
                                      "repeats; `reference_overall`: the reference's overall "
@@ -467,7 +507,8 @@ def noise_test_figures(ctx: Context) -> list[Block]:
     blocks: list[Block] = [ctx.table(_statistics_table(position, "model"), "noise_test",
                                      "Noise test, follower position MSE (m²): mean, SD, min, "
                                      "max over repeats; Welch t-test of the HMM against the "
-                                     f"HSMM (significant: p < {alpha:g})")]
+                                     f"HSMM (significant: p < {alpha:g})"),
+                       *constant_repeats_note(position)]
     avg = position[position["interaction"] == "average"].set_index("model")
     if {"hsmm", "hmm"} <= set(avg.index):
         hsmm, hmm = float(avg.at["hsmm", "mean"]), float(avg.at["hmm", "mean"])
@@ -501,12 +542,40 @@ def simulation_figures(ctx: Context) -> list[Block]:
     if not runs:
         return [ctx.missing("pepper_trials", "the simulated Pepper trials (frame strips, "
                             "hand-distance plot, per-controller metrics)")]
+    from hsmm_study.experiments import pepper_trials
+
     results = _concat(runs)
-    table = (results.groupby(["interaction", "model", "metric"], sort=False)["value"]
-             .agg(["mean", "std", "count"]).reset_index()
-             .rename(columns={"model": "controller", "std": "sd", "count": "n_trials"}))
-    blocks: list[Block] = [ctx.table(table, "pepper_trials", "Trial metrics per controller and "
-                                     "interaction: mean and SD over the test demonstrations")]
+    table = pepper_trials.summary(results)
+    blocks: list[Block] = [ctx.table(table, "pepper_trials", "Trial metrics per human height "
+                                     "offset (m; 0: natural height), interaction and "
+                                     "controller, mean over `n_demos` test demonstrations "
+                                     "(distances m, times s, compute ms)")]
+    contact = table.dropna(subset=["distance_min"]) if "distance_min" in table else table[:0]
+    if not contact.empty:
+        offsets = list(dict.fromkeys(contact["height_offset"]))
+        fig, axes = _figure_grid(1, len(offsets), figsize=(5.5 * len(offsets), 3.8),
+                                 sharey=True)
+        for ax, offset in zip(axes[0], offsets, strict=True):
+            part = contact[contact["height_offset"] == offset]
+            interactions = _interaction_order(part["interaction"])
+            controllers = list(dict.fromkeys(part["controller"]))
+            width = 0.8 / len(controllers)
+            for j, name in enumerate(controllers):
+                rows = part[part["controller"] == name].set_index("interaction")
+                rows = rows.reindex(interactions)
+                x = np.arange(len(interactions)) + (j - (len(controllers) - 1) / 2) * width
+                ax.bar(x, rows["distance_min"], width * 0.95, color=style.colour(name, j),
+                       label=style.label(name))
+            ax.set_xticks(np.arange(len(interactions)),
+                          [style.label(i) for i in interactions], rotation=15)
+            ax.set_title(f"human height offset {offset:g} m")
+            ax.set_ylabel("minimum hand-to-hand distance (m)")
+        axes[0, 0].legend()
+        blocks.append(ctx.figure(fig, "pepper_distance_min", "Minimum hand-to-hand distance "
+                                 "per controller (mean over test demonstrations)"))
+    distance = _hand_distance_figure(ctx, runs)
+    if distance is not None:
+        blocks.append(distance)
     for run in runs:
         for png in sorted(run.folder.glob("*.png")):
             copied = ctx.copy_figure(run, png.name, f"sim_{png.stem}",
@@ -515,6 +584,34 @@ def simulation_figures(ctx: Context) -> list[Block]:
             if copied is not None:
                 blocks.append(copied)
     return blocks
+
+
+def _hand_distance_figure(ctx: Context, runs: list[Run]) -> Figure | None:
+    """Hand-to-hand distance over time, all controllers, one test demo per contact
+    interaction (natural height when recorded), from the runs' ``hand_distance.csv``."""
+    tables = [pd.read_csv(r.folder / "hand_distance.csv") for r in runs
+              if (r.folder / "hand_distance.csv").is_file()]
+    if not tables:
+        return None
+    from hsmm_study.report.plot_sim import plot_hand_distance
+
+    data = pd.concat(tables, ignore_index=True)
+    offset = 0.0 if (data["height_offset"] == 0.0).any() else float(data["height_offset"].iloc[0])
+    data = data[data["height_offset"] == offset]
+    interactions = [i for i in _interaction_order(data["interaction"]) if i != "hand_wave"]
+    if not interactions:
+        return None
+    fig, axes = _figure_grid(1, len(interactions), figsize=(4.6 * len(interactions), 3.4),
+                             sharey=True)
+    for ax, name in zip(axes[0], interactions, strict=True):
+        part = data[data["interaction"] == name]
+        demo = part["demo"].iloc[0]
+        plot_hand_distance(part[part["demo"] == demo], ax=ax, title=f"{demo}")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("hand-to-hand distance (m)")
+    return ctx.figure(fig, "pepper_hand_distance", "Hand-to-hand distance over time for each "
+                      f"controller, first test demonstration per interaction (human height "
+                      f"offset {offset:g} m)")
 
 
 # -- user study ----------------------------------------------------------------------------
@@ -580,7 +677,7 @@ def user_study_tables(ctx: Context) -> list[Block]:
             elif row.variable == "gender" and str(row.level) in ref.STUDY_GENDER:
                 reference_cells.append(str(ref.STUDY_GENDER[str(row.level)]))
             else:
-                reference_cells.append("")
+                reference_cells.append(None)
         demographics["reference"] = reference_cells
         blocks.append(ctx.table(demographics, "study_demographics", "Pre-questionnaire "
                                 "(included participants) beside the reference's (14 "

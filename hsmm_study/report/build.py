@@ -51,7 +51,7 @@ def _method_text(ctx: A.Context) -> list[Block]:
             "on the leader's observations predicts the follower (Gaussian mixture "
             "regression on the forward variable), and comparing the models on a partial "
             "observation classifies the interaction. Every number below was computed by this "
-            "package from the runs listed in Table 1 and in the reproducibility section; "
+            "package from the runs listed in the table below and in the reproducibility section; "
             "where a result is missing, its section says so and names the command that "
             "produces it."),
         Paragraph(
@@ -244,6 +244,28 @@ def build_report(results_dir: Path | str, out_dir: Path | str = "reports") -> Pa
     logger.info("report written to %s in %.1f s (%d files)", md_path,
                 time.perf_counter() - start, len(ctx.written) + 3)
     return md_path
+
+
+def artefact_main(name: str, argv: Sequence[str] | None = None) -> int:
+    """Build one artefact (``analysis/<name>.py``): ``RESULTS_DIR [--out reports]``."""
+    if name not in A.ARTEFACTS:
+        raise ValueError(f"artefact {name!r} unknown; expected one of {sorted(A.ARTEFACTS)}")
+    parser = argparse.ArgumentParser(
+        prog=f"analysis/{name}.py",
+        description=(A.ARTEFACTS[name].__doc__ or name).strip().splitlines()[0])
+    parser.add_argument("results_dir", nargs="?", type=Path, default=DEFAULT_RESULTS_DIR)
+    parser.add_argument("--out", type=Path, default=Path("reports"))
+    args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
+    ctx = A.Context(runs=find_runs(args.results_dir), out_dir=args.out,
+                    results_dir=args.results_dir)
+    with matplotlib.rc_context(style.RC_PARAMS):
+        blocks = A.ARTEFACTS[name](ctx)
+    for block in blocks:
+        if isinstance(block, Paragraph) and block.text.startswith("**Missing:**"):
+            logger.warning("%s", block.text)
+    logger.info("%s wrote %s", name, ", ".join(ctx.written) or "nothing")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

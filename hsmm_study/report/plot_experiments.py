@@ -50,7 +50,8 @@ def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
     ax = _axes(ax)
     data = table[table["metric"] == metric]
     if data.empty:
-        raise ValueError(f"no rows with metric {metric!r}; found {sorted(table['metric'].unique())}")
+        found = sorted(table["metric"].unique())
+        raise ValueError(f"no rows with metric {metric!r}; found {found}")
     interactions = list(dict.fromkeys(data["interaction"]))
     levels = list(dict.fromkeys(data[group]))
     width = 0.8 / len(levels)
@@ -190,7 +191,8 @@ def plot_selection_scores(scores: pd.DataFrame, metric: str = "bic", ax=None):
     ax = _axes(ax)
     data = scores[scores["metric"] == metric]
     if data.empty:
-        raise ValueError(f"no rows with metric {metric!r}; found {sorted(scores['metric'].unique())}")
+        found = sorted(scores["metric"].unique())
+        raise ValueError(f"no rows with metric {metric!r}; found {found}")
     for j, (name, block) in enumerate(data.groupby("interaction", sort=False)):
         block = block.sort_values("n_states")
         ax.plot(block["n_states"], block["value"], marker="o", label=name,

@@ -39,16 +39,27 @@ def plot_frame_strip(images, times=None, ax=None, title: str | None = None, gap:
     ax.set_yticks([])
     if times is not None:
         for i, t in enumerate(times):
-            ax.text(i * (width + gap) + width / 2, height - 6, f"t = {t:.1f} s",
-                    ha="center", va="bottom", fontsize=8,
-                    bbox={"facecolor": "white", "alpha": 0.7, "linewidth": 0})
+            ax.text(
+                i * (width + gap) + width / 2,
+                height - 6,
+                f"t = {t:.1f} s",
+                ha="center",
+                va="bottom",
+                fontsize=8,
+                bbox={"facecolor": "white", "alpha": 0.7, "linewidth": 0},
+            )
     if title:
         ax.set_title(title)
     return ax
 
 
-def plot_hand_distance(data: pd.DataFrame, ax=None, contact_span=None,
-                       contact_distance: float | None = None, title: str | None = None):
+def plot_hand_distance(
+    data: pd.DataFrame,
+    ax=None,
+    contact_span=None,
+    contact_distance: float | None = None,
+    title: str | None = None,
+):
     """Hand-to-hand distance over time, one line per controller.
 
     ``data`` has columns ``controller, time, distance`` (s, m); ``contact_span`` (start, stop)
@@ -57,7 +68,8 @@ def plot_hand_distance(data: pd.DataFrame, ax=None, contact_span=None,
     missing = {"controller", "time", "distance"} - set(data.columns)
     if missing:
         raise ValueError(
-            f"plot_hand_distance needs columns controller, time, distance; missing {sorted(missing)}"
+            "plot_hand_distance needs columns controller, time, distance; "
+            f"missing {sorted(missing)}"
         )
     if data.empty:
         raise ValueError("plot_hand_distance got an empty table")

@@ -22,17 +22,22 @@ COLOURS = {
     "hmm": "#d95f02",
     "mean_trajectory": "#999999",
     # Pepper controllers and user-study conditions
-    "hsmm_ik": "#66a61e",
+    "hsmm_ik": "#e6ab02",
     "hard_coded": "#a6761d",
     # classifiers
     "majority_vote": "#1f78b4",
     "log_likelihood": "#e31a1c",
+    # interactions (lines per interaction)
+    "hand_wave": "#4477aa",
+    "handshake": "#ee6677",
+    "rocket_fist_bump": "#228833",
+    "parachute_fist_bump": "#aa3377",
     # ground truth and the reference study's own numbers
     "truth": "#000000",
     "reference_study": "#000000",
 }
 #: Colours for names not in :data:`COLOURS`, cycled by index.
-FALLBACK_COLOURS = ("#66a61e", "#e6ab02", "#a6761d", "#666666", "#1f78b4", "#b15928")
+FALLBACK_COLOURS = ("#66ccee", "#ccbb44", "#bbbbbb", "#666666", "#b15928", "#6a3d9a")
 #: Font sizes and grid used by every report figure.
 RC_PARAMS = {
     "font.size": 9,

@@ -1,1 +1,9 @@
-"""hsmm_study.sim"""
+"""Pepper trials in pybullet (see docs/simulation.md).
+
+- ``kinematics``: numpy forward kinematics and Jacobian of ``pepper.urdf``'s arms;
+- ``scene``: the pybullet world (Pepper, the human's arm, offscreen rendering) and
+  ``HumanPlacement`` (body frame to world);
+- ``controllers``: hard-coded baseline, HSMM and HSMM+IK behind one interface; ``ik``: the
+  regularised inverse kinematics; ``training``: the trial models' observations;
+- ``trial``: one replayed demonstration; ``metrics``: the trial metrics.
+"""

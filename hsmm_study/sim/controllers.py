@@ -31,9 +31,9 @@ class Observation:
     """What a controller sees at one control step.
 
     ``leader_frame`` is the human's recorded frame shown at this step (body frame, shoulder,
-    elbow, wrist xyz); ``new_frame`` is True when it differs from the previous step's frame
-    (the recording advances at its own rate, slower than fast control loops). World-frame
-    positions are in the robot's world.
+    elbow, wrist xyz), recorded at ``frame_time`` seconds; ``new_frame`` is True when it
+    differs from the previous step's frame (the recording advances at its own rate, slower
+    than fast control loops). World-frame positions are in the robot's world.
     """
 
     t: float
@@ -42,6 +42,7 @@ class Observation:
     leader_frame: np.ndarray
     human_hand: np.ndarray
     robot_angles: np.ndarray
+    frame_time: float | None = None
 
 
 class Controller(Protocol):
@@ -127,7 +128,11 @@ def baseline_schedule(interaction: str, timing: BaselineTiming = BaselineTiming(
             t += 2 * timing.shake_half_period_s
         steps.append((t + timing.hold_s, "rest"))
     elif interaction in ("rocket_fist_bump", "parachute_fist_bump"):
-        steps += [(0.0, "reach"), (timing.reach_s, "bump"), (timing.reach_s + timing.bump_s, "rest")]
+        steps += [
+            (0.0, "reach"),
+            (timing.reach_s, "bump"),
+            (timing.reach_s + timing.bump_s, "rest"),
+        ]
     elif interaction == "hand_wave":
         steps.append((0.0, "wave_in"))
         t = timing.reach_s
@@ -150,9 +155,9 @@ class HardCodedController:
     continuous first-order lag whose samples at 30 Hz are the source's per-frame blend
     ``q <- 0.3 q + 0.7 goal`` (time constant ``(1/30) / ln(1/0.3)`` = 27.7 ms). The command is
     evaluated in closed form at the step time, so it is the same at any control rate. The
-    human only matters through the start: the first step at which the human's hand has moved
-    more than ``start_displacement`` metres from where it was at the first step (``None``:
-    start at ``t = 0``).
+    human only matters through the start: the recorded time of the first frame in which the
+    human's hand has moved more than ``start_displacement`` metres from where it was at the
+    first step (``None``: start at ``t = 0``).
     """
 
     def __init__(
@@ -203,7 +208,8 @@ class HardCodedController:
             if self._first_hand is None:
                 self._first_hand = hand
             if np.linalg.norm(hand - self._first_hand) > self.start_displacement:
-                self._start = float(t)
+                # the recorded time of the frame, so the start is the same at any control rate
+                self._start = float(t if observation.frame_time is None else observation.frame_time)
                 logger.debug("baseline %s started at t=%.3f s", self.interaction, t)
         return self.command_at(t)
 
@@ -222,8 +228,14 @@ class HSMMController:
     ``q <- q + (1 - exp(-dt / smoothing_s)) (prediction - q)``, dt the control period).
     """
 
-    def __init__(self, params, leader_dims=range(6), follower_dims=range(6, 10),
-                 smoothing_s: float = 0.0, name: str = "hsmm"):
+    def __init__(
+        self,
+        params,
+        leader_dims=range(6),
+        follower_dims=range(6, 10),
+        smoothing_s: float = 0.0,
+        name: str = "hsmm",
+    ):
         if not smoothing_s >= 0:
             raise ValueError(f"smoothing_s must be >= 0, found {smoothing_s}")
         self.predictor = StreamingPredictor(params, list(leader_dims), list(follower_dims))
@@ -241,7 +253,7 @@ class HSMMController:
         self.smoothing_s = float(smoothing_s)
         self.name = name
         # compile (or load) the filter kernels now, so that no control step pays for it
-        self.predictor.step(self.predictor.reset(), self.predictor.leader_model.means[0])
+        self.predictor.step(self.predictor.reset(), np.array(self.predictor.leader_model.means[0]))
         self.reset(REST_POSE)
 
     def reset(self, initial_angles) -> None:
@@ -273,8 +285,9 @@ class HSMMController:
         return self._output.copy()
 
 
-def state_hand_distances(params, placement: HumanPlacement, wrist_dims=range(3),
-                         follower_dims=range(6, 10)) -> np.ndarray:
+def state_hand_distances(
+    params, placement: HumanPlacement, wrist_dims=range(3), follower_dims=range(6, 10)
+) -> np.ndarray:
     """Per state, the distance (m) between Pepper's hand at the state's mean angles and the
     human's wrist at the state's mean (placed in the world by ``placement``)."""
     means = np.asarray(params.means)
@@ -301,8 +314,15 @@ class HSMMIKController:
     and the command is ``q_h + w (q_ik - q_h)``. Outside contact it is ``q_h``.
     """
 
-    def __init__(self, hsmm: HSMMController, contact: np.ndarray, damping: float = 0.02,
-                 posture_weight: float = 1e-4, n_iter: int = 20, name: str = "hsmm_ik"):
+    def __init__(
+        self,
+        hsmm: HSMMController,
+        contact: np.ndarray,
+        damping: float = 0.02,
+        posture_weight: float = 1e-4,
+        n_iter: int = 20,
+        name: str = "hsmm_ik",
+    ):
         contact = np.asarray(contact, dtype=int).ravel()
         n_states = hsmm.params.n_states
         if contact.size and (contact.min() < 0 or contact.max() >= n_states):
@@ -317,8 +337,13 @@ class HSMMIKController:
         self.name = name
         self.contact_weight = 0.0
         # compile (or load) the IK kernel now, so that no control step pays for it
-        solve_ik(forward_kinematics(REST_POSE), REST_POSE, damping=damping,
-                 posture_weight=posture_weight, n_iter=n_iter)
+        solve_ik(
+            forward_kinematics(REST_POSE),
+            REST_POSE,
+            damping=damping,
+            posture_weight=posture_weight,
+            n_iter=n_iter,
+        )
 
     def reset(self, initial_angles) -> None:
         self.hsmm.reset(initial_angles)
@@ -326,7 +351,9 @@ class HSMMIKController:
 
     def command(self, observation: Observation, t: float) -> np.ndarray:
         q_h = self.hsmm.command(observation, t)
-        self.contact_weight = float(self.hsmm.state_probs[self.contact].sum()) if self.contact.size else 0.0
+        self.contact_weight = (
+            float(self.hsmm.state_probs[self.contact].sum()) if self.contact.size else 0.0
+        )
         if self.contact_weight <= 0.0:
             return q_h
         solution = solve_ik(

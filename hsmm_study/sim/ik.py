@@ -28,9 +28,11 @@ from hsmm_study.sim.kinematics import (
 
 
 @numba.njit(cache=True)
-def _solve(target, q_ref, q, lower, upper, weight, damping_sq, n_iter, tol, max_step):  # pragma: no cover
+def _solve(
+    target, q_ref, q, lower, upper, weight, damping_sq, n_iter, tol, max_step
+):  # pragma: no cover
     iteration = 0
-    for iteration in range(1, n_iter + 1):
+    for iteration in range(1, n_iter + 1):  # noqa: B007 - the count is returned
         hand, jac = _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _REACH, ELBOW_PITCH)
         normal = jac.T @ jac + (weight + damping_sq) * np.eye(4)
         rhs = jac.T @ (target - hand) - weight * (q - q_ref)
@@ -48,7 +50,9 @@ def _solve(target, q_ref, q, lower, upper, weight, damping_sq, n_iter, tol, max_
             step = np.linalg.solve(a, b)
             changed = False
             for i in range(4):
-                if free[i] and ((q[i] <= lower[i] and step[i] < 0) or (q[i] >= upper[i] and step[i] > 0)):
+                if free[i] and (
+                    (q[i] <= lower[i] and step[i] < 0) or (q[i] >= upper[i] and step[i] > 0)
+                ):
                     free[i] = False
                     changed = True
             if not changed:
@@ -107,7 +111,15 @@ def solve_ik(
     if start.shape != (4,) or not np.isfinite(start).all():
         raise ValueError(f"q_start must be 4 finite right-arm angles, found {start!r}")
     q, error, iterations = _solve(
-        target, q_ref.copy(), np.clip(start, lower, upper), lower, upper,
-        float(posture_weight), float(damping) ** 2, int(n_iter), float(tol), float(max_step),
+        target,
+        q_ref.copy(),
+        np.clip(start, lower, upper),
+        lower,
+        upper,
+        float(posture_weight),
+        float(damping) ** 2,
+        int(n_iter),
+        float(tol),
+        float(max_step),
     )
     return IKResult(q, float(error), int(iterations))

@@ -70,8 +70,9 @@ def log_dimensionless_jerk(positions: np.ndarray, rate_hz: float) -> float:
     return float(-np.log(duration**3 / peak**2 * integral))
 
 
-def command_lag(commands: np.ndarray, executed: np.ndarray, rate_hz: float,
-                max_lag: float = 0.5) -> tuple[float, float]:
+def command_lag(
+    commands: np.ndarray, executed: np.ndarray, rate_hz: float, max_lag: float = 0.5
+) -> tuple[float, float]:
     """``(lag seconds, RMS error rad)`` of executed angles behind commands (N, 4) (see above).
 
     ``executed[k]`` is measured at step k before ``commands[k]`` is sent, so a perfect
@@ -80,7 +81,9 @@ def command_lag(commands: np.ndarray, executed: np.ndarray, rate_hz: float,
     commands = np.asarray(commands, dtype=float)
     executed = np.asarray(executed, dtype=float)
     if commands.shape != executed.shape or commands.ndim != 2:
-        raise ValueError(f"commands {commands.shape} and executed {executed.shape} must be equal (N, 4)")
+        raise ValueError(
+            f"commands {commands.shape} and executed {executed.shape} must be equal (N, 4)"
+        )
     n = len(commands)
     max_steps = int(min(round(max_lag * rate_hz), n - 2))
     if max_steps < 1:

@@ -102,9 +102,20 @@ class PepperScene:
     ``gui=False`` (the default) uses DIRECT mode, which needs no display. The human arm is
     visual only (no collision shapes), so it never pushes the robot; it is moved with
     :meth:`set_human_arm`. Use as a context manager, or call :meth:`close`.
+
+    ``urdf`` loads another Pepper model instead of the packaged one (e.g. qibullet's, for
+    users who have its meshes installed); it must have Pepper's right-arm joint names and
+    a link named ``hand_link``.
     """
 
-    def __init__(self, physics_rate_hz: float = 240.0, gui: bool = False, gravity: float = -9.81):
+    def __init__(
+        self,
+        physics_rate_hz: float = 240.0,
+        gui: bool = False,
+        gravity: float = -9.81,
+        urdf: str | None = None,
+        hand_link: str = "r_hand",
+    ):
         if not physics_rate_hz > 0:
             raise ValueError(f"physics_rate_hz must be > 0, found {physics_rate_hz!r}")
         self.physics_rate_hz = float(physics_rate_hz)
@@ -123,7 +134,8 @@ class PepperScene:
             rgbaColor=[0.82, 0.8, 0.76, 1.0],
         )
         p(pybullet.createMultiBody, 0.0, floor, floor_visual, [0.0, 0.0, 0.0])
-        self.robot = p(pybullet.loadURDF, urdf_path(), [0.0, 0.0, 0.0], useFixedBase=True)
+        path = urdf_path() if urdf is None else str(urdf)
+        self.robot = p(pybullet.loadURDF, path, [0.0, 0.0, 0.0], useFixedBase=True)
         self.joint_index = {}
         self.link_index = {}
         self.velocity_limits = {}
@@ -132,14 +144,29 @@ class PepperScene:
             self.joint_index[info[1].decode()] = j
             self.link_index[info[12].decode()] = j
             self.velocity_limits[info[1].decode()] = info[11]
+        missing = [n for n in RIGHT_ARM_JOINTS if n not in self.joint_index]
+        if missing or hand_link not in self.link_index:
+            self.close()
+            raise ValueError(
+                f"robot model {path} lacks joints {missing} or the hand link {hand_link!r}; "
+                f"it has joints {sorted(self.joint_index)}"
+            )
         self.arm_joints = [self.joint_index[name] for name in RIGHT_ARM_JOINTS]
-        self.hand_link = self.link_index["r_hand"]
+        self.hand_link = self.link_index[hand_link]
         # the left arm hangs at the mirrored rest pose, held there by its motors
-        for name, q in zip(LEFT_ARM_JOINTS, REST_POSE * np.array([1.0, -1.0, -1.0, -1.0]),
-                           strict=True):
+        left_rest = REST_POSE * np.array([1.0, -1.0, -1.0, -1.0])
+        for name, q in zip(LEFT_ARM_JOINTS, left_rest, strict=True):
+            if name not in self.joint_index:
+                continue
             p(pybullet.resetJointState, self.robot, self.joint_index[name], float(q), 0.0)
-            p(pybullet.setJointMotorControl2, self.robot, self.joint_index[name],
-              pybullet.POSITION_CONTROL, targetPosition=float(q), force=20.0)
+            p(
+                pybullet.setJointMotorControl2,
+                self.robot,
+                self.joint_index[name],
+                pybullet.POSITION_CONTROL,
+                targetPosition=float(q),
+                force=20.0,
+            )
         self._human: list[int] = []
         self._human_lengths: tuple[float, float] | None = None
 
@@ -188,7 +215,9 @@ class PepperScene:
 
     def hand_position(self) -> np.ndarray:
         """World position (3,) of Pepper's right hand frame."""
-        state = self._call(pybullet.getLinkState, self.robot, self.hand_link, computeForwardKinematics=1)
+        state = self._call(
+            pybullet.getLinkState, self.robot, self.hand_link, computeForwardKinematics=1
+        )
         return np.array(state[4])
 
     def link_position(self, link_name: str) -> np.ndarray:
@@ -196,7 +225,10 @@ class PepperScene:
         if link_name not in self.link_index:
             raise ValueError(f"unknown link {link_name!r}; links are {sorted(self.link_index)}")
         state = self._call(
-            pybullet.getLinkState, self.robot, self.link_index[link_name], computeForwardKinematics=1
+            pybullet.getLinkState,
+            self.robot,
+            self.link_index[link_name],
+            computeForwardKinematics=1,
         )
         return np.array(state[4])
 
@@ -222,7 +254,7 @@ class PepperScene:
 
     # -- human ----------------------------------------------------------------------------
     def add_human_arm(self, upper_arm_length: float, forearm_length: float, radius: float = 0.04):
-        """Create the human's right arm: shoulder sphere, upper-arm and forearm capsules, hand box."""
+        """Create the human's right arm: shoulder sphere, arm and forearm capsules, hand box."""
         if self._human:
             for body in self._human:
                 self._call(pybullet.removeBody, body)
@@ -230,7 +262,12 @@ class PepperScene:
         skin = [0.85, 0.62, 0.5, 1.0]
         sleeve = [0.25, 0.4, 0.7, 1.0]
         shapes = [
-            p(pybullet.createVisualShape, pybullet.GEOM_SPHERE, radius=radius * 1.3, rgbaColor=sleeve),
+            p(
+                pybullet.createVisualShape,
+                pybullet.GEOM_SPHERE,
+                radius=radius * 1.3,
+                rgbaColor=sleeve,
+            ),
             p(
                 pybullet.createVisualShape,
                 pybullet.GEOM_CAPSULE,
@@ -261,7 +298,9 @@ class PepperScene:
         """Move the human arm to world points (3,) of shoulder, elbow, wrist and hand."""
         if not self._human:
             raise ValueError("no human arm in the scene; call add_human_arm first")
-        shoulder, elbow, wrist, hand = (np.asarray(v, dtype=float) for v in (shoulder, elbow, wrist, hand))
+        shoulder, elbow, wrist, hand = (
+            np.asarray(v, dtype=float) for v in (shoulder, elbow, wrist, hand)
+        )
         poses = [
             (shoulder, (0.0, 0.0, 0.0, 1.0)),
             (0.5 * (shoulder + elbow), _quaternion_z_to(elbow - shoulder)),
@@ -269,7 +308,9 @@ class PepperScene:
             (hand, _quaternion_z_to(hand - wrist)),
         ]
         for body, (position, orientation) in zip(self._human, poses, strict=True):
-            self._call(pybullet.resetBasePositionAndOrientation, body, position.tolist(), orientation)
+            self._call(
+                pybullet.resetBasePositionAndOrientation, body, position.tolist(), orientation
+            )
 
     # -- pictures -------------------------------------------------------------------------
     def render(
@@ -298,7 +339,11 @@ class PepperScene:
             upAxisIndex=2,
         )
         projection = self._call(
-            pybullet.computeProjectionMatrixFOV, fov=50.0, aspect=width / height, nearVal=0.05, farVal=10.0
+            pybullet.computeProjectionMatrixFOV,
+            fov=50.0,
+            aspect=width / height,
+            nearVal=0.05,
+            farVal=10.0,
         )
         _, _, rgba, _, _ = self._call(
             pybullet.getCameraImage,

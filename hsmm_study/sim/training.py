@@ -42,14 +42,25 @@ def trial_observations(demos) -> tuple[np.ndarray, np.ndarray]:
     return np.vstack(rows), np.array(lengths)
 
 
-def fit_trial_model(demos, n_states: int = 8, max_duration: int = 60, n_iter: int = 20,
-                    reg: float = 1e-3, random_state=None):
+def fit_trial_model(
+    demos,
+    n_states: int = 8,
+    max_duration: int = 60,
+    n_iter: int = 20,
+    reg: float = 1e-3,
+    random_state=None,
+):
     """Fitted :class:`~hsmm_study.models.params.HSMMParams` of the trial observations."""
     from hsmm_study.models.hsmm import GaussianHSMM
 
     X, lengths = trial_observations(demos)
-    model = GaussianHSMM(n_states=n_states, max_duration=max_duration, n_iter=n_iter, reg=reg,
-                         random_state=random_state)
+    model = GaussianHSMM(
+        n_states=n_states,
+        max_duration=max_duration,
+        n_iter=n_iter,
+        reg=reg,
+        random_state=random_state,
+    )
     model.fit(X, lengths)
     logger.info("fitted a %d-state HSMM on %d demos (%d frames)", n_states, len(lengths), len(X))
     return model.params_

@@ -37,7 +37,9 @@ class TrialSettings:
             if not getattr(self, name) > 0:
                 raise ValueError(f"TrialSettings.{name} must be > 0, found {getattr(self, name)}")
         if self.max_seconds is not None and not self.max_seconds > 0:
-            raise ValueError(f"TrialSettings.max_seconds must be > 0 or None, found {self.max_seconds}")
+            raise ValueError(
+                f"TrialSettings.max_seconds must be > 0 or None, found {self.max_seconds}"
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,6 +131,7 @@ def run_trial(
             observation = Observation(
                 t=float(t),
                 frame=int(frame),
+                frame_time=float(frame / demo.rate_hz),
                 new_frame=bool(new_frame),
                 leader_frame=leader[frame],
                 human_hand=hands[frame],
@@ -156,7 +159,9 @@ def run_trial(
         if own_scene:
             scene.close()
     if pending_images:
-        logger.warning("image times %s are after the trial's end (%.2f s)", pending_images, duration)
+        logger.warning(
+            "image times %s are after the trial's end (%.2f s)", pending_images, duration
+        )
     return TrialResult(
         demo_id=demo.source_id,
         interaction=demo.interaction,

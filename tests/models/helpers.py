@@ -21,7 +21,8 @@ def random_hmm(rng, n_states=3, n_dims=2):
 
 def random_hsmm(rng, n_states=3, n_dims=2, max_duration=4):
     A = rng.random((n_states, n_states)) + 0.1
-    np.fill_diagonal(A, 0.0)
+    if n_states > 1:  # one state renews itself; otherwise no self-transitions
+        np.fill_diagonal(A, 0.0)
     A /= A.sum(axis=1, keepdims=True)
     pi = rng.random(n_states) + 0.1
     logpmf = np.log(rng.dirichlet(np.ones(max_duration), size=n_states))

@@ -117,6 +117,8 @@ def test_state_without_data_keeps_previous_emissions(caplog):
                                rtol=1e-12)
     np.testing.assert_array_equal(em.normalise_rows(np.zeros((1, 2)), [[0.3, 0.7]]),
                                   [[0.3, 0.7]])
+    with pytest.raises(ValueError, match=r"states \[2\] have no data to initialise"):
+        em.weighted_gaussians(X, weights, 1e-3)
 
 
 @pytest.mark.parametrize("model_class", [GaussianHMM, GaussianHSMM])

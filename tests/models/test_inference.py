@@ -5,6 +5,8 @@ import itertools
 import numpy as np
 import pytest
 from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.special import logsumexp
 
 from hsmm_study.models import _reference
@@ -82,6 +84,9 @@ def test_hmm_matches_brute_force(T, seed):
     np.testing.assert_allclose(inf.score(params, log_b), ll, rtol=1e-12)
     vit = inf.viterbi(params, log_b)
     np.testing.assert_array_equal(vit.states, best)
+    beta = inf.backward(params, log_b)
+    np.testing.assert_allclose(inf.forward(params, log_b).state_probs * beta, gamma, atol=1e-12)
+    np.testing.assert_allclose(beta[-1], 1.0)
 
 
 @pytest.mark.parametrize("T", [1, 3, 5, 6])
@@ -97,6 +102,9 @@ def test_hsmm_matches_brute_force(T, seed):
     np.testing.assert_allclose(post.duration_counts, dur, atol=1e-12)
     np.testing.assert_allclose(post.censored_counts, cens, atol=1e-12)
     np.testing.assert_allclose(post.start_probs.sum(), dur.sum() + cens.sum(), rtol=1e-12)
+    # the segment-start message at t=0 weighted by the initial probs is the whole likelihood
+    np.testing.assert_allclose((params.initial_probs * inf.backward(params, log_b)[0]).sum(),
+                               1.0, rtol=1e-12)
     np.testing.assert_array_equal(inf.viterbi(params, log_b).states, best)
 
 
@@ -247,8 +255,16 @@ def test_inference_validation_errors():
         inf.forward(params, np.zeros((5, 2)))
     with pytest.raises(ValueError, match="NaN"):
         inf.viterbi(params, np.full((5, 3), np.nan))
+    impossible = np.zeros((5, 3))
+    impossible[2] = -np.inf
+    with pytest.raises(ValueError, match="row 2 is -inf for every state"):
+        inf.backward(params, impossible)
     with pytest.raises(ValueError, match="positive"):
         inf.score(params, log_b, lengths=[5, 0])
+    with pytest.raises(ValueError, match="1-d integer array"):
+        inf.score(params, log_b, lengths=[2.5, 2.5])
+    with pytest.raises(ValueError, match="1-d integer array"):
+        inf.score(params, log_b, lengths=[])
     with pytest.raises(TypeError, match="HMMParams"):
         inf.filter_init("model")
     with pytest.raises(ValueError, match=r"shape \(3,\)"):
@@ -257,3 +273,72 @@ def test_inference_validation_errors():
         inf.sample(params, 0)
     with pytest.raises(ValueError, match=r"shape \(T, 2\)"):
         inf.log_emission(params, np.zeros((4, 3)))
+
+
+def test_compiled_log_density_matches_gaussian_module():
+    from hsmm_study.models import _kernels
+    from hsmm_study.models.gaussian import cholesky, log_density
+
+    rng = np.random.default_rng(6)
+    params = random_hmm(rng, n_states=4, n_dims=5)
+    X = 3.0 * rng.normal(size=(40, 5))
+    chol = cholesky(params.covariances)
+    np.testing.assert_allclose(_kernels.gaussian_log_density(X, params.means, chol),
+                               log_density(X, params.means, params.covariances),
+                               rtol=1e-12, atol=1e-10)
+
+
+def test_segments_of_a_viterbi_path():
+    states = np.array([0, 0, 1, 1, 1, 2, 2, 0, 1])
+    seg = inf.segments(states, lengths=[5, 4])
+    np.testing.assert_array_equal(seg, [[0, 0, 0, 2], [0, 1, 2, 3], [1, 2, 0, 2],
+                                        [1, 0, 2, 1], [1, 1, 3, 1]])
+    with pytest.raises(ValueError, match="1-d"):
+        inf.segments(states[None])
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_states=st.integers(1, 4),
+       max_duration=st.integers(1, 6), lengths=st.lists(st.integers(1, 12), min_size=1,
+                                                         max_size=3))
+def test_hsmm_kernels_match_reference_on_random_models(seed, n_states, max_duration, lengths):
+    rng = np.random.default_rng(seed)
+    params = random_hsmm(rng, n_states=n_states, max_duration=max_duration)
+    log_b = inf.log_emission(params, 1.5 * rng.normal(size=(sum(lengths), 2)))
+    starts, ends = inf.sequence_bounds(lengths, sum(lengths))
+    ll, gamma, dur, cens, trans = _reference.hsmm_reference(params, log_b, starts, ends)
+    post = inf.posteriors(params, log_b, lengths)
+    np.testing.assert_allclose(post.log_likelihood, ll, rtol=1e-10)
+    np.testing.assert_allclose(post.state_probs, gamma, atol=1e-9)
+    np.testing.assert_allclose(post.duration_counts + post.censored_counts, dur + cens,
+                               atol=1e-9)
+    filt = inf.filter_states(params, log_b[: lengths[0]])
+    state = inf.filter_init(params)
+    for row in log_b[: lengths[0]]:
+        state, probs, _ = inf.filter_step(params, state, row)
+    np.testing.assert_allclose(probs, filt.state_probs[-1], atol=1e-10)
+
+
+@pytest.mark.parametrize("kind", ["hmm", "hsmm"])
+def test_underflow_fallback_when_the_closest_state_is_unreachable(kind):
+    # the first frame sits near state 2, but only state 0 can start: exp(log_b - max)
+    # underflows for every reachable state and the log-space normaliser takes over
+    hsmm = left_to_right_hsmm()
+    params = hsmm if kind == "hsmm" else HMMParams(
+        hsmm.initial_probs, 0.9 * np.eye(3) + 0.1 * hsmm.transition_matrix,
+        hsmm.means, hsmm.covariances)
+    X = inf.sample(params, 12, random_state=3).X
+    X[0] = 100.0 * hsmm.means[2]
+    log_b = inf.log_emission(params, X)
+    assert log_b[0, 2] - log_b[0, 0] > 1000
+    starts, ends = inf.sequence_bounds(None, 12)
+    ref = (_reference.hsmm_reference if kind == "hsmm" else _reference.hmm_reference)(
+        params, log_b, starts, ends)
+    post = inf.posteriors(params, log_b)
+    np.testing.assert_allclose(post.log_likelihood, ref[0], rtol=1e-12)
+    np.testing.assert_allclose(post.state_probs, ref[1], atol=1e-10)
+    filt = inf.filter_states(params, log_b)
+    np.testing.assert_allclose(filt.state_probs[0], [1.0, 0.0, 0.0], atol=1e-12)
+    state = inf.filter_init(params)
+    state, probs, increment = inf.filter_step(params, state, log_b[0])
+    np.testing.assert_allclose(increment, log_b[0, 0], rtol=1e-12)

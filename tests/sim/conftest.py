@@ -1,7 +1,6 @@
-"""Fixtures of the simulation tests: small left-right HSMMs built without EM."""
+"""Helpers of the simulation tests: small left-right HSMMs built without EM."""
 
 import numpy as np
-import pytest
 
 from hsmm_study.models.params import HSMMParams
 
@@ -30,10 +29,5 @@ def segmented_params(X, lengths, n_states: int, max_duration: int = 40, reg: flo
     mean_length = np.mean(lengths) / n_states
     d = np.arange(1, max_duration + 1)
     logpmf = -0.5 * ((d - mean_length) / max(0.3 * mean_length, 1.0)) ** 2
-    logpmf -= np.logaddexp.reduce(logpmf, axis=1, keepdims=True) if logpmf.ndim == 2 else np.logaddexp.reduce(logpmf)
+    logpmf -= np.logaddexp.reduce(logpmf)
     return HSMMParams(initial, transition, means, covariances, np.tile(logpmf, (n_states, 1)))
-
-
-@pytest.fixture
-def make_params():
-    return segmented_params

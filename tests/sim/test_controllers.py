@@ -27,9 +27,14 @@ INTERACTIONS = ("hand_wave", "handshake", "rocket_fist_bump", "parachute_fist_bu
 
 
 def _observation(t, frame=0, new_frame=True, leader=None, hand=(0.3, -0.1, 0.9)):
-    return Observation(t=t, frame=frame, new_frame=new_frame,
-                       leader_frame=np.zeros(9) if leader is None else leader,
-                       human_hand=np.asarray(hand, dtype=float), robot_angles=REST_POSE.copy())
+    return Observation(
+        t=t,
+        frame=frame,
+        new_frame=new_frame,
+        leader_frame=np.zeros(9) if leader is None else leader,
+        human_hand=np.asarray(hand, dtype=float),
+        robot_angles=REST_POSE.copy(),
+    )
 
 
 def _baseline_commands(interaction, rate_hz, seconds, hands=None):
@@ -110,8 +115,9 @@ def handshake_params():
 
 def test_streaming_controller_equals_offline_prediction(handshake_params):
     demo = synthetic_demo("handshake", random_state=11)
-    offline = predict_follower(handshake_params, leader_features(demo.leader), LEADER_DIMS,
-                               FOLLOWER_DIMS).mean
+    offline = predict_follower(
+        handshake_params, leader_features(demo.leader), LEADER_DIMS, FOLLOWER_DIMS
+    ).mean
     controller = HSMMController(handshake_params)
     controller.reset(REST_POSE)
     found = []
@@ -128,8 +134,10 @@ def test_streaming_controller_equals_offline_prediction(handshake_params):
 
 def test_smoothing_is_a_first_order_low_pass(handshake_params):
     demo = synthetic_demo("handshake", random_state=12)
-    raw, smooth = HSMMController(handshake_params), HSMMController(handshake_params,
-                                                                    smoothing_s=0.1)
+    raw, smooth = (
+        HSMMController(handshake_params),
+        HSMMController(handshake_params, smoothing_s=0.1),
+    )
     a, b = [], []
     for frame in range(demo.n_frames):
         t = frame / 30.0
@@ -159,8 +167,9 @@ def test_contact_states_are_the_closest_approach(handshake_params):
 def test_ik_controller_reaches_in_contact_and_equals_hsmm_without(handshake_params):
     demo = synthetic_demo("handshake", random_state=13)
     hand = np.array([0.25, -0.12, 0.85])
-    everywhere = HSMMIKController(HSMMController(handshake_params),
-                                  np.arange(handshake_params.n_states))
+    everywhere = HSMMIKController(
+        HSMMController(handshake_params), np.arange(handshake_params.n_states)
+    )
     nowhere = HSMMIKController(HSMMController(handshake_params), np.array([], dtype=int))
     plain = HSMMController(handshake_params)
     for c in (everywhere, nowhere, plain):
@@ -172,4 +181,5 @@ def test_ik_controller_reaches_in_contact_and_equals_hsmm_without(handshake_para
         np.testing.assert_allclose(q_none, q_plain, atol=1e-12)
         assert everywhere.contact_weight == pytest.approx(1.0)
         assert np.linalg.norm(forward_kinematics(q_all) - hand) < min(
-            0.01, np.linalg.norm(forward_kinematics(q_plain) - hand))
+            0.01, np.linalg.norm(forward_kinematics(q_plain) - hand)
+        )

@@ -69,12 +69,14 @@ def test_left_arm_is_the_mirror_image(scene, rng):
 
 def test_urdf_limits_are_peppers(scene):
     for i, name in enumerate(RIGHT_ARM_JOINTS):
-        info = pybullet.getJointInfo(scene.robot, scene.joint_index[name],
-                                     physicsClientId=scene.client)
+        info = pybullet.getJointInfo(
+            scene.robot, scene.joint_index[name], physicsClientId=scene.client
+        )
         np.testing.assert_allclose(info[8:10], RIGHT_ARM_LIMITS[i], atol=1e-9)
     for i, name in enumerate(LEFT_JOINTS):
-        info = pybullet.getJointInfo(scene.robot, scene.joint_index[name],
-                                     physicsClientId=scene.client)
+        info = pybullet.getJointInfo(
+            scene.robot, scene.joint_index[name], physicsClientId=scene.client
+        )
         expected = RIGHT_ARM_LIMITS[i] if i in (0, 2) else -RIGHT_ARM_LIMITS[i][::-1]
         np.testing.assert_allclose(info[8:10], expected, atol=1e-9)
 
@@ -83,8 +85,12 @@ def test_jacobians_match_finite_differences(rng):
     eps = 1e-6
     for q in _random_angles(rng, 10):
         numeric = np.stack(
-            [(forward_kinematics(q + eps * e) - forward_kinematics(q - eps * e)) / (2 * eps)
-             for e in np.eye(4)], axis=1)
+            [
+                (forward_kinematics(q + eps * e) - forward_kinematics(q - eps * e)) / (2 * eps)
+                for e in np.eye(4)
+            ],
+            axis=1,
+        )
         np.testing.assert_allclose(hand_jacobian(q), numeric, atol=1e-8)
         hand, jac = hand_and_jacobian(q)
         np.testing.assert_allclose(hand, forward_kinematics(q), atol=1e-12)
@@ -130,7 +136,9 @@ def test_ik_out_of_reach_gets_closer_and_stays_in_limits():
     # Pepper's arm (shoulder to hand) is shorter than the distance to the target
     shoulder = arm_points(q_ref)[0]
     assert result.error >= np.linalg.norm(target - shoulder) - 0.36
-    assert np.all((result.angles >= RIGHT_ARM_LIMITS[:, 0]) & (result.angles <= RIGHT_ARM_LIMITS[:, 1]))
+    assert np.all(
+        (result.angles >= RIGHT_ARM_LIMITS[:, 0]) & (result.angles <= RIGHT_ARM_LIMITS[:, 1])
+    )
 
 
 def test_ik_rejects_bad_input():

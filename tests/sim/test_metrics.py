@@ -67,8 +67,7 @@ def test_limit_violations_count_steps_and_excess():
 
 
 def test_contact_phase_is_the_longest_extended_run():
-    x = np.concatenate([np.zeros(10), np.full(3, 0.5), np.zeros(5), np.full(8, 0.48),
-                        np.zeros(4)])
+    x = np.concatenate([np.zeros(10), np.full(3, 0.5), np.zeros(5), np.full(8, 0.48), np.zeros(4)])
     wrist = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
     mask = contact_phase(wrist, extension_fraction=0.8)
     np.testing.assert_array_equal(np.flatnonzero(mask), np.arange(18, 26))

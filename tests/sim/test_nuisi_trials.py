@@ -34,14 +34,21 @@ def test_ik_brings_the_hands_closer_in_contact_than_plain_hsmm(nuisi, interactio
     with PepperScene(physics_rate_hz=SETTINGS.physics_rate_hz) as scene:
         for demo in test:
             plain = trial_metrics(run_trial(demo, HSMMController(params), SETTINGS, scene=scene))
-            ik = trial_metrics(run_trial(
-                demo, HSMMIKController(HSMMController(params), contact), SETTINGS, scene=scene))
+            ik = trial_metrics(
+                run_trial(
+                    demo, HSMMIKController(HSMMController(params), contact), SETTINGS, scene=scene
+                )
+            )
             plain_distance.append(plain["distance_mean"])
             ik_distance.append(ik["distance_mean"])
             frame_ms.append(plain["compute_frame_median_ms"])
-    logger.info("%s mean contact distance: hsmm %s, hsmm_ik %s (m); hsmm filter step %s ms",
-                interaction, np.round(plain_distance, 3), np.round(ik_distance, 3),
-                np.round(frame_ms, 3))
+    logger.info(
+        "%s mean contact distance: hsmm %s, hsmm_ik %s (m); hsmm filter step %s ms",
+        interaction,
+        np.round(plain_distance, 3),
+        np.round(ik_distance, 3),
+        np.round(frame_ms, 3),
+    )
     assert np.all(np.array(ik_distance) < np.array(plain_distance))
     # a 100 Hz loop has 10 ms per step: the HSMM's filter step must use well under a tenth
     assert np.median(frame_ms) < 1.0

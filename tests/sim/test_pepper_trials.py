@@ -12,16 +12,27 @@ from hsmm_study.experiments.pepper_trials import CONTROLLERS, TIDY_COLUMNS, Pepp
 
 
 def _cfg(**sim):
-    settings = dict(max_seconds=2.5, max_test_demos=1, height_offsets=[-0.55, 0.0],
-                    image_width=48, image_height=36, n_frames_in_strip=3)
+    settings = dict(
+        max_seconds=2.5,
+        max_test_demos=1,
+        height_offsets=[-0.55, 0.0],
+        image_width=48,
+        image_height=36,
+        n_frames_in_strip=3,
+    )
     settings.update(sim)
-    return OmegaConf.create({
-        "seed": 3,
-        "dataset": OmegaConf.structured(SyntheticDatasetConfig(
-            n_demos_per_interaction=3, interactions=["handshake", "rocket_fist_bump"])),
-        "model": OmegaConf.structured(ModelConfig(n_states=3, n_iter=5)),
-        "sim": OmegaConf.structured(PepperTrialsConfig(**settings)),
-    })
+    return OmegaConf.create(
+        {
+            "seed": 3,
+            "dataset": OmegaConf.structured(
+                SyntheticDatasetConfig(
+                    n_demos_per_interaction=3, interactions=["handshake", "rocket_fist_bump"]
+                )
+            ),
+            "model": OmegaConf.structured(ModelConfig(n_states=3, n_iter=5)),
+            "sim": OmegaConf.structured(PepperTrialsConfig(**settings)),
+        }
+    )
 
 
 @pytest.fixture(scope="module")
@@ -47,11 +58,17 @@ def test_tables_and_figures_are_written(outcome):
     results, out = outcome
     summary = pd.read_csv(out / "summary.csv")
     assert len(summary) == 2 * len(CONTROLLERS) * 2
-    row = summary[(summary["interaction"] == "handshake") & (summary["controller"] == "hsmm_ik")
-                  & (summary["height_offset"] == 0.0)]
-    expected = results[(results["interaction"] == "handshake")
-                       & (results["controller"] == "hsmm_ik") & (results["height_offset"] == 0.0)
-                       & (results["metric"] == "distance_mean")]["value"].mean()
+    row = summary[
+        (summary["interaction"] == "handshake")
+        & (summary["controller"] == "hsmm_ik")
+        & (summary["height_offset"] == 0.0)
+    ]
+    expected = results[
+        (results["interaction"] == "handshake")
+        & (results["controller"] == "hsmm_ik")
+        & (results["height_offset"] == 0.0)
+        & (results["metric"] == "distance_mean")
+    ]["value"].mean()
     assert row["distance_mean"].item() == pytest.approx(expected)
     steps = pd.read_csv(out / "hand_distance.csv")
     assert set(steps["controller"]) == set(CONTROLLERS)
@@ -66,7 +83,8 @@ def test_same_seed_gives_the_same_results(outcome, tmp_path):
     keep = ~results["metric"].str.startswith("compute")
     pd.testing.assert_series_equal(
         results.loc[keep, "value"].reset_index(drop=True),
-        again.loc[~again["metric"].str.startswith("compute"), "value"].reset_index(drop=True))
+        again.loc[~again["metric"].str.startswith("compute"), "value"].reset_index(drop=True),
+    )
 
 
 def test_unknown_controller_and_sim_key_are_value_errors(tmp_path):
@@ -87,12 +105,15 @@ def test_hydra_composes_the_experiment_and_rejects_a_misspelt_key():
     register_configs()
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["experiment=pepper_trials",
-                                                       "sim.height_offsets=[0.0]"])
+        cfg = compose(
+            config_name="config", overrides=["experiment=pepper_trials", "sim.height_offsets=[0.0]"]
+        )
         assert cfg.experiment.name == "pepper_trials"
         assert list(cfg.sim.height_offsets) == [0.0]
         assert set(cfg.sim.keys()) == set(PepperTrialsConfig.__dataclass_fields__)
         with pytest.raises(Exception, match="contrl_rate_hz"):
-            compose(config_name="config", overrides=["experiment=pepper_trials",
-                                                     "sim.contrl_rate_hz=30"])
+            compose(
+                config_name="config",
+                overrides=["experiment=pepper_trials", "sim.contrl_rate_hz=30"],
+            )
     GlobalHydra.instance().clear()

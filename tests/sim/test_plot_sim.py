@@ -31,8 +31,12 @@ def test_frame_strip_rejects_mismatched_images():
 
 def test_hand_distance_draws_one_line_per_controller():
     t = np.linspace(0.0, 2.0, 50)
-    data = pd.concat([pd.DataFrame({"controller": name, "time": t, "distance": d})
-                      for name, d in [("hsmm", 0.3 + 0 * t), ("hsmm_ik", 0.1 + 0.05 * t)]])
+    data = pd.concat(
+        [
+            pd.DataFrame({"controller": name, "time": t, "distance": d})
+            for name, d in [("hsmm", 0.3 + 0 * t), ("hsmm_ik", 0.1 + 0.05 * t)]
+        ]
+    )
     ax = plot_hand_distance(data, contact_span=(0.5, 1.5), contact_distance=0.1)
     lines = {line.get_label(): line for line in ax.get_lines()}
     assert {"hsmm", "hsmm_ik", "contact threshold"} <= set(lines)

@@ -71,8 +71,9 @@ def test_the_human_replays_at_its_recorded_rate(demo, params, scene):
 
 
 def test_executed_angles_follow_the_commands(demo, scene):
-    result = run_trial(demo, HardCodedController("handshake", start_displacement=None),
-                       SETTINGS, scene=scene)
+    result = run_trial(
+        demo, HardCodedController("handshake", start_displacement=None), SETTINGS, scene=scene
+    )
     np.testing.assert_allclose(result.executed[0], REST_POSE, atol=1e-9)
     lag_steps = 3
     error = np.abs(result.executed[lag_steps:] - result.commands[:-lag_steps]).max()
@@ -95,8 +96,14 @@ def test_placement_rejects_non_finite_values():
 
 
 def test_offscreen_frames_show_robot_and_human(demo, params, scene):
-    result = run_trial(demo, HSMMController(params), SETTINGS, scene=scene,
-                       image_times=(0.0, 2.0), render_kwargs={"width": 64, "height": 48})
+    result = run_trial(
+        demo,
+        HSMMController(params),
+        SETTINGS,
+        scene=scene,
+        image_times=(0.0, 2.0),
+        render_kwargs={"width": 64, "height": 48},
+    )
     assert len(result.images) == 2 and result.image_times == (0.0, 2.0)
     for image in result.images:
         assert image.shape == (48, 64, 3) and image.dtype == np.uint8
@@ -115,5 +122,33 @@ def test_human_arm_is_drawn(scene):
 
 def test_too_short_trial_is_a_value_error(demo):
     with pytest.raises(ValueError, match="control steps"):
-        run_trial(demo, HardCodedController("handshake"),
-                  TrialSettings(control_rate_hz=100.0, max_seconds=0.02))
+        run_trial(
+            demo,
+            HardCodedController("handshake"),
+            TrialSettings(control_rate_hz=100.0, max_seconds=0.02),
+        )
+
+
+def test_a_robot_model_without_peppers_joints_is_a_value_error(tmp_path):
+    urdf = tmp_path / "box.urdf"
+    urdf.write_text(
+        '<?xml version="1.0"?><robot name="box"><link name="base">'
+        '<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>'
+        "</inertial></link></robot>"
+    )
+    with pytest.raises(ValueError, match="RShoulderPitch"):
+        PepperScene(urdf=str(urdf))
+
+
+def test_baseline_trial_commands_are_the_same_at_30_and_100_hz(demo):
+    # at NuiSI's 29.4 Hz the recorded frames fall between the control steps of both rates
+    demo = demo.replace(rate_hz=29.4)
+    commands = {}
+    for rate in (30.0, 100.0):
+        settings = TrialSettings(control_rate_hz=rate, physics_rate_hz=300.0, max_seconds=3.0)
+        result = run_trial(demo, HardCodedController("handshake"), settings)
+        commands[rate] = result.commands
+    # common instants every 0.1 s: step 3k at 30 Hz, step 10k at 100 Hz
+    n = len(commands[30.0][::3])
+    np.testing.assert_allclose(commands[30.0][::3], commands[100.0][::10][:n], atol=1e-12)
+    assert np.ptp(commands[30.0], axis=0).max() > 0.5

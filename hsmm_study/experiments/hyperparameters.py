@@ -1,0 +1,90 @@
+"""The hyperparameter table: states and reg per interaction, and the scores behind them.
+
+For every interaction: the configured ``n_states`` and ``reg`` (rows with ``model =
+"config"``), and the model-selection scores of ``hsmm_study.models.selection`` for every
+value of ``experiment.n_states_grid`` (``model.kind`` fitted on all training demos, scored
+on them and on the test demos): ``log_likelihood``, ``bic`` and ``heldout_log_likelihood``
+(key ``n_states``), plus ``best_n_states_bic`` (lowest BIC) and
+``best_n_states_heldout`` (highest held-out log-likelihood). Writes
+``hyperparameters.csv`` (one row per interaction) and ``selection_scores.png``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from hsmm_study.experiments import _pipeline as P
+from hsmm_study.models.selection import select_n_states
+from hsmm_study.results import atomic_write_csv
+
+SCORES = ("log_likelihood", "bic", "heldout_log_likelihood")
+
+
+def _scores(cfg, obs: P.Observations, name: str, grid: list[int], seed: int) -> pd.DataFrame:
+    model_cfg = cfg.model
+    kwargs = dict(n_iter=int(model_cfg.n_iter), tol=float(model_cfg.tol),
+                  reg=float(model_cfg.reg), random_state=seed)
+    if model_cfg.kind == "hsmm":
+        kwargs.update(duration_model=str(model_cfg.duration_model),
+                      max_duration=None if model_cfg.max_duration is None
+                      else int(model_cfg.max_duration))
+    train, test = obs.train[name], obs.test[name]
+    table = select_n_states(np.concatenate(train), [len(s) for s in train], grid,
+                            model=str(model_cfg.kind), X_val=np.concatenate(test),
+                            lengths_val=[len(s) for s in test], **kwargs)
+    return table[table["metric"].isin(SCORES)]
+
+
+def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
+    """Build the table; returns tidy rows (scores keyed by ``n_states``)."""
+    output_dir = Path(output_dir)
+    exp = cfg.experiment
+    grid = sorted({int(k) for k in exp.n_states_grid})
+    if not grid or grid[0] < 1:
+        raise ValueError(f"experiment.n_states_grid must hold positive integers, found {grid}")
+    dataset, obs = P.load_observations(cfg, velocity=True)
+    obs = P.select_interactions(obs, exp.interactions)
+    rows, wide = [], []
+    seed = int(np.random.SeedSequence(int(cfg.seed)).generate_state(1)[0])
+    for name in obs.interactions:
+        n_states, reg = P.n_states_for(cfg.model, name), float(cfg.model.reg)
+        rows += [{"interaction": name, "model": "config", "metric": "n_states",
+                  "value": float(n_states)},
+                 {"interaction": name, "model": "config", "metric": "reg", "value": reg}]
+        scores = _scores(cfg, obs, name, grid, seed)
+        for r in scores.itertuples():
+            rows.append({"interaction": name, "model": cfg.model.kind, "metric": r.metric,
+                         "value": r.value, "n_states": int(r.n_states)})
+        by_metric = scores.pivot(index="n_states", columns="metric", values="value")
+        best_bic = int(by_metric["bic"].idxmin())
+        best_heldout = int(by_metric["heldout_log_likelihood"].idxmax())
+        rows += [{"interaction": name, "model": cfg.model.kind, "metric": "best_n_states_bic",
+                  "value": float(best_bic)},
+                 {"interaction": name, "model": cfg.model.kind,
+                  "metric": "best_n_states_heldout", "value": float(best_heldout)}]
+        wide.append({"interaction": name, "n_states": n_states, "reg": reg,
+                     "best_n_states_bic": best_bic, "best_n_states_heldout": best_heldout,
+                     "n_train": len(obs.train[name]), "n_test": len(obs.test[name])})
+    results = P.tidy(rows, cfg, dataset.name)
+    atomic_write_csv(pd.DataFrame(wide), output_dir / "hyperparameters.csv")
+    from hsmm_study.report.plot_experiments import plot_selection_scores
+
+    scored = results.dropna(subset=["n_states"]) if "n_states" in results else results
+    fig, axes = P.new_figure(1, 2, figsize=(11.0, 4.0))
+    plot_selection_scores(scored, "bic", ax=axes[0, 0])
+    plot_selection_scores(scored, "heldout_log_likelihood", ax=axes[0, 1])
+    P.save_figure(fig, output_dir / "selection_scores.png")
+    return results
+
+
+def summary(results: pd.DataFrame) -> pd.DataFrame:
+    """Configured and data-selected states per interaction."""
+    keep = ["n_states", "reg", "best_n_states_bic", "best_n_states_heldout"]
+    table = results[results["metric"].isin(keep) & results.get("n_states", pd.Series(
+        np.nan, index=results.index)).isna()]
+    return table.pivot_table(index="interaction", columns="metric", values="value",
+                             sort=False).reset_index()

@@ -1,0 +1,53 @@
+"""The experiments on the real NuiSI data from ../shared/data (skipped when absent)."""
+
+import pandas as pd
+import pytest
+
+from hsmm_study.experiments import classifier_accuracy, model_comparison, noise_test
+from tests.conftest import shared_path
+from tests.experiments.conftest import compose_config
+
+pytestmark = pytest.mark.shared_data
+
+
+def _nuisi(*overrides):
+    root = shared_path("nuisi", "traj_data.npz").parent
+    return compose_config(["dataset=nuisi", f"dataset.root={root}", "model.n_iter=10",
+                           *overrides])
+
+
+def test_reference_beats_the_mean_trajectory_on_nuisi(tmp_path):
+    cfg = _nuisi("experiment=model_comparison", "repeats=2",
+                 "experiment.approaches=[reference,hmm,mean_trajectory]")
+    results = model_comparison.run(cfg, tmp_path)
+    assert set(results["dataset"]) == {"nuisi"}
+    assert set(results["interaction"]) == {"hand_wave", "handshake", "rocket_fist_bump",
+                                           "parachute_fist_bump"}
+    mse = (results[results["metric"] == "mse_position"]
+           .pivot_table(index="interaction", columns="model", values="value"))
+    # per interaction, and by a wide margin on average (m² of the follower's wrist)
+    assert (mse["reference"] < mse["mean_trajectory"]).all()
+    assert mse["reference"].mean() < 0.6 * mse["mean_trajectory"].mean()
+    table = pd.read_csv(tmp_path / "statistics.csv")
+    assert table.loc[table["model"] == "mean_trajectory", "p"].between(0, 1).all()
+
+
+def test_classifier_accuracy_on_nuisi_rises_above_chance(tmp_path):
+    cfg = _nuisi("experiment=classifier_accuracy", "repeats=1",
+                 "experiment.fractions=[0.1,0.6]")
+    results = classifier_accuracy.run(cfg, tmp_path)
+    overall = results[(results["interaction"] == "overall") & (results["metric"] == "accuracy")]
+    curve = overall.groupby(["classifier", "fraction"])["value"].mean().unstack()
+    assert (curve[0.6] > 0.5).all()  # chance: 0.25; 11 test demonstrations
+    n_test = results[(results["interaction"] == "overall") & (results["metric"] == "n_test")]
+    assert set(n_test["value"]) == {11.0}
+
+
+def test_noise_test_runs_on_nuisi(tmp_path):
+    cfg = _nuisi("experiment=noise_test", "repeats=2",
+                 "experiment.interactions=[handshake,rocket_fist_bump]")
+    results = noise_test.run(cfg, tmp_path)
+    assert set(results["model"]) == {"hsmm", "hmm"}
+    assert results["value"].gt(0).all()
+    table = pd.read_csv(tmp_path / "statistics.csv")
+    assert set(table["interaction"]) == {"handshake", "rocket_fist_bump", "average"}

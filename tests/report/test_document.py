@@ -1,0 +1,80 @@
+"""The report's document model: number formatting, Markdown round trip, HTML, runs."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from hsmm_study.report.document import (
+    MISSING_CELL,
+    Figure,
+    Heading,
+    Paragraph,
+    Table,
+    format_frame,
+    format_number,
+    parse_markdown_tables,
+    to_html,
+    to_markdown,
+)
+from hsmm_study.report.runs import find_runs
+from hsmm_study.report.style import colour, save_figure
+from hsmm_study.results import atomic_write_csv
+
+
+@pytest.mark.parametrize("value", [0.0012345678, 98.7, 1234567.0, -3.25e-9, 12.0])
+def test_format_number_keeps_four_significant_digits(value):
+    shown = format_number(value)
+    assert math.isclose(float(shown), value, rel_tol=5e-4)
+    digits = shown.lstrip("-").split("e")[0].replace(".", "").lstrip("0")
+    assert len(digits) <= 4
+
+
+def test_format_number_special_values():
+    assert format_number(float("nan")) == MISSING_CELL
+    assert format_number(None) == MISSING_CELL
+    assert format_number(True) == "yes"
+    assert format_number(7) == "7"
+    assert format_number(float("inf")) == "inf"
+
+
+def test_markdown_tables_round_trip_with_pipes_and_captions():
+    frame = pd.DataFrame({"name": ["a|b", "c"], "value": [0.5, float("nan")]})
+    shown = format_frame(frame)
+    text = to_markdown([Heading("T", 1), Table("caption", shown, "tables/t.csv"),
+                        Paragraph("after")])
+    [(link, cells)] = parse_markdown_tables(text)
+    assert link == "tables/t.csv"
+    assert cells["name"].tolist() == ["a|b", "c"]
+    assert cells["value"].tolist() == ["0.5", MISSING_CELL]
+
+
+def test_html_embeds_figures_and_escapes_text(tmp_path):
+    from matplotlib.figure import Figure as MplFigure
+
+    fig = MplFigure()
+    fig.subplots().plot([0, 1], [1, 0])
+    png, pdf = save_figure(fig, tmp_path / "figures" / "line")
+    assert png.stat().st_size > 0 and pdf.read_bytes().startswith(b"%PDF")
+    html = to_html([Paragraph("a < b and `code`"), Figure("cap", "figures/line.png",
+                                                          "figures/line.pdf")],
+                   tmp_path, "title")
+    assert "a &lt; b and <code>code</code>" in html
+    assert html.count("data:image/png;base64,") == 1
+
+
+def test_colours_are_shared_and_validated():
+    assert colour("reference") == colour("hsmm")
+    assert colour("hmm") != colour("hsmm")
+    assert colour("unknown_a", 0) != colour("unknown_b", 1)
+    with pytest.raises(TypeError, match="colour expects a name"):
+        colour(3)
+
+
+def test_find_runs_rejects_a_missing_folder_and_skips_incomplete_jobs(tmp_path):
+    with pytest.raises(ValueError, match="not a folder"):
+        find_runs(tmp_path / "absent")
+    atomic_write_csv(pd.DataFrame({"x": [1]}), tmp_path / "job" / "results.csv")
+    assert find_runs(tmp_path) == {}

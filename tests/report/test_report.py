@@ -1,0 +1,257 @@
+"""The report built from a small real run: every section's files exist, numbers match."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hsmm_study.report import artefacts
+from hsmm_study.report.build import REPORT_HTML, REPORT_MD, artefact_main, build_report, sections
+from hsmm_study.report.document import MISSING_CELL, format_number, parse_markdown_tables
+from hsmm_study.report.reproduce import REPO_ROOT, plan, reproduce, run_step_inprocess
+from hsmm_study.report.runs import find_runs
+from hsmm_study.results import RESULTS_FILE, atomic_write_csv
+
+#: Tiny settings: 2 repeats, 5 EM iterations, 6 synthetic demos per interaction, one short
+#: Pepper trial per interaction at the natural height.
+TINY = ("model.n_iter=5", "dataset.n_demos_per_interaction=6", "sim.max_test_demos=1",
+        "sim.max_seconds=3.0", "sim.height_offsets=[0.0]", "sim.control_rate_hz=30.0",
+        "sim.physics_rate_hz=120.0")
+SECTION_TITLES = ("Method and data", "Hyperparameters", "Regularisation", "Trained models",
+                  "Model comparison", "Classifier accuracy", "HSMM vs HMM on noise",
+                  "Simulated Pepper trials", "User study", "Reproducibility")
+#: Files each section must have produced from the tiny run (relative to the report).
+EXPECTED_FILES = {
+    "Method and data": ["tables/data_sources.csv"],
+    "Hyperparameters": ["tables/hyperparameters.csv"],
+    "Regularisation": ["tables/regularisation.csv", "figures/regularisation_metrics.png",
+                       "figures/regularisation_predictions.png"],
+    "Trained models": ["tables/model_handshake.csv", "tables/model_rocket_fist_bump.csv",
+                       "figures/model_handshake.png", "figures/transitions_handshake.png",
+                       "figures/model_rocket_fist_bump.png",
+                       "figures/transitions_rocket_fist_bump.png"],
+    "Model comparison": ["tables/model_comparison_mse_position.csv",
+                         "figures/model_comparison.png"],
+    "Classifier accuracy": ["tables/classifier_accuracy.csv", "figures/classifier_accuracy.png"],
+    "HSMM vs HMM on noise": ["tables/noise_test.csv", "figures/noise_test.png",
+                             "figures/noise_test_example.png"],
+    "Simulated Pepper trials": ["tables/pepper_trials.csv", "figures/pepper_distance_min.png",
+                                "figures/pepper_hand_distance.png"],
+    "User study": ["tables/study_descriptives.csv", "tables/study_anova.csv",
+                   "tables/study_pairwise.csv", "tables/study_would_repeat.csv",
+                   "tables/study_demographics.csv", "figures/study_item_means.png",
+                   "figures/study_would_repeat.png"],
+    "Reproducibility": ["tables/runs.csv", "tables/versions.csv"],
+}
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """Run every available experiment tiny on synthetic data, then build the report."""
+    root = tmp_path_factory.mktemp("report")
+    results, out = root / "results", root / "reports"
+    record = reproduce(results, "quick", extra=TINY, repeats=2, runner=run_step_inprocess)
+    build_report(results, out)
+    return results, out, record
+
+
+def _section(markdown: str, title: str) -> str:
+    start = markdown.index(f"\n## {title}\n")
+    rest = markdown[start + len(title) + 5:]
+    end = rest.find("\n## ")
+    return rest if end < 0 else rest[:end]
+
+
+def test_every_step_ran(built):
+    _, _, record = built
+    statuses = {s["name"]: s["status"] for s in record["steps"]}
+    assert "failed" not in statuses.values(), statuses
+    assert statuses["model_comparison"] == "ok" and statuses["study_analysis"] == "ok"
+
+
+def test_every_section_has_its_files(built):
+    _, out, _ = built
+    markdown = (out / REPORT_MD).read_text(encoding="utf-8")
+    for title in SECTION_TITLES:
+        assert f"\n## {title}\n" in markdown, title
+    for title, files in EXPECTED_FILES.items():
+        text = _section(markdown, title)
+        for rel in files:
+            path = out / rel
+            assert path.is_file() and path.stat().st_size > 0, rel
+            assert rel in text, f"{rel} not shown in section {title!r}"
+            twin = path.with_suffix(".pdf" if rel.endswith(".png") else ".md")
+            assert twin.is_file() and twin.stat().st_size > 0, twin
+
+
+def test_missing_results_are_named_with_their_command(built):
+    _, out, record = built
+    markdown = (out / REPORT_MD).read_text(encoding="utf-8")
+    unavailable = [s["experiment"] for s in record["steps"] if s["status"] == "unavailable"]
+    for experiment in unavailable:
+        assert f"no complete `{experiment}` run" in markdown
+        assert f"hsmm-study experiment={experiment}" in markdown
+
+
+def _cells_equal(shown: str, value) -> bool:
+    if isinstance(value, float) and math.isnan(value):
+        return shown == MISSING_CELL
+    if isinstance(value, (bool, np.bool_)):
+        return shown == format_number(bool(value))
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        if shown in ("inf", "-inf"):
+            return float(shown) == float(value)
+        return math.isclose(float(shown), float(value), rel_tol=5e-4, abs_tol=1e-12)
+    return shown == str(value)
+
+
+def test_markdown_numbers_equal_the_csv_tables(built):
+    _, out, _ = built
+    tables = parse_markdown_tables((out / REPORT_MD).read_text(encoding="utf-8"))
+    linked = [(link, cells) for link, cells in tables if link is not None]
+    assert len(linked) >= 15
+    for link, cells in linked:
+        csv = pd.read_csv(out / link, keep_default_na=True)
+        assert list(cells.columns) == list(csv.columns), link
+        assert len(cells) == len(csv), link
+        for column in csv.columns:
+            for shown, value in zip(cells[column], csv[column], strict=True):
+                assert _cells_equal(shown, value), (link, column, shown, value)
+
+
+def _md_table(out: Path, csv_name: str) -> pd.DataFrame:
+    tables = parse_markdown_tables((out / REPORT_MD).read_text(encoding="utf-8"))
+    matches = [cells for link, cells in tables if link == f"tables/{csv_name}.csv"]
+    assert len(matches) == 1, csv_name
+    return matches[0]
+
+
+def test_accuracy_in_markdown_equals_the_runs_results(built):
+    results, out, _ = built
+    raw = pd.read_csv(results / "classifier_accuracy" / RESULTS_FILE)
+    acc = raw[(raw["metric"] == "accuracy") & (raw["interaction"] == "overall")]
+    expected = acc.groupby(["classifier", "fraction"])["value"].mean() * 100
+    shown = _md_table(out, "classifier_accuracy")
+    assert len(shown) == len(expected)
+    for row in shown.itertuples(index=False):
+        key = (row.classifier, round(float(row.observed_percent) / 100, 6))
+        value = expected[(key[0], min(expected.loc[key[0]].index, key=lambda f: abs(f - key[1])))]
+        assert float(row.overall) == pytest.approx(value, rel=5e-4, abs=1e-9)
+    # the reference's percentages sit beside the majority-vote rows only
+    majority = shown[shown["classifier"] == "majority_vote"]
+    assert majority["reference_overall"].tolist()[:2] == ["49.3", "71.1"]
+    assert set(shown.loc[shown["classifier"] != "majority_vote", "reference_overall"]) == {
+        MISSING_CELL}
+
+
+def test_model_comparison_means_equal_the_runs_results(built):
+    results, out, _ = built
+    raw = pd.read_csv(results / "model_comparison" / RESULTS_FILE)
+    raw = raw[raw["metric"] == "mse_position"]
+    means = raw.groupby(["interaction", "model"])["value"].mean()
+    shown = _md_table(out, "model_comparison_mse_position")
+    per = shown[shown["interaction"] != "average"]
+    assert len(per) == len(means)
+    for row in per.itertuples(index=False):
+        assert float(row.mean) == pytest.approx(means[(row.interaction, row.model)], rel=5e-4)
+    average = shown[shown["interaction"] == "average"].set_index("model")["mean"].astype(float)
+    expected = raw.groupby(["model", "repeat"])["value"].mean().groupby("model").mean()
+    for model, value in expected.items():
+        assert average[model] == pytest.approx(value, rel=5e-4)
+
+
+def test_would_repeat_counts_equal_the_study_csvs(built):
+    _, out, _ = built
+    folder = REPO_ROOT / "examples" / "study" / "simulated"
+    answers = pd.read_csv(folder / "repeat.csv")
+    people = pd.read_csv(folder / "participants.csv")
+    included = set(people.loc[people["included"] == "yes", "participant"])
+    answers = answers[answers["participant"].isin(included)]
+    shown = _md_table(out, "study_would_repeat").set_index("condition")
+    for condition, block in answers.groupby("condition"):
+        assert int(shown.at[condition, "n_yes"]) == int((block["would_repeat"] == "yes").sum())
+        assert int(shown.at[condition, "n"]) == len(block)
+    assert "SIMULATED example study" in _section(
+        (out / REPORT_MD).read_text(encoding="utf-8"), "User study")
+
+
+def test_html_is_self_contained(built):
+    _, out, _ = built
+    html = (out / REPORT_HTML).read_text(encoding="utf-8")
+    markdown = (out / REPORT_MD).read_text(encoding="utf-8")
+    n_figures = markdown.count("](figures/") - markdown.count("([PDF](figures/")
+    assert n_figures >= 15
+    assert html.count('src="data:image/png;base64,') == n_figures
+    assert 'src="figures/' not in html
+    assert html.count("<table>") == len(parse_markdown_tables(markdown))
+
+
+def test_manifest_lists_every_run_and_file(built):
+    results, out, _ = built
+    manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+    runs = find_runs(results)
+    folders = {e["folder"] for e in manifest["runs"]}
+    assert folders == {artefacts.folder_label(r.folder, results) for rs in runs.values()
+                       for r in rs}
+    for entry in manifest["runs"]:
+        assert entry["command"].startswith("hsmm-study experiment=")
+        assert entry["config"]["seed"] == entry["seed"]
+        assert entry["versions"]["numpy"] == np.__version__
+    for rel in manifest["files"]:
+        assert (out / rel).is_file(), rel
+    assert "reproduce" in manifest["commands"] and "report" in manifest["commands"]
+
+
+def test_partial_results_rebuild_removes_stale_files(built, tmp_path):
+    results, out, _ = built
+    partial = tmp_path / "results"
+    shutil.copytree(results / "study_analysis", partial / "study_analysis")
+    # an interrupted job: results without a manifest must not count as a run
+    atomic_write_csv(pd.DataFrame({"x": [1]}), partial / "broken" / RESULTS_FILE)
+    report = tmp_path / "reports"
+    shutil.copytree(out, report)
+    build_report(partial, report)
+    markdown = (report / REPORT_MD).read_text(encoding="utf-8")
+    assert "no complete `model_comparison` run" in markdown
+    assert "hsmm-study experiment=model_comparison" in markdown
+    manifest = json.loads((report / "manifest.json").read_text(encoding="utf-8"))
+    on_disk = {p.relative_to(report).as_posix() for sub in ("figures", "tables")
+               for p in (report / sub).iterdir()}
+    assert on_disk == {f for f in manifest["files"] if f.startswith(("figures/", "tables/"))}
+    assert not (report / "figures" / "model_comparison.png").exists()
+    assert [e["experiment"] for e in manifest["runs"]] == ["study_analysis"]
+
+
+def test_analysis_script_writes_the_same_table(built, tmp_path):
+    results, out, _ = built
+    assert artefact_main("classifier_accuracy", [str(results), "--out", str(tmp_path)]) == 0
+    assert ((tmp_path / "tables" / "classifier_accuracy.csv").read_text()
+            == (out / "tables" / "classifier_accuracy.csv").read_text())
+    scripts = {p.stem for p in (REPO_ROOT / "analysis").glob("*.py")}
+    assert scripts == set(artefacts.ARTEFACTS)
+
+
+def test_sections_cover_every_artefact(built, tmp_path):
+    results, _, _ = built
+    ctx = artefacts.Context(runs=find_runs(results), out_dir=tmp_path, results_dir=results)
+    titles = [title for title, _ in sections(ctx)]
+    assert titles == list(SECTION_TITLES[:-1])
+
+
+def test_full_plan_uses_real_data_for_the_model_experiments():
+    steps = {s.name: s for s in plan("full")}
+    for name in ("model_comparison", "classifier_accuracy", "noise_test", "regularisation",
+                 "model_inspection_handshake", "pepper_trials"):
+        assert "dataset=nuisi" in steps[name].overrides, name
+    assert not any(o.startswith("dataset=") for o in steps["study_analysis"].overrides)
+    assert "repeats=100" in steps["model_comparison"].overrides
+    quick = {s.name: s for s in plan("quick")}
+    assert not any(o.startswith("dataset=") for s in quick.values() for o in s.overrides)
+    with pytest.raises(ValueError, match="profile must be one of"):
+        plan("huge")
