@@ -25,11 +25,13 @@ logger = logging.getLogger(__name__)
 
 _REST = (1.50, -0.12, 1.45, 0.35)
 _WAVE = (0.60, -0.50, 1.57, 1.30)
-_SHAKE = (0.95, -0.15, 1.57, 0.75)
-_BUMP_LOW = (1.00, -0.10, 1.57, 0.80)
-_UP = (-0.30, -0.15, 1.57, 0.40)
-_BUMP_HIGH = (-0.10, -0.40, 1.57, 1.00)
-_DOWN = (1.00, -0.40, 1.57, 0.60)
+# Contact poses keep the shoulder roll just inside Pepper's range (roll <= 0), which puts
+# the hand about 0.15 m right of the collar; NuiSI's hands meet nearer the centre line.
+_SHAKE = (0.80, -0.06, 1.57, 0.75)
+_BUMP_LOW = (0.95, -0.06, 1.57, 0.80)
+_UP = (-0.30, -0.06, 1.57, 0.40)
+_BUMP_HIGH = (-0.10, -0.10, 1.57, 1.00)
+_DOWN = (1.00, -0.15, 1.57, 0.60)
 
 
 @dataclass(frozen=True)

@@ -185,6 +185,7 @@ def data_table(ctx: Context) -> list[Block]:
                 "data": data_source(run),
                 "repeats": _config_value(run, "repeats") if experiment not in (
                     "study_analysis", "model_inspection") else None,
+                "batch_size": _config_value(run, "experiment", "batch_size"),
                 "resampled_steps": n_steps,
                 "seed": run.manifest.get("seed"),
             })

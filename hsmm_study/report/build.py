@@ -64,8 +64,12 @@ def _method_text(ctx: A.Context) -> list[Block]:
             "user-study tables come from the simulated example study unless the study run "
             "was given real questionnaire CSVs; the section names its source. The reference's "
             "numbers are quoted beside ours for orientation: a difference between them "
-            f"measures the data as much as the method. Datasets of this report's model runs: "
-            f"{used}."),
+            "measures the data as much as the method. Each repeat trains on a random batch of "
+            "`batch_size` training demonstrations per interaction (the reference: 15 of its "
+            "24-56 per interaction); NuiSI has only 7-9 per interaction, so a batch of 15 would "
+            "take all of them in every repeat and make the repeats identical, which is why the "
+            "reproduction draws smaller batches (column `batch_size` below). Datasets of this "
+            f"report's model runs: {used}."),
     ]
 
 

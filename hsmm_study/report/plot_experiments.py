@@ -34,6 +34,10 @@ def _axes(ax):
     return ax
 
 
+def _tick(name: str) -> str:
+    return name.replace("_fist_bump", "\nfist bump").replace("_", " ")
+
+
 def _check_columns(data: pd.DataFrame, columns, what: str) -> None:
     missing = [c for c in columns if c not in data.columns]
     if missing:
@@ -64,9 +68,10 @@ def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
         for xi, top, sig in zip(x, rows["max"], rows["significant"], strict=True):
             if bool(sig):
                 ax.text(xi, top, "*", ha="center", va="bottom", fontsize=12)
-    ax.set_xticks(np.arange(len(interactions)), [i.replace("_", " ") for i in interactions])
+    ax.set_xticks(np.arange(len(interactions)), [_tick(i) for i in interactions])
     ax.set_ylabel(ylabel or metric)
-    ax.legend(fontsize=8, ncols=min(len(levels), 5))
+    ax.legend(fontsize=8, ncols=min(len(levels), 5), loc="upper left")
+    ax.margins(y=0.15)
     return ax
 
 

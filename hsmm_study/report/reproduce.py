@@ -43,6 +43,11 @@ PROFILES = ("full", "quick")
 #: Repeats of the repeated experiments in the full profile (the reference used 100).
 FULL_REPEATS = 100
 QUICK_REPEATS = 3
+#: Training demonstrations per repeat. NuiSI has 7-9 training demos per interaction and the
+#: synthetic default 9-10; a batch of the reference's 15 (drawn from its 24-56 training
+#: recordings per interaction) would take all of them in every repeat, making the repeats
+#: identical.
+BATCH_SIZE = 6
 
 
 @dataclass(frozen=True)
@@ -67,12 +72,14 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
 
     ``full``: NuiSI (``dataset=nuisi``) for every model experiment and the Pepper trials,
     ``repeats=100`` and ``n_jobs=2`` where repeats apply, the simulated example study.
-    ``quick``: the synthetic default data and ``repeats=3`` everywhere.
+    ``quick``: the synthetic default data and ``repeats=3``. Both draw training batches of
+    :data:`BATCH_SIZE` demonstrations.
     """
     if profile not in PROFILES:
         raise ValueError(f"profile must be one of {PROFILES}, found {profile!r}")
     full = profile == "full"
     data = ("dataset=nuisi",) if full else ()
+    batch = (f"experiment.batch_size={BATCH_SIZE}",)
     if repeats is None:
         repeats = FULL_REPEATS if full else QUICK_REPEATS
     repeated = (f"repeats={int(repeats)}",
@@ -82,12 +89,12 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
         Step("hyperparameters", "hyperparameters",
              ("experiment=hyperparameters", *data)),
         Step("model_comparison", "model_comparison",
-             ("experiment=model_comparison", *data, *repeated)),
+             ("experiment=model_comparison", *data, *batch, *repeated)),
         Step("classifier_accuracy", "classifier_accuracy",
-             ("experiment=classifier_accuracy", *data, *repeated)),
-        Step("noise_test", "noise_test", ("experiment=noise_test", *data, *repeated)),
+             ("experiment=classifier_accuracy", *data, *batch, *repeated)),
+        Step("noise_test", "noise_test", ("experiment=noise_test", *data, *batch, *repeated)),
         Step("regularisation", "regularisation",
-             ("experiment=regularisation", *data, *repeated)),
+             ("experiment=regularisation", *data, *batch, *repeated)),
         Step("model_inspection_handshake", "model_inspection",
              ("experiment=model_inspection", *data, "experiment.interaction=handshake")),
         Step("model_inspection_rocket_fist_bump", "model_inspection",
