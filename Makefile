@@ -8,7 +8,10 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 export MPLBACKEND ?= Agg
 
-.PHONY: install run test lint bench clean
+.PHONY: install run test lint bench report reproduce resume clean
+
+# Where `make reproduce` collects its runs and `make report` reads them.
+RESULTS ?= outputs/reproduce
 
 install: $(VENV)/.installed
 
@@ -29,6 +32,19 @@ lint: install
 
 bench: install
 	$(BIN)/python benchmarks/bench_models.py
+	$(BIN)/python benchmarks/bench_experiments.py
+
+# Rebuild reports/ from the collected runs in $(RESULTS), without refitting.
+report: install
+	$(BIN)/python -m hsmm_study.report.build $(RESULTS) --out reports
+
+# Rerun every experiment that feeds the report from scratch (with progress), then rebuild it.
+# Without --fresh an interrupted reproduction resumes where it stopped: `make resume`.
+reproduce: install
+	$(BIN)/python -m hsmm_study.report.reproduce --fresh --results $(RESULTS) --out reports
+
+resume: install
+	$(BIN)/python -m hsmm_study.report.reproduce --results $(RESULTS) --out reports
 
 clean:
 	rm -rf $(VENV) outputs multirun .pytest_cache

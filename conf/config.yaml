@@ -9,6 +9,7 @@ defaults:
   - experiment: headline
   - optional study: default
   - optional sim: default
+  - override hydra/launcher: basic   # local_parallel | local_submitit | slurm (conf/hydra/launcher)
 
 seed: 0        # every random draw of a run derives from this (np.random.SeedSequence)
 repeats: 3     # repeats on random training batches (100 in the reference)
@@ -16,6 +17,7 @@ n_jobs: 1      # processes for the repeats inside one run (-1: all cores)
 
 hydra:
   job:
+    name: hsmm-study   # log file name and the --help header
     chdir: false
     config:
       override_dirname:

@@ -38,6 +38,8 @@ logger = logging.getLogger(__name__)
 FIGURES = "figures"
 TABLES = "tables"
 SIMULATED_STUDY_DIR = "examples/study/simulated"
+#: Experiments whose ``repeats`` draw random training batches.
+REPEATED = ("model_comparison", "classifier_accuracy", "noise_test", "regularisation")
 
 
 @dataclass
@@ -183,8 +185,7 @@ def data_table(ctx: Context) -> list[Block]:
                 "run": folder_label(run.folder, ctx.results_dir),
                 "dataset": run.dataset,
                 "data": data_source(run),
-                "repeats": _config_value(run, "repeats") if experiment not in (
-                    "study_analysis", "model_inspection") else None,
+                "repeats": _config_value(run, "repeats") if experiment in REPEATED else None,
                 "batch_size": _config_value(run, "experiment", "batch_size"),
                 "resampled_steps": n_steps,
                 "seed": run.manifest.get("seed"),
@@ -261,8 +262,8 @@ def selection_scores(ctx: Context) -> list[Block]:
                               values="value", sort=False).reset_index()
     wide.columns.name = None
     blocks: list[Block] = [ctx.table(wide, "model_selection", "Model-selection scores "
-                                     "per interaction and number of states (mean over "
-                                     "repeats)")]
+                                     "per interaction and number of states (BIC: lower is "
+                                     "better; log-likelihoods: higher is better)")]
     from hsmm_study.report.plot_experiments import plot_selection_scores
 
     metrics = list(dict.fromkeys(scores["metric"]))
@@ -292,8 +293,10 @@ def regularisation_figures(ctx: Context) -> list[Block]:
     wide = wide.reset_index()
     order = [c for m in ("mse_position", "jaggedness", "jaggedness_truth")
              for c in (f"{m}_mean", f"{m}_sd") if c in wide.columns]
-    wide = wide[["interaction", "reg", *order]].sort_values(["interaction", "reg"],
-                                                             ascending=[True, False])
+    rank = {name: i for i, name in enumerate(_interaction_order(wide["interaction"]))}
+    wide = wide[["interaction", "reg", *order]].sort_values(
+        ["interaction", "reg"], ascending=[True, False],
+        key=lambda col: col.map(rank) if col.name == "interaction" else col)
     blocks: list[Block] = [ctx.table(wide, "regularisation", "Position MSE (m²) and "
                                      "jaggedness (mean absolute second difference, m/step²) "
                                      "per reg; reference reg = 1e-2")]

@@ -44,10 +44,13 @@ PROFILES = ("full", "quick")
 FULL_REPEATS = 100
 QUICK_REPEATS = 3
 #: Training demonstrations per repeat. NuiSI has 7-9 training demos per interaction and the
-#: synthetic default 9-10; a batch of the reference's 15 (drawn from its 24-56 training
+#: synthetic default 9; a batch of the reference's 15 (drawn from its 24-56 training
 #: recordings per interaction) would take all of them in every repeat, making the repeats
 #: identical.
 BATCH_SIZE = 6
+#: The classifier experiment resamples every demonstration to this many steps, as the
+#: reference did.
+CLASSIFIER_STEPS = 250
 
 
 @dataclass(frozen=True)
@@ -91,7 +94,8 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
         Step("model_comparison", "model_comparison",
              ("experiment=model_comparison", *data, *batch, *repeated)),
         Step("classifier_accuracy", "classifier_accuracy",
-             ("experiment=classifier_accuracy", *data, *batch, *repeated)),
+             ("experiment=classifier_accuracy", *data, *batch, *repeated,
+              f"features.n_steps={CLASSIFIER_STEPS}")),
         Step("noise_test", "noise_test", ("experiment=noise_test", *data, *batch, *repeated)),
         Step("regularisation", "regularisation",
              ("experiment=regularisation", *data, *batch, *repeated)),
@@ -199,7 +203,13 @@ def reproduce(results_dir: Path = DEFAULT_RESULTS_DIR, profile: str = "full", *,
         logger.info("[%d/%d] %s: %s in %.1f s (%.1f s elapsed)", index, len(steps), step.name,
                     status, seconds, time.perf_counter() - start_all)
         record["steps"].append({**entry, "status": status, "wall_time_s": round(seconds, 2)})
-    atomic_write_text(absolute / PLAN_FILE, json.dumps(record, indent=2) + "\n")
+    previous = absolute / PLAN_FILE
+    if only is not None and previous.is_file():
+        ran = {s["name"] for s in record["steps"]}
+        kept = [s for s in json.loads(previous.read_text(encoding="utf-8")).get("steps", [])
+                if s["name"] not in ran]
+        record["steps"] = kept + record["steps"]
+    atomic_write_text(previous, json.dumps(record, indent=2) + "\n")
     if out_dir is not None:
         from hsmm_study.report.build import build_report
 

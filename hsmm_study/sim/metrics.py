@@ -9,7 +9,8 @@ Definitions (all per trial):
 - ``distance_at_contact``, ``distance_min``, ``distance_mean``: Pepper's hand frame to the
   human's hand point (m) at the moment of contact and over the contact phase.
 - ``time_to_first_contact``: seconds from the start until the distance first falls below
-  ``contact_distance`` (NaN when it never does; ``contact_reached`` is then 0).
+  ``contact_distance``; a trial that never gets that close is right-censored at its
+  duration (the time of its last step) and has ``contact_reached`` 0 (else 1).
 - ``limit_violation_fraction``: fraction of control steps whose command has any angle more
   than 1e-9 rad outside Pepper's limits; ``limit_excess_max``: the largest excess (rad).
 - ``log_dimensionless_jerk``: ``-ln((T^3 / v_peak^2) * integral |jerk|^2 dt)`` of the executed
@@ -25,9 +26,31 @@ Definitions (all per trial):
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
+
+logger = logging.getLogger(__name__)
+
+#: Every metric of :func:`trial_metrics`, in its order, with its unit ("1": dimensionless).
+METRIC_UNITS = {
+    "distance_at_contact": "m",
+    "distance_min": "m",
+    "distance_mean": "m",
+    "time_to_first_contact": "s",
+    "contact_reached": "1",
+    "limit_violation_fraction": "1",
+    "limit_excess_max": "rad",
+    "log_dimensionless_jerk": "1",
+    "command_lag": "s",
+    "tracking_rmse": "rad",
+    "compute_median_ms": "ms",
+    "compute_max_ms": "ms",
+    "compute_frame_median_ms": "ms",
+}
+METRIC_NAMES = tuple(METRIC_UNITS)
 
 
 def contact_phase(wrist_body: np.ndarray, extension_fraction: float = 0.8) -> np.ndarray:
@@ -53,7 +76,8 @@ def contact_phase(wrist_body: np.ndarray, extension_fraction: float = 0.8) -> np
 
 
 def log_dimensionless_jerk(positions: np.ndarray, rate_hz: float) -> float:
-    """LDLJ of a sampled path (T, d) at ``rate_hz`` (see the module docstring)."""
+    """LDLJ of a sampled path (T, d) at ``rate_hz`` (see the module docstring); NaN for a
+    path that never moves (peak speed 0), whose jerk measure is undefined."""
     positions = np.asarray(positions, dtype=float)
     if positions.ndim == 1:
         positions = positions[:, None]
@@ -65,6 +89,7 @@ def log_dimensionless_jerk(positions: np.ndarray, rate_hz: float) -> float:
     duration = (len(positions) - 1) * dt
     peak = np.linalg.norm(velocity, axis=1).max()
     if peak <= 0:
+        logger.warning("the path never moves: its jerk measure is undefined (NaN)")
         return float("nan")
     integral = np.trapezoid(np.sum(jerk**2, axis=1), dx=dt)
     return float(-np.log(duration**3 / peak**2 * integral))
@@ -126,7 +151,7 @@ def trial_metrics(result, contact_distance: float = 0.1, extension_fraction: flo
         "distance_at_contact": float(distance[np.argmax(in_phase)]),
         "distance_min": float(distance[in_phase].min()),
         "distance_mean": float(distance[in_phase].mean()),
-        "time_to_first_contact": float(result.times[reached[0]]) if reached.size else float("nan"),
+        "time_to_first_contact": float(result.times[reached[0] if reached.size else -1]),
         "contact_reached": float(reached.size > 0),
         "limit_violation_fraction": violation_fraction,
         "limit_excess_max": excess,

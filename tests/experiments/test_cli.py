@@ -8,7 +8,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from hsmm_study.cli import run_job
 from hsmm_study.results import MANIFEST_FILE, RESULTS_FILE, collect, is_complete
+from tests.experiments.conftest import compose_config
 
 REPO = Path(__file__).resolve().parents[2]
 #: The cheapest job: one small fit per run.
@@ -38,12 +40,14 @@ def test_single_run_writes_results_manifest_and_figure_from_any_folder(tmp_path)
     results = pd.read_csv(run_dir / RESULTS_FILE)
     ranks = results.loc[results["metric"] == "temporal_rank", "value"]
     assert sorted(ranks) == [1.0, 2.0, 3.0, 4.0]  # handshake: 4 states in temporal order
-    # The same command again finds the complete results and skips the job.
+    # The same config again finds the complete results and skips the job; another
+    # config in the same folder runs again.
     before = (run_dir / MANIFEST_FILE).read_bytes()
-    again = hsmm_study(*CHEAP, f"hydra.run.dir={run_dir}", cwd=tmp_path)
-    assert again.returncode == 0, again.stderr
-    assert "already complete" in again.stdout
+    assert run_job(compose_config(CHEAP), run_dir) is None
     assert (run_dir / MANIFEST_FILE).read_bytes() == before
+    rerun = run_job(compose_config([*CHEAP, "seed=5"]), run_dir)
+    assert set(rerun["seed"]) == {5}
+    assert (run_dir / MANIFEST_FILE).read_bytes() != before
 
 
 def test_misspelt_override_fails_before_running_and_lists_valid_keys(tmp_path):
@@ -67,13 +71,15 @@ def test_joblib_multirun_collect_and_resume(tmp_path):
     assert sorted(table["model.reg"].unique()) == ["0.001", "0.01"]
     assert table.groupby("job").size().tolist() == [28, 28]  # 4 states x (3 + 4) rows each
 
-    # Interrupt one job (its results gone), re-run the sweep: only that job runs again.
+    # Interrupt one job (its results gone), re-run the sweep (the launcher does not change
+    # the job folders): only that job runs again.
     kept, lost = jobs
     kept_manifest = (kept / MANIFEST_FILE).read_bytes()
     (lost / RESULTS_FILE).unlink()
     assert not is_complete(lost)
-    again = hsmm_study(*args, cwd=tmp_path)
+    again = hsmm_study(*[a for a in args if not a.startswith("hydra/launcher")], cwd=tmp_path)
     assert again.returncode == 0, again.stderr
+    assert again.stdout.count("already complete") == 1
     assert is_complete(lost)
     assert (kept / MANIFEST_FILE).read_bytes() == kept_manifest
 

@@ -13,7 +13,8 @@ def test_default_config_is_the_headline_on_synthetic_data():
     assert cfg.experiment.name == "headline"
     assert cfg.dataset.name == "synthetic"
     assert cfg.model.kind == "hsmm"
-    assert (cfg.seed, cfg.repeats, cfg.n_jobs) == (0, 3, 1)
+    assert (cfg.seed, cfg.repeats, cfg.n_jobs) == (0, 3, -1)  # the headline uses all cores
+    assert compose_config(["experiment=noise_test"]).n_jobs == 1
     assert dict(cfg.model.states_per_interaction) == {
         "hand_wave": 4, "handshake": 4, "rocket_fist_bump": 8, "parachute_fist_bump": 3}
 
@@ -56,3 +57,21 @@ def test_check_overrides_uses_the_keys_of_swept_group_choices():
 def test_check_overrides_accepts_valid_and_hydra_overrides():
     check_overrides(["experiment=classifier_accuracy", "experiment.fractions=[0.2,0.4]",
                      "model.reg=1e-3,1e-6", "hydra.sweep.dir=x", "+extra=1", "seed=3"])
+
+
+def test_the_saved_sweep_lists_its_parameters_under_the_sweeper():
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from hsmm_study.config import CONF_DIR
+
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["experiment=state_sweep"],
+                      return_hydra_config=True)
+    GlobalHydra.instance().clear()
+    assert cfg.experiment.name == "model_comparison"
+    assert dict(cfg.hydra.sweeper.params) == {"model.n_states": "3,4,6,8",
+                                              "model.reg": "1e-2,1e-3"}
+    assert cfg.hydra.sweep.subdir == "experiment=state_sweep"  # the override string
+    assert "n_jobs" in cfg.hydra.job.config.override_dirname.exclude_keys

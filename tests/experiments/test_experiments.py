@@ -31,7 +31,9 @@ def _welch(results, model, reference, metric, interaction):
 def comparison(tmp_path_factory):
     from tests.experiments.conftest import TINY
 
-    cfg = compose_config([*TINY, "experiment=model_comparison", "repeats=3"])
+    # 4 training demos per interaction, batches of 3: the repeats differ
+    cfg = compose_config([*TINY, "experiment=model_comparison", "repeats=3",
+                          "experiment.batch_size=3"])
     out = tmp_path_factory.mktemp("model_comparison")
     return cfg, out, model_comparison.run(cfg, out)
 

@@ -17,7 +17,7 @@ def _nuisi(*overrides):
 
 
 def test_reference_beats_the_mean_trajectory_on_nuisi(tmp_path):
-    cfg = _nuisi("experiment=model_comparison", "repeats=2",
+    cfg = _nuisi("experiment=model_comparison", "repeats=2", "experiment.batch_size=6",
                  "experiment.approaches=[reference,hmm,mean_trajectory]")
     results = model_comparison.run(cfg, tmp_path)
     assert set(results["dataset"]) == {"nuisi"}
@@ -51,3 +51,15 @@ def test_noise_test_runs_on_nuisi(tmp_path):
     assert results["value"].gt(0).all()
     table = pd.read_csv(tmp_path / "statistics.csv")
     assert set(table["interaction"]) == {"handshake", "rocket_fist_bump", "average"}
+
+
+def test_full_batches_on_nuisi_give_identical_repeats_and_undefined_tests(tmp_path, caplog):
+    cfg = _nuisi("experiment=model_comparison", "repeats=2", "model.n_iter=3",
+                 "experiment.approaches=[reference,mean_trajectory]",
+                 "experiment.interactions=[rocket_fist_bump]")
+    results = model_comparison.run(cfg, tmp_path)
+    assert "every one of the 2 repeats trains on all of them" in caplog.text
+    per_repeat = results.pivot_table(index="repeat", columns=["model", "metric"], values="value")
+    assert (per_repeat.nunique() == 1).all()
+    table = pd.read_csv(tmp_path / "statistics.csv")
+    assert table["p"].isna().all() and (table["sd"] == 0).all()

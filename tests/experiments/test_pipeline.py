@@ -32,7 +32,7 @@ def _draw(repeat, rng, scale):
 
 def test_repeats_are_seeded_and_independent_of_n_jobs():
     serial = P.run_repeats(_draw, 4, seed=11, n_jobs=1, args=(2.0,))
-    parallel = P.run_repeats(_draw, 4, seed=11, n_jobs=2, args=(2.0,))
+    parallel = P.run_repeats(_draw, 4, seed=11, n_jobs=-1, args=(2.0,))
     assert serial == parallel
     assert [r for r, _ in serial] == [0, 1, 2, 3]
     assert len({v for _, v in serial}) == 4

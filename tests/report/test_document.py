@@ -78,3 +78,32 @@ def test_find_runs_rejects_a_missing_folder_and_skips_incomplete_jobs(tmp_path):
         find_runs(tmp_path / "absent")
     atomic_write_csv(pd.DataFrame({"x": [1]}), tmp_path / "job" / "results.csv")
     assert find_runs(tmp_path) == {}
+
+
+def test_a_headline_run_is_split_into_its_experiments(tmp_path):
+    from hsmm_study.results import write_manifest, write_results
+
+    folder = tmp_path / "headline"
+    rows = pd.DataFrame({"experiment": ["model_comparison", "noise_test"], "run_id": ["r", "r"],
+                         "seed": [0, 0], "dataset": ["synthetic"] * 2,
+                         "interaction": ["handshake"] * 2, "model": ["reference", "hsmm"],
+                         "metric": ["mse_position"] * 2, "value": [0.1, 0.2]})
+    write_results(rows, folder)
+    write_manifest(folder, {"seed": 0, "experiment": {"name": "headline"}}, seed=0,
+                   wall_time=1.0)
+    runs = find_runs(tmp_path)
+    assert sorted(runs) == ["model_comparison", "noise_test"]
+    [noise] = runs["noise_test"]
+    assert noise.folder == folder / "noise_test" and noise.parent == folder
+    assert noise.results["value"].tolist() == [0.2]
+    assert "experiment" not in noise.results.columns
+
+
+def test_constant_repeats_are_flagged_and_varying_ones_are_not():
+    from hsmm_study.report.artefacts import constant_repeats_note
+
+    stats = pd.DataFrame({"n": [3, 3], "sd": [0.0, float("nan")]})
+    [note] = constant_repeats_note(stats)
+    assert "no value varied over the repeats" in note.text
+    assert constant_repeats_note(stats.assign(sd=[0.0, 0.1])) == []
+    assert constant_repeats_note(stats.assign(n=[1, 1])) == []

@@ -1,16 +1,22 @@
 """Trial metrics against analytic cases."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from numpy.polynomial import Polynomial
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
 from hsmm_study.sim.metrics import (
+    METRIC_NAMES,
+    METRIC_UNITS,
     command_lag,
     contact_phase,
     limit_violations,
     log_dimensionless_jerk,
+    trial_metrics,
 )
+from hsmm_study.sim.trial import TrialResult
 
 MIN_JERK = Polynomial([0, 0, 0, 10, -15, 6])  # x(tau) for a unit minimum-jerk reach
 
@@ -76,3 +82,64 @@ def test_contact_phase_is_the_longest_extended_run():
 def test_contact_phase_rejects_bad_shapes():
     with pytest.raises(ValueError, match="shape"):
         contact_phase(np.zeros((5, 2)))
+
+
+def _fabricated_trial(robot_hand, human_x, rate_hz=10.0):
+    """A TrialResult whose human extends along body x as ``human_x`` (one frame per step)."""
+    n = len(robot_hand)
+    wrist = np.column_stack([human_x, np.zeros(n), np.zeros(n)])
+    commands = np.tile(RIGHT_ARM_LIMITS.mean(axis=1), (n, 1))
+    commands[:, 0] += np.linspace(0.0, 0.5, n) ** 2
+    executed = np.vstack([commands[:1], commands[:-1]])
+    return TrialResult(
+        demo_id="fabricated",
+        interaction="handshake",
+        controller="test",
+        control_rate_hz=rate_hz,
+        times=np.arange(n) / rate_hz,
+        frames=np.arange(n),
+        commands=commands,
+        executed=executed,
+        robot_hand=np.asarray(robot_hand, dtype=float),
+        human_hand=np.zeros((n, 3)),
+        human_wrist_body=wrist,
+        compute_seconds=np.full(n, 1e-4),
+    )
+
+
+def test_trial_metrics_of_a_fabricated_trial():
+    # the human is extended (x = 0.4 >= 0.8 * 0.4) at steps 4..7: the contact phase
+    human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
+    gap = np.array([0.5, 0.4, 0.3, 0.2, 0.15, 0.05, 0.08, 0.12, 0.3, 0.5])
+    robot_hand = np.column_stack([gap, np.zeros(10), np.zeros(10)])
+    metrics = trial_metrics(_fabricated_trial(robot_hand, human_x), contact_distance=0.1)
+    assert list(metrics) == list(METRIC_NAMES)
+    assert metrics["distance_at_contact"] == pytest.approx(0.15)
+    assert metrics["distance_min"] == pytest.approx(0.05)
+    assert metrics["distance_mean"] == pytest.approx(np.mean([0.15, 0.05, 0.08, 0.12]))
+    assert metrics["time_to_first_contact"] == pytest.approx(0.5)  # step 5 at 10 Hz
+    assert metrics["contact_reached"] == 1.0
+    assert metrics["command_lag"] == pytest.approx(0.1)  # executed is one step behind
+    assert metrics["compute_median_ms"] == pytest.approx(0.1)
+    assert all(np.isfinite(v) for v in metrics.values())
+
+
+def test_time_to_first_contact_is_censored_at_the_trial_end():
+    human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
+    robot_hand = np.column_stack([np.full(10, 0.3), np.zeros(10), np.zeros(10)])
+    metrics = trial_metrics(_fabricated_trial(robot_hand, human_x), contact_distance=0.1)
+    assert metrics["contact_reached"] == 0.0
+    assert metrics["time_to_first_contact"] == pytest.approx(0.9)  # the last step
+
+
+def test_every_metric_is_documented_with_its_unit():
+    text = (Path(__file__).resolve().parents[2] / "docs" / "simulation.md").read_text()
+    rows = {
+        line.split("|")[1].strip().strip("`"): [c.strip() for c in line.split("|")[1:-1]]
+        for line in text.splitlines()
+        if line.startswith("| `")
+    }
+    for name, unit in METRIC_UNITS.items():
+        assert name in rows, f"{name} has no row in docs/simulation.md"
+        assert rows[name][-1] == unit, (name, rows[name])
+        assert rows[name][1], f"{name} has no formula in docs/simulation.md"

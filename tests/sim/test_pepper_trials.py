@@ -9,6 +9,7 @@ from hsmm_study.config import ModelConfig
 from hsmm_study.data.config import SyntheticDatasetConfig
 from hsmm_study.experiments import pepper_trials
 from hsmm_study.experiments.pepper_trials import CONTROLLERS, TIDY_COLUMNS, PepperTrialsConfig
+from hsmm_study.sim.metrics import METRIC_NAMES
 
 
 def _cfg(**sim):
@@ -50,8 +51,8 @@ def test_every_controller_runs_on_every_test_demo_at_both_heights(outcome):
     assert set(results.loc[results["controller"] == "hard_coded", "model"]) == {"none"}
     assert set(results.loc[results["controller"] != "hard_coded", "model"]) == {"hsmm"}
     assert (results["seed"] == 3).all() and results["run_id"].nunique() == 1
-    finite = results[results["metric"] != "time_to_first_contact"]
-    assert np.isfinite(finite["value"]).all()
+    assert np.isfinite(results["value"]).all()
+    assert set(results["metric"]) == set(METRIC_NAMES)
 
 
 def test_tables_and_figures_are_written(outcome):

@@ -11,7 +11,7 @@ from hsmm_study.sim.controllers import (
     HSMMIKController,
     contact_states,
 )
-from hsmm_study.sim.metrics import trial_metrics
+from hsmm_study.sim.metrics import METRIC_NAMES, trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.training import trial_observations
 from hsmm_study.sim.trial import TrialSettings, run_trial
@@ -52,11 +52,10 @@ def test_every_controller_runs_headless_with_finite_metrics(demo, params, scene)
         result = run_trial(demo, controller, SETTINGS, scene=scene)
         assert len(result.times) == 300
         metrics = trial_metrics(result)
+        assert set(metrics) == set(METRIC_NAMES)
         for name, value in metrics.items():
-            if name == "time_to_first_contact":
-                assert np.isnan(value) == (metrics["contact_reached"] == 0.0)
-            else:
-                assert np.isfinite(value), (controller.name, name, value)
+            assert np.isfinite(value), (controller.name, name, value)
+        assert 0.0 <= metrics["time_to_first_contact"] <= result.times[-1]
         assert metrics["compute_max_ms"] >= metrics["compute_median_ms"] > 0
         assert 0.0 <= metrics["limit_violation_fraction"] <= 1.0
 

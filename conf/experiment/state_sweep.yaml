@@ -1,0 +1,16 @@
+# @package _global_
+# A saved sweep: the model comparison over states and reg, one job per setting.
+#   hsmm-study -m experiment=state_sweep hydra.sweep.dir=multirun/state_sweep
+#   hsmm-study collect multirun/state_sweep
+# Keys: hsmm_study.config.ModelComparisonConfig
+defaults:
+  - /experiment/model_comparison_schema@experiment
+
+experiment:
+  approaches: [reference, hmm, mean_trajectory]
+
+hydra:
+  sweeper:
+    params:
+      model.n_states: 3,4,6,8
+      model.reg: 1e-2,1e-3
