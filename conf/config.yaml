@@ -1,9 +1,10 @@
 # hsmm-study: the top-level config. Schemas: hsmm_study/config.py (a misspelt key fails).
-# `config_schema` only supplies the types; `_self_` comes before every group, so the
-# experiment files (`# @package _global_`) can change the top-level keys below.
+# `_self_` first, so the groups (experiment files are `# @package _global_`) can change the
+# top-level keys below; `config_schema` adds the types (its seed/repeats/n_jobs are MISSING,
+# so the values here stay).
 defaults:
-  - config_schema
   - _self_
+  - config_schema
   - dataset: synthetic
   - model: hsmm
   - experiment: headline

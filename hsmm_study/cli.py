@@ -4,7 +4,9 @@
 works from any folder), runs ``hsmm_study.experiments.<experiment.name>.run(cfg,
 output_dir)`` in Hydra's output folder, writes ``results.csv`` then ``manifest.json`` and
 prints a summary. A job whose folder already holds complete results for the same config is
-skipped (resume). ``hsmm-study collect MULTIRUN_DIR`` merges a sweep's results.
+skipped (resume). ``hsmm-study collect MULTIRUN_DIR`` merges a sweep's results;
+``hsmm-study report [RESULTS_DIR]`` rebuilds ``reports/`` from collected runs and
+``hsmm-study reproduce`` reruns every experiment that feeds the report, then rebuilds it.
 """
 
 from __future__ import annotations
@@ -121,6 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "collect":
         return collect_main(argv[1:])
+    if argv and argv[0] == "report":
+        from hsmm_study.report.build import main as report_main
+
+        return report_main(argv[1:])
+    if argv and argv[0] == "reproduce":
+        from hsmm_study.report.reproduce import main as reproduce_main
+
+        return reproduce_main(argv[1:])
     if not (CONF_DIR / "config.yaml").is_file():
         print(f"error: the config folder {CONF_DIR} is missing; hsmm-study runs from a "
               "checkout installed with `pip install -e .`", file=sys.stderr)

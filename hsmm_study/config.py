@@ -145,11 +145,15 @@ class NamedExperimentConfig:
 
 @dataclass
 class Config:
-    """The top-level config: ``seed``, ``repeats``, ``n_jobs`` and one node per group."""
+    """The top-level config: ``seed``, ``repeats``, ``n_jobs`` and one node per group.
 
-    seed: int = 0
-    repeats: int = 3
-    n_jobs: int = 1
+    The values live in ``conf/config.yaml`` (``_self_``, merged first); MISSING here keeps
+    them when this schema is merged after it.
+    """
+
+    seed: int = MISSING
+    repeats: int = MISSING
+    n_jobs: int = MISSING
     dataset: Any = MISSING
     model: ModelConfig = MISSING
     features: FeaturesConfig = field(default_factory=FeaturesConfig)

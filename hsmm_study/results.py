@@ -234,12 +234,11 @@ def collect(multirun_dir: Path) -> pd.DataFrame:
     multirun_dir = Path(multirun_dir)
     if not multirun_dir.is_dir():
         raise ValueError(f"collect expects a multirun folder; {multirun_dir} is not a folder")
-    job_dirs = sorted({p.parent for p in multirun_dir.rglob(RESULTS_FILE)})
-    job_dirs += sorted(
-        {p.parent for p in multirun_dir.rglob(MANIFEST_FILE)} - set(job_dirs)
-    )
+    job_dirs = {p.parent for name in (RESULTS_FILE, MANIFEST_FILE)
+                for p in multirun_dir.rglob(name)}
+    job_dirs |= {p.parent.parent for p in multirun_dir.rglob(".hydra/overrides.yaml")}
     tables, incomplete = [], []
-    for job_dir in sorted(set(job_dirs)):
+    for job_dir in sorted(job_dirs):
         if not is_complete(job_dir):
             incomplete.append(job_dir)
             continue

@@ -14,3 +14,7 @@ collar_height: 1.45
 # lowered to suit Pepper's height, and the natural height
 height_offsets: [-0.55, 0.0]
 smoothing_s: 0.0
+# HSMM+IK: contact states within contact_margin (m) of the model's closest approach; the IK
+# runs while the filter's probability of them is at least ik_min_contact_weight
+contact_margin: 0.1
+ik_min_contact_weight: 0.05

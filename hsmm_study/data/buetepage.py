@@ -26,7 +26,7 @@ from hsmm_study.data.core import (
     arm_columns,
     check_min_length,
 )
-from hsmm_study.data.safe_npz import load_npz
+from hsmm_study.data.safe_npz import load_train_test
 
 logger = logging.getLogger(__name__)
 
@@ -65,18 +65,8 @@ def read_buetepage_hr(
     and 1 on not-active frames. ``trim_inactive`` drops the not-active frames (logged).
     """
     path = Path(path)
-    arrays = load_npz(path)
-    keys = ("train_data", "train_labels", "test_data", "test_labels")
-    missing = [key for key in keys if key not in arrays]
-    if missing:
-        raise ValueError(f"{path}: missing keys {missing}; expected {keys}, found {sorted(arrays)}")
     demos, trimmed = [], 0
-    for split in ("train", "test"):
-        data, labels = arrays[f"{split}_data"], arrays[f"{split}_labels"]
-        if len(data) != len(labels):
-            raise ValueError(
-                f"{path}: {split}_data has {len(data)} trajectories, {split}_labels {len(labels)}"
-            )
+    for split, (data, labels) in load_train_test(path).items():
         for i, (trajectory, onehot) in enumerate(zip(data, labels, strict=True)):
             where = f"{path} {split}[{i}]"
             trajectory = np.asarray(trajectory, dtype=float)
@@ -230,8 +220,10 @@ def read_hh_csv(path: str | Path, repair_truncated: bool = True) -> HHRecording:
     """Parse one human-human CSV (see the module docstring).
 
     A last line without a newline and with too few fields is a truncated write: dropped
-    with a warning naming the file and line when ``repair_truncated``, else an error. Any
-    other malformed row is an error naming the file and line.
+    with a warning naming the file and line when ``repair_truncated``, else an error. A
+    last row with all its fields but no newline is kept with a warning (a cut inside its
+    last number keeps the field count). Any other malformed row is an error naming the
+    file and line.
     """
     path = Path(path)
     if not path.is_file():
@@ -276,6 +268,11 @@ def read_hh_csv(path: str | Path, repair_truncated: bool = True) -> HHRecording:
         rows.append(values)
     if not rows:
         raise ValueError(f"{path}: no frames after the header")
+    if not ends_with_newline and len(rows) == len(lines) - 1:
+        logger.warning(
+            "%s line %d: the file ends without a newline; the row was read as written, but "
+            "if the file was cut off its last value may be incomplete", path, len(lines)
+        )
     table = np.vstack(rows)
     xyz = table[:, position].reshape(len(table), len(HH_JOINTS), 3)
     z_up = np.stack([xyz[..., 2], -xyz[..., 0], xyz[..., 1]], axis=-1)

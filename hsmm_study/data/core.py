@@ -225,13 +225,20 @@ class Dataset:
         return out
 
 
-def check_min_length(demos: Iterable[Demonstration], min_length: int, where: str) -> None:
-    """Raise when a demonstration has fewer than ``min_length`` frames."""
+def check_min_length(
+    demos: Iterable[Demonstration], min_length: int, where: str, reason: str | None = None
+) -> None:
+    """Raise, naming the demo's ``source_id``, when it has fewer than ``min_length`` frames.
+
+    ``reason`` names the requirement (default ``min_length=<n>``), e.g. ``"n_states=8"``
+    before fitting: ``"demo 'rocket-03' has 4 frames; n_states=8 needs at least 8"``.
+    """
+    reason = f"min_length={min_length}" if reason is None else reason
     for demo in demos:
         if demo.n_frames < min_length:
             raise ValueError(
                 f"{where}: demo {demo.source_id!r} has {demo.n_frames} frames; "
-                f"min_length={min_length} needs at least {min_length}"
+                f"{reason} needs at least {min_length}"
             )
 
 

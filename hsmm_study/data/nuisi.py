@@ -8,8 +8,9 @@ frame (see :func:`body_frame_arm`).
 
 Truncated last line: a final line without a newline whose field count is wrong (the file
 was cut off while being written) is dropped with a warning naming the file and line when
-``repair_truncated=True`` (the default); with ``False`` it is an error. Any other malformed
-line is always an error naming the file and line.
+``repair_truncated=True`` (the default); with ``False`` it is an error. A complete-looking
+last line without a newline is kept with a warning (a cut inside its last number keeps
+the field count). Any other malformed line is always an error naming the file and line.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from hsmm_study.data.core import (
     check_min_length,
     normalise_interaction,
 )
-from hsmm_study.data.safe_npz import load_npz
+from hsmm_study.data.safe_npz import load_train_test
 
 logger = logging.getLogger(__name__)
 
@@ -49,7 +50,6 @@ ROCKET_SEGMENTS = (
     (110, 310), (340, 550), (570, 750), (770, 920), (940, 1120), (1140, 1300),
     (1310, 1470), (1500, 1640), (1680, 1815), (1840, 2000), (2030, 2240), (2290, 2500),
 )  # fmt: skip
-NPZ_KEYS = ("train_data", "train_labels", "test_data", "test_labels")
 
 
 def read_nuisi_npz(
@@ -57,21 +57,10 @@ def read_nuisi_npz(
 ) -> Dataset:
     """The preprocessed NuiSI file: person 1 is the leader, person 2 the follower."""
     path = Path(path)
-    arrays = load_npz(path)
-    missing = [key for key in NPZ_KEYS if key not in arrays]
-    if missing:
-        raise ValueError(
-            f"{path}: missing keys {missing}; expected {NPZ_KEYS}, found {sorted(arrays)}"
-        )
     columns = arm_columns()
     demos = []
-    for split in ("train", "test"):
-        data, labels = arrays[f"{split}_data"], np.asarray(arrays[f"{split}_labels"])
-        if len(data) != len(labels):
-            raise ValueError(
-                f"{path}: {split}_data has {len(data)} trajectories but {split}_labels has "
-                f"{len(labels)} labels"
-            )
+    for split, (data, labels) in load_train_test(path).items():
+        labels = np.asarray(labels)
         for i, (trajectory, label) in enumerate(zip(data, labels, strict=True)):
             trajectory = np.asarray(trajectory, dtype=float)
             if trajectory.ndim != 2 or trajectory.shape[1] != 18:
@@ -183,6 +172,11 @@ def read_nuitrack_raw(path: str | Path, repair_truncated: bool = True) -> Nuitra
             skeleton.append(False)
     if not frames:
         raise ValueError(f"{path}: no frames")
+    if not ends_with_newline and line_numbers[-1] == len(lines):
+        logger.warning(
+            "%s line %d: the file ends without a newline; the line was read as written, but "
+            "if the file was cut off its last value may be incomplete", path, len(lines)
+        )
     frame_index = np.array(frames)
     if not np.array_equal(frame_index, np.arange(len(frame_index))):
         bad = int(np.flatnonzero(frame_index != np.arange(len(frame_index)))[0])

@@ -3,7 +3,9 @@
 The NuiSI and Bütepage ``traj_data.npz`` files hold object arrays, i.e. pickles. A
 restricted unpickler admits only the globals needed to rebuild numpy arrays and dtypes;
 any other global (``os.system``, ``builtins.eval``, ...) is refused with a ValueError
-naming the file, the member and the global.
+naming the file, the member and the global. Every way a pickle names a global (GLOBAL,
+STACK_GLOBAL, the copyreg extension codes) goes through ``find_class``, and dotted names
+are compared whole, so attribute chains from an allowed module are refused too.
 """
 
 from __future__ import annotations
@@ -26,6 +28,13 @@ _ALLOWED = {
     ("builtins", "dict"),
     ("builtins", "tuple"),
 }
+
+
+#: what a malformed (not malicious) pickle can raise while the allow-list is honoured
+_CORRUPT_PICKLE_ERRORS = (
+    pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError, TypeError,
+    KeyError, IndexError, MemoryError, OverflowError,
+)
 
 
 class UnsafePickleError(ValueError):
@@ -61,8 +70,10 @@ def _read_member(data: bytes, where: str) -> np.ndarray:
             array = _RestrictedUnpickler(stream, where).load()
         except UnsafePickleError:
             raise
-        except (pickle.UnpicklingError, EOFError, AttributeError, ImportError) as error:
-            raise ValueError(f"{where}: corrupt pickled object array ({error})") from error
+        except _CORRUPT_PICKLE_ERRORS as error:
+            raise ValueError(
+                f"{where}: corrupt pickled object array ({type(error).__name__}: {error})"
+            ) from error
         if not isinstance(array, np.ndarray):
             raise ValueError(
                 f"{where}: expected a pickled numpy array, found {type(array).__name__}"
@@ -76,6 +87,31 @@ def _read_member(data: bytes, where: str) -> np.ndarray:
         )
     array = np.frombuffer(raw, dtype=dtype, count=count)
     return array.reshape(shape, order="F" if fortran else "C").copy()
+
+
+TRAIN_TEST_KEYS = ("train_data", "train_labels", "test_data", "test_labels")
+
+
+def load_train_test(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``{"train": (data, labels), "test": (data, labels)}`` of a published
+    ``traj_data.npz``; a missing key or a data/label count mismatch names the file."""
+    path = Path(path)
+    arrays = load_npz(path)
+    missing = [key for key in TRAIN_TEST_KEYS if key not in arrays]
+    if missing:
+        raise ValueError(
+            f"{path}: missing keys {missing}; expected {TRAIN_TEST_KEYS}, found {sorted(arrays)}"
+        )
+    out = {}
+    for split in ("train", "test"):
+        data, labels = arrays[f"{split}_data"], arrays[f"{split}_labels"]
+        if len(data) != len(labels):
+            raise ValueError(
+                f"{path}: {split}_data has {len(data)} trajectories but {split}_labels has "
+                f"{len(labels)} labels"
+            )
+        out[split] = (data, labels)
+    return out
 
 
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:

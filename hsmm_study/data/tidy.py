@@ -9,7 +9,9 @@ or ``follower_`` prefix is removed from the column names the demonstrations carr
 the file and its line (CSV, the header being line 1) or row (Parquet): unknown or missing
 columns, a wrong field count (e.g. a truncated last line), non-numeric or missing values,
 duplicate (demo_id, frame) rows, non-contiguous frames, conflicting labels, unknown
-interaction names. Nothing is repaired or dropped.
+interaction names. Nothing is repaired or dropped. A file that ends without a newline
+gets a warning naming its last line: a cut inside the last number keeps the field count,
+so the row is read as written.
 """
 
 from __future__ import annotations
@@ -51,6 +53,11 @@ def _read_csv_strict(path: Path) -> tuple[pd.DataFrame, np.ndarray]:
             )
         body.append(row)
         lines.append(number)
+    if body and not text.endswith("\n"):
+        logger.warning(
+            "%s line %d: the file ends without a newline; the row was read as written, but "
+            "if the file was cut off its last value may be incomplete", path, lines[-1]
+        )
     duplicated = {name for name in header if header.count(name) > 1}
     if duplicated:
         raise ValueError(f"{path} line 1: duplicate column names {sorted(duplicated)}")

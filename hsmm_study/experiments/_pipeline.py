@@ -254,6 +254,9 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
     processes than repeats); BLAS runs one thread per process. Progress is logged per repeat.
     """
     seeds = repeat_seeds(seed, n_repeats)
+    if n_jobs == 0:
+        raise ValueError("n_jobs must be a positive number of processes or -1 (all cores), "
+                         "found 0")
     jobs = (delayed(_one_repeat)(fn, r, s, args) for r, s in enumerate(seeds))
     n_workers = min(n_repeats, n_jobs if n_jobs > 0 else max(1, (os.cpu_count() or 1) + 1 + n_jobs))
     outputs = []

@@ -73,7 +73,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     atomic_write_csv(pd.DataFrame(wide), output_dir / "hyperparameters.csv")
     from hsmm_study.report.plot_experiments import plot_selection_scores
 
-    scored = results.dropna(subset=["n_states"]) if "n_states" in results else results
+    scored = results.dropna(subset=["n_states"])
     fig, axes = P.new_figure(1, 2, figsize=(11.0, 4.0))
     plot_selection_scores(scored, "bic", ax=axes[0, 0])
     plot_selection_scores(scored, "heldout_log_likelihood", ax=axes[0, 1])
@@ -84,7 +84,6 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 def summary(results: pd.DataFrame) -> pd.DataFrame:
     """Configured and data-selected states per interaction."""
     keep = ["n_states", "reg", "best_n_states_bic", "best_n_states_heldout"]
-    table = results[results["metric"].isin(keep) & results.get("n_states", pd.Series(
-        np.nan, index=results.index)).isna()]
+    table = results[results["metric"].isin(keep) & results["n_states"].isna()]
     return table.pivot_table(index="interaction", columns="metric", values="value",
                              sort=False).reset_index()

@@ -16,9 +16,6 @@ demonstrations per height offset x interaction x controller, see :func:`summary`
 
 from __future__ import annotations
 
-import hashlib
-import io
-import json
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,8 +24,9 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from hsmm_study.results import atomic_write_bytes, atomic_write_csv
+from hsmm_study.results import atomic_write_csv
 from hsmm_study.sim.controllers import (
+    WRIST,
     BaselineTiming,
     HardCodedController,
     HSMMController,
@@ -38,7 +36,7 @@ from hsmm_study.sim.controllers import (
 from hsmm_study.sim.metrics import contact_phase, trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.training import trial_observations
-from hsmm_study.sim.trial import TrialSettings, run_trial
+from hsmm_study.sim.trial import TrialSettings, control_times, run_trial
 
 logger = logging.getLogger(__name__)
 
@@ -74,12 +72,16 @@ class PepperTrialsConfig:
     ik_damping: float = 0.02
     ik_posture_weight: float = 1e-4
     ik_n_iter: int = 20
+    # IK only while the filter's probability of the contact states is at least this
+    ik_min_contact_weight: float = 0.05
     # baseline: start when the human's hand moved this far (m); null: at t = 0
     start_displacement: float | None = 0.05
     baseline_reach_s: float = 1.0
     # metrics
     contact_distance: float = 0.1
     extension_fraction: float = 0.8
+    # low-pass cut-off (Hz) of the executed hand path before its jerk measure
+    jerk_cutoff_hz: float = 10.0
     # figures: one trial (null: the first handshake test demo, else the first test demo)
     figures: bool = True
     figure_demo: str | None = None
@@ -122,10 +124,11 @@ def _sim_config(cfg) -> PepperTrialsConfig:
 
 
 def _run_id(cfg) -> str:
-    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
-    plain.pop("n_jobs", None)
-    digest = hashlib.sha1(json.dumps(plain, sort_keys=True, default=str).encode())
-    return f"pepper_trials-{digest.hexdigest()[:10]}"
+    from hsmm_study.experiments import _pipeline as P
+
+    if "experiment" not in cfg:
+        cfg = OmegaConf.merge({"experiment": {"name": "pepper_trials"}}, cfg)
+    return P.run_id(cfg)
 
 
 def _placement(sim: PepperTrialsConfig, height_offset: float) -> HumanPlacement:
@@ -177,14 +180,9 @@ def _controller(name: str, interaction: str, params, sim: PepperTrialsConfig, pl
             damping=sim.ik_damping,
             posture_weight=sim.ik_posture_weight,
             n_iter=sim.ik_n_iter,
+            min_contact_weight=sim.ik_min_contact_weight,
         )
     raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLERS}")
-
-
-def _save_figure(fig, path: Path) -> None:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120, bbox_inches="tight")
-    atomic_write_bytes(path, buffer.getvalue())
 
 
 def run(cfg, output_dir: Path) -> pd.DataFrame:
@@ -254,11 +252,13 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                             and demo.source_id == figure_demo
                             and offset == sim.height_offsets[0]
                         )
-                        duration = min(demo.n_frames / demo.rate_hz, sim.max_seconds or np.inf)
-                        last = (np.floor(duration * sim.control_rate_hz + 1e-9) - 1) / (
-                            sim.control_rate_hz
+                        times = (
+                            np.linspace(
+                                0.0, control_times(demo, setting)[-1], sim.n_frames_in_strip
+                            )
+                            if figure
+                            else ()
                         )
-                        times = np.linspace(0.0, last, sim.n_frames_in_strip) if figure else ()
                         result = run_trial(
                             demo,
                             controller,
@@ -268,7 +268,10 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                             render_kwargs={"width": sim.image_width, "height": sim.image_height},
                         )
                         metrics = trial_metrics(
-                            result, sim.contact_distance, sim.extension_fraction
+                            result,
+                            sim.contact_distance,
+                            sim.extension_fraction,
+                            jerk_cutoff_hz=sim.jerk_cutoff_hz,
                         )
                         for metric, value in metrics.items():
                             rows.append(
@@ -341,19 +344,18 @@ def summary(results: pd.DataFrame, metrics=KEY_METRICS) -> pd.DataFrame:
 
 
 def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
-    from matplotlib.figure import Figure
-
     from hsmm_study.report.plot_sim import plot_frame_strip, plot_hand_distance
+    from hsmm_study.report.style import new_figure, save_figure
 
     for name, (result, demo) in strip.items():
-        fig = Figure(figsize=(2.2 * len(result.images), 2.2))
+        fig, axes = new_figure(figsize=(2.2 * len(result.images), 2.2))
         plot_frame_strip(
             result.images,
             result.image_times,
-            ax=fig.subplots(),
+            ax=axes[0, 0],
             title=f"{name}: {demo.source_id} ({demo.interaction})",
         )
-        _save_figure(fig, output_dir / f"frame_strip_{name}.png")
+        save_figure(fig, output_dir / f"frame_strip_{name}", formats=("png",))
     parts = [
         pd.DataFrame(
             {
@@ -365,14 +367,14 @@ def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
         for name, (r, _) in strip.items()
     ]
     result, demo = next(iter(strip.values()))
-    phase = np.flatnonzero(contact_phase(demo.leader[:, 6:9], sim.extension_fraction))
+    phase = np.flatnonzero(contact_phase(demo.leader[:, WRIST], sim.extension_fraction))
     span = (phase[0] / demo.rate_hz, (phase[-1] + 1) / demo.rate_hz)
-    fig = Figure(figsize=(7, 3.2))
+    fig, axes = new_figure(figsize=(7, 3.2))
     plot_hand_distance(
         pd.concat(parts, ignore_index=True),
-        ax=fig.subplots(),
+        ax=axes[0, 0],
         contact_span=span,
         contact_distance=sim.contact_distance,
         title=f"{demo.source_id} ({demo.interaction})",
     )
-    _save_figure(fig, output_dir / "hand_distance.png")
+    save_figure(fig, output_dir / "hand_distance", formats=("png",))

@@ -12,20 +12,19 @@ The returned tidy table has ``run_id, seed, dataset="user_study", interaction="a
 model=<item>, metric, value`` plus ``analysis`` (``descriptives``, ``rm_anova``,
 ``pairwise_ttest``, ``wilcoxon``, ``friedman``, ``mixed_anova``, ``would_repeat``,
 ``mcnemar``), ``condition`` and ``contrast`` (``A-B``); would-repeat rows have
-``model="would_repeat"``.
+``model="would_repeat"``; two rows ``model="participants"``, ``analysis="participants"``
+give ``n_included`` and ``n_excluded``.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import OmegaConf
 
 from hsmm_study.study.analysis import StudyResults, analyse
 from hsmm_study.study.validation import load_study
@@ -79,6 +78,12 @@ def _companion(value: str | None, ratings: Path, name: str) -> Path | None:
     return Path(value)
 
 
+def is_simulated(ratings: Path) -> bool:
+    """True when ``ratings`` sits beside the README that ``simulate.write_study`` writes."""
+    readme = Path(ratings).parent / "README.md"
+    return readme.is_file() and readme.read_text().startswith("# SIMULATED")
+
+
 def resolve_inputs(study_cfg) -> tuple[Path, Path | None, Path | None]:
     """The ratings, repeat and participants paths of a ``study`` config node."""
     ratings = Path(study_cfg.ratings)
@@ -87,10 +92,11 @@ def resolve_inputs(study_cfg) -> tuple[Path, Path | None, Path | None]:
 
 
 def _run_id(cfg) -> str:
-    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
-    plain.pop("n_jobs", None)
-    digest = hashlib.sha1(json.dumps(plain, sort_keys=True, default=str).encode())
-    return f"study_analysis-{digest.hexdigest()[:10]}"
+    from hsmm_study.experiments import _pipeline as P
+
+    if "experiment" not in cfg:
+        cfg = OmegaConf.merge({"experiment": {"name": "study_analysis"}}, cfg)
+    return P.run_id(cfg)
 
 
 def _melt(table: pd.DataFrame, analysis: str, metrics: list[str], model: pd.Series | str,
@@ -119,10 +125,10 @@ def tidy_results(results: StudyResults, run_id: str, seed: int) -> pd.DataFrame:
                        pw["item"], contrast=pw["A"] + "-" + pw["B"]))
     nonpar = results.nonparametric
     wil = nonpar[nonpar["test"] == "wilcoxon"]
-    parts.append(_melt(wil, "wilcoxon", ["n", "statistic", "p_unc", "p_corr", "RBC"],
+    parts.append(_melt(wil, "wilcoxon", ["n", "W_val", "p_unc", "p_corr", "RBC"],
                        wil["item"], contrast=wil["A"] + "-" + wil["B"]))
     fri = nonpar[nonpar["test"] == "friedman"]
-    parts.append(_melt(fri, "friedman", ["n", "statistic", "ddof1", "p_unc", "kendall_W"],
+    parts.append(_melt(fri, "friedman", ["n", "Q", "ddof1", "p_unc", "W"],
                        fri["item"]))
     if results.mixed_anova is not None:
         mixed = results.mixed_anova
@@ -137,6 +143,11 @@ def tidy_results(results: StudyResults, run_id: str, seed: int) -> pd.DataFrame:
         parts.append(_melt(tests, "mcnemar", ["n_pairs", "yes_A_no_B", "no_A_yes_B", "chi2",
                                               "p_approx", "p_exact"], "would_repeat",
                            contrast=tests["A"] + "-" + tests["B"]))
+    n_included = int(results.descriptives["n"].max())
+    parts.append(pd.DataFrame({"model": "participants", "analysis": "participants",
+                               "condition": "", "contrast": "",
+                               "metric": ["n_included", "n_excluded"],
+                               "value": [float(n_included), float(len(results.exclusions))]}))
     table = pd.concat(parts, ignore_index=True)
     table.insert(0, "interaction", "all")
     table.insert(0, "dataset", "user_study")
@@ -151,6 +162,9 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     ``study`` node itself."""
     study_cfg = cfg.study if "study" in cfg and cfg.study is not None else cfg
     ratings, repeat, participants = resolve_inputs(study_cfg)
+    if is_simulated(ratings):
+        logger.warning("%s is a SIMULATED study (see the README beside it): no person took "
+                       "part", ratings)
     # ``study_cfg["items"]``: attribute access would find DictConfig.items.
     conditions, items, trials = (study_cfg["conditions"], study_cfg["items"],
                                  study_cfg["trials"])

@@ -11,15 +11,20 @@ the leader is mixed with these weights:
 :class:`StreamingPredictor` does it one leader observation at a time in constant work.
 """
 
+import math
 from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from hsmm_study.models import gaussian, inference
-from hsmm_study.models.params import HMMParams
+from hsmm_study.models import _kernels, gaussian, inference
+from hsmm_study.models.gaussian import check_dims
+from hsmm_study.models.params import check_params
 
-_LOG_2PI = np.log(2.0 * np.pi)
+__all__ = [
+    "FollowerPrediction", "StreamingPredictor", "StreamingState", "check_dims", "check_leader",
+    "check_params", "mix_conditionals", "predict_follower",
+]
 
 
 class FollowerPrediction(NamedTuple):
@@ -37,27 +42,6 @@ class StreamingState(NamedTuple):
     state_probs: np.ndarray  # (K,), p(s_t | leader_1..t); the initial probs before any step
     log_likelihood: float  # log p(leader_1..t); 0.0 before any step
     n_steps: int
-
-
-def check_params(params) -> None:
-    """``TypeError`` unless ``params`` is an :class:`HMMParams` (or :class:`HSMMParams`)."""
-    if not isinstance(params, HMMParams):
-        raise TypeError(f"params must be HMMParams or HSMMParams, found {type(params).__name__}")
-
-
-def check_dims(dims, n_dims: int, name: str) -> np.ndarray:
-    """``dims`` as a 1-D int array; ``ValueError`` if empty, repeated or out of range."""
-    arr = np.asarray(dims)
-    if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"{name} must be a non-empty 1-D sequence of indices, found {dims!r}")
-    if not np.issubdtype(arr.dtype, np.integer):
-        raise ValueError(f"{name} must hold integer indices, found dtype {arr.dtype}")
-    arr = arr.astype(np.intp)
-    if arr.min() < 0 or arr.max() >= n_dims:
-        raise ValueError(f"{name} {arr.tolist()} out of range: the model has {n_dims} dims")
-    if np.unique(arr).size != arr.size:
-        raise ValueError(f"{name} {arr.tolist()} has repeated indices")
-    return arr
 
 
 def check_leader(leader, n_leader_dims: int) -> np.ndarray:
@@ -129,27 +113,6 @@ def predict_follower(params, leader, leader_dims, follower_dims) -> FollowerPred
 
 
 @numba.njit(cache=True)
-def _row_log_density(x, means, chol, log_norm):  # pragma: no cover - compiled
-    """Log-density of one row under every state, and whether the row is finite."""
-    n_states, n_dims = means.shape
-    out = np.empty(n_states)
-    for i in range(n_dims):
-        if not np.isfinite(x[i]):
-            return out, False
-    z = np.empty(n_dims)
-    for k in range(n_states):
-        quad = 0.0
-        for i in range(n_dims):
-            s = x[i] - means[k, i]
-            for j in range(i):
-                s -= chol[k, i, j] * z[j]
-            z[i] = s / chol[k, i, i]
-            quad += z[i] * z[i]
-        out[k] = log_norm[k] - 0.5 * quad
-    return out, True
-
-
-@numba.njit(cache=True)
 def _mix_row(h, x, gain, offset, cond_cov):  # pragma: no cover - compiled
     n_states, n_target, n_given = gain.shape
     state_means = np.empty((n_states, n_target))
@@ -189,11 +152,8 @@ class StreamingPredictor:
         self.leader_dims = leader_idx
         self.follower_dims = follower_idx
         self.leader_model = params.marginal(leader_idx)
-        chol = gaussian.cholesky(self.leader_model.covariances)
-        log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
         self._means = np.ascontiguousarray(self.leader_model.means)
-        self._chol = np.ascontiguousarray(chol)
-        self._log_norm = -0.5 * (leader_idx.size * _LOG_2PI + log_det)
+        self._chol = np.ascontiguousarray(gaussian.cholesky(self.leader_model.covariances))
         cond = gaussian.condition(params.means, params.covariances, leader_idx, follower_idx)
         self._gain = np.ascontiguousarray(cond.gain)
         self._offset = np.ascontiguousarray(cond.offset)
@@ -217,11 +177,11 @@ class StreamingPredictor:
             raise ValueError(
                 f"leader_row must have shape ({self.leader_dims.size},), found {x.shape}"
             )
-        log_emission, finite = _row_log_density(x, self._means, self._chol, self._log_norm)
-        if not finite:
+        if not all(map(math.isfinite, x.tolist())):  # a third of np.isfinite's cost here
             raise ValueError(
                 f"leader_row at step {state.n_steps} contains NaN or inf: {x.tolist()}"
             )
+        log_emission = _kernels.gaussian_log_density(x[None, :], self._means, self._chol)[0]
         filter_state, state_probs, increment = inference.filter_step(
             self.leader_model, state.filter_state, log_emission
         )

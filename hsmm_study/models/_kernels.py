@@ -183,13 +183,16 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio):
 
 
 @njit(cache=True, fastmath=_FLAGS)
-def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, surv):
+def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale):
     """Scaled explicit-duration backward with segment posteriors.
 
     ``P[k, d]`` is the scaled emission product of a segment of k over t … t+d, shifted
-    by one step per t. Returns state posteriors (T, K), segment-start backward messages
-    (T, K), expected counts of complete segments (K, D), of censored final segments by
-    observed length (K, D), and of transitions (K, K).
+    by one step per t. A sequence's final segment of observed length d weighs
+    ``final[k, d-1] * final_scale[s]``: the survival with scale 1 (right-censored), or the
+    pmf over the forward probability that a segment ends at the last frame (complete).
+    Returns state posteriors (T, K), segment-start backward messages (T, K), expected
+    counts of non-final segments (K, D), of final segments by observed length (K, D), and
+    of transitions (K, K).
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
@@ -235,7 +238,7 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, surv):
                     acc += v
                     dur_k[d] += st * v
                 if n_fin <= D:
-                    v = p_new[n_fin - 1] * surv[k, n_fin - 1]
+                    v = p_new[n_fin - 1] * final[k, n_fin - 1] * final_scale[s]
                     acc += v
                     cens[k, n_fin - 1] += st * v
                 bstart[t, k] = acc

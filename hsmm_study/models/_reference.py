@@ -39,13 +39,14 @@ def hmm_reference(params, log_b: np.ndarray, starts, ends):
     return np.array(loglik), gamma, trans
 
 
-def hsmm_reference(params, log_b: np.ndarray, starts, ends):
-    """Log-likelihood per sequence, posteriors (T, K), complete and censored duration
-    counts (K, D), transition counts (K, K)."""
+def hsmm_reference(params, log_b: np.ndarray, starts, ends, censor_final_segment=True):
+    """Log-likelihood per sequence, posteriors (T, K), non-final and final segment duration
+    counts (K, D), transition counts (K, K). The final segment weighs ``S_k(d)``
+    (censored) or ``p_k(d)`` (``censor_final_segment=False``)."""
     K, D = params.duration_logpmf.shape
     log_pi, log_A = _log(params.initial_probs), _log(params.transition_matrix)
     logpmf = params.duration_logpmf
-    logsurv = log_survival(logpmf)
+    logsurv = log_survival(logpmf) if censor_final_segment else logpmf
     gamma = np.zeros_like(log_b)
     dur = np.zeros((K, D))
     cens = np.zeros((K, D))

@@ -85,71 +85,93 @@ def _check_counts(counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray
     return np.maximum(counts, 0.0)
 
 
-def _expected_log_likelihood(counts: np.ndarray, logpmf: np.ndarray) -> float:
-    mask = counts > 0
-    return float(np.sum(counts[mask] * logpmf[mask]))
+def _start_m_step(counts, previous_logpmf):
+    """Validated counts, their per-state totals, a copy of the previous pmf to update, and
+    the mask of states with counts (the others keep their pmf, logged)."""
+    counts = _check_counts(counts, previous_logpmf)
+    total = counts.sum(axis=1)
+    has = total > 1e-10
+    if np.any(~has):
+        logger.info("duration states %s got no counts; keeping their pmf",
+                    np.flatnonzero(~has).tolist())
+    return counts, total, np.array(previous_logpmf, dtype=float), has
 
 
-def _fit_discretised_normal(counts, start, min_std, max_duration, max_iter=50):
-    """Maximise ``sum_d c_d log p(d)`` over the discretised, truncated normal family.
+def _expected_log_likelihood(counts: np.ndarray, logpmf: np.ndarray) -> np.ndarray:
+    """``sum_d c_d log p(d)`` per row (entries without counts contribute 0, even at -inf)."""
+    with np.errstate(invalid="ignore"):
+        return np.where(counts > 0, counts * logpmf, 0.0).sum(axis=-1)
+
+
+def _fit_discretised_normal(counts, start_mean, start_std, min_std, max_duration,
+                            max_iter=50):
+    """Maximise ``sum_d c_d log p(d)`` over the discretised, truncated normal family, for
+    every row of ``counts`` (K, D) at once; returns the fitted log-pmfs (K, D).
 
     The family is exponential in ``(u, u^2)`` with ``u = (d - centre) / scale``, so the
     objective is concave in its natural parameters ``(a, b)``; projected Newton steps with
-    backtracking from ``start`` (mean, std) never decrease it. ``min_std <= std <=
+    backtracking from ``(start_mean, start_std)`` never decrease it. ``min_std <= std <=
     100 * max_duration`` is the box ``b_lo <= b <= b_hi`` with ``b = -scale^2 / (2 std^2)``.
+    A row stops when its Newton decrement is below 1e-15 relative, or its step no longer
+    improves the objective or is below 1e-10.
     """
     d = np.arange(1, max_duration + 1, dtype=float)
     centre, scale = 0.5 * (max_duration + 1), max(float(max_duration), 1.0)
     u = (d - centre) / scale
     feats = np.vstack([u, u * u])  # (2, D)
-    n = counts.sum()
-    target = feats @ counts / n
+    n = counts.sum(axis=1)  # (K,)
+    target = counts @ feats.T / n[:, None]  # (K, 2)
     b_lo = -(scale**2) / (2.0 * min_std**2)
     b_hi = -(scale**2) / (2.0 * (100.0 * max_duration) ** 2)
 
-    def natural(mean, std):
-        b = -(scale**2) / (2.0 * std**2)
-        return np.array([-2.0 * b * (mean - centre) / scale, b])
-
     def logpmf_of(eta):
         logits = eta @ feats
-        return logits - _logsumexp(logits)
+        return logits - _logsumexp(logits, axis=1, keepdims=True)
 
     def objective(eta):
-        return n * float(target @ eta) - n * float(_logsumexp(eta @ feats))
+        return n * ((target * eta).sum(axis=1) - _logsumexp(eta @ feats, axis=1))
 
-    eta = natural(*start)
-    eta[1] = np.clip(eta[1], b_lo, b_hi)
+    b0 = -(scale**2) / (2.0 * np.asarray(start_std, dtype=float) ** 2)
+    eta = np.column_stack([-2.0 * b0 * (np.asarray(start_mean, dtype=float) - centre) / scale,
+                           np.clip(b0, b_lo, b_hi)])
     value = objective(eta)
+    active = np.ones(len(counts), dtype=bool)
     for _ in range(max_iter):
-        p = np.exp(logpmf_of(eta))
-        moments = feats @ p
-        cov = (feats * p) @ feats.T - np.outer(moments, moments)
-        grad = target - moments
-        try:
-            step = np.linalg.solve(cov + 1e-12 * np.eye(2), grad)
-        except np.linalg.LinAlgError:
+        if not active.any():
             break
-        at_lo = eta[1] <= b_lo * (1 - 1e-12) and step[1] < 0
-        at_hi = eta[1] >= b_hi * (1 + 1e-12) and step[1] > 0
-        if at_lo or at_hi:
-            step = np.array([grad[0] / max(cov[0, 0], 1e-300), 0.0])
-        improved = False
+        p = np.exp(logpmf_of(eta))
+        moments = p @ feats.T  # (K, 2)
+        c00 = p @ feats[0] ** 2 - moments[:, 0] ** 2 + 1e-12
+        c01 = p @ (feats[0] * feats[1]) - moments[:, 0] * moments[:, 1]
+        c11 = p @ feats[1] ** 2 - moments[:, 1] ** 2 + 1e-12
+        grad = target - moments
+        det = c00 * c11 - c01**2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.column_stack([(c11 * grad[:, 0] - c01 * grad[:, 1]) / det,
+                                    (c00 * grad[:, 1] - c01 * grad[:, 0]) / det])
+        active &= np.isfinite(step).all(axis=1) & (det > 0)
+        at_bound = ((eta[:, 1] <= b_lo * (1 - 1e-12)) & (step[:, 1] < 0)) | (
+            (eta[:, 1] >= b_hi * (1 + 1e-12)) & (step[:, 1] > 0))
+        step[at_bound] = np.column_stack([grad[at_bound, 0] / np.maximum(c00[at_bound],
+                                                                        1e-300),
+                                          np.zeros(at_bound.sum())])
+        # Newton decrement: the objective can gain about n * grad.step / 2 at most
+        active &= n * (grad * step).sum(axis=1) > 1e-15 * np.maximum(np.abs(value), 1.0)
+        step[~active] = 0.0
+        pending, improved = active.copy(), np.zeros_like(active)
         for _ in range(30):
             trial = eta + step
-            trial[1] = np.clip(trial[1], b_lo, b_hi)
+            trial[:, 1] = np.clip(trial[:, 1], b_lo, b_hi)
             trial_value = objective(trial)
-            if trial_value >= value:
-                improved = trial_value > value
-                eta, value = trial, trial_value
+            accept = pending & (trial_value >= value)
+            improved |= accept & (trial_value > value)
+            eta[accept], value[accept] = trial[accept], trial_value[accept]
+            pending &= ~accept
+            if not pending.any():
                 break
-            step = 0.5 * step
-        if not improved or np.max(np.abs(step)) < 1e-10:
-            break
-    b = eta[1]
-    std = scale * np.sqrt(-1.0 / (2.0 * b))
-    mean = centre - scale * eta[0] / (2.0 * b)
-    return mean, std, logpmf_of(eta)
+            step[pending] *= 0.5
+        active &= improved & (np.abs(step).max(axis=1) >= 1e-10)
+    return logpmf_of(eta)
 
 
 @dataclass(frozen=True)
@@ -182,38 +204,32 @@ class GaussianDurations:
 
     def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
         """New log-pmf from expected counts; a state without counts keeps its pmf."""
-        counts = _check_counts(counts, previous_logpmf)
+        counts, total, out, has = _start_m_step(counts, previous_logpmf)
+        if not np.any(has):
+            return out
         max_duration = counts.shape[1]
         d = np.arange(1, max_duration + 1, dtype=float)
-        total = counts.sum(axis=1)
-        out = np.array(previous_logpmf, dtype=float)
-        has = total > 1e-10
-        if np.any(~has):
-            logger.info("duration states %s got no counts; keeping their pmf",
-                        np.flatnonzero(~has).tolist())
-        for k in np.flatnonzero(has):
-            w = counts[k] / total[k]
-            mean = float(w @ d)
-            std = max(float(np.sqrt(max(w @ (d - mean) ** 2, 0.0))), self.min_std)
-            moment_logpmf = gaussian_logpmf([mean], [std], max_duration)[0]
-            if self.method == "moments":
-                out[k] = moment_logpmf
-                continue
-            previous = out[k]
-            start = (mean, std)
-            if _expected_log_likelihood(counts[k], previous) > _expected_log_likelihood(
-                counts[k], moment_logpmf
-            ):
-                p = np.exp(previous)
-                prev_mean = float(p @ d)
-                prev_std = float(np.sqrt(max(p @ (d - prev_mean) ** 2, 0.0)))
-                start = (prev_mean, max(prev_std, self.min_std))
-            _, _, fitted = _fit_discretised_normal(counts[k], start, self.min_std,
-                                                   max_duration)
-            if _expected_log_likelihood(counts[k], fitted) >= _expected_log_likelihood(
-                counts[k], previous
-            ):
-                out[k] = fitted
+        c, previous = counts[has], out[has]
+        w = c / total[has, None]
+        mean = w @ d
+        std = np.maximum(np.sqrt((w * (d - mean[:, None]) ** 2).sum(axis=1)), self.min_std)
+        moment_logpmf = gaussian_logpmf(mean, std, max_duration)
+        if self.method == "moments":
+            out[has] = moment_logpmf
+            return out
+        # start from the better of the moment estimate and the previous pmf
+        p = np.exp(previous)
+        prev_mean = p @ d
+        prev_std = np.maximum(np.sqrt((p * (d - prev_mean[:, None]) ** 2).sum(axis=1)),
+                              self.min_std)
+        from_previous = (_expected_log_likelihood(c, previous)
+                         > _expected_log_likelihood(c, moment_logpmf))
+        fitted = _fit_discretised_normal(
+            c, np.where(from_previous, prev_mean, mean), np.where(from_previous, prev_std, std),
+            self.min_std, max_duration,
+        )
+        better = _expected_log_likelihood(c, fitted) >= _expected_log_likelihood(c, previous)
+        out[np.flatnonzero(has)[better]] = fitted[better]
         return out
 
 
@@ -239,13 +255,7 @@ class NonparametricDurations:
 
     def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
         """Normalised expected counts; a state without counts keeps its pmf."""
-        counts = _check_counts(counts, previous_logpmf)
-        total = counts.sum(axis=1)
-        out = np.array(previous_logpmf, dtype=float)
-        has = total > 1e-10
-        if np.any(~has):
-            logger.info("duration states %s got no counts; keeping their pmf",
-                        np.flatnonzero(~has).tolist())
+        counts, _, out, has = _start_m_step(counts, previous_logpmf)
         if np.any(has):
             out[has] = self._normalise(counts[has])
         return out

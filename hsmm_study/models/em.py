@@ -202,8 +202,9 @@ class GaussianEMModel(ABC):
             worst = max(decreases, key=lambda item: item[1])
             logger.warning(
                 "%s: log-likelihood decreased in %d of %d iterations (first at iteration "
-                "%d; largest drop %.3g at iteration %d); reg=%g added to the covariances "
-                "makes the M-step inexact when it is large against the data's variances",
+                "%d; largest drop %.3g at iteration %d); EM only ascends with an exact "
+                "M-step, and reg=%g added to the covariances (like a duration pmf floor) "
+                "makes it inexact when not small against the data's variances",
                 type(self).__name__, len(decreases), len(history), decreases[0][0], worst[1],
                 worst[0], self.reg,
             )
@@ -256,20 +257,26 @@ class GaussianEMModel(ABC):
                              f"{self.params_.n_dims}")
         return inference.log_emission(self.params_, X), ends - starts
 
+    def _inference_kwargs(self) -> dict:
+        """Keyword arguments the model passes to ``inference`` (the HSMM's censoring)."""
+        return {}
+
     def score(self, X, lengths=None) -> float:
-        """Total log-likelihood of the sequences in ``X``."""
+        """Total log-likelihood of the sequences in ``X`` (the convention of training)."""
         log_b, lengths = self._log_emission(X, lengths)
-        return inference.score(self.params_, log_b, lengths)
+        return inference.score(self.params_, log_b, lengths, **self._inference_kwargs())
 
     def predict(self, X, lengths=None) -> np.ndarray:
         """Viterbi states (T,)."""
         log_b, lengths = self._log_emission(X, lengths)
-        return inference.viterbi(self.params_, log_b, lengths).states
+        return inference.viterbi(self.params_, log_b, lengths,
+                                 **self._inference_kwargs()).states
 
     def predict_proba(self, X, lengths=None) -> np.ndarray:
         """Smoothed state posteriors (T, K)."""
         log_b, lengths = self._log_emission(X, lengths)
-        return inference.posteriors(self.params_, log_b, lengths).state_probs
+        return inference.posteriors(self.params_, log_b, lengths,
+                                    **self._inference_kwargs()).state_probs
 
     def sample(self, n_steps: int, random_state=None) -> inference.Sample:
         """Draw ``n_steps`` observations and states (``random_state`` defaults to the model's)."""

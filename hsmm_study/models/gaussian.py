@@ -73,20 +73,25 @@ def log_density(
     return out
 
 
-def _check_dims(dims, n_dims: int, name: str) -> np.ndarray:
-    dims = np.asarray(dims, dtype=int).ravel()
-    if dims.size == 0:
-        raise ValueError(f"{name} is empty; expected at least one dimension index")
-    if dims.min() < 0 or dims.max() >= n_dims:
-        raise ValueError(f"{name} {dims.tolist()} out of range for {n_dims} dims")
-    if np.unique(dims).size != dims.size:
-        raise ValueError(f"{name} {dims.tolist()} has repeated indices")
-    return dims
+def check_dims(dims, n_dims: int, name: str) -> np.ndarray:
+    """``dims`` as a 1-D int array; ``ValueError`` if empty, not integer, repeated or out of
+    range for ``n_dims``."""
+    arr = np.asarray(dims)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D sequence of indices, found {dims!r}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name} must hold integer indices, found dtype {arr.dtype}")
+    arr = arr.astype(np.intp)
+    if arr.min() < 0 or arr.max() >= n_dims:
+        raise ValueError(f"{name} {arr.tolist()} out of range: the model has {n_dims} dims")
+    if np.unique(arr).size != arr.size:
+        raise ValueError(f"{name} {arr.tolist()} has repeated indices")
+    return arr
 
 
 def marginal(means: np.ndarray, covariances: np.ndarray, dims) -> tuple[np.ndarray, np.ndarray]:
     """Means (K, d) and covariances (K, d, d) of the marginal over ``dims``."""
-    dims = _check_dims(dims, means.shape[1], "dims")
+    dims = check_dims(dims, means.shape[1], "dims")
     return means[:, dims], covariances[:, dims][:, :, dims]
 
 
@@ -95,8 +100,8 @@ def condition(
 ) -> ConditionalGaussians:
     """Per-state Gaussian conditionals of ``target_dims`` given ``given_dims``."""
     n_dims = means.shape[1]
-    given = _check_dims(given_dims, n_dims, "given_dims")
-    target = _check_dims(target_dims, n_dims, "target_dims")
+    given = check_dims(given_dims, n_dims, "given_dims")
+    target = check_dims(target_dims, n_dims, "target_dims")
     if np.intersect1d(given, target).size:
         raise ValueError(
             f"given_dims {given.tolist()} and target_dims {target.tolist()} overlap"

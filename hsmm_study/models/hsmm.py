@@ -30,21 +30,33 @@ class GaussianHSMM(GaussianEMModel):
     ("gaussian", the reference, or "nonparametric"). With ``left_to_right`` state k only
     goes to k+1, and the last state back to the first (a successor is required without
     self-transitions; a demo's final segment is censored, so this is rarely used).
+
+    ``censor_final_segment=True`` (the default) treats each training demo's last segment
+    as still running at its last frame (its duration is only bounded from below, so the
+    last state's fitted duration comes out long, and an HSMM with geometric durations is
+    exactly the HMM); ``False`` takes demos to be complete, so the last segment ends at
+    the last frame, for EM and for :meth:`score`, :meth:`predict`, :meth:`predict_proba`.
+    The online filters are the same either way.
     """
 
     _params_class = HSMMParams
 
     def __init__(self, n_states, n_iter=40, tol=1e-4, reg=1e-2, max_duration=None,
-                 duration_model="gaussian", left_to_right=False, random_state=None):
+                 duration_model="gaussian", left_to_right=False, random_state=None,
+                 censor_final_segment=True):
         super().__init__(n_states, n_iter=n_iter, tol=tol, reg=reg,
                          left_to_right=left_to_right, random_state=random_state)
         self.max_duration = max_duration
         self.duration_model = duration_model
+        self.censor_final_segment = censor_final_segment
 
     def _validate_hyperparameters(self) -> None:
         super()._validate_hyperparameters()
         if self.max_duration is not None:
             _check_int(self.max_duration, "max_duration", 1)
+        if not isinstance(self.censor_final_segment, bool | np.bool_):
+            raise ValueError("censor_final_segment must be True or False, found "
+                             f"{self.censor_final_segment!r}")
         if isinstance(self.duration_model, str):
             self.duration_model_ = make_duration_model(self.duration_model)
         elif hasattr(self.duration_model, "m_step") and hasattr(self.duration_model,
@@ -83,16 +95,22 @@ class GaussianHSMM(GaussianEMModel):
     def _e_step(self, log_b, starts, ends, state):
         return inference.hsmm_posteriors_arrays(
             log_b, starts, ends, state["initial_probs"], state["transition_matrix"],
-            state["duration_logpmf"],
+            state["duration_logpmf"], self.censor_final_segment,
         )
 
     def _m_step(self, post, state, n_sequences) -> dict:
         pi, A = self._m_step_start(post, state, n_sequences)
         old = state["duration_logpmf"]
-        counts = post.duration_counts + spread_censored(post.censored_counts, old)
+        final = post.censored_counts  # final segments: censored, or complete
+        if self.censor_final_segment:
+            final = spread_censored(final, old)
+        counts = post.duration_counts + final
         return {"initial_probs": pi, "transition_matrix": A,
                 "duration_logpmf": self.duration_model_.m_step(counts, old)}
 
     def _n_duration_parameters(self) -> int:
         k, d = self.params_.duration_logpmf.shape
         return 2 * k if isinstance(self.duration_model_, GaussianDurations) else k * (d - 1)
+
+    def _inference_kwargs(self) -> dict:
+        return {"censor_final_segment": bool(self.censor_final_segment)}

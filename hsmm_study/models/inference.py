@@ -2,15 +2,19 @@
 
 Every function takes a params object (:class:`HMMParams` or :class:`HSMMParams`) and the
 log-emissions (T, K) (see :func:`log_emission`); several sequences are passed concatenated
-with ``lengths``. An HSMM segment never crosses a sequence boundary, and the final segment
-of a sequence is right-censored: it may still be running at the last frame and contributes
-``S_k(d) = sum_{d' >= d} p_k(d')`` instead of ``p_k(d)``. With that convention an HSMM with
-geometric durations equals the HMM with the same self-transitions.
+with ``lengths``. An HSMM segment never crosses a sequence boundary, and by default the
+final segment of a sequence is right-censored: it may still be running at the last frame
+and contributes ``S_k(d) = sum_{d' >= d} p_k(d')`` instead of ``p_k(d)``. With that
+convention an HSMM with geometric durations equals the HMM with the same self-transitions,
+and it is the only one the filters use (online, the current segment has not ended).
+``censor_final_segment=False`` (score, posteriors, Viterbi) instead takes each sequence to
+end with a complete segment, which suits whole demonstrations.
 
-The time recursions are compiled (``_kernels``); ``filter_step`` is plain numpy with
-constant work per step: O(K * max_duration + K^2) for an HSMM.
+The time recursions are compiled (``_kernels``); ``filter_step`` runs one compiled step
+with constant work per step: O(K * max_duration + K^2) for an HSMM, O(K^2) for an HMM.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -18,7 +22,7 @@ import numpy as np
 from hsmm_study.models import _kernels
 from hsmm_study.models.durations import hazard, log_survival
 from hsmm_study.models.gaussian import cholesky, log_density
-from hsmm_study.models.params import HMMParams, HSMMParams
+from hsmm_study.models.params import HSMMParams, check_params
 
 
 class FilterResult(NamedTuple):
@@ -64,10 +68,10 @@ class HSMMPosteriors(NamedTuple):
     """Smoothed HSMM posteriors.
 
     ``state_probs`` (T, K); ``start_probs[t, k]`` the posterior that a segment of k starts at
-    t (T, K); ``duration_counts[k, d-1]`` the expected number of complete segments of k with
-    duration d; ``censored_counts[k, d-1]`` the expected number of final (right-censored)
-    segments of k observed for d steps; expected transition and initial counts; the
-    log-likelihood per sequence.
+    t (T, K); ``duration_counts[k, d-1]`` the expected number of non-final segments of k
+    with duration d; ``censored_counts[k, d-1]`` the expected number of final segments of
+    k observed for d steps (right-censored, or complete with ``censor_final_segment=False``);
+    expected transition and initial counts; the log-likelihood per sequence.
     """
 
     state_probs: np.ndarray
@@ -93,13 +97,8 @@ class Sample(NamedTuple):
     states: np.ndarray
 
 
-def _check_params(params) -> None:
-    if not isinstance(params, HMMParams):
-        raise TypeError(f"params must be HMMParams or HSMMParams, found {type(params).__name__}")
-
-
 def _is_hsmm(params) -> bool:
-    _check_params(params)
+    check_params(params)
     return isinstance(params, HSMMParams)
 
 
@@ -134,7 +133,7 @@ def _check_log_emission(params, log_emission) -> np.ndarray:
 
 def log_emission(params, X: np.ndarray) -> np.ndarray:
     """Log-densities (T, K) of observations ``X`` (T, D) under each state's Gaussian."""
-    _check_params(params)
+    check_params(params)
     X = np.asarray(X, dtype=float)
     if X.ndim != 2 or X.shape[1] != params.n_dims:
         raise ValueError(f"X must have shape (T, {params.n_dims}), found {X.shape}")
@@ -150,18 +149,40 @@ def _log_likelihood_per_sequence(log_c: np.ndarray, starts: np.ndarray) -> np.nd
     return np.add.reduceat(log_c, starts) if log_c.size else np.zeros(0)
 
 
-def forward(params, log_emission, lengths=None) -> ForwardResult:
-    """Scaled forward pass (compiled) for either model kind."""
+def _check_censoring(params, censor_final_segment) -> bool:
+    """``_is_hsmm(params)``; a complete final segment (``False``) needs an HSMM."""
+    hsmm = _is_hsmm(params)
+    if not isinstance(censor_final_segment, bool | np.bool_):
+        raise ValueError(
+            f"censor_final_segment must be True or False, found {censor_final_segment!r}"
+        )
+    if not censor_final_segment and not hsmm:
+        raise ValueError("censor_final_segment=False needs HSMMParams (explicit durations), "
+                         f"found {type(params).__name__}")
+    return hsmm
+
+
+def forward(params, log_emission, lengths=None, censor_final_segment=True) -> ForwardResult:
+    """Scaled forward pass (compiled) for either model kind.
+
+    ``state_probs`` and ``log_normalisers`` are the filter's (the segment at t may still
+    run); ``censor_final_segment=False`` (HSMM) makes ``log_likelihood`` that of sequences
+    whose last segment ends at their last frame.
+    """
     log_b = _check_log_emission(params, log_emission)
+    hsmm = _check_censoring(params, censor_final_segment)
     starts, ends = sequence_bounds(lengths, log_b.shape[0])
     pi = np.ascontiguousarray(params.initial_probs)
     A = np.ascontiguousarray(params.transition_matrix)
-    if _is_hsmm(params):
+    if hsmm:
         h, r = _hsmm_constants(params)
-        probs, log_c, _, _, _ = _kernels.hsmm_forward(log_b, starts, ends, pi, A, h, r)
+        probs, log_c, _, _, end = _kernels.hsmm_forward(log_b, starts, ends, pi, A, h, r)
+        log_z = _final_segment_terms(end, ends, params.duration_logpmf,
+                                     censor_final_segment)[2]
     else:
         probs, log_c, _ = _kernels.hmm_forward(log_b, starts, ends, pi, A)
-    return ForwardResult(probs, log_c, _log_likelihood_per_sequence(log_c, starts))
+        log_z = 0.0
+    return ForwardResult(probs, log_c, _log_likelihood_per_sequence(log_c, starts) + log_z)
 
 
 def filter_states(params, log_emission) -> FilterResult:
@@ -170,9 +191,10 @@ def filter_states(params, log_emission) -> FilterResult:
     return FilterResult(fwd.state_probs, np.cumsum(fwd.log_normalisers))
 
 
-def score(params, log_emission, lengths=None) -> float:
-    """Total log-likelihood of all sequences."""
-    return float(forward(params, log_emission, lengths).log_likelihood.sum())
+def score(params, log_emission, lengths=None, censor_final_segment=True) -> float:
+    """Total log-likelihood of all sequences (see :func:`forward` for the final segment)."""
+    return float(forward(params, log_emission, lengths, censor_final_segment)
+                 .log_likelihood.sum())
 
 
 def hmm_posteriors_arrays(log_b, starts, ends, initial_probs, transition_matrix) -> HMMPosteriors:
@@ -187,20 +209,47 @@ def hmm_posteriors_arrays(log_b, starts, ends, initial_probs, transition_matrix)
     )
 
 
-def hsmm_posteriors_arrays(
-    log_b, starts, ends, initial_probs, transition_matrix, duration_logpmf
-) -> HSMMPosteriors:
-    """HSMM forward-backward on raw arrays (no validation): the EM inner loop."""
+def _final_segment_terms(end, ends, duration_logpmf, censor_final_segment):
+    """Weights (K, D) and per-sequence scales of each sequence's final segment, and the
+    log-likelihood correction per sequence: 0 when censored, else ``log sum_k end``."""
+    if censor_final_segment:
+        final = np.exp(log_survival(duration_logpmf))
+        return np.ascontiguousarray(final), np.ones(ends.size), np.zeros(ends.size)
+    with np.errstate(divide="ignore", over="ignore"):
+        log_z = np.log(end[ends - 1].sum(axis=1))
+        scale = np.where(np.isfinite(log_z), np.exp(-log_z), 0.0)  # 0: no segment can end
+    return np.ascontiguousarray(np.exp(duration_logpmf)), scale, log_z
+
+
+def _hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
+                           duration_logpmf, censor_final_segment=True):
+    """Compiled HSMM forward then backward: ``(log-likelihood per sequence, start mass,
+    backward outputs)``."""
     A = np.ascontiguousarray(transition_matrix)
     h, r = hazard(duration_logpmf)
     _, log_c, scaled_b, start, end = _kernels.hsmm_forward(
         log_b, starts, ends, np.ascontiguousarray(initial_probs), A,
         np.ascontiguousarray(h), np.ascontiguousarray(r),
     )
+    final, scale, log_z = _final_segment_terms(end, ends, duration_logpmf,
+                                               censor_final_segment)
     pmf = np.ascontiguousarray(np.exp(duration_logpmf))
-    surv = np.ascontiguousarray(np.exp(log_survival(duration_logpmf)))
-    gamma, bstart, dur, cens, trans = _kernels.hsmm_backward(
-        scaled_b, start, end, starts, ends, A, pmf, surv
+    out = _kernels.hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, scale)
+    return _log_likelihood_per_sequence(log_c, starts) + log_z, start, out
+
+
+def hsmm_posteriors_arrays(
+    log_b, starts, ends, initial_probs, transition_matrix, duration_logpmf,
+    censor_final_segment=True,
+) -> HSMMPosteriors:
+    """HSMM forward-backward on raw arrays (no validation): the EM inner loop.
+
+    With ``censor_final_segment=False`` every sequence ends with a complete segment and
+    ``censored_counts`` holds the expected durations of those final segments.
+    """
+    log_likelihood, start, (gamma, bstart, dur, cens, trans) = _hsmm_forward_backward(
+        log_b, starts, ends, initial_probs, transition_matrix, duration_logpmf,
+        censor_final_segment,
     )
     start_probs = start * bstart
     return HSMMPosteriors(
@@ -210,7 +259,7 @@ def hsmm_posteriors_arrays(
         censored_counts=cens,
         transition_counts=trans,
         initial_counts=start_probs[starts].sum(axis=0),
-        log_likelihood=_log_likelihood_per_sequence(log_c, starts),
+        log_likelihood=log_likelihood,
     )
 
 
@@ -223,26 +272,24 @@ def backward(params, log_emission, lengths=None) -> np.ndarray:
     """
     log_b = _check_log_emission(params, log_emission)
     starts, ends = sequence_bounds(lengths, log_b.shape[0])
-    pi = np.ascontiguousarray(params.initial_probs)
-    A = np.ascontiguousarray(params.transition_matrix)
+    pi, A = params.initial_probs, params.transition_matrix
     if _is_hsmm(params):
-        h, r = _hsmm_constants(params)
-        _, _, scaled_b, start, end = _kernels.hsmm_forward(log_b, starts, ends, pi, A, h, r)
-        pmf = np.ascontiguousarray(np.exp(params.duration_logpmf))
-        surv = np.ascontiguousarray(np.exp(log_survival(params.duration_logpmf)))
-        return _kernels.hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, surv)[1]
-    alpha, _, scaled_b = _kernels.hmm_forward(log_b, starts, ends, pi, A)
+        return _hsmm_forward_backward(log_b, starts, ends, pi, A, params.duration_logpmf)[2][1]
+    A = np.ascontiguousarray(A)
+    alpha, _, scaled_b = _kernels.hmm_forward(log_b, starts, ends, np.ascontiguousarray(pi), A)
     return _kernels.hmm_backward(alpha, scaled_b, starts, ends, A)[2]
 
 
-def posteriors(params, log_emission, lengths=None):
-    """Forward-backward: :class:`HMMPosteriors` or :class:`HSMMPosteriors`."""
+def posteriors(params, log_emission, lengths=None, censor_final_segment=True):
+    """Forward-backward: :class:`HMMPosteriors` or :class:`HSMMPosteriors` (HSMM: the final
+    segment right-censored, or complete with ``censor_final_segment=False``)."""
     log_b = _check_log_emission(params, log_emission)
+    hsmm = _check_censoring(params, censor_final_segment)
     starts, ends = sequence_bounds(lengths, log_b.shape[0])
-    if _is_hsmm(params):
+    if hsmm:
         return hsmm_posteriors_arrays(
             log_b, starts, ends, params.initial_probs, params.transition_matrix,
-            params.duration_logpmf,
+            params.duration_logpmf, censor_final_segment,
         )
     return hmm_posteriors_arrays(
         log_b, starts, ends, params.initial_probs, params.transition_matrix
@@ -254,17 +301,20 @@ def _safe_log(x: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(np.log(x))
 
 
-def viterbi(params, log_emission, lengths=None) -> ViterbiResult:
-    """Most probable state path (HMM) or segmentation (HSMM, censored final segment)."""
+def viterbi(params, log_emission, lengths=None, censor_final_segment=True) -> ViterbiResult:
+    """Most probable state path (HMM) or segmentation (HSMM; final segment censored, or
+    complete with ``censor_final_segment=False``)."""
     log_b = _check_log_emission(params, log_emission)
+    hsmm = _check_censoring(params, censor_final_segment)
     starts, ends = sequence_bounds(lengths, log_b.shape[0])
     log_pi = _safe_log(params.initial_probs)
     log_A = _safe_log(params.transition_matrix)
-    if _is_hsmm(params):
+    if hsmm:
+        logpmf = params.duration_logpmf
+        final = log_survival(logpmf) if censor_final_segment else logpmf
         path, best = _kernels.hsmm_viterbi(
-            log_b, starts, ends, log_pi, log_A,
-            np.ascontiguousarray(params.duration_logpmf),
-            np.ascontiguousarray(log_survival(params.duration_logpmf)),
+            log_b, starts, ends, log_pi, log_A, np.ascontiguousarray(logpmf),
+            np.ascontiguousarray(final),
         )
     else:
         path, best = _kernels.hmm_viterbi(log_b, starts, ends, log_pi, log_A)
@@ -308,7 +358,7 @@ def filter_step(
         raise ValueError(
             f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
         )
-    if not (log_b < np.inf).all():  # one pass: False for NaN and +inf
+    if not all(v < math.inf for v in log_b.tolist()):  # False for NaN, +inf; cheap for small K
         raise ValueError("log_emission_row contains NaN or +inf")
     first = state.n_steps == 0
     if hsmm:
@@ -327,7 +377,7 @@ def filter_step(
 
 def sample(params, n_steps: int, random_state=None) -> Sample:
     """Draw ``n_steps`` observations; an HSMM's last segment is cut at ``n_steps``."""
-    _check_params(params)
+    check_params(params)
     if not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
         raise ValueError(f"n_steps must be a positive integer, found {n_steps!r}")
     rng = np.random.default_rng(random_state)

@@ -35,6 +35,12 @@ def _check_distribution(probs: np.ndarray, name: str) -> None:
         )
 
 
+def check_params(params) -> None:
+    """``TypeError`` unless ``params`` is an :class:`HMMParams` (or :class:`HSMMParams`)."""
+    if not isinstance(params, HMMParams):
+        raise TypeError(f"params must be HMMParams or HSMMParams, found {type(params).__name__}")
+
+
 @dataclass(frozen=True, eq=False)
 class HMMParams:
     """Parameters of a Gaussian HMM with K states over D dims."""

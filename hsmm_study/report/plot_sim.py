@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from hsmm_study.report.style import colour, new_figure
+
 
 def _axes(ax):
     if ax is not None:
         return ax
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(8, 3)).subplots()
+    return new_figure(figsize=(8, 3))[1][0, 0]
 
 
 def plot_frame_strip(images, times=None, ax=None, title: str | None = None, gap: int = 4):
@@ -76,8 +76,10 @@ def plot_hand_distance(
     ax = _axes(ax)
     if contact_span is not None:
         ax.axvspan(*contact_span, color="0.9", label="human contact phase")
-    for controller, part in data.groupby("controller", sort=False):
-        ax.plot(part["time"], part["distance"], label=str(controller))
+    for k, (controller, part) in enumerate(data.groupby("controller", sort=False)):
+        ax.plot(
+            part["time"], part["distance"], label=str(controller), color=colour(str(controller), k)
+        )
     if contact_distance is not None:
         ax.axhline(contact_distance, color="0.4", linestyle=":", label="contact threshold")
     ax.set_xlabel("time (s)")

@@ -5,15 +5,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import matplotlib.pyplot as plt
+import matplotlib
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 
+from hsmm_study.report.style import colour, new_figure
+
 
 def _axes(ax: Axes | None, size: tuple[float, float]) -> Axes:
     if ax is None:
-        _, ax = plt.subplots(figsize=size)
+        _, axes = new_figure(figsize=size)
+        ax = axes[0, 0]
     return ax
 
 
@@ -46,7 +49,7 @@ def plot_item_means(descriptives: pd.DataFrame, pairwise: pd.DataFrame | None = 
         means = np.array([table.at[(i, cond), "mean"] for i in items], dtype=float)
         sds = np.nan_to_num(np.array([table.at[(i, cond), "SD"] for i in items], dtype=float))
         ax.bar(x + (k - (len(conditions) - 1) / 2) * width, means, width, yerr=sds, capsize=3,
-               label=cond)
+               label=cond, color=colour(cond, k))
         tops = np.maximum(tops, means + sds)
     step = 0.06 * (scale[1] - scale[0]) if scale else 0.3
     if pairwise is not None:
@@ -97,7 +100,7 @@ def plot_likert_stacked(ratings: pd.DataFrame, scale_min: int, scale_max: int, *
     points = np.arange(scale_min, scale_max + 1)
     shares = np.array([[np.mean(ratings.loc[(ratings["item"] == i) & (ratings["condition"] == c),
                                             "rating"] == v) for v in points] for i, c in rows])
-    colours = plt.get_cmap("RdYlGn")(np.linspace(0.05, 0.95, len(points)))
+    colours = matplotlib.colormaps["RdYlGn"](np.linspace(0.05, 0.95, len(points)))
     left = np.zeros(len(rows))
     y = np.arange(len(rows))
     for k, value in enumerate(points):

@@ -111,6 +111,16 @@ class BaselineTiming:
                 raise ValueError(f"BaselineTiming.{name} must be >= 0, found {getattr(self, name)}")
 
 
+def _oscillation(base: str, swing: str, start_s: float, half_period_s: float, n: int):
+    """``[(0, base), (start_s, swing), (start_s + half, base), ...]``: ``n`` swings and back,
+    with the time at which the last one ends."""
+    steps = [(0.0, base)]
+    for k in range(n):
+        t = start_s + 2 * k * half_period_s
+        steps += [(t, swing), (t + half_period_s, base)]
+    return steps, start_s + 2 * n * half_period_s
+
+
 def baseline_schedule(interaction: str, timing: BaselineTiming = BaselineTiming()):
     """Goal changes ``[(seconds after start, goal angles (4,)), ...]`` of the baseline.
 
@@ -119,27 +129,22 @@ def baseline_schedule(interaction: str, timing: BaselineTiming = BaselineTiming(
     ``n_waves`` times, rest. Before the start the goal is the rest pose.
     """
     pose = {name: np.deg2rad(value) for name, value in BASELINE_POSES_DEG.items()}
-    steps: list[tuple[float, str]] = []
     if interaction == "handshake":
-        steps.append((0.0, "reach"))
-        t = timing.reach_s
-        for _ in range(timing.n_shakes):
-            steps += [(t, "shake"), (t + timing.shake_half_period_s, "reach")]
-            t += 2 * timing.shake_half_period_s
-        steps.append((t + timing.hold_s, "rest"))
+        steps, end = _oscillation(
+            "reach", "shake", timing.reach_s, timing.shake_half_period_s, timing.n_shakes
+        )
+        steps.append((end + timing.hold_s, "rest"))
     elif interaction in ("rocket_fist_bump", "parachute_fist_bump"):
-        steps += [
+        steps = [
             (0.0, "reach"),
             (timing.reach_s, "bump"),
             (timing.reach_s + timing.bump_s, "rest"),
         ]
     elif interaction == "hand_wave":
-        steps.append((0.0, "wave_in"))
-        t = timing.reach_s
-        for _ in range(timing.n_waves):
-            steps += [(t, "wave_out"), (t + timing.wave_half_period_s, "wave_in")]
-            t += 2 * timing.wave_half_period_s
-        steps.append((t + timing.hold_s, "rest"))
+        steps, end = _oscillation(
+            "wave_in", "wave_out", timing.reach_s, timing.wave_half_period_s, timing.n_waves
+        )
+        steps.append((end + timing.hold_s, "rest"))
     else:
         raise ValueError(
             f"no baseline for interaction {interaction!r}; expected hand_wave, handshake, "
@@ -309,9 +314,10 @@ class HSMMIKController:
     """HSMM posture, adapted by IK to reach the human's hand during contact states.
 
     Per step: ``q_h`` from :class:`HSMMController`; ``w`` = the filter's probability of the
-    contact states; if ``w > 0``, the regularised IK (:func:`~hsmm_study.sim.ik.solve_ik`)
-    solves for the hand at the human's hand, starting from and regularised towards ``q_h``,
-    and the command is ``q_h + w (q_ik - q_h)``. Outside contact it is ``q_h``.
+    contact states. In contact (``w >= min_contact_weight``) the regularised IK
+    (:func:`~hsmm_study.sim.ik.solve_ik`) solves for the hand at the human's hand, starting
+    from and regularised towards ``q_h``, and the command is ``q_h + w (q_ik - q_h)``.
+    Outside contact it is ``q_h`` exactly (no IK is solved).
     """
 
     def __init__(
@@ -322,7 +328,11 @@ class HSMMIKController:
         posture_weight: float = 1e-4,
         n_iter: int = 20,
         name: str = "hsmm_ik",
+        min_contact_weight: float = 0.05,
     ):
+        if not 0.0 < min_contact_weight <= 1.0:
+            raise ValueError(f"min_contact_weight must be in (0, 1], found {min_contact_weight}")
+        self.min_contact_weight = float(min_contact_weight)
         contact = np.asarray(contact, dtype=int).ravel()
         n_states = hsmm.params.n_states
         if contact.size and (contact.min() < 0 or contact.max() >= n_states):
@@ -354,7 +364,7 @@ class HSMMIKController:
         self.contact_weight = (
             float(self.hsmm.state_probs[self.contact].sum()) if self.contact.size else 0.0
         )
-        if self.contact_weight <= 0.0:
+        if self.contact_weight < self.min_contact_weight:
             return q_h
         solution = solve_ik(
             observation.human_hand,

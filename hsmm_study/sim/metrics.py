@@ -15,7 +15,10 @@ Definitions (all per trial):
   than 1e-9 rad outside Pepper's limits; ``limit_excess_max``: the largest excess (rad).
 - ``log_dimensionless_jerk``: ``-ln((T^3 / v_peak^2) * integral |jerk|^2 dt)`` of the executed
   hand path (Balasubramanian et al. 2015's LDLJ; higher is smoother, independent of duration,
-  amplitude and sampling rate for a smooth path).
+  amplitude and sampling rate for a smooth path). The path is the forward kinematics of the
+  executed angles after every physics step (a fixed rate, whatever the control rate),
+  low-passed at ``jerk_cutoff_hz`` (10 Hz, zero-phase Butterworth) so that the servo's
+  step-by-step corrections do not dominate it.
 - ``command_lag``: the delay (s) in ``[0, max_lag]`` that minimises the mean squared
   difference between executed angles and delayed commands; ``tracking_rmse``: the RMS of
   executed minus commanded angles at that delay (rad).
@@ -29,6 +32,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+import scipy.signal
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
 
@@ -51,6 +55,8 @@ METRIC_UNITS = {
     "compute_frame_median_ms": "ms",
 }
 METRIC_NAMES = tuple(METRIC_UNITS)
+#: Low-pass cut-off (Hz) of the executed hand path before its jerk is measured.
+JERK_CUTOFF_HZ = 10.0
 
 
 def contact_phase(wrist_body: np.ndarray, extension_fraction: float = 0.8) -> np.ndarray:
@@ -75,14 +81,35 @@ def contact_phase(wrist_body: np.ndarray, extension_fraction: float = 0.8) -> np
     return mask
 
 
-def log_dimensionless_jerk(positions: np.ndarray, rate_hz: float) -> float:
-    """LDLJ of a sampled path (T, d) at ``rate_hz`` (see the module docstring); NaN for a
-    path that never moves (peak speed 0), whose jerk measure is undefined."""
+def low_pass(positions: np.ndarray, rate_hz: float, cutoff_hz: float) -> np.ndarray:
+    """Zero-phase 4th-order Butterworth low-pass (``filtfilt``) of a path (T, d) along time."""
+    positions = np.asarray(positions, dtype=float)
+    nyquist = rate_hz / 2.0
+    if not 0.0 < cutoff_hz < nyquist:
+        raise ValueError(
+            f"cutoff_hz must be in (0, {nyquist:g}) (the Nyquist frequency of {rate_hz:g} Hz), "
+            f"found {cutoff_hz}"
+        )
+    b, a = scipy.signal.butter(4, cutoff_hz / nyquist)
+    padlen = 3 * max(len(a), len(b))
+    if len(positions) <= padlen:
+        raise ValueError(f"need more than {padlen} samples to low-pass, found {len(positions)}")
+    return scipy.signal.filtfilt(b, a, positions, axis=0)
+
+
+def log_dimensionless_jerk(
+    positions: np.ndarray, rate_hz: float, cutoff_hz: float | None = None
+) -> float:
+    """LDLJ of a sampled path (T, d) at ``rate_hz`` (see the module docstring), after
+    :func:`low_pass` at ``cutoff_hz`` when given; NaN for a path that never moves (peak speed
+    0), whose jerk measure is undefined."""
     positions = np.asarray(positions, dtype=float)
     if positions.ndim == 1:
         positions = positions[:, None]
     if len(positions) < 5:
         raise ValueError(f"need at least 5 samples for a jerk measure, found {len(positions)}")
+    if cutoff_hz is not None:
+        positions = low_pass(positions, rate_hz, cutoff_hz)
     dt = 1.0 / rate_hz
     velocity = np.gradient(positions, dt, axis=0)
     jerk = np.gradient(np.gradient(velocity, dt, axis=0), dt, axis=0)
@@ -128,9 +155,20 @@ def limit_violations(commands: np.ndarray, atol: float = 1e-9) -> tuple[float, f
     return float(np.mean(excess.max(axis=1) > atol)), float(excess.max())
 
 
-def trial_metrics(result, contact_distance: float = 0.1, extension_fraction: float = 0.8) -> dict:
+def trial_metrics(
+    result,
+    contact_distance: float = 0.1,
+    extension_fraction: float = 0.8,
+    jerk_cutoff_hz: float = JERK_CUTOFF_HZ,
+) -> dict:
     """All metrics of a :class:`~hsmm_study.sim.trial.TrialResult` as ``{name: float}``."""
     from hsmm_study.sim.kinematics import forward_kinematics
+
+    if result.executed_physics is None or result.physics_rate_hz is None:
+        raise ValueError(
+            f"trial of {result.demo_id!r} has no executed angles at the physics rate "
+            "(executed_physics, physics_rate_hz); run_trial records them"
+        )
 
     distance = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
     replayed = result.human_wrist_body[: int(result.frames.max()) + 1]
@@ -144,7 +182,7 @@ def trial_metrics(result, contact_distance: float = 0.1, extension_fraction: flo
     reached = np.flatnonzero(distance <= contact_distance)
     violation_fraction, excess = limit_violations(result.commands)
     lag, rmse = command_lag(result.commands, result.executed, result.control_rate_hz)
-    hand_path = forward_kinematics(result.executed)
+    hand_path = forward_kinematics(result.executed_physics)
     compute_ms = 1e3 * np.asarray(result.compute_seconds)
     new_frame = np.diff(result.frames, prepend=-1) != 0
     return {
@@ -155,7 +193,9 @@ def trial_metrics(result, contact_distance: float = 0.1, extension_fraction: flo
         "contact_reached": float(reached.size > 0),
         "limit_violation_fraction": violation_fraction,
         "limit_excess_max": excess,
-        "log_dimensionless_jerk": log_dimensionless_jerk(hand_path, result.control_rate_hz),
+        "log_dimensionless_jerk": log_dimensionless_jerk(
+            hand_path, result.physics_rate_hz, jerk_cutoff_hz
+        ),
         "command_lag": lag,
         "tracking_rmse": rmse,
         "compute_median_ms": float(np.median(compute_ms)),

@@ -60,12 +60,29 @@ class TrialResult:
     compute_seconds: np.ndarray  # (N,)
     images: tuple[np.ndarray, ...] = ()
     image_times: tuple[float, ...] = ()
+    physics_rate_hz: float | None = None
+    # (M, 4) executed angles at t = 0 and after every physics step (the motion at a fixed rate)
+    executed_physics: np.ndarray | None = None
 
 
 def _arm_lengths(leader: np.ndarray) -> tuple[float, float]:
     upper = np.linalg.norm(leader[:, ELBOW] - leader[:, SHOULDER], axis=1)
     fore = np.linalg.norm(leader[:, WRIST] - leader[:, ELBOW], axis=1)
     return float(np.median(upper)), float(np.median(fore))
+
+
+def control_times(demo: Demonstration, settings: TrialSettings) -> np.ndarray:
+    """Times (s) of a trial's control steps: every ``1 / control_rate_hz`` over the
+    recording (cut at ``max_seconds``); ``ValueError`` for fewer than 5 steps."""
+    duration = demo.n_frames / demo.rate_hz
+    if settings.max_seconds is not None:
+        duration = min(duration, settings.max_seconds)
+    n_steps = int(np.floor(duration * settings.control_rate_hz + 1e-9))
+    if n_steps < 5:
+        raise ValueError(
+            f"demo {demo.source_id!r}: {duration:.3f} s gives {n_steps} control steps; need >= 5"
+        )
+    return np.arange(n_steps) / settings.control_rate_hz
 
 
 def run_trial(
@@ -87,14 +104,8 @@ def run_trial(
             f"demo {demo.source_id!r}: leader has {leader.shape[1]} columns; expected shoulder, "
             "elbow and wrist xyz (9) first"
         )
-    duration = demo.n_frames / demo.rate_hz
-    if settings.max_seconds is not None:
-        duration = min(duration, settings.max_seconds)
-    n_steps = int(np.floor(duration * settings.control_rate_hz + 1e-9))
-    if n_steps < 5:
-        raise ValueError(
-            f"demo {demo.source_id!r}: {duration:.3f} s gives {n_steps} control steps; need >= 5"
-        )
+    times = control_times(demo, settings)
+    n_steps = len(times)
     own_scene = scene is None
     if own_scene:
         scene = PepperScene(physics_rate_hz=settings.physics_rate_hz)
@@ -112,7 +123,6 @@ def run_trial(
         controller.reset(REST_POSE)
         pending_images = sorted(float(t) for t in image_times)
         images, shot_times = [], []
-        times = np.arange(n_steps) / settings.control_rate_hz
         frames = np.minimum(np.floor(times * demo.rate_hz + 1e-9).astype(int), demo.n_frames - 1)
         commands = np.empty((n_steps, 4))
         executed = np.empty((n_steps, 4))
@@ -120,6 +130,7 @@ def run_trial(
         compute = np.empty(n_steps)
         physics_dt = 1.0 / settings.physics_rate_hz
         physics_steps = 0
+        physics_angles = [scene.arm_angles()]
         last_frame = -1
         for k, (t, frame) in enumerate(zip(times, frames, strict=True)):
             new_frame = frame != last_frame
@@ -155,12 +166,13 @@ def run_trial(
             while physics_steps * physics_dt < next_control - 1e-12:
                 scene.step()
                 physics_steps += 1
+                physics_angles.append(scene.arm_angles())
     finally:
         if own_scene:
             scene.close()
     if pending_images:
         logger.warning(
-            "image times %s are after the trial's end (%.2f s)", pending_images, duration
+            "image times %s are after the trial's last step (%.2f s)", pending_images, times[-1]
         )
     return TrialResult(
         demo_id=demo.source_id,
@@ -177,4 +189,6 @@ def run_trial(
         compute_seconds=compute,
         images=tuple(images),
         image_times=tuple(shot_times),
+        physics_rate_hz=settings.physics_rate_hz,
+        executed_physics=np.array(physics_angles),
     )

@@ -10,12 +10,13 @@ folder, then a rename)
 * ``mixed_anova.csv`` when ``mixed_between`` is set, ``cronbach_alpha.csv`` when scales are;
 * ``item_means.png``, ``would_repeat.png`` and (``likert=True``) ``likert.png``.
 
-``analyse_files`` does the same from CSV paths.
+``analyse_files`` does the same from CSV paths; ``python -m hsmm_study.study.analysis
+RATINGS --out DIR [--repeat PATH] [--participants PATH] [--scale-min 1 --scale-max 5]`` is
+its short command line (it prints the ANOVA table).
 """
 
 from __future__ import annotations
 
-import io
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -23,7 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hsmm_study.results import atomic_write_bytes, atomic_write_csv
+from hsmm_study.results import atomic_write_csv
 from hsmm_study.study import statistics as stats
 from hsmm_study.study.schema import StudyData
 from hsmm_study.study.validation import load_study
@@ -89,36 +90,28 @@ def compute(study: StudyData, *, scales: Mapping[str, Sequence[str]] | None = No
     return results
 
 
-def _save_figure(fig, path: Path) -> Path:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format=path.suffix.lstrip("."), dpi=110)
-    return atomic_write_bytes(path, buffer.getvalue())
-
-
 def write_figures(study: StudyData, results: StudyResults, output_dir: Path, *,
                   alpha: float = 0.05, likert: bool = True) -> list[Path]:
     """Render the study figures into ``output_dir``; returns the written paths."""
-    from matplotlib.figure import Figure
-
     from hsmm_study.report import plot_study
+    from hsmm_study.report.style import new_figure, save_figure
 
     written = []
     n_items = len(study.items)
-    fig = Figure(figsize=(max(6.0, 1.2 * n_items), 4.5), layout="constrained")
+    fig, axes = new_figure(figsize=(max(6.0, 1.2 * n_items), 4.5))
     plot_study.plot_item_means(results.descriptives, results.pairwise,
                                conditions=study.conditions, alpha=alpha,
-                               scale=(study.scale_min, study.scale_max), ax=fig.subplots())
-    written.append(_save_figure(fig, output_dir / "item_means.png"))
+                               scale=(study.scale_min, study.scale_max), ax=axes[0, 0])
+    written += save_figure(fig, output_dir / "item_means", formats=("png",))
     if results.would_repeat is not None:
-        fig = Figure(figsize=(4.0, 4.0), layout="constrained")
-        plot_study.plot_would_repeat(results.would_repeat, ax=fig.subplots())
-        written.append(_save_figure(fig, output_dir / "would_repeat.png"))
+        fig, axes = new_figure(figsize=(4.0, 4.0))
+        plot_study.plot_would_repeat(results.would_repeat, ax=axes[0, 0])
+        written += save_figure(fig, output_dir / "would_repeat", formats=("png",))
     if likert:
-        fig = Figure(figsize=(7.0, 0.35 * n_items * len(study.conditions) + 1.5),
-                     layout="constrained")
+        fig, axes = new_figure(figsize=(7.0, 0.35 * n_items * len(study.conditions) + 1.5))
         plot_study.plot_likert_stacked(study.ratings, study.scale_min, study.scale_max,
-                                       conditions=study.conditions, ax=fig.subplots())
-        written.append(_save_figure(fig, output_dir / "likert.png"))
+                                       conditions=study.conditions, ax=axes[0, 0])
+        written += save_figure(fig, output_dir / "likert", formats=("png",))
     return written
 
 
@@ -157,3 +150,45 @@ def analyse_files(ratings: str | Path, output_dir: str | Path, *,
                        conditions=conditions, items=items, trials=trials)
     return analyse(study, output_dir, scales=scales, mixed_between=mixed_between, alpha=alpha,
                    likert=likert)
+
+
+def _parse_scales(pairs: Sequence[str]) -> dict[str, list[str]]:
+    scales = {}
+    for pair in pairs:
+        name, sep, items = pair.partition("=")
+        if not sep or not name or not items:
+            raise ValueError(f"--scale expects NAME=ITEM,ITEM,...; found {pair!r}")
+        scales[name] = [i for i in items.split(",") if i]
+    return scales
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The short command line: ``python -m hsmm_study.study.analysis RATINGS --out DIR``."""
+    import argparse
+    import sys
+
+    parser = argparse.ArgumentParser(
+        prog="python -m hsmm_study.study.analysis",
+        description="Validate questionnaire CSVs and write the user-study tables and figures.")
+    parser.add_argument("ratings", help="ratings.csv (long format, see docs/study.md)")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--repeat", help="repeat.csv (would-repeat answers)")
+    parser.add_argument("--participants", help="participants.csv (inclusion, demographics)")
+    parser.add_argument("--scale-min", type=int, default=1)
+    parser.add_argument("--scale-max", type=int, default=7)
+    parser.add_argument("--mixed-between", help="per-participant column for a mixed ANOVA")
+    parser.add_argument("--scale", nargs="*", default=[], metavar="NAME=ITEM,ITEM",
+                        help="item groups for Cronbach's alpha")
+    parser.add_argument("--no-likert", action="store_true", help="skip likert.png")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    results = analyse_files(args.ratings, args.out, repeat=args.repeat,
+                            participants=args.participants, scale_min=args.scale_min,
+                            scale_max=args.scale_max, scales=_parse_scales(args.scale),
+                            mixed_between=args.mixed_between, likert=not args.no_likert)
+    sys.stdout.write(results.anova.to_string(index=False) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

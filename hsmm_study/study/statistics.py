@@ -201,13 +201,14 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
                   padjust: str = "holm") -> pd.DataFrame:
     """Wilcoxon signed-rank tests for every pair and a Friedman test per item.
 
-    Columns ``item, test, A, B, n, statistic, ddof1, p_unc, p_corr, p_adjust, RBC,
-    kendall_W, method``. Wilcoxon rows (``test="wilcoxon"``): ``statistic`` is pingouin's
-    W_val, zero differences are dropped (``zero_method="wilcox"``), ``method`` is
+    Columns ``item, test, A, B, n, W_val, RBC, Q, W, ddof1, p_unc, p_corr, p_adjust,
+    method`` (pingouin's names; NaN where a column is not the row's test). Wilcoxon rows
+    (``test="wilcoxon"``): ``W_val`` the signed-rank statistic, ``RBC`` the rank-biserial
+    correlation, zero differences are dropped (``zero_method="wilcox"``), ``method`` is
     ``"exact"`` or ``"asymptotic"`` (normal approximation with tie and continuity
     correction; see ``wilcoxon_method``), ``p_corr`` is corrected across items and pairs.
-    Friedman rows (``test="friedman"``, ``A``/``B`` empty): ``statistic`` is the chi-square
-    Q with ``ddof1`` = k - 1, ``kendall_W`` its Kendall's W, ``method="chisq"``.
+    Friedman rows (``test="friedman"``, ``A``/``B`` empty): ``Q`` the chi-square statistic
+    with ``ddof1`` = k - 1, ``W`` Kendall's W, ``method="chisq"``.
     """
     conditions = _conditions(means, conditions)
     require_balanced(means, conditions)
@@ -217,16 +218,16 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
         for a, b in itertools.combinations(conditions, 2):
             diff = wide[a].to_numpy() - wide[b].to_numpy()
             row = {"item": item, "test": "wilcoxon", "A": a, "B": b, "n": len(diff),
-                   "ddof1": np.nan, "kendall_W": np.nan}
+                   "ddof1": np.nan, "Q": np.nan, "W": np.nan}
             if np.all(diff == 0):
                 logger.warning("item %r, %s vs %s: every difference is zero; Wilcoxon undefined",
                                item, a, b)
-                row.update(statistic=np.nan, p_unc=np.nan, RBC=np.nan, method="undefined")
+                row.update(W_val=np.nan, p_unc=np.nan, RBC=np.nan, method="undefined")
             else:
                 method = wilcoxon_method(diff)
                 test = pg.wilcoxon(wide[a].to_numpy(), wide[b].to_numpy(), method=method,
                                    correction=method == "asymptotic", zero_method="wilcox")
-                row.update(statistic=float(test["W_val"].iloc[0]),
+                row.update(W_val=float(test["W_val"].iloc[0]),
                            p_unc=float(test["p_val"].iloc[0]), RBC=float(test["RBC"].iloc[0]),
                            method=method)
             wilcoxon_rows.append(row)
@@ -234,16 +235,16 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
         test = pg.friedman(data=data, dv="rating", within="condition", subject="participant",
                            method="chisq")
         friedman_rows.append({"item": item, "test": "friedman", "A": "", "B": "",
-                              "n": wide.shape[0], "statistic": float(test["Q"].iloc[0]),
+                              "n": wide.shape[0], "W_val": np.nan, "Q": float(test["Q"].iloc[0]),
                               "ddof1": int(test["ddof1"].iloc[0]),
                               "p_unc": float(test["p_unc"].iloc[0]), "RBC": np.nan,
-                              "kendall_W": float(test["W"].iloc[0]), "method": "chisq"})
+                              "W": float(test["W"].iloc[0]), "method": "chisq"})
     wilcoxon_table = pd.DataFrame(wilcoxon_rows)
     wilcoxon_table["p_corr"] = _holm(wilcoxon_table["p_unc"], padjust)
     wilcoxon_table["p_adjust"] = padjust
     friedman_table = pd.DataFrame(friedman_rows).assign(p_corr=np.nan, p_adjust="none")
-    columns = ["item", "test", "A", "B", "n", "statistic", "ddof1", "p_unc", "p_corr",
-               "p_adjust", "RBC", "kendall_W", "method"]
+    columns = ["item", "test", "A", "B", "n", "W_val", "RBC", "Q", "W", "ddof1", "p_unc",
+               "p_corr", "p_adjust", "method"]
     return pd.concat([wilcoxon_table[columns], friedman_table[columns]], ignore_index=True)
 
 
@@ -363,22 +364,26 @@ def would_repeat_tests(repeat: pd.DataFrame,
 def demographics(participants: pd.DataFrame) -> pd.DataFrame:
     """Pre-questionnaire summary, one row per numeric variable or categorical level.
 
-    Columns ``variable, level, n, mean, SD, min, max, count, percent``: numeric columns fill
-    ``n`` (non-missing answers), ``mean``, ``SD`` (ddof=1), ``min``, ``max``; categorical
-    columns give one row per level with its ``count`` and ``percent`` of non-missing answers.
+    Columns ``variable, level, n, mean, SD, min, max, count, percent, summary``: numeric
+    columns fill ``n`` (non-missing answers), ``mean``, ``SD`` (ddof=1), ``min``, ``max``;
+    categorical columns give one row per level with its ``count`` and ``percent`` of
+    non-missing answers. ``summary`` is the text of a paper's table, as the reference
+    reports it: ``"24.29 ± 2.76"`` (mean ± SD, two decimals) or ``"3 female"`` (count, level).
     """
     rows = []
     for column in participants.columns.drop("participant", errors="ignore"):
         values = participants[column].dropna()
         if pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values):
             values = values.astype(float)
+            sd = values.std(ddof=1) if len(values) > 1 else np.nan
             rows.append({"variable": column, "level": "", "n": len(values),
-                         "mean": values.mean(), "SD": values.std(ddof=1) if len(values) > 1
-                         else np.nan, "min": values.min(), "max": values.max()})
+                         "mean": values.mean(), "SD": sd, "min": values.min(),
+                         "max": values.max(), "summary": f"{values.mean():.2f} ± {sd:.2f}"})
         else:
             counts = values.astype(str).value_counts().sort_index()
             for level, count in counts.items():
                 rows.append({"variable": column, "level": level, "n": len(values),
-                             "count": int(count), "percent": 100.0 * count / len(values)})
+                             "count": int(count), "percent": 100.0 * count / len(values),
+                             "summary": f"{int(count)} {level}"})
     return pd.DataFrame(rows, columns=["variable", "level", "n", "mean", "SD", "min", "max",
-                                       "count", "percent"])
+                                       "count", "percent", "summary"])

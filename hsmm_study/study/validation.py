@@ -130,6 +130,14 @@ def _parse_trials(frame: pd.DataFrame, source: str, problems: _Problems) -> pd.S
     return parsed
 
 
+def _check_trials(frame: pd.DataFrame, parsed: pd.Series, allowed: Sequence[int], source: str,
+                  problems: _Problems) -> None:
+    bad = parsed.notna() & ~parsed.isin(list(allowed))
+    for index in frame.index[bad]:
+        problems.add(source, f"unknown trial '{frame.at[index, 'trial']}' (expected one of "
+                             f"{list(allowed)})", line=_line(index))
+
+
 def _parse_yes_no(frame: pd.DataFrame, column: str, source: str,
                   problems: _Problems) -> pd.Series:
     parsed = frame[column].str.lower().map(YES_NO)
@@ -267,10 +275,7 @@ def validate_study(
     _check_labels(ratings, "condition", conditions, src_ratings, problems)
     _check_labels(ratings, "item", items, src_ratings, problems)
     if trials is not None:
-        bad = trial_values.notna() & ~trial_values.isin(list(trials))
-        for index in ratings.index[bad]:
-            problems.add(src_ratings, f"unknown trial '{ratings.at[index, 'trial']}' (expected "
-                                      f"one of {list(trials)})", line=_line(index))
+        _check_trials(ratings, trial_values, trials, src_ratings, problems)
     _check_duplicates(ratings, RATING_KEY, src_ratings, problems)
     per_participant = ratings[ratings["interaction"] != ""].groupby("participant")["interaction"]
     for pid, values in per_participant.unique().items():
@@ -298,10 +303,7 @@ def validate_study(
         repeat_trials = _parse_trials(repeat, src_repeat, problems)
         answers = _parse_yes_no(repeat, "would_repeat", src_repeat, problems)
         _check_labels(repeat, "condition", design_conditions, src_repeat, problems)
-        bad = repeat_trials.notna() & ~repeat_trials.isin(list(design_trials))
-        for index in repeat.index[bad]:
-            problems.add(src_repeat, f"unknown trial '{repeat.at[index, 'trial']}' (expected "
-                                     f"one of {list(design_trials)})", line=_line(index))
+        _check_trials(repeat, repeat_trials, design_trials, src_repeat, problems)
         _check_duplicates(repeat, REPEAT_KEY, src_repeat, problems)
         typed_repeat = repeat.assign(trial=repeat_trials.astype("Int64"))
         _check_grid(typed_repeat, ids, {"condition": design_conditions, "trial": design_trials},

@@ -129,3 +129,11 @@ def test_dataset_helpers():
 def test_check_min_length_names_demo():
     with pytest.raises(ValueError, match=r"demo 'short' has 3 frames; min_length=8"):
         check_min_length([make_demo(3, source_id="short")], 8, "here")
+    check_min_length([make_demo(8, source_id="long")], 8, "here")  # exactly enough
+
+
+def test_check_min_length_names_the_requirement_before_a_fit():
+    demos = [make_demo(9, source_id="rocket-02"), make_demo(4, source_id="rocket-03")]
+    with pytest.raises(ValueError, match=r"^train: demo 'rocket-03' has 4 frames; n_states=8 "
+                                         r"needs at least 8$"):
+        check_min_length(demos, 8, "train", reason="n_states=8")

@@ -65,3 +65,69 @@ def test_truncated_and_non_zip_files(tmp_path):
     text.write_text("not a zip")
     with pytest.raises(ValueError, match="cannot open"):
         load_npz(text)
+
+
+def _refused(path, monkeypatch, tmp_path, payload, global_name):
+    monkeypatch.chdir(tmp_path)
+    _npz_with_member(path, "x.npy", payload)
+    with pytest.raises(UnsafePickleError, match=f"refusing to unpickle global {global_name}"):
+        load_npz(path)
+    assert not (tmp_path / "pwned.txt").exists()
+
+
+@pytest.mark.parametrize("protocol", [2, 4, 5])
+def test_every_pickle_protocol_is_refused(tmp_path, monkeypatch, protocol):
+    # protocol 4+ names globals with STACK_GLOBAL instead of GLOBAL
+    payload = pickle.dumps(_RunsCode(), protocol=protocol)
+    _refused(tmp_path / "p.npz", monkeypatch, tmp_path, payload, r"(os|posix)\.system")
+
+
+def test_code_nested_inside_a_legitimate_object_array_is_refused(tmp_path, monkeypatch):
+    ragged = np.empty(2, dtype=object)
+    ragged[0], ragged[1] = np.zeros((2, 3)), _RunsCode()
+    payload = pickle.dumps(ragged, protocol=3)
+    _refused(tmp_path / "n.npz", monkeypatch, tmp_path, payload, r"(os|posix)\.system")
+
+
+def test_attribute_chain_from_an_allowed_module_is_refused(tmp_path, monkeypatch):
+    # STACK_GLOBAL "numpy" "ndarray.__subclasses__" would resolve the chain in a plain load
+    payload = (b"\x80\x04\x8c\x05numpy\x94\x8c\x16ndarray.__subclasses__\x94\x93)R.")
+    _refused(tmp_path / "a.npz", monkeypatch, tmp_path, payload,
+             r"numpy\.ndarray\.__subclasses__")
+
+
+def test_copyreg_extension_codes_go_through_the_allow_list(tmp_path, monkeypatch):
+    import copyreg
+
+    code = 0x7A5E
+    copyreg.add_extension("os", "system", code)
+    try:
+        # EXT2 <code> pushes the registered global; then os.system("true")
+        payload = b"\x80\x02\x83" + code.to_bytes(2, "little") + b"X\x04\x00\x00\x00true\x85R."
+        _refused(tmp_path / "e.npz", monkeypatch, tmp_path, payload, r"os\.system")
+    finally:
+        copyreg.remove_extension("os", "system", code)
+
+
+@pytest.mark.parametrize(
+    ("payload", "match"),
+    [
+        (b"\x80\x02]q\x00.", "expected a pickled numpy array, found list"),  # a bare list
+        (b"\x80\x02\x82\x05.", "corrupt pickled object array"),  # unregistered extension
+        (b"\x80\x02q\x00.", "corrupt pickled object array"),  # memo put on an empty stack
+        (b"\x80\x02", "corrupt pickled object array"),  # cut off
+    ],
+)
+def test_malformed_pickles_name_the_file_and_member(tmp_path, payload, match):
+    path = tmp_path / "bad.npz"
+    _npz_with_member(path, "train_data.npy", payload)
+    with pytest.raises(ValueError, match=rf"bad\.npz member 'train_data\.npy': {match}"):
+        load_npz(path)
+
+
+def test_member_that_is_not_an_npy_array(tmp_path):
+    path = tmp_path / "junk.npz"
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("train_data.npy", b"definitely not numpy")
+    with pytest.raises(ValueError, match=r"junk\.npz member 'train_data\.npy': not a \.npy"):
+        load_npz(path)

@@ -14,12 +14,13 @@ TINY = [
 ]
 
 
-def compose_config(overrides):
+def compose_config(overrides, with_hydra: bool = False):
     """The composed config (as the CLI would build it) for ``overrides``."""
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            return compose(config_name="config", overrides=list(overrides))
+            return compose(config_name="config", overrides=list(overrides),
+                           return_hydra_config=with_hydra)
     finally:
         GlobalHydra.instance().clear()
 

@@ -60,18 +60,27 @@ def test_check_overrides_accepts_valid_and_hydra_overrides():
 
 
 def test_the_saved_sweep_lists_its_parameters_under_the_sweeper():
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from hsmm_study.config import CONF_DIR
-
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["experiment=state_sweep"],
-                      return_hydra_config=True)
-    GlobalHydra.instance().clear()
+    cfg = compose_config(["experiment=state_sweep"], with_hydra=True)
     assert cfg.experiment.name == "model_comparison"
     assert dict(cfg.hydra.sweeper.params) == {"model.n_states": "3,4,6,8",
                                               "model.reg": "1e-2,1e-3"}
     assert cfg.hydra.sweep.subdir == "experiment=state_sweep"  # the override string
     assert "n_jobs" in cfg.hydra.job.config.override_dirname.exclude_keys
+
+
+@pytest.mark.parametrize("name, group", [("study_analysis", "study"), ("pepper_trials", "sim")])
+def test_experiments_of_other_layers_are_registered_with_their_group(name, group):
+    module = pytest.importorskip(f"hsmm_study.experiments.{name}")
+    cfg = compose_config([f"experiment={name}"])
+    assert cfg.experiment.name == name
+    assert cfg[group]._metadata.object_type is module.CONFIG_SCHEMA
+
+
+@pytest.mark.parametrize("launcher, target", [
+    ("local_parallel", "JoblibLauncher"), ("local_submitit", "LocalLauncher"),
+    ("slurm", "SlurmLauncher")])
+def test_launcher_configs_compose_to_their_plugins(launcher, target):
+    cfg = compose_config([f"hydra/launcher={launcher}"], with_hydra=True)
+    assert cfg.hydra.launcher._target_.endswith(target)
+    if launcher == "slurm":
+        assert cfg.hydra.launcher.cpus_per_task == 2 and cfg.hydra.launcher.partition is None

@@ -209,3 +209,14 @@ def test_classifier_accuracy_on_leader_only_tidy_recordings(tmp_path):
     assert set(overall["value"]) == {4.0}
     accuracy = results[(results["interaction"] == "overall") & (results["metric"] == "accuracy")]
     assert accuracy.groupby("fraction")["value"].mean()[1.0] > 0.25
+
+
+def test_results_do_not_depend_on_n_jobs(tmp_path):
+    runs = []
+    for n_jobs in (1, 2):
+        cfg = compose_config(["dataset.n_demos_per_interaction=5", "model.n_iter=4",
+                              "experiment=noise_test", "repeats=2", f"n_jobs={n_jobs}",
+                              "experiment.interactions=[handshake]"])
+        runs.append(noise_test.run(cfg, tmp_path / str(n_jobs)))
+    # run_id hashes the config without n_jobs, so whole tables are equal
+    pd.testing.assert_frame_equal(runs[0], runs[1])

@@ -63,3 +63,24 @@ def test_full_batches_on_nuisi_give_identical_repeats_and_undefined_tests(tmp_pa
     assert (per_repeat.nunique() == 1).all()
     table = pd.read_csv(tmp_path / "statistics.csv")
     assert table["p"].isna().all() and (table["sd"] == 0).all()
+
+
+def test_regularisation_model_inspection_and_hyperparameters_on_nuisi(tmp_path):
+    from hsmm_study.experiments import hyperparameters, model_inspection, regularisation
+
+    reg = regularisation.run(_nuisi("experiment=regularisation", "repeats=1", "model.n_iter=5",
+                                    "experiment.interactions=[handshake]"), tmp_path / "reg")
+    jag = reg[reg["metric"] == "jaggedness"].set_index("reg")["value"]
+    assert set(jag.index) == {1e-2, 1e-3, 1e-6} and (jag > 0).all()
+
+    inspected = model_inspection.run(
+        _nuisi("experiment=model_inspection", "experiment.interaction=rocket_fist_bump",
+               "model.n_iter=5"), tmp_path / "inspect")
+    ranks = inspected.loc[inspected["metric"] == "temporal_rank", "value"]
+    assert sorted(ranks) == list(range(1, 9))
+
+    table = hyperparameters.run(
+        _nuisi("experiment=hyperparameters", "model.n_iter=5", "experiment.n_states_grid=[2,4]",
+               "experiment.interactions=[parachute_fist_bump]"), tmp_path / "hyper")
+    best = table.loc[table["metric"] == "best_n_states_heldout", "value"]
+    assert set(best) <= {2.0, 4.0} and len(best) == 1

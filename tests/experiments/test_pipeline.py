@@ -40,6 +40,8 @@ def test_repeats_are_seeded_and_independent_of_n_jobs():
     assert other != serial
     with pytest.raises(ValueError, match="repeats must be >= 1"):
         P.run_repeats(_draw, 0, seed=1, n_jobs=1)
+    with pytest.raises(ValueError, match="n_jobs must be .* found 0"):
+        P.run_repeats(_draw, 2, seed=1, n_jobs=0)
 
 
 def test_n_states_per_interaction_or_one_for_all():

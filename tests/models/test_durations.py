@@ -97,3 +97,25 @@ def test_gaussian_mle_recovers_a_truncated_discretised_normal():
         assert counts @ new[0] >= counts @ prev[0] - 1e-9
     with pytest.raises(ValueError, match="method"):
         dm.GaussianDurations(method="median")
+
+
+def test_gaussian_m_step_rows_are_independent_and_never_worse():
+    # the M-step fits all states at once: each row must equal the row fitted alone, and
+    # never lose expected log-likelihood against the previous pmf or the moment estimate
+    rng = np.random.default_rng(9)
+    n_states, max_duration = 6, 60
+    previous = dm.gaussian_logpmf(rng.uniform(5, 50, n_states), rng.uniform(1, 20, n_states),
+                                  max_duration)
+    counts = rng.gamma(0.5, 2.0, (n_states, max_duration))
+    counts *= rng.random((n_states, max_duration)) < 0.4
+    counts[4] = 0.0  # a state without counts keeps its pmf
+    model = dm.GaussianDurations()
+    together = model.m_step(counts, previous)
+    moments = dm.GaussianDurations(method="moments").m_step(counts, previous)
+    for k in range(n_states):
+        alone = model.m_step(counts[k : k + 1], previous[k : k + 1])[0]
+        np.testing.assert_allclose(np.exp(together[k]), np.exp(alone), atol=1e-12)
+        gain = counts[k] @ np.where(counts[k] > 0, together[k], 0.0)
+        assert gain >= counts[k] @ np.where(counts[k] > 0, previous[k], 0.0) - 1e-9
+        assert gain >= counts[k] @ np.where(counts[k] > 0, moments[k], 0.0) - 1e-9
+    np.testing.assert_array_equal(together[4], previous[4])

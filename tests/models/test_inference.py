@@ -38,10 +38,13 @@ def brute_force_hmm(params, log_b):
     return ll, gamma, paths[np.argmax(lp)]
 
 
-def brute_force_hsmm(params, log_b):
+def brute_force_hsmm(params, log_b, censor_final_segment=True):
+    """Enumerate every segmentation; the final segment weighs S(d) (censored) or p(d)."""
     K, D = params.duration_logpmf.shape
     T = log_b.shape[0]
     logsurv = log_survival(params.duration_logpmf)
+    if not censor_final_segment:
+        logsurv = params.duration_logpmf
     with np.errstate(divide="ignore"):
         log_pi, log_A = np.log(params.initial_probs), np.log(params.transition_matrix)
     scores, paths, segs = [], [], []
@@ -306,12 +309,16 @@ def test_hsmm_kernels_match_reference_on_random_models(seed, n_states, max_durat
     params = random_hsmm(rng, n_states=n_states, max_duration=max_duration)
     log_b = inf.log_emission(params, 1.5 * rng.normal(size=(sum(lengths), 2)))
     starts, ends = inf.sequence_bounds(lengths, sum(lengths))
-    ll, gamma, dur, cens, trans = _reference.hsmm_reference(params, log_b, starts, ends)
-    post = inf.posteriors(params, log_b, lengths)
-    np.testing.assert_allclose(post.log_likelihood, ll, rtol=1e-10)
-    np.testing.assert_allclose(post.state_probs, gamma, atol=1e-9)
-    np.testing.assert_allclose(post.duration_counts + post.censored_counts, dur + cens,
-                               atol=1e-9)
+    for censor in (True, False):
+        ll, gamma, dur, cens, trans = _reference.hsmm_reference(params, log_b, starts, ends,
+                                                                censor_final_segment=censor)
+        post = inf.posteriors(params, log_b, lengths, censor_final_segment=censor)
+        np.testing.assert_allclose(post.log_likelihood, ll, rtol=1e-10)
+        if not np.all(np.isfinite(ll)):
+            continue  # no segment can end at a sequence's last frame (complete variant)
+        np.testing.assert_allclose(post.state_probs, gamma, atol=1e-9)
+        np.testing.assert_allclose(post.duration_counts + post.censored_counts, dur + cens,
+                                   atol=1e-9)
     filt = inf.filter_states(params, log_b[: lengths[0]])
     state = inf.filter_init(params)
     for row in log_b[: lengths[0]]:

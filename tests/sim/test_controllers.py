@@ -183,3 +183,33 @@ def test_ik_controller_reaches_in_contact_and_equals_hsmm_without(handshake_para
         assert np.linalg.norm(forward_kinematics(q_all) - hand) < min(
             0.01, np.linalg.norm(forward_kinematics(q_plain) - hand)
         )
+
+
+def test_ik_runs_only_in_contact_and_starts_from_the_hsmm_posture(handshake_params):
+    demo = synthetic_demo("handshake", random_state=14)
+    n_states = handshake_params.n_states
+    plain = HSMMController(handshake_params)
+    plain.reset(REST_POSE)
+    first = _observation(0.0, 0, True, demo.leader[0])
+    q_plain = plain.command(first, 0.0)
+    probs = plain.state_probs
+    # contact = the least probable state: below the threshold, the command is the HSMM's
+    unlikely = int(np.argmin(probs))
+    threshold = float(probs[unlikely]) + 1e-6
+    outside = HSMMIKController(
+        HSMMController(handshake_params), [unlikely], min_contact_weight=threshold
+    )
+    outside.reset(REST_POSE)
+    far_hand = np.array([0.3, -0.1, 0.9])
+    q_out = outside.command(_observation(0.0, 0, True, demo.leader[0], hand=far_hand), 0.0)
+    np.testing.assert_array_equal(q_out, q_plain)
+    assert outside.contact_weight < threshold
+    # in contact, with the human's hand where the HSMM posture already puts Pepper's hand,
+    # the regularised IK keeps that posture
+    inside = HSMMIKController(HSMMController(handshake_params), np.arange(n_states))
+    inside.reset(REST_POSE)
+    q_h = q_plain
+    on_hand = _observation(0.0, 0, True, demo.leader[0], hand=forward_kinematics(q_h))
+    np.testing.assert_allclose(inside.command(on_hand, 0.0), q_h, atol=1e-6)
+    with pytest.raises(ValueError, match="min_contact_weight"):
+        HSMMIKController(HSMMController(handshake_params), [0], min_contact_weight=0.0)

@@ -65,6 +65,11 @@ def test_left_arm_is_the_mirror_image(scene, rng):
         mirrored = forward_kinematics(right) * np.array([1.0, -1.0, 1.0])
         np.testing.assert_allclose(forward_kinematics(left, side="left"), mirrored, atol=1e-12)
         np.testing.assert_allclose(scene.link_position("l_hand"), mirrored, atol=1e-6)
+        # pybullet == numpy on every point of the left arm too
+        found = np.array(
+            [scene.link_position(n) for n in ("LShoulder", "LElbow", "l_wrist", "l_hand")]
+        )
+        np.testing.assert_allclose(found, arm_points(left, side="left"), atol=1e-6)
 
 
 def test_urdf_limits_are_peppers(scene):

@@ -1,5 +1,6 @@
 """Trial metrics against analytic cases."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -104,7 +105,30 @@ def _fabricated_trial(robot_hand, human_x, rate_hz=10.0):
         human_hand=np.zeros((n, 3)),
         human_wrist_body=wrist,
         compute_seconds=np.full(n, 1e-4),
+        physics_rate_hz=4 * rate_hz,
+        executed_physics=np.repeat(executed, 4, axis=0)
+        + np.linspace(0.0, 0.01, 4 * n)[:, None],
     )
+
+
+def test_low_pass_keeps_slow_motion_and_removes_fast_jitter():
+    rate = 240.0
+    path = _min_jerk_path(0.3, 2.0, rate)
+    exact = log_dimensionless_jerk(path, rate)
+    assert log_dimensionless_jerk(path, rate, cutoff_hz=10.0) == pytest.approx(exact, abs=0.05)
+    t = np.arange(len(path)) / rate
+    jittery = path + 1e-4 * np.sin(2 * np.pi * 40.0 * t)[:, None]
+    assert log_dimensionless_jerk(jittery, rate) < exact - 2.0
+    assert log_dimensionless_jerk(jittery, rate, cutoff_hz=10.0) == pytest.approx(exact, abs=0.05)
+    with pytest.raises(ValueError, match="Nyquist"):
+        log_dimensionless_jerk(path, 30.0, cutoff_hz=20.0)
+
+
+def test_trial_metrics_need_the_physics_rate_path():
+    human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
+    trial = _fabricated_trial(np.zeros((10, 3)), human_x)
+    with pytest.raises(ValueError, match="executed_physics"):
+        trial_metrics(dataclasses.replace(trial, executed_physics=None))
 
 
 def test_trial_metrics_of_a_fabricated_trial():
@@ -143,3 +167,8 @@ def test_every_metric_is_documented_with_its_unit():
         assert name in rows, f"{name} has no row in docs/simulation.md"
         assert rows[name][-1] == unit, (name, rows[name])
         assert rows[name][1], f"{name} has no formula in docs/simulation.md"
+
+
+def test_ldlj_of_a_still_path_is_undefined(caplog):
+    assert np.isnan(log_dimensionless_jerk(np.ones((20, 3)), 100.0))
+    assert "never moves" in caplog.text

@@ -3,9 +3,11 @@
 import numpy as np
 import pandas as pd
 import pytest
+from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 
 from hsmm_study.report.plot_sim import plot_frame_strip, plot_hand_distance
+from hsmm_study.report.style import colour
 
 
 def test_frame_strip_places_every_image_side_by_side(rng):
@@ -41,6 +43,9 @@ def test_hand_distance_draws_one_line_per_controller():
     lines = {line.get_label(): line for line in ax.get_lines()}
     assert {"hsmm", "hsmm_ik", "contact threshold"} <= set(lines)
     np.testing.assert_allclose(lines["hsmm_ik"].get_ydata(), 0.1 + 0.05 * t)
+    # the report's colour of each controller
+    assert to_hex(lines["hsmm_ik"].get_color()) == colour("hsmm_ik")
+    assert to_hex(lines["hsmm"].get_color()) == colour("hsmm")
     assert ax.get_xlabel() == "time (s)"
 
 

@@ -14,7 +14,7 @@ from hsmm_study.sim.controllers import (
 from hsmm_study.sim.metrics import METRIC_NAMES, trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.training import trial_observations
-from hsmm_study.sim.trial import TrialSettings, run_trial
+from hsmm_study.sim.trial import TrialSettings, control_times, run_trial
 from tests.sim.conftest import segmented_params
 
 SETTINGS = TrialSettings(control_rate_hz=100.0, physics_rate_hz=240.0, max_seconds=3.0)
@@ -62,6 +62,8 @@ def test_every_controller_runs_headless_with_finite_metrics(demo, params, scene)
 
 def test_the_human_replays_at_its_recorded_rate(demo, params, scene):
     result = run_trial(demo, HSMMController(params), SETTINGS, scene=scene)
+    np.testing.assert_array_equal(result.times, control_times(demo, SETTINGS))
+    np.testing.assert_allclose(np.diff(result.times), 1.0 / SETTINGS.control_rate_hz)
     np.testing.assert_array_equal(result.frames, np.floor(result.times * demo.rate_hz + 1e-9))
     placement = SETTINGS.placement
     wrist = placement.to_world(demo.leader[result.frames, 6:9])
@@ -151,3 +153,27 @@ def test_baseline_trial_commands_are_the_same_at_30_and_100_hz(demo):
     n = len(commands[30.0][::3])
     np.testing.assert_allclose(commands[30.0][::3], commands[100.0][::10][:n], atol=1e-12)
     assert np.ptp(commands[30.0], axis=0).max() > 0.5
+
+
+class _MinimumJerkReach:
+    """Commands a 2.5 s minimum-jerk reach from rest, in closed form (rate-independent)."""
+
+    name = "minimum_jerk"
+
+    def reset(self, initial_angles):
+        self.start = np.asarray(initial_angles, dtype=float)
+
+    def command(self, observation, t):
+        tau = min(t / 2.5, 1.0)
+        s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+        return self.start + s * (np.deg2rad([51.0, -1.0, 74.0, 52.0]) - self.start)
+
+
+def test_jerk_measure_of_one_motion_is_the_same_at_30_and_100_hz_control(demo):
+    found = {}
+    for rate in (30.0, 100.0):
+        settings = TrialSettings(control_rate_hz=rate, physics_rate_hz=240.0, max_seconds=3.0)
+        result = run_trial(demo, _MinimumJerkReach(), settings)
+        assert len(result.executed_physics) == 3.0 * 240.0 + 1
+        found[rate] = trial_metrics(result)["log_dimensionless_jerk"]
+    assert found[30.0] == pytest.approx(found[100.0], abs=0.1)

@@ -83,11 +83,13 @@ def test_five_point_scale_end_to_end(tmp_path):
         validate_study(sim.ratings[sim.ratings["rating"] == 5], scale_min=1, scale_max=4)
 
 
-def test_run_with_omegaconf_on_the_shipped_example(tmp_path, monkeypatch):
+def test_run_with_omegaconf_on_the_shipped_example(tmp_path, monkeypatch, caplog):
     monkeypatch.chdir(REPO)
     cfg = OmegaConf.create({"seed": 7, "study": OmegaConf.structured(
         study_analysis.StudyConfig(mixed_between="interaction"))})
     table = study_analysis.run(cfg, tmp_path)
+    assert any("SIMULATED" in r.getMessage() and r.levelname == "WARNING"
+               for r in caplog.records)
     check_results(table)
     assert list(table.columns[:7]) == ["run_id", "seed", "dataset", "interaction", "model",
                                        "metric", "value"]
@@ -102,12 +104,16 @@ def test_run_with_omegaconf_on_the_shipped_example(tmp_path, monkeypatch):
     assert set(table["analysis"]) >= {"descriptives", "pairwise_ttest", "wilcoxon",
                                       "friedman", "mixed_anova", "would_repeat", "mcnemar"}
     assert pd.read_csv(tmp_path / "exclusions.csv")["participant"].tolist() == ["P15"]
+    counts = table[table["analysis"] == "participants"].set_index("metric")["value"]
+    assert counts.to_dict() == {"n_included": 14.0, "n_excluded": 1.0}
 
 
 def test_run_auto_and_explicit_companions(complete_dir, tmp_path):
     cfg = OmegaConf.structured(study_analysis.StudyConfig(
         ratings=str(complete_dir / "ratings.csv"), participants=None))
     study_analysis.run(cfg, tmp_path)
+    assert study_analysis.is_simulated(complete_dir / "ratings.csv")
+    assert not study_analysis.is_simulated(REPO / "examples/study/templates/ratings.csv")
     names = {p.name for p in tmp_path.iterdir()}
     assert "would_repeat.csv" in names and "demographics.csv" not in names
 
@@ -187,3 +193,20 @@ def test_mixed_anova_with_a_between_factor_from_participants(study_dir, tmp_path
                             participants=study_dir / "participants.csv", mixed_between="gender")
     assert set(results.mixed_anova["Source"]) == {"gender", "condition", "Interaction"}
     assert len(results.mixed_anova) == 3 * 7
+
+
+def test_short_command_line_prints_the_anova_table(study_dir, tmp_path, capsys):
+    from hsmm_study.study.analysis import main
+
+    out = tmp_path / "cli"
+    assert main([str(study_dir / "ratings.csv"), "--out", str(out), "--repeat",
+                 str(study_dir / "repeat.csv"), "--participants",
+                 str(study_dir / "participants.csv"), "--scale", "social=fun,connection",
+                 "--no-likert"]) == 0
+    printed = capsys.readouterr().out
+    anova = pd.read_csv(out / "anova.csv")
+    assert printed.splitlines()[0].split()[:3] == ["item", "Source", "n"]
+    assert all(item in printed for item in anova["item"])
+    assert (out / "cronbach_alpha.csv").is_file() and not (out / "likert.png").exists()
+    with pytest.raises(ValueError, match="--scale expects NAME=ITEM"):
+        main([str(study_dir / "ratings.csv"), "--out", str(out), "--scale", "social"])

@@ -1,6 +1,9 @@
 """The simulated-study generator: reproducible, on the scale, and the analyses recover what
 was planted (and nothing when nothing was)."""
 
+import shlex
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.stats
@@ -111,3 +114,16 @@ def test_command_line_writes_a_labelled_study(tmp_path):
     again = tmp_path / "again"
     main(["--out", str(again), "--seed", "5", "--participants", "4"])
     assert (again / "ratings.csv").read_bytes() == (tmp_path / "ratings.csv").read_bytes()
+
+
+def test_shipped_example_is_what_its_readme_command_generates(tmp_path):
+    folder = Path(__file__).resolve().parents[2] / "examples" / "study" / "simulated"
+    readme = (folder / "README.md").read_text()
+    command = readme.split("generated with: `")[1].split("`")[0]
+    args = shlex.split(command)
+    assert args[:3] == ["python", "-m", "hsmm_study.study.simulate"]
+    args = args[3:]
+    args[args.index("--out") + 1] = str(tmp_path)
+    assert main(args) == 0
+    for name in ("ratings.csv", "repeat.csv", "participants.csv"):
+        assert (tmp_path / name).read_bytes() == (folder / name).read_bytes(), name

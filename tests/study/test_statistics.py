@@ -147,13 +147,20 @@ def test_nonparametric_against_scipy():
                                    correction=row.method == "asymptotic",
                                    zero_method="wilcox")
         assert row.p_unc == pytest.approx(ref.pvalue, rel=1e-10)
+        assert row.W_val == pytest.approx(ref.statistic, rel=1e-12)
     for item in fri.index:
         wide = means[means["item"] == item].pivot(
             index="participant", columns="condition", values="rating")
         ref = scipy.stats.friedmanchisquare(*(wide[c] for c in ("a", "b", "c")))
-        assert fri.at[item, "statistic"] == pytest.approx(ref.statistic, rel=1e-10)
+        assert fri.at[item, "Q"] == pytest.approx(ref.statistic, rel=1e-10)
         assert fri.at[item, "p_unc"] == pytest.approx(ref.pvalue, rel=1e-10)
         assert fri.at[item, "method"] == "chisq"
+    # the statistics keep pingouin's own column names
+    data = means[means["item"] == fri.index[0]]
+    published = pg.friedman(data=data, dv="rating", within="condition", subject="participant")
+    assert {"Q", "W", "ddof1", "p_unc"} <= set(published.columns) & set(table.columns)
+    assert {"W_val", "RBC"} <= set(pg.wilcoxon(np.arange(5.0), np.ones(5)).columns)
+    assert wil[["Q", "W"]].isna().all().all() and fri["W_val"].isna().all()
 
 
 def test_wilcoxon_method_choice():
@@ -237,3 +244,15 @@ def test_demographics():
         [20, 22, 30], ddof=1))
     gender = table[table["variable"] == "gender"].set_index("level")
     assert gender.at["male", "count"] == 3 and gender.at["female", "percent"] == 25.0
+
+
+def test_demographics_summary_reads_like_the_reference():
+    rng = np.random.default_rng(3)
+    ages = rng.integers(20, 30, size=14).astype(float)
+    participants = pd.DataFrame({"participant": [f"P{k:02d}" for k in range(14)],
+                                 "age": ages, "gender": ["female"] * 3 + ["male"] * 11})
+    table = S.demographics(participants)
+    age = table[table["variable"] == "age"].iloc[0]
+    assert age["summary"] == f"{ages.mean():.2f} ± {ages.std(ddof=1):.2f}"
+    gender = table[table["variable"] == "gender"].set_index("level")["summary"]
+    assert gender.to_dict() == {"female": "3 female", "male": "11 male"}

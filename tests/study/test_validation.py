@@ -100,6 +100,8 @@ def test_unknown_condition_item_and_trial(tmp_path, tables):
     assert "unknown condition 'hsm'" in text and "line(s) 2" in text
     assert "unknown item 'funn'" in text and "line(s) 3" in text
     assert "unknown trial '2' (expected one of [1])" in text
+    # repeat.csv's trial 2 (its line 3: P01, hsmm, 2) is outside the design too
+    assert "repeat.csv line 3: unknown trial '2' (expected one of [1])" in text
     # the cells the typos removed are reported as missing for that participant
     assert "participant 'P01' has no rating for condition='hsmm', trial=1, item='fun'" in text
 
@@ -221,3 +223,23 @@ def test_shipped_simulated_example_is_valid():
     assert len(study.participant_ids) == 14
     assert study.excluded == ("P15",)
     assert "SIMULATED" in (folder / "README.md").read_text()
+
+
+def test_templates_shown_in_the_docs_are_the_shipped_ones():
+    folder = REPO / "examples" / "study" / "templates"
+    docs = (REPO / "docs" / "study.md").read_text()
+    block = docs.split("Their first lines:")[1].split("```")[1]
+    shown, current = {}, None
+    for line in block.strip().splitlines():
+        if line.startswith("# "):
+            current = line.split()[1]
+            shown[current] = []
+        else:
+            shown[current].append(line)
+    assert set(shown) == {"ratings.csv", "repeat.csv", "participants.csv"}
+    for name, lines in shown.items():
+        shipped = (folder / name).read_text().splitlines()
+        assert lines[0] == shipped[0]  # the header
+        assert set(lines[1:]) <= set(shipped[1:]), name
+    rows = len((folder / "ratings.csv").read_text().splitlines()) - 1
+    assert f"# ratings.csv ({rows} rows" in block
