@@ -6,7 +6,8 @@ output_dir)`` in Hydra's output folder, writes ``results.csv`` then ``manifest.j
 prints a summary. A job whose folder already holds complete results for the same config is
 skipped (resume). ``hsmm-study collect MULTIRUN_DIR`` merges a sweep's results;
 ``hsmm-study report [RESULTS_DIR]`` rebuilds ``reports/`` from collected runs and
-``hsmm-study reproduce`` reruns every experiment that feeds the report, then rebuilds it.
+``hsmm-study reproduce`` reruns every experiment that feeds the report, then rebuilds it;
+``hsmm-study study RATINGS --out DIR`` is the short form of the user-study analysis.
 """
 
 from __future__ import annotations
@@ -127,6 +128,10 @@ def main(argv: list[str] | None = None) -> int:
         from hsmm_study.report.build import main as report_main
 
         return report_main(argv[1:])
+    if argv and argv[0] == "study":
+        from hsmm_study.study.analysis import main as study_main
+
+        return study_main(argv[1:])
     if argv and argv[0] == "reproduce":
         from hsmm_study.report.reproduce import main as reproduce_main
 

@@ -26,13 +26,12 @@ import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
 
-from hsmm_study.study.analysis import StudyResults, analyse
+from hsmm_study.study.analysis import AUTO, StudyResults, analyse, companion_file
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
 
 EXAMPLE_DIR = "examples/study/simulated"
-AUTO = "auto"
 
 
 @dataclass
@@ -62,20 +61,6 @@ _TIDY = ["run_id", "seed", "dataset", "interaction", "model", "metric", "value",
          "condition", "contrast"]
 
 
-def _companion(value: str | None, ratings: Path, name: str) -> Path | None:
-    if value is None:
-        return None
-    if value == AUTO:
-        if not ratings.is_file():
-            return None  # load_study reports the missing ratings file
-        candidate = ratings.parent / name
-        if candidate.is_file():
-            logger.info("study.%s=auto: using %s", Path(name).stem, candidate)
-            return candidate
-        logger.info("study.%s=auto: no %s beside %s, analysing without it", Path(name).stem,
-                    name, ratings)
-        return None
-    return Path(value)
 
 
 def is_simulated(ratings: Path) -> bool:
@@ -87,8 +72,8 @@ def is_simulated(ratings: Path) -> bool:
 def resolve_inputs(study_cfg) -> tuple[Path, Path | None, Path | None]:
     """The ratings, repeat and participants paths of a ``study`` config node."""
     ratings = Path(study_cfg.ratings)
-    return (ratings, _companion(study_cfg.repeat, ratings, "repeat.csv"),
-            _companion(study_cfg.participants, ratings, "participants.csv"))
+    return (ratings, companion_file(study_cfg.repeat, ratings, "repeat.csv"),
+            companion_file(study_cfg.participants, ratings, "participants.csv"))
 
 
 def _run_id(cfg) -> str:

@@ -228,13 +228,15 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale
                 pmf_k = pmf[k]
                 bend_k = bend[k, t : t + D]
                 dur_k = dur[k]
-                p_new[0] = b
-                for d in range(1, D):
-                    p_new[d] = p_old[d - 1] * b
                 st = start[t, k]
-                acc = 0.0
-                for d in range(D):
-                    v = p_new[d] * pmf_k[d] * bend_k[d]
+                p_new[0] = b
+                v = b * pmf_k[0] * bend_k[0]
+                acc = v
+                dur_k[0] += st * v
+                for d in range(1, D):  # shift and accumulate in one pass
+                    pd = p_old[d - 1] * b
+                    p_new[d] = pd
+                    v = pd * pmf_k[d] * bend_k[d]
                     acc += v
                     dur_k[d] += st * v
                 if n_fin <= D:
@@ -420,12 +422,14 @@ def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv):
 @njit(cache=True, fastmath=_FLAGS)
 def gaussian_log_density(X, means, chol):
     """Log-density (T, K) of each row of X under N(means[k], chol[k] chol[k]^T), by forward
-    substitution with the lower Cholesky factors."""
+    substitution with the lower Cholesky factors; the innermost loop runs over time so
+    that it vectorises."""
     T, D = X.shape
     K = means.shape[0]
     out = np.empty((T, K))
-    z = np.empty(D)
-    inv_diag = np.empty(D)
+    XT = np.ascontiguousarray(X.T)
+    Z = np.empty((D, T))
+    q = np.empty(T)
     c0 = -0.5 * D * np.log(2.0 * np.pi)
     for k in range(K):
         L = chol[k]
@@ -433,17 +437,25 @@ def gaussian_log_density(X, means, chol):
         half_log_det = 0.0
         for i in range(D):
             half_log_det += np.log(L[i, i])
-            inv_diag[i] = 1.0 / L[i, i]
         for t in range(T):
-            x = X[t]
-            q = 0.0
-            for i in range(D):
-                acc = x[i] - mu[i]
-                row = L[i]
-                for j in range(i):
-                    acc -= row[j] * z[j]
-                zi = acc * inv_diag[i]
-                z[i] = zi
-                q += zi * zi
-            out[t, k] = c0 - half_log_det - 0.5 * q
+            q[t] = 0.0
+        for i in range(D):
+            zi = Z[i]
+            m = mu[i]
+            xi = XT[i]
+            for t in range(T):
+                zi[t] = xi[t] - m
+            for j in range(i):
+                lij = L[i, j]
+                zj = Z[j]
+                for t in range(T):
+                    zi[t] -= lij * zj[t]
+            inv = 1.0 / L[i, i]
+            for t in range(T):
+                v = zi[t] * inv
+                zi[t] = v
+                q[t] += v * v
+        c = c0 - half_log_det
+        for t in range(T):
+            out[t, k] = c - 0.5 * q[t]
     return out

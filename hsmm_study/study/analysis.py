@@ -30,6 +30,8 @@ from hsmm_study.study.schema import StudyData
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
+#: Companion-file value meaning "the file of that name beside ratings.csv, when present".
+AUTO = "auto"
 
 
 @dataclass
@@ -162,6 +164,24 @@ def _parse_scales(pairs: Sequence[str]) -> dict[str, list[str]]:
     return scales
 
 
+def companion_file(value: str | None, ratings: Path, name: str) -> Path | None:
+    """The companion file ``name`` (e.g. ``repeat.csv``) for ``value``: a path, None, or
+    ``"auto"`` (the file of that name beside ``ratings`` when present, else None; logged)."""
+    if value is None:
+        return None
+    if value == AUTO:
+        if not ratings.is_file():
+            return None  # load_study reports the missing ratings file
+        candidate = ratings.parent / name
+        if candidate.is_file():
+            logger.info("%s=auto: using %s", Path(name).stem, candidate)
+            return candidate
+        logger.info("%s=auto: no %s beside %s, analysing without it", Path(name).stem,
+                    name, ratings)
+        return None
+    return Path(value)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The short command line: ``python -m hsmm_study.study.analysis RATINGS --out DIR``."""
     import argparse
@@ -172,8 +192,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Validate questionnaire CSVs and write the user-study tables and figures.")
     parser.add_argument("ratings", help="ratings.csv (long format, see docs/study.md)")
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--repeat", help="repeat.csv (would-repeat answers)")
-    parser.add_argument("--participants", help="participants.csv (inclusion, demographics)")
+    parser.add_argument("--repeat", default=AUTO,
+                        help="repeat.csv (would-repeat answers); default: repeat.csv beside "
+                             "RATINGS when present; 'none' for none")
+    parser.add_argument("--participants", default=AUTO,
+                        help="participants.csv (inclusion, demographics); default: "
+                             "participants.csv beside RATINGS when present; 'none' for none")
     parser.add_argument("--scale-min", type=int, default=1)
     parser.add_argument("--scale-max", type=int, default=7)
     parser.add_argument("--mixed-between", help="per-participant column for a mixed ANOVA")
@@ -182,10 +206,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-likert", action="store_true", help="skip likert.png")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    results = analyse_files(args.ratings, args.out, repeat=args.repeat,
-                            participants=args.participants, scale_min=args.scale_min,
-                            scale_max=args.scale_max, scales=_parse_scales(args.scale),
-                            mixed_between=args.mixed_between, likert=not args.no_likert)
+    ratings = Path(args.ratings)
+    companions = {
+        key: companion_file(None if value == "none" else value, ratings, f"{key}.csv")
+        for key, value in (("repeat", args.repeat), ("participants", args.participants))
+    }
+    try:
+        results = analyse_files(ratings, args.out, **companions, scale_min=args.scale_min,
+                                scale_max=args.scale_max, scales=_parse_scales(args.scale),
+                                mixed_between=args.mixed_between, likert=not args.no_likert)
+    except ValueError as error:
+        sys.stderr.write(f"error: {error}\n")
+        return 2
     sys.stdout.write(results.anova.to_string(index=False) + "\n")
     return 0
 

@@ -283,12 +283,18 @@ def test_compiled_log_density_matches_gaussian_module():
     from hsmm_study.models.gaussian import cholesky, log_density
 
     rng = np.random.default_rng(6)
-    params = random_hmm(rng, n_states=4, n_dims=5)
-    X = 3.0 * rng.normal(size=(40, 5))
-    chol = cholesky(params.covariances)
-    np.testing.assert_allclose(_kernels.gaussian_log_density(X, params.means, chol),
-                               log_density(X, params.means, params.covariances),
-                               rtol=1e-12, atol=1e-10)
+    for n_steps, n_states, n_dims in ((40, 4, 5), (1, 3, 6), (7, 1, 1), (300, 8, 12)):
+        params = random_hmm(rng, n_states=n_states, n_dims=n_dims)
+        X = 3.0 * rng.normal(size=(n_steps, n_dims))
+        chol = cholesky(params.covariances)
+        np.testing.assert_allclose(_kernels.gaussian_log_density(X, params.means, chol),
+                                   log_density(X, params.means, params.covariances),
+                                   rtol=1e-12, atol=1e-10)
+        # a non-contiguous view (as a leader slice of the joint observation) gives the same
+        wide = np.hstack([X, rng.normal(size=(n_steps, 2))])[:, :n_dims]
+        np.testing.assert_allclose(_kernels.gaussian_log_density(wide, params.means, chol),
+                                   log_density(X, params.means, params.covariances),
+                                   rtol=1e-12, atol=1e-10)
 
 
 def test_segments_of_a_viterbi_path():
