@@ -228,15 +228,13 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale
                 pmf_k = pmf[k]
                 bend_k = bend[k, t : t + D]
                 dur_k = dur[k]
-                st = start[t, k]
                 p_new[0] = b
-                v = b * pmf_k[0] * bend_k[0]
-                acc = v
-                dur_k[0] += st * v
-                for d in range(1, D):  # shift and accumulate in one pass
-                    pd = p_old[d - 1] * b
-                    p_new[d] = pd
-                    v = pd * pmf_k[d] * bend_k[d]
+                for d in range(1, D):
+                    p_new[d] = p_old[d - 1] * b
+                st = start[t, k]
+                acc = 0.0
+                for d in range(D):
+                    v = p_new[d] * pmf_k[d] * bend_k[d]
                     acc += v
                     dur_k[d] += st * v
                 if n_fin <= D:

@@ -208,5 +208,18 @@ def test_short_command_line_prints_the_anova_table(study_dir, tmp_path, capsys):
     assert printed.splitlines()[0].split()[:3] == ["item", "Source", "n"]
     assert all(item in printed for item in anova["item"])
     assert (out / "cronbach_alpha.csv").is_file() and not (out / "likert.png").exists()
-    with pytest.raises(ValueError, match="--scale expects NAME=ITEM"):
-        main([str(study_dir / "ratings.csv"), "--out", str(out), "--scale", "social"])
+    assert main([str(study_dir / "ratings.csv"), "--out", str(out), "--scale", "social"]) == 2
+    assert "--scale expects NAME=ITEM" in capsys.readouterr().err
+
+
+def test_short_command_line_finds_companion_files_beside_the_ratings(study_dir, complete_dir,
+                                                                     tmp_path):
+    from hsmm_study.study.analysis import main
+
+    out = tmp_path / "auto"
+    assert main([str(study_dir / "ratings.csv"), "--out", str(out), "--no-likert"]) == 0
+    assert (out / "would_repeat.csv").is_file() and (out / "demographics.csv").is_file()
+    none = tmp_path / "none"
+    assert main([str(complete_dir / "ratings.csv"), "--out", str(none), "--repeat", "none",
+                 "--participants", "none", "--no-likert"]) == 0
+    assert (none / "anova.csv").is_file() and not (none / "would_repeat.csv").exists()
