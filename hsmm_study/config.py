@@ -163,18 +163,15 @@ class Config:
 
 
 def _external_schemas() -> dict[str, Any]:
-    schemas = {}
-    for module_name, group in EXTERNAL_EXPERIMENTS.items():
-        try:
-            module = importlib.import_module(f"hsmm_study.experiments.{module_name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"hsmm_study.experiments.{module_name}":
-                raise
-            logger.debug("experiment module %s is not installed; group %s unregistered",
-                         module_name, group)
-            continue
-        schemas[module_name] = (group, module.CONFIG_SCHEMA)
-    return schemas
+    """Experiment module -> (group, schema) for the experiments whose settings are a group.
+
+    The schemas live in light modules (``hsmm_study.<layer>.config``), so registering them
+    does not import pybullet or pingouin.
+    """
+    return {
+        module_name: (group, importlib.import_module(f"hsmm_study.{group}.config").CONFIG_SCHEMA)
+        for module_name, group in EXTERNAL_EXPERIMENTS.items()
+    }
 
 
 def register_configs() -> None:

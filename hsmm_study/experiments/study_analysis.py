@@ -19,48 +19,19 @@ give ``n_included`` and ``n_excluded``.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
 
-from hsmm_study.study.analysis import AUTO, StudyResults, analyse, companion_file
+from hsmm_study.study.analysis import StudyResults, analyse, companion_file
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
 
-EXAMPLE_DIR = "examples/study/simulated"
-
-
-@dataclass
-class StudyConfig:
-    """The ``study`` config group (registered as ``study/study_analysis_schema``)."""
-
-    ratings: str = f"{EXAMPLE_DIR}/ratings.csv"
-    repeat: str | None = AUTO
-    participants: str | None = AUTO
-    scale_min: int = 1
-    scale_max: int = 7
-    # Expected design; null: the values found in ratings.csv.
-    conditions: list[str] | None = None
-    items: list[str] | None = None
-    trials: list[int] | None = None
-    # Scale name -> its items, for Cronbach's alpha.
-    scales: dict[str, list[str]] = field(default_factory=dict)
-    # A per-participant column of ratings.csv (e.g. interaction) for a mixed ANOVA; null: none.
-    mixed_between: str | None = None
-    alpha: float = 0.05
-    likert: bool = True
-
-
-CONFIG_SCHEMA = StudyConfig
-
 _TIDY = ["run_id", "seed", "dataset", "interaction", "model", "metric", "value", "analysis",
          "condition", "contrast"]
-
-
 
 
 def is_simulated(ratings: Path) -> bool:

@@ -26,12 +26,11 @@ import pandas as pd
 
 from hsmm_study.results import atomic_write_csv
 from hsmm_study.study import statistics as stats
+from hsmm_study.study.config import AUTO
 from hsmm_study.study.schema import StudyData
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
-#: Companion-file value meaning "the file of that name beside ratings.csv, when present".
-AUTO = "auto"
 
 
 @dataclass

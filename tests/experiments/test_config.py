@@ -1,5 +1,7 @@
 """Composition: schemas, group defaults and misspelt overrides."""
 
+import importlib
+
 import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
@@ -70,10 +72,10 @@ def test_the_saved_sweep_lists_its_parameters_under_the_sweeper():
 
 @pytest.mark.parametrize("name, group", [("study_analysis", "study"), ("pepper_trials", "sim")])
 def test_experiments_of_other_layers_are_registered_with_their_group(name, group):
-    module = pytest.importorskip(f"hsmm_study.experiments.{name}")
+    schemas = importlib.import_module(f"hsmm_study.{group}.config")
     cfg = compose_config([f"experiment={name}"])
     assert cfg.experiment.name == name
-    assert cfg[group]._metadata.object_type is module.CONFIG_SCHEMA
+    assert cfg[group]._metadata.object_type is schemas.CONFIG_SCHEMA
 
 
 @pytest.mark.parametrize("launcher, target", [

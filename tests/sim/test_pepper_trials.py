@@ -8,7 +8,8 @@ from omegaconf import OmegaConf
 from hsmm_study.config import ModelConfig
 from hsmm_study.data.config import SyntheticDatasetConfig
 from hsmm_study.experiments import pepper_trials
-from hsmm_study.experiments.pepper_trials import CONTROLLERS, TIDY_COLUMNS, PepperTrialsConfig
+from hsmm_study.experiments.pepper_trials import TIDY_COLUMNS
+from hsmm_study.sim.config import CONTROLLERS, PepperTrialsConfig
 from hsmm_study.sim.metrics import METRIC_NAMES
 
 

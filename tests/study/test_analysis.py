@@ -16,6 +16,7 @@ from hsmm_study.report import plot_study  # noqa: E402
 from hsmm_study.results import check_results  # noqa: E402
 from hsmm_study.study import statistics as S  # noqa: E402
 from hsmm_study.study.analysis import analyse, analyse_files  # noqa: E402
+from hsmm_study.study.config import StudyConfig  # noqa: E402
 from hsmm_study.study.simulate import simulate_study, write_study  # noqa: E402
 from hsmm_study.study.validation import validate_study  # noqa: E402
 
@@ -86,7 +87,7 @@ def test_five_point_scale_end_to_end(tmp_path):
 def test_run_with_omegaconf_on_the_shipped_example(tmp_path, monkeypatch, caplog):
     monkeypatch.chdir(REPO)
     cfg = OmegaConf.create({"seed": 7, "study": OmegaConf.structured(
-        study_analysis.StudyConfig(mixed_between="interaction"))})
+        StudyConfig(mixed_between="interaction"))})
     table = study_analysis.run(cfg, tmp_path)
     assert any("SIMULATED" in r.getMessage() and r.levelname == "WARNING"
                for r in caplog.records)
@@ -109,7 +110,7 @@ def test_run_with_omegaconf_on_the_shipped_example(tmp_path, monkeypatch, caplog
 
 
 def test_run_auto_and_explicit_companions(complete_dir, tmp_path):
-    cfg = OmegaConf.structured(study_analysis.StudyConfig(
+    cfg = OmegaConf.structured(StudyConfig(
         ratings=str(complete_dir / "ratings.csv"), participants=None))
     study_analysis.run(cfg, tmp_path)
     assert study_analysis.is_simulated(complete_dir / "ratings.csv")
@@ -122,7 +123,7 @@ def test_run_reports_validation_problems(tmp_path):
     bad = tmp_path / "ratings.csv"
     bad.write_text("participant,interaction,condition,trial,item,rating\n"
                    "P1,handshake,a,1,fun,9\n")
-    cfg = OmegaConf.structured(study_analysis.StudyConfig(ratings=str(bad)))
+    cfg = OmegaConf.structured(StudyConfig(ratings=str(bad)))
     with pytest.raises(ValueError, match="line 2: rating '9' is outside the scale"):
         study_analysis.run(cfg, tmp_path / "out")
 
@@ -140,7 +141,7 @@ def test_hydra_composes_the_study_group():
             "study.ratings=x.csv"])
         assert cfg.experiment.name == "study_analysis"
         assert cfg.study.scale_max == 5 and cfg.study.ratings == "x.csv"
-        default = OmegaConf.to_container(OmegaConf.structured(study_analysis.StudyConfig()))
+        default = OmegaConf.to_container(OmegaConf.structured(StudyConfig()))
         assert set(cfg.study.keys()) == set(default)
         with pytest.raises(Exception, match="scale_maxx"):
             compose(config_name="config", overrides=["~dataset", "experiment=study_analysis",

@@ -1,0 +1,31 @@
+"""The ``study`` config group of the ``study_analysis`` experiment (light to import)."""
+
+from dataclasses import dataclass, field
+
+#: Companion-file value meaning "the file of that name beside ratings.csv, when present".
+AUTO = "auto"
+EXAMPLE_DIR = "examples/study/simulated"
+
+
+@dataclass
+class StudyConfig:
+    """The ``study`` config group (registered as ``study/study_analysis_schema``)."""
+
+    ratings: str = f"{EXAMPLE_DIR}/ratings.csv"
+    repeat: str | None = AUTO
+    participants: str | None = AUTO
+    scale_min: int = 1
+    scale_max: int = 7
+    # Expected design; null: the values found in ratings.csv.
+    conditions: list[str] | None = None
+    items: list[str] | None = None
+    trials: list[int] | None = None
+    # Scale name -> its items, for Cronbach's alpha.
+    scales: dict[str, list[str]] = field(default_factory=dict)
+    # A per-participant column of ratings.csv (e.g. interaction) for a mixed ANOVA; null: none.
+    mixed_between: str | None = None
+    alpha: float = 0.05
+    likert: bool = True
+
+
+CONFIG_SCHEMA = StudyConfig
