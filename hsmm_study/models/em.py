@@ -18,6 +18,12 @@ from hsmm_study.models import _kernels, inference
 from hsmm_study.models.gaussian import cholesky
 
 logger = logging.getLogger(__name__)
+_DECREASE_WARNED = False
+
+
+def _mark_decrease_warned() -> None:
+    global _DECREASE_WARNED
+    _DECREASE_WARNED = True
 
 #: a log-likelihood drop larger than this (relative, plus the same absolute) is reported
 DECREASE_RTOL = 1e-9
@@ -200,13 +206,20 @@ class GaussianEMModel(ABC):
                 state = self._m_step(post, state, starts.size)
         if decreases:
             worst = max(decreases, key=lambda item: item[1])
-            logger.warning(
+            # The first such fit of a process warns; later ones (hundreds in a repeated
+            # experiment) are logged at INFO so the warning stays readable.
+            level = logging.INFO if _DECREASE_WARNED else logging.WARNING
+            _mark_decrease_warned()
+            logger.log(
+                level,
                 "%s: log-likelihood decreased in %d of %d iterations (first at iteration "
                 "%d; largest drop %.3g at iteration %d); EM only ascends with an exact "
                 "M-step, and reg=%g added to the covariances (like a duration pmf floor) "
-                "makes it inexact when not small against the data's variances",
+                "makes it inexact when not small against the data's variances%s",
                 type(self).__name__, len(decreases), len(history), decreases[0][0], worst[1],
                 worst[0], self.reg,
+                "" if level == logging.INFO else
+                " (further fits of this process log such decreases at INFO level)",
             )
         self.params_ = self._params_class(
             means=means, covariances=covariances, **state

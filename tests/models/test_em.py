@@ -160,9 +160,14 @@ def test_monitor_logs_a_decrease(caplog, monkeypatch):
         return (out_means + 3.0, out_covs) if calls["n"] == 3 else (out_means, out_covs)
 
     monkeypatch.setattr(em, "weighted_gaussians", sabotaged)
-    with caplog.at_level(logging.WARNING):
+    monkeypatch.setattr(em, "_DECREASE_WARNED", False)
+    with caplog.at_level(logging.INFO, logger="hsmm_study.models.em"):
         GaussianHMM(3, n_iter=5, tol=-np.inf).fit(X, lengths)
-    assert "decreased in 1 of 5 iterations" in caplog.text
+        calls["n"] = 0
+        GaussianHMM(3, n_iter=5, tol=-np.inf).fit(X, lengths)
+    records = [r for r in caplog.records if "decreased in 1 of 5 iterations" in r.getMessage()]
+    # The first fit of the process warns, later ones log the same finding at INFO.
+    assert [r.levelno for r in records] == [logging.WARNING, logging.INFO]
 
 
 @pytest.mark.parametrize(

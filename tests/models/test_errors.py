@@ -138,6 +138,7 @@ def test_decrease_warning_is_logged_once_per_fit(caplog, monkeypatch):
         return (out_means + 3.0, out_covs) if calls["n"] in (3, 5) else (out_means, out_covs)
 
     monkeypatch.setattr(em, "weighted_gaussians", sabotaged)
+    monkeypatch.setattr(em, "_DECREASE_WARNED", False)
     with caplog.at_level(logging.WARNING, logger="hsmm_study.models.em"):
         GaussianHMM(3, n_iter=6, tol=-np.inf, reg=1e-3).fit(X, lengths)
     warnings = [r for r in caplog.records if r.levelno == logging.WARNING
