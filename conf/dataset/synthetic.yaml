@@ -1,7 +1,7 @@
 # Built-in synthetic interactions (the default; no download needed).
 # Keys match hsmm_study.data.config.SyntheticDatasetConfig.
 name: synthetic
-n_demos_per_interaction: 12
+n_demos_per_interaction: 24
 interactions:
 - hand_wave
 - handshake

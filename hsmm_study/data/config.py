@@ -20,7 +20,7 @@ class SyntheticDatasetConfig:
     """The built-in synthetic interactions (:mod:`hsmm_study.data.synthetic`)."""
 
     name: str = "synthetic"
-    n_demos_per_interaction: int = 12
+    n_demos_per_interaction: int = 24
     interactions: list[str] = field(default_factory=lambda: list(INTERACTIONS))
     rate_hz: float = 30.0
     noise_std: float = 0.005

@@ -170,7 +170,7 @@ def synthetic_demo(
 
 
 def generate_synthetic(
-    n_demos_per_interaction: int = 12,
+    n_demos_per_interaction: int = 24,
     interactions: tuple[str, ...] | list[str] = INTERACTIONS,
     rate_hz: float = 30.0,
     noise_std: float = 0.005,
