@@ -44,6 +44,9 @@ class ModelConfig:
     # HSMM only. None: the model's default (3 x mean training demo length / n_states).
     max_duration: int | None = None
     duration_model: str = "gaussian"  # HSMM only: gaussian (the reference) | nonparametric
+    # HSMM only: True treats each demo's last segment as possibly still running (the
+    # default); False as complete, so the last state's duration is estimated unbiased.
+    censor_final_segment: bool = True
 
 
 @dataclass

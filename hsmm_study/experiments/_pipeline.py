@@ -188,7 +188,8 @@ def fit_model(model_cfg, kind: str, sequences: Sequence[np.ndarray], n_states: i
     if kind == "hsmm":
         max_duration = None if model_cfg.max_duration is None else int(model_cfg.max_duration)
         model = GaussianHSMM(max_duration=max_duration,
-                             duration_model=str(model_cfg.duration_model), **common)
+                             duration_model=str(model_cfg.duration_model),
+                             censor_final_segment=bool(model_cfg.censor_final_segment), **common)
     else:
         model = GaussianHMM(**common)
     return model.fit(X, lengths).params_

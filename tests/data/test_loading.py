@@ -39,8 +39,13 @@ def test_synthetic_from_dataclass_dictconfig_and_mapping():
 
 
 def test_default_config_is_synthetic_and_loads():
-    dataset = load_dataset(OmegaConf.load(CONF / "synthetic.yaml"))
-    assert dataset.name == "synthetic" and len(dataset) == 4 * 12
+    config = OmegaConf.load(CONF / "synthetic.yaml")
+    dataset = load_dataset(config)
+    assert dataset.name == "synthetic"
+    assert len(dataset) == 4 * config.n_demos_per_interaction
+    # More training demos per interaction than the reference's batch of 15, so that
+    # repeated random batches differ.
+    assert min(dataset.split("train").counts().values()) > 15
 
 
 def test_config_errors():
