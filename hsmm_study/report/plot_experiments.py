@@ -1,7 +1,7 @@
 """Figures of the experiments: every function is ``plot_*(data, ..., ax=None) -> Axes``.
 
-They draw only; the experiments and the report decide where figures go. ``APPROACH_COLOURS``
-keeps one colour per approach/model in every figure.
+They draw only; the experiments and the report decide where figures go. Colours come from
+:mod:`hsmm_study.report.style`, one per approach/model in every figure.
 """
 
 from __future__ import annotations
@@ -9,21 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-APPROACH_COLOURS = {
-    "reference": "#1b9e77",
-    "hsmm": "#1b9e77",
-    "position_only": "#7570b3",
-    "single_model": "#e7298a",
-    "hmm": "#d95f02",
-    "mean_trajectory": "#999999",
-    "truth": "#000000",
-}
-_FALLBACK = ("#66a61e", "#e6ab02", "#a6761d", "#666666")
-
-
-def colour(name: str, index: int = 0) -> str:
-    """The colour of approach/model ``name`` (a fixed fallback cycle for others)."""
-    return APPROACH_COLOURS.get(name, _FALLBACK[index % len(_FALLBACK)])
+from hsmm_study.report.style import colour, cycle_colour
 
 
 def _axes(ax):
@@ -102,7 +88,7 @@ def plot_classifier_accuracy(accuracy: pd.DataFrame, interaction: str = "overall
     for j, (name, block) in enumerate(data.groupby("classifier", sort=False)):
         curve = block.groupby("fraction")["value"].mean()
         ax.plot(curve.index * 100, curve.to_numpy() * 100, marker="o", label=name,
-                color=_FALLBACK[j % len(_FALLBACK)])
+                color=cycle_colour(j))
     ax.set_xlabel("observed part of the leader's motion (%)")
     ax.set_ylabel(f"correctly classified, {interaction} (%)")
     ax.set_ylim(0, 102)
@@ -148,7 +134,7 @@ def plot_gaussians(trajectories, means: np.ndarray, covariances: np.ndarray, ord
         angle = np.degrees(np.arctan2(vectors[1, -1], vectors[0, -1]))
         width, height = 4.0 * np.sqrt(np.maximum(values[::-1], 0.0))
         ax.add_patch(Ellipse(mean, width, height, angle=angle, fill=False, linewidth=1.5,
-                             color=_FALLBACK[rank % len(_FALLBACK)]))
+                             color=cycle_colour(rank)))
         ax.text(mean[0], mean[1], str(rank), ha="center", va="center", fontsize=10,
                 fontweight="bold")
     ax.set_xlabel(labels[0])
@@ -183,7 +169,7 @@ def plot_durations(duration_pmf: np.ndarray, order=None, rate_hz: float | None =
     order = list(range(len(pmf))) if order is None else list(order)
     d = np.arange(1, pmf.shape[1] + 1) / (rate_hz or 1.0)
     for rank, state in enumerate(order, start=1):
-        ax.plot(d, pmf[state], label=f"state {rank}", color=_FALLBACK[rank % len(_FALLBACK)])
+        ax.plot(d, pmf[state], label=f"state {rank}", color=cycle_colour(rank))
     ax.set_xlabel("duration (s)" if rate_hz else "duration (frames)")
     ax.set_ylabel("probability")
     ax.legend(fontsize=8)
@@ -201,7 +187,7 @@ def plot_selection_scores(scores: pd.DataFrame, metric: str = "bic", ax=None):
     for j, (name, block) in enumerate(data.groupby("interaction", sort=False)):
         block = block.sort_values("n_states")
         ax.plot(block["n_states"], block["value"], marker="o", label=name,
-                color=_FALLBACK[j % len(_FALLBACK)])
+                color=cycle_colour(j))
     ax.set_xlabel("number of states")
     ax.set_ylabel(metric.replace("_", " "))
     ax.legend(fontsize=8)

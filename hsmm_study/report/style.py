@@ -53,6 +53,11 @@ FIGURE_FORMATS = ("png", "pdf")
 DPI = 130
 
 
+def cycle_colour(index: int) -> str:
+    """The ``index``-th colour of :data:`FALLBACK_COLOURS` (states, unnamed series)."""
+    return FALLBACK_COLOURS[index % len(FALLBACK_COLOURS)]
+
+
 def colour(name: str, index: int = 0) -> str:
     """The colour of ``name`` (approach, model, controller, classifier, condition).
 
@@ -60,7 +65,7 @@ def colour(name: str, index: int = 0) -> str:
     """
     if not isinstance(name, str):
         raise TypeError(f"colour expects a name (str), found {type(name).__name__}")
-    return COLOURS.get(name, FALLBACK_COLOURS[index % len(FALLBACK_COLOURS)])
+    return COLOURS.get(name, cycle_colour(index))
 
 
 def label(name: str) -> str:

@@ -7,6 +7,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Rectangle
 
 from hsmm_study.report import plot_experiments as PE
+from hsmm_study.report.style import COLOURS
 
 
 def _ax():
@@ -30,7 +31,7 @@ def test_model_comparison_bars_heights_colours_and_asterisks():
     assert [t.get_text() for t in ax.texts].count("*") == 2  # hmm in both groups
     hmm_bar = next(b for b in bars if b.get_height() == 2.0)
     assert np.allclose(hmm_bar.get_facecolor()[:3],
-                       tuple(int(PE.APPROACH_COLOURS["hmm"][i:i + 2], 16) / 255
+                       tuple(int(COLOURS["hmm"][i:i + 2], 16) / 255
                              for i in (1, 3, 5)))
     with pytest.raises(ValueError, match="no rows with metric 'mse_all'"):
         PE.plot_model_comparison(_stats(), metric="mse_all", ax=_ax())
