@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import csv
 import logging
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -27,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from hsmm_study.data.core import Dataset, Demonstration, check_min_length, normalise_interaction
+from hsmm_study.results import atomic_write_text
 
 logger = logging.getLogger(__name__)
 
@@ -237,15 +236,6 @@ def to_tidy_frame(dataset: Dataset) -> pd.DataFrame:
 
 def write_tidy(dataset: Dataset, path: str | Path, float_format: str = "%.6f") -> Path:
     """Write ``dataset`` as a tidy CSV, atomically (temporary file, then rename)."""
-    path = Path(path)
-    frame = to_tidy_frame(dataset)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", newline="") as stream:
-            frame.to_csv(stream, index=False, float_format=float_format, lineterminator="\n")
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
+    text = to_tidy_frame(dataset).to_csv(index=False, float_format=float_format,
+                                         lineterminator="\n")
+    return atomic_write_text(Path(path), text)

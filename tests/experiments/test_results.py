@@ -109,3 +109,19 @@ def test_collect_without_complete_jobs_fails(tmp_path):
         R.collect(tmp_path)
     with pytest.raises(ValueError, match="is not a folder"):
         R.collect(tmp_path / "absent")
+
+
+def test_atomic_writes_get_the_usual_permissions(tmp_path):
+    import os
+    import stat
+
+    from hsmm_study.results import atomic_write_text
+
+    umask = os.umask(0o022)
+    try:
+        path = atomic_write_text(tmp_path / "table.csv", "a,b\n1,2\n")
+    finally:
+        os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
+    assert path.read_text() == "a,b\n1,2\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["table.csv"]  # no temporary left
