@@ -210,7 +210,7 @@ def _missing_key(cfg: DictConfig, key: str) -> tuple[str, list[str]] | None:
     for depth, part in enumerate(parts):
         if not isinstance(node, DictConfig):
             return None  # a list index or a leaf: left to OmegaConf's own checks
-        if part not in node:
+        if part not in node.keys():  # ``in node`` is False for a MISSING (???) value
             if node._get_flag("struct") is False:
                 return None
             return ".".join(parts[: depth + 1]), _valid_keys(node)

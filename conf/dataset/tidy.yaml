@@ -4,6 +4,8 @@ name: tidy
 path: ???
 leader: ???
 follower: []
+# columns of the file to skip, e.g. the follower columns for leader-only classification
+ignore: []
 rate_hz: ???
 split_unlabelled: true
 train_fraction: 0.8

@@ -100,6 +100,8 @@ class TidyDatasetConfig:
     path: str = MISSING
     leader: list[str] = MISSING
     follower: list[str] = field(default_factory=list)
+    # Columns of the file to skip (e.g. the follower's, for leader-only classification).
+    ignore: list[str] = field(default_factory=list)
     rate_hz: float = MISSING
     split_unlabelled: bool = True
     train_fraction: float = 0.8

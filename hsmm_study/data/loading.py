@@ -139,7 +139,8 @@ def load_dataset(cfg: Any) -> Dataset:
         dataset = buetepage.read_buetepage_hr(path, cfg.rate_hz, cfg.trim_inactive, cfg.min_length)
     elif isinstance(cfg, TidyDatasetConfig):
         dataset = tidy.read_tidy(
-            cfg.path, cfg.leader, cfg.follower, cfg.rate_hz, min_length=cfg.min_length
+            cfg.path, cfg.leader, cfg.follower, cfg.rate_hz, min_length=cfg.min_length,
+            ignore=cfg.ignore,
         )
         if cfg.split_unlabelled:
             dataset = split_unlabelled(dataset, cfg.train_fraction)

@@ -88,8 +88,14 @@ def read_tidy(
     rate_hz: float = 30.0,
     name: str = "tidy",
     min_length: int = 2,
+    ignore: Sequence[str] = (),
 ) -> Dataset:
-    """Read a tidy CSV or Parquet file into a :class:`Dataset` (see the module docstring)."""
+    """Read a tidy CSV or Parquet file into a :class:`Dataset` (see the module docstring).
+
+    Every column must be required, optional, leader, follower or named in ``ignore``
+    (e.g. the follower columns when classifying from the leader alone); any other column
+    is an error, so a misspelt name never passes silently.
+    """
     path = Path(path)
     if not path.is_file():
         raise ValueError(
@@ -113,12 +119,23 @@ def read_tidy(
     missing = [c for c in (*REQUIRED_COLUMNS, *leader, *follower) if c not in columns]
     if missing:
         raise ValueError(f"{path}: missing required columns {missing}; found {columns}")
-    known = set(REQUIRED_COLUMNS) | set(OPTIONAL_COLUMNS) | set(leader) | set(follower)
+    ignore = list(ignore)
+    absent = [c for c in ignore if c not in columns]
+    if absent:
+        raise ValueError(f"{path}: ignore names columns {absent} that the file lacks; "
+                         f"found {columns}")
+    used = [c for c in ignore if c in (*REQUIRED_COLUMNS, *leader, *follower)]
+    if used:
+        raise ValueError(f"{path}: ignore names columns {used} that are required, leader "
+                         "or follower columns")
+    known = (set(REQUIRED_COLUMNS) | set(OPTIONAL_COLUMNS) | set(leader) | set(follower)
+             | set(ignore))
     unknown = [c for c in columns if c not in known]
     if unknown:
         raise ValueError(
             f"{path}: unknown columns {unknown}; expected {REQUIRED_COLUMNS}, optional "
-            f"{OPTIONAL_COLUMNS}, leader {leader} and follower {follower}"
+            f"{OPTIONAL_COLUMNS}, leader {leader} and follower {follower} (list columns to "
+            "skip in dataset.ignore)"
         )
     if not len(table):
         raise ValueError(f"{path}: no rows after the header")

@@ -94,6 +94,19 @@ def test_unknown_and_missing_columns(tmp_path):
     _error(tmp_path, table.drop(columns=[LEADER[0]]), r"missing required columns \['leader_right")
 
 
+def test_ignored_columns_allow_leader_only_reading_and_are_checked(tmp_path):
+    path = tmp_path / "both.csv"
+    _small_table().to_csv(path, index=False)
+    _error(tmp_path, _small_table(), r"unknown columns \['follower_", follower=[])
+    dataset = read_tidy(path, LEADER, [], rate_hz=30.0, ignore=FOLLOWER)
+    assert all(demo.follower is None for demo in dataset)
+    assert dataset.demos[0].leader.shape[1] == len(LEADER)
+    with pytest.raises(ValueError, match=r"ignore names columns \['nope'\] that the file lacks"):
+        read_tidy(path, LEADER, [], rate_hz=30.0, ignore=["nope"])
+    with pytest.raises(ValueError, match="ignore names columns .* leader or follower"):
+        read_tidy(path, LEADER, FOLLOWER, rate_hz=30.0, ignore=FOLLOWER[:1])
+
+
 def test_non_numeric_and_nan_values_name_the_line(tmp_path):
     table = _small_table().astype({LEADER[1]: object})
     table.loc[5, LEADER[1]] = "abc"

@@ -56,6 +56,14 @@ def test_check_overrides_uses_the_keys_of_swept_group_choices():
         check_overrides(["experiment=regularisation,noise_test", "experiment.regs=[0.1]"])
 
 
+def test_check_overrides_accepts_keys_whose_default_is_missing():
+    # dataset=tidy leaves path, leader and rate_hz MISSING (???) until the user sets them.
+    check_overrides(["dataset=tidy", "dataset.path=x.csv", "dataset.leader=[a,b]",
+                     "dataset.follower=[]", "dataset.rate_hz=30"])
+    with pytest.raises(ValueError, match="valid keys there: .*path"):
+        check_overrides(["dataset=tidy", "dataset.pth=x.csv"])
+
+
 def test_check_overrides_accepts_valid_and_hydra_overrides():
     check_overrides(["experiment=classifier_accuracy", "experiment.fractions=[0.2,0.4]",
                      "model.reg=1e-3,1e-6", "hydra.sweep.dir=x", "+extra=1", "seed=3"])
