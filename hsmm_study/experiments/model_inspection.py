@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from hsmm_study.data.core import normalise_interaction
 from hsmm_study.experiments import _pipeline as P
 from hsmm_study.models import inference
 from hsmm_study.results import atomic_write_csv
@@ -55,7 +56,8 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     output_dir = Path(output_dir)
     exp = cfg.experiment
     dataset, obs = P.load_observations(cfg, velocity=True)
-    if exp.interaction not in obs.interactions:
+    interaction = normalise_interaction(exp.interaction)  # "rocket" -> "rocket_fist_bump"
+    if interaction not in obs.interactions:
         raise ValueError(f"experiment.interaction {exp.interaction!r} is not in the dataset; "
                          f"found {obs.interactions}")
     if not obs.has_follower:
@@ -66,8 +68,8 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     if len(plot_dims) != 2 or any(not 0 <= d < n_follower for d in plot_dims):
         raise ValueError(f"experiment.plot_dims must be two follower dims in 0..{n_follower - 1}, "
                          f"found {plot_dims}")
-    train = obs.train[exp.interaction]
-    n_states = P.n_states_for(cfg.model, exp.interaction)
+    train = obs.train[interaction]
+    n_states = P.n_states_for(cfg.model, interaction)
     params = P.fit_model(cfg.model, cfg.model.kind, train, n_states,
                          np.random.default_rng(np.random.SeedSequence(int(cfg.seed))))
     order = temporal_order(params, train)
@@ -78,7 +80,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 
     rows = []
     for k in range(n_states):
-        base = {"interaction": exp.interaction, "model": cfg.model.kind, "state": k,
+        base = {"interaction": interaction, "model": cfg.model.kind, "state": k,
                 "rank": rank[k]}
         rows += [{**base, "metric": "temporal_rank", "value": float(rank[k])},
                  {**base, "metric": "mean_duration_frames", "value": float(mean_duration[k])},
@@ -111,7 +113,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     plot_gaussians(follower, params.means[:, fdims], params.covariances[np.ix_(
         range(n_states), fdims, fdims)], order=order, dims=plot_dims,
         labels=tuple(f"{columns[d]} (m)" for d in plot_dims), ax=axes[0, 0])
-    axes[0, 0].set_title(f"{exp.interaction}: follower training trajectories and states")
+    axes[0, 0].set_title(f"{interaction}: follower training trajectories and states")
     plot_transition_matrix(params.transition_matrix, order=order, ax=axes[0, 1])
     plot_durations(pmf, order=order, rate_hz=dataset.rate_hz, ax=axes[0, 2])
     P.save_figure(fig, output_dir / "model_inspection.png")
