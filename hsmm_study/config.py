@@ -259,6 +259,12 @@ def check_overrides(overrides: list[str], max_combinations: int = 64) -> None:
                     if missing is not None:
                         where, valid = missing
                         parent = where.rpartition(".")[0] or "the top level"
+                        if not valid:  # an open mapping such as study.scales, empty here
+                            raise ValueError(
+                                f"override key '{key}' is not in the config: {parent} is an "
+                                f"empty mapping; add an entry with '+{key}=...' or set the "
+                                f"whole mapping with '++{parent}={{...}}'"
+                            )
                         raise ValueError(
                             f"override key '{key}' is not in the config: '{where}' does not "
                             f"exist under {parent}; valid keys there: {', '.join(valid)}"

@@ -32,7 +32,7 @@ SPLITS = ("train", "test")
 
 
 def normalise_interaction(label: Any) -> str:
-    """Map a label of any source (name, alias or index 0-3) to its canonical name.
+    """Map a label of any source (name, alias or index 0-3, also as text) to its canonical name.
 
     >>> normalise_interaction("Rocket")
     'rocket_fist_bump'
@@ -53,6 +53,8 @@ def normalise_interaction(label: Any) -> str:
             f"interaction label must be a str or an index, found {type(label).__name__}"
         )
     key = label.strip().lower().replace("-", "_").replace(" ", "_")
+    if key.isascii() and key.isdigit() and int(key) < len(INTERACTIONS):  # "3" from a CSV
+        return INTERACTIONS[int(key)]
     if key not in _ALIASES:
         raise ValueError(
             f"unknown interaction {label!r}: expected one of {INTERACTIONS} "

@@ -34,7 +34,7 @@ OPTIONAL_COLUMNS = ("split",)
 
 
 def _read_csv_strict(path: Path) -> tuple[pd.DataFrame, np.ndarray]:
-    with path.open(newline="") as handle:
+    with path.open(newline="", encoding="utf-8-sig") as handle:  # Excel writes a BOM
         text = handle.read()
     rows = list(csv.reader(text.splitlines()))
     if not rows:

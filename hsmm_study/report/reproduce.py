@@ -43,9 +43,9 @@ PROFILES = ("full", "quick")
 #: Repeats of the repeated experiments in the full profile (the reference used 100).
 FULL_REPEATS = 100
 QUICK_REPEATS = 3
-#: Training demonstrations per repeat. NuiSI has 7-9 training demos per interaction and the
-#: synthetic default 9; a batch of the reference's 15 (drawn from its 24-56 training
-#: recordings per interaction) would take all of them in every repeat, making the repeats
+#: Training demonstrations per repeat. NuiSI has 7-9 training demos per interaction (the
+#: synthetic default 19); a batch of the reference's 15 (drawn from its 24-56 training
+#: recordings per interaction) would take all of NuiSI's in every repeat, making the repeats
 #: identical.
 BATCH_SIZE = 6
 #: The classifier experiment resamples every demonstration to this many steps, as the
@@ -226,7 +226,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="folder for the runs (relative to the repository root; "
                              "default %(default)s)")
     parser.add_argument("--out", type=Path, default=Path("reports"),
-                        help="report folder (default %(default)s)")
+                        help="report folder (relative to the working directory, unlike "
+                             "--results; default %(default)s)")
     parser.add_argument("--profile", choices=PROFILES, default="full")
     parser.add_argument("--fresh", action="store_true",
                         help="delete the steps' folders first (recompute everything)")

@@ -186,8 +186,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     import argparse
     import sys
 
+    # The same parser serves ``hsmm-study study``: its usage line names the command typed.
+    via_cli = Path(sys.argv[0]).name == "hsmm-study" if sys.argv else False
     parser = argparse.ArgumentParser(
-        prog="python -m hsmm_study.study.analysis",
+        prog="hsmm-study study" if via_cli else "python -m hsmm_study.study.analysis",
         description="Validate questionnaire CSVs and write the user-study tables and figures.")
     parser.add_argument("ratings", help="ratings.csv (long format, see docs/study.md)")
     parser.add_argument("--out", required=True, help="output folder")

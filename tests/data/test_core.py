@@ -36,13 +36,15 @@ def make_demo(n_frames=5, interaction="hand_wave", split="train", source_id="d0"
         (0, "hand_wave"),
         (3.0, "parachute_fist_bump"),
         (np.float64(2.0), "rocket_fist_bump"),
+        ("3", "parachute_fist_bump"),  # an index as read from a tidy CSV
+        (" 1 ", "handshake"),
     ],
 )
 def test_normalise_interaction(label, expected):
     assert normalise_interaction(label) == expected
 
 
-@pytest.mark.parametrize("label", ["clap", 4, 1.5, -1])
+@pytest.mark.parametrize("label", ["clap", 4, 1.5, -1, "4", "-1", "1.5"])
 def test_normalise_interaction_rejects_unknown(label):
     with pytest.raises(ValueError, match="interaction"):
         normalise_interaction(label)

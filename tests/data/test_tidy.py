@@ -53,6 +53,25 @@ def test_rows_in_any_order_and_leader_only(tmp_path):
         np.testing.assert_allclose(demo.leader[:, 0], 0.1 * np.arange(4))
 
 
+def test_interaction_indices_in_the_file_are_accepted(tmp_path):
+    # docs/data.md: the indices 0-3 are aliases; a CSV holds them as text ("3").
+    table = _small_table()
+    table["interaction"] = table["demo_id"].map({"a": "3", "b": "0"})
+    dataset = read_tidy(_csv(tmp_path, table), LEADER, FOLLOWER, rate_hz=30.0)
+    assert [d.interaction for d in dataset] == ["parachute_fist_bump", "hand_wave"]
+    table["interaction"] = "4"
+    with pytest.raises(ValueError, match="line 2: .*unknown interaction '4'"):
+        read_tidy(_csv(tmp_path, table, "four.csv"), LEADER, FOLLOWER, rate_hz=30.0)
+
+
+def test_a_byte_order_mark_is_not_part_of_the_first_column(tmp_path):
+    # Spreadsheet programs save "CSV UTF-8" with a BOM before the header.
+    path = tmp_path / "bom.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + _small_table().to_csv(index=False).encode())
+    dataset = read_tidy(path, LEADER, FOLLOWER, rate_hz=30.0)
+    assert [d.source_id for d in dataset] == ["a", "b"]
+
+
 def test_example_file_is_readable():
     from pathlib import Path
 

@@ -100,3 +100,17 @@ def test_submitit_local_multirun_writes_every_job(tmp_path):
     table = collect(sweep)
     assert sorted(table["override.seed"].unique()) == ["1", "2"]
     assert sorted(table["seed"].unique()) == [1, 2]  # the seed is in every row
+
+
+@pytest.mark.parametrize("make", [False, True])
+def test_collect_of_a_wrong_or_empty_folder_is_a_message_not_a_traceback(tmp_path, capsys, make):
+    from hsmm_study.cli import main
+
+    folder = tmp_path / "sweep"
+    if make:
+        (folder / "job_without_results").mkdir(parents=True)
+    assert main(["collect", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ")
+    assert ("no complete job under" if make else "is not a folder") in err
+    assert str(folder) in err and not (folder / "collected.csv").exists()

@@ -64,6 +64,17 @@ def test_check_overrides_accepts_keys_whose_default_is_missing():
         check_overrides(["dataset=tidy", "dataset.pth=x.csv"])
 
 
+def test_check_overrides_explains_how_to_fill_an_empty_mapping():
+    # study.scales is an empty dict: a key under it is added with + (docs/study.md).
+    with pytest.raises(ValueError, match=r"empty mapping.*'\+study\.scales\.social=\.\.\.'"
+                       r".*'\+\+study\.scales="):
+        check_overrides(["experiment=study_analysis", "study.scales.social=[fun]"])
+    check_overrides(["experiment=study_analysis", "+study.scales.social=[fun]"])
+    cfg = compose_config(["experiment=study_analysis",
+                          "++study.scales={social: [friendliness, connection]}"])
+    assert dict(cfg.study.scales) == {"social": ["friendliness", "connection"]}
+
+
 def test_check_overrides_accepts_valid_and_hydra_overrides():
     check_overrides(["experiment=classifier_accuracy", "experiment.fractions=[0.2,0.4]",
                      "model.reg=1e-3,1e-6", "hydra.sweep.dir=x", "+extra=1", "seed=3"])

@@ -224,3 +224,17 @@ def test_short_command_line_finds_companion_files_beside_the_ratings(study_dir, 
     assert main([str(complete_dir / "ratings.csv"), "--out", str(none), "--repeat", "none",
                  "--participants", "none", "--no-likert"]) == 0
     assert (none / "anova.csv").is_file() and not (none / "would_repeat.csv").exists()
+
+
+@pytest.mark.parametrize(("argv0", "prog"), [
+    ("/somewhere/bin/hsmm-study", "usage: hsmm-study study"),
+    ("/somewhere/hsmm_study/study/analysis.py", "usage: python -m hsmm_study.study.analysis"),
+])
+def test_short_command_line_usage_names_the_command_typed(monkeypatch, capsys, argv0, prog):
+    from hsmm_study.cli import main
+
+    monkeypatch.setattr("sys.argv", [argv0])
+    with pytest.raises(SystemExit) as exit_info:
+        main(["study"])  # RATINGS and --out missing
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.startswith(prog)
