@@ -90,8 +90,16 @@ def feature_spec(features_cfg, dataset: Dataset, velocity: bool = True) -> featu
 
 
 def load_observations(cfg: DictConfig, velocity: bool = True) -> tuple[Dataset, Observations]:
-    """Load ``cfg.dataset`` and build its observations (positions, velocities if asked)."""
+    """Load ``cfg.dataset`` and build its observations (positions, velocities if asked).
+
+    Also checks ``cfg.model.kind`` up front: experiments with fixed approaches (model
+    comparison, noise test) do not read it, and a typo there must not pass silently.
+    """
     from hsmm_study.data import load_dataset
+
+    kind = cfg.model.kind if "model" in cfg and cfg.model is not None else None
+    if kind is not None and kind not in MODEL_KINDS:
+        raise ValueError(f"model.kind must be one of {MODEL_KINDS}, found {kind!r}")
 
     dataset = load_dataset(cfg.dataset)
     if not dataset.demos:

@@ -1,5 +1,7 @@
 """Every experiment end to end on tiny synthetic data, checking numbers, not just files."""
 
+import importlib
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -220,3 +222,13 @@ def test_results_do_not_depend_on_n_jobs(tmp_path):
         runs.append(noise_test.run(cfg, tmp_path / str(n_jobs)))
     # run_id hashes the config without n_jobs, so whole tables are equal
     pd.testing.assert_frame_equal(runs[0], runs[1])
+
+
+@pytest.mark.parametrize("experiment", ["model_comparison", "noise_test"])
+def test_a_misspelt_model_kind_fails_even_where_the_approaches_are_fixed(
+    tiny_config, tmp_path, experiment
+):
+    module = importlib.import_module(f"hsmm_study.experiments.{experiment}")
+    cfg = tiny_config(f"experiment={experiment}", "model.kind=hsm")
+    with pytest.raises(ValueError, match=r"model.kind must be one of .*, found 'hsm'"):
+        module.run(cfg, tmp_path)
