@@ -104,7 +104,24 @@ def load_observations(cfg: DictConfig, velocity: bool = True) -> tuple[Dataset, 
     dataset = load_dataset(cfg.dataset)
     if not dataset.demos:
         raise ValueError(f"dataset {dataset.name!r} has no demonstrations")
-    return dataset, build_observations(dataset, feature_spec(cfg.features, dataset, velocity))
+    obs = build_observations(dataset, feature_spec(cfg.features, dataset, velocity))
+    if kind is not None:
+        check_lengths(obs, cfg.model)
+    return dataset, obs
+
+
+def check_lengths(obs: Observations, model_cfg) -> None:
+    """``ValueError`` naming the demo when a training sequence is shorter than its
+    interaction's number of states (checked before any fit; k-bins needs one frame per
+    state)."""
+    for name, sequences in obs.train.items():
+        n_states = n_states_for(model_cfg, name)
+        for demo, sequence in zip(obs.train_demos[name], sequences, strict=True):
+            if len(sequence) < n_states:
+                raise ValueError(
+                    f"{name}: demo {demo.source_id!r} has {len(sequence)} frames; "
+                    f"n_states={n_states} needs at least {n_states}"
+                )
 
 
 def build_observations(dataset: Dataset, spec: features.FeatureSpec) -> Observations:

@@ -75,3 +75,12 @@ def test_average_over_interactions_per_repeat():
     averaged = P.average_over_interactions(rows, by=("model", "metric"))
     assert averaged["value"].tolist() == [2.0, 7.0]
     assert set(averaged["interaction"]) == {"average"}
+
+
+def test_a_demo_shorter_than_its_states_is_named_before_any_fit(tiny_config, tmp_path):
+    from hsmm_study.experiments import model_comparison
+
+    cfg = tiny_config("experiment=model_comparison", "model.n_states=400")
+    with pytest.raises(ValueError, match=r"demo 'synthetic-hand_wave-000' has \d+ frames; "
+                                         r"n_states=400 needs at least 400"):
+        model_comparison.run(cfg, tmp_path)
