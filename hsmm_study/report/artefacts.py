@@ -401,6 +401,12 @@ def constant_repeats_note(stats: pd.DataFrame) -> list[Block]:
                       "p-values of this table.")]
 
 
+def _run_statistics(runs, experiment_module) -> tuple[float, pd.DataFrame]:
+    """The runs' significance level and the experiment's own statistics of their results."""
+    alpha = float(_config_value(runs[0], "experiment", "alpha", default=0.05))
+    return alpha, experiment_module.statistics(_concat(runs), alpha)
+
+
 def model_comparison_figures(ctx: Context) -> list[Block]:
     """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
     runs = ctx.runs_of("model_comparison")
@@ -409,9 +415,7 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
     from hsmm_study.experiments import model_comparison
     from hsmm_study.report.plot_experiments import plot_model_comparison
 
-    results = _concat(runs)
-    alpha = float(_config_value(runs[0], "experiment", "alpha", default=0.05))
-    stats = model_comparison.statistics(results, alpha)
+    alpha, stats = _run_statistics(runs, model_comparison)
     blocks: list[Block] = []
     for metric, unit in (("mse_position", "m²"), ("mse_all", "mixed units")):
         part = stats[stats["metric"] == metric]
@@ -504,9 +508,7 @@ def noise_test_figures(ctx: Context) -> list[Block]:
     from hsmm_study.experiments import noise_test
     from hsmm_study.report.plot_experiments import plot_noise_test
 
-    results = _concat(runs)
-    alpha = float(_config_value(runs[0], "experiment", "alpha", default=0.05))
-    stats = noise_test.statistics(results, alpha)
+    alpha, stats = _run_statistics(runs, noise_test)
     position = stats[stats["metric"] == "mse_position"]
     blocks: list[Block] = [ctx.table(_statistics_table(position, "model"), "noise_test",
                                      "Noise test, follower position MSE (m²): mean, SD, min, "
