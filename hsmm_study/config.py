@@ -38,10 +38,16 @@ class ModelConfig:
     # One number of states for every interaction; None uses states_per_interaction.
     n_states: int | None = None
     states_per_interaction: dict[str, int] = field(default_factory=lambda: dict(REFERENCE_STATES))
+    # Covariance regularisation: reg x each dimension's training variance ("data", unit-free)
+    # or reg in the data's units ("absolute"); "init_then_squared" adds reg at k-bins and
+    # reg**2 per M-step (the reference implementation's schedule), "constant" reg every time.
+    # The reference's protocol: reg_scale=absolute reg_schedule=init_then_squared.
     reg: float = 1e-2
+    reg_scale: str = "data"  # data | absolute
+    reg_schedule: str = "constant"  # constant | init_then_squared
     n_iter: int = 40
     tol: float = 1e-4
-    # HSMM only. None: the model's default (3 x mean training demo length / n_states).
+    # HSMM only. None: from the training demo lengths (hsmm_study.models.hsmm.default_max_duration).
     max_duration: int | None = None
     duration_model: str = "gaussian"  # HSMM only: gaussian (the reference) | nonparametric
     # HSMM only: True treats each demo's last segment as possibly still running (the

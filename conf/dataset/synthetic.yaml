@@ -13,3 +13,4 @@ max_lag_frames: 5
 train_fraction: 0.8
 seed: 0
 min_length: 2
+rest_seconds: 0.1   # at rest before the motion starts (0.8 before 2026-12; NuiSI starts moving at once)

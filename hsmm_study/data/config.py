@@ -28,6 +28,8 @@ class SyntheticDatasetConfig:
     train_fraction: float = 0.8
     seed: int = 0
     min_length: int = 2
+    # seconds at rest before the motion starts (NuiSI's segments start at its onset)
+    rest_seconds: float = 0.1
 
 
 @dataclass

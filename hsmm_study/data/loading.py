@@ -98,6 +98,7 @@ def load_dataset(cfg: Any) -> Dataset:
             max_lag_frames=cfg.max_lag_frames,
             train_fraction=cfg.train_fraction,
             random_state=cfg.seed,
+            rest_seconds=cfg.rest_seconds,
         )
         check_min_length(dataset, cfg.min_length, "synthetic dataset")
     elif isinstance(cfg, NuisiDatasetConfig):

@@ -4,7 +4,9 @@ Each demonstration is built in joint-angle space of the geometric arm model of
 :mod:`hsmm_study.data.retarget` (so that arm segment lengths stay constant) and turned into
 shoulder, elbow and wrist positions in a NuiSI-like body frame (x forward, y left, z up,
 metres, origin near the right collar). A demonstration is a chain of phases: rest, reach,
-the interaction's own phases, return, rest. Per demonstration the phase durations,
+the interaction's own phases, return, rest. The first rest lasts ``rest_seconds`` (0.1 s by
+default: like NuiSI's segments, which start at the motion's onset, a demonstration starts
+moving within its first few frames). Per demonstration the phase durations,
 oscillation amplitude and cycle count and the body size vary; the follower performs the
 same interaction a few frames behind the leader with its own body and variation; Gaussian
 measurement noise is added to every position. ``segments`` holds the leader's phase index
@@ -86,7 +88,7 @@ def _smoothstep(tau: np.ndarray) -> np.ndarray:
 
 
 def _angle_trajectory(
-    plan: tuple[_Phase, ...], rate_hz: float, rng: np.random.Generator
+    plan: tuple[_Phase, ...], rate_hz: float, rng: np.random.Generator, rest_seconds: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Angles (T, 4) and phase index (T,) of one demonstration."""
     time_scale = rng.uniform(0.85, 1.2)
@@ -95,12 +97,13 @@ def _angle_trajectory(
     pose = np.array(plan[0].target) + rng.normal(0.0, 0.03, 4)
     for index, phase in enumerate(plan):
         target = np.array(phase.target) + rng.normal(0.0, 0.05, 4)
+        nominal = rest_seconds if index == 0 else phase.seconds
         if phase.joint is not None:
             cycles = int(rng.choice(phase.cycles))
-            seconds = phase.seconds * cycles * time_scale * rng.uniform(0.9, 1.1)
+            seconds = nominal * cycles * time_scale * rng.uniform(0.9, 1.1)
         else:
             cycles = 0
-            seconds = phase.seconds * time_scale * rng.uniform(0.85, 1.15)
+            seconds = nominal * time_scale * rng.uniform(0.85, 1.15)
         n = max(2, int(round(seconds * rate_hz)))
         tau = (np.arange(1, n + 1) / n)[:, None]
         angles = pose + (target - pose) * _smoothstep(tau)
@@ -133,18 +136,22 @@ def synthetic_demo(
     random_state: int | np.random.Generator | None = None,
     source_id: str = "synthetic",
     split: str | None = None,
+    rest_seconds: float = 0.1,
 ) -> Demonstration:
-    """One synthetic demonstration of ``interaction`` (a canonical name)."""
+    """One synthetic demonstration of ``interaction`` (a canonical name) that rests for
+    about ``rest_seconds`` before it moves."""
     if interaction not in _PLANS:
         raise ValueError(f"unknown interaction {interaction!r}: expected one of {INTERACTIONS}")
     if noise_std < 0:
         raise ValueError(f"noise_std must be >= 0, found {noise_std}")
     if max_lag_frames < 0:
         raise ValueError(f"max_lag_frames must be >= 0, found {max_lag_frames}")
+    if not rest_seconds >= 0:
+        raise ValueError(f"rest_seconds must be >= 0, found {rest_seconds}")
     rng = np.random.default_rng(random_state)
     plan = _PLANS[interaction]
-    leader_angles, segments = _angle_trajectory(plan, rate_hz, rng)
-    follower_angles, _ = _angle_trajectory(plan, rate_hz, rng)
+    leader_angles, segments = _angle_trajectory(plan, rate_hz, rng, rest_seconds)
+    follower_angles, _ = _angle_trajectory(plan, rate_hz, rng, rest_seconds)
     n_frames = len(leader_angles)
     lag = int(rng.integers(1, max_lag_frames + 1)) if max_lag_frames else 0
     # The follower's own timing, stretched to the leader's length and delayed by ``lag``.
@@ -177,6 +184,7 @@ def generate_synthetic(
     max_lag_frames: int = 5,
     train_fraction: float = 0.8,
     random_state: int | np.random.Generator | None = 0,
+    rest_seconds: float = 0.1,
 ) -> Dataset:
     """A synthetic dataset; per interaction the first ``train_fraction`` demos are "train".
 
@@ -205,6 +213,7 @@ def generate_synthetic(
                     random_state=rng,
                     source_id=f"synthetic-{name}-{i:03d}",
                     split="train" if i < n_train else "test",
+                    rest_seconds=rest_seconds,
                 )
             )
     logger.info("generated %d synthetic demonstrations of %s", len(demos), names)

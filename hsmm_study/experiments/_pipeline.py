@@ -8,6 +8,7 @@ wires them together for the experiments.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import logging
@@ -28,6 +29,7 @@ from threadpoolctl import threadpool_limits
 from hsmm_study.data import features
 from hsmm_study.data.core import Dataset, Demonstration
 from hsmm_study.interaction.prediction import predict_follower
+from hsmm_study.models.em import REG_SCALES
 from hsmm_study.models.hmm import GaussianHMM
 from hsmm_study.models.hsmm import GaussianHSMM
 
@@ -61,6 +63,12 @@ class Observations:
     @property
     def has_follower(self) -> bool:
         return self.follower_dims.size > 0
+
+    @functools.cached_property
+    def feature_variance(self) -> np.ndarray:
+        """Variance (d,) of each observation dim over every training sequence of every
+        interaction: the scale of ``model.reg_scale=data``, shared by all models of a run."""
+        return np.concatenate([s for seqs in self.train.values() for s in seqs]).var(axis=0)
 
 
 REFERENCE_JOINT = "right_wrist"
@@ -201,15 +209,34 @@ def n_states_for(model_cfg, interaction: str) -> int:
     return int(table[interaction])
 
 
+def model_kwargs(model_cfg, reg: float | None = None, feature_variance=None) -> dict:
+    """Estimator keyword arguments shared by the HMM and HSMM: iterations, tolerance and the
+    covariance regularisation (``reg`` overrides ``model_cfg.reg``). With
+    ``model.reg_scale=data``, ``feature_variance`` (e.g. :attr:`Observations.feature_variance`)
+    is the variance ``reg`` is relative to; ``None``: that of the sequences fitted."""
+    scale = str(model_cfg.reg_scale)
+    if scale not in REG_SCALES:
+        raise ValueError(f"model.reg_scale must be one of {list(REG_SCALES)}, found {scale!r}")
+    if scale == "data" and feature_variance is not None:
+        scale = np.asarray(feature_variance, dtype=float)
+    return dict(n_iter=int(model_cfg.n_iter), tol=float(model_cfg.tol),
+                reg=float(model_cfg.reg if reg is None else reg),
+                reg_scale=scale, reg_schedule=str(model_cfg.reg_schedule))
+
+
 def fit_model(model_cfg, kind: str, sequences: Sequence[np.ndarray], n_states: int,
-              random_state: np.random.Generator | int | None, reg: float | None = None):
-    """Fit an HSMM or HMM with ``model_cfg``'s hyperparameters; returns the fitted params."""
+              random_state: np.random.Generator | int | None, reg: float | None = None,
+              feature_variance=None):
+    """Fit an HSMM or HMM with ``model_cfg``'s hyperparameters; returns the fitted params.
+
+    ``feature_variance``: see :func:`model_kwargs` (pass the run's
+    :attr:`Observations.feature_variance` so that every model is regularised alike)."""
     if kind not in MODEL_KINDS:
         raise ValueError(f"model kind must be one of {MODEL_KINDS}, found {kind!r}")
     X = np.concatenate(sequences, axis=0)
     lengths = [len(s) for s in sequences]
-    common = dict(n_states=n_states, n_iter=int(model_cfg.n_iter), tol=float(model_cfg.tol),
-                  reg=float(model_cfg.reg if reg is None else reg), random_state=random_state)
+    common = dict(n_states=n_states, random_state=random_state,
+                  **model_kwargs(model_cfg, reg=reg, feature_variance=feature_variance))
     if kind == "hsmm":
         max_duration = None if model_cfg.max_duration is None else int(model_cfg.max_duration)
         model = GaussianHSMM(max_duration=max_duration,

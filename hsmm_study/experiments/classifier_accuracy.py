@@ -32,7 +32,8 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: P.Observations)
     for name in obs.interactions:
         batch = P.batch_sequences(obs, name, P.draw_batch(obs, name, int(exp.batch_size), rng))
         models[name] = P.fit_model(cfg.model, cfg.model.kind, batch,
-                                   P.n_states_for(cfg.model, name), model_seed)
+                                   P.n_states_for(cfg.model, name), model_seed,
+                                   feature_variance=obs.feature_variance)
     labels = []
     for truth, seqs in obs.test.items():
         for seq in seqs:

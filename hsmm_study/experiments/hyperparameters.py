@@ -26,8 +26,8 @@ SCORES = ("log_likelihood", "bic", "heldout_log_likelihood")
 
 def _scores(cfg, obs: P.Observations, name: str, grid: list[int], seed: int) -> pd.DataFrame:
     model_cfg = cfg.model
-    kwargs = dict(n_iter=int(model_cfg.n_iter), tol=float(model_cfg.tol),
-                  reg=float(model_cfg.reg), random_state=seed)
+    kwargs = dict(random_state=seed,
+                  **P.model_kwargs(model_cfg, feature_variance=obs.feature_variance))
     if model_cfg.kind == "hsmm":
         kwargs.update(duration_model=str(model_cfg.duration_model),
                       max_duration=None if model_cfg.max_duration is None

@@ -74,7 +74,8 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
             n_states = (int(cfg.experiment.single_model_n_states)
                         if cfg.experiment.single_model_n_states is not None
                         else sum(P.n_states_for(model_cfg, n) for n in obs.interactions))
-            params = P.fit_model(model_cfg, "hsmm", train, n_states, model_seed)
+            params = P.fit_model(model_cfg, "hsmm", train, n_states, model_seed,
+                                 feature_variance=obs.feature_variance)
         for name in obs.interactions:
             train = [obs.train[name][i] for i in batches[name]]
             if approach == BASELINE:
@@ -84,7 +85,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
                 if approach != "single_model":
                     kind = "hmm" if approach == "hmm" else "hsmm"
                     params = P.fit_model(model_cfg, kind, train, P.n_states_for(model_cfg, name),
-                                         model_seed)
+                                         model_seed, feature_variance=obs.feature_variance)
                 predictions = [P.predict(params, s, obs) for s in obs.test[name]]
             pairs = list(zip(predictions, follower_test[name], strict=True))
             add(approach, name, _errors(pairs, obs, approach == "position_only"))

@@ -71,7 +71,8 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     train = obs.train[interaction]
     n_states = P.n_states_for(cfg.model, interaction)
     params = P.fit_model(cfg.model, cfg.model.kind, train, n_states,
-                         np.random.default_rng(np.random.SeedSequence(int(cfg.seed))))
+                         np.random.default_rng(np.random.SeedSequence(int(cfg.seed))),
+                         feature_variance=obs.feature_variance)
     order = temporal_order(params, train)
     rank = {state: i + 1 for i, state in enumerate(order)}
     pmf = duration_pmf(params, max(len(s) for s in train))

@@ -50,7 +50,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: P.Observations)
         predictions = {}
         for kind in MODELS:
             params = P.fit_model(cfg.model, kind, train, P.n_states_for(cfg.model, name),
-                                 model_seed)
+                                 model_seed, feature_variance=obs.feature_variance)
             predictions[kind] = [P.predict(params, s, obs) for s in test]
             pairs = list(zip(predictions[kind], truth, strict=True))
             for metric, value in (("mse_position", P.pooled_mse(pairs, obs.follower_position_dims)),

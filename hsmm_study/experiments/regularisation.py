@@ -32,7 +32,8 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: P.Observations,
         truth_jag = float(np.mean([P.jaggedness(t[:, pos]) for t in truth]))
         for reg in exp.regs:
             params = P.fit_model(cfg.model, cfg.model.kind, batch,
-                                 P.n_states_for(cfg.model, name), model_seed, reg=float(reg))
+                                 P.n_states_for(cfg.model, name), model_seed, reg=float(reg),
+                                 feature_variance=obs.feature_variance)
             predictions = [P.predict(params, s, obs) for s in obs.test[name]]
             pairs = list(zip(predictions, truth, strict=True))
             metrics = {

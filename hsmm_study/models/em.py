@@ -43,10 +43,45 @@ class ConvergenceMonitor:
     converged: bool
 
 
-def regularised_covariances(covariances: np.ndarray, reg: float) -> np.ndarray:
-    """Symmetrised covariances with ``reg`` added to every diagonal (the only place it is)."""
+#: ``reg_scale`` values: ``reg`` relative to each dimension's training variance, or absolute
+REG_SCALES = ("data", "absolute")
+#: ``reg_schedule`` values: ``reg`` at initialisation and every M-step, or ``reg`` at the
+#: k-bins initialisation and ``reg**2`` per M-step (the reference implementation, pbdlib)
+REG_SCHEDULES = ("constant", "init_then_squared")
+
+
+def regularised_covariances(covariances: np.ndarray, reg) -> np.ndarray:
+    """Symmetrised covariances with ``reg`` (a number, or one value per dimension) added to
+    every diagonal (the only place it is)."""
     covariances = 0.5 * (covariances + np.swapaxes(covariances, 1, 2))
-    return covariances + reg * np.eye(covariances.shape[-1])[None]
+    diagonal = np.broadcast_to(np.asarray(reg, dtype=float), covariances.shape[-1:])
+    return covariances + np.diag(diagonal)[None]
+
+
+def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
+    """What ``reg`` adds to each covariance diagonal (D,) for training data ``X`` (T, D).
+
+    ``"data"``: ``reg`` times each dimension's variance in ``X``, so the regularisation (and
+    every fit) is the same whatever the units of each feature (metres or millimetres, per
+    frame or per second). A dimension that is constant in ``X`` has no scale of its own; it
+    gets ``reg`` in absolute units (logged). An array (D,): ``reg`` times these variances
+    (e.g. of a whole training set, so that the models of several classes are regularised
+    alike). ``"absolute"``: ``reg`` in the data's units.
+    """
+    if isinstance(reg_scale, str):
+        if reg_scale == "absolute":
+            return np.full(X.shape[1], float(reg))
+        variance = X.var(axis=0)
+    else:
+        variance = np.asarray(reg_scale, dtype=float)
+        if variance.shape != (X.shape[1],):
+            raise ValueError(f"reg_scale must hold one variance per dimension ({X.shape[1]}), "
+                             f"found shape {variance.shape}")
+    constant = ~(variance > 0.0)
+    if np.any(constant):
+        logger.warning("dims %s have zero variance in the training data; reg_scale adds "
+                       "reg=%g in absolute units there", np.flatnonzero(constant).tolist(), reg)
+    return float(reg) * np.where(constant, 1.0, variance)
 
 
 def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -126,11 +161,13 @@ class GaussianEMModel(ABC):
     _params_class = None
 
     def __init__(self, n_states, n_iter=40, tol=1e-4, reg=1e-2, left_to_right=False,
-                 random_state=None):
+                 random_state=None, reg_scale="data", reg_schedule="constant"):
         self.n_states = n_states
         self.n_iter = n_iter
         self.tol = tol
         self.reg = reg
+        self.reg_scale = reg_scale
+        self.reg_schedule = reg_schedule
         self.left_to_right = left_to_right
         self.random_state = random_state
 
@@ -140,6 +177,19 @@ class GaussianEMModel(ABC):
         _check_int(self.n_iter, "n_iter", 1)
         _check_real(self.tol, "tol", positive=False)
         _check_real(self.reg, "reg", positive=True)
+        if self.reg_schedule not in REG_SCHEDULES:
+            raise ValueError(f"reg_schedule must be one of {list(REG_SCHEDULES)}, found "
+                             f"{self.reg_schedule!r}")
+        if isinstance(self.reg_scale, str):
+            if self.reg_scale not in REG_SCALES:
+                raise ValueError(f"reg_scale must be one of {list(REG_SCALES)} or an array of "
+                                 f"per-dimension variances, found {self.reg_scale!r}")
+        else:
+            scale = np.asarray(self.reg_scale)
+            if (scale.ndim != 1 or not np.issubdtype(scale.dtype, np.number)
+                    or not np.all(np.isfinite(scale)) or np.any(scale < 0)):
+                raise ValueError("reg_scale as an array must be 1-d, finite and non-negative "
+                                 f"(one variance per dimension), found {self.reg_scale!r}")
         if not isinstance(self.left_to_right, (bool, np.bool_)):
             raise ValueError(f"left_to_right must be True or False, found {self.left_to_right!r}")
 
@@ -177,7 +227,9 @@ class GaussianEMModel(ABC):
             weights = np.zeros((X.shape[0], self.n_states))
             weights[np.arange(X.shape[0]), labels] = 1.0
             moments = centred_outer(X)
-            means, covariances = weighted_gaussians(X, weights, self.reg, moments=moments)
+            init_reg = reg_diagonal(X, self.reg, self.reg_scale)
+            step_reg = init_reg * (self.reg if self.reg_schedule == "init_then_squared" else 1.0)
+            means, covariances = weighted_gaussians(X, weights, init_reg, moments=moments)
             state = self._initial_state(bin_lengths, starts, ends)
             history: list[float] = []
             decreases: list[tuple[int, float]] = []
@@ -201,7 +253,7 @@ class GaussianEMModel(ABC):
                         break
                 history.append(ll)
                 means, covariances = weighted_gaussians(
-                    X, post.state_probs, self.reg, means, covariances, moments=moments
+                    X, post.state_probs, step_reg, means, covariances, moments=moments
                 )
                 state = self._m_step(post, state, starts.size)
         if decreases:
@@ -214,10 +266,12 @@ class GaussianEMModel(ABC):
                 level,
                 "%s: log-likelihood decreased in %d of %d iterations (first at iteration "
                 "%d; largest drop %.3g at iteration %d); EM only ascends with an exact "
-                "M-step, and reg=%g added to the covariances (like a duration pmf floor) "
+                "M-step, and reg=%g%s added to the covariances (like a duration pmf floor) "
                 "makes it inexact when not small against the data's variances%s",
                 type(self).__name__, len(decreases), len(history), decreases[0][0], worst[1],
                 worst[0], self.reg,
+                "" if isinstance(self.reg_scale, str) and self.reg_scale == "absolute"
+                else " (x each dimension's variance)",
                 "" if level == logging.INFO else
                 " (further fits of this process log such decreases at INFO level)",
             )
@@ -225,6 +279,7 @@ class GaussianEMModel(ABC):
             means=means, covariances=covariances, **state
         )
         self.monitor_ = ConvergenceMonitor(tuple(history), len(history), converged)
+        self.reg_diagonal_ = step_reg
         logger.info("%s fit: %d iterations, log-likelihood %.6g, converged=%s",
                     type(self).__name__, len(history), history[-1], converged)
         return self

@@ -16,8 +16,21 @@ from hsmm_study.models.params import HSMMParams
 
 logger = logging.getLogger(__name__)
 
-#: default max_duration = MAX_DURATION_FACTOR * ceil(mean training demo length / n_states)
-MAX_DURATION_FACTOR = 3
+#: default max_duration: MAX_DURATION_FACTOR x the mean k-bins segment length plus
+#: MAX_DURATION_SPREAD of their standard deviations, capped by the longest training demo
+MAX_DURATION_FACTOR = 2.0
+MAX_DURATION_SPREAD = 5.0
+
+
+def default_max_duration(lengths, n_states: int) -> int:
+    """The longest segment the model allows when ``max_duration=None``, from the training
+    demo lengths: ``ceil(MAX_DURATION_FACTOR * m + MAX_DURATION_SPREAD * s)`` for the mean
+    ``m`` and standard deviation ``s`` of the k-bins segment lengths (``length / n_states``),
+    capped by the longest demo (no segment can be longer)."""
+    lengths = np.asarray(lengths, dtype=float)
+    bins = lengths / n_states
+    wanted = math.ceil(MAX_DURATION_FACTOR * bins.mean() + MAX_DURATION_SPREAD * bins.std())
+    return int(max(1, min(wanted, lengths.max())))
 
 
 class GaussianHSMM(GaussianEMModel):
@@ -43,9 +56,10 @@ class GaussianHSMM(GaussianEMModel):
 
     def __init__(self, n_states, n_iter=40, tol=1e-4, reg=1e-2, max_duration=None,
                  duration_model="gaussian", left_to_right=False, random_state=None,
-                 censor_final_segment=True):
+                 censor_final_segment=True, reg_scale="data", reg_schedule="constant"):
         super().__init__(n_states, n_iter=n_iter, tol=tol, reg=reg,
-                         left_to_right=left_to_right, random_state=random_state)
+                         left_to_right=left_to_right, random_state=random_state,
+                         reg_scale=reg_scale, reg_schedule=reg_schedule)
         self.max_duration = max_duration
         self.duration_model = duration_model
         self.censor_final_segment = censor_final_segment
@@ -71,11 +85,10 @@ class GaussianHSMM(GaussianEMModel):
     def _initial_state(self, bin_lengths, starts, ends) -> dict:
         max_duration = self.max_duration
         if max_duration is None:
-            max_duration = MAX_DURATION_FACTOR * math.ceil(
-                float(np.mean(ends - starts)) / self.n_states
-            )
-            logger.info("max_duration=%d (%d x mean demo length / n_states)",
-                        max_duration, MAX_DURATION_FACTOR)
+            max_duration = default_max_duration(ends - starts, self.n_states)
+            logger.info("max_duration=%d from the training demo lengths (%g x mean + %g sd "
+                        "of the k-bins segment lengths, at most the longest demo)",
+                        max_duration, MAX_DURATION_FACTOR, MAX_DURATION_SPREAD)
         logpmf = self.duration_model_.from_lengths(list(bin_lengths.T), max_duration)
         return {"initial_probs": self._initial_probs(),
                 "transition_matrix": self._initial_transitions(bin_lengths.mean(axis=0)),

@@ -33,9 +33,11 @@ def _welch(results, model, reference, metric, interaction):
 def comparison(tmp_path_factory):
     from tests.experiments.conftest import TINY
 
-    # 4 training demos per interaction, batches of 3: the repeats differ
+    # 6 training demos per interaction, batches of 4: the repeats differ (with one test demo
+    # per interaction, as at 5 demos, the comparison rests on that one demo)
     cfg = compose_config([*TINY, "experiment=model_comparison", "repeats=3",
-                          "experiment.batch_size=3"])
+                          "dataset.n_demos_per_interaction=8", "model.n_iter=10",
+                          "experiment.batch_size=4"])
     out = tmp_path_factory.mktemp("model_comparison")
     return cfg, out, model_comparison.run(cfg, out)
 

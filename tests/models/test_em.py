@@ -48,7 +48,8 @@ def test_planted_left_to_right_hsmm_is_recovered():
     truth = left_to_right_hsmm(mean_durations=(12.0, 20.0, 15.0), std_durations=(2.0, 3.0, 2.0))
     rng = np.random.default_rng(21)
     X, lengths, states = sample_left_to_right_demos(truth, 30, rng)
-    model = GaussianHSMM(3, max_duration=40, random_state=0).fit(X, lengths)
+    # reg relative to the data's variance (about 10 here): 1e-3 adds about 0.01
+    model = GaussianHSMM(3, max_duration=40, random_state=0, reg=1e-3).fit(X, lengths)
     p = model.params_
     np.testing.assert_allclose(p.means, truth.means, atol=0.1)
     np.testing.assert_allclose(p.covariances, truth.covariances, atol=0.06)

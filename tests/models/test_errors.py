@@ -10,7 +10,7 @@ import pytest
 from hsmm_study.models import em, gaussian
 from hsmm_study.models import inference as inf
 from hsmm_study.models.hmm import GaussianHMM
-from hsmm_study.models.hsmm import MAX_DURATION_FACTOR, GaussianHSMM
+from hsmm_study.models.hsmm import GaussianHSMM, default_max_duration
 from hsmm_study.models.params import HMMParams, HSMMParams
 from tests.models.helpers import left_to_right_hsmm, random_hmm, sample_left_to_right_demos
 from tests.models.test_gaussian_params import _hmm_kwargs
@@ -113,7 +113,8 @@ def test_reg_is_added_once_to_the_weighted_covariance():
 def test_max_duration_is_fixed_at_fit_time_and_never_taken_from_inference_input():
     X, lengths, _ = _demos(n_demos=5)
     model = GaussianHSMM(3, n_iter=3).fit(X, lengths)
-    expected = MAX_DURATION_FACTOR * int(np.ceil(np.mean(lengths) / 3))
+    bins = np.asarray(lengths) / 3  # k-bins segment lengths: twice their mean + 5 sd
+    expected = min(int(np.ceil(2 * bins.mean() + 5 * bins.std())), int(np.max(lengths)))
     assert model.max_duration is None  # the hyperparameter is left as given
     assert model.params_.max_duration == expected
     long = np.vstack([X] * 3)  # one sequence far longer than any training demo
@@ -125,6 +126,18 @@ def test_max_duration_is_fixed_at_fit_time_and_never_taken_from_inference_input(
     assert state.probs.shape == (3, expected)
     fixed = GaussianHSMM(3, n_iter=3, max_duration=17).fit(X, lengths)
     assert fixed.params_.max_duration == 17
+    # refitting on other data chooses again (nothing of the first fit is kept)
+    short = [length // 2 for length in lengths]
+    X_short = np.vstack([X[a : a + n] for a, n in zip(np.cumsum([0, *lengths[:-1]]), short,
+                                                        strict=True)])
+    model.fit(X_short, short)
+    assert model.params_.max_duration == default_max_duration(short, 3) < expected
+
+
+def test_default_max_duration_is_capped_by_the_longest_demo():
+    assert default_max_duration([30, 30, 30], 1) == 30  # 2 x 30 would exceed every demo
+    assert default_max_duration([40, 40], 4) == 20
+    assert default_max_duration([10, 50], 2) == 50  # mean 15, sd 10: ceil(30 + 50) -> 50
 
 
 def test_decrease_warning_is_logged_once_per_fit(caplog, monkeypatch):
@@ -146,4 +159,4 @@ def test_decrease_warning_is_logged_once_per_fit(caplog, monkeypatch):
     assert len(warnings) == 1
     message = warnings[0].getMessage()
     assert "decreased in 2 of 6 iterations (first at iteration 2;" in message
-    assert "reg=0.001 added to the covariances" in message
+    assert "reg=0.001 (x each dimension's variance) added to the covariances" in message

@@ -9,7 +9,8 @@ from hsmm_study.models.hsmm import GaussianHSMM
 
 def test_hsmm_viterbi_recovers_the_rocket_phases():
     name = "rocket_fist_bump"
-    demos = list(generate_synthetic(8, interactions=[name], random_state=0))
+    # a visible first rest (the default 0.1 s is 3 frames, too short to be a state of its own)
+    demos = list(generate_synthetic(8, interactions=[name], random_state=0, rest_seconds=0.8))
     spec = FeatureSpec(leader_joints=("right_shoulder", "right_elbow", "right_wrist"),
                        follower_joints=("right_wrist",))
     obs = build_observations(demos, spec)
