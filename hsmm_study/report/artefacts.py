@@ -143,6 +143,48 @@ def _interaction_order(values) -> list[str]:
     return [n for n in known if n in found] + [n for n in found if n not in known]
 
 
+# -- the covariance regularisation of a run -----------------------------------------------
+
+#: (model.reg_scale, model.reg_schedule) -> label; runs written before these keys existed
+#: used absolute reg at every M-step.
+REG_SETTINGS = {
+    ("data", "constant"): "relative reg (default)",
+    ("absolute", "constant"): "absolute reg",
+    ("absolute", "init_then_squared"): "absolute reg, reg² per M-step (reference implementation)",
+    ("data", "init_then_squared"): "relative reg, reg² per M-step",
+}
+DEFAULT_REG_SETTING = ("data", "constant")
+
+
+def reg_setting(run: Run) -> tuple[str, str]:
+    """``(reg_scale, reg_schedule)`` of a run's models."""
+    model = _config_value(run, "model", default={}) or {}
+    return (str(model.get("reg_scale", "absolute")), str(model.get("reg_schedule", "constant")))
+
+
+def reg_label(setting: tuple[str, str]) -> str:
+    return REG_SETTINGS.get(setting, f"reg_scale={setting[0]}, reg_schedule={setting[1]}")
+
+
+def by_reg_setting(runs: list[Run]) -> dict[tuple[str, str], list[Run]]:
+    """The runs grouped by regularisation setting, the default first."""
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for run in runs:
+        groups.setdefault(reg_setting(run), []).append(run)
+    order = sorted(groups, key=lambda s: (s != DEFAULT_REG_SETTING, list(REG_SETTINGS).index(s)
+                                          if s in REG_SETTINGS else len(REG_SETTINGS)))
+    return {s: groups[s] for s in order}
+
+
+def main_runs(runs: list[Run]) -> tuple[list[Run], str]:
+    """The runs of the default regularisation (else of the first setting) and its label;
+    the other settings are the regularisation ablation."""
+    if not runs:
+        return [], reg_label(DEFAULT_REG_SETTING)
+    setting, chosen = next(iter(by_reg_setting(runs).items()))
+    return chosen, reg_label(setting)
+
+
 # -- method and data ---------------------------------------------------------------------
 
 DATA_SOURCES = {
@@ -211,7 +253,7 @@ def folder_label(folder: Path, results_dir: Path) -> str:
 def _model_config(ctx: Context) -> tuple[dict | None, str | None]:
     for experiment in ("hyperparameters", "model_comparison", "classifier_accuracy",
                        "noise_test", "regularisation", "model_inspection"):
-        for run in ctx.runs_of(experiment):
+        for run in main_runs(ctx.runs_of(experiment))[0]:
             model = _config_value(run, "model")
             if isinstance(model, dict):
                 return model, experiment
@@ -231,6 +273,8 @@ def hyperparameters_table(ctx: Context) -> list[Block]:
     for name in _interaction_order([*ref.STATES, *per]):
         row = {"interaction": name, "n_states": model.get("n_states") or per.get(name),
                "n_states_reference": ref.STATES.get(name), "reg": model.get("reg"),
+               "reg_scale": model.get("reg_scale", "absolute"),
+               "reg_schedule": model.get("reg_schedule", "constant"),
                "reg_reference": ref.REG}
         if selection is not None:
             for metric in ("best_n_states_bic", "best_n_states_heldout"):
@@ -409,12 +453,13 @@ def _run_statistics(runs, experiment_module) -> tuple[float, pd.DataFrame]:
 
 def model_comparison_figures(ctx: Context) -> list[Block]:
     """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
-    runs = ctx.runs_of("model_comparison")
-    if not runs:
+    all_runs = ctx.runs_of("model_comparison")
+    if not all_runs:
         return [ctx.missing("model_comparison", "the model comparison")]
     from hsmm_study.experiments import model_comparison
     from hsmm_study.report.plot_experiments import plot_model_comparison
 
+    runs, setting = main_runs(all_runs)
     alpha, stats = _run_statistics(runs, model_comparison)
     blocks: list[Block] = []
     for metric, unit in (("mse_position", "m²"), ("mse_all", "mixed units")):
@@ -422,9 +467,10 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
         if part.empty:
             continue
         blocks.append(ctx.table(_statistics_table(part, "model"), f"model_comparison_{metric}",
-                                f"Model comparison, {style.label(metric)} ({unit}): mean, SD, "
-                                f"min, max over {int(part['n'].max())} repeats; Welch t-test "
-                                f"against `reference` (significant: p < {alpha:g})"))
+                                f"Model comparison, {style.label(metric)} ({unit}), {setting}: "
+                                f"mean, SD, min, max over {int(part['n'].max())} repeats; "
+                                f"Welch t-test against `reference` (significant: p < "
+                                f"{alpha:g})"))
         blocks.extend(constant_repeats_note(part))
     position = stats[stats["metric"] == "mse_position"]
     per = position[position["interaction"] != "average"]
@@ -440,18 +486,49 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
     blocks.append(ctx.figure(fig, "model_comparison", "Follower position MSE per approach: "
                              "bars mean ± SD, thin lines min-max, * p < 0.05 against the "
                              "reference approach (HSMM on positions and velocities)"))
+    blocks.extend(_model_comparison_ablation(ctx, all_runs))
     return blocks
+
+
+def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
+    """Table: the reference approach's position MSE per regularisation setting."""
+    from hsmm_study.experiments import model_comparison
+
+    groups = by_reg_setting(runs)
+    if len(groups) < 2:
+        return []
+    columns = {}
+    for setting, chosen in groups.items():
+        stats = _run_statistics(chosen, model_comparison)[1]
+        part = stats[(stats["metric"] == "mse_position") & (stats["model"] == "reference")]
+        columns[reg_label(setting)] = part.set_index("interaction")["mean"]
+    frame = pd.DataFrame(columns)
+    frame = frame.loc[[*_interaction_order([i for i in frame.index if i != "average"]),
+                       *(["average"] if "average" in frame.index else [])]]
+    frame = frame.rename_axis("interaction").reset_index()
+    return [ctx.table(frame, "model_comparison_regularisation", "Regularisation ablation: "
+                      "follower position MSE (m²) of the `reference` approach, mean over "
+                      "repeats, per setting of the covariance regularisation (reg = "
+                      f"{_reg_value(runs)}): relative to each dimension's training variance "
+                      "(the default), absolute (in m² and (m/frame)²), and the reference "
+                      "implementation's schedule (absolute reg at k-bins, reg² per M-step)")]
+
+
+def _reg_value(runs: list[Run]) -> str:
+    values = {_config_value(r, "model", "reg") for r in runs}
+    return ", ".join(format_number(float(v)) for v in sorted(values) if v is not None)
 
 
 # -- classifier accuracy -------------------------------------------------------------------
 
 def classifier_accuracy_table(ctx: Context) -> list[Block]:
     """Table and figure: accuracy (%) vs observed fraction, both classifiers, reference."""
-    runs = ctx.runs_of("classifier_accuracy")
-    if not runs:
+    all_runs = ctx.runs_of("classifier_accuracy")
+    if not all_runs:
         return [ctx.missing("classifier_accuracy", "the classifier accuracy")]
     from hsmm_study.experiments import classifier_accuracy
 
+    runs, setting = main_runs(all_runs)
     results = _concat(runs)
     acc = classifier_accuracy.accuracy_table(results)
     wide = acc.pivot_table(index=["classifier", "fraction"], columns="interaction",
@@ -469,10 +546,10 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
     n_repeats = int(acc["n_repeats"].max())
     blocks: list[Block] = [ctx.table(wide, "classifier_accuracy", "Correctly "
                                      "classified test demonstrations (%) against the observed "
-                                     f"part of the leader's motion, mean over {n_repeats} "
-                                     "repeats; `reference_overall`: the reference's overall "
-                                     "accuracy (majority vote, Bütepage data resampled to 250 "
-                                     "steps)")]
+                                     f"part of the leader's motion, {setting}, mean over "
+                                     f"{n_repeats} repeats; `reference_overall`: the "
+                                     "reference's overall accuracy (majority vote, Bütepage "
+                                     "data resampled to 250 steps)")]
     fig, axes = _figure_grid(figsize=(6.5, 4.0))
     ax = axes[0, 0]
     overall = acc[acc["interaction"] == "overall"]
@@ -493,9 +570,35 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
     ax.set_ylim(0, 102)
     ax.legend(loc="lower right")
     blocks.append(ctx.figure(fig, "classifier_accuracy", "Overall classification accuracy "
-                             "against the observed part of the motion (mean ± SD over "
-                             "repeats) beside the reference's"))
+                             f"against the observed part of the motion ({setting}; mean ± SD "
+                             "over repeats) beside the reference's"))
+    blocks.extend(_classifier_ablation(ctx, all_runs))
     return blocks
+
+
+def _classifier_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
+    """Table: overall accuracy per classifier and observed fraction, per regularisation."""
+    from hsmm_study.experiments import classifier_accuracy
+
+    groups = by_reg_setting(runs)
+    if len(groups) < 2:
+        return []
+    columns = {}
+    for setting, chosen in groups.items():
+        acc = classifier_accuracy.accuracy_table(_concat(chosen))
+        overall = acc[acc["interaction"] == "overall"]
+        columns[reg_label(setting)] = overall.set_index(["classifier", "fraction"])["mean"] * 100
+    frame = pd.DataFrame(columns).reset_index()
+    frame.insert(1, "observed_percent", frame.pop("fraction") * 100.0)
+    frame["reference_overall"] = [ref.CLASSIFIER_ACCURACY.get(round(p / 100.0, 6))
+                                  if c == ref.CLASSIFIER_METHOD else None
+                                  for c, p in zip(frame["classifier"], frame["observed_percent"],
+                                                  strict=True)]
+    return [ctx.table(frame, "classifier_accuracy_regularisation", "Regularisation "
+                      "ablation: overall accuracy (%) per classifier and observed part, mean "
+                      "over repeats, per setting of the covariance regularisation (reg = "
+                      f"{_reg_value(runs)}; see the model comparison's ablation for the "
+                      "settings) beside the reference's")]
 
 
 # -- noise test ---------------------------------------------------------------------------

@@ -63,8 +63,14 @@ def _method_text(ctx: A.Context) -> list[Block]:
             "synthetic interactions check the pipeline and are labelled `synthetic`. The "
             "user-study tables come from the simulated example study unless the study run "
             "was given real questionnaire CSVs; the section names its source. The reference's "
-            "numbers are quoted beside ours for orientation: a difference between them "
-            "measures the data as much as the method. Each repeat trains on a random batch of "
+            "numbers are quoted beside ours for orientation. Its reg = 1e-2 was absolute (in "
+            "m² and (m/frame)²) and its implementation adds 1e-2 at the k-bins "
+            "initialisation and reg² = 1e-4 per EM step; this package's default is reg "
+            "relative to each dimension's training variance, so that a model does not "
+            "depend on the units of the data. The model-comparison and classifier sections "
+            "measure both settings side by side (a regularisation ablation); a difference "
+            "to the reference that remains under its own setting has not been measured "
+            "further (its data is not public in full). Each repeat trains on a random batch of "
             "`batch_size` training demonstrations per interaction (the reference: 15 of its "
             "24-56 per interaction); NuiSI has only 7-9 per interaction, so a batch of 15 would "
             "take all of them in every repeat and make the repeats identical, which is why the "
@@ -104,7 +110,11 @@ def sections(ctx: A.Context) -> list[tuple[str, list[Block]]]:
         ("Classifier accuracy", [
             Paragraph("Test demonstrations classified from the first part of the leader's "
                       "motion, by the majority-vote classifier (the reference's) and by the "
-                      "log-likelihood classifier (this package's addition)."),
+                      "log-likelihood classifier (this package's addition). The ablation "
+                      "table repeats the experiment with the reference's absolute "
+                      "regularisation: with it, reg = 1e-2 dwarfs the variance of the velocity "
+                      "features (on NuiSI at most 4e-4 (m/frame)² per dimension, against "
+                      "0.02-0.07 m² for the positions)."),
             *art["classifier_accuracy"](ctx)]),
         ("HSMM vs HMM on noise", [
             Paragraph("The leader's data is replaced by Gaussian noise in training and "

@@ -51,6 +51,13 @@ BATCH_SIZE = 6
 #: The classifier experiment resamples every demonstration to this many steps, as the
 #: reference did.
 CLASSIFIER_STEPS = 250
+#: The regularisation ablation of the model comparison and the classifier: the package's
+#: default (reg relative to each dimension's variance) beside absolute reg, and beside the
+#: reference implementation's protocol (absolute reg at k-bins, reg**2 per M-step).
+REG_ABLATION = {
+    "absolute_reg": ("model.reg_scale=absolute",),
+    "reference_reg": ("model.reg_scale=absolute", "model.reg_schedule=init_then_squared"),
+}
 
 
 @dataclass(frozen=True)
@@ -93,9 +100,17 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
              ("experiment=hyperparameters", *data)),
         Step("model_comparison", "model_comparison",
              ("experiment=model_comparison", *data, *batch, *repeated)),
+        *(Step(f"model_comparison_{name}", "model_comparison",
+               ("experiment=model_comparison", *data, *batch, *repeated,
+                "experiment.approaches=[reference]", *reg))
+          for name, reg in REG_ABLATION.items()),
         Step("classifier_accuracy", "classifier_accuracy",
              ("experiment=classifier_accuracy", *data, *batch, *repeated,
               f"features.n_steps={CLASSIFIER_STEPS}")),
+        *(Step(f"classifier_accuracy_{name}", "classifier_accuracy",
+               ("experiment=classifier_accuracy", *data, *batch, *repeated,
+                f"features.n_steps={CLASSIFIER_STEPS}", *reg))
+          for name, reg in REG_ABLATION.items()),
         Step("noise_test", "noise_test", ("experiment=noise_test", *data, *batch, *repeated)),
         Step("regularisation", "regularisation",
              ("experiment=regularisation", *data, *batch, *repeated)),

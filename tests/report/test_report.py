@@ -37,8 +37,10 @@ EXPECTED_FILES = {
                        "figures/model_rocket_fist_bump.png",
                        "figures/transitions_rocket_fist_bump.png"],
     "Model comparison": ["tables/model_comparison_mse_position.csv",
-                         "figures/model_comparison.png"],
-    "Classifier accuracy": ["tables/classifier_accuracy.csv", "figures/classifier_accuracy.png"],
+                         "figures/model_comparison.png",
+                         "tables/model_comparison_regularisation.csv"],
+    "Classifier accuracy": ["tables/classifier_accuracy.csv", "figures/classifier_accuracy.png",
+                            "tables/classifier_accuracy_regularisation.csv"],
     "HSMM vs HMM on noise": ["tables/noise_test.csv", "figures/noise_test.png",
                              "figures/noise_test_example.png"],
     "Simulated Pepper trials": ["tables/pepper_trials.csv", "figures/pepper_distance_min.png",
@@ -242,6 +244,30 @@ def test_sections_cover_every_artefact(built, tmp_path):
     ctx = artefacts.Context(runs=find_runs(results), out_dir=tmp_path, results_dir=results)
     titles = [title for title, _ in sections(ctx)]
     assert titles == list(SECTION_TITLES[:-1])
+
+
+def test_regularisation_ablation_tables_match_their_runs(built):
+    """The default column is the main table's number; each setting comes from its own run."""
+    results, out, _ = built
+    ablation = pd.read_csv(out / "tables" / "classifier_accuracy_regularisation.csv")
+    main = pd.read_csv(out / "tables" / "classifier_accuracy.csv")
+    default = artefacts.reg_label(artefacts.DEFAULT_REG_SETTING)
+    assert list(ablation.columns[2:5]) == [default, "absolute reg",
+                                           "absolute reg, reg² per M-step (reference "
+                                           "implementation)"]
+    merged = ablation.merge(main, on=["classifier", "observed_percent"])
+    np.testing.assert_allclose(merged[default], merged["overall"], rtol=1e-12)
+    reference_run = pd.read_csv(results / "classifier_accuracy_reference_reg" / RESULTS_FILE)
+    acc = reference_run[(reference_run["metric"] == "accuracy")
+                        & (reference_run["interaction"] == "overall")]
+    expected = acc.groupby(["classifier", "fraction"])["value"].mean() * 100
+    got = ablation.set_index(["classifier", "observed_percent"])[
+        "absolute reg, reg² per M-step (reference implementation)"]
+    np.testing.assert_allclose(got.sort_index().to_numpy(), expected.sort_index().to_numpy(),
+                               rtol=1e-12)
+    comparison = pd.read_csv(out / "tables" / "model_comparison_regularisation.csv")
+    assert comparison["interaction"].iloc[-1] == "average"
+    assert comparison[default].notna().all() and comparison["absolute reg"].notna().all()
 
 
 def test_full_plan_uses_real_data_for_the_model_experiments():
