@@ -23,6 +23,44 @@ logger = logging.getLogger(__name__)
 
 #: Largest number of pairs for which the exact Wilcoxon distribution is used.
 WILCOXON_EXACT_MAX_N = 50
+#: Spread (relative to the largest magnitude, at least 1) below which ratings or their
+#: differences count as constant: participant means of trials carry rounding noise.
+CONSTANT_RTOL = 1e-9
+
+
+def _is_constant(values: np.ndarray) -> bool:
+    values = np.asarray(values, float)
+    scale = max(1.0, float(np.max(np.abs(values)))) if values.size else 1.0
+    return values.size == 0 or float(np.ptp(values)) <= CONSTANT_RTOL * scale
+
+
+def degenerate_item(wide: pd.DataFrame) -> str:
+    """Why a repeated-measures test of one item (participants x conditions) is undefined, or
+    ``""``: every rating equal (zero variance), or every participant's ratings differing
+    between conditions by the same amounts (zero variance of the differences: the ANOVA's
+    error term is zero, so F would be rounding noise)."""
+    values = wide.to_numpy(float)
+    if _is_constant(values):
+        return f"undefined: every rating is {values.flat[0]:g} (zero variance)"
+    residual = (values - values.mean(axis=1, keepdims=True) - values.mean(axis=0, keepdims=True)
+                + values.mean())
+    scale = max(1.0, float(np.max(np.abs(values))))
+    if float(np.max(np.abs(residual))) <= CONSTANT_RTOL * scale:
+        return ("undefined: zero variance of the differences (every participant's ratings "
+                "differ between conditions by the same amounts)")
+    return ""
+
+
+def degenerate_pair(x: np.ndarray, y: np.ndarray) -> str:
+    """Why a paired test of ``x`` against ``y`` is undefined (see ``degenerate_item``), or
+    ``""``."""
+    diff = np.asarray(x, float) - np.asarray(y, float)
+    if _is_constant(np.concatenate([np.asarray(x, float), np.asarray(y, float)])):
+        return f"undefined: every rating is {float(np.asarray(x).flat[0]):g} (zero variance)"
+    if _is_constant(diff):
+        return (f"undefined: zero variance of the differences (every difference is "
+                f"{float(diff[0]):g})")
+    return ""
 
 
 def _conditions(means: pd.DataFrame, conditions: Sequence[str] | None) -> list[str]:
@@ -103,16 +141,18 @@ def descriptives(means: pd.DataFrame, conditions: Sequence[str] | None = None) -
 
 
 _ANOVA_COLUMNS = ["item", "Source", "n", "ddof1", "ddof2", "F", "p_unc", "np2", "ng2", "eps",
-                  "p_GG_corr", "sphericity", "W_spher", "p_spher"]
+                  "p_GG_corr", "sphericity", "W_spher", "p_spher", "note"]
 
 
 def rm_anova(means: pd.DataFrame, conditions: Sequence[str] | None = None) -> pd.DataFrame:
     """One-way repeated-measures ANOVA over conditions, one row per item.
 
     Columns ``item, Source, n, ddof1, ddof2, F, p_unc, np2, ng2, eps, p_GG_corr,
-    sphericity, W_spher, p_spher``: partial and generalised eta squared, Greenhouse-Geisser
-    epsilon and corrected p, and Mauchly's W and p. With two conditions sphericity holds
-    trivially: ``eps`` is 1 and the Mauchly and GG columns are NaN.
+    sphericity, W_spher, p_spher, note``: partial and generalised eta squared,
+    Greenhouse-Geisser epsilon and corrected p, and Mauchly's W and p. With two conditions
+    sphericity holds trivially: ``eps`` is 1 and the Mauchly and GG columns are NaN. An item
+    with zero variance, or zero variance of the differences (``degenerate_item``), gets NaN
+    statistics and a ``note`` saying why (empty for every other item).
     """
     conditions = _conditions(means, conditions)
     require_balanced(means, conditions)
@@ -120,12 +160,24 @@ def rm_anova(means: pd.DataFrame, conditions: Sequence[str] | None = None) -> pd
     for item in _items(means):
         data = means[means["item"] == item]
         three = len(conditions) >= 3
+        note = degenerate_item(_wide(means, item, conditions))
+        if note:
+            logger.warning("item %r: %s; its ANOVA is reported as undefined", item, note)
+            n = data["participant"].nunique()
+            k = len(conditions)
+            rows.append({"item": item, "Source": "condition", "n": n, "ddof1": k - 1,
+                         "ddof2": (k - 1) * (n - 1), "F": np.nan, "p_unc": np.nan,
+                         "np2": np.nan, "ng2": np.nan, "eps": np.nan if three else 1.0,
+                         "p_GG_corr": np.nan, "sphericity": np.nan, "W_spher": np.nan,
+                         "p_spher": np.nan, "note": note})
+            continue
         table = pg.rm_anova(data=data, dv="rating", within="condition",
                             subject="participant", correction=three, effsize="ng2")
         row = table.iloc[0].to_dict()
         # one-way: partial eta squared = SS_effect / (SS_effect + SS_error) = F d1 / (F d1 + d2)
         f_d1 = row["F"] * row["ddof1"]
-        row.update(item=item, n=data["participant"].nunique(), np2=f_d1 / (f_d1 + row["ddof2"]))
+        row.update(item=item, n=data["participant"].nunique(), np2=f_d1 / (f_d1 + row["ddof2"]),
+                   note="")
         if not three:
             row.update(p_GG_corr=np.nan, sphericity=np.nan, W_spher=np.nan, p_spher=np.nan)
         rows.append(row)
@@ -152,10 +204,12 @@ def pairwise_ttests(means: pd.DataFrame, conditions: Sequence[str] | None = None
     """Paired t-tests between every pair of conditions (in the given order) for every item.
 
     Columns ``item, A, B, n, mean_A, mean_B, mean_diff, T, dof, alternative, p_unc, p_corr,
-    p_adjust, cohen_dz, CI95_low, CI95_high``. Differences are A - B; ``cohen_dz`` is
+    p_adjust, cohen_dz, CI95_low, CI95_high, note``. Differences are A - B; ``cohen_dz`` is
     mean(A - B) / SD(A - B) (not pingouin's d_av); the t-based 95 % CI is that of the mean
     difference (unrounded; pingouin's ``CI95`` is rounded to two decimals);
-    ``p_corr`` is corrected with ``padjust`` across all items and pairs together.
+    ``p_corr`` is corrected with ``padjust`` across all items and pairs together. A pair
+    with zero variance of the ratings or of the differences (``degenerate_pair``) gets NaN
+    ``T``, ``p_unc``, CI and ``cohen_dz`` and a ``note`` saying why.
     """
     conditions = _conditions(means, conditions)
     require_balanced(means, conditions)
@@ -165,10 +219,11 @@ def pairwise_ttests(means: pd.DataFrame, conditions: Sequence[str] | None = None
         for a, b in itertools.combinations(conditions, 2):
             x, y = wide[a].to_numpy(), wide[b].to_numpy()
             diff = x - y
-            sd = diff.std(ddof=1)
-            if sd == 0:
-                logger.warning("item %r, %s vs %s: all %d differences equal %.3g; t undefined",
-                               item, a, b, len(diff), diff[0])
+            note = degenerate_pair(x, y)
+            sd = 0.0 if note else diff.std(ddof=1)
+            if note:
+                logger.warning("item %r, %s vs %s: %s; t-test reported as undefined",
+                               item, a, b, note)
                 result = {"T": np.nan, "dof": len(diff) - 1, "alternative": "two-sided",
                           "p_unc": np.nan, "CI95_low": np.nan, "CI95_high": np.nan}
             else:
@@ -180,13 +235,13 @@ def pairwise_ttests(means: pd.DataFrame, conditions: Sequence[str] | None = None
                           "CI95_low": diff.mean() - half, "CI95_high": diff.mean() + half}
             rows.append({"item": item, "A": a, "B": b, "n": len(diff), "mean_A": x.mean(),
                          "mean_B": y.mean(), "mean_diff": diff.mean(), **result,
-                         "cohen_dz": diff.mean() / sd if sd > 0 else np.nan})
+                         "cohen_dz": diff.mean() / sd if sd > 0 else np.nan, "note": note})
     table = pd.DataFrame(rows)
     table["p_corr"] = _holm(table["p_unc"], padjust)
     table["p_adjust"] = padjust
     return table[["item", "A", "B", "n", "mean_A", "mean_B", "mean_diff", "T", "dof",
                   "alternative", "p_unc", "p_corr", "p_adjust", "cohen_dz", "CI95_low",
-                  "CI95_high"]]
+                  "CI95_high", "note"]]
 
 
 def wilcoxon_method(diff: np.ndarray) -> str:
@@ -202,13 +257,15 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
     """Wilcoxon signed-rank tests for every pair and a Friedman test per item.
 
     Columns ``item, test, A, B, n, W_val, RBC, Q, W, ddof1, p_unc, p_corr, p_adjust,
-    method`` (pingouin's names; NaN where a column is not the row's test). Wilcoxon rows
+    method, note`` (pingouin's names; NaN where a column is not the row's test). Wilcoxon rows
     (``test="wilcoxon"``): ``W_val`` the signed-rank statistic, ``RBC`` the rank-biserial
     correlation, zero differences are dropped (``zero_method="wilcox"``), ``method`` is
     ``"exact"`` or ``"asymptotic"`` (normal approximation with tie and continuity
     correction; see ``wilcoxon_method``), ``p_corr`` is corrected across items and pairs.
     Friedman rows (``test="friedman"``, ``A``/``B`` empty): ``Q`` the chi-square statistic
-    with ``ddof1`` = k - 1, ``W`` Kendall's W, ``method="chisq"``.
+    with ``ddof1`` = k - 1, ``W`` Kendall's W, ``method="chisq"``. Rows whose pair
+    (``degenerate_pair``) or item (``degenerate_item``) is degenerate are undefined as in
+    the ANOVA and t-tests: NaN statistics, ``method="undefined"`` and a ``note``.
     """
     conditions = _conditions(means, conditions)
     require_balanced(means, conditions)
@@ -217,12 +274,15 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
         wide = _wide(means, item, conditions)
         for a, b in itertools.combinations(conditions, 2):
             diff = wide[a].to_numpy() - wide[b].to_numpy()
+            note = degenerate_pair(wide[a].to_numpy(), wide[b].to_numpy())
             row = {"item": item, "test": "wilcoxon", "A": a, "B": b, "n": len(diff),
-                   "ddof1": np.nan, "Q": np.nan, "W": np.nan}
-            if np.all(diff == 0):
-                logger.warning("item %r, %s vs %s: every difference is zero; Wilcoxon undefined",
-                               item, a, b)
-                row.update(W_val=np.nan, p_unc=np.nan, RBC=np.nan, method="undefined")
+                   "ddof1": np.nan, "Q": np.nan, "W": np.nan, "note": note}
+            if note or np.all(diff == 0):
+                note = note or "undefined: every difference is zero"
+                logger.warning("item %r, %s vs %s: %s; Wilcoxon reported as undefined",
+                               item, a, b, note)
+                row.update(W_val=np.nan, p_unc=np.nan, RBC=np.nan, method="undefined",
+                           note=note)
             else:
                 method = wilcoxon_method(diff)
                 test = pg.wilcoxon(wide[a].to_numpy(), wide[b].to_numpy(), method=method,
@@ -232,19 +292,27 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
                            method=method)
             wilcoxon_rows.append(row)
         data = means[means["item"] == item]
+        note = degenerate_item(wide)
+        if note:
+            logger.warning("item %r: %s; Friedman test reported as undefined", item, note)
+            friedman_rows.append({"item": item, "test": "friedman", "A": "", "B": "",
+                                  "n": wide.shape[0], "W_val": np.nan, "Q": np.nan,
+                                  "ddof1": len(conditions) - 1, "p_unc": np.nan, "RBC": np.nan,
+                                  "W": np.nan, "method": "undefined", "note": note})
+            continue
         test = pg.friedman(data=data, dv="rating", within="condition", subject="participant",
                            method="chisq")
         friedman_rows.append({"item": item, "test": "friedman", "A": "", "B": "",
                               "n": wide.shape[0], "W_val": np.nan, "Q": float(test["Q"].iloc[0]),
                               "ddof1": int(test["ddof1"].iloc[0]),
                               "p_unc": float(test["p_unc"].iloc[0]), "RBC": np.nan,
-                              "W": float(test["W"].iloc[0]), "method": "chisq"})
+                              "W": float(test["W"].iloc[0]), "method": "chisq", "note": ""})
     wilcoxon_table = pd.DataFrame(wilcoxon_rows)
     wilcoxon_table["p_corr"] = _holm(wilcoxon_table["p_unc"], padjust)
     wilcoxon_table["p_adjust"] = padjust
     friedman_table = pd.DataFrame(friedman_rows).assign(p_corr=np.nan, p_adjust="none")
     columns = ["item", "test", "A", "B", "n", "W_val", "RBC", "Q", "W", "ddof1", "p_unc",
-               "p_corr", "p_adjust", "method"]
+               "p_corr", "p_adjust", "method", "note"]
     return pd.concat([wilcoxon_table[columns], friedman_table[columns]], ignore_index=True)
 
 

@@ -256,3 +256,71 @@ def test_demographics_summary_reads_like_the_reference():
     assert age["summary"] == f"{ages.mean():.2f} ± {ages.std(ddof=1):.2f}"
     gender = table[table["variable"] == "gender"].set_index("level")["summary"]
     assert gender.to_dict() == {"female": "3 female", "male": "11 male"}
+
+
+# --- degenerate items (issue 12): undefined with a note, consistently in every table -------
+
+def _with_degenerate_items(means: pd.DataFrame) -> pd.DataFrame:
+    """``means`` plus a ceiling item (every rating 5) and an item whose conditions differ by
+    exactly one point for every participant."""
+    first = means[means["item"] == means["item"].iloc[0]]
+    ceiling = first.assign(item="ceiling", rating=5.0)
+    shift = first.assign(item="shift")
+    base = np.linspace(1.0, 3.0, shift["participant"].nunique())
+    offset = {c: float(i) for i, c in enumerate(dict.fromkeys(shift["condition"]))}
+    codes = shift["participant"].astype("category").cat.codes.to_numpy()
+    shift["rating"] = base[codes] + shift["condition"].map(offset).to_numpy()
+    return pd.concat([means, ceiling, shift], ignore_index=True)
+
+
+@pytest.mark.parametrize("conditions", [("hsmm", "hard_coded"), ("hsmm", "hard_coded", "ik")])
+def test_degenerate_items_are_undefined_in_every_table(conditions):
+    _, means = study_means(conditions=conditions)
+    items = list(dict.fromkeys(means["item"]))
+    full = _with_degenerate_items(means)
+    anova = S.rm_anova(full, list(conditions)).set_index("item")
+    pairwise = S.pairwise_ttests(full, list(conditions))
+    nonpar = S.nonparametric(full, list(conditions))
+    for item, why in (("ceiling", "zero variance"), ("shift", "zero variance of the differences")):
+        assert np.isnan(anova.at[item, "F"]) and np.isnan(anova.at[item, "p_unc"])
+        assert why in anova.at[item, "note"]
+        rows = pairwise[pairwise["item"] == item]
+        assert rows["T"].isna().all() and rows["p_unc"].isna().all()
+        assert rows["note"].str.contains(why).all()
+        rows = nonpar[nonpar["item"] == item]
+        assert rows["p_unc"].isna().all() and (rows["method"] == "undefined").all()
+        assert rows["note"].str.contains("undefined").all()
+    # every other item is unaffected (same numbers as without the degenerate items)
+    alone = S.rm_anova(means, list(conditions)).set_index("item")
+    pd.testing.assert_frame_equal(anova.loc[items], alone, check_dtype=False)
+    assert (anova.loc[items, "note"] == "").all()
+    alone_pairs = S.pairwise_ttests(means, list(conditions))
+    kept = pairwise[pairwise["item"].isin(items)].reset_index(drop=True)
+    np.testing.assert_allclose(kept["p_unc"], alone_pairs["p_unc"], rtol=1e-12)
+
+
+def test_constant_difference_does_not_report_rounding_noise_as_f():
+    """Conditions differing by exactly one point: no F of 1e16 beside an undefined t."""
+    wide = pd.DataFrame({"a": [1 / 3 + i for i in range(8)],
+                         "b": [4 / 3 + i for i in range(8)]})
+    means = wide_to_means(wide)
+    anova = S.rm_anova(means, ["a", "b"])
+    assert np.isnan(anova.loc[0, "F"]) and "differences" in anova.loc[0, "note"]
+    pairwise = S.pairwise_ttests(means, ["a", "b"])
+    assert np.isnan(pairwise.loc[0, "T"])
+    assert "zero variance of the differences" in pairwise.loc[0, "note"]
+
+
+def test_ceiling_item_leaves_the_study_analysis_writing_every_table(tmp_path):
+    from hsmm_study.study.analysis import analyse
+
+    sim = simulate_study(10, conditions=("hsmm", "hard_coded"), random_state=1)
+    ratings = sim.ratings.copy()
+    item = ratings["item"].iloc[0]
+    ratings.loc[ratings["item"] == item, "rating"] = ratings["rating"].max()
+    study = validate_study(ratings, sim.repeat, sim.participants)
+    results = analyse(study, tmp_path)
+    anova = pd.read_csv(tmp_path / "anova.csv").set_index("item")
+    assert np.isnan(anova.at[item, "F"]) and "zero variance" in anova.at[item, "note"]
+    assert (tmp_path / "nonparametric.csv").is_file() and (tmp_path / "pairwise.csv").is_file()
+    assert results.anova["note"].fillna("").str.len().gt(0).sum() == 1
