@@ -3,8 +3,11 @@
 ``hsmm-study [OVERRIDES]`` composes ``conf/config.yaml`` (found beside the package, so it
 works from any folder), runs ``hsmm_study.experiments.<experiment.name>.run(cfg,
 output_dir)`` in Hydra's output folder, writes ``results.csv`` then ``manifest.json`` and
-prints a summary. A job whose folder already holds complete results for the same config is
-skipped (resume). ``hsmm-study collect MULTIRUN_DIR`` merges a sweep's results;
+prints a summary. A job whose folder already holds complete results for the same config and
+unchanged input files is skipped (resume); changed input files run it again (the old
+manifest is removed first, so the folder never vouches for stale results); a different
+config is refused (exit code 2), so a folder never holds results labelled with another
+run's settings. ``hsmm-study collect MULTIRUN_DIR`` merges a sweep's results;
 ``hsmm-study report [RESULTS_DIR]`` rebuilds ``reports/`` from collected runs and
 ``hsmm-study reproduce`` reruns every experiment that feeds the report, then rebuilds it;
 ``hsmm-study study RATINGS --out DIR`` is the short form of the user-study analysis.
@@ -15,6 +18,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,11 +29,12 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from hsmm_study import config as config_module
-from hsmm_study.config import CONF_DIR, check_overrides
+from hsmm_study.config import CONF_DIR, check_overrides, validate_config
 from hsmm_study.results import (
     MANIFEST_FILE,
     RESULTS_FILE,
     atomic_write_csv,
+    changed_inputs,
     collect,
     is_complete,
     read_manifest,
@@ -65,32 +70,99 @@ def summary_table(module, results: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-def run_job(cfg: DictConfig, output_dir: Path) -> pd.DataFrame | None:
-    """Run one configured job into ``output_dir``; None when it was already complete."""
+def _flatten(config, prefix: str = "") -> dict:
+    if not isinstance(config, dict):
+        return {prefix: config}
+    flat = {}
+    for key, value in config.items():
+        flat.update(_flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+    return flat
+
+
+def config_differences(previous: dict, current: dict, limit: int = 5) -> list[str]:
+    """``key: old -> new`` for the (first ``limit``) keys where two resolved configs differ."""
+    old, new = _flatten(_comparable(previous)), _flatten(_comparable(current))
+    absent = "<absent>"
+    keys = sorted(k for k in old.keys() | new.keys() if old.get(k, absent) != new.get(k, absent))
+    shown = [f"{k}: {old.get(k, absent)!r} -> {new.get(k, absent)!r}" for k in keys[:limit]]
+    return shown + ([f"... and {len(keys) - limit} more"] if len(keys) > limit else [])
+
+
+def input_files(cfg: DictConfig, module) -> list[Path]:
+    """The data files a job reads: its dataset's and those the experiment names itself."""
+    # the data layer is imported when a job runs, not when the console script starts
+    from hsmm_study.data.loading import dataset_files
+
+    files = dataset_files(cfg.dataset) if cfg.get("dataset") is not None else []
+    if hasattr(module, "input_files"):
+        files += list(module.input_files(cfg))
+    return files
+
+
+def run_job(cfg: DictConfig, output_dir: Path,
+            overrides: list[str] | None = None) -> pd.DataFrame | None:
+    """Run one configured job into ``output_dir``; None when it was already complete.
+
+    ``ValueError`` when ``output_dir`` holds a complete run of another config (its results
+    are kept; choose another folder). ``overrides`` (the command line) go into the manifest.
+    """
     output_dir = Path(output_dir)
     resolved = OmegaConf.to_container(cfg, resolve=True)
+    validate_config(cfg)
+    module = experiment_module(cfg.experiment.name)
+    inputs = input_files(cfg, module)
     if is_complete(output_dir):
-        previous = (read_manifest(output_dir) or {}).get("config", {})
-        if _comparable(previous) == _comparable(resolved):
+        manifest = read_manifest(output_dir) or {}
+        differences = config_differences(manifest.get("config", {}), resolved)
+        if differences:
+            raise ValueError(
+                f"{output_dir} holds a complete run of another configuration "
+                f"({'; '.join(differences)}); its results are kept: run into another folder "
+                "(hydra.run.dir=... or hydra.sweep.dir=...) or delete that one first"
+            )
+        changes = changed_inputs(manifest, inputs)
+        if not changes:
             logger.info("skipping %s: complete results for this config exist", output_dir)
             return None
-        logger.warning("re-running %s: its complete results came from another config",
-                       output_dir)
-    module = experiment_module(cfg.experiment.name)
+        logger.warning("re-running %s: its input data changed since the complete run: %s",
+                       output_dir, "; ".join(changes))
+        (output_dir / MANIFEST_FILE).unlink()  # the old results no longer count as complete
     start = time.perf_counter()
     results = module.run(cfg, output_dir)
     wall_time = time.perf_counter() - start
     write_results(results, output_dir)
-    write_manifest(output_dir, cfg, seed=cfg.seed, wall_time=wall_time)
+    write_manifest(output_dir, cfg, seed=cfg.seed, wall_time=wall_time, inputs=inputs,
+                   overrides=overrides)
     logger.info("%s finished in %.1f s: %d result rows", cfg.experiment.name, wall_time,
                 len(results))
     return results
 
 
+#: Set by ``--debug``: bad-input errors raise with their traceback instead of one line.
+_DEBUG = False
+
+
+def full_errors() -> bool:
+    """True when errors should keep their traceback (``--debug`` or HYDRA_FULL_ERROR=1)."""
+    return _DEBUG or os.environ.get("HYDRA_FULL_ERROR") == "1"
+
+
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def _hydra_entry(cfg: DictConfig) -> None:
-    output_dir = Path(HydraConfig.get().runtime.output_dir)
-    results = run_job(cfg, output_dir)
+    try:
+        _run_configured(cfg)
+    except (ValueError, TypeError) as exc:  # bad input: one line, exit code 2
+        if full_errors():
+            raise
+        print(f"error: {exc}\n(the full traceback: hsmm-study --debug ... or "
+              "HYDRA_FULL_ERROR=1)", file=sys.stderr)
+        sys.exit(2)
+
+
+def _run_configured(cfg: DictConfig) -> None:
+    hydra_cfg = HydraConfig.get()
+    output_dir = Path(hydra_cfg.runtime.output_dir)
+    results = run_job(cfg, output_dir, overrides=list(hydra_cfg.overrides.task))
     if results is None:
         print(f"{cfg.experiment.name}: already complete in {output_dir} (skipped)")
         return
@@ -125,7 +197,11 @@ def collect_main(argv: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Console-script entry point."""
+    global _DEBUG
     argv = list(sys.argv[1:] if argv is None else argv)
+    if "--debug" in argv:
+        _DEBUG = True
+        argv = [a for a in argv if a != "--debug"]
     if argv and argv[0] == "collect":
         return collect_main(argv[1:])
     if argv and argv[0] == "report":

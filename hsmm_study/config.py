@@ -273,6 +273,89 @@ def check_overrides(overrides: list[str], max_combinations: int = 64) -> None:
         GlobalHydra.instance().clear()
 
 
+def _at_least(bound):
+    return (lambda v: v >= bound), f">= {bound}"
+
+
+def _above(bound):
+    return (lambda v: v > bound), f"> {bound}"
+
+
+def _fraction(v):
+    return 0 < v <= 1
+
+
+#: Value rules by key name, applied wherever the key occurs in the validated groups (so a
+#: new key with one of these names is checked without more code); ``None`` values (the
+#: "default"/"not set" of optional keys) are not checked. Add a name here to validate it.
+VALUE_RULES: dict[str, tuple[Any, str]] = {
+    "seed": _at_least(0),
+    "repeats": _at_least(1),
+    "n_states": _at_least(1),
+    "n_iter": _at_least(1),
+    "max_duration": _at_least(1),
+    "batch_size": _at_least(1),
+    "n_steps": _at_least(2),
+    "single_model_n_states": _at_least(1),
+    "n_demos_per_interaction": _at_least(1),
+    "min_length": _at_least(1),
+    "downsample": _at_least(1),
+    "tol": _at_least(0),
+    "reg": _at_least(0),
+    "regs": _at_least(0),
+    "noise_scale": _at_least(0),
+    "noise_std": _at_least(0),
+    "max_jump": _above(0),
+    "rate_hz": _above(0),
+    "states_per_interaction": _at_least(1),
+    "n_states_grid": _at_least(1),
+    "alpha": ((lambda v: 0 < v < 1), "in (0, 1)"),
+    "train_fraction": (_fraction, "in (0, 1]"),
+    "fractions": (_fraction, "in (0, 1]"),
+}
+#: Top-level nodes whose values ``validate_config`` checks (``sim`` validates its own).
+VALIDATED_GROUPS = ("model", "experiment", "dataset", "features", "study")
+
+
+def _check_value(key: str, value, rule: tuple[Any, str]) -> None:
+    check, expected = rule
+    values = (value.items() if isinstance(value, dict)
+              else enumerate(value) if isinstance(value, list) else [(None, value)])
+    for sub, item in values:
+        where = (key if sub is None else f"{key}.{sub}" if isinstance(value, dict)
+                 else f"{key}[{sub}]")
+        if item is None:
+            continue
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise ValueError(f"config key {where} must be a number {expected}, found {item!r}")
+        if not check(item):
+            raise ValueError(f"config key {where} must be {expected}, found {item!r}")
+
+
+def validate_config(cfg) -> None:
+    """``ValueError`` naming the key, the expected range and the value found for the first
+    value outside its :data:`VALUE_RULES` range (``n_jobs`` must not be 0)."""
+    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+
+    def walk(node, prefix: str) -> None:
+        for key, value in node.items():
+            where = f"{prefix}{key}"
+            if key in VALUE_RULES:
+                _check_value(where, value, VALUE_RULES[key])
+            elif isinstance(value, dict):
+                walk(value, f"{where}.")
+
+    walk({k: v for k, v in plain.items() if not isinstance(v, dict)}, "")
+    n_jobs = plain.get("n_jobs")
+    if n_jobs is not None and (isinstance(n_jobs, bool) or not isinstance(n_jobs, int)
+                               or n_jobs == 0):
+        raise ValueError(f"config key n_jobs must be a positive number of processes or -1 "
+                         f"(all cores), found {n_jobs!r}")
+    for group in VALIDATED_GROUPS:
+        if isinstance(plain.get(group), dict):
+            walk(plain[group], f"{group}.")
+
+
 def to_container(cfg) -> dict:
     """A resolved plain-dict copy of ``cfg``."""
     return OmegaConf.to_container(cfg, resolve=True)

@@ -3,7 +3,11 @@
 A job's output folder is *complete* when it holds ``results.csv`` and a ``manifest.json``
 whose ``results_sha256`` matches that file. The manifest is written last, so a job that
 was interrupted at any point never looks complete; :func:`is_complete` is what the CLI's
-resume and :func:`collect` rely on.
+resume and :func:`collect` rely on. The manifest also records the job's command-line
+overrides and a fingerprint (size, SHA-256) of every input data file: :func:`collect`
+labels results with the overrides of the manifest written with them (never with Hydra's
+``.hydra/overrides.yaml``, which a later run into the same folder rewrites), and
+:func:`changed_inputs` tells resume that the data changed since.
 """
 
 from __future__ import annotations
@@ -113,7 +117,46 @@ def write_results(df: pd.DataFrame, output_dir: Path) -> Path:
 
 
 def _sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    digest = hashlib.sha256()
+    with Path(path).open("rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def fingerprint(path: Path) -> dict:
+    """``{"path", "size", "sha256"}`` of an input file (size and hash None when absent)."""
+    path = Path(path)
+    if not path.is_file():
+        return {"path": str(path), "size": None, "sha256": None}
+    return {"path": str(path), "size": path.stat().st_size, "sha256": _sha256(path)}
+
+
+def changed_inputs(manifest: Mapping, inputs) -> list[str]:
+    """How the input files ``inputs`` differ from the fingerprints in ``manifest``: one
+    phrase per changed, added, removed or missing file; ``[]`` when all are unchanged.
+
+    A manifest without fingerprints (written before they were recorded) counts as
+    changed when there are inputs: nothing vouches that they are the ones it used.
+    """
+    recorded = manifest.get("inputs")
+    paths = [str(Path(p)) for p in inputs]
+    if recorded is None:
+        return [f"the manifest records no input fingerprints (inputs {paths})"] if paths else []
+    old = {entry["path"]: entry for entry in recorded}
+    changes = []
+    for path in paths:
+        now = fingerprint(Path(path))
+        before = old.pop(path, None)
+        if before is None:
+            changes.append(f"{path} is a new input")
+        elif now["sha256"] is None:
+            changes.append(f"{path} no longer exists")
+        elif (now["size"], now["sha256"]) != (before.get("size"), before.get("sha256")):
+            changes.append(f"{path} changed (size {before.get('size')} -> {now['size']} bytes, "
+                           f"sha256 {str(before.get('sha256'))[:12]} -> {now['sha256'][:12]})")
+    changes.extend(f"{path} is no longer an input" for path in old)
+    return changes
 
 
 def git_commit(start: Path | None = None) -> tuple[str, str]:
@@ -169,12 +212,14 @@ def _plain_config(cfg) -> dict:
     return OmegaConf.to_container(cfg, resolve=True)
 
 
-def write_manifest(output_dir: Path, cfg, seed: int, wall_time: float) -> Path:
+def write_manifest(output_dir: Path, cfg, seed: int, wall_time: float, *,
+                   inputs=(), overrides=None) -> Path:
     """Write ``manifest.json`` (the job's completion marker) after ``results.csv``.
 
     It records the resolved config, the seed, package and dependency versions, the git
-    commit ("unknown" outside a checkout, with the reason), the wall time in seconds and
-    the SHA-256 of ``results.csv``.
+    commit ("unknown" outside a checkout, with the reason), the wall time in seconds, the
+    SHA-256 of ``results.csv``, the command-line ``overrides`` of the job (None when not
+    run from the command line) and the :func:`fingerprint` of every file in ``inputs``.
     """
     output_dir = Path(output_dir)
     results_path = output_dir / RESULTS_FILE
@@ -195,6 +240,8 @@ def write_manifest(output_dir: Path, cfg, seed: int, wall_time: float) -> Path:
         "versions": dependency_versions(),
         "results_file": RESULTS_FILE,
         "results_sha256": _sha256(results_path),
+        "overrides": None if overrides is None else [str(o) for o in overrides],
+        "inputs": [fingerprint(Path(p)) for p in inputs],
         "config": _plain_config(cfg),
     }
     text = json.dumps(manifest, indent=2, sort_keys=False, default=str)
@@ -223,11 +270,21 @@ def is_complete(output_dir: Path) -> bool:
     return manifest.get("results_sha256") == _sha256(results_path)
 
 
-def _job_overrides(job_dir: Path) -> dict[str, str]:
-    path = job_dir / ".hydra" / "overrides.yaml"
+def job_overrides(job_dir: Path, manifest: Mapping | None = None) -> list[str] | None:
+    """The command-line overrides of a complete job: those its manifest recorded, or for a
+    manifest written before overrides were recorded Hydra's ``.hydra/overrides.yaml``
+    (None when neither exists)."""
+    manifest = read_manifest(job_dir) if manifest is None else manifest
+    if manifest is not None and manifest.get("overrides") is not None:
+        return [str(o) for o in manifest["overrides"]]
+    path = Path(job_dir) / ".hydra" / "overrides.yaml"
     if not path.is_file():
-        return {}
-    overrides = yaml.safe_load(path.read_text(encoding="utf-8")) or []
+        return None
+    return [str(item) for item in yaml.safe_load(path.read_text(encoding="utf-8")) or []]
+
+
+def _job_overrides(job_dir: Path) -> dict[str, str]:
+    overrides = job_overrides(job_dir) or []
     parsed = {}
     for item in overrides:
         key, sep, value = str(item).partition("=")
@@ -239,9 +296,10 @@ def _job_overrides(job_dir: Path) -> dict[str, str]:
 def collect(multirun_dir: Path) -> pd.DataFrame:
     """Merge the results of every complete job under ``multirun_dir`` into one table.
 
-    Each job's command-line overrides (``.hydra/overrides.yaml``) become columns named by
-    the override key (e.g. ``model.reg``), and ``job`` holds the job folder relative to
-    ``multirun_dir``. Incomplete jobs are skipped and counted in the log.
+    Each job's command-line overrides (as its manifest recorded them, see
+    :func:`job_overrides`) become columns named by the override key (e.g. ``model.reg``),
+    and ``job`` holds the job folder relative to ``multirun_dir``. Incomplete jobs are
+    skipped and counted in the log.
     """
     multirun_dir = Path(multirun_dir)
     if not multirun_dir.is_dir():

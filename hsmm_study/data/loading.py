@@ -86,6 +86,31 @@ def split_unlabelled(dataset: Dataset, train_fraction: float = 0.8) -> Dataset:
                               for d in dataset)  # fmt: skip
 
 
+def dataset_files(cfg: Any) -> list[Path]:
+    """The input files ``load_dataset(cfg)`` reads, as configured (none for synthetic data).
+
+    What a run's manifest fingerprints, so that resume notices changed data.
+    """
+    cfg = as_dataset_config(cfg)
+    if isinstance(cfg, NuisiDatasetConfig | BuetepageHRDatasetConfig):
+        return [Path(cfg.root) / cfg.file]
+    if isinstance(cfg, NuisiRawDatasetConfig):
+        return [Path(cfg.root) / cfg.leader_file, Path(cfg.root) / cfg.follower_file]
+    if isinstance(cfg, TidyDatasetConfig):
+        return [Path(cfg.path)]
+    if isinstance(cfg, BuetepageHHDatasetConfig):
+        root = Path(cfg.root)
+        segmentation = Path(cfg.segmentation) if cfg.segmentation else root / "segmentation"
+        files = []
+        for action in buetepage.HH_ACTIONS:
+            for trial in buetepage.HH_TRIALS:
+                files += [root / "p1" / f"{action}_s1_{trial}.csv",
+                          root / "p2" / f"{action}_s2_{trial}.csv",
+                          segmentation / f"{action}_{trial}.npy"]
+        return files
+    return []
+
+
 def load_dataset(cfg: Any) -> Dataset:
     """Load the dataset described by ``cfg`` (see :mod:`hsmm_study.data.config`)."""
     cfg = as_dataset_config(cfg)

@@ -47,6 +47,11 @@ def resolve_inputs(study_cfg) -> tuple[Path, Path | None, Path | None]:
             companion_file(study_cfg.participants, ratings, "participants.csv"))
 
 
+def input_files(cfg) -> list[Path]:
+    """The questionnaire files this run reads (fingerprinted in its manifest)."""
+    return [p for p in resolve_inputs(cfg.study) if p is not None]
+
+
 def _run_id(cfg) -> str:
     from hsmm_study.experiments import _pipeline as P
 

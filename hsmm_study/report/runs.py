@@ -15,9 +15,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
-import yaml
 
-from hsmm_study.results import MANIFEST_FILE, RESULTS_FILE, is_complete, read_manifest
+from hsmm_study.results import (
+    MANIFEST_FILE,
+    RESULTS_FILE,
+    is_complete,
+    job_overrides,
+    read_manifest,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -30,7 +35,8 @@ class Run:
     folder: Path
     results: pd.DataFrame = field(repr=False)
     manifest: dict = field(repr=False)
-    #: Hydra's command-line overrides (``.hydra/overrides.yaml``); None when not run by Hydra.
+    #: The command-line overrides the manifest recorded with the results (for older
+    #: manifests Hydra's ``.hydra/overrides.yaml``); None when not run by Hydra.
     overrides: tuple[str, ...] | None = None
     #: The headline run this run was split from (None for a run of its own).
     parent: Path | None = None
@@ -67,15 +73,6 @@ def _relative(path: Path, base: Path) -> Path:
         return path
 
 
-def read_overrides(folder: Path) -> tuple[str, ...] | None:
-    """Hydra's recorded command-line overrides of a job folder (None when absent)."""
-    path = Path(folder) / ".hydra" / "overrides.yaml"
-    if not path.is_file():
-        return None
-    items = yaml.safe_load(path.read_text(encoding="utf-8")) or []
-    return tuple(str(item) for item in items)
-
-
 def _experiment_name(manifest: dict, folder: Path) -> str:
     experiment = (manifest.get("config") or {}).get("experiment") or {}
     name = experiment.get("name") if isinstance(experiment, dict) else None
@@ -108,8 +105,9 @@ def load_run(folder: Path) -> list[Run]:
                          f"{MANIFEST_FILE} vouching for it")
     manifest = read_manifest(folder) or {}
     results = pd.read_csv(folder / RESULTS_FILE)
+    overrides = job_overrides(folder, manifest)
     run = Run(_experiment_name(manifest, folder), folder, results, manifest,
-              read_overrides(folder))
+              None if overrides is None else tuple(overrides))
     return _split_headline(run) if run.experiment == "headline" else [run]
 
 

@@ -1,6 +1,8 @@
 """The console script: single runs, joblib and submitit multiruns, resume, collect."""
 
+import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -17,10 +19,13 @@ REPO = Path(__file__).resolve().parents[2]
 CHEAP = ["experiment=model_inspection", "dataset.n_demos_per_interaction=3", "model.n_iter=3"]
 
 
-def hsmm_study(*args, cwd):
+def hsmm_study(*args, cwd, full_error=True):
     """Run ``python -m hsmm_study.cli ARGS`` in ``cwd`` (not the repo: any folder works)."""
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-           "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg", "HYDRA_FULL_ERROR": "1"}
+           "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    env.pop("HYDRA_FULL_ERROR", None)
+    if full_error:
+        env["HYDRA_FULL_ERROR"] = "1"
     return subprocess.run([sys.executable, "-m", "hsmm_study.cli", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=300, check=False)
 
@@ -41,13 +46,13 @@ def test_single_run_writes_results_manifest_and_figure_from_any_folder(tmp_path)
     ranks = results.loc[results["metric"] == "temporal_rank", "value"]
     assert sorted(ranks) == [1.0, 2.0, 3.0, 4.0]  # handshake: 4 states in temporal order
     # The same config again finds the complete results and skips the job; another
-    # config in the same folder runs again.
+    # config in the same folder is refused and the complete results stay.
     before = (run_dir / MANIFEST_FILE).read_bytes()
     assert run_job(compose_config(CHEAP), run_dir) is None
     assert (run_dir / MANIFEST_FILE).read_bytes() == before
-    rerun = run_job(compose_config([*CHEAP, "seed=5"]), run_dir)
-    assert set(rerun["seed"]) == {5}
-    assert (run_dir / MANIFEST_FILE).read_bytes() != before
+    with pytest.raises(ValueError, match=r"another configuration \(seed: 0 -> 5\)"):
+        run_job(compose_config([*CHEAP, "seed=5"]), run_dir)
+    assert (run_dir / MANIFEST_FILE).read_bytes() == before
 
 
 def test_misspelt_override_fails_before_running_and_lists_valid_keys(tmp_path):
@@ -114,3 +119,91 @@ def test_collect_of_a_wrong_or_empty_folder_is_a_message_not_a_traceback(tmp_pat
     assert err.startswith("error: ")
     assert ("no complete job under" if make else "is not a folder") in err
     assert str(folder) in err and not (folder / "collected.csv").exists()
+
+
+def test_other_config_into_a_complete_folder_is_refused_and_nothing_is_relabelled(tmp_path):
+    """Issue 12: a second run with another model.reg into the folder of a complete run made
+    ``collect`` and the report label the old results with the new reg (Hydra rewrote
+    ``.hydra/overrides.yaml``)."""
+    from hsmm_study.report.runs import load_run
+
+    run_dir = tmp_path / "run"
+    first = hsmm_study(*CHEAP, "model.reg=0.01", f"hydra.run.dir={run_dir}", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    results = (run_dir / RESULTS_FILE).read_bytes()
+    second = hsmm_study(*CHEAP, "model.reg=0.001", f"hydra.run.dir={run_dir}", cwd=tmp_path,
+                        full_error=False)
+    assert second.returncode == 2
+    assert "holds a complete run of another configuration (model.reg: 0.01 -> 0.001)" in (
+        second.stderr)
+    assert "Traceback" not in second.stderr
+    assert (run_dir / RESULTS_FILE).read_bytes() == results and is_complete(run_dir)
+    assert "model.reg=0.001" in (run_dir / ".hydra" / "overrides.yaml").read_text()
+    assert set(collect(run_dir)["model.reg"]) == {"0.01"}
+    (run,) = load_run(run_dir)
+    assert "model.reg=0.01" in run.command() and "model.reg=0.001" not in run.command()
+
+
+def _tidy_file(path):
+    from hsmm_study.data.synthetic import generate_synthetic
+    from hsmm_study.data.tidy import write_tidy
+
+    write_tidy(generate_synthetic(n_demos_per_interaction=3, random_state=0), path)
+    return path
+
+
+def test_changed_input_data_is_not_complete_and_reruns(tmp_path, caplog):
+    """Issue 12: editing the tidy CSV of a finished run and rerunning said 'already
+    complete (skipped)'; the manifest recorded only the path."""
+    csv = _tidy_file(tmp_path / "demos.csv")
+    leader = "[" + ",".join(f"leader_right_wrist_{a}" for a in "xyz") + "]"
+    follower = "[" + ",".join(f"follower_right_wrist_{a}" for a in "xyz") + "]"
+    ignore = "[" + ",".join(f"{r}_{j}_{a}" for r in ("leader", "follower")
+                            for j in ("right_shoulder", "right_elbow") for a in "xyz") + "]"
+    cfg = compose_config(["experiment=model_inspection", "model.n_iter=3", "dataset=tidy",
+                          f"dataset.path={csv}", f"dataset.leader={leader}",
+                          f"dataset.follower={follower}", f"dataset.ignore={ignore}",
+                          "dataset.rate_hz=30"])
+    run_dir = tmp_path / "run"
+    assert run_job(cfg, run_dir) is not None
+    manifest = json.loads((run_dir / MANIFEST_FILE).read_text())
+    (entry,) = manifest["inputs"]
+    assert entry["path"] == str(csv) and entry["size"] == csv.stat().st_size
+    assert len(entry["sha256"]) == 64
+    assert run_job(cfg, run_dir) is None  # unchanged: resumed
+    lines = csv.read_text().splitlines(keepends=True)
+    lines[1] = lines[1].replace(",0.", ",1.", 1)
+    csv.write_text("".join(lines))
+    rerun = run_job(cfg, run_dir)
+    assert rerun is not None
+    assert f"{csv} changed (size" in caplog.text
+    assert json.loads((run_dir / MANIFEST_FILE).read_text())["inputs"][0]["sha256"] != (
+        entry["sha256"])
+
+
+@pytest.mark.parametrize("override, message", [
+    ("model.tol=-1", "config key model.tol must be >= 0, found -1"),
+    ("seed=-1", "config key seed must be >= 0, found -1"),
+    ("experiment.batch_size=0", "config key experiment.batch_size must be >= 1, found 0"),
+    ("n_jobs=0", "config key n_jobs must be a positive number"),
+    ("model.states_per_interaction.handshake=0",
+     "config key model.states_per_interaction.handshake must be >= 1, found 0"),
+])
+def test_bad_config_values_name_the_key(override, message, tmp_path):
+    experiment = ["experiment=noise_test" if override.startswith("experiment.")
+                  else "experiment=model_inspection"]
+    cfg = compose_config([*experiment, override])
+    with pytest.raises(ValueError, match=re.escape(message)):
+        run_job(cfg, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+def test_bad_input_is_one_line_on_stderr_with_exit_code_2(tmp_path):
+    out = hsmm_study(*CHEAP, "model.tol=-1", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path,
+                     full_error=False)
+    assert out.returncode == 2
+    assert out.stderr.startswith("error: config key model.tol must be >= 0, found -1")
+    assert "Traceback" not in out.stderr and len(out.stderr.splitlines()) == 2
+    debug = hsmm_study("--debug", *CHEAP, "model.tol=-1", f"hydra.run.dir={tmp_path / 'run'}",
+                       cwd=tmp_path, full_error=False)
+    assert debug.returncode != 0 and "Traceback" in debug.stderr
