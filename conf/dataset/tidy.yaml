@@ -10,3 +10,5 @@ rate_hz: ???
 split_unlabelled: true
 train_fraction: 0.8
 min_length: 2
+# text encoding of a CSV; null: UTF-8 (with or without a byte-order mark), e.g. latin-1
+encoding: null

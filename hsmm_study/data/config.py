@@ -106,6 +106,8 @@ class TidyDatasetConfig:
     split_unlabelled: bool = True
     train_fraction: float = 0.8
     min_length: int = 2
+    # Text encoding of a CSV; null: UTF-8 (a byte-order mark allowed), e.g. latin-1, utf-16.
+    encoding: str | None = None
 
 
 DATASET_SCHEMAS = {

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,35 @@ _ALIASES = {
 }
 
 SPLITS = ("train", "test")
+
+
+def decoding_error(path: Path, error: UnicodeDecodeError, encoding: str | None,
+                   option: str = "encoding") -> ValueError:
+    """A ``ValueError`` naming the file, the line of the undecodable byte and the encoding to
+    pass (``option``) for a text file that is not in ``encoding`` (None: UTF-8)."""
+    path = Path(path)
+    with path.open("rb") as handle:
+        head = handle.read(max(error.start, 0) + 4)
+    line = head[: max(error.start, 0)].count(b"\n") + 1
+    used = encoding or "utf-8"
+    if head[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        hint = f"it starts with a UTF-16 byte-order mark: pass {option}=utf-16"
+    else:
+        hint = f"pass the file's encoding as {option}=..., e.g. {option}=latin-1"
+    byte = error.object[error.start: error.start + 1] if error.object else b""
+    return ValueError(f"{path} line {line}: not valid {used} text (byte {byte!r} at offset "
+                      f"{error.start}); {hint}")
+
+
+def read_text(path: Path, encoding: str | None = None, option: str = "encoding") -> str:
+    """The text of ``path`` in ``encoding`` (None: UTF-8, a byte-order mark allowed); an
+    undecodable file is a ``ValueError`` from :func:`decoding_error`."""
+    try:
+        return Path(path).read_text(encoding=encoding or "utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise decoding_error(path, error, encoding, option) from error
+    except LookupError as error:
+        raise ValueError(f"{path}: unknown {option} {encoding!r} ({error})") from error
 
 
 def normalise_interaction(label: Any) -> str:

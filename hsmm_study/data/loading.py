@@ -165,7 +165,7 @@ def load_dataset(cfg: Any) -> Dataset:
     elif isinstance(cfg, TidyDatasetConfig):
         dataset = tidy.read_tidy(
             cfg.path, cfg.leader, cfg.follower, cfg.rate_hz, min_length=cfg.min_length,
-            ignore=cfg.ignore,
+            ignore=cfg.ignore, encoding=cfg.encoding,
         )
         if cfg.split_unlabelled:
             dataset = split_unlabelled(dataset, cfg.train_fraction)

@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -199,3 +201,75 @@ def test_parquet_without_engine_is_a_clear_error(tmp_path):
         _small_table().to_parquet(path)
         dataset = read_tidy(path, LEADER, FOLLOWER, rate_hz=30.0)
         assert len(dataset) == 2
+
+
+# --- issue 12: a linear reader, encodings ------------------------------------------------
+
+def _many_demos(tmp_path, n_demos=300, n_frames=3, shuffle=True):
+    rows = []
+    for d in range(n_demos):
+        for frame in range(n_frames):
+            rows.append({"demo_id": f"d{d:04d}", "interaction": ("wave", "rocket")[d % 2],
+                         "split": ("train", "test", "")[d % 3], "frame": frame,
+                         **{c: d + 0.1 * frame + i for i, c in enumerate(LEADER + FOLLOWER)}})
+    table = pd.DataFrame(rows)
+    if shuffle:
+        table = table.sample(frac=1.0, random_state=0)
+    return _csv(tmp_path, table)
+
+
+def test_reader_does_not_scan_the_table_once_per_demo(tmp_path, monkeypatch):
+    """2 M rows / 8000 demos took 570 s: one full ``flatnonzero`` scan per demo. Count the
+    full-table scans of a 300-demo file (no timing): a bounded number, not one per demo."""
+    path = _many_demos(tmp_path)
+    n_rows = 300 * 3
+    scans = []
+    real = np.flatnonzero
+
+    def counting(a):
+        if np.size(a) == n_rows:
+            scans.append(1)
+        return real(a)
+
+    monkeypatch.setattr(np, "flatnonzero", counting)
+    dataset = read_tidy(path, LEADER, FOLLOWER)
+    assert len(dataset) == 300
+    assert len(scans) < 10
+
+
+def test_fast_and_strict_readers_agree(tmp_path, monkeypatch):
+    from hsmm_study.data import tidy
+
+    path = _many_demos(tmp_path, n_demos=12, n_frames=5)
+    fast = read_tidy(path, LEADER, FOLLOWER)
+    monkeypatch.setattr(tidy, "_read_csv_fast", lambda *args: None)
+    strict = read_tidy(path, LEADER, FOLLOWER)
+    assert [d.source_id for d in fast] == [d.source_id for d in strict] == [
+        f"d{i:04d}" for i in pd.read_csv(path)["demo_id"].str[1:].astype(int).unique()]
+    for a, b in zip(fast, strict, strict=True):
+        assert (a.interaction, a.split) == (b.interaction, b.split)
+        np.testing.assert_array_equal(a.leader, b.leader)
+        np.testing.assert_array_equal(a.follower, b.follower)
+
+
+def test_demo_ids_stay_text(tmp_path):
+    table = _small_table().assign(demo_id=lambda t: t["demo_id"].map({"a": "007", "b": "8"}))
+    dataset = read_tidy(_csv(tmp_path, table), LEADER, FOLLOWER)
+    assert [d.source_id for d in dataset] == ["007", "8"]
+
+
+@pytest.mark.parametrize("encoding, hint", [("latin-1", "dataset.encoding=latin-1"),
+                                            ("utf-16", "dataset.encoding=utf-16")])
+def test_other_encodings_name_the_file_line_and_option(tmp_path, encoding, hint):
+    table = _small_table().assign(interaction="wave")
+    table.loc[5, "demo_id"] = "b\u00e9"  # é: one byte in Latin-1, not valid UTF-8
+    table.loc[table["demo_id"] == "b", "demo_id"] = "b\u00e9"
+    path = tmp_path / "data.csv"
+    path.write_bytes(table.to_csv(index=False).encode(encoding))
+    with pytest.raises(ValueError, match=re.escape(hint)) as error:
+        read_tidy(path, LEADER, FOLLOWER)
+    assert str(path) in str(error.value) and " line " in str(error.value)
+    if encoding == "latin-1":
+        assert f"{path} line 6:" in str(error.value)
+    dataset = read_tidy(path, LEADER, FOLLOWER, encoding=encoding)
+    assert [d.source_id for d in dataset] == ["a", "b\u00e9"]
