@@ -33,15 +33,20 @@ SPLITS = ("train", "test")
 
 
 def decoding_error(path: Path, error: UnicodeDecodeError, encoding: str | None,
-                   option: str = "encoding") -> ValueError:
+                   option: str | None = "encoding") -> ValueError:
     """A ``ValueError`` naming the file, the line of the undecodable byte and the encoding to
-    pass (``option``) for a text file that is not in ``encoding`` (None: UTF-8)."""
+    pass (``option``; None: there is no option, save the file as UTF-8) for a text file that
+    is not in ``encoding`` (None: UTF-8)."""
     path = Path(path)
     with path.open("rb") as handle:
         head = handle.read(max(error.start, 0) + 4)
     line = head[: max(error.start, 0)].count(b"\n") + 1
     used = encoding or "utf-8"
-    if head[:2] in (b"\xff\xfe", b"\xfe\xff"):
+    utf16 = head[:2] in (b"\xff\xfe", b"\xfe\xff")
+    if option is None:
+        hint = ("it looks like UTF-16" if utf16 else "it may be Latin-1 or Windows-1252") + (
+            ": save it as UTF-8")
+    elif utf16:
         hint = f"it starts with a UTF-16 byte-order mark: pass {option}=utf-16"
     else:
         hint = f"pass the file's encoding as {option}=..., e.g. {option}=latin-1"

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from hsmm_study.data.core import decoding_error
 from hsmm_study.study.schema import (
     PARTICIPANTS_COLUMNS,
     RATINGS_COLUMNS,
@@ -48,6 +49,10 @@ class _Problems:
             raise ValueError(f"{len(self.messages)} problem(s) in the study files:\n  {listing}")
 
 
+#: Demographic answers read as missing (case-insensitive), besides an empty field.
+MISSING_TOKENS = ("", "NA", "n/a", "nan", "-")
+
+
 def _lines_text(lines: Sequence[int]) -> str:
     shown = ", ".join(str(n) for n in lines[:_MAX_LINES_SHOWN])
     more = len(lines) - _MAX_LINES_SHOWN
@@ -62,7 +67,11 @@ def _read_csv(path: str | Path, problems: _Problems) -> pd.DataFrame | None:
         return None
     try:
         frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
+    except UnicodeDecodeError as error:
+        message = str(decoding_error(path, error, None, None))
+        problems.add(str(path), message.removeprefix(f"{path} ").removeprefix(f"{path}: "))
+        return None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as error:
         problems.add(str(path), f"cannot be read as CSV ({error})")
         return None
     return _clean_strings(frame)
@@ -224,11 +233,20 @@ def validate_study(
         included = _parse_yes_no(participants, "included", src_participants, problems)
         excluded = set(participants.loc[included == False, "participant"])  # noqa: E712
         demographics = participants[included == True].drop(columns="included")  # noqa: E712
-        demographics = demographics.replace("", pd.NA)
+        tokens = [t.lower() for t in MISSING_TOKENS]
         for column in demographics.columns.drop("participant"):
-            numeric = pd.to_numeric(demographics[column], errors="coerce")
-            if numeric.notna().sum() == demographics[column].notna().sum():
-                demographics[column] = numeric.astype(float)
+            values = demographics[column]
+            demographics[column] = values.mask(values.str.lower().isin(tokens), pd.NA)
+            answered = demographics[column].dropna()
+            numeric = pd.to_numeric(answered, errors="coerce")
+            if numeric.notna().all():
+                demographics[column] = pd.to_numeric(demographics[column]).astype(float)
+            elif numeric.notna().any():  # numbers and text: a typo, not a category
+                for index, value in answered[numeric.isna()].items():
+                    problems.add(src_participants, f"column {column!r} holds numbers, but "
+                                 f"{value!r} is not a number (leave it empty or write one of "
+                                 f"the missing-value tokens {list(MISSING_TOKENS[1:])})",
+                                 line=_line(index))
         demographics = demographics.reset_index(drop=True)
 
     rating_ids = set(ratings["participant"]) - {""}

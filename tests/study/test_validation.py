@@ -32,7 +32,7 @@ def load(tmp_path, tables, **design):
 
 
 def problems_of(excinfo) -> list[str]:
-    return str(excinfo.value).splitlines()[1:]
+    return [line.strip() for line in str(excinfo.value).splitlines()[1:]]
 
 
 def test_valid_study_loads_and_excludes(tmp_path, tables):
@@ -243,3 +243,31 @@ def test_templates_shown_in_the_docs_are_the_shipped_ones():
         assert set(lines[1:]) <= set(shipped[1:]), name
     rows = len((folder / "ratings.csv").read_text().splitlines()) - 1
     assert f"# ratings.csv ({rows} rows" in block
+
+
+def test_unparseable_participant_field_names_line_and_value(tmp_path, tables):
+    """Issue 12: an age of 'twenty' turned age into categories without a word."""
+    participants = tables["participants"].copy()
+    assert "age" in participants.columns
+    participants.loc[1, "age"] = "twenty"
+    participants.loc[2, "age"] = "n/a"  # a documented missing-value token
+    with pytest.raises(ValueError) as excinfo:
+        load(tmp_path, {**tables, "participants": participants})
+    (problem,) = problems_of(excinfo)
+    assert problem.startswith(f"{tmp_path / 'participants.csv'} line 3: column 'age' holds "
+                              "numbers, but 'twenty' is not a number")
+    participants.loc[1, "age"] = "NA"
+    study = load(tmp_path, {**tables, "participants": participants})
+    ages = study.participants.set_index("participant")["age"]
+    assert ages.dtype == float and ages.isna().sum() == 2
+
+
+def test_other_encoding_names_the_file_and_line(tmp_path, tables):
+    paths = write(tmp_path, tables)
+    text = paths["ratings"].read_text().replace("fun", "f\u00fcn", 1)
+    paths["ratings"].write_bytes(text.encode("latin-1"))
+    with pytest.raises(ValueError) as excinfo:
+        load_study(paths["ratings"], paths["repeat"], paths["participants"])
+    (problem,) = problems_of(excinfo)
+    assert problem.startswith(f"{paths['ratings']}")
+    assert "line " in problem and "save it as UTF-8" in problem
