@@ -26,7 +26,7 @@ from hsmm_study.data.core import (
     arm_columns,
     check_min_length,
 )
-from hsmm_study.data.safe_npz import load_train_test
+from hsmm_study.data.safe_npz import load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
 
@@ -69,8 +69,8 @@ def read_buetepage_hr(
     for split, (data, labels) in load_train_test(path).items():
         for i, (trajectory, onehot) in enumerate(zip(data, labels, strict=True)):
             where = f"{path} {split}[{i}]"
-            trajectory = np.asarray(trajectory, dtype=float)
-            onehot = np.asarray(onehot, dtype=float)
+            trajectory = numeric_array(trajectory, f"{path} member {split}_data[{i}]")
+            onehot = numeric_array(onehot, f"{path} member {split}_labels[{i}]")
             if trajectory.ndim != 2 or trajectory.shape[1] != 16:
                 raise ValueError(f"{where}: data has shape {trajectory.shape}; expected (T, 16)")
             if onehot.shape != (len(trajectory), 5):
@@ -149,7 +149,15 @@ def read_hh_segmentation(folder: str | Path, train_fraction: float = 0.8) -> lis
         rows = []
         for trial in HH_TRIALS:
             path = folder / f"{action}_{trial}.npy"
-            segments = np.load(path, allow_pickle=False)
+            try:
+                segments = np.load(path, allow_pickle=False)
+            except ValueError as error:  # an object array: loading it would run a pickle
+                raise ValueError(
+                    f"{path}: holds pickled objects ({error}); expected an integer array "
+                    "(n, 2) of [start, stop) frames, and pickles are never loaded"
+                ) from error
+            except OSError as error:
+                raise ValueError(f"{path}: not a .npy array ({error})") from error
             if (
                 segments.ndim != 2
                 or segments.shape[1] != 2

@@ -142,6 +142,7 @@ def load_dataset(cfg: Any) -> Dataset:
             cfg.interaction,
             cfg.train_fraction,
             cfg.rate_hz,
+            repair_truncated=cfg.repair_truncated,
         )
         check_min_length(demos, cfg.min_length, str(root))
         dataset = Dataset("nuisi_raw", tuple(demos), cfg.rate_hz, {"root": str(root)})

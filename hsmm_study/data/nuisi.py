@@ -28,7 +28,7 @@ from hsmm_study.data.core import (
     check_min_length,
     normalise_interaction,
 )
-from hsmm_study.data.safe_npz import load_train_test
+from hsmm_study.data.safe_npz import load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
 
@@ -62,7 +62,7 @@ def read_nuisi_npz(
     for split, (data, labels) in load_train_test(path).items():
         labels = np.asarray(labels)
         for i, (trajectory, label) in enumerate(zip(data, labels, strict=True)):
-            trajectory = np.asarray(trajectory, dtype=float)
+            trajectory = numeric_array(trajectory, f"{path} member {split}_data[{i}]")
             if trajectory.ndim != 2 or trajectory.shape[1] != 18:
                 raise ValueError(
                     f"{path}: {split}_data[{i}] has shape {trajectory.shape}; expected (T, 18)"
@@ -190,6 +190,12 @@ def read_nuitrack_raw(path: str | Path, repair_truncated: bool = True) -> Nuitra
     )  # fmt: skip
 
 
+def _first_frames(recording: NuitrackRecording, n: int) -> NuitrackRecording:
+    return NuitrackRecording(recording.path, recording.frame_index[:n], recording.time_ms[:n],
+                             recording.joints[:n], recording.has_skeleton[:n],
+                             recording.lines[:n])
+
+
 def body_frame_arm(positions: np.ndarray) -> np.ndarray:
     """Right shoulder, elbow, wrist (T, 9) in the body frame of the first frame.
 
@@ -215,9 +221,25 @@ def rebuild_segments(
     interaction: str,
     train_fraction: float = 0.8,
     rate_hz: float = NUISI_RATE_HZ,
+    repair_truncated: bool = False,
 ) -> list[Demonstration]:
-    """Cut two synchronous recordings into demonstrations; first ``train_fraction`` are train."""
+    """Cut two synchronous recordings into demonstrations; first ``train_fraction`` are train.
+
+    ``repair_truncated``: when one file has frames the other lacks at its end (a cut file,
+    whose incomplete last line was dropped) and the frames both have share their timestamps,
+    both are trimmed to those frames, with a warning naming both files.
+    """
     interaction = normalise_interaction(interaction)
+    n_common = min(len(leader.time_ms), len(follower.time_ms))
+    if (repair_truncated and len(leader.time_ms) != len(follower.time_ms)
+            and np.array_equal(leader.time_ms[:n_common], follower.time_ms[:n_common])):
+        longer, shorter = ((leader, follower) if len(leader.time_ms) > n_common
+                           else (follower, leader))
+        logger.warning(
+            "%s has %d frames and %s %d: trimmed both to the %d frames both have (their "
+            "timestamps agree; the shorter file was cut off)", longer.path,
+            len(longer.time_ms), shorter.path, len(shorter.time_ms), n_common)
+        leader, follower = _first_frames(leader, n_common), _first_frames(follower, n_common)
     if len(leader.time_ms) != len(follower.time_ms) or not np.array_equal(
         leader.time_ms, follower.time_ms
     ):

@@ -90,18 +90,15 @@ def _read_member(data: bytes, where: str) -> np.ndarray:
 
 
 TRAIN_TEST_KEYS = ("train_data", "train_labels", "test_data", "test_labels")
+#: Largest uncompressed member read by default (the published files' largest is ~5 MB).
+MAX_MEMBER_BYTES = 256 * 2**20
 
 
 def load_train_test(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """``{"train": (data, labels), "test": (data, labels)}`` of a published
     ``traj_data.npz``; a missing key or a data/label count mismatch names the file."""
     path = Path(path)
-    arrays = load_npz(path)
-    missing = [key for key in TRAIN_TEST_KEYS if key not in arrays]
-    if missing:
-        raise ValueError(
-            f"{path}: missing keys {missing}; expected {TRAIN_TEST_KEYS}, found {sorted(arrays)}"
-        )
+    arrays = load_npz(path, keys=TRAIN_TEST_KEYS)
     out = {}
     for split in ("train", "test"):
         data, labels = arrays[f"{split}_data"], arrays[f"{split}_labels"]
@@ -114,16 +111,45 @@ def load_train_test(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
     return out
 
 
-def load_npz(path: str | Path) -> dict[str, np.ndarray]:
-    """Every member of an ``.npz`` file; object arrays go through the restricted unpickler."""
+def load_npz(path: str | Path, keys=None,
+             max_member_bytes: int = MAX_MEMBER_BYTES) -> dict[str, np.ndarray]:
+    """The members ``keys`` (None: every member) of an ``.npz`` file; object arrays go
+    through the restricted unpickler. Only the named members are read; a missing key, or a
+    member whose uncompressed size exceeds ``max_member_bytes``, is a ``ValueError`` naming
+    the file and the member (and the size) before anything is decompressed."""
     path = Path(path)
     try:
         archive = zipfile.ZipFile(path)
     except (OSError, zipfile.BadZipFile) as error:
         raise ValueError(f"cannot open {path} as an .npz archive: {error}") from error
     with archive:
+        members = {(m[:-4] if m.endswith(".npy") else m): m for m in archive.namelist()}
+        if keys is not None:
+            missing = [key for key in keys if key not in members]
+            if missing:
+                raise ValueError(f"{path}: missing keys {missing}; expected {tuple(keys)}, "
+                                 f"found {sorted(members)}")
+            members = {key: members[key] for key in keys}
         out = {}
-        for member in archive.namelist():
-            key = member[:-4] if member.endswith(".npy") else member
+        for key, member in members.items():
+            size = archive.getinfo(member).file_size
+            if size > max_member_bytes:
+                raise ValueError(
+                    f"{path} member {member!r}: {size} bytes uncompressed, above the limit of "
+                    f"{max_member_bytes} bytes (max_member_bytes); refusing to read it"
+                )
             out[key] = _read_member(archive.read(member), f"{path} member {member!r}")
     return out
+
+
+def numeric_array(values, where: str) -> np.ndarray:
+    """``values`` as a float array; ``ValueError`` naming ``where`` (file and member) and the
+    type found when they are not numbers (e.g. a member holding strings)."""
+    array = np.asarray(values)
+    if array.dtype.kind in "USV":
+        raise ValueError(f"{where}: expected numbers, found {array.dtype} values")
+    try:
+        return np.asarray(array, dtype=float)
+    except (ValueError, TypeError) as error:
+        raise ValueError(f"{where}: expected numbers, found {array.dtype} values "
+                         f"({error})") from error

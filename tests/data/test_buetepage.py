@@ -183,3 +183,15 @@ def test_hr_labels_that_do_not_match(tmp_path):
              test_labels=labels)  # fmt: skip
     with pytest.raises(ValueError, match="label row 0 is not one-hot"):
         read_buetepage_hr(tmp_path / "hot.npz")
+
+
+def test_pickled_segmentation_file_is_refused_naming_the_file(tmp_path):
+    """Issue 12: a segmentation .npy holding a pickle was refused without the file name."""
+    folder = tmp_path / "segmentation"
+    _write_segmentation(folder)
+    pickled = np.empty(1, dtype=object)
+    pickled[0] = [1, 2]
+    np.save(folder / "rocket_2.npy", pickled, allow_pickle=True)
+    with pytest.raises(ValueError, match=r"rocket_2\.npy: holds pickled objects .*pickles are "
+                                         r"never loaded"):
+        read_hh_segmentation(folder)

@@ -191,3 +191,31 @@ def test_npz_with_wrong_labels_or_shapes(tmp_path):
              test_data=data, test_labels=np.array([0.0, 1.0]))  # fmt: skip
     with pytest.raises(ValueError, match=r"demo 'nuisi-train-000'.*row 3"):
         read_nuisi_npz(tmp_path / "nan.npz")
+
+
+def test_cut_pair_is_trimmed_to_the_common_frames_with_a_warning(tmp_path, raw_lines, caplog):
+    """Issue 12: a cut p2 file (its last line dropped) could never be repaired: 'not
+    synchronous: 7 and 8 frames'."""
+    p1 = read_nuitrack_raw(_write(tmp_path / "p1.txt", raw_lines))
+    cut = raw_lines[-1][: len(raw_lines[-1]) // 2]
+    p2 = read_nuitrack_raw(_write(tmp_path / "p2.txt", [*raw_lines[:-1], cut],
+                                  newline_at_end=False))
+    with pytest.raises(ValueError, match="not synchronous: 8 and 7 frames"):
+        rebuild_segments(p1, p2, [(1, 5)], "rocket")
+    demos = rebuild_segments(p1, p2, [(1, 4), (4, 7)], "rocket", repair_truncated=True)
+    assert [d.n_frames for d in demos] == [3, 3]
+    assert f"{tmp_path / 'p1.txt'} has 8 frames and {tmp_path / 'p2.txt'} 7" in caplog.text
+    with pytest.raises(ValueError, match="outside the 7 frames"):
+        rebuild_segments(p1, p2, [(4, 8)], "rocket", repair_truncated=True)
+
+
+def test_npz_member_of_strings_names_file_and_member(tmp_path):
+    data = np.empty(1, dtype=object)
+    data[0] = np.array([["a"] * 18] * 5)
+    good = np.empty(1, dtype=object)
+    good[0] = np.zeros((5, 18))
+    np.savez(tmp_path / "strings.npz", train_data=data, train_labels=np.array([0.0]),
+             test_data=good, test_labels=np.array([0.0]))
+    with pytest.raises(ValueError, match=r"strings\.npz member train_data\[0\]: expected "
+                                         r"numbers, found <U1 values"):
+        read_nuisi_npz(tmp_path / "strings.npz")

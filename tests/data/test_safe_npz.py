@@ -131,3 +131,23 @@ def test_member_that_is_not_an_npy_array(tmp_path):
         archive.writestr("train_data.npy", b"definitely not numpy")
     with pytest.raises(ValueError, match=r"junk\.npz member 'train_data\.npy': not a \.npy"):
         load_npz(path)
+
+
+def test_only_the_named_members_are_read_and_big_ones_are_refused(tmp_path, monkeypatch):
+    """Issue 12: every member was read, also unused ones (a 1 GiB zero member cost 3.2 GB)."""
+    from hsmm_study.data import safe_npz
+
+    path = tmp_path / "big.npz"
+    np.savez_compressed(path, small=np.arange(3.0), unused=np.zeros(2_000_000))
+    read = []
+    real = safe_npz._read_member
+    monkeypatch.setattr(safe_npz, "_read_member", lambda data, where: read.append(where)
+                        or real(data, where))
+    arrays = load_npz(path, keys=["small"])
+    assert list(arrays) == ["small"] and len(read) == 1
+    np.testing.assert_array_equal(arrays["small"], np.arange(3.0))
+    with pytest.raises(ValueError, match=r"big\.npz member 'unused\.npy': 16000128 bytes "
+                                         r"uncompressed, above the limit of 1000000 bytes"):
+        load_npz(path, max_member_bytes=1_000_000)
+    with pytest.raises(ValueError, match=r"big\.npz: missing keys \['absent'\]"):
+        load_npz(path, keys=["small", "absent"])
