@@ -25,6 +25,7 @@ from hsmm_study.data.core import (
     Demonstration,
     arm_columns,
     check_min_length,
+    read_text,
 )
 from hsmm_study.data.safe_npz import load_train_test, numeric_array
 
@@ -236,7 +237,7 @@ def read_hh_csv(path: str | Path, repair_truncated: bool = True) -> HHRecording:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"human-human CSV not found: {path.resolve()}")
-    text = path.read_text()
+    text = read_text(path, option=None)
     lines = text.split("\n")
     ends_with_newline = text.endswith("\n")
     if ends_with_newline:

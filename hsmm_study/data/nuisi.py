@@ -27,6 +27,7 @@ from hsmm_study.data.core import (
     arm_columns,
     check_min_length,
     normalise_interaction,
+    read_text,
 )
 from hsmm_study.data.safe_npz import load_train_test, numeric_array
 
@@ -113,7 +114,7 @@ def read_nuitrack_raw(path: str | Path, repair_truncated: bool = True) -> Nuitra
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"raw Nuitrack file not found: {path.resolve()}")
-    text = path.read_text()
+    text = read_text(path, option=None)
     lines = text.split("\n")
     ends_with_newline = text.endswith("\n")
     if ends_with_newline:

@@ -219,3 +219,10 @@ def test_npz_member_of_strings_names_file_and_member(tmp_path):
     with pytest.raises(ValueError, match=r"strings\.npz member train_data\[0\]: expected "
                                          r"numbers, found <U1 values"):
         read_nuisi_npz(tmp_path / "strings.npz")
+
+
+def test_raw_file_in_another_encoding_names_file_and_line(tmp_path, raw_lines):
+    path = tmp_path / "p1.txt"
+    path.write_bytes(("\n".join(raw_lines[:3]) + "\n\u00e9\n").encode("latin-1"))
+    with pytest.raises(ValueError, match=r"p1\.txt line 4: not valid utf-8 text"):
+        read_nuitrack_raw(path)
