@@ -17,6 +17,9 @@ repeats: 3     # repeats on random training batches (100 in the reference)
 n_jobs: 1      # processes for the repeats inside one run (-1: all cores)
 
 hydra:
+  callbacks:
+    sweep_progress:   # a progress bar over a multirun's jobs on stderr (when a terminal)
+      _target_: hsmm_study.cli.SweepProgress
   job:
     name: hsmm-study   # log file name and the --help header
     chdir: false

@@ -26,6 +26,7 @@ from pathlib import Path
 import hydra
 import pandas as pd
 from hydra.core.hydra_config import HydraConfig
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from hsmm_study import config as config_module
@@ -136,6 +137,49 @@ def run_job(cfg: DictConfig, output_dir: Path,
     logger.info("%s finished in %.1f s: %d result rows", cfg.experiment.name, wall_time,
                 len(results))
     return results
+
+
+class SweepProgress(Callback):
+    """Hydra callback: a progress bar over a multirun's jobs on stderr (off when stderr is
+    not a terminal). Only with the basic launcher, whose jobs run in this process (other
+    launchers run the job callbacks in their workers)."""
+
+    def __init__(self) -> None:
+        self._bar = None
+
+    @staticmethod
+    def _n_jobs(config) -> int | None:
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        items = list(config.hydra.overrides.task)
+        params = config.hydra.sweeper.get("params") or {}
+        items += [f"{key}={value}" for key, value in params.items()]
+        try:
+            parsed = OverridesParser.create().parse_overrides(items)
+        except Exception:  # noqa: BLE001 - a count is a nicety; the sweeper reports errors
+            return None
+        total = 1
+        for item in parsed:
+            if item.is_sweep_override():
+                total *= len(list(item.sweep_string_iterator()))
+        return total
+
+    def on_multirun_start(self, config, **kwargs) -> None:
+        if not str(config.hydra.launcher.get("_target_", "")).endswith("BasicLauncher"):
+            return
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=self._n_jobs(config), desc="sweep", unit="job", file=sys.stderr,
+                         disable=not sys.stderr.isatty())
+
+    def on_job_end(self, config, job_return, **kwargs) -> None:
+        if self._bar is not None:
+            self._bar.update(1)
+
+    def on_multirun_end(self, config, **kwargs) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 #: Set by ``--debug``: bad-input errors raise with their traceback instead of one line.

@@ -7,11 +7,13 @@ wires them together for the experiments.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
 import logging
 import os
+import sys
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -22,7 +24,6 @@ import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 from omegaconf import DictConfig, OmegaConf
-from scipy import stats
 from threadpoolctl import threadpool_limits
 
 from hsmm_study.data import features
@@ -264,11 +265,41 @@ def repeat_seeds(seed: int, n_repeats: int) -> list[np.random.SeedSequence]:
     return np.random.SeedSequence(int(seed)).spawn(n_repeats)
 
 
-def _one_repeat(fn: Callable, repeat: int, seed_seq: np.random.SeedSequence, args: tuple):
-    with threadpool_limits(limits=1):
+def _one_repeat(fn: Callable, repeat: int, seed_seq: np.random.SeedSequence, args: tuple,
+                limit_threads: bool = True):
+    if not limit_threads:  # the caller holds the one thread limit of the run
         start = time.perf_counter()
-        out = fn(repeat, np.random.default_rng(seed_seq), *args)
-        return out, time.perf_counter() - start
+        return fn(repeat, np.random.default_rng(seed_seq), *args), time.perf_counter() - start
+    with threadpool_limits(limits=1):
+        return _one_repeat(fn, repeat, seed_seq, args, limit_threads=False)
+
+
+def progress_bar(total: int, label: str):
+    """A tqdm bar on stderr over ``total`` steps, disabled when stderr is not a terminal (so
+    logs and captured output keep their one line per step)."""
+    from tqdm import tqdm  # lazily, like every library not needed to start a run
+
+    return tqdm(total=total, desc=label, unit=label, file=sys.stderr, leave=False,
+                disable=not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
+
+
+_WARMED = False
+
+
+def warm_numba_cache() -> None:
+    """Compile (or load from numba's on-disk cache) the fitting and prediction kernels once
+    in this process, so parallel workers start from a warm cache instead of each compiling
+    them at the same time."""
+    global _WARMED
+    if _WARMED:
+        return
+    rng = np.random.default_rng(0)
+    X = np.cumsum(rng.normal(size=(24, 4)), axis=0)
+    for model in (GaussianHSMM(n_states=2, n_iter=1, random_state=0),
+                  GaussianHMM(n_states=2, n_iter=1, random_state=0)):
+        params = model.fit(X, [12, 12]).params_
+        predict_follower(params, X[:, :2], np.arange(2), np.arange(2, 4))
+    _WARMED = True
 
 
 def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tuple = (),
@@ -277,7 +308,10 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
 
     Each repeat gets its own generator from ``SeedSequence(seed).spawn``, so the results do
     not depend on ``n_jobs`` (-1: all cores, -2: all but one, as in joblib; never more
-    processes than repeats); BLAS runs one thread per process. Progress is logged per repeat.
+    processes than repeats); BLAS runs one thread per process (one thread limit for the
+    whole run in this process, one per repeat in a worker). Progress is logged per repeat
+    and shown as a progress bar on stderr when it is a terminal (:func:`progress_bar`);
+    before workers start, the numba kernels are compiled once (:func:`warm_numba_cache`).
     """
     seeds = repeat_seeds(seed, n_repeats)
     if n_jobs == 0:
@@ -287,14 +321,20 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
     n_workers = min(n_repeats, n_jobs if n_jobs > 0 else max(1, (os.cpu_count() or 1) + 1 + n_jobs))
     outputs = []
     start = time.perf_counter()
-    if n_workers == 1:
-        results = (_one_repeat(fn, r, s, args) for r, s in enumerate(seeds))
-    else:
-        results = Parallel(n_jobs=n_workers, return_as="generator")(jobs)
-    for done, (out, seconds) in enumerate(results, start=1):
-        outputs.append(out)
-        logger.info("%s %d/%d done in %.2f s (%.1f s elapsed)", label, done, n_repeats, seconds,
-                    time.perf_counter() - start)
+    with contextlib.ExitStack() as stack:
+        if n_workers == 1:
+            stack.enter_context(threadpool_limits(limits=1))
+            results = (_one_repeat(fn, r, s, args, limit_threads=False)
+                       for r, s in enumerate(seeds))
+        else:
+            warm_numba_cache()
+            results = Parallel(n_jobs=n_workers, return_as="generator")(jobs)
+        bar = stack.enter_context(progress_bar(n_repeats, label))
+        for done, (out, seconds) in enumerate(results, start=1):
+            outputs.append(out)
+            bar.update(1)
+            logger.info("%s %d/%d done in %.2f s (%.1f s elapsed)", label, done, n_repeats,
+                        seconds, time.perf_counter() - start)
     return outputs
 
 
@@ -307,6 +347,8 @@ def t_test(sample: Sequence[float], reference: Sequence[float]) -> tuple[float, 
     a, b = np.asarray(sample, float), np.asarray(reference, float)
     if a.size < 2 or b.size < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
         return float("nan"), float("nan")
+    from scipy import stats  # lazily: scipy.stats costs ~0.5 s of every worker's start-up
+
     with warnings.catch_warnings():
         # scipy warns of precision loss when one sample is (nearly) constant; the
         # statistic is still the Welch statistic of the values given.

@@ -1,5 +1,9 @@
 """The shared pieces: metrics, seeds, parallel repeats, statistics."""
 
+import io
+import logging
+import sys
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -84,3 +88,52 @@ def test_a_demo_shorter_than_its_states_is_named_before_any_fit(tiny_config, tmp
     with pytest.raises(ValueError, match=r"demo 'synthetic-hand_wave-000' has \d+ frames; "
                                          r"n_states=400 needs at least 400"):
         model_comparison.run(cfg, tmp_path)
+
+
+# --- issue 12: progress on a terminal, one log line per repeat -----------------------------
+
+class _Terminal(io.StringIO):
+    def __init__(self, tty: bool):
+        super().__init__()
+        self._tty = tty
+
+    def isatty(self) -> bool:
+        return self._tty
+
+
+def _square(repeat, rng):
+    return repeat * repeat
+
+
+@pytest.mark.parametrize("tty", [True, False])
+def test_repeats_show_a_progress_bar_only_on_a_terminal(tty, monkeypatch, caplog):
+    from hsmm_study.experiments._pipeline import run_repeats
+
+    stderr = _Terminal(tty)
+    monkeypatch.setattr(sys, "stderr", stderr)
+    caplog.set_level(logging.INFO)
+    assert run_repeats(_square, 3, seed=0, n_jobs=1) == [0, 1, 4]
+    assert ("repeat:" in stderr.getvalue() and "/3" in stderr.getvalue()) is tty
+    assert stderr.getvalue() == "" or tty
+    assert sum("repeat" in r.message and "done in" in r.message for r in caplog.records) == 3
+
+
+def test_sweep_progress_counts_the_jobs_of_a_multirun(monkeypatch):
+    from omegaconf import OmegaConf
+
+    from hsmm_study.cli import SweepProgress
+
+    config = OmegaConf.create({"hydra": {
+        "overrides": {"task": ["seed=1,2,3", "model.reg=0.1,0.2", "repeats=2"]},
+        "sweeper": {"params": {"model.n_iter": "5,10"}},
+        "launcher": {"_target_": "hydra._internal.core_plugins.basic_launcher.BasicLauncher"},
+    }})
+    assert SweepProgress._n_jobs(config) == 12
+    stderr = _Terminal(True)
+    monkeypatch.setattr(sys, "stderr", stderr)
+    progress = SweepProgress()
+    progress.on_multirun_start(config)
+    for _ in range(12):
+        progress.on_job_end(config, None)
+    progress.on_multirun_end(config)
+    assert "12/12" in stderr.getvalue()
