@@ -22,12 +22,15 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import hydra
-import pandas as pd
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
+
+if TYPE_CHECKING:  # pandas loads when a job runs: ``hsmm-study --help`` starts faster
+    import pandas as pd
 
 from hsmm_study import config as config_module
 from hsmm_study.config import CONF_DIR, check_overrides, validate_config
@@ -210,6 +213,8 @@ def _run_configured(cfg: DictConfig) -> None:
     if results is None:
         print(f"{cfg.experiment.name}: already complete in {output_dir} (skipped)")
         return
+    import pandas as pd
+
     module = experiment_module(cfg.experiment.name)
     with pd.option_context("display.width", 120, "display.max_rows", 60,
                            "display.float_format", "{:.4g}".format):

@@ -24,8 +24,11 @@ import time
 from collections.abc import Mapping
 from importlib import metadata
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
+if TYPE_CHECKING:  # pandas loads where tables are written: the console script starts faster
+    import pandas as pd
+
 import yaml
 
 logger = logging.getLogger(__name__)
@@ -90,6 +93,7 @@ def atomic_write_text(path: Path, text: str) -> Path:
 
 def atomic_write_csv(df: pd.DataFrame, path: Path) -> Path:
     """Write ``df`` as CSV (no index) atomically."""
+
     buffer = io.StringIO()
     df.to_csv(buffer, index=False)
     return atomic_write_text(path, buffer.getvalue())
@@ -97,6 +101,8 @@ def atomic_write_csv(df: pd.DataFrame, path: Path) -> Path:
 
 def check_results(df: pd.DataFrame) -> pd.DataFrame:
     """Validate a tidy results table and return it with the standard columns first."""
+    import pandas as pd
+
     if not isinstance(df, pd.DataFrame):
         raise TypeError(f"results must be a pandas DataFrame, found {type(df).__name__}")
     missing = [c for c in RESULT_COLUMNS if c not in df.columns]
@@ -301,6 +307,8 @@ def collect(multirun_dir: Path) -> pd.DataFrame:
     and ``job`` holds the job folder relative to ``multirun_dir``. Incomplete jobs are
     skipped and counted in the log.
     """
+    import pandas as pd
+
     multirun_dir = Path(multirun_dir)
     if not multirun_dir.is_dir():
         raise ValueError(f"collect expects a multirun folder; {multirun_dir} is not a folder")

@@ -1,4 +1,10 @@
-"""hsmm_study.data: demonstrations, dataset readers, features, Pepper retargeting."""
+"""hsmm_study.data: demonstrations, dataset readers, features, Pepper retargeting.
+
+The readers, features and the synthetic generator (pandas, scipy) load on first use, so
+that importing the config schemas (``hsmm_study.data.config``) stays light.
+"""
+
+import importlib
 
 from hsmm_study.data.config import (
     DATASET_SCHEMAS,
@@ -15,15 +21,25 @@ from hsmm_study.data.core import (
     Demonstration,
     normalise_interaction,
 )
-from hsmm_study.data.features import (
-    FeatureSpec,
-    Observations,
-    build_observations,
-    sample_batch,
-    split_per_interaction,
-)
-from hsmm_study.data.loading import load_dataset
-from hsmm_study.data.synthetic import generate_synthetic
+
+#: Names loaded on first use: name -> the submodule defining it.
+_LAZY = {
+    "FeatureSpec": "features",
+    "Observations": "features",
+    "build_observations": "features",
+    "sample_batch": "features",
+    "split_per_interaction": "features",
+    "load_dataset": "loading",
+    "generate_synthetic": "synthetic",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"hsmm_study.data.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'hsmm_study.data' has no attribute {name!r}")
 
 __all__ = [
     "DATASET_SCHEMAS",

@@ -207,3 +207,19 @@ def test_bad_input_is_one_line_on_stderr_with_exit_code_2(tmp_path):
     debug = hsmm_study("--debug", *CHEAP, "model.tol=-1", f"hydra.run.dir={tmp_path / 'run'}",
                        cwd=tmp_path, full_error=False)
     assert debug.returncode != 0 and "Traceback" in debug.stderr
+
+
+@pytest.mark.parametrize("module, absent", [
+    ("hsmm_study.cli", ["pandas", "scipy", "matplotlib", "pybullet", "pingouin", "numba"]),
+    ("hsmm_study.experiments.model_comparison", ["scipy.stats", "matplotlib", "pybullet",
+                                                 "pingouin"]),
+    ("hsmm_study.experiments.noise_test", ["scipy.stats", "matplotlib", "pybullet"]),
+])
+def test_start_up_imports_only_what_it_uses(module, absent):
+    """Issue 12: importing the CLI cost ~1.4 s (scipy.stats ~0.5 s for one t-test, paid again
+    by every joblib worker). Which modules load is checked here; the time is measured with
+    ``python -X importtime`` (README)."""
+    code = f"import sys, {module}; print([m for m in {absent!r} if m in sys.modules])"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120)
+    assert out.stdout.strip() == "[]"
