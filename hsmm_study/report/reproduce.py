@@ -222,9 +222,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="hsmm-study reproduce",
         description="Rerun every experiment that feeds the report, then rebuild the report.")
-    parser.add_argument("--results", type=Path, default=DEFAULT_RESULTS_DIR,
-                        help="folder for the runs (relative to the repository root; "
-                             "default %(default)s)")
+    parser.add_argument("--results", type=Path, default=None,
+                        help="folder for the runs (relative to the working directory, like "
+                             "--out; default outputs/reproduce in the repository)")
     parser.add_argument("--out", type=Path, default=Path("reports"),
                         help="report folder (relative to the working directory, unlike "
                              "--results; default %(default)s)")
@@ -237,7 +237,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("overrides", nargs="*", help="extra overrides for every step")
     args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
-    record = reproduce(args.results, args.profile, extra=args.overrides, fresh=args.fresh,
+    # as given on the command line: relative to where the user is, not to the checkout
+    results = DEFAULT_RESULTS_DIR if args.results is None else Path.cwd() / args.results
+    record = reproduce(results, args.profile, extra=args.overrides, fresh=args.fresh,
                        out_dir=args.out, only=args.only, repeats=args.repeats)
     failed = [s["name"] for s in record["steps"] if s["status"] == "failed"]
     if failed:

@@ -255,3 +255,21 @@ def test_full_plan_uses_real_data_for_the_model_experiments():
     assert not any(o.startswith("dataset=") for s in quick.values() for o in s.overrides)
     with pytest.raises(ValueError, match="profile must be one of"):
         plan("huge")
+
+
+def test_reproduce_results_relative_to_the_working_directory(tmp_path, monkeypatch):
+    """Issue 12: ``reproduce --results RELATIVE`` resolved against the package checkout."""
+    from hsmm_study.report import reproduce as R
+
+    seen = {}
+
+    def fake(results_dir, profile, **kwargs):
+        seen["results"] = Path(results_dir)
+        return {"steps": []}
+
+    monkeypatch.setattr(R, "reproduce", fake)
+    monkeypatch.chdir(tmp_path)
+    assert R.main(["--results", "mine", "--profile", "quick"]) == 0
+    assert seen["results"] == tmp_path / "mine"
+    assert R.main(["--profile", "quick"]) == 0
+    assert seen["results"] == R.DEFAULT_RESULTS_DIR
