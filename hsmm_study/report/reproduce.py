@@ -239,8 +239,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
     # as given on the command line: relative to where the user is, not to the checkout
     results = DEFAULT_RESULTS_DIR if args.results is None else Path.cwd() / args.results
-    record = reproduce(results, args.profile, extra=args.overrides, fresh=args.fresh,
-                       out_dir=args.out, only=args.only, repeats=args.repeats)
+    try:
+        record = reproduce(results, args.profile, extra=args.overrides, fresh=args.fresh,
+                           out_dir=args.out, only=args.only, repeats=args.repeats)
+    except ValueError as exc:  # a bad option or input: one line, as the other commands
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     failed = [s["name"] for s in record["steps"] if s["status"] == "failed"]
     if failed:
         logger.error("steps failed: %s (the report says which results are missing)", failed)
