@@ -324,7 +324,7 @@ def _check_value(key: str, value, rule: tuple[Any, str]) -> None:
     for sub, item in values:
         where = (key if sub is None else f"{key}.{sub}" if isinstance(value, dict)
                  else f"{key}[{sub}]")
-        if item is None:
+        if item is None or item == "???":  # unset: the schema's own check names it
             continue
         if isinstance(item, bool) or not isinstance(item, int | float):
             raise ValueError(f"config key {where} must be a number {expected}, found {item!r}")
