@@ -33,6 +33,7 @@ lint: install
 bench: install
 	$(BIN)/python benchmarks/bench_models.py
 	$(BIN)/python benchmarks/bench_experiments.py
+	$(BIN)/python benchmarks/bench_tidy.py
 
 # Rebuild reports/ from the collected runs in $(RESULTS), without refitting.
 report: install
