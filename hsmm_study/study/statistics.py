@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import warnings
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -322,8 +323,11 @@ def mixed_anova(means: pd.DataFrame, between: str = "interaction",
     e.g. the interaction type) between.
 
     Columns ``item`` plus pingouin's ``Source, SS, DF1, DF2, MS, F, p_unc, np2, eps`` (and
-    ``p_GG_corr, sphericity, W_spher, p_spher`` with three or more conditions); three rows
-    per item: the between factor, the within factor and ``Interaction``.
+    ``p_GG_corr, sphericity, W_spher, p_spher`` with three or more conditions) and ``note``;
+    three rows per item: the between factor, the within factor and ``Interaction``. A
+    degenerate item (``degenerate_item``) has NaN statistics and a ``note`` in every row
+    (zero variance) or in the rows tested against the within-subject error (zero variance
+    of the differences).
     """
     conditions = _conditions(means, conditions)
     if between not in means:
@@ -344,9 +348,25 @@ def mixed_anova(means: pd.DataFrame, between: str = "interaction",
     tables = []
     for item in _items(means):
         data = means[means["item"] == item]
-        table = pg.mixed_anova(data=data, dv="rating", within="condition",
-                               subject="participant", between=between,
-                               correction=len(conditions) >= 3, effsize="np2")
+        note = degenerate_item(_wide(means, item, conditions))
+        with warnings.catch_warnings():
+            if note:  # pingouin divides by the zero error term; the note says so instead
+                warnings.simplefilter("ignore", RuntimeWarning)
+            table = pg.mixed_anova(data=data, dv="rating", within="condition",
+                                   subject="participant", between=between,
+                                   correction=len(conditions) >= 3, effsize="np2")
+        table["note"] = ""
+        if note:
+            # zero variance: nothing is defined; zero variance of the differences: the
+            # within-subject error is zero, so the terms tested against it are undefined
+            rows = (table.index if "(zero variance)" in note
+                    else table.index[table["Source"] != between])
+            statistics = [c for c in ("F", "p_unc", "np2", "eps", "p_GG_corr", "W_spher",
+                                      "p_spher") if c in table]
+            table.loc[rows, statistics] = np.nan
+            table.loc[rows, "note"] = note
+            logger.warning("item %r: %s; its mixed ANOVA terms are reported as undefined",
+                           item, note)
         tables.append(table.assign(item=item))
     result = pd.concat(tables, ignore_index=True)
     return result[["item"] + [c for c in result.columns if c != "item"]]

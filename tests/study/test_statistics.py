@@ -324,3 +324,18 @@ def test_ceiling_item_leaves_the_study_analysis_writing_every_table(tmp_path):
     assert np.isnan(anova.at[item, "F"]) and "zero variance" in anova.at[item, "note"]
     assert (tmp_path / "nonparametric.csv").is_file() and (tmp_path / "pairwise.csv").is_file()
     assert results.anova["note"].fillna("").str.len().gt(0).sum() == 1
+
+
+def test_mixed_anova_marks_degenerate_items_with_a_note():
+    _, means = study_means(n=12, seed=3)
+    means = means.assign(interaction=np.where(
+        means["participant"].astype("category").cat.codes % 2 == 0, "wave", "shake"))
+    full = _with_degenerate_items(means)
+    table = S.mixed_anova(full, "interaction")
+    ceiling = table[table["item"] == "ceiling"]
+    assert ceiling["F"].isna().all() and ceiling["note"].str.contains("zero variance").all()
+    shift = table[table["item"] == "shift"].set_index("Source")
+    assert np.isnan(shift.at["condition", "F"]) and np.isnan(shift.at["Interaction", "F"])
+    assert "differences" in shift.at["condition", "note"] and shift.at["interaction", "note"] == ""
+    others = table[~table["item"].isin(["ceiling", "shift"])]
+    assert (others["note"] == "").all() and others["F"].notna().all()
