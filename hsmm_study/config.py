@@ -307,8 +307,8 @@ VALUE_RULES: dict[str, tuple[Any, str]] = {
     "min_length": _at_least(1),
     "downsample": _at_least(1),
     "tol": _at_least(0),
-    "reg": _at_least(0),
-    "regs": _at_least(0),
+    "reg": _above(0),
+    "regs": _above(0),
     "noise_scale": _at_least(0),
     "noise_std": _at_least(0),
     "max_jump": _above(0),
@@ -318,6 +318,12 @@ VALUE_RULES: dict[str, tuple[Any, str]] = {
     "alpha": ((lambda v: 0 < v < 1), "in (0, 1)"),
     "train_fraction": (_fraction, "in (0, 1]"),
     "fractions": (_fraction, "in (0, 1]"),
+}
+#: Keys whose value must be one of a few words.
+CHOICE_RULES: dict[str, tuple[str, ...]] = {
+    "reg_scale": ("data", "absolute"),
+    "reg_schedule": ("constant", "init_then_squared"),
+    "duration_model": ("gaussian", "nonparametric"),
 }
 #: Top-level nodes whose values ``validate_config`` checks (``sim`` validates its own).
 VALIDATED_GROUPS = ("model", "experiment", "dataset", "features", "study")
@@ -348,6 +354,10 @@ def validate_config(cfg) -> None:
             where = f"{prefix}{key}"
             if key in VALUE_RULES:
                 _check_value(where, value, VALUE_RULES[key])
+            elif key in CHOICE_RULES:
+                if value not in CHOICE_RULES[key]:
+                    raise ValueError(f"config key {where} must be one of "
+                                     f"{list(CHOICE_RULES[key])}, found {value!r}")
             elif isinstance(value, dict):
                 walk(value, f"{where}.")
 

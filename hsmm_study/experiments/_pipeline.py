@@ -25,12 +25,11 @@ import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 from omegaconf import DictConfig, OmegaConf
-from threadpoolctl import threadpool_limits
 
 from hsmm_study.data import features
 from hsmm_study.data.core import Dataset, Demonstration
 from hsmm_study.interaction.prediction import predict_follower
-from hsmm_study.models.em import REG_SCALES
+from hsmm_study.models.em import REG_SCALES, single_thread
 from hsmm_study.models.hmm import GaussianHMM
 from hsmm_study.models.hsmm import GaussianHSMM
 
@@ -297,7 +296,7 @@ def _one_repeat(fn: Callable, repeat: int, seed_seq: np.random.SeedSequence, arg
     if not limit_threads:  # the caller holds the one thread limit of the run
         start = time.perf_counter()
         return fn(repeat, np.random.default_rng(seed_seq), *args), time.perf_counter() - start
-    with threadpool_limits(limits=1):
+    with single_thread():
         return _one_repeat(fn, repeat, seed_seq, args, limit_threads=False)
 
 
@@ -350,7 +349,7 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:
         if n_workers == 1:
-            stack.enter_context(threadpool_limits(limits=1))
+            stack.enter_context(single_thread())
             results = (_one_repeat(fn, r, s, args, limit_threads=False)
                        for r, s in enumerate(seeds))
         else:

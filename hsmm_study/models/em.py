@@ -6,6 +6,7 @@ the E/M loop with one BLAS thread and one Cholesky per state per iteration, and 
 M-step; the emission M-step (with ``reg``) lives here, once.
 """
 
+import contextlib
 import logging
 import numbers
 from abc import ABC, abstractmethod
@@ -32,6 +33,25 @@ DECREASE_RTOL = 1e-9
 OFF_PATH_MASS = 1e-2
 #: states with less posterior mass than this keep their previous emission parameters
 MIN_STATE_MASS = 1e-8
+
+
+_SINGLE_THREAD_DEPTH = 0  # open single_thread() blocks in this thread
+
+
+@contextlib.contextmanager
+def single_thread():
+    """One BLAS thread inside the block (small matrix calls are faster so). Fits inside an
+    outer block (an experiment's repeats) do not set the limit again, which costs ms."""
+    global _SINGLE_THREAD_DEPTH
+    if _SINGLE_THREAD_DEPTH:
+        yield
+        return
+    with threadpool_limits(limits=1):
+        _SINGLE_THREAD_DEPTH += 1
+        try:
+            yield
+        finally:
+            _SINGLE_THREAD_DEPTH -= 1
 
 
 @dataclass(frozen=True)
@@ -222,7 +242,7 @@ class GaussianEMModel(ABC):
         """Estimate the parameters by EM from k-bins; returns ``self``."""
         self._validate_hyperparameters()
         X, starts, ends = self._validate_data(X, lengths, self.n_states)
-        with threadpool_limits(1):
+        with single_thread():
             labels, bin_lengths = k_bins(X, starts, ends, self.n_states)
             weights = np.zeros((X.shape[0], self.n_states))
             weights[np.arange(X.shape[0]), labels] = 1.0

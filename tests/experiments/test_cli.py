@@ -188,6 +188,11 @@ def test_changed_input_data_is_not_complete_and_reruns(tmp_path, caplog):
     ("n_jobs=0", "config key n_jobs must be a positive number"),
     ("model.states_per_interaction.handshake=0",
      "config key model.states_per_interaction.handshake must be >= 1, found 0"),
+    ("model.reg=0", "config key model.reg must be > 0, found 0"),
+    ("model.reg_scale=metres",
+     "config key model.reg_scale must be one of ['data', 'absolute'], found 'metres'"),
+    ("model.reg_schedule=pbdlib", "config key model.reg_schedule must be one of "
+     "['constant', 'init_then_squared'], found 'pbdlib'"),
 ])
 def test_bad_config_values_name_the_key(override, message, tmp_path):
     experiment = ["experiment=noise_test" if override.startswith("experiment.")

@@ -160,3 +160,23 @@ def test_decrease_warning_is_logged_once_per_fit(caplog, monkeypatch):
     message = warnings[0].getMessage()
     assert "decreased in 2 of 6 iterations (first at iteration 2;" in message
     assert "reg=0.001 (x each dimension's variance) added to the covariances" in message
+
+
+def test_fits_inside_one_single_thread_block_set_the_thread_limit_once(monkeypatch):
+    import contextlib
+
+    calls = []
+
+    @contextlib.contextmanager
+    def counting(limits):
+        calls.append(limits)
+        yield
+
+    monkeypatch.setattr(em, "threadpool_limits", counting)
+    X, lengths, _ = _demos(n_demos=4)
+    GaussianHSMM(3, n_iter=2, max_duration=20).fit(X, lengths)
+    assert calls == [1]
+    with em.single_thread():
+        for _ in range(3):
+            GaussianHSMM(3, n_iter=2, max_duration=20).fit(X, lengths)
+    assert calls == [1, 1]
