@@ -1,37 +1,62 @@
-"""Pepper right-arm angles from shoulder, elbow and wrist positions (geometric method).
+"""Pepper right-arm angles from shoulder, elbow and wrist positions, inverting Pepper's own arm.
 
-Frame convention: the NuiSI body frame of the person being retargeted, x forward,
-y to the person's left, z up (metres). The arm model, shared by :func:`arm_positions`
-(forward) and :func:`retarget_right_arm` (inverse):
+Frame convention: the body frame of the arm being retargeted, x forward, y to its left,
+z up (metres): the NuiSI body frame of a person, or Pepper's torso frame. The arm model is
+Pepper's kinematic chain (:mod:`hsmm_study.data.pepper`; the same numbers as ``pepper.urdf``
+and :mod:`hsmm_study.sim.kinematics`), with its segments scaled to the arm's lengths:
 
-- upper arm direction ``u = (cos p cos r, sin r, -sin p cos r)`` for shoulder pitch ``p``
-  and shoulder roll ``r`` (pitch 0 = arm straight forward, +pi/2 = arm down; negative roll
-  moves the right arm outwards, to -y);
-- with the upper-arm frame ``e1 = u``, ``e2 = Ry(p) Rz(r) y``, ``e3 = Ry(p) Rz(r) z``, the
-  forearm direction is ``f = cos(er) e1 + sin(er) (cos(ey) e2 + sin(ey) e3)``: elbow roll
-  ``er`` is the angle between upper arm and forearm, elbow yaw ``ey`` the forearm's
-  rotation about the upper arm (at the rest pose, ey = pi/2 bends the forearm forwards).
+- the elbow (the elbow-yaw joint) lies along ``u = Ry(p) Rz(r) ELBOW_OFFSET / |ELBOW_OFFSET|``
+  from the shoulder (shoulder pitch ``p``, shoulder roll ``r``; the URDF's 15 mm elbow offset
+  and its small z offset are part of that direction);
+- the wrist lies along ``f = Ry(p) Rz(r) Ry(ELBOW_PITCH) Rx(ey) Rz(er) x`` from the elbow
+  (elbow yaw ``ey``, elbow roll ``er``; the fixed -9 degree elbow pitch included).
 
-The inverse is unique for shoulder roll in (-pi/2, pi/2) and elbow roll in (0, pi); elbow
-yaw is undefined for a straight arm (elbow roll 0), where it is returned as given by
-``atan2`` of near-zero values, and clipping to Pepper's limits follows.
+:func:`retarget_right_arm` inverts that exactly: on Pepper's own arm points
+(``kinematics.arm_points``) angles -> points -> angles -> hand comes back to rounding error,
+except at the singular poses (a straight elbow, where elbow yaw does not move the wrist, and
+the upper arm along the shoulder-pitch axis, shoulder roll near -85 degrees, where pitch does
+not move the elbow). Of the two exact solutions the one inside Pepper's limits is taken.
+Angles outside the limits are clipped (``clip=True``); :func:`clipped_fractions` counts how
+often that happens.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from hsmm_study.data import pepper
 
 _EPS = 1e-12
+_UPPER = pepper.ELBOW_OFFSET / np.linalg.norm(pepper.ELBOW_OFFSET)
+# the roll that the elbow offset's own direction adds: Rz(r) applied to _UPPER has its
+# xy-part at angle r + _UPPER_ANGLE
+_UPPER_XY = float(np.hypot(_UPPER[0], _UPPER[1]))
+_UPPER_ANGLE = float(np.arctan2(_UPPER[1], _UPPER[0]))
 
 
-def _upper_arm_frame(pitch: np.ndarray, roll: np.ndarray) -> tuple[np.ndarray, ...]:
-    cp, sp, cr, sr = np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
-    e1 = np.stack([cp * cr, sr, -sp * cr], axis=-1)
-    e2 = np.stack([-cp * sr, cr, sp * sr], axis=-1)
-    e3 = np.stack([sp, np.zeros_like(sp), cp], axis=-1)
-    return e1, e2, e3
+def _rot_y(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    z, o = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+def _rot_z(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    z, o = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def _rot_x(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    z, o = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+
+
+def _elbow_frame(pitch, roll):
+    """Rotation (T, 3, 3) of the elbow-yaw joint's frame: Ry(p) Rz(r) Ry(ELBOW_PITCH)."""
+    fixed = _rot_y(np.full_like(pitch, pepper.ELBOW_PITCH))
+    return _rot_y(pitch) @ _rot_z(roll) @ fixed
 
 
 def arm_positions(
@@ -42,11 +67,14 @@ def arm_positions(
 ) -> np.ndarray:
     """Forward model: angles (T, 4) in ``pepper.RIGHT_ARM_JOINTS`` order -> (T, 9) positions.
 
-    Returns shoulder, elbow and wrist xyz per frame; ``shoulder`` (3,) or (T, 3) defaults to
-    the origin.
+    Shoulder, elbow and wrist xyz per frame on Pepper's chain with the segments scaled to
+    ``upper_arm_length`` (shoulder to elbow) and ``forearm_length`` (elbow to wrist);
+    ``shoulder`` (3,) or (T, 3) defaults to the origin. With Pepper's own lengths
+    (``|ELBOW_OFFSET|``, ``|WRIST_OFFSET|``) these are ``kinematics.arm_points`` relative to
+    the shoulder.
     """
     angles = np.atleast_2d(np.asarray(angles, dtype=float))
-    if angles.shape[-1] != 4:
+    if angles.ndim != 2 or angles.shape[-1] != 4:
         raise ValueError(f"expected angles of shape (T, 4), found {angles.shape}")
     if upper_arm_length <= 0 or forearm_length <= 0:
         raise ValueError(
@@ -54,7 +82,45 @@ def arm_positions(
             f"forearm_length={forearm_length}"
         )
     pitch, roll, elbow_yaw, elbow_roll = np.moveaxis(angles, -1, 0)
-    e1, e2, e3 = _upper_arm_frame(pitch, roll)
+    upper = np.einsum("tij,j->ti", _rot_y(pitch) @ _rot_z(roll), _UPPER)
+    frame = _elbow_frame(pitch, roll) @ _rot_x(elbow_yaw) @ _rot_z(elbow_roll)
+    forearm = frame[:, :, 0]
+    origin = (
+        np.zeros((len(angles), 3))
+        if shoulder is None
+        else np.broadcast_to(np.asarray(shoulder, dtype=float), (len(angles), 3))
+    )
+    elbow = origin + upper_arm_length * upper
+    wrist = elbow + forearm_length * forearm
+    return np.hstack([origin, elbow, wrist])
+
+
+def two_segment_arm_positions(
+    angles: np.ndarray,
+    upper_arm_length: float = 0.29,
+    forearm_length: float = 0.27,
+    shoulder: np.ndarray | None = None,
+) -> np.ndarray:
+    """A plain two-segment arm (T, 9) for the synthetic generator's human bodies.
+
+    Upper arm along ``(cos p cos r, sin r, -sin p cos r)``; forearm at angle ``er`` from it,
+    turned by ``ey`` about it. No elbow offset and no fixed elbow pitch, so it is not Pepper's
+    chain: :func:`retarget_right_arm` of these points gives angles a few degrees off those
+    given (the synthetic data was defined with this model and stays as it was).
+    """
+    angles = np.atleast_2d(np.asarray(angles, dtype=float))
+    if angles.ndim != 2 or angles.shape[-1] != 4:
+        raise ValueError(f"expected angles of shape (T, 4), found {angles.shape}")
+    if upper_arm_length <= 0 or forearm_length <= 0:
+        raise ValueError(
+            f"segment lengths must be positive, found upper_arm_length={upper_arm_length}, "
+            f"forearm_length={forearm_length}"
+        )
+    pitch, roll, elbow_yaw, elbow_roll = np.moveaxis(angles, -1, 0)
+    cp, sp, cr, sr = np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
+    e1 = np.stack([cp * cr, sr, -sp * cr], axis=-1)
+    e2 = np.stack([-cp * sr, cr, sp * sr], axis=-1)
+    e3 = np.stack([sp, np.zeros_like(sp), cp], axis=-1)
     forearm = np.cos(elbow_roll)[:, None] * e1 + np.sin(elbow_roll)[:, None] * (
         np.cos(elbow_yaw)[:, None] * e2 + np.sin(elbow_yaw)[:, None] * e3
     )
@@ -68,11 +134,36 @@ def arm_positions(
     return np.hstack([origin, elbow, wrist])
 
 
+def _excess(angles: np.ndarray) -> np.ndarray:
+    """Sum over joints (T,) of how far angles (T, 4) lie outside Pepper's limits (rad)."""
+    limits = pepper.RIGHT_ARM_LIMITS
+    return np.sum(np.maximum(limits[:, 0] - angles, 0) + np.maximum(angles - limits[:, 1], 0), 1)
+
+
+def _solve(u: np.ndarray, f: np.ndarray, branch: int) -> np.ndarray:
+    """Angles (T, 4) putting the elbow offset's direction on ``u`` and the forearm on ``f``
+    (unit (T, 3)); ``branch`` 0 or 1 picks one of the two shoulder solutions."""
+    # y is untouched by the pitch: sin(r + a) * |xy| = u_y (a = _UPPER_ANGLE)
+    s = np.arcsin(np.clip(u[:, 1] / _UPPER_XY, -1.0, 1.0))
+    roll = s - _UPPER_ANGLE if branch == 0 else -np.pi - s - _UPPER_ANGLE
+    v = np.einsum("tij,j->ti", _rot_z(roll), _UPPER)  # before the pitch
+    # Ry(p) v = u in the xz-plane: the angle of (x, -z) advances by p
+    pitch = np.arctan2(-u[:, 2], u[:, 0]) - np.arctan2(-v[:, 2], v[:, 0])
+    pitch = (pitch + np.pi) % (2 * np.pi) - np.pi
+    local = np.einsum("tji,tj->ti", _elbow_frame(pitch, roll), f)  # f in the elbow frame
+    # Rx(ey) Rz(er) x = (cos er, sin er cos ey, sin er sin ey)
+    elbow_roll = np.arccos(np.clip(local[:, 0], -1.0, 1.0))
+    elbow_yaw = np.arctan2(local[:, 2], local[:, 1])
+    return np.stack([pitch, roll, elbow_yaw, elbow_roll], axis=1)
+
+
 def retarget_right_arm(positions: np.ndarray, clip: bool = True) -> np.ndarray:
     """Pepper right-arm angles (T, 4) from shoulder, elbow, wrist positions (T, 9).
 
     Angles are in ``pepper.RIGHT_ARM_JOINTS`` order, clipped with
-    :func:`pepper.clip_to_limits` unless ``clip=False``.
+    :func:`pepper.clip_to_limits` unless ``clip=False``. Of the two exact solutions per
+    frame (shoulder roll r or -pi - r - 2 a with the pitch turned by pi), the one with
+    the smaller excess beyond Pepper's limits is taken (the first on a tie).
     """
     positions = np.atleast_2d(np.asarray(positions, dtype=float))
     if positions.ndim != 2 or positions.shape[1] != 9:
@@ -93,10 +184,45 @@ def retarget_right_arm(positions: np.ndarray, clip: bool = True) -> np.ndarray:
         )
     u = upper / upper_len[:, None]
     f = fore / fore_len[:, None]
-    roll = np.arcsin(np.clip(u[:, 1], -1.0, 1.0))
-    pitch = np.arctan2(-u[:, 2], u[:, 0])
-    _, e2, e3 = _upper_arm_frame(pitch, roll)
-    elbow_roll = np.arccos(np.clip(np.sum(u * f, axis=1), -1.0, 1.0))
-    elbow_yaw = np.arctan2(np.sum(f * e3, axis=1), np.sum(f * e2, axis=1))
-    angles = np.stack([pitch, roll, elbow_yaw, elbow_roll], axis=1)
+    first, second = _solve(u, f, 0), _solve(u, f, 1)
+    take_second = _excess(second) < _excess(first) - 1e-12
+    angles = np.where(take_second[:, None], second, first)
     return pepper.clip_to_limits(angles) if clip else angles
+
+
+def clipped_fractions(demos, side: str = "follower") -> pd.DataFrame:
+    """Fraction of frames whose retargeted angle lies outside Pepper's limits (and is clipped),
+    per interaction and joint, over demonstrations with an arm (shoulder, elbow, wrist xyz
+    first) as their ``side`` (``"follower"`` or ``"leader"``).
+
+    Tidy columns: ``interaction, joint, n_frames, clipped_fraction``; the joint ``any`` counts
+    the frames with at least one clipped angle.
+    """
+    if side not in ("follower", "leader"):
+        raise ValueError(f"side must be 'follower' or 'leader', found {side!r}")
+    frames: dict[str, list[np.ndarray]] = {}
+    for demo in demos:
+        arm = getattr(demo, side)
+        if arm is None or arm.shape[1] < 9:
+            raise ValueError(
+                f"demo {demo.source_id!r}: its {side} has no shoulder, elbow, wrist xyz "
+                f"(9 columns); found {None if arm is None else arm.shape}"
+            )
+        raw = retarget_right_arm(arm[:, :9], clip=False)
+        frames.setdefault(demo.interaction, []).append(pepper.outside_limits(raw))
+    if not frames:
+        raise ValueError("no demonstrations to count clipped frames of")
+    rows = []
+    for interaction, masks in frames.items():
+        mask = np.vstack(masks)
+        for j, joint in enumerate((*pepper.RIGHT_ARM_JOINTS, "any")):
+            column = mask.any(axis=1) if joint == "any" else mask[:, j]
+            rows.append(
+                {
+                    "interaction": interaction,
+                    "joint": joint,
+                    "n_frames": int(len(mask)),
+                    "clipped_fraction": float(column.mean()),
+                }
+            )
+    return pd.DataFrame(rows)

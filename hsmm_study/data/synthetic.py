@@ -1,7 +1,8 @@
 """Seeded synthetic leader/follower demonstrations of the four interactions (the default data).
 
-Each demonstration is built in joint-angle space of the geometric arm model of
-:mod:`hsmm_study.data.retarget` (so that arm segment lengths stay constant) and turned into
+Each demonstration is built in joint-angle space of a two-segment arm
+(:func:`hsmm_study.data.retarget.two_segment_arm_positions`, so that arm segment lengths stay
+constant) and turned into
 shoulder, elbow and wrist positions in a NuiSI-like body frame (x forward, y left, z up,
 metres, origin near the right collar). A demonstration is a chain of phases: rest, reach,
 the interaction's own phases, return, rest. Per demonstration the phase durations,
@@ -19,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hsmm_study.data.core import INTERACTIONS, Dataset, Demonstration, arm_columns
-from hsmm_study.data.retarget import arm_positions
+from hsmm_study.data.retarget import two_segment_arm_positions
 
 logger = logging.getLogger(__name__)
 
@@ -121,7 +122,7 @@ def _body(rng: np.random.Generator) -> dict[str, float | np.ndarray]:
 
 
 def _positions(angles: np.ndarray, body: dict, noise_std: float, rng: np.random.Generator):
-    clean = arm_positions(angles, body["upper"], body["fore"], body["shoulder"])
+    clean = two_segment_arm_positions(angles, body["upper"], body["fore"], body["shoulder"])
     return clean + rng.normal(0.0, noise_std, clean.shape) if noise_std > 0 else clean
 
 

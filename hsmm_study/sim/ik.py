@@ -4,7 +4,7 @@ Each iteration solves, for the step ``dq``,
 
     min  |e - J dq|^2 + w |q + dq - q_ref|^2 + lambda^2 |dq|^2
 
-with ``e`` the hand position error, ``J`` the hand Jacobian, ``q_ref`` the reference
+with ``e`` the position error of the palm centre (the hand point of the metrics), ``J`` the hand Jacobian, ``q_ref`` the reference
 posture (the HSMM prediction), ``w = posture_weight`` (m^2 per rad^2) and
 ``lambda = damping``; the result is clipped to Pepper's joint limits. The posture term keeps
 the solution near ``q_ref`` along the arm's redundant direction and when the target is out
@@ -19,7 +19,7 @@ import numpy as np
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
 from hsmm_study.sim.kinematics import (
-    _REACH,
+    _PALM_REACH,
     _SHOULDER_WORLD,
     ELBOW_OFFSET,
     ELBOW_PITCH,
@@ -33,7 +33,7 @@ def _solve(
 ):  # pragma: no cover
     iteration = 0
     for iteration in range(1, n_iter + 1):  # noqa: B007 - the count is returned
-        hand, jac = _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _REACH, ELBOW_PITCH)
+        hand, jac = _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _PALM_REACH, ELBOW_PITCH)
         normal = jac.T @ jac + (weight + damping_sq) * np.eye(4)
         rhs = jac.T @ (target - hand) - weight * (q - q_ref)
         free = np.ones(4, dtype=np.bool_)
@@ -65,7 +65,7 @@ def _solve(
         q = q_new
         if moved < tol:
             break
-    hand, _ = _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _REACH, ELBOW_PITCH)
+    hand, _ = _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _PALM_REACH, ELBOW_PITCH)
     return q, np.sqrt(np.sum((target - hand) ** 2)), iteration
 
 

@@ -11,17 +11,33 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-#: Height of the torso frame above the floor (m).
-TORSO_HEIGHT = 0.82
-#: Shoulder-pitch joint origin in the torso frame, right arm (m).
-SHOULDER_OFFSET = np.array([-0.057, -0.14974, 0.08682])
-#: Elbow-yaw joint origin in the bicep frame, right arm (m), and its fixed pitch (rad).
-ELBOW_OFFSET = np.array([0.1812, -0.015, 0.00013])
-ELBOW_PITCH = -0.157079
-#: Wrist-yaw joint origin in the forearm frame (m).
-WRIST_OFFSET = np.array([0.15, 0.0, 0.0])
-#: Hand frame beyond the wrist (m).
-HAND_OFFSET = np.array([0.025, 0.0, 0.0])
+# The chain's constants live in hsmm_study.data.pepper (the retargeting uses them too).
+from hsmm_study.data.pepper import (  # re-exported
+    ELBOW_OFFSET,
+    ELBOW_PITCH,
+    HAND_OFFSET,
+    PALM_OFFSET,
+    SHOULDER_OFFSET,
+    TORSO_HEIGHT,
+    WRIST_OFFSET,
+)
+
+__all__ = [
+    "ARM_POINTS",
+    "ELBOW_OFFSET",
+    "ELBOW_PITCH",
+    "HAND_OFFSET",
+    "PALM_OFFSET",
+    "SHOULDER_OFFSET",
+    "TORSO_HEIGHT",
+    "WRIST_OFFSET",
+    "arm_chain",
+    "arm_points",
+    "forward_kinematics",
+    "hand_and_jacobian",
+    "hand_jacobian",
+    "palm_position",
+]
 #: Names of the points returned by :func:`arm_points`.
 ARM_POINTS = ("shoulder", "elbow", "wrist", "hand")
 
@@ -110,6 +126,15 @@ def forward_kinematics(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray
     return arm_chain(angles, side, wrist_yaw).hand
 
 
+def palm_position(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
+    """World position (..., 3) of the palm centre, :data:`PALM_OFFSET` beyond the wrist along
+    the forearm (the hand point of every contact metric and the IK's target point)."""
+    chain = arm_chain(angles, side, wrist_yaw)
+    wrist = chain.origins[..., 4, :]
+    direction = (chain.hand - wrist) / np.linalg.norm(HAND_OFFSET)
+    return wrist + PALM_OFFSET * direction
+
+
 def arm_points(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
     """World positions (..., 4, 3) of shoulder, elbow, wrist and hand (:data:`ARM_POINTS`)."""
     chain = arm_chain(angles, side, wrist_yaw)
@@ -156,15 +181,21 @@ def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no co
 
 _SHOULDER_WORLD = SHOULDER_OFFSET + np.array([0.0, 0.0, TORSO_HEIGHT])
 _REACH = WRIST_OFFSET + HAND_OFFSET
+#: The palm centre in the forearm frame (the IK's target point).
+_PALM_REACH = WRIST_OFFSET + np.array([PALM_OFFSET, 0.0, 0.0])
+_POINTS = {"hand": _REACH, "palm": _PALM_REACH}
 
 
-def hand_and_jacobian(angles) -> tuple[np.ndarray, np.ndarray]:
+def hand_and_jacobian(angles, point: str = "hand") -> tuple[np.ndarray, np.ndarray]:
     """Right hand position (3,) and Jacobian (3, 4) for one set of angles (4,), compiled.
 
     The same numbers as :func:`forward_kinematics` and :func:`hand_jacobian` (wrist yaw does
     not move the hand frame, which lies on the wrist-yaw axis), about 100x faster for one pose.
+    ``point="palm"`` gives the palm centre (:func:`palm_position`) instead of the hand frame.
     """
     q = _check_angles(angles)
     if q.shape != (4,):
         raise ValueError(f"expected one set of 4 angles, found shape {q.shape}")
-    return _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _REACH, ELBOW_PITCH)
+    if point not in _POINTS:
+        raise ValueError(f"point must be one of {sorted(_POINTS)}, found {point!r}")
+    return _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _POINTS[point], ELBOW_PITCH)
