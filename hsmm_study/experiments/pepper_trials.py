@@ -23,8 +23,12 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
+from hsmm_study.data.retarget import clipped_fractions
 from hsmm_study.results import atomic_write_csv
-from hsmm_study.sim.config import CONTROLLERS, PepperTrialsConfig
+from hsmm_study.sim.config import (
+    CONTACT_INTERACTIONS as CONTACT_INTERACTIONS_ALL,
+)
+from hsmm_study.sim.config import CONTROLLERS, PepperTrialsConfig, placements, validate
 from hsmm_study.sim.controllers import (
     WRIST,
     BaselineTiming,
@@ -33,7 +37,12 @@ from hsmm_study.sim.controllers import (
     HSMMIKController,
     contact_states,
 )
-from hsmm_study.sim.metrics import contact_phase, trial_metrics
+from hsmm_study.sim.metrics import (
+    CONDITIONAL_METRICS,
+    HIGHER_IS_BETTER,
+    contact_phase,
+    trial_metrics,
+)
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.training import trial_observations
 from hsmm_study.sim.trial import TrialSettings, control_times, run_trial
@@ -51,6 +60,7 @@ TIDY_COLUMNS = [
     "demo",
     "controller",
     "height_offset",
+    "human_distance",
 ]
 
 
@@ -80,13 +90,14 @@ def _run_id(cfg) -> str:
     return P.run_id(cfg)
 
 
-def _placement(sim: PepperTrialsConfig, height_offset: float) -> HumanPlacement:
+def _placement(sim: PepperTrialsConfig, height_offset: float, distance: float
+               ) -> HumanPlacement:
     return HumanPlacement(
-        distance=sim.distance,
+        distance=distance,
         lateral=sim.lateral,
         collar_height=sim.collar_height,
         height_offset=height_offset,
-        hand_length=sim.hand_length,
+        palm_offset=sim.palm_offset,
     )
 
 
@@ -134,23 +145,8 @@ def _controller(name: str, interaction: str, params, sim: PepperTrialsConfig, pl
     raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLERS}")
 
 
-def run(cfg, output_dir: Path) -> pd.DataFrame:
-    """Run every configured trial, write the tables and figures, return the tidy results."""
-    from hsmm_study.data import load_dataset
-
-    sim = _sim_config(cfg)
-    for name in sim.controllers:
-        if name not in CONTROLLERS:
-            raise ValueError(
-                f"unknown controller {name!r} in sim.controllers; expected {CONTROLLERS}"
-            )
-    output_dir = Path(output_dir)
-    output_dir.mkdir(parents=True, exist_ok=True)
-    dataset = load_dataset(cfg.dataset)
-    seed = int(cfg.get("seed", 0) or 0)
-    run_id = _run_id(cfg)
-    groups = dataset.by_interaction()
-    interactions = [i for i in (sim.interactions or groups) if i in groups]
+def _check_data(sim: PepperTrialsConfig, dataset, groups, interactions, tests) -> None:
+    """Dataset-dependent checks of the sim settings, before any fit."""
     if sim.interactions:
         absent = sorted(set(sim.interactions) - set(groups))
         if absent:
@@ -158,37 +154,73 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                 f"sim.interactions {absent} are not in dataset {dataset.name!r} "
                 f"(it has {sorted(groups)})"
             )
-    children = np.random.SeedSequence(seed).spawn(len(interactions))
-    settings = {
-        offset: TrialSettings(
-            control_rate_hz=sim.control_rate_hz,
-            physics_rate_hz=sim.physics_rate_hz,
-            placement=_placement(sim, offset),
-            max_seconds=sim.max_seconds,
-        )
-        for offset in sim.height_offsets
-    }
+    if not interactions:
+        raise ValueError(f"dataset {dataset.name!r} has none of the interactions to simulate")
+    setting = TrialSettings(control_rate_hz=sim.control_rate_hz,
+                            physics_rate_hz=sim.physics_rate_hz, max_seconds=sim.max_seconds)
+    for interaction in interactions:
+        train = [d for d in groups[interaction] if d.split == "train"]
+        if not train or not tests[interaction]:
+            raise ValueError(
+                f"dataset {dataset.name!r}, {interaction}: {len(train)} train and "
+                f"{len(tests[interaction])} test demonstrations; need at least one of each"
+            )
+        for demo in tests[interaction]:
+            try:
+                control_times(demo, setting)
+            except ValueError as exc:
+                raise ValueError(
+                    f"sim.max_seconds={sim.max_seconds} with sim.control_rate_hz="
+                    f"{sim.control_rate_hz:g}: {exc}"
+                ) from exc
+
+
+def run(cfg, output_dir: Path) -> pd.DataFrame:
+    """Run every configured trial, write the tables and figures, return the tidy results."""
+    from hsmm_study.data import load_dataset
+
+    sim = _sim_config(cfg)
+    validate(sim)
+    output_dir = Path(output_dir)
+    output_dir.mkdir(parents=True, exist_ok=True)
+    dataset = load_dataset(cfg.dataset)
+    seed = int(cfg.get("seed", 0) or 0)
+    run_id = _run_id(cfg)
+    groups = dataset.by_interaction()
+    interactions = [i for i in (sim.interactions or groups) if i in groups]
     tests = {
         i: [d for d in groups[i] if d.split == "test"][: sim.max_test_demos] for i in interactions
+    }
+    _check_data(sim, dataset, groups, interactions, tests)
+    children = np.random.SeedSequence(seed).spawn(len(interactions))
+    sweep = placements(sim)
+    settings = {
+        (offset, distance): TrialSettings(
+            control_rate_hz=sim.control_rate_hz,
+            physics_rate_hz=sim.physics_rate_hz,
+            placement=_placement(sim, offset, distance),
+            max_seconds=sim.max_seconds,
+        )
+        for offset, distance in sweep
     }
     figure_demo = sim.figure_demo
     if figure_demo is None and interactions:
         first = "handshake" if tests.get("handshake") else interactions[0]
         figure_demo = tests[first][0].source_id if tests[first] else None
+    clipping = clipped_fractions(
+        [d for i in interactions for d in groups[i] if d.follower is not None]
+    )
+    clipping.insert(0, "dataset", dataset.name)
+    atomic_write_csv(clipping, output_dir / "retarget_clipping.csv")
     rows, steps = [], []
     strip: dict[str, tuple] = {}
-    with PepperScene(physics_rate_hz=sim.physics_rate_hz) as scene:
+    with PepperScene(physics_rate_hz=sim.physics_rate_hz, urdf=sim.urdf,
+                     hand_link=sim.hand_link) as scene:
         for interaction, child in zip(interactions, children, strict=True):
-            demos = groups[interaction]
-            train = [d for d in demos if d.split == "train"]
+            train = [d for d in groups[interaction] if d.split == "train"]
             test = tests[interaction]
-            if not train or not test:
-                raise ValueError(
-                    f"dataset {dataset.name!r}, {interaction}: {len(train)} train "
-                    f"and {len(test)} test demonstrations; need at least one of each"
-                )
             params = _fit(cfg, interaction, train, np.random.default_rng(child))
-            for offset, setting in settings.items():
+            for (offset, distance), setting in settings.items():
                 controllers = [
                     _controller(name, interaction, params, sim, setting.placement)
                     for name in sim.controllers
@@ -199,7 +231,7 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                         figure = (
                             sim.figures
                             and demo.source_id == figure_demo
-                            and offset == sim.height_offsets[0]
+                            and (offset, distance) == sweep[0]
                         )
                         times = (
                             np.linspace(
@@ -235,9 +267,10 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                                     "demo": demo.source_id,
                                     "controller": controller.name,
                                     "height_offset": offset,
+                                    "human_distance": distance,
                                 }
                             )
-                        distance = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
+                        gap = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
                         steps.append(
                             pd.DataFrame(
                                 {
@@ -245,22 +278,28 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                                     "interaction": interaction,
                                     "controller": controller.name,
                                     "height_offset": offset,
+                                    "human_distance": distance,
                                     "time": result.times,
-                                    "distance": distance,
+                                    "distance": gap,
+                                    "touch": np.isfinite(result.hand_penetration),
                                 }
                             )
                         )
                         if figure:
                             strip[controller.name] = (result, demo)
                 logger.info(
-                    "%s, height offset %+.2f m: %d trials",
+                    "%s, height offset %+.2f m, distance %.2f m: %d trials",
                     interaction,
                     offset,
+                    distance,
                     len(test) * len(controllers),
                 )
     results = pd.DataFrame(rows, columns=TIDY_COLUMNS)
     atomic_write_csv(summary(results, metrics=None), output_dir / "summary.csv")
+    atomic_write_csv(placement_tests(results), output_dir / "placement_tests.csv")
     atomic_write_csv(pd.concat(steps, ignore_index=True), output_dir / "hand_distance.csv")
+    if sim.figures:
+        _placement_figures(results, output_dir)
     if strip:
         _figures(strip, sim, output_dir)
     return results
@@ -270,19 +309,44 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
 KEY_METRICS = (
     "distance_mean",
     "distance_min",
-    "time_to_first_contact",
     "contact_reached",
+    "time_to_first_contact",
+    "touch_reached",
+    "touch_fraction",
+    "hand_penetration_max",
+    "self_penetration_max",
     "log_dimensionless_jerk",
     "command_lag",
     "compute_frame_median_ms",
 )
+#: The metrics compared between controllers per placement (:func:`placement_tests`) and
+#: drawn against the placement.
+TEST_METRICS = (
+    "distance_mean",
+    "distance_min",
+    "contact_reached",
+    "touch_fraction",
+    "hand_penetration_max",
+    "log_dimensionless_jerk",
+    "self_penetration_max",
+)
+#: The controller pairs of :func:`placement_tests` (A, B): the difference is A - B.
+PAIRS = (("hsmm", "hard_coded"), ("hsmm_ik", "hard_coded"), ("hsmm_ik", "hsmm"))
+#: The scope of the tests pooling the contact interactions' demonstrations.
+POOLED = "contact_interactions"
+
+
+def _placement_keys(results: pd.DataFrame) -> list[str]:
+    return [k for k in ("height_offset", "human_distance") if k in results.columns]
 
 
 def summary(results: pd.DataFrame, metrics=KEY_METRICS) -> pd.DataFrame:
-    """Mean over test demonstrations per height offset x interaction x controller (one column
-    per metric; ``metrics=None`` keeps all), with the number of demonstrations ``n_demos``."""
+    """Mean over test demonstrations per placement (height offset, human distance) x
+    interaction x controller (one column per metric; ``metrics=None`` keeps all), with the
+    number of demonstrations ``n_demos``. A time to contact or touch is the mean over the
+    trials that reached it (``contact_reached``/``touch_reached`` is the reach rate)."""
     table = results if metrics is None else results[results["metric"].isin(metrics)]
-    keys = ["height_offset", "interaction", "controller"]
+    keys = [*_placement_keys(results), "interaction", "controller"]
     wide = table.pivot_table(
         index=keys, columns="metric", values="value", aggfunc="mean", sort=False
     )
@@ -290,6 +354,102 @@ def summary(results: pd.DataFrame, metrics=KEY_METRICS) -> pd.DataFrame:
     wide = wide[order].rename_axis(columns=None)
     counts = results.groupby(keys, sort=False)["demo"].nunique().rename("n_demos")
     return wide.join(counts).reset_index()
+
+
+def _paired(a: np.ndarray, b: np.ndarray) -> dict:
+    """Paired t-test and exact Wilcoxon signed-rank test of a - b (NaN where undefined)."""
+    import scipy.stats
+
+    diff = a - b
+    out = {"n": len(diff), "mean_A": float(a.mean()), "mean_B": float(b.mean()),
+           "mean_diff": float(diff.mean()), "T": np.nan, "dof": len(diff) - 1,
+           "p_val": np.nan, "W_val": np.nan, "p_val_wilcoxon": np.nan}
+    if len(diff) < 2:
+        return out
+    if np.allclose(diff, 0.0, atol=1e-12):
+        out.update(T=0.0, p_val=1.0, W_val=0.0, p_val_wilcoxon=1.0)
+        return out
+    if np.ptp(diff) > 1e-12:
+        t = scipy.stats.ttest_rel(a, b)
+        out.update(T=float(t.statistic), p_val=float(t.pvalue))
+    nonzero = diff[np.abs(diff) > 1e-12]
+    if len(nonzero) >= 1:
+        w = scipy.stats.wilcoxon(nonzero, method="exact")
+        out.update(W_val=float(w.statistic), p_val_wilcoxon=float(w.pvalue))
+    return out
+
+
+def placement_tests(results: pd.DataFrame, metrics=TEST_METRICS, pairs=PAIRS,
+                    alpha: float = 0.05) -> pd.DataFrame:
+    """Which controller wins where: per placement, scope (each interaction, and the contact
+    interactions' demonstrations pooled, ``contact_interactions``), metric and controller
+    pair (A, B), a paired t-test and an exact Wilcoxon signed-rank test of A - B across test
+    demonstrations; ``p_holm`` is the t-test's p Holm-corrected over the placements of one
+    scope, metric and pair. ``winner`` is the better controller (lower is better except
+    for :data:`~hsmm_study.sim.metrics.HIGHER_IS_BETTER`) when the t-test's ``p_holm`` is
+    below ``alpha``, else ``none``."""
+    from statsmodels.stats.multitest import multipletests
+
+    keys = _placement_keys(results)
+    rows = []
+    data = results[results["metric"].isin(metrics)]
+    contact = data["interaction"].isin(CONTACT_INTERACTIONS_ALL)
+    scopes = [(i, data["interaction"] == i) for i in dict.fromkeys(data["interaction"])]
+    scopes.append((POOLED, contact))
+    for scope, mask in scopes:
+        part = data[mask]
+        if part.empty:
+            continue
+        for placement, group in part.groupby(keys, sort=False):
+            placement = placement if isinstance(placement, tuple) else (placement,)
+            for metric, rows_m in group.groupby("metric", sort=False):
+                if metric in CONDITIONAL_METRICS:
+                    continue
+                wide = rows_m.pivot_table(index=["interaction", "demo"], columns="controller",
+                                          values="value", aggfunc="mean")
+                for a, b in pairs:
+                    if a not in wide or b not in wide:
+                        continue
+                    pair = wide[[a, b]].dropna()
+                    stats = _paired(pair[a].to_numpy(), pair[b].to_numpy())
+                    rows.append({**dict(zip(keys, placement, strict=True)), "scope": scope,
+                                 "metric": metric, "A": a, "B": b, **stats})
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    table["p_holm"] = np.nan
+    for _, index in table.groupby(["scope", "metric", "A", "B"], sort=False).groups.items():
+        p = table.loc[index, "p_val"]
+        ok = p.notna()
+        if ok.any():
+            table.loc[p[ok].index, "p_holm"] = multipletests(p[ok], method="holm")[1]
+    higher = table["metric"].map(lambda m: HIGHER_IS_BETTER.get(m, False))
+    a_better = np.where(higher, table["mean_diff"] > 0, table["mean_diff"] < 0)
+    significant = table["p_holm"] < alpha
+    table["winner"] = np.where(significant, np.where(a_better, table["A"], table["B"]), "none")
+    return table
+
+
+def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
+    """One figure per :data:`TEST_METRICS` metric: its mean over the contact interactions'
+    test demonstrations (the hand wave too for the whole-trial metrics) against the height
+    offset, one line per controller, one panel per human distance."""
+    from hsmm_study.report.plot_sim import plot_metric_by_placement
+    from hsmm_study.report.style import new_figure, save_figure
+
+    if "human_distance" not in results:
+        return
+    distances = sorted(results["human_distance"].unique())
+    for metric in TEST_METRICS:
+        part = results[results["metric"] == metric]
+        if part.empty:
+            continue
+        fig, axes = new_figure(1, len(distances), figsize=(3.6 * len(distances), 3.2),
+                               sharey=True)
+        for ax, distance in zip(axes[0], distances, strict=True):
+            plot_metric_by_placement(part[part["human_distance"] == distance], metric, ax=ax,
+                                     title=f"human at {distance:g} m")
+        save_figure(fig, output_dir / f"placement_{metric}", formats=("png",))
 
 
 def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:

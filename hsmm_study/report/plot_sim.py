@@ -89,3 +89,28 @@ def plot_hand_distance(
     if title:
         ax.set_title(title)
     return ax
+
+
+def plot_metric_by_placement(results: pd.DataFrame, metric: str, ax=None,
+                             title: str | None = None):
+    """Mean (± standard error over test demonstrations) of ``metric`` against the human's
+    height offset, one line per controller, from tidy trial results (``height_offset``,
+    ``controller``, ``demo``, ``metric``, ``value``)."""
+    missing = {"height_offset", "controller", "metric", "value"} - set(results.columns)
+    if missing:
+        raise ValueError(f"plot_metric_by_placement needs columns {sorted(missing)}")
+    part = results[results["metric"] == metric]
+    if part.empty:
+        raise ValueError(f"no rows of metric {metric!r} to plot")
+    ax = _axes(ax)
+    for k, (controller, rows) in enumerate(part.groupby("controller", sort=False)):
+        stats = rows.groupby("height_offset")["value"].agg(["mean", "std", "count"])
+        se = stats["std"].fillna(0.0) / np.sqrt(stats["count"])
+        ax.errorbar(stats.index, stats["mean"], yerr=se, marker="o", capsize=3,
+                    label=str(controller).replace("_", " "), color=colour(str(controller), k))
+    ax.set_xlabel("human height offset (m; 0: natural)")
+    ax.set_ylabel(metric.replace("_", " "))
+    if title:
+        ax.set_title(title)
+    ax.legend(fontsize="small")
+    return ax

@@ -17,7 +17,7 @@ import numpy as np
 from hsmm_study.data.pepper import REST_POSE
 from hsmm_study.interaction.prediction import StreamingPredictor, StreamingState
 from hsmm_study.sim.ik import solve_ik
-from hsmm_study.sim.kinematics import forward_kinematics
+from hsmm_study.sim.kinematics import forward_kinematics, palm_position
 from hsmm_study.sim.scene import HumanPlacement
 
 logger = logging.getLogger(__name__)
@@ -293,11 +293,11 @@ class HSMMController:
 def state_hand_distances(
     params, placement: HumanPlacement, wrist_dims=range(3), follower_dims=range(6, 10)
 ) -> np.ndarray:
-    """Per state, the distance (m) between Pepper's hand at the state's mean angles and the
+    """Per state, the distance (m) between Pepper's palm centre at the state's mean angles and the
     human's wrist at the state's mean (placed in the world by ``placement``)."""
     means = np.asarray(params.means)
     human = placement.to_world(means[:, list(wrist_dims)])
-    robot = forward_kinematics(means[:, list(follower_dims)])
+    robot = palm_position(means[:, list(follower_dims)])
     return np.linalg.norm(robot - human, axis=1)
 
 

@@ -1,4 +1,11 @@
-"""Trial metrics: hand-to-hand distance in contact, smoothness, limits, lag, compute time.
+"""Trial metrics: hand-to-hand distance and touch in contact, smoothness, limits, lag,
+self-collision, compute time.
+
+The hand point of both bodies is the palm centre (Pepper's ``r_palm``, the human's
+``HumanPlacement.hand_point``). The contact metrics (:data:`CONTACT_METRICS`) are computed
+only for the contact interactions (handshake and both fist bumps; not the hand wave), and
+the times to contact or touch only for trials that reached it (they are absent, not
+censored, otherwise: read them with ``contact_reached``/``touch_reached``, the reach rate).
 
 Definitions (all per trial):
 
@@ -6,11 +13,18 @@ Definitions (all per trial):
   in which the human's wrist is at least ``extension_fraction`` of its largest forward
   displacement (body-frame x, from the first frame) out; the moment of contact is its first
   frame.
-- ``distance_at_contact``, ``distance_min``, ``distance_mean``: Pepper's hand frame to the
-  human's hand point (m) at the moment of contact and over the contact phase.
-- ``time_to_first_contact``: seconds from the start until the distance first falls below
-  ``contact_distance``; a trial that never gets that close is right-censored at its
-  duration (the time of its last step) and has ``contact_reached`` 0 (else 1).
+- ``distance_at_contact``, ``distance_min``, ``distance_mean``: Pepper's palm centre to the
+  human's (m) at the moment of contact and over the contact phase.
+- ``contact_reached``: 1 if that distance ever falls to ``contact_distance``, else 0;
+  ``time_to_first_contact``: seconds from the start until it first does (reached trials only).
+- ``touch_reached``: 1 if the human hand's collision sphere ever touches Pepper's hand links
+  (pybullet closest points at distance <= 0), else 0; ``time_to_first_touch`` the first such
+  time (touched trials only); ``touch_fraction`` the fraction of contact-phase steps in
+  touch; ``hand_penetration_max`` the deepest overlap of the two hands' shapes (m; 0 when
+  they never touch): the human hand is not solid, so a large value means Pepper's hand went
+  into it.
+- ``self_collision_fraction``: fraction of control steps at which Pepper's right arm touches
+  its base, torso or head; ``self_penetration_max``: the deepest such contact (m; 0: none).
 - ``limit_violation_fraction``: fraction of control steps whose command has any angle more
   than 1e-9 rad outside Pepper's limits; ``limit_excess_max``: the largest excess (rad).
 - ``log_dimensionless_jerk``: ``-ln((T^3 / v_peak^2) * integral |jerk|^2 dt)`` of the executed
@@ -35,6 +49,7 @@ import numpy as np
 import scipy.signal
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
+from hsmm_study.sim.config import CONTACT_INTERACTIONS
 
 logger = logging.getLogger(__name__)
 
@@ -45,6 +60,12 @@ METRIC_UNITS = {
     "distance_mean": "m",
     "time_to_first_contact": "s",
     "contact_reached": "1",
+    "time_to_first_touch": "s",
+    "touch_reached": "1",
+    "touch_fraction": "1",
+    "hand_penetration_max": "m",
+    "self_collision_fraction": "1",
+    "self_penetration_max": "m",
     "limit_violation_fraction": "1",
     "limit_excess_max": "rad",
     "log_dimensionless_jerk": "1",
@@ -55,6 +76,24 @@ METRIC_UNITS = {
     "compute_frame_median_ms": "ms",
 }
 METRIC_NAMES = tuple(METRIC_UNITS)
+#: The metrics computed only for the contact interactions.
+CONTACT_METRICS = (
+    "distance_at_contact",
+    "distance_min",
+    "distance_mean",
+    "time_to_first_contact",
+    "contact_reached",
+    "time_to_first_touch",
+    "touch_reached",
+    "touch_fraction",
+    "hand_penetration_max",
+)
+#: The metrics present only for trials that reached contact / touch.
+CONDITIONAL_METRICS = {"time_to_first_contact": "contact_reached",
+                       "time_to_first_touch": "touch_reached"}
+#: Whether a higher value is better, per metric (for "which controller wins").
+HIGHER_IS_BETTER = {"contact_reached": True, "touch_reached": True, "touch_fraction": True,
+                    "log_dimensionless_jerk": True}
 #: Low-pass cut-off (Hz) of the executed hand path before its jerk is measured.
 JERK_CUTOFF_HZ = 10.0
 
@@ -160,9 +199,11 @@ def trial_metrics(
     contact_distance: float = 0.1,
     extension_fraction: float = 0.8,
     jerk_cutoff_hz: float = JERK_CUTOFF_HZ,
+    contact_interactions=CONTACT_INTERACTIONS,
 ) -> dict:
-    """All metrics of a :class:`~hsmm_study.sim.trial.TrialResult` as ``{name: float}``."""
-    from hsmm_study.sim.kinematics import forward_kinematics
+    """The metrics of a :class:`~hsmm_study.sim.trial.TrialResult` as ``{name: float}``:
+    the contact metrics only for ``contact_interactions``, the times only when reached."""
+    from hsmm_study.sim.kinematics import palm_position
 
     if result.executed_physics is None or result.physics_rate_hz is None:
         raise ValueError(
@@ -170,27 +211,22 @@ def trial_metrics(
             "(executed_physics, physics_rate_hz); run_trial records them"
         )
 
-    distance = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
-    replayed = result.human_wrist_body[: int(result.frames.max()) + 1]
-    phase_frames = contact_phase(replayed, extension_fraction)
-    in_phase = phase_frames[result.frames]
-    if not in_phase.any():
-        raise ValueError(
-            f"trial of {result.demo_id!r}: no control step falls in the contact phase "
-            f"(frames {np.flatnonzero(phase_frames)[[0, -1]].tolist()})"
-        )
-    reached = np.flatnonzero(distance <= contact_distance)
     violation_fraction, excess = limit_violations(result.commands)
     lag, rmse = command_lag(result.commands, result.executed, result.control_rate_hz)
-    hand_path = forward_kinematics(result.executed_physics)
+    hand_path = palm_position(result.executed_physics)
     compute_ms = 1e3 * np.asarray(result.compute_seconds)
     new_frame = np.diff(result.frames, prepend=-1) != 0
-    return {
-        "distance_at_contact": float(distance[np.argmax(in_phase)]),
-        "distance_min": float(distance[in_phase].min()),
-        "distance_mean": float(distance[in_phase].mean()),
-        "time_to_first_contact": float(result.times[reached[0] if reached.size else -1]),
-        "contact_reached": float(reached.size > 0),
+    self_depth = (
+        np.full(len(result.times), np.nan)
+        if result.self_penetration is None
+        else np.asarray(result.self_penetration, dtype=float)
+    )
+    out = {}
+    if result.interaction in tuple(contact_interactions):
+        out.update(contact_metrics(result, contact_distance, extension_fraction))
+    out.update({
+        "self_collision_fraction": float(np.mean(np.isfinite(self_depth))),
+        "self_penetration_max": float(np.nanmax(self_depth, initial=0.0)),
         "limit_violation_fraction": violation_fraction,
         "limit_excess_max": excess,
         "log_dimensionless_jerk": log_dimensionless_jerk(
@@ -201,4 +237,43 @@ def trial_metrics(
         "compute_median_ms": float(np.median(compute_ms)),
         "compute_max_ms": float(compute_ms.max()),
         "compute_frame_median_ms": float(np.median(compute_ms[new_frame])),
+    })
+    return {name: out[name] for name in METRIC_NAMES if name in out}
+
+
+def contact_metrics(result, contact_distance: float = 0.1, extension_fraction: float = 0.8
+                    ) -> dict:
+    """The contact metrics (:data:`CONTACT_METRICS`) of one trial (see the module docstring)."""
+    if not contact_distance > 0:
+        raise ValueError(f"contact_distance must be > 0 m, found {contact_distance}")
+    distance = np.linalg.norm(result.robot_hand - result.human_hand, axis=1)
+    replayed = result.human_wrist_body[: int(result.frames.max()) + 1]
+    phase_frames = contact_phase(replayed, extension_fraction)
+    in_phase = phase_frames[result.frames]
+    if not in_phase.any():
+        raise ValueError(
+            f"trial of {result.demo_id!r}: no control step falls in the contact phase "
+            f"(frames {np.flatnonzero(phase_frames)[[0, -1]].tolist()})"
+        )
+    reached = np.flatnonzero(distance <= contact_distance)
+    depth = (
+        np.full(len(distance), np.nan)
+        if result.hand_penetration is None
+        else np.asarray(result.hand_penetration, dtype=float)
+    )
+    touching = np.isfinite(depth)
+    touched = np.flatnonzero(touching)
+    out = {
+        "distance_at_contact": float(distance[np.argmax(in_phase)]),
+        "distance_min": float(distance[in_phase].min()),
+        "distance_mean": float(distance[in_phase].mean()),
+        "contact_reached": float(reached.size > 0),
+        "touch_reached": float(touched.size > 0),
+        "touch_fraction": float(touching[in_phase].mean()),
+        "hand_penetration_max": float(np.nanmax(depth, initial=0.0)),
     }
+    if reached.size:
+        out["time_to_first_contact"] = float(result.times[reached[0]])
+    if touched.size:
+        out["time_to_first_touch"] = float(result.times[touched[0]])
+    return out

@@ -12,14 +12,24 @@
       <mass value="15.0"/>
       <inertia ixx="0.5" ixy="0" ixz="0" iyy="0.5" iyz="0" izz="0.5"/>
     </inertial>
+    <!-- the wheeled base (wide) and the hip (narrow enough for the arms to hang beside it) -->
     <visual>
-      <origin xyz="0 0 0.31"/>
-      <geometry><cylinder length="0.62" radius="0.16"/></geometry>
+      <origin xyz="0 0 0.15"/>
+      <geometry><cylinder length="0.3" radius="0.2"/></geometry>
       <material name="white"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.31"/>
-      <geometry><cylinder length="0.62" radius="0.16"/></geometry>
+      <origin xyz="0 0 0.15"/>
+      <geometry><cylinder length="0.3" radius="0.2"/></geometry>
+    </collision>
+    <visual>
+      <origin xyz="0 0 0.46"/>
+      <geometry><cylinder length="0.32" radius="0.11"/></geometry>
+      <material name="white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.46"/>
+      <geometry><cylinder length="0.32" radius="0.11"/></geometry>
     </collision>
   </link>
   <joint name="BaseToTorso" type="fixed">
@@ -210,15 +220,29 @@
       <mass value="0.05"/>
       <inertia ixx="5e-05" ixy="0" ixz="0" iyy="5e-05" iyz="0" izz="5e-05"/>
     </inertial>
+    <!-- the hand: a sphere of radius 0.035 m around the palm centre (0.07 m beyond the wrist) -->
     <visual>
-      <origin xyz="0.01 0 0"/>
-      <geometry><sphere radius="0.03"/></geometry>
+      <origin xyz="0.045 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
       <material name="white"/>
     </visual>
     <collision>
-      <origin xyz="0.01 0 0"/>
-      <geometry><sphere radius="0.03"/></geometry>
+      <origin xyz="0.045 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
     </collision>
+  </link>
+  <!-- the palm centre: the hand point of every contact metric (PALM_OFFSET beyond the wrist) -->
+  <joint name="RPalm" type="fixed">
+    <parent link="r_hand"/>
+    <child link="r_palm"/>
+    <origin xyz="0.045 0 0" rpy="0 0 0"/>
+  </joint>
+  <link name="r_palm">
+    <inertial>
+      <origin xyz="0 0 0"/>
+      <mass value="0.001"/>
+      <inertia ixx="1e-07" ixy="0" ixz="0" iyy="1e-07" iyz="0" izz="1e-07"/>
+    </inertial>
   </link>
   <joint name="LShoulderPitch" type="revolute">
     <parent link="torso"/>
@@ -351,14 +375,28 @@
       <mass value="0.05"/>
       <inertia ixx="5e-05" ixy="0" ixz="0" iyy="5e-05" iyz="0" izz="5e-05"/>
     </inertial>
+    <!-- the hand: a sphere of radius 0.035 m around the palm centre (0.07 m beyond the wrist) -->
     <visual>
-      <origin xyz="0.01 0 0"/>
-      <geometry><sphere radius="0.03"/></geometry>
+      <origin xyz="0.045 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
       <material name="white"/>
     </visual>
     <collision>
-      <origin xyz="0.01 0 0"/>
-      <geometry><sphere radius="0.03"/></geometry>
+      <origin xyz="0.045 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
     </collision>
+  </link>
+  <!-- the palm centre: the hand point of every contact metric (PALM_OFFSET beyond the wrist) -->
+  <joint name="LPalm" type="fixed">
+    <parent link="l_hand"/>
+    <child link="l_palm"/>
+    <origin xyz="0.045 0 0" rpy="0 0 0"/>
+  </joint>
+  <link name="l_palm">
+    <inertial>
+      <origin xyz="0 0 0"/>
+      <mass value="0.001"/>
+      <inertia ixx="1e-07" ixy="0" ixz="0" iyy="1e-07" iyz="0" izz="1e-07"/>
+    </inertial>
   </link>
 </robot>

@@ -13,6 +13,8 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from importlib import resources
+from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pybullet
@@ -25,6 +27,15 @@ logger = logging.getLogger(__name__)
 LEFT_ARM_JOINTS = ("LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll")
 #: The package's own Pepper model (torso, head and both arms from primitive shapes).
 URDF_NAME = "pepper.urdf"
+#: The human's palm centre beyond the wrist (m): half an adult palm length of about 0.1 m.
+HUMAN_PALM_OFFSET = 0.05
+#: Radius (m) of the human hand's collision sphere around its palm centre.
+HUMAN_HAND_RADIUS = 0.04
+#: The links of Pepper's right hand (contact with the human's hand) and of its body (the
+#: arm's self-collision); a link absent from a model is skipped.
+HAND_LINKS = ("r_wrist", "r_hand", "r_palm")
+ARM_LINKS = ("RBicep", "RElbow", "RForeArm", "r_wrist", "r_hand")
+BODY_LINKS = ("base_link", "torso", "head")
 
 
 def urdf_path() -> str:
@@ -38,23 +49,25 @@ class HumanPlacement:
 
     ``collar_height`` is the natural height of the right collar above the floor for a
     standing adult; ``height_offset`` is added to it (negative lowers the arm to suit Pepper's
-    1.2 m height; 0 keeps the natural height). ``hand_length`` places the human's hand point
-    beyond the wrist along the forearm (the recordings end at the wrist).
+    1.2 m height; 0 keeps the natural height). ``palm_offset`` places the human's hand point,
+    the palm centre, beyond the wrist along the forearm (the recordings end at the wrist):
+    half an adult's palm length of about 0.1 m. Pepper's hand point is its palm centre too
+    (:data:`hsmm_study.data.pepper.PALM_OFFSET` beyond its wrist).
     """
 
     distance: float = 0.85
     lateral: float = -0.08
     collar_height: float = 1.45
     height_offset: float = -0.55
-    hand_length: float = 0.08
+    palm_offset: float = HUMAN_PALM_OFFSET
 
     def __post_init__(self):
-        for name in ("distance", "lateral", "collar_height", "height_offset", "hand_length"):
+        for name in ("distance", "lateral", "collar_height", "height_offset", "palm_offset"):
             value = getattr(self, name)
             if not np.isfinite(value):
                 raise ValueError(f"HumanPlacement.{name} must be finite, found {value!r}")
-        if self.hand_length < 0:
-            raise ValueError(f"HumanPlacement.hand_length must be >= 0, found {self.hand_length}")
+        if self.palm_offset < 0:
+            raise ValueError(f"HumanPlacement.palm_offset must be >= 0, found {self.palm_offset}")
 
     @property
     def origin(self) -> np.ndarray:
@@ -69,7 +82,7 @@ class HumanPlacement:
         return points * np.array([-1.0, -1.0, 1.0]) + self.origin
 
     def hand_point(self, elbow, wrist) -> np.ndarray:
-        """The human's hand (..., 3): ``hand_length`` beyond the wrist along the forearm.
+        """The human's palm centre (..., 3): ``palm_offset`` beyond the wrist along the forearm.
 
         Works in either frame (the placement is rigid); both arguments in the same frame.
         """
@@ -78,7 +91,7 @@ class HumanPlacement:
         forearm = wrist - elbow
         norm = np.linalg.norm(forearm, axis=-1, keepdims=True)
         direction = np.divide(forearm, norm, out=np.zeros_like(forearm), where=norm > 1e-9)
-        return wrist + self.hand_length * direction
+        return wrist + self.palm_offset * direction
 
 
 def _quaternion_z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
@@ -105,7 +118,12 @@ class PepperScene:
 
     ``urdf`` loads another Pepper model instead of the packaged one (e.g. qibullet's, for
     users who have its meshes installed); it must have Pepper's right-arm joint names and
-    a link named ``hand_link``.
+    a link named ``hand_link`` (the hand point of the metrics: the palm centre ``r_palm`` in
+    the packaged model). A missing URDF or mesh file is a ``ValueError`` naming the files.
+
+    Self-collision is on between Pepper's right arm (upper arm to hand) and its body (base,
+    torso, head) (``self_collision``), so the arm cannot pass through the body; :meth:`self_penetration` measures what the
+    solver still lets through.
     """
 
     def __init__(
@@ -114,7 +132,8 @@ class PepperScene:
         gui: bool = False,
         gravity: float = -9.81,
         urdf: str | None = None,
-        hand_link: str = "r_hand",
+        hand_link: str = "r_palm",
+        self_collision: bool = True,
     ):
         if not physics_rate_hz > 0:
             raise ValueError(f"physics_rate_hz must be > 0, found {physics_rate_hz!r}")
@@ -135,7 +154,21 @@ class PepperScene:
         )
         p(pybullet.createMultiBody, 0.0, floor, floor_visual, [0.0, 0.0, 0.0])
         path = urdf_path() if urdf is None else str(urdf)
-        self.robot = p(pybullet.loadURDF, path, [0.0, 0.0, 0.0], useFixedBase=True)
+        try:
+            check_urdf_files(path)
+        except ValueError:
+            self.close()
+            raise
+        flags = (
+            pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
+            if self_collision
+            else 0
+        )
+        try:
+            self.robot = p(pybullet.loadURDF, path, [0.0, 0.0, 0.0], useFixedBase=True, flags=flags)
+        except pybullet.error as exc:
+            self.close()
+            raise ValueError(f"pybullet could not load the robot model {path}: {exc}") from exc
         self.joint_index = {}
         self.link_index = {}
         self.velocity_limits = {}
@@ -153,6 +186,24 @@ class PepperScene:
             )
         self.arm_joints = [self.joint_index[name] for name in RIGHT_ARM_JOINTS]
         self.hand_link = self.link_index[hand_link]
+        self.link_index.setdefault("base_link", -1)
+        self._hand_links = {self.link_index[n] for n in (*HAND_LINKS, hand_link)
+                            if n in self.link_index}
+        self._arm_links = {self.link_index[n] for n in ARM_LINKS if n in self.link_index}
+        self._body_links = {self.link_index[n] for n in BODY_LINKS if n in self.link_index}
+        if self_collision:
+            # only the right arm against the body: the arm's own links touch near the elbow
+            # at poses inside the limits (the primitive shapes are coarse), the left arm rests
+            links = range(-1, p(pybullet.getNumJoints, self.robot))
+            for i in links:
+                for j in links:
+                    if j <= i:
+                        continue
+                    wanted = (i in self._arm_links and j in self._body_links) or (
+                        j in self._arm_links and i in self._body_links
+                    )
+                    if not wanted:
+                        p(pybullet.setCollisionFilterPair, self.robot, self.robot, i, j, 0)
         # the left arm hangs at the mirrored rest pose, held there by its motors
         left_rest = REST_POSE * np.array([1.0, -1.0, -1.0, -1.0])
         for name, q in zip(LEFT_ARM_JOINTS, left_rest, strict=True):
@@ -285,13 +336,22 @@ class PepperScene:
             p(
                 pybullet.createVisualShape,
                 pybullet.GEOM_BOX,
-                halfExtents=[0.02, 0.045, 0.045],
+                halfExtents=[0.045, 0.045, 0.02],
                 rgbaColor=skin,
             ),
         ]
+        # the hand (a box around the palm centre, long axis along the forearm) also has a
+        # collision sphere: it gives the contact points with Pepper's hand, never a force
+        hand_collision = p(pybullet.createCollisionShape, pybullet.GEOM_SPHERE,
+                           radius=HUMAN_HAND_RADIUS)
+        collisions = [-1, -1, -1, hand_collision]
         self._human = [
-            p(pybullet.createMultiBody, 0.0, -1, shape, [0.0, 0.0, -5.0]) for shape in shapes
+            p(pybullet.createMultiBody, 0.0, collision, shape, [0.0, 0.0, -5.0])
+            for collision, shape in zip(collisions, shapes, strict=True)
         ]
+        self._human_hand = self._human[3]
+        for link in range(-1, p(pybullet.getNumJoints, self.robot)):
+            p(pybullet.setCollisionFilterPair, self._human_hand, self.robot, -1, link, 0)
         self._human_lengths = (upper_arm_length, forearm_length)
 
     def set_human_arm(self, shoulder, elbow, wrist, hand) -> None:
@@ -311,6 +371,29 @@ class PepperScene:
             self._call(
                 pybullet.resetBasePositionAndOrientation, body, position.tolist(), orientation
             )
+
+    # -- contacts -------------------------------------------------------------------------
+    def hand_contact(self) -> float:
+        """Penetration depth (m, >= 0) of the human hand's collision sphere into Pepper's hand
+        links (pybullet's closest points at distance <= 0); NaN when they do not touch."""
+        if not self._human:
+            raise ValueError("no human arm in the scene; call add_human_arm first")
+        points = self._call(pybullet.getClosestPoints, self._human_hand, self.robot, 0.0)
+        depths = [-pt[8] for pt in points if pt[4] in self._hand_links and pt[8] <= 0.0]
+        return float(max(depths)) if depths else float("nan")
+
+    def self_penetration(self) -> float:
+        """Deepest contact (m, >= 0) between Pepper's right arm and its body (base, torso,
+        head) after the last physics step; NaN when they do not touch."""
+        points = self._call(pybullet.getContactPoints, self.robot, self.robot)
+        depths = [
+            -pt[8]
+            for pt in points
+            if pt[8] <= 0.0
+            and ((pt[3] in self._arm_links and pt[4] in self._body_links)
+                 or (pt[4] in self._arm_links and pt[3] in self._body_links))
+        ]
+        return float(max(depths)) if depths else float("nan")
 
     # -- pictures -------------------------------------------------------------------------
     def render(
@@ -354,6 +437,49 @@ class PepperScene:
             renderer=pybullet.ER_TINY_RENDERER,
         )
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+
+def _mesh_candidates(urdf: Path, filename: str) -> list[Path]:
+    """Where pybullet may find a mesh named in ``urdf`` (relative to it; ``package://``
+    names relative to it and to its parent folders)."""
+    if filename.startswith("package://"):
+        rest = Path(filename[len("package://"):])
+        tails = [rest, Path(*rest.parts[1:])] if len(rest.parts) > 1 else [rest]
+        return [base / tail for base in (urdf.parent, *urdf.parent.parents) for tail in tails]
+    if filename.startswith("file://"):
+        filename = filename[len("file://"):]
+    path = Path(filename)
+    return [path] if path.is_absolute() else [urdf.parent / path]
+
+
+def check_urdf_files(path) -> None:
+    """``ValueError`` naming the URDF file, or the mesh files it names, that do not exist.
+
+    qibullet's Pepper URDF names meshes that only its licence-bound installer puts in place;
+    without them pybullet says only "Cannot load URDF file".
+    """
+    urdf = Path(path)
+    if not urdf.is_file():
+        raise ValueError(
+            f"sim.urdf: the robot model file {urdf} does not exist (null: the packaged "
+            f"{URDF_NAME})"
+        )
+    try:
+        root = ElementTree.parse(urdf).getroot()
+    except ElementTree.ParseError as exc:
+        raise ValueError(f"sim.urdf: {urdf} is not a valid URDF (XML) file: {exc}") from exc
+    missing = []
+    for mesh in root.iter("mesh"):
+        filename = mesh.get("filename", "")
+        if not any(c.is_file() for c in _mesh_candidates(urdf, filename)):
+            missing.append(filename)
+    if missing:
+        shown = ", ".join(sorted(set(missing))[:5])
+        raise ValueError(
+            f"sim.urdf: {urdf} names {len(set(missing))} mesh file(s) that do not exist, e.g. "
+            f"{shown}; qibullet's meshes are installed by its own installer (Python <= 3.9, "
+            f"licence prompt), see docs/simulation.md"
+        )
 
 
 def within_limits(angles) -> np.ndarray:

@@ -54,8 +54,8 @@ class TrialResult:
     frames: np.ndarray  # (N,) recorded frame shown
     commands: np.ndarray  # (N, 4) unclipped commands
     executed: np.ndarray  # (N, 4) measured before the command of the step
-    robot_hand: np.ndarray  # (N, 3) world
-    human_hand: np.ndarray  # (N, 3) world
+    robot_hand: np.ndarray  # (N, 3) world, Pepper's palm centre (the scene's hand link)
+    human_hand: np.ndarray  # (N, 3) world, the human's palm centre
     human_wrist_body: np.ndarray  # (T, 3) the recording's wrist, body frame, every frame
     compute_seconds: np.ndarray  # (N,)
     images: tuple[np.ndarray, ...] = ()
@@ -63,6 +63,11 @@ class TrialResult:
     physics_rate_hz: float | None = None
     # (M, 4) executed angles at t = 0 and after every physics step (the motion at a fixed rate)
     executed_physics: np.ndarray | None = None
+    # (N,) depth (m) of the human hand's collision sphere in Pepper's hand; NaN: no touch
+    hand_penetration: np.ndarray | None = None
+    # (N,) deepest contact (m) of Pepper's arm with its body after the last physics step;
+    # NaN: none
+    self_penetration: np.ndarray | None = None
 
 
 def _arm_lengths(leader: np.ndarray) -> tuple[float, float]:
@@ -127,6 +132,8 @@ def run_trial(
         commands = np.empty((n_steps, 4))
         executed = np.empty((n_steps, 4))
         robot_hand = np.empty((n_steps, 3))
+        hand_penetration = np.empty(n_steps)
+        self_penetration = np.empty(n_steps)
         compute = np.empty(n_steps)
         physics_dt = 1.0 / settings.physics_rate_hz
         physics_steps = 0
@@ -139,6 +146,8 @@ def run_trial(
                 last_frame = frame
             executed[k] = scene.arm_angles()
             robot_hand[k] = scene.hand_position()
+            hand_penetration[k] = scene.hand_contact()
+            self_penetration[k] = scene.self_penetration()
             observation = Observation(
                 t=float(t),
                 frame=int(frame),
@@ -191,4 +200,6 @@ def run_trial(
         image_times=tuple(shot_times),
         physics_rate_hz=settings.physics_rate_hz,
         executed_physics=np.array(physics_angles),
+        hand_penetration=hand_penetration,
+        self_penetration=self_penetration,
     )

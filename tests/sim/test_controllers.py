@@ -18,7 +18,7 @@ from hsmm_study.sim.controllers import (
     leader_features,
     state_hand_distances,
 )
-from hsmm_study.sim.kinematics import forward_kinematics
+from hsmm_study.sim.kinematics import palm_position
 from hsmm_study.sim.scene import HumanPlacement
 from hsmm_study.sim.training import FOLLOWER_DIMS, LEADER_DIMS, trial_observations
 from tests.sim.conftest import segmented_params
@@ -157,10 +157,10 @@ def test_contact_states_are_the_closest_approach(handshake_params):
     np.testing.assert_array_equal(chosen, [int(np.argmin(distance))])
     wide = contact_states(handshake_params, placement, margin=10.0)
     np.testing.assert_array_equal(wide, np.arange(handshake_params.n_states))
-    # the distance is Pepper's hand at the state's mean angles to the placed human wrist
+    # the distance is Pepper's palm centre at the state's mean angles to the placed human wrist
     means = np.asarray(handshake_params.means)
     k = int(chosen[0])
-    expected = np.linalg.norm(forward_kinematics(means[k, 6:10]) - placement.to_world(means[k, :3]))
+    expected = np.linalg.norm(palm_position(means[k, 6:10]) - placement.to_world(means[k, :3]))
     assert distance[k] == pytest.approx(expected)
 
 
@@ -180,8 +180,8 @@ def test_ik_controller_reaches_in_contact_and_equals_hsmm_without(handshake_para
         q_all, q_none, q_plain = (c.command(obs, t) for c in (everywhere, nowhere, plain))
         np.testing.assert_allclose(q_none, q_plain, atol=1e-12)
         assert everywhere.contact_weight == pytest.approx(1.0)
-        assert np.linalg.norm(forward_kinematics(q_all) - hand) < min(
-            0.01, np.linalg.norm(forward_kinematics(q_plain) - hand)
+        assert np.linalg.norm(palm_position(q_all) - hand) < min(
+            0.01, np.linalg.norm(palm_position(q_plain) - hand)
         )
 
 
@@ -209,7 +209,7 @@ def test_ik_runs_only_in_contact_and_starts_from_the_hsmm_posture(handshake_para
     inside = HSMMIKController(HSMMController(handshake_params), np.arange(n_states))
     inside.reset(REST_POSE)
     q_h = q_plain
-    on_hand = _observation(0.0, 0, True, demo.leader[0], hand=forward_kinematics(q_h))
+    on_hand = _observation(0.0, 0, True, demo.leader[0], hand=palm_position(q_h))
     np.testing.assert_allclose(inside.command(on_hand, 0.0), q_h, atol=1e-6)
     with pytest.raises(ValueError, match="min_contact_weight"):
         HSMMIKController(HSMMController(handshake_params), [0], min_contact_weight=0.0)

@@ -7,10 +7,12 @@ import pytest
 from hsmm_study.data.pepper import REST_POSE, RIGHT_ARM_JOINTS, RIGHT_ARM_LIMITS
 from hsmm_study.sim.ik import solve_ik
 from hsmm_study.sim.kinematics import (
+    PALM_OFFSET,
     arm_points,
     forward_kinematics,
     hand_and_jacobian,
     hand_jacobian,
+    palm_position,
 )
 from hsmm_study.sim.scene import PepperScene
 
@@ -39,7 +41,19 @@ def test_check_poses_within_1mm(scene, degrees, expected):
     np.testing.assert_allclose(forward_kinematics(angles), expected, atol=1e-3)
     scene.reset_arm(angles)
     scene.set_joint("RWristYaw", 0.0)
-    np.testing.assert_allclose(scene.hand_position(), expected, atol=1e-3)
+    np.testing.assert_allclose(scene.link_position("r_hand"), expected, atol=1e-3)
+
+
+def test_palm_centre_is_the_scene_hand_point(scene, rng):
+    # the hand point of the metrics: PALM_OFFSET beyond the wrist, pybullet == numpy
+    for angles in _random_angles(rng, 10):
+        scene.reset_arm(angles)
+        scene.set_joint("RWristYaw", 0.0)
+        np.testing.assert_allclose(scene.hand_position(), palm_position(angles), atol=1e-6)
+        wrist = arm_points(angles)[2]
+        assert np.linalg.norm(palm_position(angles) - wrist) == pytest.approx(PALM_OFFSET)
+        hand, jac = hand_and_jacobian(angles, point="palm")
+        np.testing.assert_allclose(hand, palm_position(angles), atol=1e-12)
 
 
 def test_rest_pose_constant_is_the_issue_rest_pose():
@@ -118,7 +132,7 @@ def test_ik_reaches_reachable_targets_near_the_reference(rng):
     lower, upper = RIGHT_ARM_LIMITS[:, 0] + 0.3, RIGHT_ARM_LIMITS[:, 1] - 0.3
     for _ in range(10):
         q_goal = rng.uniform(lower, upper)
-        target = forward_kinematics(q_goal)
+        target = palm_position(q_goal)
         q_ref = np.clip(q_goal + rng.normal(0.0, 0.15, 4), *RIGHT_ARM_LIMITS.T)
         result = solve_ik(target, q_ref, posture_weight=1e-6, n_iter=100)
         assert result.error < 2e-3
@@ -128,7 +142,7 @@ def test_ik_reaches_reachable_targets_near_the_reference(rng):
 
 def test_ik_keeps_the_reference_when_it_already_reaches():
     q = np.deg2rad([51.0, -10.0, 74.0, 52.0])
-    result = solve_ik(forward_kinematics(q), q)
+    result = solve_ik(palm_position(q), q)
     np.testing.assert_allclose(result.angles, q, atol=1e-9)
     assert result.error < 1e-9
 
@@ -137,10 +151,10 @@ def test_ik_out_of_reach_gets_closer_and_stays_in_limits():
     q_ref = np.deg2rad([51.0, -10.0, 74.0, 52.0])
     target = np.array([1.2, -0.15, 0.9])
     result = solve_ik(target, q_ref)
-    assert result.error < np.linalg.norm(target - forward_kinematics(q_ref))
-    # Pepper's arm (shoulder to hand) is shorter than the distance to the target
+    assert result.error < np.linalg.norm(target - palm_position(q_ref))
+    # Pepper's arm (shoulder to palm centre) is shorter than the distance to the target
     shoulder = arm_points(q_ref)[0]
-    assert result.error >= np.linalg.norm(target - shoulder) - 0.36
+    assert result.error >= np.linalg.norm(target - shoulder) - 0.41
     assert np.all(
         (result.angles >= RIGHT_ARM_LIMITS[:, 0]) & (result.angles <= RIGHT_ARM_LIMITS[:, 1])
     )

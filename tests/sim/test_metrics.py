@@ -9,6 +9,7 @@ from numpy.polynomial import Polynomial
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
 from hsmm_study.sim.metrics import (
+    CONTACT_METRICS,
     METRIC_NAMES,
     METRIC_UNITS,
     command_lag,
@@ -85,7 +86,8 @@ def test_contact_phase_rejects_bad_shapes():
         contact_phase(np.zeros((5, 2)))
 
 
-def _fabricated_trial(robot_hand, human_x, rate_hz=10.0):
+def _fabricated_trial(robot_hand, human_x, rate_hz=10.0, hand_penetration=None,
+                      self_penetration=None, interaction="handshake"):
     """A TrialResult whose human extends along body x as ``human_x`` (one frame per step)."""
     n = len(robot_hand)
     wrist = np.column_stack([human_x, np.zeros(n), np.zeros(n)])
@@ -94,7 +96,7 @@ def _fabricated_trial(robot_hand, human_x, rate_hz=10.0):
     executed = np.vstack([commands[:1], commands[:-1]])
     return TrialResult(
         demo_id="fabricated",
-        interaction="handshake",
+        interaction=interaction,
         controller="test",
         control_rate_hz=rate_hz,
         times=np.arange(n) / rate_hz,
@@ -108,6 +110,8 @@ def _fabricated_trial(robot_hand, human_x, rate_hz=10.0):
         physics_rate_hz=4 * rate_hz,
         executed_physics=np.repeat(executed, 4, axis=0)
         + np.linspace(0.0, 0.01, 4 * n)[:, None],
+        hand_penetration=np.full(n, np.nan) if hand_penetration is None else hand_penetration,
+        self_penetration=np.full(n, np.nan) if self_penetration is None else self_penetration,
     )
 
 
@@ -136,24 +140,48 @@ def test_trial_metrics_of_a_fabricated_trial():
     human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
     gap = np.array([0.5, 0.4, 0.3, 0.2, 0.15, 0.05, 0.08, 0.12, 0.3, 0.5])
     robot_hand = np.column_stack([gap, np.zeros(10), np.zeros(10)])
-    metrics = trial_metrics(_fabricated_trial(robot_hand, human_x), contact_distance=0.1)
+    touch = np.full(10, np.nan)
+    touch[[5, 6]] = [0.004, 0.01]  # the hands' shapes overlap at steps 5 and 6
+    own = np.full(10, np.nan)
+    own[8] = 0.002  # the arm touches the body once
+    trial = _fabricated_trial(robot_hand, human_x, hand_penetration=touch, self_penetration=own)
+    metrics = trial_metrics(trial, contact_distance=0.1)
     assert list(metrics) == list(METRIC_NAMES)
     assert metrics["distance_at_contact"] == pytest.approx(0.15)
     assert metrics["distance_min"] == pytest.approx(0.05)
     assert metrics["distance_mean"] == pytest.approx(np.mean([0.15, 0.05, 0.08, 0.12]))
     assert metrics["time_to_first_contact"] == pytest.approx(0.5)  # step 5 at 10 Hz
     assert metrics["contact_reached"] == 1.0
+    assert metrics["touch_reached"] == 1.0
+    assert metrics["time_to_first_touch"] == pytest.approx(0.5)
+    assert metrics["touch_fraction"] == pytest.approx(0.5)  # 2 of the 4 contact-phase steps
+    assert metrics["hand_penetration_max"] == pytest.approx(0.01)
+    assert metrics["self_collision_fraction"] == pytest.approx(0.1)
+    assert metrics["self_penetration_max"] == pytest.approx(0.002)
     assert metrics["command_lag"] == pytest.approx(0.1)  # executed is one step behind
     assert metrics["compute_median_ms"] == pytest.approx(0.1)
     assert all(np.isfinite(v) for v in metrics.values())
 
 
-def test_time_to_first_contact_is_censored_at_the_trial_end():
+def test_times_to_contact_exist_only_for_trials_that_reached_it():
     human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
     robot_hand = np.column_stack([np.full(10, 0.3), np.zeros(10), np.zeros(10)])
     metrics = trial_metrics(_fabricated_trial(robot_hand, human_x), contact_distance=0.1)
-    assert metrics["contact_reached"] == 0.0
-    assert metrics["time_to_first_contact"] == pytest.approx(0.9)  # the last step
+    assert metrics["contact_reached"] == 0.0 and metrics["touch_reached"] == 0.0
+    assert "time_to_first_contact" not in metrics
+    assert "time_to_first_touch" not in metrics
+    assert metrics["hand_penetration_max"] == 0.0 and metrics["touch_fraction"] == 0.0
+    assert metrics["self_penetration_max"] == 0.0
+    assert all(np.isfinite(v) for v in metrics.values())
+
+
+def test_the_hand_wave_has_no_contact_metrics():
+    human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
+    robot_hand = np.zeros((10, 3))
+    trial = _fabricated_trial(robot_hand, human_x, interaction="hand_wave")
+    metrics = trial_metrics(trial, contact_distance=0.1)
+    assert not set(metrics) & set(CONTACT_METRICS)
+    assert set(metrics) == set(METRIC_NAMES) - set(CONTACT_METRICS)
 
 
 def test_every_metric_is_documented_with_its_unit():

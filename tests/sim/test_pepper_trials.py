@@ -10,14 +10,14 @@ from hsmm_study.data.config import SyntheticDatasetConfig
 from hsmm_study.experiments import pepper_trials
 from hsmm_study.experiments.pepper_trials import TIDY_COLUMNS
 from hsmm_study.sim.config import CONTROLLERS, PepperTrialsConfig
-from hsmm_study.sim.metrics import METRIC_NAMES
+from hsmm_study.sim.metrics import CONDITIONAL_METRICS, CONTACT_METRICS, METRIC_NAMES
 
 
 def _cfg(**sim):
     settings = dict(
         max_seconds=2.5,
         max_test_demos=1,
-        height_offsets=[-0.55, 0.0],
+        height_offsets=[0.0, -0.55],
         image_width=48,
         image_height=36,
         n_frames_in_strip=3,
@@ -53,7 +53,8 @@ def test_every_controller_runs_on_every_test_demo_at_both_heights(outcome):
     assert set(results.loc[results["controller"] != "hard_coded", "model"]) == {"hsmm"}
     assert (results["seed"] == 3).all() and results["run_id"].nunique() == 1
     assert np.isfinite(results["value"]).all()
-    assert set(results["metric"]) == set(METRIC_NAMES)
+    assert set(METRIC_NAMES) - set(results["metric"]) <= set(CONDITIONAL_METRICS)
+    assert set(results["human_distance"]) == {0.85}
 
 
 def test_tables_and_figures_are_written(outcome):
@@ -79,6 +80,42 @@ def test_tables_and_figures_are_written(outcome):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_placement_tests_and_clipping_tables_are_written(outcome):
+    _, out = outcome
+    tests = pd.read_csv(out / "placement_tests.csv")
+    assert {"height_offset", "human_distance", "scope", "metric", "A", "B", "n", "T",
+            "p_val", "W_val", "p_val_wilcoxon", "p_holm", "winner"} <= set(tests.columns)
+    assert set(tests["scope"]) == {"handshake", "rocket_fist_bump", "contact_interactions"}
+    assert set(zip(tests["A"], tests["B"], strict=True)) == set(pepper_trials.PAIRS)
+    clipping = pd.read_csv(out / "retarget_clipping.csv")
+    assert set(clipping["joint"]) == {"RShoulderPitch", "RShoulderRoll", "RElbowYaw",
+                                      "RElbowRoll", "any"}
+    assert clipping["clipped_fraction"].between(0, 1).all()
+    for metric in pepper_trials.TEST_METRICS:
+        assert (out / f"placement_{metric}.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_paired_tests_pick_the_winner():
+    rows = []
+    for demo, (a, b) in enumerate([(0.1, 0.3), (0.12, 0.35), (0.09, 0.31), (0.11, 0.29)]):
+        for controller, value in (("hsmm_ik", a), ("hard_coded", b)):
+            rows.append({"interaction": "handshake", "demo": f"d{demo}", "metric":
+                         "distance_mean", "value": value, "controller": controller,
+                         "height_offset": 0.0, "human_distance": 0.85})
+    table = pepper_trials.placement_tests(pd.DataFrame(rows), pairs=[("hsmm_ik", "hard_coded")])
+    row = table[table["scope"] == "handshake"].iloc[0]
+    assert row["n"] == 4 and row["mean_diff"] == pytest.approx(-0.2075)
+    assert row["p_val"] < 0.001 and row["p_val_wilcoxon"] == pytest.approx(0.125)
+    assert row["winner"] == "hsmm_ik"
+
+
+def test_the_hand_wave_gets_no_contact_metrics(tmp_path):
+    cfg = _cfg(figures=False, height_offsets=[0.0], controllers=["hard_coded"])
+    cfg.dataset.interactions = ["hand_wave"]
+    results = pepper_trials.run(cfg, tmp_path)
+    assert not set(results["metric"]) & set(CONTACT_METRICS)
+
+
 def test_same_seed_gives_the_same_results(outcome, tmp_path):
     results, _ = outcome
     again = pepper_trials.run(_cfg(figures=False), tmp_path)
@@ -89,8 +126,40 @@ def test_same_seed_gives_the_same_results(outcome, tmp_path):
     )
 
 
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ({"distance": -0.85}, r"sim\.distance must be in \[0\.3, 3\] m .*found -0\.85"),
+        ({"distance": 0.0}, r"sim\.distance must be in \[0\.3, 3\] m .*found 0\.0"),
+        ({"distances": [0.85, 0.0]}, r"sim\.distances\[1\] must be in \[0\.3, 3\] m"),
+        ({"collar_height": -1.0}, r"sim\.collar_height must be in \[0\.5, 2\.2\] m"),
+        ({"contact_distance": -0.1}, r"sim\.contact_distance must be in \[0\.001, 1\] m"),
+        ({"physics_rate_hz": 80.0},
+         r"sim\.physics_rate_hz must be >= sim\.control_rate_hz \(100 Hz\)"),
+        ({"control_rate_hz": 1.0}, r"sim\.control_rate_hz must be in \[10, 1000\] Hz"),
+        ({"height_offsets": []}, r"sim\.height_offsets must list at least one"),
+        ({"height_offsets": [0.0, -1.2]},
+         r"sim\.height_offsets\[1\] must keep collar_height \+ offset in \[0\.5, 2\.2\]"),
+        ({"jerk_cutoff_hz": 200.0}, r"sim\.jerk_cutoff_hz must be in \(0, 120\) Hz"),
+        ({"max_test_demos": 0}, r"sim\.max_test_demos must be >= 1"),
+        ({"ik_min_contact_weight": 0.0}, r"sim\.ik_min_contact_weight must be in \(0, 1\]"),
+        ({"urdf": "no/such/pepper.urdf"}, r"sim\.urdf: the robot model file .* does not exist"),
+        ({"controllers": []}, r"sim\.controllers must name at least one"),
+        ({"max_seconds": 0.02}, r"sim\.max_seconds=0\.02 with sim\.control_rate_hz=100: .*"
+                                r"gives 2 control steps; need >= 5"),
+    ],
+)
+def test_bad_sim_values_fail_before_any_fit(override, message, tmp_path, monkeypatch):
+    def no_fit(*args, **kwargs):
+        raise AssertionError("a model was fitted before the sim config was checked")
+
+    monkeypatch.setattr(pepper_trials, "_fit", no_fit)
+    with pytest.raises(ValueError, match=message):
+        pepper_trials.run(_cfg(**override), tmp_path)
+
+
 def test_unknown_controller_and_sim_key_are_value_errors(tmp_path):
-    with pytest.raises(ValueError, match="unknown controller"):
+    with pytest.raises(ValueError, match="unknown"):
         pepper_trials.run(_cfg(controllers=["hsmm", "magic"]), tmp_path)
     cfg = _cfg()
     cfg.sim = OmegaConf.create({"controlrate": 10})
@@ -113,6 +182,9 @@ def test_hydra_composes_the_experiment_and_rejects_a_misspelt_key():
         assert cfg.experiment.name == "pepper_trials"
         assert list(cfg.sim.height_offsets) == [0.0]
         assert set(cfg.sim.keys()) == set(PepperTrialsConfig.__dataclass_fields__)
+        other = compose(config_name="config", overrides=[
+            "experiment=pepper_trials", "sim.urdf=some/pepper.urdf", "sim.hand_link=r_gripper"])
+        assert other.sim.urdf == "some/pepper.urdf" and other.sim.hand_link == "r_gripper"
         with pytest.raises(Exception, match="contrl_rate_hz"):
             compose(
                 config_name="config",

@@ -11,7 +11,7 @@ from hsmm_study.sim.controllers import (
     HSMMIKController,
     contact_states,
 )
-from hsmm_study.sim.metrics import METRIC_NAMES, trial_metrics
+from hsmm_study.sim.metrics import CONDITIONAL_METRICS, METRIC_NAMES, trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.training import trial_observations
 from hsmm_study.sim.trial import TrialSettings, control_times, run_trial
@@ -52,10 +52,11 @@ def test_every_controller_runs_headless_with_finite_metrics(demo, params, scene)
         result = run_trial(demo, controller, SETTINGS, scene=scene)
         assert len(result.times) == 300
         metrics = trial_metrics(result)
-        assert set(metrics) == set(METRIC_NAMES)
+        assert set(METRIC_NAMES) - set(metrics) <= set(CONDITIONAL_METRICS)
         for name, value in metrics.items():
             assert np.isfinite(value), (controller.name, name, value)
-        assert 0.0 <= metrics["time_to_first_contact"] <= result.times[-1]
+        if metrics["contact_reached"]:
+            assert 0.0 <= metrics["time_to_first_contact"] <= result.times[-1]
         assert metrics["compute_max_ms"] >= metrics["compute_median_ms"] > 0
         assert 0.0 <= metrics["limit_violation_fraction"] <= 1.0
 
@@ -88,7 +89,7 @@ def test_placement_maps_the_body_frame_to_face_the_robot():
     # the human's forward (+x body) is towards Pepper (-x world); their left is world -y
     np.testing.assert_allclose(placement.to_world([0.3, 0.2, -0.1]), [0.6, -0.3, 0.8])
     hand = placement.hand_point(np.array([0.0, 0.0, 0.0]), np.array([0.3, 0.0, 0.0]))
-    np.testing.assert_allclose(hand, [0.3 + placement.hand_length, 0.0, 0.0])
+    np.testing.assert_allclose(hand, [0.3 + placement.palm_offset, 0.0, 0.0])
 
 
 def test_placement_rejects_non_finite_values():
