@@ -6,10 +6,11 @@ Each iteration solves, for the step ``dq``,
 
 with ``e`` the position error of the palm centre (the hand point of the metrics), ``J``
 its Jacobian, ``q_ref`` the reference posture (the HSMM prediction),
-``w = posture_weight`` (m^2 per rad^2) and ``lambda = damping``; the result is clipped to Pepper's joint limits. The posture term keeps
-the solution near ``q_ref`` along the arm's redundant direction and when the target is out
-of reach; the damping keeps steps finite near singular poses. Joints at a limit that a step
-would push outwards are frozen for that step (an active set), so the others still move.
+``w = posture_weight`` (m^2 per rad^2) and ``lambda = damping``; the result is clipped to
+Pepper's joint limits. The posture term keeps the solution near ``q_ref`` along the arm's
+redundant direction and when the target is out of reach; the damping keeps steps finite
+near singular poses. Joints at a limit that a step would push outwards are frozen for that
+step (an active set), so the others still move.
 """
 
 from typing import NamedTuple

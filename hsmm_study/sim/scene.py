@@ -122,8 +122,8 @@ class PepperScene:
     the packaged model). A missing URDF or mesh file is a ``ValueError`` naming the files.
 
     Self-collision is on between Pepper's right arm (upper arm to hand) and its body (base,
-    torso, head) (``self_collision``), so the arm cannot pass through the body; :meth:`self_penetration` measures what the
-    solver still lets through.
+    torso, head) (``self_collision``), so the arm cannot pass through the body;
+    :meth:`self_penetration` measures what the solver still lets through.
     """
 
     def __init__(
