@@ -542,8 +542,34 @@ def noise_test_figures(ctx: Context) -> list[Block]:
 
 # -- simulation -----------------------------------------------------------------------------
 
+def _main_placement(results: pd.DataFrame) -> dict:
+    """The main condition of a Pepper-trials table: the natural height (offset 0) when
+    recorded, at the most common human distance of the main height (0.85 m by default)."""
+    out = {}
+    if "height_offset" in results:
+        offsets = results["height_offset"]
+        out["height_offset"] = 0.0 if (offsets == 0.0).any() else float(offsets.iloc[0])
+    if "human_distance" in results and results["human_distance"].notna().any():
+        part = results
+        if "height_offset" in out:
+            part = results[results["height_offset"] == out["height_offset"]]
+        distances = part["human_distance"].dropna()
+        out["human_distance"] = 0.85 if (distances == 0.85).any() else float(distances.iloc[0])
+    return out
+
+
+def _at(table: pd.DataFrame, placement: dict) -> pd.DataFrame:
+    mask = np.ones(len(table), dtype=bool)
+    for key, value in placement.items():
+        if key in table:
+            mask &= np.isclose(table[key].astype(float), value)
+    return table[mask]
+
+
 def simulation_figures(ctx: Context) -> list[Block]:
-    """Table and figures: per-controller trial metrics, frame strips, hand distance."""
+    """Tables and figures of the Pepper trials: the main condition, which controller wins
+    at which placement, the retargeting's clipped frames, metrics against placement, frame
+    strips and hand distance."""
     runs = ctx.runs_of("pepper_trials")
     if not runs:
         return [ctx.missing("pepper_trials", "the simulated Pepper trials (frame strips, "
@@ -551,45 +577,91 @@ def simulation_figures(ctx: Context) -> list[Block]:
     from hsmm_study.experiments import pepper_trials
 
     results = _concat(runs)
-    table = pepper_trials.summary(results)
-    blocks: list[Block] = [ctx.table(table, "pepper_trials", "Trial metrics per human height "
-                                     "offset (m; 0: natural height), interaction and "
-                                     "controller, mean over `n_demos` test demonstrations "
-                                     "(distances m, times s, compute ms)")]
-    contact = table.dropna(subset=["distance_min"]) if "distance_min" in table else table[:0]
-    if not contact.empty:
-        offsets = list(dict.fromkeys(contact["height_offset"]))
-        fig, axes = _figure_grid(1, len(offsets), figsize=(5.5 * len(offsets), 3.8),
-                                 sharey=True)
-        for ax, offset in zip(axes[0], offsets, strict=True):
-            part = contact[contact["height_offset"] == offset]
-            interactions = _interaction_order(part["interaction"])
-            controllers = list(dict.fromkeys(part["controller"]))
-            width = 0.8 / len(controllers)
-            for j, name in enumerate(controllers):
-                rows = part[part["controller"] == name].set_index("interaction")
-                rows = rows.reindex(interactions)
-                x = np.arange(len(interactions)) + (j - (len(controllers) - 1) / 2) * width
-                ax.bar(x, rows["distance_min"], width * 0.95, color=style.colour(name, j),
-                       label=style.label(name))
-            ax.set_xticks(np.arange(len(interactions)),
-                          [style.label(i) for i in interactions], rotation=15)
-            ax.set_title(f"human height offset {offset:g} m")
-            ax.set_ylabel("minimum hand-to-hand distance (m)")
-        axes[0, 0].legend()
-        blocks.append(ctx.figure(fig, "pepper_distance_min", "Minimum hand-to-hand distance "
-                                 "per controller (mean over test demonstrations)"))
+    main = _main_placement(results)
+    where = ", ".join(f"{k.replace('_', ' ')} {v:g} m" for k, v in main.items())
+    blocks: list[Block] = [Paragraph(
+        "Both hands are their palm centres (Pepper's 0.07 m, the human's 0.05 m beyond the "
+        "wrist); the contact metrics are computed for the contact interactions only (not the "
+        "hand wave); a time to contact or touch is the mean over the trials that reached it, "
+        "`contact_reached` (palm centres within 0.1 m) and `touch_reached` (pybullet contact "
+        "between the hands' collision shapes) are the reach rates. Self-collision between "
+        f"Pepper's arm and its body is on. Main condition: {where} (the natural height).")]
+    table = pepper_trials.summary(_at(results, main))
+    blocks.append(ctx.table(table, "pepper_trials", f"Trial metrics at the main condition "
+                            f"({where}) per interaction and controller, mean over `n_demos` "
+                            "test demonstrations (distances m, times s, compute ms)"))
+    tests = pepper_trials.placement_tests(results)
+    if not tests.empty:
+        pooled = tests[tests["scope"] == pepper_trials.POOLED]
+        keep = [c for c in ("height_offset", "human_distance", "metric", "A", "B", "n",
+                            "mean_A", "mean_B", "mean_diff", "T", "p_val", "W_val",
+                            "p_val_wilcoxon", "p_holm", "winner") if c in pooled]
+        blocks.append(ctx.table(pooled[keep].reset_index(drop=True), "pepper_placement_tests",
+                                "Which controller wins where: paired t-test (T, p_val) and "
+                                "exact Wilcoxon signed-rank test (W_val, p_val_wilcoxon) of "
+                                "A - B across the contact interactions' test demonstrations "
+                                "per placement (height offset m, human distance m); p_holm: "
+                                "the t-test's p Holm-corrected over the placements; winner: "
+                                "the better controller where p_holm < 0.05"))
+        wins = (pooled.groupby(["metric", "A", "B", "winner"]).size().rename("placements")
+                .reset_index())
+        blocks.append(ctx.table(wins, "pepper_placement_wins", "Number of placements at "
+                                "which each controller of a pair wins (p_holm < 0.05; none: "
+                                "no significant difference), contact interactions pooled"))
+        blocks.append(ctx.table(tests.reset_index(drop=True),
+                                "pepper_placement_tests_all", "The same tests per interaction "
+                                "and pooled (scope), every metric and placement"))
+    clipping = [pd.read_csv(r.folder / "retarget_clipping.csv") for r in runs
+                if (r.folder / "retarget_clipping.csv").is_file()]
+    if clipping:
+        frame = pd.concat(clipping, ignore_index=True)
+        wide = frame.pivot_table(index=["dataset", "interaction"], columns="joint",
+                                 values="clipped_fraction", sort=False).reset_index()
+        wide.columns.name = None
+        counts = frame.groupby(["dataset", "interaction"], sort=False)["n_frames"].first()
+        wide = wide.merge(counts.reset_index(), on=["dataset", "interaction"])
+        blocks.append(ctx.table(wide, "retarget_clipping", "Fraction of the follower's "
+                                "frames whose angle, retargeted onto Pepper's arm, lies "
+                                "outside Pepper's limits and is clipped, per interaction and "
+                                "joint (any: at least one joint), all demonstrations"))
+    if "human_distance" in results:
+        from hsmm_study.report.plot_sim import plot_metric_by_placement
+
+        distances = sorted(results["human_distance"].dropna().unique())
+        for metric in pepper_trials.TEST_METRICS:
+            part = results[results["metric"] == metric]
+            if part.empty:
+                continue
+            fig, axes = _figure_grid(1, len(distances), figsize=(3.8 * len(distances), 3.3),
+                                     sharey=True)
+            for ax, distance in zip(axes[0], distances, strict=True):
+                plot_metric_by_placement(part[part["human_distance"] == distance], metric,
+                                         ax=ax, title=f"human at {distance:g} m")
+            scope = ("contact interactions" if metric in _contact_metrics()
+                     else "all interactions")
+            blocks.append(ctx.figure(fig, f"pepper_placement_{metric}", f"{metric} against "
+                                     "the human's height offset per controller and human "
+                                     f"distance (mean ± SE over the test demonstrations of "
+                                     f"the {scope})"))
     distance = _hand_distance_figure(ctx, runs)
     if distance is not None:
         blocks.append(distance)
     for run in runs:
         for png in sorted(run.folder.glob("*.png")):
+            if png.stem.startswith("placement_"):
+                continue  # redrawn above from the results
             copied = ctx.copy_figure(run, png.name, f"sim_{png.stem}",
                                      f"Simulation ({run.dataset}): {style.label(png.stem)} "
                                      "(drawn by the run)")
             if copied is not None:
                 blocks.append(copied)
     return blocks
+
+
+def _contact_metrics() -> tuple[str, ...]:
+    from hsmm_study.sim.metrics import CONTACT_METRICS
+
+    return CONTACT_METRICS
 
 
 def _hand_distance_figure(ctx: Context, runs: list[Run]) -> Figure | None:
@@ -602,8 +674,9 @@ def _hand_distance_figure(ctx: Context, runs: list[Run]) -> Figure | None:
     from hsmm_study.report.plot_sim import plot_hand_distance
 
     data = pd.concat(tables, ignore_index=True)
-    offset = 0.0 if (data["height_offset"] == 0.0).any() else float(data["height_offset"].iloc[0])
-    data = data[data["height_offset"] == offset]
+    main = _main_placement(data)
+    data = _at(data, main)
+    offset = main.get("height_offset", 0.0)
     interactions = [i for i in _interaction_order(data["interaction"]) if i != "hand_wave"]
     if not interactions:
         return None
