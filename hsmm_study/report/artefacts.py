@@ -596,21 +596,24 @@ def simulation_figures(ctx: Context) -> list[Block]:
         keep = [c for c in ("height_offset", "human_distance", "metric", "A", "B", "n",
                             "mean_A", "mean_B", "mean_diff", "T", "p_val", "W_val",
                             "p_val_wilcoxon", "p_holm", "winner") if c in pooled]
-        blocks.append(ctx.table(pooled[keep].reset_index(drop=True), "pepper_placement_tests",
-                                "Which controller wins where: paired t-test (T, p_val) and "
-                                "exact Wilcoxon signed-rank test (W_val, p_val_wilcoxon) of "
-                                "A - B across the contact interactions' test demonstrations "
-                                "per placement (height offset m, human distance m); p_holm: "
-                                "the t-test's p Holm-corrected over the placements; winner: "
-                                "the better controller where p_holm < 0.05"))
+        blocks.append(ctx.table(_at(pooled, main)[keep].reset_index(drop=True),
+                                "pepper_placement_tests",
+                                f"Which controller wins at the main condition ({where}): "
+                                "paired t-test (T, p_val) and exact Wilcoxon signed-rank test "
+                                "(W_val, p_val_wilcoxon) of A - B across the contact "
+                                "interactions' test demonstrations; p_holm: the t-test's p "
+                                "Holm-corrected over the placements; winner: the better "
+                                "controller where p_holm < 0.05"))
         wins = (pooled.groupby(["metric", "A", "B", "winner"]).size().rename("placements")
                 .reset_index())
-        blocks.append(ctx.table(wins, "pepper_placement_wins", "Number of placements at "
+        blocks.append(ctx.table(wins, "pepper_placement_wins", "Number of placements (of "
+                                f"{pooled.groupby(_placement_cols(pooled)).ngroups}) at "
                                 "which each controller of a pair wins (p_holm < 0.05; none: "
                                 "no significant difference), contact interactions pooled"))
-        blocks.append(ctx.table(tests.reset_index(drop=True),
-                                "pepper_placement_tests_all", "The same tests per interaction "
-                                "and pooled (scope), every metric and placement"))
+        full = atomic_write_csv(tests.reset_index(drop=True),
+                                ctx.out_dir / TABLES / "pepper_placement_tests_all.csv")
+        blocks.append(Paragraph(f"Every placement, metric and scope (each interaction and "
+                                f"pooled): [`{ctx._record(full)}`]({ctx._record(full)})."))
     clipping = [pd.read_csv(r.folder / "retarget_clipping.csv") for r in runs
                 if (r.folder / "retarget_clipping.csv").is_file()]
     if clipping:
@@ -656,6 +659,10 @@ def simulation_figures(ctx: Context) -> list[Block]:
             if copied is not None:
                 blocks.append(copied)
     return blocks
+
+
+def _placement_cols(table: pd.DataFrame) -> list[str]:
+    return [c for c in ("height_offset", "human_distance") if c in table]
 
 
 def _contact_metrics() -> tuple[str, ...]:
