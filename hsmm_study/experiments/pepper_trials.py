@@ -140,6 +140,7 @@ def _controller(name: str, interaction: str, params, sim: PepperTrialsConfig, pl
             damping=sim.ik_damping,
             posture_weight=sim.ik_posture_weight,
             n_iter=sim.ik_n_iter,
+            standoff=sim.ik_standoff,
             min_contact_weight=sim.ik_min_contact_weight,
         )
     raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLERS}")

@@ -22,6 +22,7 @@ RANGES = {
     "ik_damping": (0.0, 1.0, "rad"),
     "ik_posture_weight": (0.0, 1.0, "m^2/rad^2"),
     "ik_n_iter": (1, 1000, "steps"),
+    "ik_standoff": (0.0, 0.3, "m"),
     "baseline_reach_s": (0.01, 10.0, "s"),
     "contact_distance": (0.001, 1.0, "m"),
     "n_frames_in_strip": (1, 50, "frames"),
@@ -63,6 +64,9 @@ class PepperTrialsConfig:
     ik_damping: float = 0.02
     ik_posture_weight: float = 1e-4
     ik_n_iter: int = 20
+    # the IK aims this far short of the human's palm centre, towards Pepper's (m): the two
+    # hands' collision spheres (0.035 + 0.04 m) then overlap by 5 mm; 0: at the palm centre
+    ik_standoff: float = 0.07
     # IK only while the filter's probability of the contact states is at least this
     ik_min_contact_weight: float = 0.05
     # baseline: start when the human's hand moved this far (m); null: at t = 0

@@ -17,7 +17,7 @@ import numpy as np
 from hsmm_study.data.pepper import REST_POSE
 from hsmm_study.interaction.prediction import StreamingPredictor, StreamingState
 from hsmm_study.sim.ik import solve_ik
-from hsmm_study.sim.kinematics import forward_kinematics, palm_position
+from hsmm_study.sim.kinematics import forward_kinematics, hand_and_jacobian, palm_position
 from hsmm_study.sim.scene import HumanPlacement
 
 logger = logging.getLogger(__name__)
@@ -315,9 +315,14 @@ class HSMMIKController:
 
     Per step: ``q_h`` from :class:`HSMMController`; ``w`` = the filter's probability of the
     contact states. In contact (``w >= min_contact_weight``) the regularised IK
-    (:func:`~hsmm_study.sim.ik.solve_ik`) solves for the hand at the human's hand, starting
-    from and regularised towards ``q_h``, and the command is ``q_h + w (q_ik - q_h)``.
-    Outside contact it is ``q_h`` exactly (no IK is solved).
+    (:func:`~hsmm_study.sim.ik.solve_ik`) solves for Pepper's palm centre at the target,
+    starting from and regularised towards ``q_h``, and the command is
+    ``q_h + w (q_ik - q_h)``. Outside contact it is ``q_h`` exactly (no IK is solved).
+
+    The target is the human's palm centre moved ``standoff`` metres towards Pepper's palm
+    centre at ``q_h`` (at most to it): with ``standoff`` about the sum of the two hands'
+    radii the hands meet instead of passing through each other; 0 aims at the human's palm
+    centre itself.
     """
 
     def __init__(
@@ -329,7 +334,11 @@ class HSMMIKController:
         n_iter: int = 20,
         name: str = "hsmm_ik",
         min_contact_weight: float = 0.05,
+        standoff: float = 0.0,
     ):
+        if not (np.isfinite(standoff) and standoff >= 0):
+            raise ValueError(f"standoff must be >= 0 m, found {standoff}")
+        self.standoff = float(standoff)
         if not 0.0 < min_contact_weight <= 1.0:
             raise ValueError(f"min_contact_weight must be in (0, 1], found {min_contact_weight}")
         self.min_contact_weight = float(min_contact_weight)
@@ -366,8 +375,15 @@ class HSMMIKController:
         )
         if self.contact_weight < self.min_contact_weight:
             return q_h
+        target = np.asarray(observation.human_hand, dtype=float)
+        if self.standoff > 0:
+            palm, _ = hand_and_jacobian(q_h, point="palm")
+            gap = palm - target
+            length = float(np.linalg.norm(gap))
+            if length > 1e-9:
+                target = target + min(self.standoff, length) / length * gap
         solution = solve_ik(
-            observation.human_hand,
+            target,
             q_ref=q_h,
             damping=self.damping,
             posture_weight=self.posture_weight,

@@ -34,6 +34,7 @@ def test_the_defaults_and_the_shipped_group_are_valid():
          r"sim\.contact_states\.handshake must list state indices >= 0"),
         ({"ik_damping": 0.0, "ik_posture_weight": 0.0}, r"must not both be 0"),
         ({"control_rate_hz": float("nan")}, r"sim\.control_rate_hz must be finite"),
+        ({"ik_standoff": -0.07}, r"sim\.ik_standoff must be in \[0, 0\.3\] m"),
     ],
 )
 def test_more_bad_values_name_the_key_and_the_range(override, message):

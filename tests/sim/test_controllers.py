@@ -185,6 +185,27 @@ def test_ik_controller_reaches_in_contact_and_equals_hsmm_without(handshake_para
         )
 
 
+def test_ik_standoff_meets_the_human_hand_instead_of_passing_through(handshake_params):
+    demo = synthetic_demo("handshake", random_state=13)
+    hand = np.array([0.25, -0.12, 0.85])
+    meet = HSMMIKController(HSMMController(handshake_params), np.arange(handshake_params.n_states),
+                            standoff=0.07)
+    plain = HSMMController(handshake_params)
+    for c in (meet, plain):
+        c.reset(REST_POSE)
+    for frame in range(30):
+        t = frame / 30.0
+        obs = _observation(t, frame, True, demo.leader[frame], hand=hand)
+        q_meet, q_plain = meet.command(obs, t), plain.command(obs, t)
+        gap = palm_position(q_meet) - hand
+        assert np.linalg.norm(gap) == pytest.approx(0.07, abs=0.01)
+        # on the side Pepper's palm approaches from
+        approach = palm_position(q_plain) - hand
+        assert np.dot(gap, approach) > 0
+    with pytest.raises(ValueError, match="standoff must be >= 0"):
+        HSMMIKController(HSMMController(handshake_params), [0], standoff=-0.1)
+
+
 def test_ik_runs_only_in_contact_and_starts_from_the_hsmm_posture(handshake_params):
     demo = synthetic_demo("handshake", random_state=14)
     n_states = handshake_params.n_states
