@@ -640,12 +640,12 @@ def simulation_figures(ctx: Context) -> list[Block]:
             for ax, distance in zip(axes[0], distances, strict=True):
                 plot_metric_by_placement(part[part["human_distance"] == distance], metric,
                                          ax=ax, title=f"human at {distance:g} m")
-            scope = ("contact interactions" if metric in _contact_metrics()
+            scope = ("the contact interactions" if metric in _contact_metrics()
                      else "all interactions")
             blocks.append(ctx.figure(fig, f"pepper_placement_{metric}", f"{metric} against "
                                      "the human's height offset per controller and human "
                                      f"distance (mean ± SE over the test demonstrations of "
-                                     f"the {scope})"))
+                                     f"{scope})"))
     distance = _hand_distance_figure(ctx, runs)
     if distance is not None:
         blocks.append(distance)
