@@ -400,15 +400,16 @@ class PepperScene:
         self,
         width: int = 320,
         height: int = 240,
-        target=(0.4, -0.05, 0.85),
-        distance: float = 1.35,
+        target=(0.42, -0.05, 1.0),
+        distance: float = 1.75,
         yaw: float = 15.0,
         pitch: float = -10.0,
     ) -> np.ndarray:
         """An RGB image (height, width, 3) uint8 from pybullet's offscreen tiny renderer.
 
         The camera looks at ``target`` from ``distance`` m at ``yaw``/``pitch`` degrees; the
-        default is a side view: Pepper on the left facing right, the human arm on the right.
+        default is a side view: Pepper on the left facing right, the human arm on the right,
+        high enough for a human at the natural height.
         """
         if width < 1 or height < 1:
             raise ValueError(f"image size must be positive, found {width}x{height}")
