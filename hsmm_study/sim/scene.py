@@ -19,7 +19,13 @@ from xml.etree import ElementTree
 import numpy as np
 import pybullet
 
-from hsmm_study.data.pepper import REST_POSE, RIGHT_ARM_JOINTS, RIGHT_ARM_LIMITS
+from hsmm_study.data.pepper import (
+    REST_POSE,
+    RIGHT_ARM_JOINTS,
+    RIGHT_ARM_LIMITS,
+    SHOULDER_OFFSET,
+    TORSO_HEIGHT,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -186,6 +192,7 @@ class PepperScene:
             )
         self.arm_joints = [self.joint_index[name] for name in RIGHT_ARM_JOINTS]
         self.hand_link = self.link_index[hand_link]
+        self._align_shoulder(path)
         self.link_index.setdefault("base_link", -1)
         self._hand_links = {self.link_index[n] for n in (*HAND_LINKS, hand_link)
                             if n in self.link_index}
@@ -220,6 +227,23 @@ class PepperScene:
             )
         self._human: list[int] = []
         self._human_lengths: tuple[float, float] | None = None
+
+    def _align_shoulder(self, path: str) -> None:
+        """Move the fixed base so that the right shoulder-pitch joint sits where the numpy
+        chain has it (``TORSO_HEIGHT`` + ``SHOULDER_OFFSET``): models differ in where their
+        torso frame is (qibullet's is 0.139 m lower, above a base 0.681 m below it)."""
+        p = self._call
+        shoulder = self.arm_joints[0]  # a child link's frame is its joint's frame
+        found = np.array(p(pybullet.getLinkState, self.robot, shoulder,
+                           computeForwardKinematics=1)[4])
+        expected = SHOULDER_OFFSET + np.array([0.0, 0.0, TORSO_HEIGHT])
+        shift = expected - found
+        if np.linalg.norm(shift) > 1e-6:
+            position, orientation = p(pybullet.getBasePositionAndOrientation, self.robot)
+            p(pybullet.resetBasePositionAndOrientation, self.robot,
+              (np.asarray(position) + shift).tolist(), orientation)
+            logger.info("robot model %s moved by (%.6f, %.6f, %.6f) m to put its right "
+                        "shoulder at %s m", path, *shift, expected.tolist())
 
     def _call(self, fn, *args, **kwargs):
         return fn(*args, physicsClientId=self.client, **kwargs)

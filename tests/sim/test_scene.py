@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hsmm_study.data.pepper import REST_POSE
-from hsmm_study.sim.kinematics import palm_position
+from hsmm_study.sim.kinematics import arm_points, palm_position
 from hsmm_study.sim.scene import PepperScene, check_urdf_files, urdf_path
 
 
@@ -18,6 +18,24 @@ def test_another_urdf_loads_with_its_hand_link(tmp_path):
     with PepperScene(urdf=str(copy), hand_link="r_hand") as scene:
         scene.reset_arm(REST_POSE)
         assert scene.hand_position() == pytest.approx(scene.link_position("r_hand"))
+
+
+def test_a_model_with_its_torso_frame_elsewhere_is_moved_to_the_numpy_shoulder(tmp_path, rng):
+    # qibullet's Pepper has its torso frame 0.681 m above the base and the shoulder 0.22582 m
+    # above the torso frame (the same shoulder height as the package's 0.82 + 0.08682 m)
+    text = open(urdf_path()).read()
+    text = text.replace('<origin xyz="0 0 0.82" rpy="0 0 0"/>',
+                        '<origin xyz="0.1 0 0.5" rpy="0 0 0"/>')
+    text = text.replace('xyz="-0.057 -0.14974 0.08682"', 'xyz="-0.057 -0.14974 0.22582"')
+    moved = tmp_path / "torso_elsewhere.urdf"
+    moved.write_text(text)
+    with PepperScene(urdf=str(moved), hand_link="r_palm") as scene:
+        for angles in rng.uniform([-2.0, -1.5, -2.0, 0.01], [2.0, -0.01, 2.0, 1.5], (5, 4)):
+            scene.reset_arm(angles)
+            scene.set_joint("RWristYaw", 0.0)
+            found = [scene.link_position(n) for n in ("RShoulder", "RElbow", "r_wrist", "r_hand")]
+            np.testing.assert_allclose(found, arm_points(angles), atol=1e-6)
+            np.testing.assert_allclose(scene.hand_position(), palm_position(angles), atol=1e-6)
 
 
 def test_a_missing_urdf_or_mesh_is_a_clear_error(tmp_path):
