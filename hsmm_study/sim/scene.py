@@ -41,7 +41,9 @@ HUMAN_HAND_RADIUS = 0.04
 #: arm's self-collision); a link absent from a model is skipped.
 HAND_LINKS = ("r_wrist", "r_hand", "r_palm")
 ARM_LINKS = ("RBicep", "RElbow", "RForeArm", "r_wrist", "r_hand")
-BODY_LINKS = ("base_link", "torso", "head")
+BODY_LINKS = ("base_link", "torso", "head",
+              # qibullet's Pepper: its lower body and head
+              "Tibia", "Pelvis", "Hip", "Neck", "Head")
 
 
 def urdf_path() -> str:
