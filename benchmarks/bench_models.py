@@ -104,6 +104,35 @@ def bench_hmmlearn_fit(repeats=2):
     return rows
 
 
+def bench_hsmm_vs_hmmlearn_scaling(repeats=3, n_states=8, max_duration=94):
+    """One HSMM EM iteration against one hmmlearn GaussianHMM iteration with
+    ``implementation='scaling'`` on the same data, fitted alternately in this process
+    (best of ``repeats`` each), and their ratio (the issue's goal: <= 0.3)."""
+    from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
+
+    X, lengths = reference_data()
+    hsmm = GaussianHSMM(n_states, n_iter=N_ITER, tol=-np.inf, max_duration=max_duration)
+
+    def fit_hmmlearn():
+        model = HmmlearnHMM(n_components=n_states, covariance_type="full", n_iter=N_ITER,
+                            tol=0.0, random_state=0, implementation="scaling")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model.fit(X, lengths)
+        return model
+
+    n_iter = len(fit_hmmlearn().monitor_.history)
+    best_hsmm, best_ref = np.inf, np.inf
+    for _ in range(repeats):
+        best_hsmm = min(best_hsmm, _best_time(lambda: hsmm.fit(X, lengths), 1) / N_ITER)
+        best_ref = min(best_ref, _best_time(fit_hmmlearn, 1) / n_iter)
+    setting = f"K={n_states} max_duration={max_duration}"
+    return [("hsmm_study GaussianHSMM fit (side by side)", setting, 1e3 * best_hsmm, "ms/iter"),
+            ("hmmlearn GaussianHMM fit, scaling (side by side)", f"K={n_states} ({n_iter} iter)",
+             1e3 * best_ref, "ms/iter"),
+            ("HSMM / hmmlearn-scaling iteration time", setting, best_hsmm / best_ref, "ratio")]
+
+
 def bench_filter_step(repeats=2, n_steps=N_STEPS):
     """``inference.filter_step`` on the 6-dim leader marginal of an 8-state HSMM."""
     X, lengths = reference_data()
@@ -163,7 +192,8 @@ def bench_streaming_step(repeats=2, n_steps=N_STEPS):
 
 
 #: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
-BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_filter_step,
+BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_hsmm_vs_hmmlearn_scaling,
+              bench_filter_step,
               bench_hsmm_memory, bench_streaming_step]
 
 
