@@ -1,12 +1,13 @@
 """Compiled (numba) time recursions for the HMM and the explicit-duration HSMM.
 
 All kernels take the concatenated log-emissions (T, K) and the sequence bounds
-``starts``/``ends``; they are scaled recursions with per-step normaliser
-``log C_t = log sum_k pred_t(k) b_t(k)``: the fast path shifts by the row maximum, and
-when that underflows (an observation far from every predicted state) it is recomputed in
-log space, so the result stays finite. ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)`` is
-shared by the forward and backward passes. The pure-numpy references are in
-``_reference.py``.
+``starts``/``ends``. The fast ones are scaled recursions with per-step normaliser
+``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
+is shared by the forward and backward passes. The ``*_log`` kernels are the same
+recursions in log space (exact for any sequence, several times slower); ``inference``
+runs the scaled ones and recomputes in log space every sequence for which it cannot prove
+that underflow is negligible (see ``inference`` for the bound). Duration loops run over
+each state's support ``lo[k] … hi[k]``. The pure-numpy references are in ``_reference.py``.
 """
 
 import numpy as np
@@ -38,7 +39,11 @@ def _normaliser_log(pred_mass, log_b_row):
 
 @njit(cache=True)
 def _emit(pred_mass, log_b_row, out_row):
-    """Write ``exp(log_b - log C)`` into ``out_row`` and return ``log C``."""
+    """Write ``exp(log_b - log C)`` into ``out_row`` and return ``log C``.
+
+    An entry whose ``exp(log_b - max)`` would underflow is computed as
+    ``exp(log_b - log C)`` directly, so a scaled emission is never lost while it is
+    representable (it matters when ``C`` is far below the largest emission)."""
     n = pred_mass.shape[0]
     m = log_b_row[0]
     for k in range(1, n):
@@ -50,15 +55,19 @@ def _emit(pred_mass, log_b_row, out_row):
         out_row[k] = e
         c += pred_mass[k] * e
     if c > _FAST_MIN:
+        log_c = m + np.log(c)
         inv = 1.0 / c
         for k in range(n):
-            out_row[k] *= inv
-        return m + np.log(c)
+            if log_b_row[k] - m > -_MAX_EXP:
+                out_row[k] *= inv
+            else:
+                out_row[k] = np.exp(log_b_row[k] - log_c)
+        return log_c
     log_c = _normaliser_log(pred_mass, log_b_row)
     for k in range(n):
         e = log_b_row[k] - log_c
         if e > _MAX_EXP:
-            e = _MAX_EXP
+            e = _MAX_EXP  # only when log C is far below a state's emission: flagged inexact
         out_row[k] = np.exp(e)
     return log_c
 
@@ -91,14 +100,16 @@ def hmm_forward(log_b, starts, ends, pi, A):
 
 
 @njit(cache=True)
-def hmm_backward(alpha, scaled_b, starts, ends, A):
-    """Scaled backward: posteriors (T, K), transition counts (K, K), messages (T, K)."""
+def hmm_backward(alpha, scaled_b, starts, ends, seqs, A):
+    """Scaled backward over the sequences ``seqs``: posteriors (T, K), transition counts
+    (K, K), messages (T, K) (rows of the other sequences are zero)."""
     T, K = alpha.shape
-    gamma = np.empty((T, K))
-    beta = np.empty((T, K))
+    gamma = np.zeros((T, K))
+    beta = np.zeros((T, K))
     trans = np.zeros((K, K))
     nxt = np.empty(K)
-    for s in range(starts.shape[0]):
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
         t1 = ends[s] - 1
         for k in range(K):
             beta[t1, k] = 1.0
@@ -119,13 +130,15 @@ def hmm_backward(alpha, scaled_b, starts, ends, A):
 
 
 @njit(cache=True, fastmath=_FLAGS)
-def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio):
+def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward over (state, elapsed duration).
 
     Returns filtered state probs (T, K), log C (T,), scaled emissions (T, K), segment
     start mass (T, K) and segment end mass (T, K), all scaled by the forward normalisers.
     The (K, D) predicted variable ``q[k, d]`` (before step t's emission) is updated in one
-    pass per step; the previous step's emission is folded into the shift.
+    pass per step; the previous step's emission is folded into the shift. Only the
+    durations ``d <= hi[k]`` carry mass and only ``lo[k] <= d <= hi[k]`` can end, so the
+    loops run over that support.
     """
     T, K = log_b.shape
     D = hazard.shape[1]
@@ -144,7 +157,7 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio):
                 for k in range(K):
                     start[t, k] = pi[k]
                     q_new[k, 0] = pi[k]
-                    for d in range(1, D):
+                    for d in range(1, hi[k]):
                         q_new[k, d] = 0.0
             else:
                 for k in range(K):
@@ -160,17 +173,18 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio):
                     q_new_k = q_new[k]
                     ratio_k = ratio[k]
                     q_new_k[0] = start[t, k]
-                    for d in range(1, D):
-                        q_new_k[d] = q_old_k[d - 1] * ratio_k[d - 1] * c
+                    for d in range(1, hi[k]):
+                        q_new_k[d] = q_old_k[d - 1] * c * ratio_k[d - 1]
             for k in range(K):
                 mass = 0.0
                 hm = 0.0
                 q_new_k = q_new[k]
                 hazard_k = hazard[k]
-                for d in range(D):
-                    v = q_new_k[d]
-                    mass += v
-                    hm += v * hazard_k[d]
+                h_k = hi[k]
+                for d in range(h_k):
+                    mass += q_new_k[d]
+                for d in range(lo[k] - 1, h_k):
+                    hm += q_new_k[d] * hazard_k[d]
                 pred_mass[k] = mass
                 hend[k] = hm
             log_c[t] = _emit(pred_mass, log_b[t], scaled_b[t])
@@ -183,8 +197,10 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio):
 
 
 @njit(cache=True, fastmath=_FLAGS)
-def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale):
-    """Scaled explicit-duration backward with segment posteriors.
+def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
+                  lo, hi):
+    """Scaled explicit-duration backward with segment posteriors, over the sequences
+    ``seqs`` (rows of the others are zero).
 
     ``P[k, d]`` is the scaled emission product of a segment of k over t … t+d, shifted
     by one step per t. A sequence's final segment of observed length d weighs
@@ -192,19 +208,20 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale
     pmf over the forward probability that a segment ends at the last frame (complete).
     Returns state posteriors (T, K), segment-start backward messages (T, K), expected
     counts of non-final segments (K, D), of final segments by observed length (K, D), and
-    of transitions (K, K).
+    of transitions (K, K). Durations outside ``[lo[k], hi[k]]`` are skipped.
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
     bend = np.zeros((K, T + D))  # bend[k, t]: backward message after a segment ends at t
-    bstart = np.empty((T, K))
-    gamma = np.empty((T, K))
+    bstart = np.zeros((T, K))
+    gamma = np.zeros((T, K))
     dur = np.zeros((K, D))
     cens = np.zeros((K, D))
     trans = np.zeros((K, K))
     P = np.zeros((K, D))
     P_new = np.zeros((K, D))
-    for s in range(starts.shape[0]):
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
         t0 = starts[s]
         t1 = ends[s]
         for k in range(K):
@@ -222,6 +239,7 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale
             n_fin = t1 - t  # duration of a segment from t to the sequence end
             for k in range(K):
                 b = scaled_b[t, k]
+                h_k = hi[k]
                 # 1-d views let LLVM vectorise the duration loops
                 p_old = P[k]
                 p_new = P_new[k]
@@ -229,15 +247,15 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale
                 bend_k = bend[k, t : t + D]
                 dur_k = dur[k]
                 p_new[0] = b
-                for d in range(1, D):
+                for d in range(1, h_k):
                     p_new[d] = p_old[d - 1] * b
                 st = start[t, k]
                 acc = 0.0
-                for d in range(D):
+                for d in range(lo[k] - 1, h_k):
                     v = p_new[d] * pmf_k[d] * bend_k[d]
                     acc += v
                     dur_k[d] += st * v
-                if n_fin <= D:
+                if n_fin <= h_k:
                     v = p_new[n_fin - 1] * final[k, n_fin - 1] * final_scale[s]
                     acc += v
                     cens[k, n_fin - 1] += st * v
@@ -260,56 +278,285 @@ def hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, final_scale
     return gamma, bstart, dur, cens, trans
 
 
+# -- exact log-space kernels (the fallback for sequences the scaled ones cannot carry) ---
+# They mirror the scaled kernels term by term, with products as sums and sums as
+# log-sum-exp, and keep the same normalisation (log C per step), so their outputs are
+# the same quantities in log form.
+
+
 @njit(cache=True)
-def hsmm_filter_step(probs, first, log_b_row, pi, A, hazard, ratio):
-    """One HSMM filter step over (state, elapsed): new probs (K, D), state probs (K,),
-    log-likelihood increment."""
-    K, D = probs.shape
-    pred = np.zeros((K, D))
+def _lse_row(values, offset, first, stop):
+    """``log sum_{d in [first, stop)} exp(values[d] + offset[d])``."""
+    m = -np.inf
+    for d in range(first, stop):
+        v = values[d] + offset[d]
+        if v > m:
+            m = v
+    if m == -np.inf:
+        return m
+    acc = 0.0
+    for d in range(first, stop):
+        acc += np.exp(values[d] + offset[d] - m)
+    return m + np.log(acc)
+
+
+@njit(cache=True)
+def _lse_plain(values, first, stop):
+    """``log sum_{d in [first, stop)} exp(values[d])``."""
+    m = -np.inf
+    for d in range(first, stop):
+        if values[d] > m:
+            m = values[d]
+    if m == -np.inf:
+        return m
+    acc = 0.0
+    for d in range(first, stop):
+        acc += np.exp(values[d] - m)
+    return m + np.log(acc)
+
+
+@njit(cache=True)
+def _log_normalise(log_pred, log_b_row, out_row):
+    """``log C = log sum_k exp(log_pred + log_b)``; writes ``log_b - log C`` (or -inf when
+    no state can emit the row) into ``out_row``."""
+    K = log_pred.shape[0]
+    lc = _lse_row(log_pred, log_b_row, 0, K)
+    for k in range(K):
+        out_row[k] = log_b_row[k] - lc if lc > -np.inf else -np.inf
+    return lc
+
+
+@njit(cache=True)
+def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
+    """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
+    (T, K) and the log scaled emissions (T, K)."""
+    T, K = log_b.shape
+    probs = np.zeros((T, K))
+    log_c = np.zeros(T)
+    la = np.full((T, K), -np.inf)
+    lsb = np.full((T, K), -np.inf)
+    lpred = np.empty(K)
+    col = np.empty(K)
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        for t in range(starts[s], ends[s]):
+            if t == starts[s]:
+                for k in range(K):
+                    lpred[k] = log_pi[k]
+            else:
+                for k in range(K):
+                    for i in range(K):
+                        col[i] = log_A[i, k]
+                    lpred[k] = _lse_row(la[t - 1], col, 0, K)
+            log_c[t] = _log_normalise(lpred, log_b[t], lsb[t])
+            for k in range(K):
+                la[t, k] = lpred[k] + lsb[t, k]
+                probs[t, k] = np.exp(la[t, k])
+    return probs, log_c, la, lsb
+
+
+@njit(cache=True)
+def hmm_backward_log(la, lsb, starts, ends, seqs, log_A):
+    """Log-space HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K),
+    log messages (T, K)."""
+    T, K = la.shape
+    gamma = np.zeros((T, K))
+    lbeta = np.full((T, K), -np.inf)
+    trans = np.zeros((K, K))
+    nxt = np.empty(K)
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        t1 = ends[s] - 1
+        for k in range(K):
+            lbeta[t1, k] = 0.0
+            gamma[t1, k] = np.exp(la[t1, k])
+        for t in range(t1 - 1, starts[s] - 1, -1):
+            for j in range(K):
+                nxt[j] = lsb[t + 1, j] + lbeta[t + 1, j]
+            for i in range(K):
+                lbeta[t, i] = _lse_row(log_A[i], nxt, 0, K)
+                gamma[t, i] = np.exp(la[t, i] + lbeta[t, i])
+                if la[t, i] > -np.inf:
+                    for j in range(K):
+                        trans[i, j] += np.exp(la[t, i] + log_A[i, j] + nxt[j])
+    return gamma, trans, lbeta
+
+
+@njit(cache=True)
+def hsmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A, log_h, log_r, lo, hi):
+    """Log-space explicit-duration forward over ``seqs``: filtered state probs (T, K),
+    log C (T,), and the logs of the scaled emissions, segment start and end masses
+    (T, K) of :func:`hsmm_forward`."""
+    T, K = log_b.shape
+    D = log_h.shape[1]
+    probs = np.zeros((T, K))
+    log_c = np.zeros(T)
+    lsb = np.full((T, K), -np.inf)
+    ls = np.full((T, K), -np.inf)
+    le = np.full((T, K), -np.inf)
+    lq = np.full((K, D), -np.inf)
+    lq_new = np.full((K, D), -np.inf)
+    lpm = np.empty(K)
+    lhe = np.empty(K)
+    col = np.empty(K)
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        for t in range(starts[s], ends[s]):
+            if t == starts[s]:
+                for k in range(K):
+                    ls[t, k] = log_pi[k]
+                    lq_new[k, 0] = log_pi[k]
+                    for d in range(1, hi[k]):
+                        lq_new[k, d] = -np.inf
+            else:
+                for k in range(K):
+                    for j in range(K):
+                        col[j] = log_A[j, k]
+                    ls[t, k] = _lse_row(le[t - 1], col, 0, K)
+                for k in range(K):
+                    c = lsb[t - 1, k]
+                    lq_new[k, 0] = ls[t, k]
+                    for d in range(1, hi[k]):
+                        lq_new[k, d] = lq[k, d - 1] + c + log_r[k, d - 1]
+            for k in range(K):
+                lpm[k] = _lse_plain(lq_new[k], 0, hi[k])
+                lhe[k] = _lse_row(lq_new[k], log_h[k], lo[k] - 1, hi[k])
+            log_c[t] = _log_normalise(lpm, log_b[t], lsb[t])
+            for k in range(K):
+                le[t, k] = lhe[k] + lsb[t, k]
+                probs[t, k] = np.exp(lpm[k] + lsb[t, k])
+            lq, lq_new = lq_new, lq
+    return probs, log_c, lsb, ls, le
+
+
+@njit(cache=True)
+def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
+                      log_final_scale, lo, hi):
+    """Log-space :func:`hsmm_backward` over ``seqs`` (inputs from
+    :func:`hsmm_forward_log`): state posteriors (T, K), posterior segment starts (T, K),
+    log segment-start messages (T, K), duration, final-segment and transition counts."""
+    T, K = lsb.shape
+    D = logpmf.shape[1]
+    lbend = np.full((K, T), -np.inf)
+    lbstart = np.full((T, K), -np.inf)
+    gamma = np.zeros((T, K))
+    start_probs = np.zeros((T, K))
+    dur = np.zeros((K, D))
+    cens = np.zeros((K, D))
+    trans = np.zeros((K, K))
+    LP = np.full((K, D), -np.inf)
+    LP_new = np.full((K, D), -np.inf)
+    terms = np.empty(D + 1)
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        t0 = starts[s]
+        t1 = ends[s]
+        for k in range(K):
+            for d in range(D):
+                LP[k, d] = -np.inf
+        for t in range(t1 - 1, t0 - 1, -1):
+            for k in range(K):
+                if t < t1 - 1:
+                    lbend[k, t] = _lse_row(log_A[k], lbstart[t + 1], 0, K)
+            n_fin = t1 - t
+            for k in range(K):
+                b = lsb[t, k]
+                h_k = hi[k]
+                LP_new[k, 0] = b
+                for d in range(1, h_k):
+                    LP_new[k, d] = LP[k, d - 1] + b
+                first = lo[k] - 1
+                stop = min(h_k, n_fin - 1)  # segments that end before the last frame
+                n = 0
+                for d in range(first, stop):
+                    terms[n] = LP_new[k, d] + logpmf[k, d] + lbend[k, t + d]
+                    n += 1
+                fin = -np.inf
+                if n_fin <= h_k:
+                    fin = LP_new[k, n_fin - 1] + log_final[k, n_fin - 1] + log_final_scale[s]
+                terms[n] = fin
+                lbstart[t, k] = _lse_plain(terms, 0, n + 1)
+                st = ls[t, k]
+                if st > -np.inf:
+                    n = 0
+                    for d in range(first, stop):
+                        dur[k, d] += np.exp(st + terms[n])
+                        n += 1
+                    if fin > -np.inf:
+                        cens[k, n_fin - 1] += np.exp(st + fin)
+            LP, LP_new = LP_new, LP
+        for t in range(t0 + 1, t1):
+            for j in range(K):
+                e = le[t - 1, j]
+                if e > -np.inf:
+                    for k in range(K):
+                        trans[j, k] += np.exp(e + log_A[j, k] + lbstart[t, k])
+        for k in range(K):
+            g = 0.0
+            for t in range(t0, t1):
+                p = np.exp(ls[t, k] + lbstart[t, k])
+                start_probs[t, k] = p
+                g += p
+                if t > t0:
+                    g -= np.exp(le[t - 1, k] + lbend[k, t - 1])
+                gamma[t, k] = g if g > 0.0 else 0.0
+    return gamma, start_probs, lbstart, dur, cens, trans
+
+
+@njit(cache=True)
+def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_r, lo, hi):
+    """One exact HSMM filter step in log space over (state, elapsed): new log probs (K, D),
+    state probs (K,), log-likelihood increment."""
+    K, D = log_probs.shape
+    pred = np.full((K, D), -np.inf)
+    lend = np.empty(K)
+    col = np.empty(K)
     if first:
         for k in range(K):
-            pred[k, 0] = pi[k]
+            pred[k, 0] = log_pi[k]
     else:
         for j in range(K):
-            e = 0.0
-            for d in range(D):
-                e += probs[j, d] * hazard[j, d]
-            for k in range(K):
-                pred[k, 0] += e * A[j, k]
+            lend[j] = _lse_row(log_probs[j], log_h[j], lo[j] - 1, hi[j])
         for k in range(K):
-            for d in range(1, D):
-                pred[k, d] = probs[k, d - 1] * ratio[k, d - 1]
-    pred_mass = np.zeros(K)
+            for j in range(K):
+                col[j] = log_A[j, k]
+            pred[k, 0] = _lse_row(lend, col, 0, K)
+            for d in range(1, hi[k]):
+                pred[k, d] = log_probs[k, d - 1] + log_r[k, d - 1]
+    lpm = np.empty(K)
     for k in range(K):
-        for d in range(D):
-            pred_mass[k] += pred[k, d]
-    b = np.empty(K)
-    log_c = _emit(pred_mass, log_b_row, b)
+        lpm[k] = _lse_plain(pred[k], 0, hi[k])
+    lsb = np.empty(K)
+    log_c = _log_normalise(lpm, log_b_row, lsb)
     state_probs = np.empty(K)
     for k in range(K):
-        state_probs[k] = pred_mass[k] * b[k]
-        for d in range(D):
-            pred[k, d] *= b[k]
+        state_probs[k] = np.exp(lpm[k] + lsb[k])
+        for d in range(hi[k]):
+            pred[k, d] += lsb[k]
     return pred, state_probs, log_c
 
 
 @njit(cache=True)
-def hmm_filter_step(probs, first, log_b_row, pi, A):
-    """One HMM filter step: new probs (K,), state probs (K,), log-likelihood increment."""
-    K = probs.shape[0]
-    pred = np.zeros(K)
-    if first:
-        for k in range(K):
-            pred[k] = pi[k]
-    else:
-        for j in range(K):
-            for k in range(K):
-                pred[k] += probs[j] * A[j, k]
-    b = np.empty(K)
-    log_c = _emit(pred, log_b_row, b)
+def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
+    """One exact HMM filter step in log space: new log probs (K,), state probs (K,),
+    log-likelihood increment."""
+    K = log_probs.shape[0]
+    pred = np.empty(K)
+    col = np.empty(K)
     for k in range(K):
-        pred[k] *= b[k]
-    return pred, pred.copy(), log_c
+        if first:
+            pred[k] = log_pi[k]
+        else:
+            for j in range(K):
+                col[j] = log_A[j, k]
+            pred[k] = _lse_row(log_probs, col, 0, K)
+    lsb = np.empty(K)
+    log_c = _log_normalise(pred, log_b_row, lsb)
+    state_probs = np.empty(K)
+    for k in range(K):
+        pred[k] += lsb[k]
+        state_probs[k] = np.exp(pred[k])
+    return pred, state_probs, log_c
 
 
 @njit(cache=True)

@@ -2,8 +2,15 @@
 
 Entry ``[k, d - 1]`` is ``log p_k(d)``. Each model builds an initial pmf from observed
 segment lengths and re-estimates the pmf from expected duration counts (K, max_duration)
-in the M-step of EM. :func:`survival`, :func:`hazard` and :func:`spread_censored` are the
-helpers that the inference and EM code share.
+in the M-step of EM. :func:`survival`, :func:`hazard`, :func:`log_hazard`,
+:func:`duration_support` and :func:`spread_censored` are the helpers that the inference and
+EM code share.
+
+Negligible tails are cut: :class:`GaussianDurations` sets every entry whose pmf is below
+:data:`NEGLIGIBLE_PMF` (1e-12) times its row's maximum to exactly zero (``-inf`` in log) and
+renormalises (:func:`truncate_negligible`), so each state's pmf has a support
+``[lo_k, hi_k]`` that the inference kernels loop over instead of 1 … max_duration. The
+support is a property of the fitted pmf: it moves with every M-step.
 """
 
 import logging
@@ -46,6 +53,48 @@ def hazard(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     r = np.zeros_like(logpmf)
     r[alive] = np.exp(log_next[alive] - log_s[alive])
     return np.minimum(h, 1.0), np.minimum(r, 1.0)
+
+
+def log_hazard(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(log h, log r)`` of :func:`hazard`, computed in log space (exact also where the
+    linear values underflow); ``log h = 0`` and ``log r = -inf`` where ``S_k(d) = 0``."""
+    logpmf = np.asarray(duration_logpmf, dtype=float)
+    log_s = log_survival(logpmf)
+    alive = np.isfinite(log_s)
+    log_h = np.zeros_like(logpmf)
+    log_h[alive] = np.minimum(logpmf[alive] - log_s[alive], 0.0)
+    log_next = np.concatenate([log_s[:, 1:], np.full((logpmf.shape[0], 1), -np.inf)], axis=1)
+    log_r = np.full_like(logpmf, -np.inf)
+    log_r[alive] = np.minimum(log_next[alive] - log_s[alive], 0.0)
+    return log_h, log_r
+
+
+def duration_support(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)`` (K,) int64: the shortest and longest duration with ``p_k(d) > 0``.
+
+    Entries outside ``[lo_k, hi_k]`` are ``-inf``; entries inside may be ``-inf`` too.
+    """
+    finite = np.isfinite(np.asarray(duration_logpmf, dtype=float))
+    if not np.all(finite.any(axis=1)):
+        row = int(np.flatnonzero(~finite.any(axis=1))[0])
+        raise ValueError(f"duration_logpmf row {row} is -inf for every duration")
+    d = finite.shape[1]
+    lo = finite.argmax(axis=1) + 1
+    hi = d - finite[:, ::-1].argmax(axis=1)
+    return lo.astype(np.int64), hi.astype(np.int64)
+
+
+#: pmf entries below this fraction of their row's maximum are set to zero (GaussianDurations)
+NEGLIGIBLE_PMF = 1e-12
+
+
+def truncate_negligible(duration_logpmf: np.ndarray, rtol: float = NEGLIGIBLE_PMF) -> np.ndarray:
+    """The log-pmf with every entry below ``rtol`` times its row's maximum set to ``-inf``,
+    renormalised (each row keeps at least its maximum)."""
+    logpmf = np.array(duration_logpmf, dtype=float)
+    peak = logpmf.max(axis=1, keepdims=True)
+    logpmf[logpmf < peak + np.log(rtol)] = -np.inf
+    return logpmf - _logsumexp(logpmf, axis=1, keepdims=True)
 
 
 def spread_censored(
@@ -178,6 +227,10 @@ def _fit_discretised_normal(counts, start_mean, start_std, min_std, max_duration
 class GaussianDurations:
     """Discretised normal durations (the reference setting); std floored at ``min_std``.
 
+    The pmfs it returns have their negligible tails cut (:func:`truncate_negligible`:
+    entries below ``1e-12`` of the row maximum are exactly zero, about mean ± 7.4 std), so
+    the support moves with every M-step. The fit itself is over the untruncated family.
+
     ``method="mle"`` maximises the expected duration log-likelihood over the discretised,
     renormalised normal (starting from the better of the moment estimate and the previous
     pmf, so EM never loses likelihood in this step); ``method="moments"`` sets mean and std
@@ -200,7 +253,7 @@ class GaussianDurations:
         std = np.array([np.std(x) for x in lengths], dtype=float)
         # equal bins give a near-zero spread: start broad, EM narrows it
         std = np.maximum(std, np.maximum(self.min_std, 0.25 * mean))
-        return gaussian_logpmf(mean, std, max_duration)
+        return truncate_negligible(gaussian_logpmf(mean, std, max_duration))
 
     def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
         """New log-pmf from expected counts; a state without counts keeps its pmf."""
@@ -215,7 +268,7 @@ class GaussianDurations:
         std = np.maximum(np.sqrt((w * (d - mean[:, None]) ** 2).sum(axis=1)), self.min_std)
         moment_logpmf = gaussian_logpmf(mean, std, max_duration)
         if self.method == "moments":
-            out[has] = moment_logpmf
+            out[has] = truncate_negligible(moment_logpmf)
             return out
         # start from the better of the moment estimate and the previous pmf
         p = np.exp(previous)
@@ -229,13 +282,20 @@ class GaussianDurations:
             self.min_std, max_duration,
         )
         better = _expected_log_likelihood(c, fitted) >= _expected_log_likelihood(c, previous)
-        out[np.flatnonzero(has)[better]] = fitted[better]
+        out[np.flatnonzero(has)[better]] = truncate_negligible(fitted[better])
         return out
 
 
 @dataclass(frozen=True)
 class NonparametricDurations:
-    """A free pmf per state; ``floor`` mixes in that much of the uniform pmf (0: exact EM)."""
+    """A free pmf per state; ``floor`` mixes in that much of the uniform pmf (0: exact EM).
+
+    Not truncated: with ``floor > 0`` every entry is at least ``floor / max_duration``, so
+    nothing is negligible by the 1e-12 rule unless ``floor`` is below about
+    ``1e-12 * max_duration``; with ``floor = 0`` EM already gives exact zeros where there are
+    no counts, and cutting small positive entries too would fix them at zero for every
+    later iteration (EM cannot revive a zero), which a free pmf should not do silently.
+    """
 
     floor: float = 1e-3
 

@@ -12,6 +12,20 @@ end with a complete segment, which suits whole demonstrations.
 
 The time recursions are compiled (``_kernels``); ``filter_step`` runs one compiled step
 with constant work per step: O(K * max_duration + K^2) for an HSMM, O(K^2) for an HMM.
+
+Exactness far from the data. The fast kernels are scaled recursions (one normaliser
+``C_t`` per step, every scaled quantity at most 1); the only way they lose a reachable
+path is underflow, and each of the at most ``n = K * (max_duration + K + 3)`` products of
+a step loses less than the smallest normal double (2.2e-308) that way. Such a loss at
+step t changes the likelihood (and posteriors) by at most that much times the scaled
+backward message, which is bounded by ``exp(G)``, ``G = sum_t (max_k log b_t(k) - log
+C_t)`` over the sequence (a path can do no better than the best state at every frame),
+and, for a complete final segment, divided by ``Z``, the forward probability that a
+segment ends at the last frame. Every sequence with ``G - log Z`` above
+``log(EXACT_RTOL / (2.2e-308 * n * T_s))`` (about 660 nats) is recomputed with the
+log-space kernels, which cannot underflow; all others are exact to ``EXACT_RTOL``
+relative from the scaled pass. The online filter (:func:`filter_step`) does not know
+the future, so it always runs in log space (its state carries log probabilities).
 """
 
 import math
@@ -20,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 
 from hsmm_study.models import _kernels
-from hsmm_study.models.durations import hazard, log_survival
+from hsmm_study.models.durations import duration_support, hazard, log_hazard, log_survival
 from hsmm_study.models.gaussian import cholesky, log_density
 from hsmm_study.models.params import HSMMParams, check_params
 
@@ -33,18 +47,31 @@ class FilterResult(NamedTuple):
 
 
 class FilterState(NamedTuple):
-    """The online filter's state: normalised forward variable plus model constants.
+    """The online filter's state: the log of the normalised forward variable plus the
+    model constants it needs (all in log space, so no path is lost however far the
+    observations are from the model).
 
-    ``probs`` is (K,) for an HMM and (K, max_duration) over (state, elapsed duration) for an
-    HSMM; ``hazard``/``continuation`` are the HSMM's per-(state, elapsed) end and continue
-    probabilities (empty for an HMM).
+    ``log_probs`` is (K,) for an HMM and (K, max_duration) over (state, elapsed duration)
+    for an HSMM (``-inf`` for impossible cells; :attr:`probs` is its exponential);
+    ``log_hazard``/``log_continuation`` are the HSMM's per-(state, elapsed) log end and
+    continue probabilities, ``duration_support`` the (lo, hi) durations of each state
+    (empty for an HMM); ``log_initial``/``log_transition`` the logs of the initial and
+    transition probabilities.
     """
 
-    probs: np.ndarray
+    log_probs: np.ndarray
     log_likelihood: float
     n_steps: int
-    hazard: np.ndarray
-    continuation: np.ndarray
+    log_hazard: np.ndarray
+    log_continuation: np.ndarray
+    duration_support: tuple
+    log_initial: np.ndarray
+    log_transition: np.ndarray
+
+    @property
+    def probs(self) -> np.ndarray:
+        """The normalised forward variable, ``exp(log_probs)``."""
+        return np.exp(self.log_probs)
 
 
 class ForwardResult(NamedTuple):
@@ -140,13 +167,60 @@ def log_emission(params, X: np.ndarray) -> np.ndarray:
     return log_density(X, params.means, params.covariances)
 
 
-def _hsmm_constants(params: HSMMParams) -> tuple[np.ndarray, np.ndarray]:
-    h, r = hazard(params.duration_logpmf)
-    return np.ascontiguousarray(h), np.ascontiguousarray(r)
+#: relative error bound below which a scaled (fast) pass is accepted as exact
+EXACT_RTOL = 1e-12
+_LOG_DBL_MIN = math.log(np.finfo(float).tiny)
+
+
+class _DurationConstants(NamedTuple):
+    hazard: np.ndarray
+    continuation: np.ndarray
+    log_hazard: np.ndarray
+    log_continuation: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    logpmf: np.ndarray
+
+
+def _duration_constants(duration_logpmf) -> _DurationConstants:
+    logpmf = np.ascontiguousarray(duration_logpmf, dtype=float)
+    h, r = hazard(logpmf)
+    log_h, log_r = log_hazard(logpmf)
+    lo, hi = duration_support(logpmf)
+    c = np.ascontiguousarray
+    return _DurationConstants(c(h), c(r), c(log_h), c(log_r), lo, hi, logpmf)
 
 
 def _log_likelihood_per_sequence(log_c: np.ndarray, starts: np.ndarray) -> np.ndarray:
     return np.add.reduceat(log_c, starts) if log_c.size else np.zeros(0)
+
+
+def _needs_log_space(log_b, log_c, starts, ends, log_z, cells_per_step) -> np.ndarray:
+    """Boolean (n_sequences,): the sequences whose scaled pass may be off by more than
+    ``EXACT_RTOL`` (see the module docstring for the bound)."""
+    gap = np.add.reduceat(log_b.max(axis=1) - log_c, starts)
+    limit = math.log(EXACT_RTOL) - _LOG_DBL_MIN - np.log((ends - starts) * cells_per_step)
+    with np.errstate(invalid="ignore"):
+        return ~(gap - log_z <= limit)  # NaN (e.g. -inf - -inf) counts as risky
+
+
+def _rows(starts, ends, seqs, n_rows) -> np.ndarray:
+    mask = np.zeros(n_rows, dtype=bool)
+    for s in seqs:
+        mask[starts[s]:ends[s]] = True
+    return mask
+
+
+def _log(x) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return np.ascontiguousarray(np.log(x))
+
+
+def _lse_rows(x: np.ndarray) -> np.ndarray:
+    m = x.max(axis=1)
+    safe = np.where(np.isfinite(m), m, 0.0)
+    with np.errstate(divide="ignore"):
+        return safe + np.log(np.exp(x - safe[:, None]).sum(axis=1))
 
 
 def _check_censoring(params, censor_final_segment) -> bool:
@@ -162,8 +236,47 @@ def _check_censoring(params, censor_final_segment) -> bool:
     return hsmm
 
 
+class _HSMMForward(NamedTuple):
+    probs: np.ndarray
+    log_c: np.ndarray
+    log_z: np.ndarray  # per sequence: 0 (censored) or log of the end mass at the last frame
+    scaled_b: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    exact: np.ndarray  # per sequence: recomputed in log space
+    log_pass: tuple  # (lsb, ls, le) of the log-space pass, or ()
+
+
+def _hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> _HSMMForward:
+    """Scaled forward for every sequence, then the log-space forward for those that need
+    it (their rows of ``probs``/``log_c`` and their ``log_z`` replaced)."""
+    probs, log_c, scaled_b, start, end = _kernels.hsmm_forward(
+        log_b, starts, ends, np.ascontiguousarray(pi), A, dc.hazard, dc.continuation,
+        dc.lo, dc.hi)
+    if censor_final_segment:
+        log_z = np.zeros(ends.size)
+    else:
+        with np.errstate(divide="ignore"):
+            log_z = np.log(end[ends - 1].sum(axis=1))
+    K, D = dc.logpmf.shape
+    redo = _needs_log_space(log_b, log_c, starts, ends, log_z, K * (D + K + 3))
+    log_pass = ()
+    if redo.any():
+        seqs = np.flatnonzero(redo)
+        lprobs, llog_c, lsb, ls, le = _kernels.hsmm_forward_log(
+            log_b, starts, ends, seqs, _log(pi), _log(A), dc.log_hazard, dc.log_continuation,
+            dc.lo, dc.hi)
+        rows = _rows(starts, ends, seqs, log_b.shape[0])
+        probs[rows] = lprobs[rows]
+        log_c[rows] = llog_c[rows]
+        if not censor_final_segment:
+            log_z[seqs] = _lse_rows(le[ends[seqs] - 1])
+        log_pass = (lsb, ls, le)
+    return _HSMMForward(probs, log_c, log_z, scaled_b, start, end, redo, log_pass)
+
+
 def forward(params, log_emission, lengths=None, censor_final_segment=True) -> ForwardResult:
-    """Scaled forward pass (compiled) for either model kind.
+    """Forward pass (compiled; exact, see the module docstring) for either model kind.
 
     ``state_probs`` and ``log_normalisers`` are the filter's (the segment at t may still
     run); ``censor_final_segment=False`` (HSMM) makes ``log_likelihood`` that of sequences
@@ -172,15 +285,13 @@ def forward(params, log_emission, lengths=None, censor_final_segment=True) -> Fo
     log_b = _check_log_emission(params, log_emission)
     hsmm = _check_censoring(params, censor_final_segment)
     starts, ends = sequence_bounds(lengths, log_b.shape[0])
-    pi = np.ascontiguousarray(params.initial_probs)
     A = np.ascontiguousarray(params.transition_matrix)
     if hsmm:
-        h, r = _hsmm_constants(params)
-        probs, log_c, _, _, end = _kernels.hsmm_forward(log_b, starts, ends, pi, A, h, r)
-        log_z = _final_segment_terms(end, ends, params.duration_logpmf,
-                                     censor_final_segment)[2]
+        fwd = _hsmm_forward(log_b, starts, ends, params.initial_probs, A,
+                            _duration_constants(params.duration_logpmf), censor_final_segment)
+        probs, log_c, log_z = fwd.probs, fwd.log_c, fwd.log_z
     else:
-        probs, log_c, _ = _kernels.hmm_forward(log_b, starts, ends, pi, A)
+        probs, log_c, _, _ = _hmm_forward(log_b, starts, ends, params.initial_probs, A)
         log_z = 0.0
     return ForwardResult(probs, log_c, _log_likelihood_per_sequence(log_c, starts) + log_z)
 
@@ -197,45 +308,94 @@ def score(params, log_emission, lengths=None, censor_final_segment=True) -> floa
                  .log_likelihood.sum())
 
 
+def _hmm_forward(log_b, starts, ends, initial_probs, A):
+    """Scaled HMM forward, then log space for the sequences that need it:
+    ``(probs, log_c, scaled_b, redo)``, with ``redo`` the log-space pass or None."""
+    probs, log_c, scaled_b = _kernels.hmm_forward(
+        log_b, starts, ends, np.ascontiguousarray(initial_probs), A)
+    K = A.shape[0]
+    redo = _needs_log_space(log_b, log_c, starts, ends, 0.0, K * (K + 2))
+    if not redo.any():
+        return probs, log_c, scaled_b, None
+    seqs = np.flatnonzero(redo)
+    log_A = _log(A)
+    lprobs, llog_c, la, lsb = _kernels.hmm_forward_log(log_b, starts, ends, seqs,
+                                                       _log(initial_probs), log_A)
+    rows = _rows(starts, ends, seqs, log_b.shape[0])
+    probs[rows] = lprobs[rows]
+    log_c[rows] = llog_c[rows]
+    return probs, log_c, scaled_b, (redo, seqs, rows, la, lsb, log_A)
+
+
+def _hmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix):
+    """``(gamma, transition counts, scaled backward messages, log_c)``, exact."""
+    A = np.ascontiguousarray(transition_matrix)
+    alpha, log_c, scaled_b, redo = _hmm_forward(log_b, starts, ends, initial_probs, A)
+    fast = np.arange(starts.size) if redo is None else np.flatnonzero(~redo[0])
+    gamma, trans, beta = _kernels.hmm_backward(alpha, scaled_b, starts, ends, fast, A)
+    if redo is not None:
+        _, seqs, rows, la, lsb, log_A = redo
+        lgamma, ltrans, lbeta = _kernels.hmm_backward_log(la, lsb, starts, ends, seqs, log_A)
+        gamma[rows] = lgamma[rows]
+        with np.errstate(over="ignore"):
+            beta[rows] = np.exp(lbeta[rows])
+        trans = trans + ltrans
+    return gamma, trans, beta, log_c
+
+
 def hmm_posteriors_arrays(log_b, starts, ends, initial_probs, transition_matrix) -> HMMPosteriors:
     """HMM forward-backward on raw arrays (no validation): the EM inner loop."""
-    A = np.ascontiguousarray(transition_matrix)
-    alpha, log_c, scaled_b = _kernels.hmm_forward(
-        log_b, starts, ends, np.ascontiguousarray(initial_probs), A
-    )
-    gamma, trans, _ = _kernels.hmm_backward(alpha, scaled_b, starts, ends, A)
+    gamma, trans, _, log_c = _hmm_forward_backward(log_b, starts, ends, initial_probs,
+                                                   transition_matrix)
     return HMMPosteriors(
         gamma, trans, gamma[starts].sum(axis=0), _log_likelihood_per_sequence(log_c, starts)
     )
 
 
-def _final_segment_terms(end, ends, duration_logpmf, censor_final_segment):
-    """Weights (K, D) and per-sequence scales of each sequence's final segment, and the
-    log-likelihood correction per sequence: 0 when censored, else ``log sum_k end``."""
-    if censor_final_segment:
-        final = np.exp(log_survival(duration_logpmf))
-        return np.ascontiguousarray(final), np.ones(ends.size), np.zeros(ends.size)
-    with np.errstate(divide="ignore", over="ignore"):
-        log_z = np.log(end[ends - 1].sum(axis=1))
-        scale = np.where(np.isfinite(log_z), np.exp(-log_z), 0.0)  # 0: no segment can end
-    return np.ascontiguousarray(np.exp(duration_logpmf)), scale, log_z
+class _HSMMBackward(NamedTuple):
+    gamma: np.ndarray
+    start_probs: np.ndarray
+    bstart: np.ndarray
+    duration_counts: np.ndarray
+    censored_counts: np.ndarray
+    transition_counts: np.ndarray
 
 
 def _hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
                            duration_logpmf, censor_final_segment=True):
-    """Compiled HSMM forward then backward: ``(log-likelihood per sequence, start mass,
-    backward outputs)``."""
+    """Compiled HSMM forward then backward, exact: ``(log-likelihood per sequence,
+    _HSMMBackward)``; the sequences that need it run in log space."""
     A = np.ascontiguousarray(transition_matrix)
-    h, r = hazard(duration_logpmf)
-    _, log_c, scaled_b, start, end = _kernels.hsmm_forward(
-        log_b, starts, ends, np.ascontiguousarray(initial_probs), A,
-        np.ascontiguousarray(h), np.ascontiguousarray(r),
-    )
-    final, scale, log_z = _final_segment_terms(end, ends, duration_logpmf,
-                                               censor_final_segment)
-    pmf = np.ascontiguousarray(np.exp(duration_logpmf))
-    out = _kernels.hsmm_backward(scaled_b, start, end, starts, ends, A, pmf, final, scale)
-    return _log_likelihood_per_sequence(log_c, starts) + log_z, start, out
+    dc = _duration_constants(duration_logpmf)
+    fwd = _hsmm_forward(log_b, starts, ends, initial_probs, A, dc, censor_final_segment)
+    if censor_final_segment:
+        log_final = log_survival(dc.logpmf)
+    else:
+        log_final = dc.logpmf
+    final = np.ascontiguousarray(np.exp(log_final))
+    with np.errstate(over="ignore"):
+        scale = np.where(np.isfinite(fwd.log_z), np.exp(-fwd.log_z), 0.0)
+    pmf = np.ascontiguousarray(np.exp(dc.logpmf))
+    fast = np.flatnonzero(~fwd.exact)
+    gamma, bstart, dur, cens, trans = _kernels.hsmm_backward(
+        fwd.scaled_b, fwd.start, fwd.end, starts, ends, fast, A, pmf, final, scale,
+        dc.lo, dc.hi)
+    start_probs = fwd.start * bstart
+    if fwd.log_pass:
+        seqs = np.flatnonzero(fwd.exact)
+        lsb, ls, le = fwd.log_pass
+        log_scale = np.where(np.isfinite(fwd.log_z), -fwd.log_z, -np.inf)
+        lgamma, lstart, lbstart, ldur, lcens, ltrans = _kernels.hsmm_backward_log(
+            lsb, ls, le, starts, ends, seqs, _log(A), dc.logpmf,
+            np.ascontiguousarray(log_final), log_scale, dc.lo, dc.hi)
+        rows = _rows(starts, ends, seqs, log_b.shape[0])
+        gamma[rows] = lgamma[rows]
+        start_probs[rows] = lstart[rows]
+        with np.errstate(over="ignore"):
+            bstart[rows] = np.exp(lbstart[rows])
+        dur, cens, trans = dur + ldur, cens + lcens, trans + ltrans
+    log_likelihood = _log_likelihood_per_sequence(fwd.log_c, starts) + fwd.log_z
+    return log_likelihood, _HSMMBackward(gamma, start_probs, bstart, dur, cens, trans)
 
 
 def hsmm_posteriors_arrays(
@@ -247,18 +407,17 @@ def hsmm_posteriors_arrays(
     With ``censor_final_segment=False`` every sequence ends with a complete segment and
     ``censored_counts`` holds the expected durations of those final segments.
     """
-    log_likelihood, start, (gamma, bstart, dur, cens, trans) = _hsmm_forward_backward(
+    log_likelihood, out = _hsmm_forward_backward(
         log_b, starts, ends, initial_probs, transition_matrix, duration_logpmf,
         censor_final_segment,
     )
-    start_probs = start * bstart
     return HSMMPosteriors(
-        state_probs=gamma,
-        start_probs=start_probs,
-        duration_counts=dur,
-        censored_counts=cens,
-        transition_counts=trans,
-        initial_counts=start_probs[starts].sum(axis=0),
+        state_probs=out.gamma,
+        start_probs=out.start_probs,
+        duration_counts=out.duration_counts,
+        censored_counts=out.censored_counts,
+        transition_counts=out.transition_counts,
+        initial_counts=out.start_probs[starts].sum(axis=0),
         log_likelihood=log_likelihood,
     )
 
@@ -268,16 +427,17 @@ def backward(params, log_emission, lengths=None) -> np.ndarray:
 
     HMM: ``beta[t, k] ∝ p(o_{t+1..} | s_t = k)`` (1 at each sequence's last frame), so
     ``forward(...).state_probs * beta`` are the posteriors. HSMM: the segment-start message
-    ``∝ p(o_{t..} | a segment of k starts at t)`` (censored final segment).
+    ``∝ p(o_{t..} | a segment of k starts at t)`` (censored final segment). Exact; a
+    message of a state the forward pass finds (nearly) impossible can exceed the double
+    range and is then ``inf``.
     """
     log_b = _check_log_emission(params, log_emission)
     starts, ends = sequence_bounds(lengths, log_b.shape[0])
     pi, A = params.initial_probs, params.transition_matrix
     if _is_hsmm(params):
-        return _hsmm_forward_backward(log_b, starts, ends, pi, A, params.duration_logpmf)[2][1]
-    A = np.ascontiguousarray(A)
-    alpha, _, scaled_b = _kernels.hmm_forward(log_b, starts, ends, np.ascontiguousarray(pi), A)
-    return _kernels.hmm_backward(alpha, scaled_b, starts, ends, A)[2]
+        return _hsmm_forward_backward(log_b, starts, ends, pi, A,
+                                      params.duration_logpmf)[1].bstart
+    return _hmm_forward_backward(log_b, starts, ends, pi, A)[2]
 
 
 def posteriors(params, log_emission, lengths=None, censor_final_segment=True):
@@ -342,16 +502,20 @@ def filter_init(params) -> FilterState:
     """The filter before any observation."""
     hsmm = _is_hsmm(params)
     k = params.n_states
+    log_pi, log_A = _log(params.initial_probs), _log(params.transition_matrix)
     if hsmm:
-        h, r = _hsmm_constants(params)
-        return FilterState(np.zeros((k, params.max_duration)), 0.0, 0, h, r)
-    return FilterState(np.zeros(k), 0.0, 0, np.zeros((0, 0)), np.zeros((0, 0)))
+        dc = _duration_constants(params.duration_logpmf)
+        return FilterState(np.full((k, params.max_duration), -np.inf), 0.0, 0,
+                           dc.log_hazard, dc.log_continuation, (dc.lo, dc.hi), log_pi, log_A)
+    empty = np.zeros((0, 0))
+    return FilterState(np.full(k, -np.inf), 0.0, 0, empty, empty, (), log_pi, log_A)
 
 
 def filter_step(
     params, state: FilterState, log_emission_row
 ) -> tuple[FilterState, np.ndarray, float]:
-    """One filter step: ``(new_state, p(s_t | o_1..t) (K,), log p(o_t | o_1..t-1))``."""
+    """One exact (log-space) filter step: ``(new_state, p(s_t | o_1..t) (K,),
+    log p(o_t | o_1..t-1))``."""
     hsmm = _is_hsmm(params)
     log_b = np.asarray(log_emission_row, dtype=float)
     if log_b.shape != (params.n_states,):
@@ -362,16 +526,18 @@ def filter_step(
         raise ValueError("log_emission_row contains NaN or +inf")
     first = state.n_steps == 0
     if hsmm:
-        probs, state_probs, log_c = _kernels.hsmm_filter_step(
-            state.probs, first, log_b, params.initial_probs, params.transition_matrix,
-            state.hazard, state.continuation,
+        lo, hi = state.duration_support
+        log_probs, state_probs, log_c = _kernels.hsmm_filter_step_log(
+            state.log_probs, first, log_b, state.log_initial, state.log_transition,
+            state.log_hazard, state.log_continuation, lo, hi,
         )
     else:
-        probs, state_probs, log_c = _kernels.hmm_filter_step(
-            state.probs, first, log_b, params.initial_probs, params.transition_matrix
+        log_probs, state_probs, log_c = _kernels.hmm_filter_step_log(
+            state.log_probs, first, log_b, state.log_initial, state.log_transition
         )
-    new_state = FilterState(probs, state.log_likelihood + log_c, state.n_steps + 1,
-                            state.hazard, state.continuation)
+    new_state = state._replace(log_probs=log_probs,
+                               log_likelihood=state.log_likelihood + log_c,
+                               n_steps=state.n_steps + 1)
     return new_state, state_probs, log_c
 
 

@@ -27,7 +27,38 @@ def test_gaussian_m_step_recovers_mean_and_floors_std():
     np.testing.assert_allclose(mean, [12.0, 7.0], atol=1e-3)
     np.testing.assert_allclose(std[0], 2.5, rtol=1e-2)
     assert 0.9 < std[1] < 1.1  # a single duration still gives a pmf of width min_std
-    assert np.all(np.isfinite(logpmf))
+    # negligible tails are cut: every kept entry is >= 1e-12 of the row maximum, the
+    # support is one contiguous run around the mean, and the rows stay normalised
+    kept = np.isfinite(logpmf)
+    assert np.all(kept[:, 6:9]) and not np.all(kept)
+    assert np.all(pmf[kept] >= 1e-12 * np.repeat(pmf.max(axis=1), kept.sum(axis=1)))
+    np.testing.assert_allclose(pmf.sum(axis=1), 1.0, rtol=1e-12)
+    lo, hi = dm.duration_support(logpmf)
+    assert np.all(kept.sum(axis=1) == hi - lo + 1)
+    np.testing.assert_array_equal(lo, [1, 1])  # 12 - 7.4 * 2.5 < 1 and 7 - 7.4 < 1
+    np.testing.assert_array_equal(hi, [30, 14])
+
+
+def test_truncation_rule_and_log_hazard():
+    logpmf = dm.gaussian_logpmf([50.0, 5.0], [1.0, 2.0], 120)
+    cut = dm.truncate_negligible(logpmf)
+    rel = logpmf - logpmf.max(axis=1, keepdims=True)
+    np.testing.assert_array_equal(np.isfinite(cut), rel >= np.log(1e-12))
+    np.testing.assert_allclose(np.exp(cut).sum(axis=1), 1.0, rtol=1e-12)
+    # the renormalisation moves the kept entries by at most the dropped mass (~1e-12)
+    np.testing.assert_allclose(cut[np.isfinite(cut)], logpmf[np.isfinite(cut)], atol=1e-11)
+    lo, hi = dm.duration_support(cut)
+    np.testing.assert_array_equal(lo, [43, 1])
+    np.testing.assert_array_equal(hi, [57, 19])
+    # log hazards are exact where the linear ones underflow (untruncated Gaussian tails)
+    log_h, log_r = dm.log_hazard(logpmf)
+    h, r = dm.hazard(logpmf)
+    ok = (h > 1e-300) & (r > 1e-300)
+    np.testing.assert_allclose(np.exp(log_h[ok]), h[ok], rtol=1e-12)
+    np.testing.assert_allclose(np.exp(log_r[ok]), r[ok], rtol=1e-12)
+    assert np.all(np.isfinite(log_h)) and log_h[0, 10] < -700  # h underflows there
+    with pytest.raises(ValueError, match="row 1 is -inf"):
+        dm.duration_support(np.array([[0.0], [-np.inf]]))
 
 
 def test_state_without_counts_keeps_its_pmf():
