@@ -173,18 +173,23 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
                     q_new_k = q_new[k]
                     ratio_k = ratio[k]
                     q_new_k[0] = start[t, k]
-                    for d in range(1, hi[k]):
-                        q_new_k[d] = q_old_k[d - 1] * c * ratio_k[d - 1]
+                    # zero-based loops over slices vectorise (an offset index does not)
+                    hk = hi[k]
+                    q_src = q_old_k[: hk - 1]
+                    r_src = ratio_k[: hk - 1]
+                    q_dst = q_new_k[1:hk]
+                    for d in range(hk - 1):
+                        q_dst[d] = q_src[d] * c * r_src[d]
             for k in range(K):
                 mass = 0.0
                 hm = 0.0
                 q_new_k = q_new[k]
                 hazard_k = hazard[k]
                 h_k = hi[k]
-                for d in range(h_k):
-                    mass += q_new_k[d]
-                for d in range(lo[k] - 1, h_k):
-                    hm += q_new_k[d] * hazard_k[d]
+                for d in range(h_k):  # the hazard is 0 below lo[k]
+                    v = q_new_k[d]
+                    mass += v
+                    hm += v * hazard_k[d]
                 pred_mass[k] = mass
                 hend[k] = hm
             log_c[t] = _emit(pred_mass, log_b[t], scaled_b[t])
@@ -247,14 +252,21 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
                 bend_k = bend[k, t : t + D]
                 dur_k = dur[k]
                 p_new[0] = b
-                for d in range(1, h_k):
-                    p_new[d] = p_old[d - 1] * b
+                p_src = p_old[: h_k - 1]
+                p_dst = p_new[1:h_k]
+                for d in range(h_k - 1):
+                    p_dst[d] = p_src[d] * b
                 st = start[t, k]
                 acc = 0.0
-                for d in range(lo[k] - 1, h_k):
-                    v = p_new[d] * pmf_k[d] * bend_k[d]
+                l_k = lo[k] - 1
+                p_sup = p_new[l_k:h_k]
+                pmf_sup = pmf_k[l_k:h_k]
+                bend_sup = bend_k[l_k:h_k]
+                dur_sup = dur_k[l_k:h_k]
+                for d in range(h_k - l_k):
+                    v = p_sup[d] * pmf_sup[d] * bend_sup[d]
                     acc += v
-                    dur_k[d] += st * v
+                    dur_sup[d] += st * v
                 if n_fin <= h_k:
                     v = p_new[n_fin - 1] * final[k, n_fin - 1] * final_scale[s]
                     acc += v
