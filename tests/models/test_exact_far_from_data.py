@@ -1,0 +1,359 @@
+"""Exact inference for sequences a model fits badly: path-enumeration oracles.
+
+Every check compares against the enumeration of all state paths (every segmentation for
+an HSMM), in log space, for models whose competing paths are hundreds of nats apart (far
+apart means, tiny variances, peaked duration pmfs whose linear values underflow, zero
+entries, an unreachable state). The scaled kernels alone lose such paths (the first two
+cases are the measured failures of the scaled-only version); the results here must be
+exact to 1e-9: log-likelihoods, state posteriors, segment starts, duration and
+transition counts, the offline and online filters and Viterbi.
+"""
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.special import logsumexp
+
+from hsmm_study.models import inference as inf
+from hsmm_study.models.durations import log_survival
+from hsmm_study.models.params import HMMParams, HSMMParams
+
+ATOL = 1e-9
+
+
+def _log(x):
+    with np.errstate(divide="ignore"):
+        return np.log(x)
+
+
+def _runs(path):
+    return [(k, len(list(g))) for k, g in itertools.groupby(path)]
+
+
+def enumerate_hsmm(params, log_b, censor_final_segment=True):
+    """Every segmentation of one sequence: log-likelihood, state posteriors (T, K),
+    segment-start posteriors (T, K), non-final and final duration counts (K, D),
+    transition counts (K, K) and the best path (None when no path is possible)."""
+    K, D = params.duration_logpmf.shape
+    T = log_b.shape[0]
+    logpmf = params.duration_logpmf
+    final = log_survival(logpmf) if censor_final_segment else logpmf
+    log_pi, log_A = _log(params.initial_probs), _log(params.transition_matrix)
+    items = []
+    for path in itertools.product(range(K), repeat=T):
+        runs = _runs(path)
+        if any(d > D for _, d in runs):
+            continue
+        lp = log_pi[runs[0][0]] + log_b[np.arange(T), list(path)].sum()
+        for i, (k, d) in enumerate(runs):
+            last = i == len(runs) - 1
+            lp += final[k, d - 1] if last else logpmf[k, d - 1] + log_A[k, runs[i + 1][0]]
+        if lp > -np.inf:
+            items.append((lp, path, runs))
+    return _accumulate(items, T, K, D)
+
+
+def enumerate_hmm(params, log_b):
+    K, T = params.n_states, log_b.shape[0]
+    log_pi, log_A = _log(params.initial_probs), _log(params.transition_matrix)
+    items = []
+    for path in itertools.product(range(K), repeat=T):
+        p = list(path)
+        lp = log_pi[p[0]] + log_b[np.arange(T), p].sum() + log_A[p[:-1], p[1:]].sum()
+        if lp > -np.inf:
+            items.append((lp, path, [(k, 1) for k in path]))
+    return _accumulate(items, T, K, 1)
+
+
+def _accumulate(items, T, K, D):
+    gamma, starts = np.zeros((T, K)), np.zeros((T, K))
+    dur, fin, trans = np.zeros((K, D)), np.zeros((K, D)), np.zeros((K, K))
+    if not items:
+        return -np.inf, gamma, starts, dur, fin, trans, {}
+    scores = np.array([lp for lp, _, _ in items])
+    ll = logsumexp(scores)
+    for (_, path, runs), w in zip(items, np.exp(scores - ll), strict=True):
+        gamma[np.arange(T), list(path)] += w
+        t = 0
+        for i, (k, d) in enumerate(runs):
+            starts[t, k] += w
+            (fin if i == len(runs) - 1 else dur)[k, d - 1] += w
+            if i < len(runs) - 1:
+                trans[k, runs[i + 1][0]] += w
+            t += d
+    return ll, gamma, starts, dur, fin, trans, {path: lp for lp, path, _ in items}
+
+
+def check_against_enumeration(params, log_b, lengths, censor_final_segment=True):
+    """Every inference output of ``params`` on ``log_b`` (sequences ``lengths``) against
+    enumeration, to ``ATOL`` (log-likelihoods, which are hundreds of nats here, also)."""
+    hsmm = isinstance(params, HSMMParams)
+    kwargs = {"censor_final_segment": censor_final_segment} if hsmm else {}
+    post = inf.posteriors(params, log_b, lengths, **kwargs)
+    fwd = inf.forward(params, log_b, lengths, **kwargs)
+    bounds = np.cumsum([0, *lengths])
+    K = params.n_states
+    totals = np.zeros((2, K, params.max_duration if hsmm else 1))
+    trans_total, initial_total = np.zeros((K, K)), np.zeros(K)
+    for i, (t0, t1) in enumerate(itertools.pairwise(bounds)):
+        seg = log_b[t0:t1]
+        ref = (enumerate_hsmm(params, seg, censor_final_segment) if hsmm
+               else enumerate_hmm(params, seg))
+        ll, gamma, seg_starts, dur, fin, trans, path_scores = ref
+        if not np.isfinite(ll):
+            assert post.log_likelihood[i] == -np.inf and fwd.log_likelihood[i] == -np.inf
+            continue
+        np.testing.assert_allclose(post.log_likelihood[i], ll, rtol=0, atol=ATOL)
+        np.testing.assert_allclose(fwd.log_likelihood[i], ll, rtol=0, atol=ATOL)
+        np.testing.assert_allclose(post.state_probs[t0:t1], gamma, rtol=0, atol=ATOL)
+        np.testing.assert_allclose(post.state_probs[t0:t1].sum(axis=1), 1.0, atol=ATOL)
+        trans_total += trans
+        initial_total += gamma[0]
+        if hsmm:
+            np.testing.assert_allclose(post.start_probs[t0:t1], seg_starts, rtol=0, atol=ATOL)
+            totals += np.stack([dur, fin])
+        # Viterbi: the best score, reached by the path it returns (ties allowed)
+        vit = inf.viterbi(params, seg, **kwargs)
+        best = max(path_scores.values())
+        np.testing.assert_allclose(vit.log_prob[0], best, rtol=0, atol=ATOL)
+        np.testing.assert_allclose(path_scores[tuple(int(k) for k in vit.states)], best,
+                                   rtol=0, atol=ATOL)
+        # the filter at every t is the censored enumeration of the prefix up to t
+        filt = inf.filter_states(params, seg)
+        state = inf.filter_init(params)
+        for t in range(seg.shape[0]):
+            prefix = (enumerate_hsmm(params, seg[: t + 1]) if hsmm
+                      else enumerate_hmm(params, seg[: t + 1]))
+            state, probs, _ = inf.filter_step(params, state, seg[t])
+            np.testing.assert_allclose(filt.log_likelihood[t], prefix[0], rtol=0, atol=ATOL)
+            np.testing.assert_allclose(filt.state_probs[t], prefix[1][-1], rtol=0, atol=ATOL)
+            np.testing.assert_allclose(state.log_likelihood, prefix[0], rtol=0, atol=ATOL)
+            np.testing.assert_allclose(probs, prefix[1][-1], rtol=0, atol=ATOL)
+    if hsmm:
+        np.testing.assert_allclose(post.duration_counts, totals[0], rtol=0, atol=ATOL)
+        np.testing.assert_allclose(post.censored_counts, totals[1], rtol=0, atol=ATOL)
+    np.testing.assert_allclose(post.transition_counts, trans_total, rtol=0, atol=ATOL)
+    np.testing.assert_allclose(post.initial_counts, initial_total, rtol=0, atol=ATOL)
+    for name in ("state_probs", "transition_counts", "initial_counts"):
+        assert np.all(np.isfinite(getattr(post, name))), name
+    if hsmm:
+        assert np.all(np.isfinite(post.start_probs))
+    return post
+
+
+def _alternating_hsmm():
+    return HSMMParams(np.array([1.0, 0.0]), np.array([[0.0, 1.0], [1.0, 0.0]]),
+                      np.array([[0.0], [40.0]]), np.ones((2, 1, 1)),
+                      np.log(np.full((2, 5), 0.2)))
+
+
+@pytest.mark.parametrize("censor, exact", [(True, -809.8772369099), (False, -810.7935276418)])
+def test_alternating_far_apart_states(censor, exact):
+    # the scaled-only kernels gave -810.7935 (censored) and -812.1798 (complete)
+    params = _alternating_hsmm()
+    log_b = inf.log_emission(params, np.zeros((8, 1)))
+    np.testing.assert_allclose(inf.score(params, log_b, censor_final_segment=censor), exact,
+                               rtol=0, atol=1e-9)
+    check_against_enumeration(params, log_b, [8], censor_final_segment=censor)
+
+
+def _peaked_gaussian_hsmm(max_duration=120):
+    d = np.arange(1, max_duration + 1)
+    logits = -0.5 * (d - 50.0) ** 2  # mean 50, sd 1, not truncated: exp underflows
+    logpmf = np.tile(logits - logsumexp(logits), (2, 1))
+    return HSMMParams(np.array([0.5, 0.5]), np.array([[0.0, 1.0], [1.0, 0.0]]),
+                      np.zeros((2, 1)), np.ones((2, 1, 1)), logpmf)
+
+
+def test_peaked_durations_complete_final_segment():
+    params = _peaked_gaussian_hsmm()
+    log_b = inf.log_emission(params, np.zeros((11, 1)))
+    # the scaled-only kernels gave -inf here (the pmf at 11 is exp(-760))
+    np.testing.assert_allclose(inf.score(params, log_b, censor_final_segment=False),
+                               -771.5272624038, rtol=0, atol=1e-9)
+    check_against_enumeration(params, log_b, [11], censor_final_segment=False)
+    # 12 frames: the score was right, but every posterior row was 0 and start_probs NaN
+    log_b = inf.log_emission(params, np.zeros((12, 1)))
+    post = inf.posteriors(params, log_b, censor_final_segment=False)
+    np.testing.assert_allclose(post.state_probs.sum(axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(post.start_probs[0], [0.5, 0.5], atol=1e-12)
+    np.testing.assert_allclose(post.censored_counts[:, 11], [0.5, 0.5], atol=1e-12)
+    assert np.all(np.isfinite(post.start_probs))
+
+
+def _far_model(rng, kind, n_states, max_duration, spacing, unreachable):
+    """Far-apart means (``spacing`` standard deviations), tiny or unit variances, peaked
+    and partly zero duration pmfs, optionally a state nothing can reach."""
+    K = n_states
+    means = spacing * rng.permutation(K)[:, None].astype(float)  # equally spaced: ties
+    var = rng.choice([1.0, 1e-2])
+    covs = np.tile(var * np.eye(1), (K, 1, 1))
+    pi = rng.dirichlet(np.ones(K))
+    A = rng.dirichlet(np.ones(K), size=K)
+    if kind == "hmm":  # no state keeps itself for long
+        A[np.arange(K), np.arange(K)] *= 1e-3
+        A /= A.sum(axis=1, keepdims=True)
+    if kind == "hsmm":
+        if K > 1:
+            np.fill_diagonal(A, 0.0)
+            A /= A.sum(axis=1, keepdims=True)
+        d = np.arange(1, max_duration + 1)
+        centre = rng.integers(1, max_duration + 1, size=K)
+        width = rng.choice([0.2, 0.5, 2.0], size=K)
+        logpmf = -0.5 * ((d[None, :] - centre[:, None]) / width[:, None]) ** 2
+        zero = rng.random((K, max_duration)) < 0.2
+        zero[np.arange(K), centre - 1] = False
+        logpmf[zero] = -np.inf
+        logpmf -= logsumexp(logpmf, axis=1, keepdims=True)
+    if unreachable and K > 2:
+        pi[-1] = 0.0
+        A[:, -1] = 0.0
+        A[-1] = np.eye(K)[0] if kind == "hsmm" else A[-1]
+        pi /= pi.sum()
+        A /= A.sum(axis=1, keepdims=True)
+    if kind == "hsmm":
+        return HSMMParams(pi, A, means, covs, logpmf)
+    return HMMParams(pi, A, means, covs)
+
+
+def _forced_model(rng, kind, n_states, max_duration, spacing):
+    """Sparse transitions (one or two successors per state), one starting state, short
+    duration supports and the data at the starting state's mean: the dominant paths must
+    end their segment and pass through states ``spacing`` standard deviations away,
+    which the paths that left earlier already paid for (the structure of the first case)."""
+    K = n_states
+    means = spacing * np.arange(K)[:, None].astype(float)
+    covs = np.tile(np.eye(1), (K, 1, 1))
+    pi = np.eye(K)[0]
+    A = np.zeros((K, K))
+    for k in range(K):
+        succ = [j for j in range(K) if j != k or kind == "hmm"]
+        chosen = rng.choice(succ, size=min(len(succ), int(rng.integers(1, 3))), replace=False)
+        A[k, chosen] = rng.dirichlet(np.ones(chosen.size))
+    if kind == "hmm":
+        return HMMParams(pi, A, means, covs)
+    logpmf = rng.normal(scale=rng.choice([0.0, 1.0, 300.0]), size=(K, max_duration))
+    logpmf[rng.random((K, max_duration)) < 0.3] = -np.inf
+    logpmf[:, 0] = np.where(np.isfinite(logpmf).any(axis=1), logpmf[:, 0], 0.0)
+    logpmf -= logsumexp(logpmf, axis=1, keepdims=True)
+    return HSMMParams(pi, A, means, covs, logpmf)
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("kind", ["hmm", "hsmm"])
+def test_generated_far_apart_models_match_enumeration(kind, seed):
+    rng = np.random.default_rng(1000 + seed)
+    K = int(rng.integers(2, 4))
+    max_duration = int(rng.integers(2, 5))
+    spacing = float(rng.choice([40.0, 60.0]))
+    if seed % 2:
+        params = _far_model(rng, kind, K, max_duration, spacing, unreachable=seed % 3 == 0)
+    else:
+        params = _forced_model(rng, kind, K, max_duration, spacing)
+    top = 9 if K == 2 else 6
+    lengths = [int(x) for x in rng.integers(max(2, top - 3), top, size=rng.integers(1, 3))]
+    # each sequence follows a path of the model, except at one or two frames that sit at
+    # another state's mean: there the prefix favours that state by hundreds of nats, while
+    # the structure makes its continuations worse still, so the path the data came from
+    # wins in the end although the filter found it hundreds of nats behind
+    X = []
+    for i, n in enumerate(lengths):
+        states = inf.sample(params, n, random_state=seed * 7 + i).states
+        x = params.means[states] + rng.choice([0.0, 0.5]) * rng.normal(size=(n, 1))
+        jumps = rng.choice(n, size=min(n, int(rng.integers(1, 3))), replace=False)
+        x[jumps] = params.means[rng.integers(K, size=jumps.size)]
+        X.append(x)
+    X = np.vstack(X)
+    log_b = inf.log_emission(params, X)
+    for censor in ((True, False) if kind == "hsmm" else (True,)):
+        check_against_enumeration(params, log_b, lengths, censor_final_segment=censor)
+
+
+def _cycle_hsmm(rng):
+    """The first case generalised: states in a cycle (or two successors), one starting
+    state, short and partly zero duration supports, the data at the first state's mean
+    and the others 40-60 standard deviations away (so paths tie exactly)."""
+    K, D = int(rng.integers(2, 4)), int(rng.integers(2, 6))
+    A = np.roll(np.eye(K), 1, axis=1)
+    if K == 3 and rng.random() < 0.5:
+        A = 0.5 * (A + np.roll(np.eye(K), 2, axis=1))
+    logpmf = rng.normal(scale=rng.choice([0.0, 1.0]), size=(K, D))
+    logpmf[rng.random((K, D)) < 0.25] = -np.inf
+    logpmf[:, 0] = np.where(np.isfinite(logpmf).any(axis=1), logpmf[:, 0], 0.0)
+    logpmf -= logsumexp(logpmf, axis=1, keepdims=True)
+    spacing = rng.choice([40.0, 60.0])
+    means = np.concatenate([[0.0], spacing * (1 + rng.permutation(K - 1))])[:, None]
+    params = HSMMParams(np.eye(K)[0], A, means, np.ones((K, 1, 1)), logpmf)
+    top = 9 if K == 2 else 7
+    lengths = [int(n) for n in rng.integers(D + 1, top, size=int(rng.integers(1, 3)))]
+    return params, np.zeros((sum(lengths), 1)), lengths
+
+
+def _reveal_hmm(rng):
+    """An HMM whose filter is misled: the data sit at state 0 until a last frame at state
+    2, which only state 1 leads to; the path through state 1 is 800+ nats behind until
+    that frame, then ties with the best one."""
+    s = rng.choice([40.0, 60.0])
+    means = np.array([[0.0], [s], [2 * s]])
+    A = np.array([[0.5, 0.5, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    A[0, :2] = rng.dirichlet(np.ones(2))
+    pi = np.zeros(3)
+    pi[:2] = rng.dirichlet(np.ones(2))
+    params = HMMParams(pi, A, means, np.ones((3, 1, 1)))
+    lengths = [int(n) for n in rng.integers(3, 7, size=int(rng.integers(1, 3)))]
+    X = np.vstack([np.r_[np.zeros(n - 1), 2 * s][:, None] for n in lengths])
+    return params, X, lengths
+
+
+FAMILIES = {"cycle_hsmm": _cycle_hsmm, "reveal_hmm": _reveal_hmm}
+
+
+@pytest.mark.parametrize("seed", range(16))
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_structured_far_apart_families_match_enumeration(family, seed):
+    params, X, lengths = FAMILIES[family](np.random.default_rng(seed))
+    log_b = inf.log_emission(params, X)
+    for censor in ((True, False) if isinstance(params, HSMMParams) else (True,)):
+        check_against_enumeration(params, log_b, lengths, censor_final_segment=censor)
+
+
+def test_the_families_defeat_the_scaled_pass_alone(monkeypatch):
+    # the oracles above can fail: without the log-space pass (a bound that accepts
+    # every scaled result) a good part of these cases is wrong
+    monkeypatch.setattr(inf, "EXACT_RTOL", 1e300)
+    failures = 0
+    for family in FAMILIES.values():
+        for seed in range(16):
+            params, X, lengths = family(np.random.default_rng(seed))
+            log_b = inf.log_emission(params, X)
+            try:
+                for censor in ((True, False) if isinstance(params, HSMMParams) else (True,)):
+                    check_against_enumeration(params, log_b, lengths, censor)
+            except AssertionError:
+                failures += 1
+    assert failures >= 8
+    params = _alternating_hsmm()
+    log_b = inf.log_emission(params, np.zeros((8, 1)))
+    assert abs(inf.score(params, log_b) - -809.8772369099) > 0.5
+
+
+def test_well_fitted_sequences_stay_on_the_scaled_path():
+    # the bound does not send ordinary sequences to log space (that is the speed)
+    from tests.models.helpers import left_to_right_hsmm
+
+    params = left_to_right_hsmm()
+    X = inf.sample(params, 120, random_state=0).X
+    log_b = inf.log_emission(params, X)
+    fwd = inf._hsmm_forward(log_b, *inf.sequence_bounds(None, 120), params.initial_probs,
+                            np.ascontiguousarray(params.transition_matrix),
+                            inf._duration_constants(params.duration_logpmf), True)
+    assert not fwd.exact.any()
+
+
+def test_backward_messages_are_exact_or_infinite():
+    params = _alternating_hsmm()
+    log_b = inf.log_emission(params, np.zeros((8, 1)))
+    beta = inf.backward(params, log_b)
+    assert not np.any(np.isnan(beta))
+    np.testing.assert_allclose((params.initial_probs * beta[0]).sum(), 1.0, rtol=1e-12)
