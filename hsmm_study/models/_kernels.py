@@ -39,7 +39,7 @@ def _normaliser_log(pred_mass, log_b_row):
 
 @njit(cache=True)
 def _emit(pred_mass, log_b_row, out_row):
-    """Write ``exp(log_b - log C)`` into ``out_row`` and return ``log C``.
+    """Write ``exp(log_b - log C)`` into ``out_row``; return ``log C`` and ``max log_b``.
 
     An entry whose ``exp(log_b - max)`` would underflow is computed as
     ``exp(log_b - log C)`` directly, so a scaled emission is never lost while it is
@@ -62,24 +62,26 @@ def _emit(pred_mass, log_b_row, out_row):
                 out_row[k] *= inv
             else:
                 out_row[k] = np.exp(log_b_row[k] - log_c)
-        return log_c
+        return log_c, m
     log_c = _normaliser_log(pred_mass, log_b_row)
     for k in range(n):
         e = log_b_row[k] - log_c
         if e > _MAX_EXP:
             e = _MAX_EXP  # only when log C is far below a state's emission: flagged inexact
         out_row[k] = np.exp(e)
-    return log_c
+    return log_c, m
 
 
 @njit(cache=True)
 def hmm_forward(log_b, starts, ends, pi, A):
-    """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K)."""
+    """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
+    sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``inference``)."""
     T, K = log_b.shape
     probs = np.zeros((T, K))
     log_c = np.empty(T)
     scaled_b = np.empty((T, K))
     pred = np.empty(K)
+    gap = np.zeros(starts.shape[0])
     for s in range(starts.shape[0]):
         for t in range(starts[s], ends[s]):
             if t == starts[s]:
@@ -93,10 +95,12 @@ def hmm_forward(log_b, starts, ends, pi, A):
                     if a != 0.0:
                         for k in range(K):
                             pred[k] += a * A[i, k]
-            log_c[t] = _emit(pred, log_b[t], scaled_b[t])
+            lc, m = _emit(pred, log_b[t], scaled_b[t])
+            log_c[t] = lc
+            gap[s] += m - lc
             for k in range(K):
                 probs[t, k] = pred[k] * scaled_b[t, k]
-    return probs, log_c, scaled_b
+    return probs, log_c, scaled_b, gap
 
 
 @njit(cache=True)
@@ -134,9 +138,10 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward over (state, elapsed duration).
 
     Returns filtered state probs (T, K), log C (T,), scaled emissions (T, K), segment
-    start mass (T, K) and segment end mass (T, K), all scaled by the forward normalisers.
-    The (K, D) predicted variable ``q[k, d]`` (before step t's emission) is updated in one
-    pass per step; the previous step's emission is folded into the shift. Only the
+    start mass (T, K) and segment end mass (T, K), all scaled by the forward normalisers,
+    and per sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``inference``).
+    The (K, D) predicted variable ``q[k, d]`` (before step t's emission) is updated in
+    place, one pass per step; the previous step's emission is folded into the shift. Only the
     durations ``d <= hi[k]`` carry mass and only ``lo[k] <= d <= hi[k]`` can end, so the
     loops run over that support.
     """
@@ -148,17 +153,17 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     start = np.empty((T, K))
     end = np.empty((T, K))
     q = np.zeros((K, D))
-    q_new = np.zeros((K, D))
     pred_mass = np.empty(K)
     hend = np.empty(K)
+    gap = np.zeros(starts.shape[0])
     for s in range(starts.shape[0]):
         for t in range(starts[s], ends[s]):
             if t == starts[s]:
                 for k in range(K):
                     start[t, k] = pi[k]
-                    q_new[k, 0] = pi[k]
+                    q[k, 0] = pi[k]
                     for d in range(1, hi[k]):
-                        q_new[k, d] = 0.0
+                        q[k, d] = 0.0
             else:
                 for k in range(K):
                     start[t, k] = 0.0
@@ -169,36 +174,32 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
                             start[t, k] += e * A[j, k]
                 for k in range(K):
                     c = scaled_b[t - 1, k]
-                    q_old_k = q[k]
-                    q_new_k = q_new[k]
+                    q_k = q[k]
                     ratio_k = ratio[k]
-                    q_new_k[0] = start[t, k]
-                    # zero-based loops over slices vectorise (an offset index does not)
-                    hk = hi[k]
-                    q_src = q_old_k[: hk - 1]
-                    r_src = ratio_k[: hk - 1]
-                    q_dst = q_new_k[1:hk]
-                    for d in range(hk - 1):
-                        q_dst[d] = q_src[d] * c * r_src[d]
+                    # in place, from the top: one array, no aliasing, vectorises
+                    for d in range(hi[k] - 1, 0, -1):
+                        q_k[d] = q_k[d - 1] * c * ratio_k[d - 1]
+                    q_k[0] = start[t, k]
             for k in range(K):
                 mass = 0.0
                 hm = 0.0
-                q_new_k = q_new[k]
+                q_k = q[k]
                 hazard_k = hazard[k]
                 h_k = hi[k]
                 for d in range(h_k):  # the hazard is 0 below lo[k]
-                    v = q_new_k[d]
+                    v = q_k[d]
                     mass += v
                     hm += v * hazard_k[d]
                 pred_mass[k] = mass
                 hend[k] = hm
-            log_c[t] = _emit(pred_mass, log_b[t], scaled_b[t])
+            lc, m = _emit(pred_mass, log_b[t], scaled_b[t])
+            log_c[t] = lc
+            gap[s] += m - lc
             for k in range(K):
                 b = scaled_b[t, k]
                 end[t, k] = hend[k] * b
                 probs[t, k] = pred_mass[k] * b
-            q, q_new = q_new, q
-    return probs, log_c, scaled_b, start, end
+    return probs, log_c, scaled_b, start, end, gap
 
 
 @njit(cache=True, fastmath=_FLAGS)
@@ -208,7 +209,7 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
     ``seqs`` (rows of the others are zero).
 
     ``P[k, d]`` is the scaled emission product of a segment of k over t … t+d, shifted
-    by one step per t. A sequence's final segment of observed length d weighs
+    in place by one step per t. A sequence's final segment of observed length d weighs
     ``final[k, d-1] * final_scale[s]``: the survival with scale 1 (right-censored), or the
     pmf over the forward probability that a segment ends at the last frame (complete).
     Returns state posteriors (T, K), segment-start backward messages (T, K), expected
@@ -224,7 +225,6 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
     cens = np.zeros((K, D))
     trans = np.zeros((K, K))
     P = np.zeros((K, D))
-    P_new = np.zeros((K, D))
     for si in range(seqs.shape[0]):
         s = seqs[si]
         t0 = starts[s]
@@ -245,17 +245,14 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
             for k in range(K):
                 b = scaled_b[t, k]
                 h_k = hi[k]
-                # 1-d views let LLVM vectorise the duration loops
-                p_old = P[k]
-                p_new = P_new[k]
+                # 1-d views let LLVM vectorise the duration loops; P shifts in place
+                p_new = P[k]
                 pmf_k = pmf[k]
                 bend_k = bend[k, t : t + D]
                 dur_k = dur[k]
+                for d in range(h_k - 1, 0, -1):
+                    p_new[d] = p_new[d - 1] * b
                 p_new[0] = b
-                p_src = p_old[: h_k - 1]
-                p_dst = p_new[1:h_k]
-                for d in range(h_k - 1):
-                    p_dst[d] = p_src[d] * b
                 st = start[t, k]
                 acc = 0.0
                 l_k = lo[k] - 1
@@ -272,7 +269,6 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
                     acc += v
                     cens[k, n_fin - 1] += st * v
                 bstart[t, k] = acc
-            P, P_new = P_new, P
         # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
         for t in range(t0 + 1, t1):
             for j in range(K):

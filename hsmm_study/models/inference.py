@@ -195,10 +195,10 @@ def _log_likelihood_per_sequence(log_c: np.ndarray, starts: np.ndarray) -> np.nd
     return np.add.reduceat(log_c, starts) if log_c.size else np.zeros(0)
 
 
-def _needs_log_space(log_b, log_c, starts, ends, log_z, cells_per_step) -> np.ndarray:
+def _needs_log_space(gap, starts, ends, log_z, cells_per_step) -> np.ndarray:
     """Boolean (n_sequences,): the sequences whose scaled pass may be off by more than
-    ``EXACT_RTOL`` (see the module docstring for the bound)."""
-    gap = np.add.reduceat(log_b.max(axis=1) - log_c, starts)
+    ``EXACT_RTOL`` (``gap``: per sequence ``sum_t (max_k log b_t(k) - log C_t)``; see the
+    module docstring for the bound)."""
     limit = math.log(EXACT_RTOL) - _LOG_DBL_MIN - np.log((ends - starts) * cells_per_step)
     with np.errstate(invalid="ignore"):
         return ~(gap - log_z <= limit)  # NaN (e.g. -inf - -inf) counts as risky
@@ -250,7 +250,7 @@ class _HSMMForward(NamedTuple):
 def _hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> _HSMMForward:
     """Scaled forward for every sequence, then the log-space forward for those that need
     it (their rows of ``probs``/``log_c`` and their ``log_z`` replaced)."""
-    probs, log_c, scaled_b, start, end = _kernels.hsmm_forward(
+    probs, log_c, scaled_b, start, end, gap = _kernels.hsmm_forward(
         log_b, starts, ends, np.ascontiguousarray(pi), A, dc.hazard, dc.continuation,
         dc.lo, dc.hi)
     if censor_final_segment:
@@ -259,7 +259,7 @@ def _hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> _HSMM
         with np.errstate(divide="ignore"):
             log_z = np.log(end[ends - 1].sum(axis=1))
     K, D = dc.logpmf.shape
-    redo = _needs_log_space(log_b, log_c, starts, ends, log_z, K * (D + K + 3))
+    redo = _needs_log_space(gap, starts, ends, log_z, K * (D + K + 3))
     log_pass = ()
     if redo.any():
         seqs = np.flatnonzero(redo)
@@ -311,10 +311,10 @@ def score(params, log_emission, lengths=None, censor_final_segment=True) -> floa
 def _hmm_forward(log_b, starts, ends, initial_probs, A):
     """Scaled HMM forward, then log space for the sequences that need it:
     ``(probs, log_c, scaled_b, redo)``, with ``redo`` the log-space pass or None."""
-    probs, log_c, scaled_b = _kernels.hmm_forward(
+    probs, log_c, scaled_b, gap = _kernels.hmm_forward(
         log_b, starts, ends, np.ascontiguousarray(initial_probs), A)
     K = A.shape[0]
-    redo = _needs_log_space(log_b, log_c, starts, ends, 0.0, K * (K + 2))
+    redo = _needs_log_space(gap, starts, ends, 0.0, K * (K + 2))
     if not redo.any():
         return probs, log_c, scaled_b, None
     seqs = np.flatnonzero(redo)
