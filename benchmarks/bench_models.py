@@ -4,9 +4,14 @@ Run ``.venv/bin/python benchmarks/bench_models.py`` (one BLAS thread: the Makefi
 ``make bench`` sets it). The reference problem: 15 sequences x 250 steps, 12 dims,
 3/5/8 states, 40 EM iterations forced (``tol=-inf`` here, ``tol=0`` for hmmlearn, whose
 row states the iterations it ran); HSMM ``max_duration = 3 * ceil(250 / n_states)``, the
-package default; times are the best of ``repeats`` fits after a compile warm-up. Each
-``bench_*`` function returns rows ``(benchmark, setting, value, unit)``; :data:`BENCHMARKS`
-lists the ones :func:`main` runs, so other layers append theirs.
+package default; times are the best of ``repeats`` fits after a compile warm-up.
+:func:`bench_hsmm_vs_hmmlearn_scaling` fits the 8-state HSMM (max_duration 94) and
+hmmlearn's GaussianHMM with ``implementation='scaling'`` alternately in this process and
+prints their per-iteration times and ratio (the issue's goal: <= 0.3; the ratio moves by a
+few hundredths with the machine's load). :func:`bench_exact_fallback` counts how often
+inference recomputes a sequence in log space on NuiSI (skipped without ``../shared/data``).
+Each ``bench_*`` function returns rows ``(benchmark, setting, value, unit)``;
+:data:`BENCHMARKS` lists the ones :func:`main` runs, so other layers append theirs.
 """
 
 import argparse
@@ -14,6 +19,7 @@ import math
 import time
 import tracemalloc
 import warnings
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -191,10 +197,62 @@ def bench_streaming_step(repeats=2, n_steps=N_STEPS):
     return rows
 
 
+#: NuiSI beside the checkout (``../shared/data``); :func:`bench_exact_fallback` skips without it
+NUISI = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nuisi" / "traj_data.npz"
+
+
+def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6):
+    """How often inference recomputes a sequence in log space (its scaled pass not provably
+    exact): during EM of one HSMM per NuiSI interaction, and when scoring the wrong-class
+    test demos (score, then the 9-dim leader filter). Rows: flagged / all sequence passes."""
+    if not NUISI.exists():
+        return []
+    data = np.load(NUISI, allow_pickle=True)
+    train = [(np.asarray(x, float), int(y)) for x, y in zip(data["train_data"],
+                                                             data["train_labels"], strict=True)]
+    test = [(np.asarray(x, float), int(y)) for x, y in zip(data["test_data"],
+                                                            data["test_labels"], strict=True)]
+    counts = {}
+    original = inference._needs_log_space
+
+    def counting(*args, **kwargs):
+        flagged = original(*args, **kwargs)
+        total = counts.setdefault(phase[0], [0, 0])
+        total[0] += int(flagged.sum())
+        total[1] += flagged.size
+        return flagged
+
+    phase = ["train"]
+    rows = []
+    inference._needs_log_space = counting
+    try:
+        for reg in regs:
+            counts.clear()
+            for label in range(4):
+                phase[0] = "train"
+                X = np.vstack([x for x, y in train if y == label])
+                lengths = [len(x) for x, y in train if y == label]
+                params = GaussianHSMM(n_states, reg=reg).fit(X, lengths).params_
+                phase[0] = "score"
+                leader = params.marginal(np.arange(9))
+                for x, y in test:
+                    if y != label:
+                        inference.score(params, inference.log_emission(params, x))
+                        inference.filter_states(leader, inference.log_emission(leader, x[:, :9]))
+            for name, key in (("EM on the training demos", "train"),
+                              ("wrong-class score + leader filter", "score")):
+                flagged, total = counts.get(key, (0, 0))
+                rows.append((f"NuiSI log-space passes, {name}", f"K={n_states} reg={reg:g}",
+                             100.0 * flagged / max(total, 1), f"% of {total}"))
+    finally:
+        inference._needs_log_space = original
+    return rows
+
+
 #: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
 BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_hsmm_vs_hmmlearn_scaling,
               bench_filter_step,
-              bench_hsmm_memory, bench_streaming_step]
+              bench_hsmm_memory, bench_streaming_step, bench_exact_fallback]
 
 
 def main(argv=None):
