@@ -605,10 +605,11 @@ def hmm_viterbi(log_b, starts, ends, log_pi, log_A):
 
 
 @njit(cache=True)
-def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv):
-    """Most probable segmentation (state path (T,)) with a right-censored final segment."""
+def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv, hi):
+    """Most probable segmentation (state path (T,)); the final segment weighs ``logsurv``
+    (the log survival: right-censored, or the log-pmf: complete). Durations beyond
+    ``hi[k]`` are impossible and skipped."""
     T, K = log_b.shape
-    D = logpmf.shape[1]
     path = np.empty(T, dtype=np.int64)
     score = np.empty(starts.shape[0])
     vstart = np.empty((T, K))
@@ -639,7 +640,7 @@ def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv):
                 best = -np.inf
                 arg = 1
                 emit = 0.0
-                dmax = min(D, t - t0 + 1)
+                dmax = min(hi[k], t - t0 + 1)
                 for d in range(1, dmax + 1):
                     emit += log_b[t - d + 1, k]
                     base = vstart[t - d + 1, k] + emit

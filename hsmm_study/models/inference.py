@@ -474,7 +474,7 @@ def viterbi(params, log_emission, lengths=None, censor_final_segment=True) -> Vi
         final = log_survival(logpmf) if censor_final_segment else logpmf
         path, best = _kernels.hsmm_viterbi(
             log_b, starts, ends, log_pi, log_A, np.ascontiguousarray(logpmf),
-            np.ascontiguousarray(final),
+            np.ascontiguousarray(final), duration_support(logpmf)[1],
         )
     else:
         path, best = _kernels.hmm_viterbi(log_b, starts, ends, log_pi, log_A)

@@ -357,3 +357,48 @@ def test_backward_messages_are_exact_or_infinite():
     beta = inf.backward(params, log_b)
     assert not np.any(np.isnan(beta))
     np.testing.assert_allclose((params.initial_probs * beta[0]).sum(), 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("censor", [True, False])
+def test_truncated_duration_support_is_skipped_exactly(censor):
+    # supports [lo_k, hi_k] inside 1 … max_duration (zero below lo, above hi, and a hole):
+    # the kernels loop over the support only; padding the pmf with more zero durations
+    # changes nothing, and both agree with the log-space reference
+    from hsmm_study.models import _reference
+    from hsmm_study.models.durations import duration_support, gaussian_logpmf, truncate_negligible
+    from tests.models.helpers import random_covariances
+
+    rng = np.random.default_rng(5)
+    logpmf = truncate_negligible(gaussian_logpmf([6.0, 13.0, 5.0], [0.6, 0.9, 0.4], 20))
+    logpmf[1, 10] = -np.inf  # a hole inside the support
+    logpmf -= logsumexp(logpmf, axis=1, keepdims=True)
+    lo, hi = duration_support(logpmf)
+    assert np.all(lo > 1) and np.all(hi < 20)
+    A = np.array([[0.0, 0.7, 0.3], [0.5, 0.0, 0.5], [0.9, 0.1, 0.0]])
+    means = 3.0 * rng.normal(size=(3, 2))
+    covs = random_covariances(rng, 3, 2)
+    params = HSMMParams(np.array([0.6, 0.4, 0.0]), A, means, covs, logpmf)
+    padded = HSMMParams(params.initial_probs, A, means, covs,
+                        np.hstack([logpmf, np.full((3, 25), -np.inf)]))
+    lengths = np.array([40, 23, 31])
+    X = inf.sample(params, int(lengths.sum()), random_state=2).X
+    log_b = inf.log_emission(params, X)
+    starts, ends = inf.sequence_bounds(lengths, int(lengths.sum()))
+    ll, gamma, dur, fin, trans = _reference.hsmm_reference(params, log_b, starts, ends,
+                                                           censor_final_segment=censor)
+    for model in (params, padded):
+        post = inf.posteriors(model, log_b, lengths, censor_final_segment=censor)
+        np.testing.assert_allclose(post.log_likelihood, ll, rtol=1e-12)
+        np.testing.assert_allclose(post.state_probs, gamma, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(post.duration_counts[:, :20], dur, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(post.censored_counts[:, :20], fin, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(post.transition_counts, trans, rtol=0, atol=1e-10)
+        assert np.all(post.duration_counts[:, 20:] == 0)
+        filt = inf.filter_states(model, log_b[:40])
+        state = inf.filter_init(model)
+        for row in log_b[:40]:
+            state, probs, _ = inf.filter_step(model, state, row)
+        np.testing.assert_allclose(probs, filt.state_probs[-1], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(state.log_likelihood, filt.log_likelihood[-1], rtol=1e-13)
+    np.testing.assert_array_equal(inf.viterbi(padded, log_b, lengths, censor).states,
+                                  inf.viterbi(params, log_b, lengths, censor).states)
