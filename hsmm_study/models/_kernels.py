@@ -213,8 +213,10 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
     ``final[k, d-1] * final_scale[s]``: the survival with scale 1 (right-censored), or the
     pmf over the forward probability that a segment ends at the last frame (complete).
     Returns state posteriors (T, K), segment-start backward messages (T, K), expected
-    counts of non-final segments (K, D), of final segments by observed length (K, D), and
-    of transitions (K, K). Durations outside ``[lo[k], hi[k]]`` are skipped.
+    counts of non-final segments (K, D), of final segments by observed length (K, D), of
+    transitions (K, K), and per sequence the largest segment-end message or final-segment
+    scale (``inference`` bounds the backward messages with it).
+    Durations outside ``[lo[k], hi[k]]`` are skipped.
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
@@ -225,6 +227,7 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
     cens = np.zeros((K, D))
     trans = np.zeros((K, K))
     P = np.zeros((K, D))
+    largest_bend = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
         t0 = starts[s]
@@ -232,6 +235,7 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
         for k in range(K):
             for d in range(D):
                 P[k, d] = 0.0
+        bend_max = final_scale[s]
         for t in range(t1 - 1, t0 - 1, -1):
             for k in range(K):
                 if t == t1 - 1:
@@ -241,6 +245,8 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
                     for j in range(K):
                         acc += A[k, j] * bstart[t + 1, j]
                     bend[k, t] = acc
+                    if not acc <= bend_max:  # NaN or inf propagate
+                        bend_max = acc
             n_fin = t1 - t  # duration of a segment from t to the sequence end
             for k in range(K):
                 b = scaled_b[t, k]
@@ -269,6 +275,7 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
                     acc += v
                     cens[k, n_fin - 1] += st * v
                 bstart[t, k] = acc
+        largest_bend[s] = bend_max
         # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
         for t in range(t0 + 1, t1):
             for j in range(K):
@@ -283,7 +290,7 @@ def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final
                 if t > t0:
                     g -= end[t - 1, k] * bend[k, t - 1]
                 gamma[t, k] = g if g > 0.0 else 0.0
-    return gamma, bstart, dur, cens, trans
+    return gamma, bstart, dur, cens, trans, largest_bend
 
 
 # -- exact log-space kernels (the fallback for sequences the scaled ones cannot carry) ---

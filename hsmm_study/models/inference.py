@@ -243,13 +243,11 @@ class _HSMMForward(NamedTuple):
     scaled_b: np.ndarray
     start: np.ndarray
     end: np.ndarray
-    exact: np.ndarray  # per sequence: recomputed in log space
-    log_pass: tuple  # (lsb, ls, le) of the log-space pass, or ()
+    gap: np.ndarray  # per sequence: sum_t (max_k log b_t(k) - log C_t)
+    risky: np.ndarray  # per sequence: the forward bound does not certify the scaled pass
 
 
-def _hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> _HSMMForward:
-    """Scaled forward for every sequence, then the log-space forward for those that need
-    it (their rows of ``probs``/``log_c`` and their ``log_z`` replaced)."""
+def _hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> _HSMMForward:
     probs, log_c, scaled_b, start, end, gap = _kernels.hsmm_forward(
         log_b, starts, ends, np.ascontiguousarray(pi), A, dc.hazard, dc.continuation,
         dc.lo, dc.hi)
@@ -259,20 +257,32 @@ def _hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> _HSMM
         with np.errstate(divide="ignore"):
             log_z = np.log(end[ends - 1].sum(axis=1))
     K, D = dc.logpmf.shape
-    redo = _needs_log_space(gap, starts, ends, log_z, K * (D + K + 3))
-    log_pass = ()
-    if redo.any():
-        seqs = np.flatnonzero(redo)
-        lprobs, llog_c, lsb, ls, le = _kernels.hsmm_forward_log(
-            log_b, starts, ends, seqs, _log(pi), _log(A), dc.log_hazard, dc.log_continuation,
-            dc.lo, dc.hi)
-        rows = _rows(starts, ends, seqs, log_b.shape[0])
-        probs[rows] = lprobs[rows]
-        log_c[rows] = llog_c[rows]
-        if not censor_final_segment:
-            log_z[seqs] = _lse_rows(le[ends[seqs] - 1])
-        log_pass = (lsb, ls, le)
-    return _HSMMForward(probs, log_c, log_z, scaled_b, start, end, redo, log_pass)
+    risky = _needs_log_space(gap, starts, ends, log_z, K * (D + K + 3))
+    return _HSMMForward(probs, log_c, log_z, scaled_b, start, end, gap, risky)
+
+
+def _hsmm_log_forward(log_b, starts, ends, seqs, pi, A, dc, fwd, censor_final_segment):
+    """The log-space forward over ``seqs``, written into ``fwd``'s ``probs``, ``log_c``
+    and ``log_z``; returns its ``(lsb, ls, le)`` for the log-space backward."""
+    lprobs, llog_c, lsb, ls, le = _kernels.hsmm_forward_log(
+        log_b, starts, ends, seqs, _log(pi), _log(A), dc.log_hazard, dc.log_continuation,
+        dc.lo, dc.hi)
+    rows = _rows(starts, ends, seqs, log_b.shape[0])
+    fwd.probs[rows] = lprobs[rows]
+    fwd.log_c[rows] = llog_c[rows]
+    if not censor_final_segment:
+        fwd.log_z[seqs] = _lse_rows(le[ends[seqs] - 1])
+    return lsb, ls, le
+
+
+def _hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> _HSMMForward:
+    """Scaled forward for every sequence, then the log-space forward for those the bound
+    does not certify (their rows of ``probs``/``log_c`` and their ``log_z`` replaced)."""
+    fwd = _hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment)
+    if fwd.risky.any():
+        _hsmm_log_forward(log_b, starts, ends, np.flatnonzero(fwd.risky), pi, A, dc, fwd,
+                          censor_final_segment)
+    return fwd
 
 
 def forward(params, log_emission, lengths=None, censor_final_segment=True) -> ForwardResult:
@@ -361,13 +371,27 @@ class _HSMMBackward(NamedTuple):
     transition_counts: np.ndarray
 
 
+#: above ``G - log Z`` of ``_SECOND_ORDER_LIMIT - 2 log(n T_s)`` nats the backward bound
+#: is not tried: its second-order term (the backward's own underflow times the
+#: forward's) is ``(n T_s 2.2e-308)^2 exp(G)``, and must stay below ``EXACT_RTOL``
+_SECOND_ORDER_LIMIT = math.log(EXACT_RTOL) - 2.0 * _LOG_DBL_MIN
+
+
 def _hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
                            duration_logpmf, censor_final_segment=True):
     """Compiled HSMM forward then backward, exact: ``(log-likelihood per sequence,
-    _HSMMBackward)``; the sequences that need it run in log space."""
+    _HSMMBackward)``.
+
+    A sequence the forward bound does not certify (long or badly fitted) gets a second
+    chance from its backward pass: the largest scaled backward message ``B`` of any
+    (state, elapsed) cell bounds the effect of every underflow by ``n * T_s * 2.2e-308 * B``
+    (first order; the backward's own underflows only enter multiplied by the forward's).
+    Only the sequences neither bound certifies run in log space.
+    """
     A = np.ascontiguousarray(transition_matrix)
     dc = _duration_constants(duration_logpmf)
-    fwd = _hsmm_forward(log_b, starts, ends, initial_probs, A, dc, censor_final_segment)
+    fwd = _hsmm_scaled_forward(log_b, starts, ends, initial_probs, A, dc,
+                               censor_final_segment)
     if censor_final_segment:
         log_final = log_survival(dc.logpmf)
     else:
@@ -376,14 +400,25 @@ def _hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix
     with np.errstate(over="ignore"):
         scale = np.where(np.isfinite(fwd.log_z), np.exp(-fwd.log_z), 0.0)
     pmf = np.ascontiguousarray(np.exp(dc.logpmf))
-    fast = np.flatnonzero(~fwd.exact)
-    gamma, bstart, dur, cens, trans = _kernels.hsmm_backward(
+    K, D = dc.logpmf.shape
+    cells = np.log((ends - starts) * K * (D + K + 3))
+    fast = np.flatnonzero(fwd.gap - fwd.log_z <= _SECOND_ORDER_LIMIT - 2.0 * cells)
+    gamma, bstart, dur, cens, trans, largest_bend = _kernels.hsmm_backward(
         fwd.scaled_b, fwd.start, fwd.end, starts, ends, fast, A, pmf, final, scale,
         dc.lo, dc.hi)
+    redo = fwd.risky.copy()
+    for s in np.flatnonzero(fwd.risky)[np.isin(np.flatnonzero(fwd.risky), fast)]:
+        redo[s] = not _backward_certifies(log_b, fwd.log_c, starts[s], ends[s],
+                                          largest_bend[s], dc)
+    if np.any(redo[fast]):  # rerun without them, so that their counts do not enter
+        gamma, bstart, dur, cens, trans, _ = _kernels.hsmm_backward(
+            fwd.scaled_b, fwd.start, fwd.end, starts, ends, np.flatnonzero(~redo), A, pmf,
+            final, scale, dc.lo, dc.hi)
     start_probs = fwd.start * bstart
-    if fwd.log_pass:
-        seqs = np.flatnonzero(fwd.exact)
-        lsb, ls, le = fwd.log_pass
+    if redo.any():
+        seqs = np.flatnonzero(redo)
+        lsb, ls, le = _hsmm_log_forward(log_b, starts, ends, seqs, initial_probs, A, dc, fwd,
+                                        censor_final_segment)
         log_scale = np.where(np.isfinite(fwd.log_z), -fwd.log_z, -np.inf)
         lgamma, lstart, lbstart, ldur, lcens, ltrans = _kernels.hsmm_backward_log(
             lsb, ls, le, starts, ends, seqs, _log(A), dc.logpmf,
@@ -396,6 +431,27 @@ def _hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix
         dur, cens, trans = dur + ldur, cens + lcens, trans + ltrans
     log_likelihood = _log_likelihood_per_sequence(fwd.log_c, starts) + fwd.log_z
     return log_likelihood, _HSMMBackward(gamma, start_probs, bstart, dur, cens, trans)
+
+
+def _backward_certifies(log_b, log_c, t0, t1, largest_bend, dc) -> bool:
+    """Whether the backward bound certifies the scaled pass of the sequence ``t0:t1``.
+
+    The scaled backward message of any (state k, elapsed) cell at t is at most
+    ``max_e P_k(t..t+e) * max(bend)``, with ``P_k`` the product of k's scaled emissions
+    over at most ``hi_k`` frames; ``log P`` is bounded by the largest sum of
+    ``max(0, log b_u(k) - log C_u)`` over ``hi_k`` consecutive frames."""
+    if not np.isfinite(largest_bend):
+        return False
+    K, D = dc.logpmf.shape
+    gain = np.maximum(log_b[t0:t1] - log_c[t0:t1, None], 0.0)
+    cs = np.vstack([np.zeros(K), np.cumsum(gain, axis=0)])
+    n = t1 - t0
+    log_p = max(float(np.max(cs[np.minimum(np.arange(n) + h, n), k] - cs[:n, k]))
+                for k, h in enumerate(dc.hi))
+    with np.errstate(divide="ignore"):
+        log_bound = log_p + math.log(largest_bend) if largest_bend > 0 else -np.inf
+    limit = math.log(EXACT_RTOL) - _LOG_DBL_MIN - math.log(n * K * (D + K + 3))
+    return bool(log_bound <= limit)
 
 
 def hsmm_posteriors_arrays(

@@ -348,7 +348,38 @@ def test_well_fitted_sequences_stay_on_the_scaled_path():
     fwd = inf._hsmm_forward(log_b, *inf.sequence_bounds(None, 120), params.initial_probs,
                             np.ascontiguousarray(params.transition_matrix),
                             inf._duration_constants(params.duration_logpmf), True)
-    assert not fwd.exact.any()
+    assert not fwd.risky.any()
+
+
+def test_long_sequences_are_certified_by_the_backward_pass(monkeypatch):
+    # 3000 ambiguous frames: the forward bound (G ~ 1100 nats) does not certify the
+    # scaled pass, its backward messages do, so no log-space pass runs; the result equals
+    # the log-space one
+    from hsmm_study.models import _kernels
+    from tests.models.helpers import left_to_right_hsmm
+
+    params = left_to_right_hsmm()
+    X = inf.sample(params, 3000, random_state=1).X
+    X += np.random.default_rng(0).normal(size=X.shape)
+    log_b = inf.log_emission(params, X)
+    fwd = inf._hsmm_scaled_forward(log_b, *inf.sequence_bounds(None, 3000),
+                                   params.initial_probs,
+                                   np.ascontiguousarray(params.transition_matrix),
+                                   inf._duration_constants(params.duration_logpmf), True)
+    assert fwd.risky.all() and 660 < fwd.gap[0] < 1300  # the two limits: 665 and 1358
+
+    def refuse(*args):
+        raise AssertionError("the log-space backward ran")
+
+    monkeypatch.setattr(_kernels, "hsmm_backward_log", refuse)
+    post = inf.posteriors(params, log_b)
+    monkeypatch.undo()
+    monkeypatch.setattr(inf, "_SECOND_ORDER_LIMIT", -np.inf)  # now it must run
+    forced = inf.posteriors(params, log_b)
+    np.testing.assert_allclose(post.log_likelihood, forced.log_likelihood, rtol=1e-12)
+    np.testing.assert_allclose(post.state_probs, forced.state_probs, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(post.duration_counts, forced.duration_counts, rtol=0,
+                               atol=1e-8)
 
 
 def test_backward_messages_are_exact_or_infinite():
