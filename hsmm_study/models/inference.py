@@ -21,8 +21,11 @@ step t changes the likelihood (and posteriors) by at most that much times the sc
 backward message, which is bounded by ``exp(G)``, ``G = sum_t (max_k log b_t(k) - log
 C_t)`` over the sequence (a path can do no better than the best state at every frame),
 and, for a complete final segment, divided by ``Z``, the forward probability that a
-segment ends at the last frame. Every sequence with ``G - log Z`` above
-``log(EXACT_RTOL / (2.2e-308 * n * T_s))`` (about 660 nats) is recomputed with the
+segment ends at the last frame. A sequence with ``G - log Z`` above
+``log(EXACT_RTOL / (2.2e-308 * n * T_s))`` (about 660 nats) is not certified by this
+bound; for posteriors its scaled backward pass can still certify it (the largest backward
+message of any cell, bounded from the pass, replaces ``exp(G)``: see
+:func:`_backward_certifies`). Sequences neither bound certifies are recomputed with the
 log-space kernels, which cannot underflow; all others are exact to ``EXACT_RTOL``
 relative from the scaled pass. The online filter (:func:`filter_step`) does not know
 the future, so it always runs in log space (its state carries log probabilities).
