@@ -25,8 +25,9 @@ from hsmm_study.data.core import (
     Demonstration,
     arm_columns,
     check_min_length,
+    read_text,
 )
-from hsmm_study.data.safe_npz import load_train_test
+from hsmm_study.data.safe_npz import load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
 
@@ -69,8 +70,8 @@ def read_buetepage_hr(
     for split, (data, labels) in load_train_test(path).items():
         for i, (trajectory, onehot) in enumerate(zip(data, labels, strict=True)):
             where = f"{path} {split}[{i}]"
-            trajectory = np.asarray(trajectory, dtype=float)
-            onehot = np.asarray(onehot, dtype=float)
+            trajectory = numeric_array(trajectory, f"{path} member {split}_data[{i}]")
+            onehot = numeric_array(onehot, f"{path} member {split}_labels[{i}]")
             if trajectory.ndim != 2 or trajectory.shape[1] != 16:
                 raise ValueError(f"{where}: data has shape {trajectory.shape}; expected (T, 16)")
             if onehot.shape != (len(trajectory), 5):
@@ -149,7 +150,15 @@ def read_hh_segmentation(folder: str | Path, train_fraction: float = 0.8) -> lis
         rows = []
         for trial in HH_TRIALS:
             path = folder / f"{action}_{trial}.npy"
-            segments = np.load(path, allow_pickle=False)
+            try:
+                segments = np.load(path, allow_pickle=False)
+            except ValueError as error:  # an object array: loading it would run a pickle
+                raise ValueError(
+                    f"{path}: holds pickled objects ({error}); expected an integer array "
+                    "(n, 2) of [start, stop) frames, and pickles are never loaded"
+                ) from error
+            except OSError as error:
+                raise ValueError(f"{path}: not a .npy array ({error})") from error
             if (
                 segments.ndim != 2
                 or segments.shape[1] != 2
@@ -228,7 +237,7 @@ def read_hh_csv(path: str | Path, repair_truncated: bool = True) -> HHRecording:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"human-human CSV not found: {path.resolve()}")
-    text = path.read_text()
+    text = read_text(path, option=None)
     lines = text.split("\n")
     ends_with_newline = text.endswith("\n")
     if ends_with_newline:

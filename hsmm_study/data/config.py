@@ -28,6 +28,8 @@ class SyntheticDatasetConfig:
     train_fraction: float = 0.8
     seed: int = 0
     min_length: int = 2
+    # seconds at rest before the motion starts (NuiSI's segments start at its onset)
+    rest_seconds: float = 0.1
 
 
 @dataclass
@@ -106,6 +108,8 @@ class TidyDatasetConfig:
     split_unlabelled: bool = True
     train_fraction: float = 0.8
     min_length: int = 2
+    # Text encoding of a CSV; null: UTF-8 (a byte-order mark allowed), e.g. latin-1, utf-16.
+    encoding: str | None = None
 
 
 DATASET_SCHEMAS = {

@@ -51,6 +51,13 @@ BATCH_SIZE = 6
 #: The classifier experiment resamples every demonstration to this many steps, as the
 #: reference did.
 CLASSIFIER_STEPS = 250
+#: The regularisation ablation of the model comparison and the classifier: the package's
+#: default (reg relative to each dimension's variance) beside absolute reg, and beside the
+#: reference implementation's protocol (absolute reg at k-bins, reg**2 per M-step).
+REG_ABLATION = {
+    "absolute_reg": ("model.reg_scale=absolute",),
+    "reference_reg": ("model.reg_scale=absolute", "model.reg_schedule=init_then_squared"),
+}
 
 
 @dataclass(frozen=True)
@@ -93,9 +100,17 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
              ("experiment=hyperparameters", *data)),
         Step("model_comparison", "model_comparison",
              ("experiment=model_comparison", *data, *batch, *repeated)),
+        *(Step(f"model_comparison_{name}", "model_comparison",
+               ("experiment=model_comparison", *data, *batch, *repeated,
+                "experiment.approaches=[reference]", *reg))
+          for name, reg in REG_ABLATION.items()),
         Step("classifier_accuracy", "classifier_accuracy",
              ("experiment=classifier_accuracy", *data, *batch, *repeated,
               f"features.n_steps={CLASSIFIER_STEPS}")),
+        *(Step(f"classifier_accuracy_{name}", "classifier_accuracy",
+               ("experiment=classifier_accuracy", *data, *batch, *repeated,
+                f"features.n_steps={CLASSIFIER_STEPS}", *reg))
+          for name, reg in REG_ABLATION.items()),
         Step("noise_test", "noise_test", ("experiment=noise_test", *data, *batch, *repeated)),
         Step("regularisation", "regularisation",
              ("experiment=regularisation", *data, *batch, *repeated)),
@@ -222,9 +237,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="hsmm-study reproduce",
         description="Rerun every experiment that feeds the report, then rebuild the report.")
-    parser.add_argument("--results", type=Path, default=DEFAULT_RESULTS_DIR,
-                        help="folder for the runs (relative to the repository root; "
-                             "default %(default)s)")
+    parser.add_argument("--results", type=Path, default=None,
+                        help="folder for the runs (relative to the working directory, like "
+                             "--out; default outputs/reproduce in the repository)")
     parser.add_argument("--out", type=Path, default=Path("reports"),
                         help="report folder (relative to the working directory, unlike "
                              "--results; default %(default)s)")
@@ -237,8 +252,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("overrides", nargs="*", help="extra overrides for every step")
     args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
-    record = reproduce(args.results, args.profile, extra=args.overrides, fresh=args.fresh,
-                       out_dir=args.out, only=args.only, repeats=args.repeats)
+    # as given on the command line: relative to where the user is, not to the checkout
+    results = DEFAULT_RESULTS_DIR if args.results is None else Path.cwd() / args.results
+    try:
+        record = reproduce(results, args.profile, extra=args.overrides, fresh=args.fresh,
+                           out_dir=args.out, only=args.only, repeats=args.repeats)
+    except ValueError as exc:  # a bad option or input: one line, as the other commands
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     failed = [s["name"] for s in record["steps"] if s["status"] == "failed"]
     if failed:
         logger.error("steps failed: %s (the report says which results are missing)", failed)

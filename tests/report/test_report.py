@@ -37,8 +37,10 @@ EXPECTED_FILES = {
                        "figures/model_rocket_fist_bump.png",
                        "figures/transitions_rocket_fist_bump.png"],
     "Model comparison": ["tables/model_comparison_mse_position.csv",
-                         "figures/model_comparison.png"],
-    "Classifier accuracy": ["tables/classifier_accuracy.csv", "figures/classifier_accuracy.png"],
+                         "figures/model_comparison.png",
+                         "tables/model_comparison_regularisation.csv"],
+    "Classifier accuracy": ["tables/classifier_accuracy.csv", "figures/classifier_accuracy.png",
+                            "tables/classifier_accuracy_regularisation.csv"],
     "HSMM vs HMM on noise": ["tables/noise_test.csv", "figures/noise_test.png",
                              "figures/noise_test_example.png"],
     "Simulated Pepper trials": ["tables/pepper_trials.csv", "figures/pepper_distance_min.png",
@@ -244,6 +246,30 @@ def test_sections_cover_every_artefact(built, tmp_path):
     assert titles == list(SECTION_TITLES[:-1])
 
 
+def test_regularisation_ablation_tables_match_their_runs(built):
+    """The default column is the main table's number; each setting comes from its own run."""
+    results, out, _ = built
+    ablation = pd.read_csv(out / "tables" / "classifier_accuracy_regularisation.csv")
+    main = pd.read_csv(out / "tables" / "classifier_accuracy.csv")
+    default = artefacts.reg_label(artefacts.DEFAULT_REG_SETTING)
+    assert list(ablation.columns[2:5]) == [default, "absolute reg",
+                                           "absolute reg, reg² per M-step (reference "
+                                           "implementation)"]
+    merged = ablation.merge(main, on=["classifier", "observed_percent"])
+    np.testing.assert_allclose(merged[default], merged["overall"], rtol=1e-12)
+    reference_run = pd.read_csv(results / "classifier_accuracy_reference_reg" / RESULTS_FILE)
+    acc = reference_run[(reference_run["metric"] == "accuracy")
+                        & (reference_run["interaction"] == "overall")]
+    expected = acc.groupby(["classifier", "fraction"])["value"].mean() * 100
+    got = ablation.set_index(["classifier", "observed_percent"])[
+        "absolute reg, reg² per M-step (reference implementation)"]
+    np.testing.assert_allclose(got.sort_index().to_numpy(), expected.sort_index().to_numpy(),
+                               rtol=1e-12)
+    comparison = pd.read_csv(out / "tables" / "model_comparison_regularisation.csv")
+    assert comparison["interaction"].iloc[-1] == "average"
+    assert comparison[default].notna().all() and comparison["absolute reg"].notna().all()
+
+
 def test_full_plan_uses_real_data_for_the_model_experiments():
     steps = {s.name: s for s in plan("full")}
     for name in ("model_comparison", "classifier_accuracy", "noise_test", "regularisation",
@@ -255,3 +281,21 @@ def test_full_plan_uses_real_data_for_the_model_experiments():
     assert not any(o.startswith("dataset=") for s in quick.values() for o in s.overrides)
     with pytest.raises(ValueError, match="profile must be one of"):
         plan("huge")
+
+
+def test_reproduce_results_relative_to_the_working_directory(tmp_path, monkeypatch):
+    """Issue 12: ``reproduce --results RELATIVE`` resolved against the package checkout."""
+    from hsmm_study.report import reproduce as R
+
+    seen = {}
+
+    def fake(results_dir, profile, **kwargs):
+        seen["results"] = Path(results_dir)
+        return {"steps": []}
+
+    monkeypatch.setattr(R, "reproduce", fake)
+    monkeypatch.chdir(tmp_path)
+    assert R.main(["--results", "mine", "--profile", "quick"]) == 0
+    assert seen["results"] == tmp_path / "mine"
+    assert R.main(["--profile", "quick"]) == 0
+    assert seen["results"] == R.DEFAULT_RESULTS_DIR
