@@ -201,10 +201,12 @@ def bench_streaming_step(repeats=2, n_steps=N_STEPS):
 NUISI = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nuisi" / "traj_data.npz"
 
 
-def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6):
+def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
+                         scales=("data", "absolute")):
     """How often inference recomputes a sequence in log space (its scaled pass not provably
     exact): during EM of one HSMM per NuiSI interaction, and when scoring the wrong-class
-    test demos (score, then the 9-dim leader filter). Rows: flagged / all sequence passes."""
+    test demos (score, then the 9-dim leader filter). Rows: flagged / all sequence passes,
+    for the default data-relative ``reg`` and the absolute one."""
     if not NUISI.exists():
         return []
     data = np.load(NUISI, allow_pickle=True)
@@ -226,13 +228,13 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6):
     rows = []
     inference._needs_log_space = counting
     try:
-        for reg in regs:
+        for scale, reg in ((scale, reg) for scale in scales for reg in regs):
             counts.clear()
             for label in range(4):
                 phase[0] = "train"
                 X = np.vstack([x for x, y in train if y == label])
                 lengths = [len(x) for x, y in train if y == label]
-                params = GaussianHSMM(n_states, reg=reg).fit(X, lengths).params_
+                params = GaussianHSMM(n_states, reg=reg, reg_scale=scale).fit(X, lengths).params_
                 phase[0] = "score"
                 leader = params.marginal(np.arange(9))
                 for x, y in test:
@@ -242,7 +244,8 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6):
             for name, key in (("EM on the training demos", "train"),
                               ("wrong-class score + leader filter", "score")):
                 flagged, total = counts.get(key, (0, 0))
-                rows.append((f"NuiSI log-space passes, {name}", f"K={n_states} reg={reg:g}",
+                rows.append((f"NuiSI log-space passes, {name}",
+                             f"K={n_states} reg={reg:g} ({scale})",
                              100.0 * flagged / max(total, 1), f"% of {total}"))
     finally:
         inference._needs_log_space = original
