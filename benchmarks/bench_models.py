@@ -3,8 +3,9 @@
 Run ``.venv/bin/python benchmarks/bench_models.py`` (one BLAS thread: the Makefile's
 ``make bench`` sets it). The reference problem: 15 sequences x 250 steps, 12 dims,
 3/5/8 states, 40 EM iterations forced (``tol=-inf`` here, ``tol=0`` for hmmlearn, whose
-row states the iterations it ran); HSMM ``max_duration = 3 * ceil(250 / n_states)``, the
-package default; times are the best of ``repeats`` fits after a compile warm-up.
+row states the iterations it ran); HSMM ``max_duration = 3 * ceil(250 / n_states)`` (the
+package's earlier default rule, fixed here so that the rows stay comparable); times are the
+best of ``repeats`` fits after a compile warm-up.
 :func:`bench_hsmm_vs_hmmlearn_scaling` fits the 8-state HSMM (max_duration 94) and
 hmmlearn's GaussianHMM with ``implementation='scaling'`` alternately in this process and
 prints their per-iteration times and ratio (the issue's goal: <= 0.3; the ratio moves by a
