@@ -3,10 +3,16 @@
 Run ``.venv/bin/python benchmarks/bench_models.py`` (one BLAS thread: the Makefile's
 ``make bench`` sets it). The reference problem: 15 sequences x 250 steps, 12 dims,
 3/5/8 states, 40 EM iterations forced (``tol=-inf`` here, ``tol=0`` for hmmlearn, whose
-row states the iterations it ran); HSMM ``max_duration = 3 * ceil(250 / n_states)``, the
-package default; times are the best of ``repeats`` fits after a compile warm-up. Each
-``bench_*`` function returns rows ``(benchmark, setting, value, unit)``; :data:`BENCHMARKS`
-lists the ones :func:`main` runs, so other layers append theirs.
+row states the iterations it ran); HSMM ``max_duration = 3 * ceil(250 / n_states)`` (the
+package's earlier default rule, fixed here so that the rows stay comparable); times are the
+best of ``repeats`` fits after a compile warm-up.
+:func:`bench_hsmm_vs_hmmlearn_scaling` fits the 8-state HSMM (max_duration 94) and
+hmmlearn's GaussianHMM with ``implementation='scaling'`` alternately in this process and
+prints their per-iteration times and ratio (the issue's goal: <= 0.3; the ratio moves by a
+few hundredths with the machine's load). :func:`bench_exact_fallback` counts how often
+inference recomputes a sequence in log space on NuiSI (skipped without ``../shared/data``).
+Each ``bench_*`` function returns rows ``(benchmark, setting, value, unit)``;
+:data:`BENCHMARKS` lists the ones :func:`main` runs, so other layers append theirs.
 """
 
 import argparse
@@ -14,6 +20,7 @@ import math
 import time
 import tracemalloc
 import warnings
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -104,6 +111,35 @@ def bench_hmmlearn_fit(repeats=2):
     return rows
 
 
+def bench_hsmm_vs_hmmlearn_scaling(repeats=3, n_states=8, max_duration=94):
+    """One HSMM EM iteration against one hmmlearn GaussianHMM iteration with
+    ``implementation='scaling'`` on the same data, fitted alternately in this process
+    (best of ``repeats`` each), and their ratio (the issue's goal: <= 0.3)."""
+    from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
+
+    X, lengths = reference_data()
+    hsmm = GaussianHSMM(n_states, n_iter=N_ITER, tol=-np.inf, max_duration=max_duration)
+
+    def fit_hmmlearn():
+        model = HmmlearnHMM(n_components=n_states, covariance_type="full", n_iter=N_ITER,
+                            tol=0.0, random_state=0, implementation="scaling")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model.fit(X, lengths)
+        return model
+
+    n_iter = len(fit_hmmlearn().monitor_.history)
+    best_hsmm, best_ref = np.inf, np.inf
+    for _ in range(repeats):
+        best_hsmm = min(best_hsmm, _best_time(lambda: hsmm.fit(X, lengths), 1) / N_ITER)
+        best_ref = min(best_ref, _best_time(fit_hmmlearn, 1) / n_iter)
+    setting = f"K={n_states} max_duration={max_duration}"
+    return [("hsmm_study GaussianHSMM fit (side by side)", setting, 1e3 * best_hsmm, "ms/iter"),
+            ("hmmlearn GaussianHMM fit, scaling (side by side)", f"K={n_states} ({n_iter} iter)",
+             1e3 * best_ref, "ms/iter"),
+            ("HSMM / hmmlearn-scaling iteration time", setting, best_hsmm / best_ref, "ratio")]
+
+
 def bench_filter_step(repeats=2, n_steps=N_STEPS):
     """``inference.filter_step`` on the 6-dim leader marginal of an 8-state HSMM."""
     X, lengths = reference_data()
@@ -162,9 +198,65 @@ def bench_streaming_step(repeats=2, n_steps=N_STEPS):
     return rows
 
 
+#: NuiSI beside the checkout (``../shared/data``); :func:`bench_exact_fallback` skips without it
+NUISI = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nuisi" / "traj_data.npz"
+
+
+def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
+                         scales=("data", "absolute")):
+    """How often inference recomputes a sequence in log space (its scaled pass not provably
+    exact): during EM of one HSMM per NuiSI interaction, and when scoring the wrong-class
+    test demos (score, then the 9-dim leader filter). Rows: flagged / all sequence passes,
+    for the default data-relative ``reg`` and the absolute one."""
+    if not NUISI.exists():
+        return []
+    data = np.load(NUISI, allow_pickle=True)
+    train = [(np.asarray(x, float), int(y)) for x, y in zip(data["train_data"],
+                                                             data["train_labels"], strict=True)]
+    test = [(np.asarray(x, float), int(y)) for x, y in zip(data["test_data"],
+                                                            data["test_labels"], strict=True)]
+    counts = {}
+    original = inference._needs_log_space
+
+    def counting(*args, **kwargs):
+        flagged = original(*args, **kwargs)
+        total = counts.setdefault(phase[0], [0, 0])
+        total[0] += int(flagged.sum())
+        total[1] += flagged.size
+        return flagged
+
+    phase = ["train"]
+    rows = []
+    inference._needs_log_space = counting
+    try:
+        for scale, reg in ((scale, reg) for scale in scales for reg in regs):
+            counts.clear()
+            for label in range(4):
+                phase[0] = "train"
+                X = np.vstack([x for x, y in train if y == label])
+                lengths = [len(x) for x, y in train if y == label]
+                params = GaussianHSMM(n_states, reg=reg, reg_scale=scale).fit(X, lengths).params_
+                phase[0] = "score"
+                leader = params.marginal(np.arange(9))
+                for x, y in test:
+                    if y != label:
+                        inference.score(params, inference.log_emission(params, x))
+                        inference.filter_states(leader, inference.log_emission(leader, x[:, :9]))
+            for name, key in (("EM on the training demos", "train"),
+                              ("wrong-class score + leader filter", "score")):
+                flagged, total = counts.get(key, (0, 0))
+                rows.append((f"NuiSI log-space passes, {name}",
+                             f"K={n_states} reg={reg:g} ({scale})",
+                             100.0 * flagged / max(total, 1), f"% of {total}"))
+    finally:
+        inference._needs_log_space = original
+    return rows
+
+
 #: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
-BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_filter_step,
-              bench_hsmm_memory, bench_streaming_step]
+BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_hsmm_vs_hmmlearn_scaling,
+              bench_filter_step,
+              bench_hsmm_memory, bench_streaming_step, bench_exact_fallback]
 
 
 def main(argv=None):
