@@ -69,9 +69,15 @@ class Step:
     overrides: tuple[str, ...]
 
     def command(self, results_dir: Path) -> str:
-        """The shell command of this step (folder relative to the repository root)."""
-        parts = ["hsmm-study", *self.overrides,
-                 f"hydra.run.dir={(Path(results_dir) / self.name).as_posix()}"]
+        """The shell command of this step, run from the repository root (a folder inside the
+        repository is shown relative to it, so no machine's path is recorded)."""
+        folder = Path(results_dir) / self.name
+        if folder.is_absolute():
+            try:
+                folder = folder.resolve().relative_to(REPO_ROOT.resolve())
+            except ValueError:
+                pass
+        parts = ["hsmm-study", *self.overrides, f"hydra.run.dir={folder.as_posix()}"]
         return " ".join(shlex.quote(p) for p in parts)
 
 

@@ -302,3 +302,10 @@ def test_reproduce_results_relative_to_the_working_directory(tmp_path, monkeypat
     assert seen["results"] == tmp_path / "mine"
     assert R.main(["--profile", "quick"]) == 0
     assert seen["results"] == R.DEFAULT_RESULTS_DIR
+
+
+def test_step_commands_inside_the_checkout_record_no_machine_path():
+    step = plan("full")[0]
+    command = step.command(REPO_ROOT / "outputs" / "reproduce")
+    assert command.endswith(f"hydra.run.dir=outputs/reproduce/{step.name}")
+    assert str(REPO_ROOT) not in command
