@@ -62,6 +62,19 @@ def _elbow_frame(pitch, roll):
     return _rot_y(pitch) @ _rot_z(roll) @ fixed
 
 
+def _checked_arm(angles, upper_arm_length: float, forearm_length: float) -> np.ndarray:
+    """``angles`` as (T, 4) floats, after checking them and the segment lengths."""
+    angles = np.atleast_2d(np.asarray(angles, dtype=float))
+    if angles.ndim != 2 or angles.shape[-1] != 4:
+        raise ValueError(f"expected angles of shape (T, 4), found {angles.shape}")
+    if upper_arm_length <= 0 or forearm_length <= 0:
+        raise ValueError(
+            f"segment lengths must be positive, found upper_arm_length={upper_arm_length}, "
+            f"forearm_length={forearm_length}"
+        )
+    return angles
+
+
 def arm_positions(
     angles: np.ndarray,
     upper_arm_length: float = 0.29,
@@ -76,14 +89,7 @@ def arm_positions(
     (``|ELBOW_OFFSET|``, ``|WRIST_OFFSET|``) these are ``kinematics.arm_points`` relative to
     the shoulder.
     """
-    angles = np.atleast_2d(np.asarray(angles, dtype=float))
-    if angles.ndim != 2 or angles.shape[-1] != 4:
-        raise ValueError(f"expected angles of shape (T, 4), found {angles.shape}")
-    if upper_arm_length <= 0 or forearm_length <= 0:
-        raise ValueError(
-            f"segment lengths must be positive, found upper_arm_length={upper_arm_length}, "
-            f"forearm_length={forearm_length}"
-        )
+    angles = _checked_arm(angles, upper_arm_length, forearm_length)
     pitch, roll, elbow_yaw, elbow_roll = np.moveaxis(angles, -1, 0)
     upper = np.einsum("tij,j->ti", _rot_y(pitch) @ _rot_z(roll), _UPPER)
     frame = _elbow_frame(pitch, roll) @ _rot_x(elbow_yaw) @ _rot_z(elbow_roll)
@@ -111,14 +117,7 @@ def two_segment_arm_positions(
     chain: :func:`retarget_right_arm` of these points gives angles a few degrees off those
     given (the synthetic data was defined with this model and stays as it was).
     """
-    angles = np.atleast_2d(np.asarray(angles, dtype=float))
-    if angles.ndim != 2 or angles.shape[-1] != 4:
-        raise ValueError(f"expected angles of shape (T, 4), found {angles.shape}")
-    if upper_arm_length <= 0 or forearm_length <= 0:
-        raise ValueError(
-            f"segment lengths must be positive, found upper_arm_length={upper_arm_length}, "
-            f"forearm_length={forearm_length}"
-        )
+    angles = _checked_arm(angles, upper_arm_length, forearm_length)
     pitch, roll, elbow_yaw, elbow_roll = np.moveaxis(angles, -1, 0)
     cp, sp, cr, sr = np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
     e1 = np.stack([cp * cr, sr, -sp * cr], axis=-1)

@@ -494,15 +494,14 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
     """Table: the reference approach's position MSE per regularisation setting."""
     from hsmm_study.experiments import model_comparison
 
-    groups = by_reg_setting(runs)
-    if len(groups) < 2:
-        return []
-    columns = {}
-    for setting, chosen in groups.items():
+    def reference_mse(chosen: list[Run]) -> pd.Series:
         stats = _run_statistics(chosen, model_comparison)[1]
         part = stats[(stats["metric"] == "mse_position") & (stats["model"] == "reference")]
-        columns[reg_label(setting)] = part.set_index("interaction")["mean"]
-    frame = pd.DataFrame(columns)
+        return part.set_index("interaction")["mean"]
+
+    frame = _per_reg_setting(runs, reference_mse)
+    if frame is None:
+        return []
     frame = frame.loc[[*_interaction_order([i for i in frame.index if i != "average"]),
                        *(["average"] if "average" in frame.index else [])]]
     frame = frame.rename_axis("interaction").reset_index()
@@ -512,6 +511,15 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
                       f"{_reg_value(runs)}): relative to each dimension's training variance "
                       "(the default), absolute (in m² and (m/frame)²), and the reference "
                       "implementation's schedule (absolute reg at k-bins, reg² per M-step)")]
+
+
+def _per_reg_setting(runs: list[Run], value_of) -> pd.DataFrame | None:
+    """One column ``value_of(runs of a setting)`` per regularisation setting (the default
+    first); None when the runs have a single setting (no ablation to show)."""
+    groups = by_reg_setting(runs)
+    if len(groups) < 2:
+        return None
+    return pd.DataFrame({reg_label(s): value_of(chosen) for s, chosen in groups.items()})
 
 
 def _reg_value(runs: list[Run]) -> str:
@@ -580,15 +588,15 @@ def _classifier_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
     """Table: overall accuracy per classifier and observed fraction, per regularisation."""
     from hsmm_study.experiments import classifier_accuracy
 
-    groups = by_reg_setting(runs)
-    if len(groups) < 2:
-        return []
-    columns = {}
-    for setting, chosen in groups.items():
+    def overall_accuracy(chosen: list[Run]) -> pd.Series:
         acc = classifier_accuracy.accuracy_table(_concat(chosen))
         overall = acc[acc["interaction"] == "overall"]
-        columns[reg_label(setting)] = overall.set_index(["classifier", "fraction"])["mean"] * 100
-    frame = pd.DataFrame(columns).reset_index()
+        return overall.set_index(["classifier", "fraction"])["mean"] * 100
+
+    frame = _per_reg_setting(runs, overall_accuracy)
+    if frame is None:
+        return []
+    frame = frame.reset_index()
     frame.insert(1, "observed_percent", frame.pop("fraction") * 100.0)
     frame["reference_overall"] = [ref.CLASSIFIER_ACCURACY.get(round(p / 100.0, 6))
                                   if c == ref.CLASSIFIER_METHOD else None

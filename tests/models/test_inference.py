@@ -1,6 +1,5 @@
 """Inference oracles: brute-force enumeration, references, filter, HMM/HSMM/GMM equalities."""
 
-import itertools
 
 import numpy as np
 import pytest
@@ -11,67 +10,22 @@ from scipy.special import logsumexp
 
 from hsmm_study.models import _reference
 from hsmm_study.models import inference as inf
-from hsmm_study.models.durations import log_survival
 from hsmm_study.models.params import HMMParams, HSMMParams
+from tests.models.enumeration import best_path, enumerate_hmm, enumerate_hsmm, runs_of
 from tests.models.helpers import left_to_right_hsmm, random_hmm, random_hsmm
 
 
-def _runs(path):
-    runs = []
-    for k, grp in itertools.groupby(path):
-        runs.append((k, len(list(grp))))
-    return runs
-
-
 def brute_force_hmm(params, log_b):
-    K = params.n_states
-    T = log_b.shape[0]
-    paths = np.array(list(itertools.product(range(K), repeat=T)))
-    with np.errstate(divide="ignore"):
-        lp = np.log(params.initial_probs)[paths[:, 0]] + log_b[np.arange(T), paths].sum(1)
-        lp += np.log(params.transition_matrix)[paths[:, :-1], paths[:, 1:]].sum(1)
-    ll = logsumexp(lp)
-    w = np.exp(lp - ll)
-    gamma = np.zeros((T, K))
-    for t in range(T):
-        np.add.at(gamma[t], paths[:, t], w)
-    return ll, gamma, paths[np.argmax(lp)]
+    """Enumeration of every state path: log-likelihood, posteriors, best path."""
+    ll, gamma, _, _, _, _, scores = enumerate_hmm(params, log_b)
+    return ll, gamma, best_path(scores)
 
 
 def brute_force_hsmm(params, log_b, censor_final_segment=True):
-    """Enumerate every segmentation; the final segment weighs S(d) (censored) or p(d)."""
-    K, D = params.duration_logpmf.shape
-    T = log_b.shape[0]
-    logsurv = log_survival(params.duration_logpmf)
-    if not censor_final_segment:
-        logsurv = params.duration_logpmf
-    with np.errstate(divide="ignore"):
-        log_pi, log_A = np.log(params.initial_probs), np.log(params.transition_matrix)
-    scores, paths, segs = [], [], []
-    for path in itertools.product(range(K), repeat=T):
-        runs = _runs(path)
-        if any(d > D for _, d in runs):
-            continue
-        lp = log_pi[runs[0][0]] + log_b[np.arange(T), list(path)].sum()
-        for i, (k, d) in enumerate(runs):
-            last = i == len(runs) - 1
-            lp += logsurv[k, d - 1] if last else params.duration_logpmf[k, d - 1]
-            if not last:
-                lp += log_A[k, runs[i + 1][0]]
-        scores.append(lp)
-        paths.append(path)
-        segs.append(runs)
-    scores = np.array(scores)
-    ll = logsumexp(scores)
-    w = np.exp(scores - ll)
-    gamma = np.zeros((T, K))
-    dur = np.zeros((K, D))
-    cens = np.zeros((K, D))
-    for wi, path, runs in zip(w, paths, segs, strict=True):
-        gamma[np.arange(T), list(path)] += wi
-        for i, (k, d) in enumerate(runs):
-            (cens if i == len(runs) - 1 else dur)[k, d - 1] += wi
-    return ll, gamma, dur, cens, np.array(paths[int(np.argmax(scores))])
+    """Every segmentation; the final segment weighs S(d) (censored) or p(d): log-likelihood,
+    posteriors, non-final and final duration counts, best path."""
+    ll, gamma, _, dur, cens, _, scores = enumerate_hsmm(params, log_b, censor_final_segment)
+    return ll, gamma, dur, cens, best_path(scores)
 
 
 @pytest.mark.parametrize("T", [1, 2, 4, 6])
@@ -238,7 +192,7 @@ def test_sampling_reproducible_and_respects_structure():
     a = inf.sample(params, 200, random_state=4)
     b = inf.sample(params, 200, random_state=4)
     np.testing.assert_array_equal(a.X, b.X)
-    runs = _runs(a.states)
+    runs = runs_of(a.states)
     assert all(d <= params.max_duration for _, d in runs)
     assert all((k2 - k1) % 3 == 1 for (k1, _), (k2, _) in zip(runs, runs[1:], strict=False))
     hmm = random_hmm(np.random.default_rng(0))
