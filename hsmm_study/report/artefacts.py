@@ -613,18 +613,19 @@ def _classifier_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
 
 def noise_test_figures(ctx: Context) -> list[Block]:
     """Figure and table: HSMM vs HMM with the leader replaced by noise, and the verdict."""
-    runs = ctx.runs_of("noise_test")
-    if not runs:
+    all_runs = ctx.runs_of("noise_test")
+    if not all_runs:
         return [ctx.missing("noise_test", "the HSMM-vs-HMM noise test")]
     from hsmm_study.experiments import noise_test
     from hsmm_study.report.plot_experiments import plot_noise_test
 
+    runs, setting = main_runs(all_runs)
     alpha, stats = _run_statistics(runs, noise_test)
     position = stats[stats["metric"] == "mse_position"]
     blocks: list[Block] = [ctx.table(_statistics_table(position, "model"), "noise_test",
-                                     "Noise test, follower position MSE (m²): mean, SD, min, "
-                                     "max over repeats; Welch t-test of the HMM against the "
-                                     f"HSMM (significant: p < {alpha:g})"),
+                                     f"Noise test, follower position MSE (m²), {setting}: "
+                                     "mean, SD, min, max over repeats; Welch t-test of the HMM "
+                                     f"against the HSMM (significant: p < {alpha:g})"),
                        *constant_repeats_note(position)]
     avg = position[position["interaction"] == "average"].set_index("model")
     if {"hsmm", "hmm"} <= set(avg.index):
@@ -648,7 +649,29 @@ def noise_test_figures(ctx: Context) -> list[Block]:
                              "prediction of both models against the ground truth")
     if copied is not None:
         blocks.append(copied)
+    blocks.extend(_noise_test_ablation(ctx, all_runs))
     return blocks
+
+
+def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
+    """Table: HSMM and HMM position MSE and the t-test's p per regularisation setting."""
+    from hsmm_study.experiments import noise_test
+
+    def per_model(chosen: list[Run]) -> pd.Series:
+        stats = _run_statistics(chosen, noise_test)[1]
+        part = stats[(stats["metric"] == "mse_position")
+                     & (stats["interaction"] == "average")].set_index("model")
+        return pd.Series({"hsmm_mean": part.at["hsmm", "mean"],
+                          "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"]})
+
+    frame = _per_reg_setting(runs, per_model)
+    if frame is None:
+        return []
+    frame = frame.T.rename_axis("regularisation").reset_index()
+    return [ctx.table(frame, "noise_test_regularisation", "Regularisation ablation of the "
+                      "noise test: follower position MSE (m², average over interactions) of "
+                      "the HSMM and the HMM and the Welch t-test's p, per setting of the "
+                      f"covariance regularisation (reg = {_reg_value(runs)})")]
 
 
 # -- simulation -----------------------------------------------------------------------------

@@ -118,6 +118,9 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
                 f"features.n_steps={CLASSIFIER_STEPS}", *reg))
           for name, reg in REG_ABLATION.items()),
         Step("noise_test", "noise_test", ("experiment=noise_test", *data, *batch, *repeated)),
+        *(Step(f"noise_test_{name}", "noise_test",
+               ("experiment=noise_test", *data, *batch, *repeated, *reg))
+          for name, reg in REG_ABLATION.items()),
         Step("regularisation", "regularisation",
              ("experiment=regularisation", *data, *batch, *repeated)),
         Step("model_inspection_handshake", "model_inspection",

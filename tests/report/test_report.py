@@ -41,7 +41,8 @@ EXPECTED_FILES = {
                          "tables/model_comparison_regularisation.csv"],
     "Classifier accuracy": ["tables/classifier_accuracy.csv", "figures/classifier_accuracy.png",
                             "tables/classifier_accuracy_regularisation.csv"],
-    "HSMM vs HMM on noise": ["tables/noise_test.csv", "figures/noise_test.png",
+    "HSMM vs HMM on noise": ["tables/noise_test.csv", "tables/noise_test_regularisation.csv",
+                             "figures/noise_test.png",
                              "figures/noise_test_example.png"],
     "Simulated Pepper trials": ["tables/pepper_trials.csv", "tables/pepper_placement_tests.csv",
                                 "tables/pepper_placement_wins.csv",
@@ -268,6 +269,12 @@ def test_regularisation_ablation_tables_match_their_runs(built):
         "absolute reg, reg² per M-step (reference implementation)"]
     np.testing.assert_allclose(got.sort_index().to_numpy(), expected.sort_index().to_numpy(),
                                rtol=1e-12)
+    noise = pd.read_csv(out / "tables" / "noise_test_regularisation.csv")
+    main_noise = pd.read_csv(out / "tables" / "noise_test.csv")
+    average = main_noise[main_noise["interaction"] == "average"].set_index("model")["mean"]
+    assert list(noise["regularisation"]) == list(ablation.columns[2:5])
+    np.testing.assert_allclose(noise.loc[0, ["hsmm_mean", "hmm_mean"]].to_numpy(dtype=float),
+                               [average["hsmm"], average["hmm"]], rtol=1e-12)
     comparison = pd.read_csv(out / "tables" / "model_comparison_regularisation.csv")
     assert comparison["interaction"].iloc[-1] == "average"
     assert comparison[default].notna().all() and comparison["absolute reg"].notna().all()
