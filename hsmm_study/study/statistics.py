@@ -376,7 +376,9 @@ def cronbach_alphas(means: pd.DataFrame, scales: Mapping[str, Sequence[str]],
                     conditions: Sequence[str] | None = None) -> pd.DataFrame:
     """Cronbach's alpha of each configured scale (a group of items), per condition, over
     participants' trial means. Columns ``scale, condition, n_items, n, cronbach_alpha,
-    CI95_low, CI95_high`` (pingouin's 95 % CI)."""
+    CI95_low, CI95_high`` (pingouin's 95 % CI) and ``note``: alpha is undefined (empty)
+    when the scale's total has zero variance, and an item with zero variance (a ceiling
+    item) is named, since it lowers alpha without measuring anything."""
     conditions = _conditions(means, conditions)
     known = set(_items(means))
     rows = []
@@ -392,12 +394,20 @@ def cronbach_alphas(means: pd.DataFrame, scales: Mapping[str, Sequence[str]],
             if wide.isna().any().any():
                 raise ValueError(f"scale {scale!r}, condition {cond!r}: participants "
                                  f"{wide.index[wide.isna().any(axis=1)].tolist()} lack items")
-            alpha, ci = pg.cronbach_alpha(data=wide.astype(float))
+            values = wide.astype(float)
+            constant = [i for i in items if _is_constant(values[i].to_numpy())]
+            if _is_constant(values.sum(axis=1).to_numpy()):
+                alpha, ci = np.nan, (np.nan, np.nan)
+                note = "undefined: the scale's total has zero variance"
+            else:
+                alpha, ci = pg.cronbach_alpha(data=values)
+                note = (f"items {constant} have zero variance (every rating equal)"
+                        if constant else "")
             rows.append({"scale": scale, "condition": cond, "n_items": len(items),
                          "n": len(wide), "cronbach_alpha": float(alpha),
-                         "CI95_low": float(ci[0]), "CI95_high": float(ci[1])})
+                         "CI95_low": float(ci[0]), "CI95_high": float(ci[1]), "note": note})
     return pd.DataFrame(rows, columns=["scale", "condition", "n_items", "n", "cronbach_alpha",
-                                       "CI95_low", "CI95_high"])
+                                       "CI95_low", "CI95_high", "note"])
 
 
 def would_repeat_counts(repeat: pd.DataFrame,

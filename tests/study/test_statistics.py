@@ -217,6 +217,23 @@ def test_mixed_anova_needs_two_groups():
         S.mixed_anova(means, between="group")
 
 
+def test_cronbach_names_a_ceiling_item_and_is_undefined_on_a_constant_scale():
+    _, means = study_means(8, seed=11)
+    items = sorted(means["item"].unique())[:3]
+    ceiling = means.copy()
+    ceiling.loc[ceiling["item"] == items[0], "rating"] = 5.0
+    table = S.cronbach_alphas(ceiling, {"scale": items})
+    assert table["cronbach_alpha"].notna().all()
+    assert table["note"].str.contains(rf"items \['{items[0]}'\] have zero variance").all()
+    flat = means.copy()
+    flat.loc[flat["item"].isin(items), "rating"] = 4.0
+    table = S.cronbach_alphas(flat, {"scale": items})
+    assert table["cronbach_alpha"].isna().all() and table["CI95_low"].isna().all()
+    assert (table["note"] == "undefined: the scale's total has zero variance").all()
+    normal = S.cronbach_alphas(means, {"scale": items})
+    assert (normal["note"] == "").all()
+
+
 def test_cronbach_rejects_unknown_items():
     _, means = study_means(6, seed=11)
     with pytest.raises(ValueError, match="scale 'social' needs two or more known items"):
