@@ -441,9 +441,12 @@ def save_figure(fig, path) -> None:
 
     from hsmm_study.results import atomic_write_bytes
 
+    from hsmm_study.report.style import figure_metadata
+
     path = Path(path)
     buffer = io.BytesIO()
-    fig.savefig(buffer, format=path.suffix.lstrip("."), dpi=110)
+    fmt = path.suffix.lstrip(".")
+    fig.savefig(buffer, format=fmt, dpi=110, metadata=figure_metadata(fmt))
     atomic_write_bytes(path, buffer.getvalue())
 
 

@@ -116,7 +116,7 @@ def png_as_pdf(png: bytes, dpi: float = 110.0) -> bytes:
     ax.imshow(image)
     ax.set_axis_off()
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="pdf", dpi=dpi)
+    fig.savefig(buffer, format="pdf", dpi=dpi, metadata=style.figure_metadata("pdf"))
     return buffer.getvalue()
 
 

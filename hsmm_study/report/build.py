@@ -94,7 +94,9 @@ def sections(ctx: A.Context) -> list[tuple[str, list[Block]]]:
             Paragraph("Predictions against the ground truth for each `reg`, with the "
                       "jaggedness of the prediction (mean absolute second difference of the "
                       "predicted follower positions). The reference compared reg in {1e-2, "
-                      "1e-3, 1e-6} and used 1e-2."),
+                      "1e-3, 1e-6} (absolute) and used 1e-2; here each reg is applied with "
+                      "the run's `reg_scale` (hyperparameter table; by default relative to "
+                      "each dimension's training variance)."),
             *art["regularisation"](ctx)]),
         ("Trained models", [Paragraph(f"Reference: {ref.INSPECTION_FINDING}."),
                             *art["model_inspection"](ctx)]),

@@ -84,6 +84,12 @@ def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7.0, 4.0), **kwargs):
     return fig, axes
 
 
+def figure_metadata(fmt: str) -> dict | None:
+    """Metadata for ``savefig`` that keeps a figure file byte-identical between runs (a
+    PDF otherwise records its creation time)."""
+    return {"CreationDate": None} if fmt == "pdf" else None
+
+
 def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
     """Write ``fig`` to ``stem.png`` and ``stem.pdf`` (atomically); returns the paths."""
     import matplotlib
@@ -93,6 +99,6 @@ def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
     with matplotlib.rc_context(RC_PARAMS):
         for fmt in formats:
             buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=DPI)
+            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=figure_metadata(fmt))
             written.append(atomic_write_bytes(stem.with_suffix(f".{fmt}"), buffer.getvalue()))
     return written

@@ -107,3 +107,23 @@ def test_constant_repeats_are_flagged_and_varying_ones_are_not():
     assert "no value varied over the repeats" in note.text
     assert constant_repeats_note(stats.assign(sd=[0.0, 0.1])) == []
     assert constant_repeats_note(stats.assign(n=[1, 1])) == []
+
+
+def test_saved_figures_are_byte_identical_between_runs(tmp_path, monkeypatch):
+    """No creation time in the files: two runs at different times write the same bytes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hsmm_study.report.style import save_figure
+
+    contents = []
+    for name, epoch in (("a", "1000000000"), ("b", "1700000000")):
+        monkeypatch.setenv("SOURCE_DATE_EPOCH", epoch)  # matplotlib's clock for PDF dates
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [1, 0])
+        paths = save_figure(fig, tmp_path / name)
+        plt.close(fig)
+        contents.append([p.read_bytes() for p in paths])
+    assert contents[0] == contents[1]
