@@ -439,9 +439,8 @@ def save_figure(fig, path) -> None:
     import io
     from pathlib import Path
 
-    from hsmm_study.results import atomic_write_bytes
-
     from hsmm_study.report.style import figure_metadata
+    from hsmm_study.results import atomic_write_bytes
 
     path = Path(path)
     buffer = io.BytesIO()

@@ -17,6 +17,7 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 logger = logging.getLogger(__name__)
 
@@ -155,72 +156,114 @@ def _expected_log_likelihood(counts: np.ndarray, logpmf: np.ndarray) -> np.ndarr
 def _fit_discretised_normal(counts, start_mean, start_std, min_std, max_duration,
                             max_iter=50):
     """Maximise ``sum_d c_d log p(d)`` over the discretised, truncated normal family, for
-    every row of ``counts`` (K, D) at once; returns the fitted log-pmfs (K, D).
+    every row of ``counts`` (K, D); returns the fitted log-pmfs (K, D).
 
     The family is exponential in ``(u, u^2)`` with ``u = (d - centre) / scale``, so the
     objective is concave in its natural parameters ``(a, b)``; projected Newton steps with
     backtracking from ``(start_mean, start_std)`` never decrease it. ``min_std <= std <=
     100 * max_duration`` is the box ``b_lo <= b <= b_hi`` with ``b = -scale^2 / (2 std^2)``.
     A row stops when its Newton decrement is below 1e-15 relative, or its step no longer
-    improves the objective or is below 1e-10.
+    improves the objective or is below 1e-10. Compiled (rows are independent): the EM
+    iteration calls it once.
     """
-    d = np.arange(1, max_duration + 1, dtype=float)
-    centre, scale = 0.5 * (max_duration + 1), max(float(max_duration), 1.0)
-    u = (d - centre) / scale
-    feats = np.vstack([u, u * u])  # (2, D)
-    n = counts.sum(axis=1)  # (K,)
-    target = counts @ feats.T / n[:, None]  # (K, 2)
-    b_lo = -(scale**2) / (2.0 * min_std**2)
-    b_hi = -(scale**2) / (2.0 * (100.0 * max_duration) ** 2)
+    counts = np.ascontiguousarray(counts, dtype=float)
+    return _newton_discretised_normal(
+        counts, np.ascontiguousarray(np.broadcast_to(start_mean, counts.shape[:1]), float),
+        np.ascontiguousarray(np.broadcast_to(start_std, counts.shape[:1]), float),
+        float(min_std), int(max_duration), int(max_iter))
 
-    def logpmf_of(eta):
-        logits = eta @ feats
-        return logits - _logsumexp(logits, axis=1, keepdims=True)
 
-    def objective(eta):
-        return n * ((target * eta).sum(axis=1) - _logsumexp(eta @ feats, axis=1))
+@njit(cache=True)
+def _row_objective(n, t0, t1, a, b, f0, f1):
+    """``n * (t . eta - log sum_d exp(eta . f(d)))`` and the log normaliser."""
+    m = -np.inf
+    for d in range(f0.shape[0]):
+        v = a * f0[d] + b * f1[d]
+        if v > m:
+            m = v
+    acc = 0.0
+    for d in range(f0.shape[0]):
+        acc += np.exp(a * f0[d] + b * f1[d] - m)
+    lse = m + np.log(acc)
+    return n * (t0 * a + t1 * b - lse), lse
 
-    b0 = -(scale**2) / (2.0 * np.asarray(start_std, dtype=float) ** 2)
-    eta = np.column_stack([-2.0 * b0 * (np.asarray(start_mean, dtype=float) - centre) / scale,
-                           np.clip(b0, b_lo, b_hi)])
-    value = objective(eta)
-    active = np.ones(len(counts), dtype=bool)
-    for _ in range(max_iter):
-        if not active.any():
-            break
-        p = np.exp(logpmf_of(eta))
-        moments = p @ feats.T  # (K, 2)
-        c00 = p @ feats[0] ** 2 - moments[:, 0] ** 2 + 1e-12
-        c01 = p @ (feats[0] * feats[1]) - moments[:, 0] * moments[:, 1]
-        c11 = p @ feats[1] ** 2 - moments[:, 1] ** 2 + 1e-12
-        grad = target - moments
-        det = c00 * c11 - c01**2
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.column_stack([(c11 * grad[:, 0] - c01 * grad[:, 1]) / det,
-                                    (c00 * grad[:, 1] - c01 * grad[:, 0]) / det])
-        active &= np.isfinite(step).all(axis=1) & (det > 0)
-        at_bound = ((eta[:, 1] <= b_lo * (1 - 1e-12)) & (step[:, 1] < 0)) | (
-            (eta[:, 1] >= b_hi * (1 + 1e-12)) & (step[:, 1] > 0))
-        step[at_bound] = np.column_stack([grad[at_bound, 0] / np.maximum(c00[at_bound],
-                                                                        1e-300),
-                                          np.zeros(at_bound.sum())])
-        # Newton decrement: the objective can gain about n * grad.step / 2 at most
-        active &= n * (grad * step).sum(axis=1) > 1e-15 * np.maximum(np.abs(value), 1.0)
-        step[~active] = 0.0
-        pending, improved = active.copy(), np.zeros_like(active)
-        for _ in range(30):
-            trial = eta + step
-            trial[:, 1] = np.clip(trial[:, 1], b_lo, b_hi)
-            trial_value = objective(trial)
-            accept = pending & (trial_value >= value)
-            improved |= accept & (trial_value > value)
-            eta[accept], value[accept] = trial[accept], trial_value[accept]
-            pending &= ~accept
-            if not pending.any():
+
+@njit(cache=True)
+def _newton_discretised_normal(counts, start_mean, start_std, min_std, max_duration,
+                               max_iter):
+    K, D = counts.shape
+    centre = 0.5 * (max_duration + 1)
+    scale = max(float(max_duration), 1.0)
+    f0 = np.empty(D)
+    f1 = np.empty(D)
+    for d in range(D):
+        f0[d] = (d + 1 - centre) / scale
+        f1[d] = f0[d] * f0[d]
+    b_lo = -(scale ** 2) / (2.0 * min_std ** 2)
+    b_hi = -(scale ** 2) / (2.0 * (100.0 * max_duration) ** 2)
+    out = np.empty((K, D))
+    for k in range(K):
+        n = 0.0
+        t0 = 0.0
+        t1 = 0.0
+        for d in range(D):
+            n += counts[k, d]
+            t0 += counts[k, d] * f0[d]
+            t1 += counts[k, d] * f1[d]
+        t0 /= n
+        t1 /= n
+        b0 = -(scale ** 2) / (2.0 * start_std[k] ** 2)
+        a = -2.0 * b0 * (start_mean[k] - centre) / scale
+        b = min(max(b0, b_lo), b_hi)
+        value, lse = _row_objective(n, t0, t1, a, b, f0, f1)
+        for _ in range(max_iter):
+            m0 = 0.0
+            m1 = 0.0
+            s00 = 0.0
+            s01 = 0.0
+            s11 = 0.0
+            for d in range(D):
+                p = np.exp(a * f0[d] + b * f1[d] - lse)
+                m0 += p * f0[d]
+                m1 += p * f1[d]
+                s00 += p * f0[d] * f0[d]
+                s01 += p * f0[d] * f1[d]
+                s11 += p * f1[d] * f1[d]
+            c00 = s00 - m0 * m0 + 1e-12
+            c01 = s01 - m0 * m1
+            c11 = s11 - m1 * m1 + 1e-12
+            g0 = t0 - m0
+            g1 = t1 - m1
+            det = c00 * c11 - c01 * c01
+            if not det > 0.0:
                 break
-            step[pending] *= 0.5
-        active &= improved & (np.abs(step).max(axis=1) >= 1e-10)
-    return logpmf_of(eta)
+            step0 = (c11 * g0 - c01 * g1) / det
+            step1 = (c00 * g1 - c01 * g0) / det
+            if not (np.isfinite(step0) and np.isfinite(step1)):
+                break
+            if (b <= b_lo * (1 - 1e-12) and step1 < 0) or (b >= b_hi * (1 + 1e-12)
+                                                          and step1 > 0):
+                step0 = g0 / max(c00, 1e-300)
+                step1 = 0.0
+            # Newton decrement: the objective can gain about n * grad.step / 2 at most
+            if not n * (g0 * step0 + g1 * step1) > 1e-15 * max(abs(value), 1.0):
+                break
+            improved = False
+            for _ in range(30):
+                trial_a = a + step0
+                trial_b = min(max(b + step1, b_lo), b_hi)
+                trial_value, trial_lse = _row_objective(n, t0, t1, trial_a, trial_b, f0, f1)
+                if trial_value >= value:
+                    improved = trial_value > value
+                    a, b, value, lse = trial_a, trial_b, trial_value, trial_lse
+                    break
+                step0 *= 0.5
+                step1 *= 0.5
+            if not (improved and max(abs(step0), abs(step1)) >= 1e-10):
+                break
+        for d in range(D):
+            out[k, d] = a * f0[d] + b * f1[d] - lse
+    return out
 
 
 @dataclass(frozen=True)

@@ -105,11 +105,23 @@ def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
 
 
 def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(centre, X - centre, outer products (T, D*D))``: the data part of the emission
-    M-step, computed once per fit."""
+    """``(centre, X - centre, products (T, D(D+1)/2))``: the data part of the emission
+    M-step, computed once per fit. The products are those of each pair of dims ``i <= j``
+    (``np.triu_indices`` order): covariances are symmetric, and the M-step's one matrix
+    product then costs about half of the full ``(T, D*D)`` one."""
     centre = X.mean(axis=0)
     Xc = X - centre
-    return centre, Xc, (Xc[:, :, None] * Xc[:, None, :]).reshape(X.shape[0], -1)
+    rows, cols = np.triu_indices(X.shape[1])
+    return centre, Xc, np.ascontiguousarray(Xc[:, rows] * Xc[:, cols])
+
+
+def _symmetric_from_upper(upper: np.ndarray, n_dims: int) -> np.ndarray:
+    """(K, D, D) symmetric matrices from their upper triangles (K, D(D+1)/2)."""
+    rows, cols = np.triu_indices(n_dims)
+    full = np.empty((upper.shape[0], n_dims * n_dims))
+    full[:, rows * n_dims + cols] = upper
+    full[:, cols * n_dims + rows] = upper
+    return full.reshape(-1, n_dims, n_dims)
 
 
 def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariances=None,
@@ -122,13 +134,13 @@ def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariance
     """
     centre, Xc, outer = centred_outer(X) if moments is None else moments
     mass = weights.sum(axis=0)
-    n_states, n_dims = weights.shape[1], X.shape[1]
+    n_dims = X.shape[1]
     empty = mass < MIN_STATE_MASS
     if np.any(empty) and previous_means is None:
         raise ValueError(f"states {np.flatnonzero(empty).tolist()} have no data to initialise")
     safe = np.where(empty, 1.0, mass)
     m = weights.T @ Xc / safe[:, None]
-    second = (weights.T @ outer).reshape(n_states, n_dims, n_dims) / safe[:, None, None]
+    second = _symmetric_from_upper(weights.T @ outer / safe[:, None], n_dims)
     covariances = regularised_covariances(second - m[:, :, None] * m[:, None, :], reg)
     means = m + centre
     if np.any(empty):

@@ -31,6 +31,7 @@ relative from the scaled pass. The online filter (:func:`filter_step`) does not 
 the future, so it always runs in log space (its state carries log probabilities).
 """
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -175,23 +176,32 @@ EXACT_RTOL = 1e-12
 _LOG_DBL_MIN = math.log(np.finfo(float).tiny)
 
 
-class _DurationConstants(NamedTuple):
-    hazard: np.ndarray
-    continuation: np.ndarray
-    log_hazard: np.ndarray
-    log_continuation: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    logpmf: np.ndarray
+class _DurationConstants:
+    """A log-pmf's hazard and continuation (linear, for the scaled kernels; in log space
+    on first use, for the exact kernels) and its support ``lo``/``hi``."""
+
+    def __init__(self, logpmf: np.ndarray):
+        self.logpmf = logpmf
+        h, r = hazard(logpmf)
+        self.hazard, self.continuation = np.ascontiguousarray(h), np.ascontiguousarray(r)
+        self.lo, self.hi = duration_support(logpmf)
+
+    @functools.cached_property
+    def _log_pair(self) -> tuple[np.ndarray, np.ndarray]:
+        log_h, log_r = log_hazard(self.logpmf)
+        return np.ascontiguousarray(log_h), np.ascontiguousarray(log_r)
+
+    @property
+    def log_hazard(self) -> np.ndarray:
+        return self._log_pair[0]
+
+    @property
+    def log_continuation(self) -> np.ndarray:
+        return self._log_pair[1]
 
 
 def _duration_constants(duration_logpmf) -> _DurationConstants:
-    logpmf = np.ascontiguousarray(duration_logpmf, dtype=float)
-    h, r = hazard(logpmf)
-    log_h, log_r = log_hazard(logpmf)
-    lo, hi = duration_support(logpmf)
-    c = np.ascontiguousarray
-    return _DurationConstants(c(h), c(r), c(log_h), c(log_r), lo, hi, logpmf)
+    return _DurationConstants(np.ascontiguousarray(duration_logpmf, dtype=float))
 
 
 def _log_likelihood_per_sequence(log_c: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -410,7 +420,8 @@ def _hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix
         fwd.scaled_b, fwd.start, fwd.end, starts, ends, fast, A, pmf, final, scale,
         dc.lo, dc.hi)
     redo = fwd.risky.copy()
-    for s in np.flatnonzero(fwd.risky)[np.isin(np.flatnonzero(fwd.risky), fast)]:
+    risky = np.flatnonzero(fwd.risky)
+    for s in (risky[np.isin(risky, fast)] if risky.size else risky):
         redo[s] = not _backward_certifies(log_b, fwd.log_c, starts[s], ends[s],
                                           largest_bend[s], dc)
     if np.any(redo[fast]):  # rerun without them, so that their counts do not enter
