@@ -111,8 +111,13 @@ def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     product then costs about half of the full ``(T, D*D)`` one."""
     centre = X.mean(axis=0)
     Xc = X - centre
-    rows, cols = np.triu_indices(X.shape[1])
-    return centre, Xc, np.ascontiguousarray(Xc[:, rows] * Xc[:, cols])
+    n_dims = X.shape[1]
+    products = np.empty((X.shape[0], n_dims * (n_dims + 1) // 2))
+    at = 0
+    for i in range(n_dims):  # row i of the upper triangle; no (T, D*D) temporary
+        np.multiply(Xc[:, i : i + 1], Xc[:, i:], out=products[:, at : at + n_dims - i])
+        at += n_dims - i
+    return centre, Xc, products
 
 
 def _symmetric_from_upper(upper: np.ndarray, n_dims: int) -> np.ndarray:
