@@ -60,6 +60,22 @@ class Figure:
 Block = Heading | Paragraph | Code | Table | Figure
 
 
+
+def embedded_png(png: bytes) -> bytes:
+    """The copy of a figure embedded in the HTML report: the PNG quantised to a 256-colour
+    palette (no dithering; plots have few colours), about a third of the size, or the PNG
+    itself when that is not smaller. The PNG files beside the report keep full colour."""
+    import io
+
+    from PIL import Image
+
+    image = Image.open(io.BytesIO(png)).convert("RGB")
+    palette = image.quantize(colors=256, method=Image.Quantize.MEDIANCUT,
+                             dither=Image.Dither.NONE)
+    buffer = io.BytesIO()
+    palette.save(buffer, format="PNG", optimize=True)
+    return buffer.getvalue() if buffer.tell() < len(png) else png
+
 def format_number(value, digits: int = DIGITS) -> str:
     """``value`` with ``digits`` significant digits; integers as integers; NaN as ``–``."""
     if value is None or isinstance(value, str):
@@ -163,7 +179,8 @@ def to_html(blocks: list[Block], folder: Path, title: str) -> str:
                         f"{html.escape(block.csv)}</code>)</caption><thead><tr>{head}</tr>"
                         f"</thead><tbody>{rows}</tbody></table>")
         elif isinstance(block, Figure):
-            data = base64.b64encode((Path(folder) / block.png).read_bytes()).decode("ascii")
+            png = embedded_png((Path(folder) / block.png).read_bytes())
+            data = base64.b64encode(png).decode("ascii")
             body.append(f'<figure><img alt="{html.escape(block.caption)}" '
                         f'src="data:image/png;base64,{data}"><figcaption>'
                         f"{_inline_html(block.caption)}</figcaption></figure>")

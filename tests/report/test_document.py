@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -127,3 +128,28 @@ def test_saved_figures_are_byte_identical_between_runs(tmp_path, monkeypatch):
         plt.close(fig)
         contents.append([p.read_bytes() for p in paths])
     assert contents[0] == contents[1]
+
+
+def test_embedded_figures_are_smaller_and_still_the_same_picture():
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    from hsmm_study.report.document import embedded_png
+
+    fig, ax = plt.subplots()
+    ax.plot(np.linspace(0, 1, 200), np.sin(np.linspace(0, 9, 200)))
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=130)
+    plt.close(fig)
+    png = buffer.getvalue()
+    small = embedded_png(png)
+    assert len(small) < len(png)
+    before = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    after = np.asarray(Image.open(io.BytesIO(small)).convert("RGB"), dtype=float)
+    assert before.shape == after.shape
+    assert np.abs(before - after).mean() < 2.0  # of 255: the same picture
