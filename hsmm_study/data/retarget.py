@@ -62,6 +62,16 @@ def _elbow_frame(pitch, roll):
     return _rot_y(pitch) @ _rot_z(roll) @ fixed
 
 
+def _arm_points(shoulder, upper, forearm, upper_arm_length, forearm_length) -> np.ndarray:
+    """Shoulder, elbow and wrist (T, 9) from the unit upper-arm and forearm directions
+    (T, 3); ``shoulder`` (3,) or (T, 3), None for the origin."""
+    n = len(upper)
+    origin = (np.zeros((n, 3)) if shoulder is None
+              else np.broadcast_to(np.asarray(shoulder, dtype=float), (n, 3)))
+    elbow = origin + upper_arm_length * upper
+    return np.hstack([origin, elbow, elbow + forearm_length * forearm])
+
+
 def _checked_arm(angles, upper_arm_length: float, forearm_length: float) -> np.ndarray:
     """``angles`` as (T, 4) floats, after checking them and the segment lengths."""
     angles = np.atleast_2d(np.asarray(angles, dtype=float))
@@ -94,14 +104,7 @@ def arm_positions(
     upper = np.einsum("tij,j->ti", _rot_y(pitch) @ _rot_z(roll), _UPPER)
     frame = _elbow_frame(pitch, roll) @ _rot_x(elbow_yaw) @ _rot_z(elbow_roll)
     forearm = frame[:, :, 0]
-    origin = (
-        np.zeros((len(angles), 3))
-        if shoulder is None
-        else np.broadcast_to(np.asarray(shoulder, dtype=float), (len(angles), 3))
-    )
-    elbow = origin + upper_arm_length * upper
-    wrist = elbow + forearm_length * forearm
-    return np.hstack([origin, elbow, wrist])
+    return _arm_points(shoulder, upper, forearm, upper_arm_length, forearm_length)
 
 
 def two_segment_arm_positions(
@@ -126,14 +129,7 @@ def two_segment_arm_positions(
     forearm = np.cos(elbow_roll)[:, None] * e1 + np.sin(elbow_roll)[:, None] * (
         np.cos(elbow_yaw)[:, None] * e2 + np.sin(elbow_yaw)[:, None] * e3
     )
-    origin = (
-        np.zeros((len(angles), 3))
-        if shoulder is None
-        else np.broadcast_to(np.asarray(shoulder, dtype=float), (len(angles), 3))
-    )
-    elbow = origin + upper_arm_length * e1
-    wrist = elbow + forearm_length * forearm
-    return np.hstack([origin, elbow, wrist])
+    return _arm_points(shoulder, e1, forearm, upper_arm_length, forearm_length)
 
 
 def _excess(angles: np.ndarray) -> np.ndarray:
