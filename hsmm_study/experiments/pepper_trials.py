@@ -3,11 +3,16 @@
 Per interaction, one model (``cfg.model``: kind, states, reg, ...) is fitted on the training
 demonstrations (leader wrist features + the follower retargeted to Pepper's angles, see
 :mod:`hsmm_study.sim.training`); then every test demonstration is replayed in front of Pepper
-with each controller (``hard_coded``, ``hsmm``, ``hsmm_ik``) at each human height offset
-(``sim.height_offsets``: the lowered placement and the natural height, 0). Metrics per trial
-are those of :mod:`hsmm_study.sim.metrics`.
+with each controller (``hard_coded``, ``hsmm``, ``hsmm_ik``) at every placement of the sweep
+(``sim.height_offsets`` x ``sim.distances``, plus the main condition, which by default is
+derived from the training demonstrations' contact phases and Pepper's reach,
+:func:`hsmm_study.sim.reach.derive_main_placement`). Metrics per trial are those of
+:mod:`hsmm_study.sim.metrics`.
 
-Writes into ``output_dir``: ``summary.csv`` (the mean of every metric over the test
+Writes into ``output_dir``: ``placement_derivation.csv`` and ``placement_candidates.csv``
+(the main condition's derivation), ``reach_feasibility.csv`` (per placement and contact test
+demonstration, and pooled: the fraction of contact-phase frames Pepper can reach, figure
+``placement_reach_feasibility``), ``summary.csv`` (the mean of every metric over the test
 demonstrations per placement x interaction x controller) and ``placement_tests.csv``
 (:mod:`hsmm_study.sim.statistics`), ``retarget_clipping.csv``, ``hand_distance.csv`` (every
 step of every trial: time, distance), ``placement_<metric>`` figures (the metric against
@@ -31,10 +36,22 @@ from hsmm_study.data import load_dataset
 from hsmm_study.data.retarget import clipped_fractions
 from hsmm_study.experiments import runner
 from hsmm_study.interaction.fitting import fit_model, n_states_for
-from hsmm_study.plotting.sim import plot_frame_strip, plot_hand_distance, plot_metric_by_placement
+from hsmm_study.plotting.sim import (
+    plot_frame_strip,
+    plot_hand_distance,
+    plot_metric_by_placement,
+    plot_reach_feasibility,
+)
 from hsmm_study.plotting.style import new_figure, save_figure
 from hsmm_study.results import RESULT_COLUMNS, atomic_write_csv
-from hsmm_study.sim.config import CONTROLLERS, PepperTrialsConfig, placements
+from hsmm_study.sim.config import (
+    CONTACT_INTERACTIONS,
+    CONTROLLERS,
+    MainPlacement,
+    PepperTrialsConfig,
+    main_placement,
+    placements,
+)
 from hsmm_study.sim.controllers import (
     WRIST,
     BaselineTiming,
@@ -44,6 +61,7 @@ from hsmm_study.sim.controllers import (
     contact_states,
 )
 from hsmm_study.sim.metrics import contact_phase, trial_metrics
+from hsmm_study.sim.reach import derive_main_placement, palm_workspace, reach_feasibility
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.statistics import TEST_METRICS, placement_tests, summary
 from hsmm_study.sim.training import trial_observations
@@ -182,7 +200,8 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     }
     _check_data(sim, dataset, groups, interactions, tests)
     children = np.random.SeedSequence(seed).spawn(len(interactions))
-    sweep = placements(sim)
+    main = _main_condition(sim, groups, interactions, output_dir)
+    sweep = placements(sim, main)
     settings = {
         (offset, distance): TrialSettings(
             control_rate_hz=sim.control_rate_hz,
@@ -201,6 +220,10 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     )
     clipping.insert(0, "dataset", dataset.name)
     atomic_write_csv(clipping, output_dir / "retarget_clipping.csv")
+    reach = _reach_table(sim, sweep, tests, main)
+    atomic_write_csv(reach, output_dir / "reach_feasibility.csv")
+    feasible = {(r.height_offset, r.human_distance, r.demo): r.reach_feasibility
+                for r in reach.itertuples() if r.demo != POOLED_DEMOS}
     rows, steps = [], []
     strip: dict[str, tuple] = {}
     with PepperScene(physics_rate_hz=sim.physics_rate_hz, urdf=sim.urdf,
@@ -242,6 +265,7 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                             sim.contact_distance,
                             sim.extension_fraction,
                             jerk_cutoff_hz=sim.jerk_cutoff_hz,
+                            reach_feasibility=feasible.get((offset, distance, demo.source_id)),
                         )
                         for metric, value in metrics.items():
                             rows.append(
@@ -289,18 +313,86 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     atomic_write_csv(pd.concat(steps, ignore_index=True), output_dir / "hand_distance.csv")
     if sim.figures:
         _placement_figures(results, output_dir)
+        _reach_figure(reach, output_dir)
     if strip:
         _figures(strip, sim, output_dir)
     return results
 
 
+#: The ``demo`` entry of the pooled rows of ``reach_feasibility.csv``.
+POOLED_DEMOS = "all"
+
+
+def _main_condition(sim: PepperTrialsConfig, groups, interactions, output_dir: Path
+                    ) -> tuple[float, float]:
+    """The main placement: derived from the training demonstrations of the contact
+    interactions and Pepper's reach (``sim.main_placement=reach``; its numbers written to
+    ``placement_derivation.csv``, its candidates to ``placement_candidates.csv``), else the
+    configured one (also when no contact interaction is simulated)."""
+    train = [d for i in interactions if i in CONTACT_INTERACTIONS
+             for d in groups[i] if d.split == "train"]
+    if sim.main_placement != MainPlacement.reach or not train:
+        if sim.main_placement == MainPlacement.reach:
+            logger.info("no contact interaction to derive the main placement from: the "
+                        "configured one (natural height at %.2f m)", sim.distance)
+        return main_placement(sim)
+    derivation = derive_main_placement(
+        train, lateral=sim.lateral, collar_height=sim.collar_height,
+        palm_offset=sim.palm_offset, extension_fraction=sim.extension_fraction,
+        tolerance=sim.reach_tolerance)
+    atomic_write_csv(derivation.numbers, output_dir / "placement_derivation.csv")
+    atomic_write_csv(derivation.grid, output_dir / "placement_candidates.csv")
+    return derivation.height_offset, derivation.distance
+
+
+def _reach_table(sim: PepperTrialsConfig, sweep, tests, main) -> pd.DataFrame:
+    """Reach feasibility per placement and contact test demonstration, plus per placement
+    the contact-phase frames of all of them pooled (``demo`` = :data:`POOLED_DEMOS`);
+    ``main`` marks the main condition."""
+    demos = [d for i, ds in tests.items() if i in CONTACT_INTERACTIONS for d in ds]
+    columns = ["height_offset", "human_distance", "main", "interaction", "demo", "n_frames",
+               "reach_feasibility", "within_reach_sphere"]
+    if not demos:
+        return pd.DataFrame(columns=columns)
+    workspace = palm_workspace()
+    parts = []
+    for offset, distance in sweep:
+        table = reach_feasibility(demos, _placement(sim, offset, distance),
+                                  sim.extension_fraction, workspace, sim.reach_tolerance)
+        weights = table["n_frames"] / table["n_frames"].sum()
+        pooled = {"interaction": POOLED_DEMOS, "demo": POOLED_DEMOS,
+                  "n_frames": int(table["n_frames"].sum()),
+                  "reach_feasibility": float((weights * table["reach_feasibility"]).sum()),
+                  "within_reach_sphere": float((weights * table["within_reach_sphere"]).sum())}
+        table = pd.concat([table, pd.DataFrame([pooled])], ignore_index=True)
+        table.insert(0, "height_offset", offset)
+        table.insert(1, "human_distance", distance)
+        table.insert(2, "main", (offset, distance) == tuple(main))
+        parts.append(table)
+        logger.info("height offset %+.2f m, distance %.2f m: %.1f %% of %d contact-phase "
+                    "frames reachable", offset, distance, 100 * pooled["reach_feasibility"],
+                    pooled["n_frames"])
+    return pd.concat(parts, ignore_index=True)[columns]
+
+
+def _reach_figure(reach: pd.DataFrame, output_dir: Path) -> None:
+    pooled = reach[reach["demo"] == POOLED_DEMOS]
+    if pooled.empty:
+        return
+    fig, axes = new_figure(figsize=(1.2 * pooled["human_distance"].nunique() + 2.5,
+                                    0.6 * pooled["height_offset"].nunique() + 1.6))
+    plot_reach_feasibility(pooled, ax=axes[0, 0])
+    save_figure(fig, output_dir / "placement_reach_feasibility")
+
+
 def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
     """One figure per :data:`~hsmm_study.sim.statistics.TEST_METRICS` metric: its mean over
-    the contact interactions' test demonstrations (the hand wave too for the whole-trial
-    metrics) against the height offset, one line per controller, one panel per human
-    distance (the report shows these files)."""
+    the contact interactions' test demonstrations (the scope of the pooled placement tests,
+    for every metric, smoothness included) against the height offset, one line per
+    controller, one panel per human distance (the report shows these files)."""
     if "human_distance" not in results:
         return
+    results = results[results["interaction"].isin(CONTACT_INTERACTIONS)]
     distances = sorted(results["human_distance"].dropna().unique())
     for metric in TEST_METRICS:
         part = results[results["metric"] == metric]
@@ -310,7 +402,7 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
                                sharey=True)
         for ax, distance in zip(axes[0], distances, strict=True):
             plot_metric_by_placement(part[part["human_distance"] == distance], metric, ax=ax,
-                                     title=f"human at {distance:g} m")
+                                     title=f"human at {distance:g} m (contact interactions)")
         save_figure(fig, output_dir / f"placement_{metric}")
 
 

@@ -1,7 +1,9 @@
-"""Figures of the simulated Pepper trials: a strip of rendered frames, hand distance over time."""
+"""Figures of the simulated Pepper trials: a strip of rendered frames, hand distance over time,
+metrics and reach feasibility against the placement."""
 
 from __future__ import annotations
 
+import matplotlib.patches
 import numpy as np
 import pandas as pd
 
@@ -113,4 +115,39 @@ def plot_metric_by_placement(results: pd.DataFrame, metric: str, ax=None,
     if title:
         ax.set_title(title)
     ax.legend(fontsize="small")
+    return ax
+
+
+def plot_reach_feasibility(table: pd.DataFrame, ax=None, title: str | None = None):
+    """Reach feasibility (fraction of contact-phase frames Pepper can reach) per placement as
+    a grid: human height offset (rows) x human distance (columns), each cell labelled in
+    percent; the main condition (``main`` True, when the column exists) is outlined."""
+    missing = {"height_offset", "human_distance", "reach_feasibility"} - set(table.columns)
+    if missing:
+        raise ValueError(f"plot_reach_feasibility needs columns {sorted(missing)}")
+    if table.empty:
+        raise ValueError("plot_reach_feasibility got an empty table")
+    grid = table.pivot_table(index="height_offset", columns="human_distance",
+                             values="reach_feasibility", aggfunc="mean")
+    grid = grid.sort_index(ascending=False)
+    ax = _axes(ax)
+    image = ax.imshow(grid.to_numpy(), vmin=0.0, vmax=1.0, cmap="viridis", aspect="auto")
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            value = grid.iat[i, j]
+            if np.isfinite(value):
+                ax.text(j, i, f"{100 * value:.0f} %", ha="center", va="center", fontsize=8,
+                        color="white" if value < 0.6 else "black")
+    if "main" in table:
+        for _, row in table[table["main"].astype(bool)].iterrows():
+            i = list(grid.index).index(row["height_offset"])
+            j = list(grid.columns).index(row["human_distance"])
+            ax.add_patch(matplotlib.patches.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False,
+                                                      edgecolor="red", linewidth=2))
+    ax.set_xticks(range(grid.shape[1]), [f"{d:g}" for d in grid.columns])
+    ax.set_yticks(range(grid.shape[0]), [f"{h:+g}" for h in grid.index])
+    ax.set_xlabel("human distance (m)")
+    ax.set_ylabel("human height offset (m)")
+    ax.figure.colorbar(image, ax=ax, label="reachable fraction")
+    ax.set_title(title or "contact-phase frames Pepper can reach (outlined: main)")
     return ax

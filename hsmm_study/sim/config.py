@@ -18,6 +18,11 @@ Controller = StrEnum("Controller", [(c, c) for c in CONTROLLERS], module=__name_
 SimInteraction = StrEnum("SimInteraction", [(i, i) for i in _INTERACTIONS], module=__name__)
 ContactInteraction = StrEnum("ContactInteraction", [(i, i) for i in CONTACT_INTERACTIONS],
                              module=__name__)
+#: How the main condition is chosen: ``reach`` derives it from the training demonstrations'
+#: contact phases and Pepper's reach (:func:`hsmm_study.sim.reach.derive_main_placement`);
+#: ``configured`` takes the natural height (offset 0) at ``distance``.
+MainPlacement = StrEnum("MainPlacement", [("reach", "reach"), ("configured", "configured")],
+                        module=__name__)
 
 
 def _at_least_control_rate(value, node, prefix):
@@ -76,7 +81,11 @@ class PepperTrialsConfig:
                                                      note=" (and at most physics_rate_hz)"))
     physics_rate_hz: float = rule(240.0, range=_PHYSICS_RANGE, check=_at_least_control_rate)
     # where the human's body frame sits (see hsmm_study.sim.scene.HumanPlacement), metres;
-    # distance and height offset 0 (the natural height) are the main condition
+    # the main condition: derived from reach (main_placement=reach, added to the sweep) or
+    # the natural height (offset 0) at distance (main_placement=configured)
+    main_placement: MainPlacement = MainPlacement.reach
+    # reachable: Pepper's palm centre can come this close to the human's (m)
+    reach_tolerance: float = rule(0.02, range=Range(0.001, 0.2, unit="m"))
     distance: float = rule(0.85, range=_DISTANCE)
     lateral: float = rule(-0.08, range=Range(-1.0, 1.0, unit="m"))
     collar_height: float = rule(1.45, range=Range(*COLLAR_RANGE, unit="m",
@@ -134,19 +143,26 @@ class PepperTrialsConfig:
 CONFIG_SCHEMA = PepperTrialsConfig
 
 
-def placements(sim: PepperTrialsConfig) -> list[tuple[float, float]]:
-    """The (height_offset, distance) pairs of the sweep, the main condition (height offset
-    0 when listed, at ``distance``) first."""
-    distances = list(sim.distances) if sim.distances is not None else [sim.distance]
-    heights = list(sim.height_offsets)
-    pairs = [(float(h), float(d)) for h in heights for d in distances]
-    main = main_placement(sim)
+def placements(sim: PepperTrialsConfig, main: tuple[float, float] | None = None
+               ) -> list[tuple[float, float]]:
+    """The (height_offset, distance) pairs of the sweep, the main condition first: every
+    ``height_offsets`` entry x every ``distances`` entry, with ``main`` (a derived main
+    condition) added to both lists when given, else :func:`main_placement`."""
+    distances = [float(d) for d in (sim.distances if sim.distances is not None
+                                    else [sim.distance])]
+    heights = [float(h) for h in sim.height_offsets]
+    if main is not None:
+        main = (float(main[0]), float(main[1]))
+        heights += [] if main[0] in heights else [main[0]]
+        distances += [] if main[1] in distances else [main[1]]
+    pairs = [(h, d) for h in heights for d in distances]
+    main = main if main is not None else main_placement(sim)
     return [main] + [p for p in pairs if p != main] if main in pairs else pairs
 
 
 def main_placement(sim: PepperTrialsConfig) -> tuple[float, float]:
-    """The main condition: the natural height (offset 0, else the first listed offset) at
-    ``distance`` (else the first listed distance)."""
+    """The configured main condition: the natural height (offset 0, else the first listed
+    offset) at ``distance`` (else the first listed distance)."""
     heights = [float(h) for h in sim.height_offsets]
     distances = [float(d) for d in (sim.distances or [sim.distance])]
     height = 0.0 if 0.0 in heights else heights[0]

@@ -17,20 +17,24 @@ from hsmm_study.sim.metrics import CONDITIONAL_METRICS, HIGHER_IS_BETTER
 
 #: The metrics of the printed summary (``summary.csv`` has all of them).
 KEY_METRICS = (
+    "reach_feasibility",
     "distance_mean",
     "distance_min",
     "contact_reached",
+    "contact_reached_whole_trial",
     "time_to_first_contact",
     "touch_reached",
     "touch_fraction",
     "hand_penetration_max",
     "self_penetration_max",
     "log_dimensionless_jerk",
+    "sparc",
     "command_lag",
     "compute_frame_median_ms",
 )
 #: The metrics compared between controllers per placement (:func:`placement_tests`) and
-#: drawn against the placement.
+#: drawn against the placement (the contact metrics in the human's contact phase; both
+#: smoothness measures, LDLJ and SPARC, of the palm centre over the whole trial).
 TEST_METRICS = (
     "distance_mean",
     "distance_min",
@@ -38,6 +42,7 @@ TEST_METRICS = (
     "touch_fraction",
     "hand_penetration_max",
     "log_dimensionless_jerk",
+    "sparc",
     "self_penetration_max",
 )
 #: The controller pairs of :func:`placement_tests` (A, B): the difference is A - B.

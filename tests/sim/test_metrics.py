@@ -16,6 +16,7 @@ from hsmm_study.sim.metrics import (
     contact_phase,
     limit_violations,
     log_dimensionless_jerk,
+    sparc,
     trial_metrics,
 )
 from hsmm_study.sim.trial import TrialResult
@@ -145,16 +146,21 @@ def test_trial_metrics_of_a_fabricated_trial():
     own = np.full(10, np.nan)
     own[8] = 0.002  # the arm touches the body once
     trial = _fabricated_trial(robot_hand, human_x, hand_penetration=touch, self_penetration=own)
-    metrics = trial_metrics(trial, contact_distance=0.1)
+    metrics = trial_metrics(trial, contact_distance=0.1, reach_feasibility=0.75)
     assert list(metrics) == list(METRIC_NAMES)
+    assert metrics["reach_feasibility"] == 0.75
     assert metrics["distance_at_contact"] == pytest.approx(0.15)
     assert metrics["distance_min"] == pytest.approx(0.05)
     assert metrics["distance_mean"] == pytest.approx(np.mean([0.15, 0.05, 0.08, 0.12]))
-    assert metrics["time_to_first_contact"] == pytest.approx(0.5)  # step 5 at 10 Hz
-    assert metrics["contact_reached"] == 1.0
-    assert metrics["touch_reached"] == 1.0
-    assert metrics["time_to_first_touch"] == pytest.approx(0.5)
+    # step 5 at 10 Hz, 0.1 s after the phase's first step (4)
+    assert metrics["time_to_first_contact"] == pytest.approx(0.1)
+    assert metrics["time_to_first_contact_whole_trial"] == pytest.approx(0.5)
+    assert metrics["contact_reached"] == metrics["contact_reached_whole_trial"] == 1.0
+    assert metrics["touch_reached"] == metrics["touch_reached_whole_trial"] == 1.0
+    assert metrics["time_to_first_touch"] == pytest.approx(0.1)
+    assert metrics["time_to_first_touch_whole_trial"] == pytest.approx(0.5)
     assert metrics["touch_fraction"] == pytest.approx(0.5)  # 2 of the 4 contact-phase steps
+    assert metrics["touch_fraction_whole_trial"] == pytest.approx(0.2)  # 2 of 10 steps
     assert metrics["hand_penetration_max"] == pytest.approx(0.01)
     assert metrics["self_collision_fraction"] == pytest.approx(0.1)
     assert metrics["self_penetration_max"] == pytest.approx(0.002)
@@ -173,6 +179,72 @@ def test_times_to_contact_exist_only_for_trials_that_reached_it():
     assert metrics["hand_penetration_max"] == 0.0 and metrics["touch_fraction"] == 0.0
     assert metrics["self_penetration_max"] == 0.0
     assert all(np.isfinite(v) for v in metrics.values())
+
+
+def test_contact_outside_the_contact_phase_is_not_reached():
+    # the contact phase is steps 4..7; the hands meet (and touch) only at steps 1 and 9
+    human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
+    gap = np.array([0.5, 0.05, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.02])
+    touch = np.full(10, np.nan)
+    touch[[1, 9]] = 0.003
+    trial = _fabricated_trial(np.column_stack([gap, np.zeros(10), np.zeros(10)]), human_x,
+                              hand_penetration=touch)
+    metrics = trial_metrics(trial, contact_distance=0.1)
+    assert metrics["contact_reached"] == 0.0 and metrics["touch_reached"] == 0.0
+    assert metrics["touch_fraction"] == 0.0
+    assert "time_to_first_contact" not in metrics and "time_to_first_touch" not in metrics
+    assert metrics["contact_reached_whole_trial"] == metrics["touch_reached_whole_trial"] == 1.0
+    assert metrics["time_to_first_contact_whole_trial"] == pytest.approx(0.1)
+    assert metrics["time_to_first_touch_whole_trial"] == pytest.approx(0.1)
+
+
+def test_reach_feasibility_must_be_a_fraction():
+    human_x = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.4, 0.4, 0.4, 0.2, 0.0])
+    trial = _fabricated_trial(np.zeros((10, 3)), human_x)
+    with pytest.raises(ValueError, match="reach_feasibility"):
+        trial_metrics(trial, reach_feasibility=1.5)
+    hand_wave = trial_metrics(dataclasses.replace(trial, interaction="hand_wave"),
+                              reach_feasibility=1.0)
+    assert "reach_feasibility" not in hand_wave
+
+
+def _min_jerk_speed(amplitude, duration, rate_hz):
+    tau = np.arange(0.0, duration + 1e-9, 1.0 / rate_hz) / duration
+    return amplitude / duration * MIN_JERK.deriv(1)(tau)
+
+
+def test_sparc_of_a_minimum_jerk_profile_beats_the_same_with_an_oscillation():
+    rate = 240.0
+    smooth = _min_jerk_speed(0.3, 2.0, rate)
+    t = np.arange(len(smooth)) / rate
+    wobbly = smooth * (1.0 + 0.3 * np.sin(2 * np.pi * 3.0 * t))
+    two_bumps = np.concatenate([smooth, smooth])  # a stop in the middle
+    assert sparc(wobbly, rate) < sparc(smooth, rate) - 0.2
+    assert sparc(two_bumps, rate) < sparc(smooth, rate) - 0.5
+    assert -2.0 < sparc(smooth, rate) < -1.0  # a single smooth movement is close to -1.4
+
+
+def test_sparc_is_independent_of_amplitude_duration_and_resting_ends():
+    rate = 240.0
+    base = sparc(_min_jerk_speed(0.3, 2.0, rate), rate)
+    assert sparc(_min_jerk_speed(1.5, 2.0, rate), rate) == pytest.approx(base, abs=1e-12)
+    for duration in (0.5, 1.0, 4.0):
+        assert sparc(_min_jerk_speed(0.3, duration, rate), rate) == pytest.approx(base, abs=0.01)
+    padded = np.concatenate([np.zeros(300), _min_jerk_speed(0.3, 2.0, rate), np.zeros(100)])
+    assert sparc(padded, rate) == pytest.approx(base, abs=0.01)
+
+
+def test_sparc_cut_off_ignores_fast_jitter_and_rejects_bad_input(caplog):
+    rate = 240.0
+    smooth = _min_jerk_speed(0.3, 2.0, rate)
+    t = np.arange(len(smooth)) / rate
+    jitter = smooth + 0.002 * np.sin(2 * np.pi * 40.0 * t)  # above the 10 Hz cut-off
+    assert sparc(jitter, rate) == pytest.approx(sparc(smooth, rate), abs=0.01)
+    assert np.isnan(sparc(np.zeros(50), rate)) and "zero" in caplog.text
+    with pytest.raises(ValueError, match="speed"):
+        sparc(np.ones((5, 2)), rate)
+    with pytest.raises(ValueError, match="padding"):
+        sparc(smooth, rate, padding=-1)
 
 
 def test_the_hand_wave_has_no_contact_metrics():
