@@ -9,13 +9,18 @@ defaults:
 controllers: [hard_coded, hsmm, hsmm_ik]
 control_rate_hz: 100.0
 physics_rate_hz: 240.0
-# the main condition: the natural height (offset 0) at 0.85 m
+# the main condition: derived from the training demos' contact phases and Pepper's reach
+# (hsmm_study.sim.reach.derive_main_placement; NuiSI: offset -0.45 m at 0.75 m) and added to
+# the sweep; main_placement=configured: the natural height (offset 0) at `distance`
+main_placement: reach
+reach_tolerance: 0.02
 distance: 0.85
 lateral: -0.08
 collar_height: 1.45
-# the placement sweep: every height offset x every distance (m)
-height_offsets: [0.0, -0.2, -0.4, -0.55]
-distances: [0.7, 0.85, 1.0]
+# the placement sweep around it: every height offset x every distance (m), the derived main
+# condition's added; offset 0 (the natural height) and 1.0 m are out of Pepper's reach
+height_offsets: [0.0, -0.25, -0.6]
+distances: [0.6, 0.85, 1.0]
 smoothing_s: 0.0
 # HSMM+IK: contact states within contact_margin (m) of the model's closest approach; the IK
 # runs while the filter's probability of them is at least ik_min_contact_weight

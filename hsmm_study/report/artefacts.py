@@ -44,7 +44,6 @@ from hsmm_study.report.runs import Run
 from hsmm_study.reproduction import commands_for
 from hsmm_study.results import atomic_write_bytes, atomic_write_csv, atomic_write_text
 from hsmm_study.sim import statistics as sim_statistics
-from hsmm_study.sim.metrics import CONTACT_METRICS
 
 logger = logging.getLogger(__name__)
 
@@ -664,9 +663,19 @@ def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
 
 # -- simulation -----------------------------------------------------------------------------
 
-def _main_placement(results: pd.DataFrame) -> dict:
-    """The main condition of a Pepper-trials table: the natural height (offset 0) when
-    recorded, at the most common human distance of the main height (0.85 m by default)."""
+def _main_placement(results: pd.DataFrame, runs: list[Run] | None = None) -> dict:
+    """The main condition of a Pepper-trials table: the one the runs marked in their
+    ``reach_feasibility.csv`` (``main``: derived from reach or configured), else the natural
+    height (offset 0) when recorded, at the most common human distance of the main height
+    (0.85 m by default)."""
+    for run in reversed(runs or []):
+        path = run.folder / "reach_feasibility.csv"
+        if path.is_file():
+            reach = pd.read_csv(path)
+            marked = reach[reach["main"].astype(bool)] if "main" in reach else reach.iloc[:0]
+            if not marked.empty:
+                return {k: float(marked[k].iloc[0]) for k in ("height_offset",
+                                                              "human_distance")}
     out = {}
     if "height_offset" in results:
         offsets = results["height_offset"]
@@ -678,6 +687,82 @@ def _main_placement(results: pd.DataFrame) -> dict:
         distances = part["human_distance"].dropna()
         out["human_distance"] = 0.85 if (distances == 0.85).any() else float(distances.iloc[0])
     return out
+
+
+def _run_file(runs: list[Run], name: str) -> pd.DataFrame | None:
+    """The last run's ``name`` table, None when no run wrote it."""
+    paths = [r.folder / name for r in runs if (r.folder / name).is_file()]
+    return pd.read_csv(paths[-1]) if paths else None
+
+
+def _placement_paragraphs(runs: list[Run], where: str) -> list[Block]:
+    """How the main condition was chosen (the run's ``placement_derivation.csv``) and the
+    definitions of the contact and smoothness metrics."""
+    blocks: list[Block] = []
+    numbers = _run_file(runs, "placement_derivation.csv")
+    if numbers is not None:
+        value = numbers.set_index("quantity")["value"]
+        blocks.append(Paragraph(
+            f"Main condition from reach: Pepper's palm centre reaches at most "
+            f"{value['pepper_reach_max']:.3f} m from its shoulder (its URDF chain within the "
+            f"joint limits), the human's at most {value['human_reach_max']:.3f} m (the "
+            f"demonstrations); of the {int(value['n_contact_frames'])} contact-phase frames of "
+            f"the {int(value['n_demos'])} training demonstrations of the contact interactions, "
+            f"Pepper reaches the most ({100 * value['main_reach_feasibility']:.1f} %, within "
+            f"{value['reach_tolerance']:g} m) with the human at height offset "
+            f"{value['main_height_offset']:+g} m and {value['main_distance']:g} m "
+            "(`hsmm_study.sim.reach.derive_main_placement`; the run's "
+            "`placement_derivation.csv`). The sweep adds the configured heights and distances, "
+            "reachable or not."))
+    else:
+        blocks.append(Paragraph(f"Main condition: {where} (configured, not derived)."))
+    blocks.append(Paragraph(
+        "Contact metrics are counted inside the human's contact phase (the longest run of "
+        "frames with the wrist at least 80 % of its largest forward displacement out): "
+        "`contact_reached` (palm centres within 0.1 m at a step of the phase), "
+        "`time_to_first_contact` (seconds from the phase's start), `touch_reached`, "
+        "`touch_fraction` (pybullet contact of the hands' collision shapes); the "
+        "`*_whole_trial` columns count every step of the trial (secondary). "
+        "`reach_feasibility` is the fraction of the phase's frames Pepper's palm can reach "
+        "(a property of the placement, not the controller). Smoothness, of Pepper's palm "
+        "centre over the whole trial at the physics rate: `log_dimensionless_jerk` (LDLJ) of "
+        "the path low-passed at 10 Hz, `sparc` (spectral arc length, cut-off at most 10 Hz, "
+        "threshold 0.05, zero-padding 4) of the unfiltered speed; higher is smoother for "
+        "both. The pooled placement tests and the placement figures cover the contact "
+        "interactions for every metric (the hand wave has its own per-interaction tests)."))
+    return blocks
+
+
+def _reach_table(ctx: Context, runs: list[Run]) -> list[Block]:
+    """Reach feasibility per placement (pooled contact-phase frames of the contact test
+    demonstrations) as a table, and the run's figure of it."""
+    reach = _run_file(runs, "reach_feasibility.csv")
+    if reach is None or reach.empty:
+        return []
+    pooled = reach[reach["demo"] == "all"]
+    wide = pooled.pivot_table(index="height_offset", columns="human_distance",
+                              values="reach_feasibility", sort=True)
+    wide = wide.sort_index(ascending=False)
+    wide.columns = [f"{d:g} m" for d in wide.columns]
+    wide = wide.reset_index()
+    main = pooled[pooled["main"].astype(bool)]
+    note = (f" (main condition: {main['height_offset'].iloc[0]:+g} m, "
+            f"{main['human_distance'].iloc[0]:g} m)" if not main.empty else "")
+    blocks: list[Block] = [ctx.table(
+        wide, "pepper_reach_feasibility", "Reach feasibility per placement: the fraction of "
+        "the contact test demonstrations' contact-phase frames (pooled) whose human palm "
+        f"centre Pepper's palm centre can reach, per height offset (rows) and human distance "
+        f"(columns){note}")]
+    drawn = next((r for r in runs if (r.folder / "placement_reach_feasibility.png").is_file()),
+                 None)
+    if drawn is not None:
+        figure = ctx.copy_figure(drawn, "placement_reach_feasibility.png",
+                                 "pepper_placement_reach_feasibility",
+                                 "Reach feasibility per placement (outlined: the main "
+                                 "condition; drawn by the run)")
+        if figure is not None:
+            blocks.append(figure)
+    return blocks
 
 
 def _at(table: pd.DataFrame, placement: dict) -> pd.DataFrame:
@@ -697,15 +782,16 @@ def simulation_figures(ctx: Context) -> list[Block]:
         return [ctx.missing("pepper_trials", "the simulated Pepper trials (frame strips, "
                             "hand-distance plot, per-controller metrics)")]
     results = _concat(runs)
-    main = _main_placement(results)
+    main = _main_placement(results, runs)
     where = ", ".join(f"{k.replace('_', ' ')} {v:g} m" for k, v in main.items())
     blocks: list[Block] = [Paragraph(
         "Both hands are their palm centres (Pepper's 0.07 m, the human's 0.05 m beyond the "
         "wrist); the contact metrics are computed for the contact interactions only (not the "
         "hand wave); a time to contact or touch is the mean over the trials that reached it, "
-        "`contact_reached` (palm centres within 0.1 m) and `touch_reached` (pybullet contact "
-        "between the hands' collision shapes) are the reach rates. Self-collision between "
-        f"Pepper's arm and its body is on. Main condition: {where} (the natural height).")]
+        "`contact_reached` and `touch_reached` are the reach rates. Self-collision between "
+        f"Pepper's arm and its body is on. Main condition: {where}."),
+        *_placement_paragraphs(runs, where)]
+    blocks += _reach_table(ctx, runs)
     summaries = pd.concat([run_table([r], "summary.csv") for r in runs], ignore_index=True)
     tests = pd.concat([run_table([r], "placement_tests.csv") for r in runs], ignore_index=True)
     summary = _at(summaries, main)
@@ -752,8 +838,7 @@ def simulation_figures(ctx: Context) -> list[Block]:
                                 "outside Pepper's limits and is clipped, per interaction and "
                                 "joint (any: at least one joint), all demonstrations"))
     for metric in sim_statistics.TEST_METRICS:
-        scope = ("the contact interactions" if metric in CONTACT_METRICS
-                 else "all interactions")
+        scope = "the contact interactions"  # the pooled tests' scope, every metric
         drawn = (r for r in runs if (r.folder / f"placement_{metric}.png").is_file())
         run = next(drawn, None)
         if run is not None:
@@ -762,13 +847,13 @@ def simulation_figures(ctx: Context) -> list[Block]:
                 f"{metric} against the human's height offset per controller and human "
                 f"distance (mean ± SE over the test demonstrations of {scope}; drawn by the "
                 "run)"))
-    distance = _hand_distance_figure(ctx, runs)
+    distance = _hand_distance_figure(ctx, runs, main)
     if distance is not None:
         blocks.append(distance)
     for run in runs:
         for png in sorted(run.folder.glob("*.png")):
             if png.stem.startswith("placement_"):
-                continue  # shown above
+                continue  # shown above (the reach figure beside its table)
             copied = ctx.copy_figure(run, png.name, f"sim_{png.stem}",
                                      f"Simulation ({run.dataset}): {style.label(png.stem)} "
                                      "(drawn by the run)")
@@ -781,15 +866,17 @@ def _placement_cols(table: pd.DataFrame) -> list[str]:
     return [c for c in ("height_offset", "human_distance") if c in table]
 
 
-def _hand_distance_figure(ctx: Context, runs: list[Run]) -> Figure | None:
+def _hand_distance_figure(ctx: Context, runs: list[Run], main: dict | None = None
+                          ) -> Figure | None:
     """Hand-to-hand distance over time, all controllers, one test demo per contact
-    interaction (natural height when recorded), from the runs' ``hand_distance.csv``."""
+    interaction at the main condition (``main``; else :func:`_main_placement` of the table),
+    from the runs' ``hand_distance.csv``."""
     tables = [pd.read_csv(r.folder / "hand_distance.csv") for r in runs
               if (r.folder / "hand_distance.csv").is_file()]
     if not tables:
         return None
     data = pd.concat(tables, ignore_index=True)
-    main = _main_placement(data)
+    main = main or _main_placement(data)
     data = _at(data, main)
     offset = main.get("height_offset", 0.0)
     interactions = [i for i in _interaction_order(data["interaction"]) if i != "hand_wave"]
@@ -803,9 +890,11 @@ def _hand_distance_figure(ctx: Context, runs: list[Run]) -> Figure | None:
         plot_hand_distance(part[part["demo"] == demo], ax=ax, title=f"{demo}")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("hand-to-hand distance (m)")
+    distance = main.get("human_distance")
+    at = f", human at {distance:g} m" if distance is not None else ""
     return ctx.figure(fig, "pepper_hand_distance", "Hand-to-hand distance over time for each "
                       f"controller, first test demonstration per interaction (human height "
-                      f"offset {offset:g} m)")
+                      f"offset {offset:g} m{at}: the main condition)")
 
 
 # -- user study ----------------------------------------------------------------------------

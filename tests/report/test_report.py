@@ -50,6 +50,8 @@ EXPECTED_FILES = {
     "Simulated Pepper trials": ["tables/pepper_trials.csv", "tables/pepper_placement_tests.csv",
                                 "tables/pepper_placement_wins.csv",
                                 "tables/retarget_clipping.csv",
+                                "tables/pepper_reach_feasibility.csv",
+                                "figures/pepper_placement_reach_feasibility.png",
                                 "figures/pepper_placement_distance_mean.png",
                                 "figures/pepper_hand_distance.png"],
     "User study": ["tables/study_descriptives.csv", "tables/study_anova.csv",

@@ -19,6 +19,7 @@ def _cfg(**sim):
         max_seconds=2.5,
         max_test_demos=1,
         height_offsets=[0.0, -0.55],
+        main_placement="configured",
         image_width=48,
         image_height=36,
         n_frames_in_strip=3,
@@ -99,6 +100,43 @@ def test_placement_tests_and_clipping_tables_are_written(outcome):
         assert (out / f"placement_{metric}.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
+def test_reach_tables_and_figure_are_written(outcome):
+    results, out = outcome
+    reach = pd.read_csv(out / "reach_feasibility.csv")
+    pooled = reach[reach["demo"] == pepper_trials.POOLED_DEMOS]
+    assert set(zip(pooled["height_offset"], pooled["human_distance"], strict=True)) == {
+        (0.0, 0.85), (-0.55, 0.85)}
+    assert pooled["reach_feasibility"].between(0, 1).all()
+    assert pooled.loc[pooled["main"], "height_offset"].tolist() == [0.0]
+    per_demo = reach[reach["demo"] != pepper_trials.POOLED_DEMOS]
+    rows = results[results["metric"] == "reach_feasibility"]
+    # every trial of a contact interaction carries its demonstration's feasibility
+    assert len(rows) == len(per_demo) * len(CONTROLLERS)
+    merged = rows.merge(per_demo, on=["height_offset", "human_distance", "demo"])
+    assert np.allclose(merged["value"], merged["reach_feasibility"])
+    summary = pd.read_csv(out / "summary.csv")
+    assert {"reach_feasibility", "sparc", "contact_reached_whole_trial"} <= set(summary)
+    assert (out / "placement_reach_feasibility.png").read_bytes()[:4] == b"\x89PNG"
+    assert not (out / "placement_derivation.csv").exists()  # main_placement=configured
+
+
+@pytest.mark.slow
+def test_the_main_placement_is_derived_from_reach(tmp_path):
+    cfg = _cfg(main_placement="reach", figures=False, controllers=["hard_coded"])
+    results = pepper_trials.run(cfg, tmp_path)
+    numbers = pd.read_csv(tmp_path / "placement_derivation.csv").set_index("quantity")["value"]
+    main = (numbers["main_height_offset"], numbers["main_distance"])
+    reach = pd.read_csv(tmp_path / "reach_feasibility.csv")
+    pooled = reach[reach["demo"] == pepper_trials.POOLED_DEMOS]
+    assert tuple(pooled.loc[pooled["main"], ["height_offset", "human_distance"]].iloc[0]) == main
+    # the sweep: the configured heights and distance plus the derived main's
+    placements = set(zip(results["height_offset"], results["human_distance"], strict=True))
+    assert placements == {(h, d) for h in {0.0, -0.55, main[0]} for d in {0.85, main[1]}}
+    candidates = pd.read_csv(tmp_path / "placement_candidates.csv")
+    assert candidates["reach_feasibility_grid"].max() <= numbers["main_reach_feasibility"]
+
+
 def test_paired_tests_pick_the_winner():
     rows = []
     for demo, (a, b) in enumerate([(0.1, 0.3), (0.12, 0.35), (0.09, 0.31), (0.11, 0.29)]):
@@ -147,6 +185,7 @@ def test_same_seed_gives_the_same_results(outcome, tmp_path):
          r"sim\.height_offsets\[1\] must keep collar_height \+ offset in \[0\.5, 2\.2\]"),
         ({"jerk_cutoff_hz": 200.0}, r"sim\.jerk_cutoff_hz must be in \(0, 120\) Hz"),
         ({"max_test_demos": 0}, r"sim\.max_test_demos must be >= 1"),
+        ({"reach_tolerance": 0.5}, r"sim\.reach_tolerance must be in \[0\.001, 0\.2\] m"),
         ({"ik_min_contact_weight": 0.0}, r"sim\.ik_min_contact_weight must be in \(0, 1\]"),
         ({"urdf": "no/such/pepper.urdf"}, r"sim\.urdf: the robot model file .* does not exist"),
         ({"controllers": []}, r"sim\.controllers must list at least one controller"),

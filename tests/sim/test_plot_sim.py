@@ -6,7 +6,7 @@ import pytest
 from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 
-from hsmm_study.plotting.sim import plot_frame_strip, plot_hand_distance
+from hsmm_study.plotting.sim import plot_frame_strip, plot_hand_distance, plot_reach_feasibility
 from hsmm_study.plotting.style import colour
 
 
@@ -52,3 +52,21 @@ def test_hand_distance_draws_one_line_per_controller():
 def test_hand_distance_needs_its_columns():
     with pytest.raises(ValueError, match="distance"):
         plot_hand_distance(pd.DataFrame({"controller": ["a"], "time": [0.0]}))
+
+
+def test_reach_feasibility_grid_labels_every_placement_and_outlines_the_main():
+    table = pd.DataFrame({
+        "height_offset": [0.0, 0.0, -0.45, -0.45],
+        "human_distance": [0.75, 0.85, 0.75, 0.85],
+        "reach_feasibility": [0.0, 0.0, 0.96, 0.55],
+        "main": [False, False, True, False],
+    })
+    ax = plot_reach_feasibility(table)
+    labels = sorted(t.get_text() for t in ax.texts)
+    assert labels == ["0 %", "0 %", "55 %", "96 %"]
+    outlined = [p for p in ax.patches if p.get_edgecolor()[:3] == (1.0, 0.0, 0.0)]
+    assert len(outlined) == 1
+    # rows from the highest offset down: the main (-0.45 m, 0.75 m) is row 1, column 0
+    assert outlined[0].get_xy() == (-0.5, 0.5)
+    with pytest.raises(ValueError, match="reach_feasibility"):
+        plot_reach_feasibility(table.drop(columns="reach_feasibility"))
