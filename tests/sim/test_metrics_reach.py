@@ -10,6 +10,7 @@ from hsmm_study.data.pepper import (
     RIGHT_ARM_LIMITS,
     WRIST_OFFSET,
 )
+from hsmm_study.sim.config import PepperTrialsConfig, placements
 from hsmm_study.sim.kinematics import palm_position
 from hsmm_study.sim.reach import (
     derive_main_placement,
@@ -121,3 +122,13 @@ def test_derived_main_placement_puts_the_contact_point_inside_reach():
 def test_derivation_needs_demonstrations():
     with pytest.raises(ValueError, match="at least one demonstration"):
         derive_main_placement([], lateral=0.0, collar_height=1.45, palm_offset=0.05)
+
+
+def test_a_derived_main_placement_joins_the_sweep_first():
+    sim = PepperTrialsConfig(height_offsets=[0.0, -0.25], distances=[0.85, 1.0])
+    sweep = placements(sim, (-0.45, 0.75))
+    assert sweep[0] == (-0.45, 0.75)
+    assert len(sweep) == len(set(sweep)) == 9
+    assert set(sweep) == {(h, d) for h in (0.0, -0.25, -0.45) for d in (0.85, 1.0, 0.75)}
+    on_grid = placements(sim, (-0.25, 1.0))
+    assert on_grid[0] == (-0.25, 1.0) and len(on_grid) == 4
