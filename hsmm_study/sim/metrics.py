@@ -71,7 +71,6 @@ METRIC_UNITS = {
     "distance_at_contact": "m",
     "distance_min": "m",
     "distance_mean": "m",
-    "reach_feasibility": "1",
     "time_to_first_contact": "s",
     "contact_reached": "1",
     "time_to_first_touch": "s",
@@ -96,12 +95,15 @@ METRIC_UNITS = {
     "compute_frame_median_ms": "ms",
 }
 METRIC_NAMES = tuple(METRIC_UNITS)
+#: The metric a trial's caller supplies (a property of the demonstration and placement,
+#: :func:`hsmm_study.sim.reach.reach_feasibility`); :func:`trial_metrics` passes it through,
+#: after :data:`METRIC_NAMES`, for the contact interactions.
+PLACEMENT_METRIC_UNITS = {"reach_feasibility": "1"}
 #: The metrics computed only for the contact interactions.
 CONTACT_METRICS = (
     "distance_at_contact",
     "distance_min",
     "distance_mean",
-    "reach_feasibility",
     "time_to_first_contact",
     "contact_reached",
     "time_to_first_touch",
@@ -323,7 +325,7 @@ def trial_metrics(
         "compute_max_ms": float(compute_ms.max()),
         "compute_frame_median_ms": float(np.median(compute_ms[new_frame])),
     })
-    return {name: out[name] for name in METRIC_NAMES if name in out}
+    return {name: out[name] for name in (*METRIC_NAMES, *PLACEMENT_METRIC_UNITS) if name in out}
 
 
 def contact_metrics(result, contact_distance: float = 0.1, extension_fraction: float = 0.8

@@ -12,6 +12,7 @@ from hsmm_study.sim.metrics import (
     CONTACT_METRICS,
     METRIC_NAMES,
     METRIC_UNITS,
+    PLACEMENT_METRIC_UNITS,
     command_lag,
     contact_phase,
     limit_violations,
@@ -147,7 +148,7 @@ def test_trial_metrics_of_a_fabricated_trial():
     own[8] = 0.002  # the arm touches the body once
     trial = _fabricated_trial(robot_hand, human_x, hand_penetration=touch, self_penetration=own)
     metrics = trial_metrics(trial, contact_distance=0.1, reach_feasibility=0.75)
-    assert list(metrics) == list(METRIC_NAMES)
+    assert list(metrics) == [*METRIC_NAMES, "reach_feasibility"]
     assert metrics["reach_feasibility"] == 0.75
     assert metrics["distance_at_contact"] == pytest.approx(0.15)
     assert metrics["distance_min"] == pytest.approx(0.05)
@@ -263,7 +264,7 @@ def test_every_metric_is_documented_with_its_unit():
         for line in text.splitlines()
         if line.startswith("| `")
     }
-    for name, unit in METRIC_UNITS.items():
+    for name, unit in {**METRIC_UNITS, **PLACEMENT_METRIC_UNITS}.items():
         assert name in rows, f"{name} has no row in docs/simulation.md"
         assert rows[name][-1] == unit, (name, rows[name])
         assert rows[name][1], f"{name} has no formula in docs/simulation.md"
