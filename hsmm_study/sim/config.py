@@ -18,6 +18,10 @@ Controller = StrEnum("Controller", [(c, c) for c in CONTROLLERS], module=__name_
 SimInteraction = StrEnum("SimInteraction", [(i, i) for i in _INTERACTIONS], module=__name__)
 ContactInteraction = StrEnum("ContactInteraction", [(i, i) for i in CONTACT_INTERACTIONS],
                              module=__name__)
+#: The human models (hsmm_study.sim.trial.HumanModel): ``responsive`` moves the replayed hand
+#: towards Pepper's in the contact phase of a contact interaction, ``replay`` is open loop.
+HUMAN_MODELS = ("responsive", "replay")
+HumanKind = StrEnum("HumanKind", [(h, h) for h in HUMAN_MODELS], module=__name__)
 
 
 def _at_least_control_rate(value, node, prefix):
@@ -123,6 +127,22 @@ class PepperTrialsConfig:
     # at the palm centre (docs/simulation.md)
     urdf: str | None = rule(None, check=_existing_file)
     hand_link: str = rule("r_palm", check=_non_empty)
+    # the human (docs/simulation.md, "The human"): responsive (in the contact phase of the
+    # contact interactions the hand moves towards a meeting point human_gain of the way to
+    # Pepper's palm, reacting human_delay_s late, by a minimum-jerk ramp of human_ramp_s,
+    # at most human_max_correction m) or replay (open loop, the ablation)
+    human: HumanKind = HumanKind.responsive
+    human_gain: float = rule(0.5, range=Range(0.0, 1.0, note=" (fraction of the way to "
+                                                               "Pepper's palm)"))
+    human_delay_s: float = rule(0.2, range=Range(0.0, 2.0, unit="s"))
+    human_ramp_s: float = rule(0.3, range=Range(0.01, 5.0, unit="s"))
+    human_max_correction: float = rule(0.15, range=Range(0.0, 0.5, unit="m"))
+    # sensing the human: the controller sees the tracker frame this many recorded frames
+    # late (1: the previous frame), with Gaussian noise of this sigma (m) per axis on every
+    # tracked joint (0: none), seeded by noise_seed and the demonstration
+    tracking_latency_frames: int = rule(1, range=Range(0, 30, unit="frames"))
+    tracking_noise_m: float = rule(0.0, range=Range(0.0, 0.1, unit="m"))
+    noise_seed: int = rule(0, at_least=0)
     # figures: one trial (null: the first handshake test demo, else the first test demo)
     figures: bool = True
     figure_demo: str | None = None

@@ -1,7 +1,11 @@
 <?xml version="1.0"?>
 <!-- Pepper's torso and arms from primitive shapes (hsmm-study's own model).
      Kinematics in metres and radians, fixed-axis rpy; torso frame 0.82 m above the floor,
-     Pepper facing +x, right arm at -y. Joint values mirror hsmm_study/sim/kinematics.py. -->
+     Pepper facing +x, right arm at -y. Joint values mirror hsmm_study/sim/kinematics.py.
+     Joint effort (N m) and velocity (rad/s) limits are qiBullet's Pepper model
+     (softbankrobotics-research/qibullet, qibullet/robot_data/pepper_1.7/pepper.urdf):
+     shoulder pitch and elbow yaw 5.428 / 7.33998, shoulder roll and elbow roll
+     2.666 / 9.22756, wrist yaw 0.2014 / 17.3835; the scene's motors use them. -->
 <robot name="pepper_primitive">
   <material name="white"><color rgba="0.95 0.95 0.95 1"/></material>
   <material name="grey"><color rgba="0.45 0.45 0.5 1"/></material>
@@ -94,7 +98,7 @@
     <child link="RShoulder"/>
     <origin xyz="-0.057 -0.14974 0.08682" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.08567" upper="2.08567" effort="5.0" velocity="7.33"/>
+    <limit lower="-2.08567" upper="2.08567" effort="5.428" velocity="7.33998"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="RShoulder">
@@ -118,7 +122,7 @@
     <child link="RBicep"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.56207" upper="-0.00873" effort="5.0" velocity="9.27"/>
+    <limit lower="-1.56207" upper="-0.00873" effort="2.666" velocity="9.22756"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="RBicep">
@@ -142,7 +146,7 @@
     <child link="RElbow"/>
     <origin xyz="0.1812 -0.015 0.00013" rpy="0 -0.157079 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.08567" upper="2.08567" effort="3.0" velocity="7.33"/>
+    <limit lower="-2.08567" upper="2.08567" effort="5.428" velocity="7.33998"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="RElbow">
@@ -166,7 +170,7 @@
     <child link="RForeArm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="0.00873" upper="1.56207" effort="3.0" velocity="9.27"/>
+    <limit lower="0.00873" upper="1.56207" effort="2.666" velocity="9.22756"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="RForeArm">
@@ -190,7 +194,7 @@
     <child link="r_wrist"/>
     <origin xyz="0.15 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-1.82387" upper="1.82387" effort="1.0" velocity="17.38"/>
+    <limit lower="-1.82387" upper="1.82387" effort="0.2014" velocity="17.3835"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="r_wrist">
@@ -249,7 +253,7 @@
     <child link="LShoulder"/>
     <origin xyz="-0.057 0.14974 0.08682" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.08567" upper="2.08567" effort="5.0" velocity="7.33"/>
+    <limit lower="-2.08567" upper="2.08567" effort="5.428" velocity="7.33998"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="LShoulder">
@@ -273,7 +277,7 @@
     <child link="LBicep"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="0.00873" upper="1.56207" effort="5.0" velocity="9.27"/>
+    <limit lower="0.00873" upper="1.56207" effort="2.666" velocity="9.22756"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="LBicep">
@@ -297,7 +301,7 @@
     <child link="LElbow"/>
     <origin xyz="0.1812 0.015 0.00013" rpy="0 -0.157079 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.08567" upper="2.08567" effort="3.0" velocity="7.33"/>
+    <limit lower="-2.08567" upper="2.08567" effort="5.428" velocity="7.33998"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="LElbow">
@@ -321,7 +325,7 @@
     <child link="LForeArm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.56207" upper="-0.00873" effort="3.0" velocity="9.27"/>
+    <limit lower="-1.56207" upper="-0.00873" effort="2.666" velocity="9.22756"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="LForeArm">
@@ -345,7 +349,7 @@
     <child link="l_wrist"/>
     <origin xyz="0.15 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-1.82387" upper="1.82387" effort="1.0" velocity="17.38"/>
+    <limit lower="-1.82387" upper="1.82387" effort="0.2014" velocity="17.3835"/>
     <dynamics damping="0.1" friction="0.0"/>
   </joint>
   <link name="l_wrist">

@@ -20,17 +20,31 @@ import numpy as np
 import pybullet
 
 from hsmm_study.data.pepper import (
+    PALM_OFFSET,
     REST_POSE,
     RIGHT_ARM_JOINTS,
     RIGHT_ARM_LIMITS,
     SHOULDER_OFFSET,
     TORSO_HEIGHT,
 )
+from hsmm_study.sim.kinematics import arm_chain, palm_position
 
 logger = logging.getLogger(__name__)
 
 #: Pepper's left-arm joints, mirroring ``RIGHT_ARM_JOINTS``.
 LEFT_ARM_JOINTS = ("LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll")
+#: The right wrist's joint: ``sim.hand_link`` must be its child link or a link below it.
+WRIST_JOINT = "RWristYaw"
+#: How far (m) a loaded model's right-arm joint frames may be from the numpy chain.
+CHAIN_TOLERANCE = 1e-3
+#: Right-arm angles (4, radians) and wrist yaw at which a loaded model is compared with the
+#: numpy chain: the rest pose and three poses spread over the limits.
+CHECK_POSES = (
+    (*REST_POSE, 0.0),
+    (0.3, -0.8, 1.2, 1.0, 0.5),
+    (-1.0, -0.2, -1.5, 0.4, -1.2),
+    (1.8, -1.4, 0.5, 1.4, 1.6),
+)
 #: The package's own Pepper model (torso, head and both arms from primitive shapes).
 URDF_NAME = "pepper.urdf"
 #: The human's palm centre beyond the wrist (m): half an adult palm length of about 0.1 m.
@@ -100,6 +114,21 @@ class HumanPlacement:
         norm = np.linalg.norm(forearm, axis=-1, keepdims=True)
         direction = np.divide(forearm, norm, out=np.zeros_like(forearm), where=norm > 1e-9)
         return wrist + self.palm_offset * direction
+
+
+def _links_from(joint: int, parents: dict[int, int], link_index: dict[str, int]) -> set[str]:
+    """Names of the child link of ``joint`` and of every link below it."""
+    names = {index: name for name, index in link_index.items()}
+    below = {joint}
+    for j in sorted(parents):  # pybullet lists a joint after its parent link's joint
+        if parents[j] in below:
+            below.add(j)
+    return {names[j] for j in below}
+
+
+def _rotation_matrix(quaternion) -> np.ndarray:
+    """3x3 rotation matrix of a pybullet quaternion (x, y, z, w)."""
+    return np.array(pybullet.getMatrixFromQuaternion(quaternion)).reshape(3, 3)
 
 
 def _quaternion_z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
@@ -179,22 +208,45 @@ class PepperScene:
             raise ValueError(f"pybullet could not load the robot model {path}: {exc}") from exc
         self.joint_index = {}
         self.link_index = {}
+        #: per joint: the URDF's velocity limit (rad/s) and effort limit (N m), the motor
+        #: settings of every position-controlled joint
         self.velocity_limits = {}
+        self.effort_limits = {}
+        parents = {}
+        revolute = []
         for j in range(p(pybullet.getNumJoints, self.robot)):
             info = p(pybullet.getJointInfo, self.robot, j)
-            self.joint_index[info[1].decode()] = j
+            name = info[1].decode()
+            self.joint_index[name] = j
             self.link_index[info[12].decode()] = j
-            self.velocity_limits[info[1].decode()] = info[11]
-        missing = [n for n in RIGHT_ARM_JOINTS if n not in self.joint_index]
-        if missing or hand_link not in self.link_index:
+            self.velocity_limits[name] = float(info[11])
+            self.effort_limits[name] = float(info[10])
+            parents[j] = info[16]
+            if info[2] == pybullet.JOINT_REVOLUTE:
+                revolute.append(name)
+        missing = [n for n in (*RIGHT_ARM_JOINTS, WRIST_JOINT) if n not in self.joint_index]
+        if missing:
             self.close()
             raise ValueError(
-                f"robot model {path} lacks joints {missing} or the hand link {hand_link!r}; "
-                f"it has joints {sorted(self.joint_index)}"
+                f"robot model {path} lacks Pepper's right-arm joints {missing}; it has joints "
+                f"{sorted(self.joint_index)}"
             )
         self.arm_joints = [self.joint_index[name] for name in RIGHT_ARM_JOINTS]
+        self.hand_links = _links_from(self.joint_index[WRIST_JOINT], parents, self.link_index)
+        if hand_link not in self.hand_links:
+            self.close()
+            raise ValueError(
+                f"sim.hand_link: {hand_link!r} is not a link of the right hand of {path}; "
+                f"expected a link on the right arm's chain after the wrist ({WRIST_JOINT}): "
+                f"{sorted(self.hand_links)}"
+            )
         self.hand_link = self.link_index[hand_link]
         self._align_shoulder(path)
+        try:
+            self._check_chain(path, hand_link)
+        except ValueError:
+            self.close()
+            raise
         self.link_index.setdefault("base_link", -1)
         self._hand_links = {self.link_index[n] for n in (*HAND_LINKS, hand_link)
                             if n in self.link_index}
@@ -213,20 +265,14 @@ class PepperScene:
                     )
                     if not wanted:
                         p(pybullet.setCollisionFilterPair, self.robot, self.robot, i, j, 0)
-        # the left arm hangs at the mirrored rest pose, held there by its motors
-        left_rest = REST_POSE * np.array([1.0, -1.0, -1.0, -1.0])
-        for name, q in zip(LEFT_ARM_JOINTS, left_rest, strict=True):
-            if name not in self.joint_index:
+        # every other revolute joint is held by its motor (URDF effort and velocity limits):
+        # the left arm at the mirrored rest pose, the wrists (and any other joint) at 0
+        left_rest = dict(zip(LEFT_ARM_JOINTS, REST_POSE * np.array([1.0, -1.0, -1.0, -1.0]),
+                             strict=True))
+        for name in revolute:
+            if name in RIGHT_ARM_JOINTS:
                 continue
-            p(pybullet.resetJointState, self.robot, self.joint_index[name], float(q), 0.0)
-            p(
-                pybullet.setJointMotorControl2,
-                self.robot,
-                self.joint_index[name],
-                pybullet.POSITION_CONTROL,
-                targetPosition=float(q),
-                force=20.0,
-            )
+            self._hold(name, float(left_rest.get(name, 0.0)))
         self._human: list[int] = []
         self._human_lengths: tuple[float, float] | None = None
 
@@ -246,6 +292,63 @@ class PepperScene:
               (np.asarray(position) + shift).tolist(), orientation)
             logger.info("robot model %s moved by (%.6f, %.6f, %.6f) m to put its right "
                         "shoulder at %s m", path, *shift, expected.tolist())
+
+    def _check_chain(self, path: str, hand_link: str) -> None:
+        """``ValueError`` naming the first right-arm joint whose frame (origin or axis) is
+        more than :data:`CHAIN_TOLERANCE` from the numpy chain (:mod:`hsmm_study.sim.
+        kinematics`, which the IK, the contact states and the jerk measure use) at any of
+        :data:`CHECK_POSES`; the palm centre (``PALM_OFFSET`` along the wrist frame's x) is
+        checked as the wrist's. A hand link away from the palm centre is logged."""
+        p = self._call
+        names = (*RIGHT_ARM_JOINTS, WRIST_JOINT)
+        joints = [self.joint_index[n] for n in names]
+        worst: dict[str, tuple[float, tuple]] = {}
+        hand_offset = 0.0
+        for pose in CHECK_POSES:
+            angles, wrist_yaw = np.asarray(pose[:4]), pose[4]
+            for j, q in zip(joints, pose, strict=True):
+                p(pybullet.resetJointState, self.robot, j, float(q), 0.0)
+            chain = arm_chain(angles, wrist_yaw=wrist_yaw)
+            for i, (name, j) in enumerate(zip(names, joints, strict=True)):
+                state = p(pybullet.getLinkState, self.robot, j, computeForwardKinematics=1)
+                position, rotation = np.array(state[4]), _rotation_matrix(state[5])
+                axis = rotation @ np.asarray(p(pybullet.getJointInfo, self.robot, j)[13])
+                error = max(float(np.linalg.norm(position - chain.origins[i])),
+                            float(np.linalg.norm(axis - chain.axes[i])))
+                if name == WRIST_JOINT:
+                    palm = position + rotation @ np.array([PALM_OFFSET, 0.0, 0.0])
+                    expected = palm_position(angles, wrist_yaw=wrist_yaw)
+                    error = max(error, float(np.linalg.norm(palm - expected)))
+                    hand = np.array(p(pybullet.getLinkState, self.robot, self.hand_link,
+                                      computeForwardKinematics=1)[4])
+                    hand_offset = max(hand_offset, float(np.linalg.norm(hand - expected)))
+                if error > worst.get(name, (-1.0,))[0]:
+                    worst[name] = (error, tuple(pose))
+        for name in names:
+            error, pose = worst[name]
+            if error > CHAIN_TOLERANCE:
+                raise ValueError(
+                    f"robot model {path}: the frame of joint {name} is {error * 1000:.1f} mm "
+                    f"from the package's kinematic chain (hsmm_study.data.pepper) at angles "
+                    f"{np.round(pose, 3).tolist()} rad (allowed {CHAIN_TOLERANCE * 1000:g} mm; "
+                    f"the IK, contact states and jerk measure use that chain); give the arm "
+                    f"Pepper's published joint origins and axes"
+                )
+        if hand_offset > CHAIN_TOLERANCE:
+            logger.warning(
+                "robot model %s: the hand link %r is up to %.1f mm from the palm centre of the "
+                "numpy chain, the IK's target point; the metrics use the hand link",
+                path, hand_link, hand_offset * 1000)
+        for j, q in zip(joints, (*REST_POSE, 0.0), strict=True):
+            p(pybullet.resetJointState, self.robot, j, float(q), 0.0)
+
+    def _hold(self, name: str, angle: float) -> None:
+        """Reset joint ``name`` to ``angle`` and hold it there with its URDF motor limits."""
+        j = self.joint_index[name]
+        self._call(pybullet.resetJointState, self.robot, j, angle, 0.0)
+        self._call(pybullet.setJointMotorControl2, self.robot, j, pybullet.POSITION_CONTROL,
+                   targetPosition=angle, force=self.effort_limits[name],
+                   maxVelocity=self.velocity_limits[name])
 
     def _call(self, fn, *args, **kwargs):
         return fn(*args, physicsClientId=self.client, **kwargs)
@@ -271,8 +374,10 @@ class PepperScene:
             self._call(pybullet.resetJointState, self.robot, j, float(q), 0.0)
         self.command_arm(angles)
 
-    def command_arm(self, angles, max_force: float = 20.0) -> None:
-        """Position-control the right arm towards ``angles`` (4,), within the URDF speed limits."""
+    def command_arm(self, angles) -> None:
+        """Position-control the right arm towards ``angles`` (4,) with the URDF's motor
+        limits: each joint's effort limit (N m) as the motor force and its velocity limit
+        (rad/s) as the largest speed."""
         angles = self._check_arm(angles)
         for name, j, q in zip(RIGHT_ARM_JOINTS, self.arm_joints, angles, strict=True):
             self._call(
@@ -281,7 +386,7 @@ class PepperScene:
                 j,
                 pybullet.POSITION_CONTROL,
                 targetPosition=float(q),
-                force=max_force,
+                force=self.effort_limits[name],
                 maxVelocity=self.velocity_limits[name],
             )
 

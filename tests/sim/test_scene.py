@@ -1,13 +1,18 @@
 """The scene's robot-model option (sim.urdf), self-collision and hand-contact queries."""
 
 import shutil
+from xml.etree import ElementTree
 
 import numpy as np
+import pybullet
 import pytest
 
-from hsmm_study.data.pepper import REST_POSE
+from hsmm_study.data.pepper import REST_POSE, RIGHT_ARM_JOINTS
+from hsmm_study.data.synthetic import synthetic_demo
+from hsmm_study.sim.controllers import HardCodedController
 from hsmm_study.sim.kinematics import arm_points, palm_position
 from hsmm_study.sim.scene import PepperScene, check_urdf_files, urdf_path
+from hsmm_study.sim.trial import TrialSettings, run_trial
 
 
 def test_another_urdf_loads_with_its_hand_link(tmp_path):
@@ -66,8 +71,92 @@ def test_a_missing_urdf_or_mesh_is_a_clear_error(tmp_path):
 
 
 def test_a_model_without_the_hand_link_is_rejected():
-    with pytest.raises(ValueError, match="hand link 'r_gripper'"):
+    with pytest.raises(ValueError, match="sim.hand_link: 'r_gripper' is not a link"):
         PepperScene(hand_link="r_gripper")
+
+
+def test_a_hand_link_before_the_wrist_is_refused_naming_the_valid_links():
+    # RForeArm is the forearm's link, before the wrist joint (issue 18: accepted before, with
+    # HSMM+IK's distance_mean 0.384 m instead of 0.169 m)
+    with pytest.raises(ValueError) as error:
+        PepperScene(hand_link="RForeArm")
+    message = str(error.value)
+    assert "'RForeArm' is not a link of the right hand" in message
+    assert "['r_hand', 'r_palm', 'r_wrist']" in message
+
+
+def test_a_longer_upper_arm_is_refused_naming_its_joint(tmp_path):
+    text = open(urdf_path()).read()
+    elbow = 'xyz="0.1812 -0.015 0.00013"'  # RElbowYaw's origin in the upper arm's frame
+    assert text.count(elbow) == 1
+    longer = tmp_path / "long_upper_arm.urdf"
+    longer.write_text(text.replace(elbow, 'xyz="0.2312 -0.015 0.00013"'))
+    with pytest.raises(ValueError, match=r"the frame of joint RElbowYaw is 50\.0 mm from"):
+        PepperScene(urdf=str(longer))
+    # a forearm 3 mm longer moves the wrist joint's frame, the first one that differs
+    wrist = '<origin xyz="0.15 0 0" rpy="0 0 0"/>'
+    assert text.count(wrist) == 2  # the right and the left wrist; the right comes first
+    forearm = tmp_path / "long_forearm.urdf"
+    forearm.write_text(text.replace(wrist, '<origin xyz="0.153 0 0" rpy="0 0 0"/>', 1))
+    with pytest.raises(ValueError, match=r"joint RWristYaw is 3\.0 mm"):
+        PepperScene(urdf=str(forearm))
+
+
+def test_a_hand_link_away_from_the_palm_centre_is_logged(caplog):
+    with caplog.at_level("WARNING", logger="hsmm_study.sim.scene"), \
+            PepperScene(hand_link="r_hand"):
+        pass
+    assert "'r_hand' is up to 45.0 mm from the palm centre" in caplog.text
+
+
+def _urdf_limits(path) -> dict[str, tuple[float, float]]:
+    """(effort, velocity) of every revolute joint, read from the URDF's XML."""
+    root = ElementTree.parse(path).getroot()
+    return {
+        joint.get("name"): (float(joint.find("limit").get("effort")),
+                            float(joint.find("limit").get("velocity")))
+        for joint in root.iter("joint") if joint.get("type") == "revolute"
+    }
+
+
+def test_peppers_motor_limits_are_qibullets():
+    # qiBullet's Pepper (softbankrobotics-research/qibullet,
+    # qibullet/robot_data/pepper_1.7/pepper.urdf at commit 0011a748): effort N m, velocity rad/s
+    expected = {"ShoulderPitch": (5.428, 7.33998), "ShoulderRoll": (2.666, 9.22756),
+                "ElbowYaw": (5.428, 7.33998), "ElbowRoll": (2.666, 9.22756),
+                "WristYaw": (0.2014, 17.3835)}
+    limits = _urdf_limits(urdf_path())
+    assert sorted(limits) == sorted(side + joint for side in "LR" for joint in expected)
+    for name, value in limits.items():
+        assert value == expected[name[1:]], name
+
+
+def test_the_trials_motors_use_the_urdf_effort_and_velocity_limits(monkeypatch):
+    calls = []
+    original = pybullet.setJointMotorControl2
+
+    def record(body, joint, mode, **kwargs):
+        calls.append((joint, mode, kwargs))
+        return original(body, joint, mode, **kwargs)
+
+    monkeypatch.setattr(pybullet, "setJointMotorControl2", record)
+    demo = synthetic_demo("handshake", random_state=0)
+    settings = TrialSettings(max_seconds=0.2)
+    with PepperScene() as scene:
+        names = {index: name for name, index in scene.joint_index.items()}
+        for name in RIGHT_ARM_JOINTS:  # pybullet reads the URDF's limits too
+            info = pybullet.getJointInfo(scene.robot, scene.joint_index[name],
+                                         physicsClientId=scene.client)
+            assert (info[10], info[11]) == pytest.approx(_urdf_limits(urdf_path())[name])
+        calls.clear()
+        result = run_trial(demo, HardCodedController("handshake", start_displacement=None),
+                           settings, scene=scene)
+    limits = _urdf_limits(urdf_path())
+    arm = [c for c in calls if names[c[0]] in RIGHT_ARM_JOINTS]
+    assert len(arm) == 4 * (len(result.times) + 1)  # reset_arm holds the rest pose first
+    for joint, mode, kwargs in arm:
+        assert mode == pybullet.POSITION_CONTROL
+        assert (kwargs["force"], kwargs["maxVelocity"]) == limits[names[joint]]
 
 
 def test_rest_pose_has_no_self_contact_and_the_arm_cannot_enter_the_body():
