@@ -47,7 +47,7 @@ from hsmm_study.sim.metrics import contact_phase, trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.statistics import TEST_METRICS, placement_tests, summary
 from hsmm_study.sim.training import trial_observations
-from hsmm_study.sim.trial import TrialSettings, control_times, run_trial
+from hsmm_study.sim.trial import TrialSettings, control_times, run_trial, trial_settings
 
 logger = logging.getLogger(__name__)
 
@@ -184,12 +184,7 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     children = np.random.SeedSequence(seed).spawn(len(interactions))
     sweep = placements(sim)
     settings = {
-        (offset, distance): TrialSettings(
-            control_rate_hz=sim.control_rate_hz,
-            physics_rate_hz=sim.physics_rate_hz,
-            placement=_placement(sim, offset, distance),
-            max_seconds=sim.max_seconds,
-        )
+        (offset, distance): trial_settings(sim, _placement(sim, offset, distance))
         for offset, distance in sweep
     }
     figure_demo = sim.figure_demo

@@ -103,6 +103,13 @@ class HumanPlacement:
             raise ValueError(f"expected points with a last axis of 3, found shape {points.shape}")
         return points * np.array([-1.0, -1.0, 1.0]) + self.origin
 
+    def to_body(self, points) -> np.ndarray:
+        """World points (..., 3) in the human's body frame (the inverse of :meth:`to_world`)."""
+        points = np.asarray(points, dtype=float)
+        if points.shape[-1] != 3:
+            raise ValueError(f"expected points with a last axis of 3, found shape {points.shape}")
+        return (points - self.origin) * np.array([-1.0, -1.0, 1.0])
+
     def hand_point(self, elbow, wrist) -> np.ndarray:
         """The human's palm centre (..., 3): ``palm_offset`` beyond the wrist along the forearm.
 

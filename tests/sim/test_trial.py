@@ -1,5 +1,7 @@
 """Headless trials of every controller, the scene, and offscreen rendering."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,7 @@ from hsmm_study.sim.controllers import (
 from hsmm_study.sim.metrics import CONDITIONAL_METRICS, METRIC_NAMES, trial_metrics
 from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.training import trial_observations
-from hsmm_study.sim.trial import TrialSettings, control_times, run_trial
+from hsmm_study.sim.trial import HumanModel, TrialSettings, control_times, run_trial
 from tests.sim.conftest import segmented_params
 
 SETTINGS = TrialSettings(control_rate_hz=100.0, physics_rate_hz=240.0, max_seconds=3.0)
@@ -63,7 +65,8 @@ def test_every_controller_runs_headless_with_finite_metrics(demo, params, scene)
 
 
 def test_the_human_replays_at_its_recorded_rate(demo, params, scene):
-    result = run_trial(demo, HSMMController(params), SETTINGS, scene=scene)
+    settings = replace(SETTINGS, human=HumanModel(kind="replay"))
+    result = run_trial(demo, HSMMController(params), settings, scene=scene)
     np.testing.assert_array_equal(result.times, control_times(demo, SETTINGS))
     np.testing.assert_allclose(np.diff(result.times), 1.0 / SETTINGS.control_rate_hz)
     np.testing.assert_array_equal(result.frames, np.floor(result.times * demo.rate_hz + 1e-9))
@@ -78,9 +81,12 @@ def test_executed_angles_follow_the_commands(demo, scene):
         demo, HardCodedController("handshake", start_displacement=None), SETTINGS, scene=scene
     )
     np.testing.assert_allclose(result.executed[0], REST_POSE, atol=1e-9)
-    lag_steps = 3
-    error = np.abs(result.executed[lag_steps:] - result.commands[:-lag_steps]).max()
-    assert error < 0.2
+    # Pepper's motors (URDF effort 2.666-5.428 N m, velocity limits) follow the baseline's
+    # stepped goals about 4 control steps late; the largest error is at the goal steps
+    lag_steps = 4
+    error = np.abs(result.executed[lag_steps:] - result.commands[:-lag_steps])
+    assert error.mean() < 0.01
+    assert error.max() < 0.25
     assert np.ptp(result.executed, axis=0).max() > 0.5
 
 
