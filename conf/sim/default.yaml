@@ -21,6 +21,23 @@ smoothing_s: 0.0
 # runs while the filter's probability of them is at least ik_min_contact_weight
 contact_margin: 0.1
 ik_min_contact_weight: 0.05
-# another Pepper model (docs/simulation.md): urdf: /path/to/pepper.urdf, hand_link: its palm link
+# the human (docs/simulation.md "The human"): responsive moves the replayed hand, in the
+# contact phase of handshake and fist bumps, towards a meeting point human_gain of the way to
+# Pepper's palm (reaction delay human_delay_s, minimum-jerk ramp human_ramp_s, at most
+# human_max_correction m); replay: the open-loop ablation
+human: responsive
+human_gain: 0.5
+human_delay_s: 0.2
+human_ramp_s: 0.3
+human_max_correction: 0.15
+# sensing the human: the controller sees the tracker frame this many recorded frames late;
+# Gaussian noise sigma (m) per axis on every tracked joint (0: off; the recordings already
+# carry their tracker's noise), seeded by noise_seed and the demonstration
+tracking_latency_frames: 1
+tracking_noise_m: 0.0
+noise_seed: 0
+# another Pepper model (docs/simulation.md): urdf: /path/to/pepper.urdf, hand_link: its palm
+# link, a link after the right wrist (RWristYaw); the model's right-arm joint frames must be
+# within 1 mm of the package's kinematic chain
 urdf: null
 hand_link: r_palm

@@ -30,10 +30,14 @@ SHOULDER, ELBOW, WRIST = slice(0, 3), slice(3, 6), slice(6, 9)
 class Observation:
     """What a controller sees at one control step.
 
-    ``leader_frame`` is the human's recorded frame shown at this step (body frame, shoulder,
-    elbow, wrist xyz), recorded at ``frame_time`` seconds; ``new_frame`` is True when it
-    differs from the previous step's frame (the recording advances at its own rate, slower
-    than fast control loops). World-frame positions are in the robot's world.
+    ``leader_frame`` is the human as the tracker saw it in recorded frame ``frame`` (body
+    frame, shoulder, elbow, wrist xyz; with the trial's :class:`~hsmm_study.sim.trial.
+    Sensing` latency an older frame than the one shown, possibly noisy, and moved by the
+    responsive human model), ``human_hand`` its palm centre (world); it reached the
+    controller at ``frame_time`` seconds (the recorded time of the frame shown);
+    ``new_frame`` is True when it differs from the previous step's frame (the recording
+    advances at its own rate, slower than fast control loops). World-frame positions are in
+    the robot's world.
     """
 
     t: float

@@ -42,6 +42,12 @@ def test_the_defaults_and_the_shipped_group_are_valid():
         ({"ik_damping": 0.0, "ik_posture_weight": 0.0}, r"must not both be 0"),
         ({"control_rate_hz": float("nan")}, r"sim\.control_rate_hz must be finite"),
         ({"ik_standoff": -0.07}, r"sim\.ik_standoff must be in \[0, 0\.3\] m"),
+        ({"human": "mirror"}, r"sim\.human.* found 'mirror'"),
+        ({"human_gain": 1.5}, r"sim\.human_gain must be in \[0, 1\]"),
+        ({"human_delay_s": -0.1}, r"sim\.human_delay_s must be in \[0, 2\] s"),
+        ({"human_max_correction": 0.6}, r"sim\.human_max_correction must be in \[0, 0\.5\] m"),
+        ({"tracking_latency_frames": -1}, r"sim\.tracking_latency_frames must be in \[0, 30\]"),
+        ({"tracking_noise_m": 0.2}, r"sim\.tracking_noise_m must be in \[0, 0\.1\] m"),
     ],
 )
 def test_more_bad_values_name_the_key_and_the_range(override, message):

@@ -149,6 +149,8 @@ def test_same_seed_gives_the_same_results(outcome, tmp_path):
         ({"max_test_demos": 0}, r"sim\.max_test_demos must be >= 1"),
         ({"ik_min_contact_weight": 0.0}, r"sim\.ik_min_contact_weight must be in \(0, 1\]"),
         ({"urdf": "no/such/pepper.urdf"}, r"sim\.urdf: the robot model file .* does not exist"),
+        ({"hand_link": "RForeArm"}, r"sim\.hand_link: 'RForeArm' is not a link of the right "
+                                    r"hand .*\['r_hand', 'r_palm', 'r_wrist'\]"),
         ({"controllers": []}, r"sim\.controllers must list at least one controller"),
         ({"max_seconds": 0.02}, r"sim\.max_seconds=0\.02 with sim\.control_rate_hz=100: .*"
                                 r"gives 2 control steps; need >= 5"),
