@@ -1,10 +1,13 @@
 """One simulated trial: a recorded human replayed in front of Pepper, one controller.
 
 The human's frames advance at the demonstration's recorded rate (frame ``floor(t * rate)``
-is shown at time t); the controller is called at ``control_rate_hz``; its command, clipped
-to Pepper's limits, is the position-control target of the right-arm joints; the physics
-steps at the fixed ``physics_rate_hz`` (a control step runs every physics step whose time
-has reached it, so the two rates need not divide each other).
+is shown at time t), moved towards Pepper's hand in the contact phase by the responsive
+human model (:class:`HumanModel`; ``kind="replay"`` is the open loop); the controller,
+called at ``control_rate_hz``, sees the human through :class:`Sensing` (a tracker frame
+``latency_frames`` old, optional noise); its command, clipped to Pepper's limits, is the
+position-control target of the right-arm joints (the URDF's effort and velocity limits);
+the physics steps at the fixed ``physics_rate_hz`` (a control step runs every physics step
+whose time has reached it, so the two rates need not divide each other).
 """
 
 from __future__ import annotations
