@@ -9,12 +9,14 @@ from hsmm_study.data.nuisi import read_nuisi_npz
 from hsmm_study.sim.controllers import HSMMController, HSMMIKController, contact_states
 from hsmm_study.sim.metrics import trial_metrics
 from hsmm_study.sim.scene import PepperScene
-from hsmm_study.sim.trial import TrialSettings, run_trial
+from hsmm_study.sim.trial import HumanModel, TrialSettings, run_trial
 from tests.conftest import shared_path
 from tests.sim.conftest import fit_trial_model
 
 logger = logging.getLogger(__name__)
-SETTINGS = TrialSettings(control_rate_hz=100.0, physics_rate_hz=240.0)
+# the open-loop human, so that the distances measure the robot alone
+SETTINGS = TrialSettings(control_rate_hz=100.0, physics_rate_hz=240.0,
+                         human=HumanModel(kind="replay"))
 
 
 @pytest.fixture(scope="module")
