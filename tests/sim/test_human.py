@@ -7,12 +7,20 @@ import pytest
 
 from hsmm_study.data.pepper import REST_POSE
 from hsmm_study.data.synthetic import synthetic_demo
+from hsmm_study.sim.config import HumanKind, PepperTrialsConfig
 from hsmm_study.sim.controllers import HSMMController
 from hsmm_study.sim.ik import solve_ik
 from hsmm_study.sim.metrics import contact_phase
-from hsmm_study.sim.scene import PepperScene
+from hsmm_study.sim.scene import HumanPlacement, PepperScene
 from hsmm_study.sim.training import trial_observations
-from hsmm_study.sim.trial import HumanModel, Sensing, TrialSettings, minimum_jerk, run_trial
+from hsmm_study.sim.trial import (
+    HumanModel,
+    Sensing,
+    TrialSettings,
+    minimum_jerk,
+    run_trial,
+    trial_settings,
+)
 from tests.sim.conftest import segmented_params
 
 REPLAY = HumanModel(kind="replay")
@@ -139,3 +147,18 @@ def test_sensed_frames_lag_at_100_hz_and_noise_is_seeded(demo, scene):
     assert not np.allclose(other.sensed_human_hand, first.sensed_human_hand)
     with pytest.raises(ValueError, match="latency_frames"):
         Sensing(latency_frames=-1)
+
+
+def test_the_sim_config_reaches_the_trial_settings():
+    sim = PepperTrialsConfig(human=HumanKind.replay, human_gain=0.3, human_delay_s=0.1,
+                             human_ramp_s=0.5, human_max_correction=0.05,
+                             tracking_latency_frames=3, tracking_noise_m=0.02, noise_seed=7,
+                             extension_fraction=0.7)
+    placement = HumanPlacement(height_offset=0.0)
+    settings = trial_settings(sim, placement)
+    assert settings.placement == placement
+    assert settings.human == HumanModel(kind="replay", gain=0.3, delay_s=0.1, ramp_s=0.5,
+                                        max_correction=0.05, extension_fraction=0.7)
+    assert settings.sensing == Sensing(latency_frames=3, noise_m=0.02, seed=7)
+    defaults = trial_settings(PepperTrialsConfig(), placement)
+    assert defaults.human == HumanModel() and defaults.sensing == Sensing()
