@@ -30,6 +30,7 @@ from hsmm_study.config_rules import (
     probability,
     rule,
 )
+from hsmm_study.data.features import VELOCITY_UNITS
 from hsmm_study.interaction import CLASSIFIERS, MODEL_KINDS
 from hsmm_study.models import DURATION_MODEL_NAMES, REG_SCALES, REG_SCHEDULES
 
@@ -59,6 +60,7 @@ RegSchedule = words("RegSchedule", REG_SCHEDULES, "When ``reg`` is added.")
 DurationModel = words("DurationModel", DURATION_MODEL_NAMES, "The HSMM's duration model.")
 Approach = words("Approach", APPROACHES, "An approach of the model comparison.")
 Classifier = words("Classifier", CLASSIFIERS, "A classifier of the classifier experiment.")
+VelocityUnits = words("VelocityUnits", VELOCITY_UNITS, "Units of the velocity features.")
 
 
 @dataclass
@@ -100,6 +102,9 @@ class FeaturesConfig:
     follower_joints: list[str] | None = None
     # Resample every demonstration to n_steps (250 in the reference); None keeps lengths.
     n_steps: int | None = rule(None, at_least=2)
+    # Velocities per frame of the (resampled) sequence, or per second (x its frame rate,
+    # from the dataset's rate_hz). With model.reg_scale=data the results do not depend on it.
+    velocity_units: VelocityUnits = VelocityUnits.per_frame
 
 
 @dataclass

@@ -3,7 +3,9 @@
 select joints -> (optional) resample to ``n_steps`` -> positions and velocities ->
 concatenate leader and follower into one observation per frame. Velocities are the
 difference of consecutive frames with the first frame repeated (so velocity[0] = 0), in
-units per frame of the (resampled) sequence. Also: the per-interaction 80/20 split, a
+units per frame of the (resampled) sequence (``velocity_units="per_frame"``, the default)
+or divided by that sequence's frame interval in seconds (``"per_second"``, from the
+demonstration's ``rate_hz``). Also: the per-interaction 80/20 split, a
 seeded batch sampler, and an optional filter of tracking glitches.
 """
 
@@ -23,6 +25,9 @@ from hsmm_study.data.retarget import retarget_right_arm
 logger = logging.getLogger(__name__)
 
 PEPPER_ANGLES = "pepper_angles"
+#: The units of the velocity features: change per frame of the (resampled) sequence, or per
+#: second (the per-frame change times that sequence's frame rate).
+VELOCITY_UNITS = ("per_frame", "per_second")
 ARM_JOINTS = ("right_shoulder", "right_elbow", "right_wrist")
 
 
@@ -83,12 +88,29 @@ def velocities(values: np.ndarray) -> np.ndarray:
     return np.diff(values, axis=0, prepend=values[:1])
 
 
-def with_velocity(values: np.ndarray, columns: Sequence[str]) -> tuple[np.ndarray, tuple[str, ...]]:
-    """``[positions, velocities]`` (T, 2d) with velocity columns named ``<name>_vel``."""
-    return (
-        np.hstack([values, velocities(values)]),
-        (*columns, *(f"{name}_vel" for name in columns)),
-    )
+def with_velocity(
+    values: np.ndarray, columns: Sequence[str], rate_hz: float | None = None
+) -> tuple[np.ndarray, tuple[str, ...]]:
+    """``[positions, velocities]`` (T, 2d) with velocity columns named ``<name>_vel``:
+    velocities per frame, or per second when the frame rate ``rate_hz`` of ``values`` is
+    given (the per-frame change times ``rate_hz``)."""
+    change = velocities(values)
+    if rate_hz is not None:
+        if not (np.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate_hz must be a positive number, found {rate_hz!r}")
+        change = change * float(rate_hz)
+    return np.hstack([values, change]), (*columns, *(f"{name}_vel" for name in columns))
+
+
+def sequence_rate_hz(n_frames: int, rate_hz: float, n_steps: int | None = None) -> float:
+    """Frame rate of a demonstration of ``n_frames`` at ``rate_hz`` after resampling to
+    ``n_steps`` frames (None: not resampled): the resampled sequence spans the same
+    ``(n_frames - 1) / rate_hz`` seconds in ``n_steps - 1`` intervals."""
+    if n_steps is None:
+        return float(rate_hz)
+    if n_frames < 2:
+        raise ValueError(f"resampling needs a demonstration of >= 2 frames, found {n_frames}")
+    return float(rate_hz) * (n_steps - 1) / (n_frames - 1)
 
 
 # --------------------------------------------------------------------------- observations
@@ -98,7 +120,8 @@ class FeatureSpec:
 
     ``follower_joints`` names follower joints, or is ``"pepper_angles"`` (retargeted
     follower arm), or empty for leader-only observations. ``use_velocity`` appends velocities
-    to the leader block and, unless ``follower_velocity`` says otherwise, to the follower's.
+    to the leader block and, unless ``follower_velocity`` says otherwise, to the follower's;
+    ``velocity_units`` is one of :data:`VELOCITY_UNITS`.
     """
 
     leader_joints: tuple[str, ...] = ("right_wrist",)
@@ -106,6 +129,7 @@ class FeatureSpec:
     use_velocity: bool = True
     n_steps: int | None = None
     follower_velocity: bool | None = None
+    velocity_units: str = "per_frame"
 
     @property
     def follower_uses_velocity(self) -> bool:
@@ -121,6 +145,10 @@ class FeatureSpec:
             raise ValueError("FeatureSpec.leader_joints must name at least one joint, found ()")
         if self.n_steps is not None and self.n_steps < 2:
             raise ValueError(f"FeatureSpec.n_steps must be None or >= 2, found {self.n_steps}")
+        if self.velocity_units not in VELOCITY_UNITS:
+            raise ValueError(f"FeatureSpec.velocity_units must be one of {VELOCITY_UNITS}, "
+                             f"found {self.velocity_units!r}")
+        object.__setattr__(self, "velocity_units", str(self.velocity_units))
 
 
 def _as_tuple(joints) -> tuple[str, ...]:
@@ -147,19 +175,23 @@ class FeatureSequences(NamedTuple):
         return np.array([len(x) for x in self.X_list], dtype=int)
 
 
-def _block(values: np.ndarray, columns: Sequence[str], spec: FeatureSpec, role: str):
+def _block(values: np.ndarray, columns: Sequence[str], spec: FeatureSpec, role: str,
+           rate_hz: float):
+    rate = None
+    if spec.velocity_units == "per_second":
+        rate = sequence_rate_hz(len(values), rate_hz, spec.n_steps)
     if spec.n_steps is not None:
         values = resample(values, spec.n_steps)
     names = tuple(f"{role}_{name}" for name in columns)
     if spec.follower_uses_velocity if role == "follower" else spec.use_velocity:
-        values, names = with_velocity(values, names)
+        values, names = with_velocity(values, names, rate)
     return values, names
 
 
 def demo_observation(demo: Demonstration, spec: FeatureSpec) -> tuple[np.ndarray, tuple, int]:
     """One demonstration's observation (T, D), its column names and the leader width."""
     lead, lead_cols = select_joints(demo.leader, demo.leader_columns, spec.leader_joints)
-    lead, lead_names = _block(lead, lead_cols, spec, "leader")
+    lead, lead_names = _block(lead, lead_cols, spec, "leader", demo.rate_hz)
     if spec.follower_joints == PEPPER_ANGLES:
         follow, follow_cols = pepper_angles(demo), pepper.RIGHT_ARM_JOINTS
     elif spec.follower_joints:
@@ -172,7 +204,7 @@ def demo_observation(demo: Demonstration, spec: FeatureSpec) -> tuple[np.ndarray
                                             spec.follower_joints)  # fmt: skip
     else:
         return lead, lead_names, lead.shape[1]
-    follow, follow_names = _block(follow, follow_cols, spec, "follower")
+    follow, follow_names = _block(follow, follow_cols, spec, "follower", demo.rate_hz)
     return np.hstack([lead, follow]), (*lead_names, *follow_names), lead.shape[1]
 
 

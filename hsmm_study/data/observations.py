@@ -77,7 +77,7 @@ def _joints(requested, columns: Sequence[str], role: str) -> tuple[str, ...]:
 def feature_spec(features_cfg, dataset: Dataset, velocity: bool = True) -> features.FeatureSpec:
     """The ``features`` config (``hsmm_study.config.FeaturesConfig``) as a FeatureSpec for
     ``dataset``: unset joints are :data:`DEFAULT_JOINT` when the data has it, else every
-    column."""
+    column; ``velocity_units`` (per frame or per second, from each demo's ``rate_hz``)."""
     first = dataset.demos[0]
     follower = () if first.follower is None else _joints(
         features_cfg.follower_joints, first.follower_columns, "follower")
@@ -86,6 +86,7 @@ def feature_spec(features_cfg, dataset: Dataset, velocity: bool = True) -> featu
         leader_joints=_joints(features_cfg.leader_joints, first.leader_columns, "leader"),
         follower_joints=follower, use_velocity=velocity,
         n_steps=None if n_steps is None else int(n_steps),
+        velocity_units=str(features_cfg.velocity_units),
     )
 
 

@@ -3,6 +3,7 @@ import logging
 import numpy as np
 import pytest
 
+from hsmm_study.config import FeaturesConfig
 from hsmm_study.data import pepper
 from hsmm_study.data.core import Dataset
 from hsmm_study.data.features import (
@@ -18,6 +19,7 @@ from hsmm_study.data.features import (
     velocities,
     with_velocity,
 )
+from hsmm_study.data.observations import feature_spec
 from hsmm_study.data.synthetic import generate_synthetic
 from tests.data.test_core import make_demo
 
@@ -166,3 +168,22 @@ def test_filter_dataset_glitches_counts(dataset, caplog):
     assert count == 1
     assert "replaced 1 frames in 1 of 2" in caplog.text
     assert np.abs(filtered[0].leader[10, 6] - demo.leader[10, 6]) < 0.05
+
+
+def test_per_second_velocities_use_each_demos_rate(rng):
+    """Velocities per second are the per-frame change times the demo's own rate (also for
+    the follower), and the config key reaches the FeatureSpec."""
+    demos = [make_demo().replace(rate_hz=rate) for rate in (10.0, 29.4)]
+    per_frame = feature_sequences(demos, FeatureSpec())
+    per_second = feature_sequences(demos, FeatureSpec(velocity_units="per_second"))
+    for rate, a, b in zip((10.0, 29.4), per_frame.X_list, per_second.X_list, strict=True):
+        assert not np.array_equal(a, b)
+        np.testing.assert_array_equal(b[:, [0, 1, 2, 6, 7, 8]], a[:, [0, 1, 2, 6, 7, 8]])
+        np.testing.assert_allclose(b[:, [3, 4, 5, 9, 10, 11]],
+                                   rate * a[:, [3, 4, 5, 9, 10, 11]], rtol=1e-12)
+    dataset = Dataset("two", tuple(demos))
+    spec = feature_spec(FeaturesConfig(velocity_units="per_second"), dataset)
+    assert spec.velocity_units == "per_second"
+    assert feature_spec(FeaturesConfig(), dataset).velocity_units == "per_frame"
+    with pytest.raises(ValueError, match="rate_hz must be a positive number, found 0"):
+        with_velocity(rng.normal(size=(3, 2)), ("a", "b"), rate_hz=0)
