@@ -16,5 +16,6 @@ items: null
 trials: null
 scales: {}           # e.g. {social: [friendliness, connection]} for Cronbach's alpha
 mixed_between: null  # e.g. interaction: mixed ANOVA with the interaction type between
+anova_ss_type: 2     # mixed ANOVA sums of squares: 2 (pingouin, afex type=2) or 3 (afex/SPSS default)
 alpha: 0.05
 likert: true

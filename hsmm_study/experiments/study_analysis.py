@@ -93,7 +93,8 @@ def tidy_results(results: StudyResults, run_id: str, seed: int) -> pd.DataFrame:
                        fri["item"]))
     if results.mixed_anova is not None:
         mixed = results.mixed_anova
-        metrics = [c for c in ("DF1", "DF2", "F", "p_unc", "np2", "eps") if c in mixed]
+        metrics = [c for c in ("SS", "DF1", "DF2", "F", "p_unc", "np2", "eps", "p_GG_corr")
+                   if c in mixed]
         parts.append(_melt(mixed, "mixed_anova", metrics, mixed["item"],
                            contrast=mixed["Source"]))
     if results.would_repeat is not None:
@@ -101,7 +102,8 @@ def tidy_results(results: StudyResults, run_id: str, seed: int) -> pd.DataFrame:
         parts.append(_melt(counts, "would_repeat", ["n", "n_yes", "n_no", "proportion_yes"],
                            "would_repeat", condition=counts["condition"]))
         tests = results.would_repeat_tests
-        parts.append(_melt(tests, "mcnemar", ["n_pairs", "yes_A_no_B", "no_A_yes_B", "chi2",
+        parts.append(_melt(tests, "mcnemar", ["n_participants", "n_pairs", "yes_A_no_B",
+                                              "no_A_yes_B", "more_yes_A", "more_yes_B", "chi2",
                                               "p_approx", "p_exact"], "would_repeat",
                            contrast=tests["A"] + "-" + tests["B"]))
     n_included = int(results.descriptives["n"].max())
@@ -137,6 +139,7 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
         trials=None if trials is None else [int(t) for t in trials])
     scales = {str(k): [str(i) for i in v] for k, v in (study_cfg.scales or {}).items()}
     results = analyse(study, output_dir, scales=scales, mixed_between=study_cfg.mixed_between,
+                      anova_ss_type=int(study_cfg.anova_ss_type),
                       alpha=float(study_cfg.alpha), likert=bool(study_cfg.likert))
     return tidy_results(results, _run_id(cfg), int(cfg.get("seed", 0) or 0))
 

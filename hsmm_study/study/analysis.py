@@ -5,7 +5,8 @@ folder, then a rename)
 
 * ``descriptives.csv``, ``anova.csv`` (one row per item), ``pairwise.csv``,
   ``nonparametric.csv``: see ``hsmm_study.study.statistics``;
-* ``would_repeat.csv`` (counts) and ``would_repeat_tests.csv`` (McNemar) when answers exist;
+* ``would_repeat.csv`` (counts) and ``would_repeat_tests.csv`` (per-participant McNemar)
+  when answers exist;
 * ``demographics.csv`` when ``participants.csv`` was given, ``exclusions.csv`` always;
 * ``mixed_anova.csv`` when ``mixed_between`` is set, ``cronbach_alpha.csv`` when scales are;
 * ``item_means.png``, ``would_repeat.png`` and (``likert=True``) ``likert.png``.
@@ -60,11 +61,12 @@ class StudyResults:
 
 
 def compute(study: StudyData, *, scales: Mapping[str, Sequence[str]] | None = None,
-            mixed_between: str | None = None) -> StudyResults:
+            mixed_between: str | None = None, anova_ss_type: int = 2) -> StudyResults:
     """Run every analysis on a validated study (nothing is written).
 
     ``mixed_between`` names a per-participant column of the ratings (``interaction``) or of
-    ``participants.csv`` (e.g. ``gender``).
+    ``participants.csv`` (e.g. ``gender``); ``anova_ss_type`` (2 or 3) the mixed ANOVA's
+    sums of squares.
     """
     means = stats.participant_means(study.ratings)
     conditions = list(study.conditions)
@@ -87,7 +89,8 @@ def compute(study: StudyData, *, scales: Mapping[str, Sequence[str]] | None = No
                 and mixed_between in study.participants:
             groups = study.participants[["participant", mixed_between]]
             means = means.merge(groups, on="participant", how="left", validate="many_to_one")
-        results.mixed_anova = stats.mixed_anova(means, mixed_between, conditions)
+        results.mixed_anova = stats.mixed_anova(means, mixed_between, conditions,
+                                                ss_type=anova_ss_type)
     if scales:
         results.cronbach_alpha = stats.cronbach_alphas(means, scales, conditions)
     return results
@@ -118,14 +121,15 @@ def write_figures(study: StudyData, results: StudyResults, output_dir: Path, *,
 
 def analyse(study: StudyData, output_dir: str | Path, *,
             scales: Mapping[str, Sequence[str]] | None = None,
-            mixed_between: str | None = None, alpha: float = 0.05,
+            mixed_between: str | None = None, anova_ss_type: int = 2, alpha: float = 0.05,
             likert: bool = True) -> StudyResults:
     """Compute every analysis and write the tables and figures into ``output_dir``."""
     output_dir = Path(output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     if study.excluded:
         logger.info("%d participant(s) excluded: %s", len(study.excluded), list(study.excluded))
-    results = compute(study, scales=scales, mixed_between=mixed_between)
+    results = compute(study, scales=scales, mixed_between=mixed_between,
+                      anova_ss_type=anova_ss_type)
     for name, table in results.tables().items():
         results.files.append(atomic_write_csv(table, output_dir / f"{name}.csv"))
     if study.repeat is None:
@@ -144,13 +148,13 @@ def analyse_files(ratings: str | Path, output_dir: str | Path, *,
                   conditions: Sequence[str] | None = None, items: Sequence[str] | None = None,
                   trials: Sequence[int] | None = None,
                   scales: Mapping[str, Sequence[str]] | None = None,
-                  mixed_between: str | None = None, alpha: float = 0.05,
-                  likert: bool = True) -> StudyResults:
+                  mixed_between: str | None = None, anova_ss_type: int = 2,
+                  alpha: float = 0.05, likert: bool = True) -> StudyResults:
     """``load_study`` then ``analyse``: the analysis without Hydra."""
     study = load_study(ratings, repeat, participants, scale_min=scale_min, scale_max=scale_max,
                        conditions=conditions, items=items, trials=trials)
-    return analyse(study, output_dir, scales=scales, mixed_between=mixed_between, alpha=alpha,
-                   likert=likert)
+    return analyse(study, output_dir, scales=scales, mixed_between=mixed_between,
+                   anova_ss_type=anova_ss_type, alpha=alpha, likert=likert)
 
 
 def _parse_scales(pairs: Sequence[str]) -> dict[str, list[str]]:
@@ -202,6 +206,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--scale-min", type=int, default=1)
     parser.add_argument("--scale-max", type=int, default=7)
     parser.add_argument("--mixed-between", help="per-participant column for a mixed ANOVA")
+    parser.add_argument("--anova-ss-type", type=int, choices=(2, 3), default=2,
+                        help="sums of squares of the mixed ANOVA (default 2)")
     parser.add_argument("--scale", nargs="*", default=[], metavar="NAME=ITEM,ITEM",
                         help="item groups for Cronbach's alpha")
     parser.add_argument("--no-likert", action="store_true", help="skip likert.png")
@@ -215,7 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         results = analyse_files(ratings, args.out, **companions, scale_min=args.scale_min,
                                 scale_max=args.scale_max, scales=_parse_scales(args.scale),
-                                mixed_between=args.mixed_between, likert=not args.no_likert)
+                                mixed_between=args.mixed_between,
+                                anova_ss_type=args.anova_ss_type, likert=not args.no_likert)
     except ValueError as error:
         sys.stderr.write(f"error: {error}\n")
         return 2

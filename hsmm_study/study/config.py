@@ -2,7 +2,7 @@
 
 from dataclasses import dataclass, field
 
-from hsmm_study.config_rules import probability
+from hsmm_study.config_rules import Range, probability, rule
 
 #: Companion-file value meaning "the file of that name beside ratings.csv, when present".
 AUTO = "auto"
@@ -26,6 +26,10 @@ class StudyConfig:
     scales: dict[str, list[str]] = field(default_factory=dict)
     # A per-participant column of ratings.csv (e.g. interaction) for a mixed ANOVA; null: none.
     mixed_between: str | None = None
+    # Sums of squares of the mixed ANOVA: 2 (pingouin's, afex type = 2) or 3 (afex's and
+    # SPSS's default); they differ only for the within factor with unequal group sizes.
+    anova_ss_type: int = rule(2, range=Range(2, 3, text="2 or 3 (Type II or III sums of "
+                                                        "squares)"))
     alpha: float = probability(0.05)
     likert: bool = True
 

@@ -14,6 +14,7 @@ import itertools
 import logging
 import warnings
 from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -27,6 +28,24 @@ WILCOXON_EXACT_MAX_N = 50
 #: Spread (relative to the largest magnitude, at least 1) below which ratings or their
 #: differences count as constant: participant means of trials carry rounding noise.
 CONSTANT_RTOL = 1e-9
+#: Significant digits that ratings (Friedman) and differences (Wilcoxon) are rounded to
+#: before ranking, so that ties lost to floating point count as ties: a mean of three
+#: trials 5/3 - 4/3 and 8/3 - 7/3 are two different doubles near 1/3 (R's ``wilcox.test``
+#: has the same problem unless ``digits.rank`` is set).
+RANK_DIGITS = 10
+#: Sum-of-squares types the mixed ANOVA offers (``study.anova_ss_type``).
+SS_TYPES = (2, 3)
+
+
+def round_significant(values, digits: int = RANK_DIGITS) -> np.ndarray:
+    """``values`` rounded to ``digits`` significant digits (R's ``signif``); 0, inf and NaN
+    are kept."""
+    values = np.array(values, dtype=float)
+    finite = np.isfinite(values) & (values != 0)
+    exponent = np.floor(np.log10(np.abs(values[finite])))
+    scale = 10.0 ** (digits - 1 - exponent)
+    values[finite] = np.round(values[finite] * scale) / scale
+    return values
 
 
 def _is_constant(values: np.ndarray) -> bool:
@@ -246,11 +265,34 @@ def pairwise_ttests(means: pd.DataFrame, conditions: Sequence[str] | None = None
 
 
 def wilcoxon_method(diff: np.ndarray) -> str:
-    """``"exact"`` without zero or tied |differences| and n <= 50, else ``"asymptotic"``."""
+    """``"exact"`` without zero or tied |differences| and n <= 50, else ``"asymptotic"``
+    (R's ``wilcox.test`` rule); ``diff`` as ranked, i.e. after :func:`round_significant`."""
     nonzero = np.abs(diff[diff != 0])
     exact = (len(nonzero) == len(diff) and len(np.unique(nonzero)) == len(nonzero)
              and len(diff) <= WILCOXON_EXACT_MAX_N)
     return "exact" if exact else "asymptotic"
+
+
+def _rank_note_pair(x: np.ndarray, y: np.ndarray, diff: np.ndarray) -> str:
+    """Why the Wilcoxon test of ``x`` against ``y`` is undefined (every difference zero), or
+    ``""``; a constant non-zero difference is fine for a rank test."""
+    if _is_constant(np.concatenate([x, y])):
+        return f"undefined: every rating is {float(x.flat[0]):g} (zero variance)"
+    if np.all(diff == 0):
+        return "undefined: every difference is zero"
+    return ""
+
+
+def _rank_note_item(wide: pd.DataFrame) -> str:
+    """Why the Friedman test of ``wide`` (rounded ratings) is undefined, or ``""``: only when
+    every participant rates every condition alike (no within-participant ranking)."""
+    values = wide.to_numpy(float)
+    if _is_constant(values):
+        return f"undefined: every rating is {values.flat[0]:g} (zero variance)"
+    if np.all(values == values[:, :1]):
+        return ("undefined: every participant rates every condition alike (all ranks tied "
+                "within each participant)")
+    return ""
 
 
 def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, *,
@@ -258,15 +300,20 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
     """Wilcoxon signed-rank tests for every pair and a Friedman test per item.
 
     Columns ``item, test, A, B, n, W_val, RBC, Q, W, ddof1, p_unc, p_corr, p_adjust,
-    method, note`` (pingouin's names; NaN where a column is not the row's test). Wilcoxon rows
-    (``test="wilcoxon"``): ``W_val`` the signed-rank statistic, ``RBC`` the rank-biserial
-    correlation, zero differences are dropped (``zero_method="wilcox"``), ``method`` is
-    ``"exact"`` or ``"asymptotic"`` (normal approximation with tie and continuity
-    correction; see ``wilcoxon_method``), ``p_corr`` is corrected across items and pairs.
-    Friedman rows (``test="friedman"``, ``A``/``B`` empty): ``Q`` the chi-square statistic
-    with ``ddof1`` = k - 1, ``W`` Kendall's W, ``method="chisq"``. Rows whose pair
-    (``degenerate_pair``) or item (``degenerate_item``) is degenerate are undefined as in
-    the ANOVA and t-tests: NaN statistics, ``method="undefined"`` and a ``note``.
+    method, note`` (pingouin's names; NaN where a column is not the row's test). Ratings
+    (Friedman) and differences (Wilcoxon) are rounded to :data:`RANK_DIGITS` significant
+    digits before ranking. Wilcoxon rows (``test="wilcoxon"``): ``W_val`` the signed-rank
+    statistic (the smaller rank sum), ``RBC`` the rank-biserial correlation, zero
+    differences are dropped (``zero_method="wilcox"``), ``method`` is ``"exact"`` or
+    ``"asymptotic"`` (normal approximation with tie and continuity correction; see
+    ``wilcoxon_method``; R's ``wilcox.test`` makes the same choice), ``p_corr`` is corrected
+    across items and pairs. Friedman rows (``test="friedman"``, ``A``/``B`` empty): ``Q`` the
+    tie-corrected chi-square statistic with ``ddof1`` = k - 1, ``W`` Kendall's W,
+    ``method="chisq"``. The rank tests are defined for a constant non-zero difference
+    (every participant rates one condition exactly 1 higher: all ranks agree), unlike the
+    ANOVA and t-test; they are undefined (NaN statistics, ``method="undefined"``, a
+    ``note``) only when every difference is zero (Wilcoxon) or every participant rates every
+    condition alike (Friedman). Undefined rows are left out of the Holm family.
     """
     conditions = _conditions(means, conditions)
     require_balanced(means, conditions)
@@ -274,26 +321,25 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
     for item in _items(means):
         wide = _wide(means, item, conditions)
         for a, b in itertools.combinations(conditions, 2):
-            diff = wide[a].to_numpy() - wide[b].to_numpy()
-            note = degenerate_pair(wide[a].to_numpy(), wide[b].to_numpy())
+            x, y = wide[a].to_numpy(), wide[b].to_numpy()
+            diff = round_significant(x - y)
+            note = _rank_note_pair(x, y, diff)
             row = {"item": item, "test": "wilcoxon", "A": a, "B": b, "n": len(diff),
                    "ddof1": np.nan, "Q": np.nan, "W": np.nan, "note": note}
-            if note or np.all(diff == 0):
-                note = note or "undefined: every difference is zero"
+            if note:
                 logger.warning("item %r, %s vs %s: %s; Wilcoxon reported as undefined",
                                item, a, b, note)
-                row.update(W_val=np.nan, p_unc=np.nan, RBC=np.nan, method="undefined",
-                           note=note)
+                row.update(W_val=np.nan, p_unc=np.nan, RBC=np.nan, method="undefined")
             else:
                 method = wilcoxon_method(diff)
-                test = pg.wilcoxon(wide[a].to_numpy(), wide[b].to_numpy(), method=method,
-                                   correction=method == "asymptotic", zero_method="wilcox")
+                test = pg.wilcoxon(diff, method=method, correction=method == "asymptotic",
+                                   zero_method="wilcox")
                 row.update(W_val=float(test["W_val"].iloc[0]),
                            p_unc=float(test["p_val"].iloc[0]), RBC=float(test["RBC"].iloc[0]),
                            method=method)
             wilcoxon_rows.append(row)
-        data = means[means["item"] == item]
-        note = degenerate_item(wide)
+        rounded = wide.apply(round_significant)
+        note = _rank_note_item(rounded)
         if note:
             logger.warning("item %r: %s; Friedman test reported as undefined", item, note)
             friedman_rows.append({"item": item, "test": "friedman", "A": "", "B": "",
@@ -301,8 +347,7 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
                                   "ddof1": len(conditions) - 1, "p_unc": np.nan, "RBC": np.nan,
                                   "W": np.nan, "method": "undefined", "note": note})
             continue
-        test = pg.friedman(data=data, dv="rating", within="condition", subject="participant",
-                           method="chisq")
+        test = pg.friedman(data=rounded, method="chisq")
         friedman_rows.append({"item": item, "test": "friedman", "A": "", "B": "",
                               "n": wide.shape[0], "W_val": np.nan, "Q": float(test["Q"].iloc[0]),
                               "ddof1": int(test["ddof1"].iloc[0]),
@@ -317,18 +362,78 @@ def nonparametric(means: pd.DataFrame, conditions: Sequence[str] | None = None, 
     return pd.concat([wilcoxon_table[columns], friedman_table[columns]], ignore_index=True)
 
 
+class WithinSums(NamedTuple):
+    """Sums of squares of the within factor of a mixed design (see
+    :func:`within_sums_of_squares`)."""
+
+    type2: float
+    type3: float
+    error: float
+
+
+def within_sums_of_squares(wide: pd.DataFrame, groups: pd.Series) -> WithinSums:
+    """The within factor's Type II and Type III sums of squares and the within error's:
+    ``wide`` is participants x conditions, ``groups`` each participant's between level.
+
+    The ratings' orthonormal within contrasts Z (n x (k - 1)) are regressed on the between
+    factor in sum-to-zero coding; the within effect is the intercept. Type III (car's
+    ``Anova(type = 3)``, which afex calls by default) tests the unweighted mean of the group
+    means of Z: SS = ``|b|^2 / ((1/G^2) sum_g 1/n_g)``. Type II (pingouin's) tests the
+    weighted mean: SS = ``N |mean(Z)|^2``. The two agree when the groups are of equal size.
+    The error is the residual sum of squares of Z about its group means."""
+    values = wide.to_numpy(float)
+    k = values.shape[1]
+    # Helmert-like contrasts: orthonormal and orthogonal to the constant
+    basis = np.linalg.qr(np.column_stack([np.ones(k), np.eye(k)[:, :k - 1]]))[0][:, 1:]
+    scores = values @ basis
+    labels = groups.loc[wide.index].to_numpy()
+    levels = list(dict.fromkeys(labels))
+    group_means = np.array([scores[labels == g].mean(axis=0) for g in levels])
+    sizes = np.array([np.sum(labels == g) for g in levels], dtype=float)
+    unweighted = group_means.mean(axis=0)
+    weighted = scores.mean(axis=0)
+    residual = scores - group_means[[levels.index(g) for g in labels]]
+    return WithinSums(
+        type2=float(len(scores) * weighted @ weighted),
+        type3=float(unweighted @ unweighted / (np.sum(1.0 / sizes) / len(levels) ** 2)),
+        error=float(np.sum(residual**2)),
+    )
+
+
+def _as_type3(table: pd.DataFrame, sums: WithinSums, between: str) -> pd.DataFrame:
+    """pingouin's (Type II) mixed ANOVA table with the within factor's row recomputed from
+    its Type III SS (the between and interaction rows and the error term are the same)."""
+    table = table.copy()
+    within = table.index[~table["Source"].isin([between, "Interaction"])][0]
+    df1, df2 = table.at[within, "DF1"], table.at[within, "DF2"]
+    ss = sums.type3
+    f = (ss / df1) / (sums.error / df2)
+    table.loc[within, ["SS", "MS", "F"]] = [ss, ss / df1, f]
+    table.at[within, "p_unc"] = scipy.stats.f.sf(f, df1, df2)
+    table.at[within, "np2"] = ss / (ss + sums.error)
+    if "p_GG_corr" in table:
+        eps = table.at[within, "eps"]
+        table.at[within, "p_GG_corr"] = scipy.stats.f.sf(f, eps * df1, eps * df2)
+    return table
+
+
 def mixed_anova(means: pd.DataFrame, between: str = "interaction",
-                conditions: Sequence[str] | None = None) -> pd.DataFrame:
+                conditions: Sequence[str] | None = None, *, ss_type: int = 2) -> pd.DataFrame:
     """Mixed ANOVA per item: conditions within, ``between`` (a per-participant column,
     e.g. the interaction type) between.
 
     Columns ``item`` plus pingouin's ``Source, SS, DF1, DF2, MS, F, p_unc, np2, eps`` (and
-    ``p_GG_corr, sphericity, W_spher, p_spher`` with three or more conditions) and ``note``;
-    three rows per item: the between factor, the within factor and ``Interaction``. A
-    degenerate item (``degenerate_item``) has NaN statistics and a ``note`` in every row
-    (zero variance) or in the rows tested against the within-subject error (zero variance
-    of the differences).
+    ``p_GG_corr, sphericity, W_spher, p_spher`` with three or more conditions), ``ss_type``
+    and ``note``; three rows per item: the between factor, the within factor and
+    ``Interaction``. ``ss_type`` 2 (pingouin's, equal to afex ``type = 2``) or 3 (afex's and
+    SPSS's default, see :func:`within_sums_of_squares`): they differ only in the within factor's
+    row and only when the between groups differ in size. A degenerate item
+    (``degenerate_item``) has NaN statistics and a ``note`` in every row (zero variance) or
+    in the rows tested against the within-subject error (zero variance of the differences).
     """
+    if ss_type not in SS_TYPES:
+        raise ValueError(f"ss_type must be one of {SS_TYPES} (sums of squares), found "
+                         f"{ss_type!r}")
     conditions = _conditions(means, conditions)
     if between not in means:
         raise ValueError(f"between factor {between!r} is not a column; found {list(means)}")
@@ -355,6 +460,11 @@ def mixed_anova(means: pd.DataFrame, between: str = "interaction",
             table = pg.mixed_anova(data=data, dv="rating", within="condition",
                                    subject="participant", between=between,
                                    correction=len(conditions) >= 3, effsize="np2")
+        if ss_type == 3 and not note:
+            groups = data.drop_duplicates("participant").set_index("participant")[between]
+            sums = within_sums_of_squares(_wide(means, item, conditions), groups)
+            table = _as_type3(table, sums, between)
+        table["ss_type"] = ss_type
         table["note"] = ""
         if note:
             # zero variance: nothing is defined; zero variance of the differences: the
@@ -372,13 +482,33 @@ def mixed_anova(means: pd.DataFrame, between: str = "interaction",
     return result[["item"] + [c for c in result.columns if c != "item"]]
 
 
+def cronbach_alpha(values: np.ndarray, confidence: float = 0.95
+                   ) -> tuple[float, tuple[float, float]]:
+    """Cronbach's alpha of ``values`` (participants x items) and Feldt's interval:
+    ``alpha = k/(k-1) (1 - sum var_i / var_total)``; bounds ``1 - (1 - alpha) F_q(n - 1,
+    (n - 1)(k - 1))`` at ``q = (1 +- confidence) / 2`` (psych's ``alpha.ci``; pingouin's is
+    the same but rounded to three decimals)."""
+    values = np.asarray(values, dtype=float)
+    n, k = values.shape
+    if n < 2 or k < 2:
+        raise ValueError(f"Cronbach's alpha needs >= 2 participants and >= 2 items, found "
+                         f"{n} x {k}")
+    alpha = k / (k - 1) * (1 - values.var(axis=0, ddof=1).sum()
+                           / values.sum(axis=1).var(ddof=1))
+    df1, df2 = n - 1, (n - 1) * (k - 1)
+    low = 1 - (1 - alpha) * scipy.stats.f.ppf((1 + confidence) / 2, df1, df2)
+    high = 1 - (1 - alpha) * scipy.stats.f.ppf((1 - confidence) / 2, df1, df2)
+    return float(alpha), (float(low), float(high))
+
+
 def cronbach_alphas(means: pd.DataFrame, scales: Mapping[str, Sequence[str]],
                     conditions: Sequence[str] | None = None) -> pd.DataFrame:
     """Cronbach's alpha of each configured scale (a group of items), per condition, over
     participants' trial means. Columns ``scale, condition, n_items, n, cronbach_alpha,
-    CI95_low, CI95_high`` (pingouin's 95 % CI) and ``note``: alpha is undefined (empty)
-    when the scale's total has zero variance, and an item with zero variance (a ceiling
-    item) is named, since it lowers alpha without measuring anything."""
+    CI95_low, CI95_high`` (Feldt's 95 % CI, unrounded; :func:`cronbach_alpha`) and
+    ``note``: alpha is undefined (empty) when the scale's total has zero variance, and an
+    item with zero variance (a ceiling item) is named, since it lowers alpha without
+    measuring anything."""
     conditions = _conditions(means, conditions)
     known = set(_items(means))
     rows = []
@@ -400,7 +530,7 @@ def cronbach_alphas(means: pd.DataFrame, scales: Mapping[str, Sequence[str]],
                 alpha, ci = np.nan, (np.nan, np.nan)
                 note = "undefined: the scale's total has zero variance"
             else:
-                alpha, ci = pg.cronbach_alpha(data=values)
+                alpha, ci = cronbach_alpha(values.to_numpy())
                 note = (f"items {constant} have zero variance (every rating equal)"
                         if constant else "")
             rows.append({"scale": scale, "condition": cond, "n_items": len(items),
@@ -423,13 +553,52 @@ def would_repeat_counts(repeat: pd.DataFrame,
     return pd.DataFrame(rows)
 
 
+def mcnemar(yes_no: int, no_yes: int) -> tuple[float, float]:
+    """McNemar's chi-square (1 dof) and its p-value for the discordant counts, as R's
+    ``mcnemar.test`` (``correct = TRUE``) computes them: ``(|b - c| - 1)^2 / (b + c)`` when
+    b != c, else ``(b - c)^2 / (b + c)`` = 0 (R corrects only when the table is not
+    symmetric; pingouin always subtracts 1 and reports 0.25 for b = c = 2). NaN for b + c = 0."""
+    if yes_no < 0 or no_yes < 0:
+        raise ValueError(f"discordant counts must be >= 0, found {yes_no} and {no_yes}")
+    if yes_no + no_yes == 0:
+        return np.nan, np.nan
+    diff = abs(yes_no - no_yes)
+    chi2 = (diff - 1 if diff else 0) ** 2 / (yes_no + no_yes)
+    return float(chi2), float(scipy.stats.chi2.sf(chi2, 1))
+
+
+def clustered_mcnemar(net: np.ndarray) -> tuple[float, float]:
+    """Durkalski et al. (2003) McNemar statistic for matched pairs clustered in participants:
+    ``(sum_k d_k)^2 / sum_k d_k^2`` with ``d_k = b_k - c_k`` participant k's discordant
+    counts (yes-no minus no-yes), chi-square with 1 dof; NaN when every d_k is 0. With one
+    pair per participant it is McNemar's statistic without continuity correction."""
+    net = np.asarray(net, dtype=float)
+    denominator = float(np.sum(net**2))
+    if denominator == 0:
+        return np.nan, np.nan
+    chi2 = float(np.sum(net)) ** 2 / denominator
+    return chi2, float(scipy.stats.chi2.sf(chi2, 1))
+
+
+_REPEAT_TEST_COLUMNS = ["A", "B", "n_participants", "n_pairs", "both_yes", "yes_A_no_B",
+                        "no_A_yes_B", "both_no", "more_yes_A", "more_yes_B", "test", "chi2",
+                        "dof", "p_approx", "p_exact"]
+
+
 def would_repeat_tests(repeat: pd.DataFrame,
                        conditions: Sequence[str] | None = None) -> pd.DataFrame:
-    """McNemar test per pair of conditions on the answers paired by participant and trial.
+    """Would-repeat answers of two conditions compared per participant, for each pair.
 
-    Columns ``A, B, n_pairs, both_yes, yes_A_no_B, no_A_yes_B, both_no, chi2, dof, p_approx,
-    p_exact``: pingouin's continuity-corrected chi-square and the exact binomial test on
-    the discordant pairs. With no discordant pair, chi2 and p_approx are NaN and p_exact 1.
+    Answers are paired by participant and trial; the counts ``both_yes, yes_A_no_B,
+    no_A_yes_B, both_no`` are over those ``n_pairs``. A participant's trials are not
+    independent, so the tests treat participants as the units: ``more_yes_A`` /
+    ``more_yes_B`` count the participants with more yes in A than in B (and the reverse),
+    ``p_exact`` is the exact sign test on them (participants without a difference dropped).
+    With one trial per participant (``test="mcnemar"``) ``chi2``/``p_approx`` are R's
+    ``mcnemar.test`` (:func:`mcnemar`) and ``p_exact`` is the exact McNemar (binomial) test;
+    with several (``test="clustered_mcnemar"``) they are Durkalski's clustered McNemar
+    (:func:`clustered_mcnemar`). Without any difference chi2 and p_approx are NaN and
+    p_exact 1.
     """
     conditions = _conditions(repeat, conditions)
     wide = repeat.pivot(index=["participant", "trial"], columns="condition",
@@ -438,25 +607,28 @@ def would_repeat_tests(repeat: pd.DataFrame,
         raise ValueError("unbalanced would-repeat answers: (participant, trial) pairs "
                          f"{wide.index[wide[conditions].isna().any(axis=1)].tolist()} lack a "
                          "condition")
+    participant = wide.index.get_level_values("participant")
+    one_trial = not participant.duplicated().any()
     rows = []
     for a, b in itertools.combinations(conditions, 2):
         x, y = wide[a].astype(bool).to_numpy(), wide[b].astype(bool).to_numpy()
-        b_count, c_count = int(np.sum(x & ~y)), int(np.sum(~x & y))
-        row = {"A": a, "B": b, "n_pairs": len(x), "both_yes": int(np.sum(x & y)),
-               "yes_A_no_B": b_count, "no_A_yes_B": c_count, "both_no": int(np.sum(~x & ~y)),
-               "dof": 1}
-        if b_count + c_count == 0:
-            row.update(chi2=np.nan, p_approx=np.nan, p_exact=1.0)
+        yes_no, no_yes = x & ~y, ~x & y
+        net = (pd.Series(yes_no.astype(int) - no_yes.astype(int), index=participant)
+               .groupby(level=0, sort=False).sum().to_numpy())
+        more_a, more_b = int(np.sum(net > 0)), int(np.sum(net < 0))
+        if one_trial:
+            chi2, p_approx = mcnemar(int(yes_no.sum()), int(no_yes.sum()))
         else:
-            frame = pd.DataFrame({"A": x.astype(int), "B": y.astype(int)})
-            _, stats = pg.chi2_mcnemar(frame, "A", "B")
-            exact = scipy.stats.binomtest(b_count, b_count + c_count, 0.5).pvalue
-            row.update(chi2=float(stats["chi2"].iloc[0]),
-                       p_approx=float(stats["p_approx"].iloc[0]), p_exact=float(exact))
-        rows.append(row)
-    return pd.DataFrame(rows, columns=["A", "B", "n_pairs", "both_yes", "yes_A_no_B",
-                                       "no_A_yes_B", "both_no", "chi2", "dof", "p_approx",
-                                       "p_exact"])
+            chi2, p_approx = clustered_mcnemar(net)
+        p_exact = (scipy.stats.binomtest(more_a, more_a + more_b, 0.5).pvalue
+                   if more_a + more_b else 1.0)
+        rows.append({"A": a, "B": b, "n_participants": len(net), "n_pairs": len(x),
+                     "both_yes": int(np.sum(x & y)), "yes_A_no_B": int(yes_no.sum()),
+                     "no_A_yes_B": int(no_yes.sum()), "both_no": int(np.sum(~x & ~y)),
+                     "more_yes_A": more_a, "more_yes_B": more_b,
+                     "test": "mcnemar" if one_trial else "clustered_mcnemar", "chi2": chi2,
+                     "dof": 1, "p_approx": p_approx, "p_exact": float(p_exact)})
+    return pd.DataFrame(rows, columns=_REPEAT_TEST_COLUMNS)
 
 
 def demographics(participants: pd.DataFrame) -> pd.DataFrame:

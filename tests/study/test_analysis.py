@@ -11,6 +11,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
+from hsmm_study.config_rules import validate_config  # noqa: E402
 from hsmm_study.experiments import study_analysis  # noqa: E402
 from hsmm_study.plotting import study as plot_study  # noqa: E402
 from hsmm_study.results import check_results  # noqa: E402
@@ -152,6 +153,13 @@ def test_hydra_composes_the_study_group():
         with pytest.raises(Exception, match="scale_maxx"):
             compose(config_name="config", overrides=["~dataset", "experiment=study_analysis",
                                                      "study.scale_maxx=5"])
+        three = compose(config_name="config", overrides=[
+            "~dataset", "experiment=study_analysis", "study.anova_ss_type=3"])
+        assert cfg.study.anova_ss_type == 2 and three.study.anova_ss_type == 3
+        bad = compose(config_name="config", overrides=[
+            "~dataset", "experiment=study_analysis", "study.anova_ss_type=1"])
+        with pytest.raises(ValueError, match="study.anova_ss_type must be 2 or 3.*found 1"):
+            validate_config(bad)
 
 
 def test_plot_item_means_marks_significant_pairs():
@@ -202,6 +210,12 @@ def test_mixed_anova_with_a_between_factor_from_participants(study_dir, tmp_path
                             likert=False)
     assert set(results.mixed_anova["Source"]) == {"gender", "condition", "Interaction"}
     assert len(results.mixed_anova) == 3 * 7
+    assert (results.mixed_anova["ss_type"] == 2).all()
+    three = analyse_files(study_dir / "ratings.csv", tmp_path / "three",
+                          repeat=study_dir / "repeat.csv",
+                          participants=study_dir / "participants.csv", mixed_between="gender",
+                          anova_ss_type=3, likert=False)
+    assert (three.mixed_anova["ss_type"] == 3).all()
 
 
 @pytest.mark.slow

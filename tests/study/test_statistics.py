@@ -68,7 +68,10 @@ def test_cronbach_alpha_published_values():
     items = list(dict.fromkeys(data["item"]))
     table = S.cronbach_alphas(data.assign(condition="all"), {"questionnaire": items})
     assert table.at[0, "cronbach_alpha"] == pytest.approx(0.5917188485995826, abs=1e-12)
-    assert (table.at[0, "CI95_low"], table.at[0, "CI95_high"]) == pytest.approx((0.195, 0.84))
+    # pingouin publishes the interval rounded to three decimals; ours is unrounded
+    assert (table.at[0, "CI95_low"], table.at[0, "CI95_high"]) == pytest.approx(
+        (0.195, 0.84), abs=5e-4)
+    assert table.at[0, "CI95_low"] != 0.195
     assert table.at[0, "n_items"] == len(items)
 
 
@@ -306,8 +309,12 @@ def test_degenerate_items_are_undefined_in_every_table(conditions):
         assert rows["T"].isna().all() and rows["p_unc"].isna().all()
         assert rows["note"].str.contains(why).all()
         rows = nonpar[nonpar["item"] == item]
-        assert rows["p_unc"].isna().all() and (rows["method"] == "undefined").all()
-        assert rows["note"].str.contains("undefined").all()
+        if item == "ceiling":
+            assert rows["p_unc"].isna().all() and (rows["method"] == "undefined").all()
+            assert rows["note"].str.contains("undefined").all()
+        else:  # the rank tests are defined for a constant non-zero difference
+            assert rows["p_unc"].notna().all() and (rows["note"] == "").all()
+            assert (rows.loc[rows["test"] == "wilcoxon", "RBC"].abs() == 1).all()
     # every other item is unaffected (same numbers as without the degenerate items)
     alone = S.rm_anova(means, list(conditions)).set_index("item")
     pd.testing.assert_frame_equal(anova.loc[items], alone, check_dtype=False)
