@@ -30,7 +30,7 @@ from hsmm_study.config_rules import (
     probability,
     rule,
 )
-from hsmm_study.data.features import VELOCITY_UNITS
+from hsmm_study.data.core import VELOCITY_UNITS
 from hsmm_study.interaction import CLASSIFIERS, MODEL_KINDS
 from hsmm_study.models import DURATION_MODEL_NAMES, REG_SCALES, REG_SCHEDULES
 

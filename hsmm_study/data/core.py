@@ -12,6 +12,9 @@ import numpy as np
 
 #: Canonical interaction names, in the order of the source datasets' labels 0-3.
 INTERACTIONS = ("hand_wave", "handshake", "rocket_fist_bump", "parachute_fist_bump")
+#: Units of the velocity features (``hsmm_study.data.features``): change per frame of the
+#: (resampled) sequence, or per second (the per-frame change times that sequence's rate).
+VELOCITY_UNITS = ("per_frame", "per_second")
 
 _ALIASES = {
     "hand_wave": "hand_wave",

@@ -19,15 +19,12 @@ from typing import NamedTuple
 import numpy as np
 
 from hsmm_study.data import pepper
-from hsmm_study.data.core import INTERACTIONS, Dataset, Demonstration
+from hsmm_study.data.core import INTERACTIONS, VELOCITY_UNITS, Dataset, Demonstration
 from hsmm_study.data.retarget import retarget_right_arm
 
 logger = logging.getLogger(__name__)
 
 PEPPER_ANGLES = "pepper_angles"
-#: The units of the velocity features: change per frame of the (resampled) sequence, or per
-#: second (the per-frame change times that sequence's frame rate).
-VELOCITY_UNITS = ("per_frame", "per_second")
 ARM_JOINTS = ("right_shoulder", "right_elbow", "right_wrist")
 
 
