@@ -8,8 +8,18 @@ for every fraction ``f`` in ``experiment.fractions``, is classified by every cla
 fitted on the joint observation and classify with their leader marginal.
 
 Rows per repeat, classifier, fraction and interaction (and ``overall``): ``n_correct``,
-``n_test`` and ``accuracy = n_correct / n_test``. Writes ``accuracy.csv`` (mean accuracy
-over repeats) and ``classifier_accuracy.png``.
+``n_test`` and ``accuracy = n_correct / n_test``. Writes
+
+* ``accuracy.csv`` (:func:`accuracy_table`): mean and SD of the accuracy over repeats and
+  its 95 % CI over the test demonstrations: the Wilson interval of the mean accuracy with
+  ``n_demos``, the number of *distinct* test demonstrations (every repeat reuses them, so
+  the pooled decisions are not independent);
+* ``decisions.csv``: one row per repeat, classifier, fraction and test demonstration
+  (``truth``, ``demo`` index within its interaction, ``predicted``);
+* ``confusion.csv`` (:func:`confusion_table`): decisions pooled over repeats per
+  classifier, observed part, true and predicted interaction;
+* figures ``classifier_accuracy.png`` (overall, with CI bands),
+  ``classifier_accuracy_per_interaction.png`` and ``confusion.png``.
 """
 
 from __future__ import annotations
@@ -27,10 +37,11 @@ from hsmm_study.data.observations import (
     select_interactions,
 )
 from hsmm_study.experiments import loading, runner
+from hsmm_study.experiments import statistics as stats
 from hsmm_study.interaction.classification import classify_prefixes
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
-from hsmm_study.plotting.experiments import plot_classifier_accuracy
+from hsmm_study.plotting.experiments import plot_accuracy_with_ci, plot_confusion_matrix
 from hsmm_study.results import atomic_write_csv
 
 
@@ -45,11 +56,12 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
                                  feature_variance=obs.feature_variance)
     labels = []
     for truth, seqs in obs.test.items():
-        for seq in seqs:
+        for demo, seq in enumerate(seqs):
             table = classify_prefixes(models, seq[:, obs.leader_dims], list(exp.fractions),
                                       leader_dims=obs.leader_dims,
                                       classifiers=list(exp.classifiers))
             table["truth"] = truth
+            table["demo"] = demo
             labels.append(table)
     labels = pd.concat(labels, ignore_index=True)
     labels["correct"] = labels["label"] == labels["truth"]
@@ -63,14 +75,60 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
                 rows.append({"interaction": name, "model": cfg.model.kind, "metric": metric,
                              "value": float(value), "classifier": classifier,
                              "fraction": float(fraction), "repeat": repeat})
-    return rows
+    decisions = labels.loc[:, ["classifier", "fraction", "truth", "demo", "label"]]
+    decisions = decisions.rename(columns={"label": "predicted"}).assign(repeat=repeat)
+    return rows, decisions
 
 
 def accuracy_table(results: pd.DataFrame) -> pd.DataFrame:
-    """Mean and SD of accuracy over repeats per classifier, fraction and interaction."""
+    """Mean and SD of accuracy over repeats per classifier, fraction and interaction, and
+    the 95 % Wilson interval over the ``n_demos`` distinct test demonstrations.
+
+    Every repeat classifies the same test demonstrations, so the mean accuracy is the mean
+    over demonstrations of each one's share of correct decisions over repeats, and the
+    independent units are the demonstrations, not the decisions (one of 11 test demos is
+    worth 9 points, whatever the number of repeats).
+    """
     acc = results[results["metric"] == "accuracy"]
-    return (acc.groupby(["classifier", "fraction", "interaction"], sort=False)["value"]
-            .agg(mean="mean", sd="std", n_repeats="count").reset_index())
+    keys = ["classifier", "fraction", "interaction"]
+    table = acc.groupby(keys, sort=False)["value"].agg(mean="mean", sd="std",
+                                                       n_repeats="count").reset_index()
+    n_test = results[results["metric"] == "n_test"].groupby(keys, sort=False)["value"]
+    n_demos = n_test.agg(["min", "max"])
+    if (n_demos["min"] != n_demos["max"]).any():
+        raise ValueError("every repeat must classify the same test demonstrations; n_test "
+                         f"varies over repeats: {n_demos[n_demos['min'] != n_demos['max']]}")
+    table["n_demos"] = n_demos["min"].reindex(pd.MultiIndex.from_frame(table[keys])
+                                              ).to_numpy().astype(int)
+    bounds = [stats.wilson_interval(m, n) for m, n in zip(table["mean"], table["n_demos"],
+                                                          strict=True)]
+    table["ci_low"] = [low for low, _ in bounds]
+    table["ci_high"] = [high for _, high in bounds]
+    return table
+
+
+def confusion_table(decisions: pd.DataFrame, interactions) -> pd.DataFrame:
+    """Decisions pooled over repeats per classifier, observed part (%), true and predicted
+    interaction (every pair of ``interactions``, zeros included): ``count`` and
+    ``fraction`` = count / the true interaction's decisions at that classifier and part."""
+    interactions = list(interactions)
+    unknown = sorted(set(decisions["truth"]).union(decisions["predicted"]) - set(interactions))
+    if unknown:
+        raise ValueError(f"decisions name interactions {unknown} that are not among "
+                         f"{interactions}")
+    rows = []
+    for (classifier, fraction), block in decisions.groupby(["classifier", "fraction"],
+                                                           sort=False):
+        counts = pd.crosstab(block["truth"], block["predicted"]).reindex(
+            index=interactions, columns=interactions, fill_value=0)
+        totals = counts.sum(axis=1)
+        for true in interactions:
+            for predicted in interactions:
+                count = int(counts.at[true, predicted])
+                rows.append({"classifier": classifier, "observed_percent": 100 * float(fraction),
+                             "true": true, "predicted": predicted, "count": count,
+                             "fraction": count / totals[true] if totals[true] else np.nan})
+    return pd.DataFrame(rows)
 
 
 def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
@@ -84,14 +142,45 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
         raise ValueError(f"classification needs at least 2 interactions, found {obs.interactions}")
     per_repeat = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                     args=(cfg, obs), label="classifier_accuracy")
-    results = runner.tidy([row for rows in per_repeat for row in rows], cfg, dataset.name)
+    results = runner.tidy([row for rows, _ in per_repeat for row in rows], cfg, dataset.name)
+    decisions = pd.concat([d for _, d in per_repeat], ignore_index=True)
     table = accuracy_table(results)
+    confusion = confusion_table(decisions, obs.interactions)
     atomic_write_csv(table, output_dir / "accuracy.csv")
-    fig, axes = style.new_figure(figsize=(6.0, 4.0))
-
-    plot_classifier_accuracy(results[results["metric"] == "accuracy"], ax=axes[0, 0])
-    style.save_figure(fig, output_dir / "classifier_accuracy")
+    atomic_write_csv(decisions.loc[:, ["repeat", "classifier", "fraction", "truth", "demo",
+                                       "predicted"]], output_dir / "decisions.csv")
+    atomic_write_csv(confusion, output_dir / "confusion.csv")
+    _figures(table, confusion, obs.interactions, output_dir)
     return results
+
+
+def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_dir: Path):
+    fig, axes = style.new_figure(figsize=(6.0, 4.0))
+    plot_accuracy_with_ci(table, "overall", ax=axes[0, 0])
+    axes[0, 0].set_title("mean over repeats; band: 95 % CI over test demonstrations",
+                         fontsize=8)
+    style.save_figure(fig, output_dir / "classifier_accuracy")
+
+    panels = [*interactions, "overall"]
+    ncols = min(3, len(panels))
+    nrows = -(-len(panels) // ncols)
+    fig, axes = style.new_figure(nrows, ncols, figsize=(4.2 * ncols, 3.4 * nrows))
+    for ax, name in zip(axes.flat, panels, strict=False):
+        plot_accuracy_with_ci(table, name, ax=ax)
+        ax.set_title(style.label(name))
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    style.save_figure(fig, output_dir / "classifier_accuracy_per_interaction")
+
+    classifiers = list(dict.fromkeys(confusion["classifier"]))
+    percents = list(dict.fromkeys(confusion["observed_percent"]))
+    side = 1.0 + 0.55 * len(interactions)
+    fig, axes = style.new_figure(len(classifiers), len(percents),
+                                 figsize=(side * len(percents), side * len(classifiers)))
+    for i, classifier in enumerate(classifiers):
+        for j, percent in enumerate(percents):
+            plot_confusion_matrix(confusion, classifier, percent, ax=axes[i, j])
+    style.save_figure(fig, output_dir / "confusion")
 
 
 def summary(results: pd.DataFrame) -> pd.DataFrame:

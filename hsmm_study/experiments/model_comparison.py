@@ -11,14 +11,20 @@ predicted from its leader alone:
 * ``mean_trajectory``: a baseline that ignores the leader: the training batch's frame-wise
   mean follower trajectory (aligned at the first frame, each demo held at its last frame).
 
+Rows carry the design of the comparison: ``n_train`` (the batch size actually drawn for the
+interaction, the same for every approach; ``single_model`` trains on the batches of every
+interaction but is compared per interaction) and ``n_test`` (the interaction's test demos).
+
 Metrics (per approach, interaction and repeat), pooled over all steps of all test demos of
 the interaction: ``mse_position = sum_{demos, t, j} (yhat_tj - y_tj)^2 / (N_steps * d)``
 over the follower's position dims (m² for metric data), and ``mse_all`` over every follower
 dim of the model (positions and velocities, per-frame velocity units; not reported for
 ``position_only``, whose follower block has positions only).
 
-Writes ``statistics.csv`` (mean, SD, min, max, Welch t-test against ``hsmm`` per
-approach x interaction and the average over interactions) and ``model_comparison.png``.
+Writes ``statistics.csv`` (mean, SD, min, max and the paired comparison with ``hsmm`` per
+approach x interaction and the average over interactions: the corrected resampled t-test,
+mean difference with its 95 % CI, relative difference, and Welch's t beside it; see
+:mod:`hsmm_study.experiments.statistics`) and ``model_comparison.png``.
 """
 
 from __future__ import annotations
@@ -73,9 +79,10 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
     rows = []
 
     def add(approach, interaction, errors):
+        design = {"n_train": len(batches[interaction]), "n_test": len(obs_pv.test[interaction])}
         for metric, value in errors.items():
             rows.append({"interaction": interaction, "model": approach, "metric": metric,
-                         "value": value, "repeat": repeat})
+                         "value": value, "repeat": repeat, **design})
 
     model_seed = int(rng.integers(2**31))
     for approach in approaches:
@@ -105,7 +112,8 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
 
 
 def statistics(results: pd.DataFrame, alpha: float) -> pd.DataFrame:
-    """Mean/SD/min/max and Welch t-tests against ``hsmm``, per interaction and averaged."""
+    """Mean/SD/min/max and the paired comparison with ``hsmm`` (corrected resampled t, with
+    Welch's t beside it), per interaction and averaged (:func:`stats.compare_models`)."""
     return stats.compare_models(results, baseline=HSMM, alpha=alpha)
 
 
@@ -141,11 +149,15 @@ def _figure(table: pd.DataFrame, output_dir: Path) -> None:
 
 
 def headline(results: pd.DataFrame) -> list[dict]:
-    """Mean position MSE per approach, over interactions and repeats."""
+    """Mean position MSE per approach over interactions and repeats, and per approach its
+    mean difference from ``hsmm`` (average over interactions) with the 95 % CI and the
+    corrected resampled t-test's p."""
     table = results[results["metric"] == "mse_position"]
-    return [{"experiment": "model_comparison", "quantity": f"{model}: position MSE (m²)",
+    rows = [{"experiment": "model_comparison", "quantity": f"{model}: position MSE (m²)",
              "value": float(block["value"].mean())}
             for model, block in table.groupby("model", sort=False)]
+    return rows + stats.headline_differences(statistics(table, alpha=0.05),
+                                             "model_comparison", "position MSE (m²)")
 
 
 #: The printed summary: mean position MSE per model and interaction.

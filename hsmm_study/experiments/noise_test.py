@@ -5,8 +5,10 @@ replaced by independent Gaussian noise with SD ``experiment.noise_scale`` times 
 dim's SD over the training data (mean: the dim's training mean), and an HSMM and an HMM
 per interaction (same states, reg, batch) predict the follower of every test demo from the
 noise. Metrics as in the model comparison (``mse_position``, ``mse_all``, pooled over test
-steps). Welch t-tests of the HMM against the HSMM per interaction and averaged go to
-``statistics.csv`` whichever way they come out; ``noise_test.png`` shows the bars and an
+steps). The paired comparison of the HMM with the HSMM (same batch and noise per repeat;
+corrected resampled t-test with the mean difference and its 95 % CI, Welch's t beside it;
+:mod:`hsmm_study.experiments.statistics`) per interaction and averaged goes to
+``statistics.csv`` whichever way it comes out; ``noise_test.png`` shows the bars and an
 example prediction of both models against the ground truth.
 """
 
@@ -57,6 +59,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
         train = replace_leader(batch, obs, mean, sd, rng)
         test = replace_leader(obs.test[name], obs, mean, sd, rng)
         truth = [s[:, obs.follower_dims] for s in obs.test[name]]
+        design = {"n_train": len(batch), "n_test": len(test)}
         predictions = {}
         for kind in MODELS:
             params = fit_model(cfg.model, kind, train, n_states_for(cfg.model, name),
@@ -67,7 +70,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
             for metric, value in (("mse_position", positions),
                                   ("mse_all", metrics.pooled_mse(pairs))):
                 rows.append({"interaction": name, "model": kind, "metric": metric,
-                             "value": value, "repeat": repeat})
+                             "value": value, "repeat": repeat, **design})
         if example is None:
             example = {"interaction": name, "truth": truth[0],
                        **{kind: predictions[kind][0] for kind in MODELS}}
@@ -75,7 +78,8 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
 
 
 def statistics(results: pd.DataFrame, alpha: float) -> pd.DataFrame:
-    """HMM against HSMM: mean/SD/min/max and Welch t-tests, per interaction and averaged."""
+    """HMM against HSMM: mean/SD/min/max and the paired comparison (corrected resampled t,
+    Welch's t beside it), per interaction and averaged."""
     return stats.compare_models(results, baseline="hsmm", alpha=alpha)
 
 
@@ -106,16 +110,13 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 
 
 def headline(results: pd.DataFrame) -> list[dict]:
-    """Position MSE of HSMM and HMM (average over interactions) and the t-test's p."""
+    """Position MSE of HSMM and HMM (average over interactions), the HMM's mean difference
+    from the HSMM with its 95 % CI, the corrected resampled t-test's p and Welch's p."""
     table = statistics(results, alpha=0.05)
     avg = table[(table["interaction"] == "average") & (table["metric"] == "mse_position")]
     rows = [{"experiment": "noise_test", "quantity": f"{r.model}: position MSE (m²)",
              "value": float(r.mean)} for r in avg.itertuples()]
-    p = avg.loc[avg["model"] == "hmm", "p"]
-    if not p.empty:
-        rows.append({"experiment": "noise_test", "quantity": "HMM vs HSMM: Welch t-test p",
-                     "value": float(p.iloc[0])})
-    return rows
+    return rows + stats.headline_differences(table, "noise_test", "position MSE (m²)")
 
 
 #: The printed summary: mean position MSE per model and interaction.

@@ -6,9 +6,12 @@ every test demonstration. Metrics per reg, interaction and repeat: ``mse_positio
 ``mse_all`` (as in the model comparison) and ``jaggedness``, the mean absolute second
 difference of the predicted follower positions over steps and dims (m per step², averaged
 over test demos); ``jaggedness_truth`` is the same measure of the recorded follower.
-Writes ``statistics.csv`` (:func:`statistics`: mean and SD over repeats per interaction,
-reg and metric) and the ``regularisation`` figure: the first test demo of
-``experiment.plot_interaction`` predicted with each reg against the ground truth (repeat 0).
+Writes ``statistics.csv`` (:func:`statistics`: mean, SD, min, max over repeats per
+interaction, reg and metric, and the paired comparison of every reg with the first of
+``experiment.regs`` (the reference's 1e-2 by default) on the same batches: corrected
+resampled t-test, mean difference with its 95 % CI, Welch's t beside it) and the
+``regularisation`` figure: the first test demo of ``experiment.plot_interaction`` predicted
+with each reg against the ground truth (repeat 0).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from hsmm_study.data.observations import (
     select_interactions,
 )
 from hsmm_study.experiments import loading, metrics, runner
+from hsmm_study.experiments import statistics as stats
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_prediction
@@ -41,6 +45,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations, p
         batch = batch_sequences(obs, name, draw_batch(obs, name, int(exp.batch_size), rng))
         truth = [s[:, obs.follower_dims] for s in obs.test[name]]
         truth_jag = float(np.mean([metrics.jaggedness(t[:, pos]) for t in truth]))
+        design = {"n_train": len(batch), "n_test": len(truth)}
         for reg in exp.regs:
             params = fit_model(cfg.model, cfg.model.kind, batch,
                                n_states_for(cfg.model, name), model_seed, reg=float(reg),
@@ -55,7 +60,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations, p
             }
             for metric, value in values.items():
                 rows.append({"interaction": name, "model": cfg.model.kind, "metric": metric,
-                             "value": value, "reg": float(reg), "repeat": repeat})
+                             "value": value, "reg": float(reg), "repeat": repeat, **design})
             if name == plot_name:
                 example[f"reg={float(reg):g}"] = predictions[0]
                 example["truth"] = truth[0]
@@ -79,7 +84,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     outputs = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                  args=(cfg, obs, exp.plot_interaction), label="regularisation")
     results = runner.tidy([row for rows, _ in outputs for row in rows], cfg, dataset.name)
-    atomic_write_csv(statistics(results), output_dir / "statistics.csv")
+    atomic_write_csv(statistics(results, regs[0]), output_dir / "statistics.csv")
     example = outputs[0][1]
     truth = example.pop("truth")
     jag = (results[(results["metric"] == "jaggedness")
@@ -100,12 +105,22 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 STATISTICS_METRICS = ("mse_position", "jaggedness", "jaggedness_truth")
 
 
-def statistics(results: pd.DataFrame) -> pd.DataFrame:
-    """Mean and SD over repeats of :data:`STATISTICS_METRICS` per interaction, reg and
-    metric (``statistics.csv``)."""
+def statistics(results: pd.DataFrame, baseline_reg: float | None = None,
+               alpha: float = 0.05) -> pd.DataFrame:
+    """``statistics.csv``: mean, SD, min, max over repeats of :data:`STATISTICS_METRICS` per
+    interaction, reg and metric, and the paired comparison of every reg with
+    ``baseline_reg`` (default: the first reg of ``results``) on the same batches
+    (:func:`stats.describe_against`; lower is better: error and roughness). The regs of
+    ``better`` and ``baseline`` are written as numbers (``better`` as text, e.g. ``0.001``).
+    ``jaggedness_truth`` does not depend on reg, so its tests are undefined (NaN)."""
     keep = results[results["metric"].isin(STATISTICS_METRICS)]
-    return (keep.groupby(["interaction", "reg", "metric"], sort=False)["value"]
-            .agg(["mean", "std"]).reset_index())
+    if baseline_reg is None:
+        baseline_reg = float(keep["reg"].iloc[0])
+    if float(baseline_reg) not in set(keep["reg"].astype(float)):
+        raise ValueError(f"baseline_reg {baseline_reg} is not among the regs "
+                         f"{sorted(keep['reg'].unique())}")
+    return stats.describe_against(keep, group="reg", baseline=float(baseline_reg), alpha=alpha,
+                                  keys=("interaction", "model", "metric"))
 
 
 def summary(results: pd.DataFrame) -> pd.DataFrame:

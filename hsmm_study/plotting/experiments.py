@@ -65,7 +65,8 @@ def plot_model_comparison(statistics: pd.DataFrame, metric: str = "mse_position"
     """Model comparison: mean ± SD (min-max) MSE per approach and interaction; * p < 0.05."""
     ax = plot_grouped_bars(statistics, "model", metric, ax=ax,
                            ylabel=f"{metric.replace('_', ' ')} (m² for positions)")
-    ax.set_title("Follower prediction error per approach (* p < 0.05 vs hsmm)")
+    ax.set_title("Follower prediction error per approach (* p < 0.05 vs hsmm, corrected "
+                 "resampled t)")
     return ax
 
 
@@ -73,7 +74,7 @@ def plot_noise_test(statistics: pd.DataFrame, metric: str = "mse_position", ax=N
     """HSMM vs HMM with the leader replaced by noise: mean ± SD MSE; * p < 0.05."""
     ax = plot_grouped_bars(statistics, "model", metric, ax=ax,
                            ylabel=f"{metric.replace('_', ' ')} (m² for positions)")
-    ax.set_title("Leader replaced by noise: HSMM vs HMM (* p < 0.05)")
+    ax.set_title("Leader replaced by noise: HSMM vs HMM (* p < 0.05, corrected resampled t)")
     return ax
 
 
@@ -93,6 +94,62 @@ def plot_classifier_accuracy(accuracy: pd.DataFrame, interaction: str = "overall
     ax.set_ylabel(f"correctly classified, {interaction} (%)")
     ax.set_ylim(0, 102)
     ax.legend()
+    return ax
+
+
+def plot_accuracy_with_ci(table: pd.DataFrame, interaction: str = "overall", ax=None):
+    """Accuracy (%) against the observed fraction, one line per classifier (``mean``), with
+    its 95 % CI (``ci_low`` .. ``ci_high``) as a band; ``table`` is ``accuracy.csv``."""
+    _check_columns(table, ("interaction", "classifier", "fraction", "mean", "ci_low",
+                           "ci_high"), "plot_accuracy_with_ci")
+    ax = _axes(ax)
+    data = table[table["interaction"] == interaction]
+    if data.empty:
+        found = sorted(table["interaction"].unique())
+        raise ValueError(f"no accuracy rows for interaction {interaction!r}; found {found}")
+    for j, (name, block) in enumerate(data.groupby("classifier", sort=False)):
+        block = block.sort_values("fraction")
+        x = block["fraction"].to_numpy() * 100
+        line_colour = colour(name, j)
+        ax.plot(x, block["mean"].to_numpy() * 100, marker="o", label=name, color=line_colour)
+        ax.fill_between(x, block["ci_low"].to_numpy() * 100, block["ci_high"].to_numpy() * 100,
+                        color=line_colour, alpha=0.2, linewidth=0)
+    ax.set_xlabel("observed part of the leader's motion (%)")
+    ax.set_ylabel(f"correctly classified, {_tick(interaction).replace(chr(10), ' ')} (%)")
+    ax.set_ylim(0, 102)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_confusion_matrix(confusion: pd.DataFrame, classifier: str, observed_percent: float,
+                          ax=None):
+    """Confusion matrix of one classifier at one observed part: the share of each true
+    interaction's decisions (rows) given to each predicted one (columns), counts written in
+    the cells; ``confusion`` is ``confusion.csv``."""
+    _check_columns(confusion, ("classifier", "observed_percent", "true", "predicted", "count",
+                               "fraction"), "plot_confusion_matrix")
+    ax = _axes(ax)
+    data = confusion[(confusion["classifier"] == classifier)
+                     & np.isclose(confusion["observed_percent"], observed_percent)]
+    if data.empty:
+        raise ValueError(f"no confusion rows for classifier {classifier!r} at "
+                         f"{observed_percent} % observed")
+    labels = list(dict.fromkeys([*data["true"], *data["predicted"]]))
+    shares = data.pivot_table(index="true", columns="predicted", values="fraction",
+                              aggfunc="sum").reindex(index=labels, columns=labels).fillna(0.0)
+    counts = data.pivot_table(index="true", columns="predicted", values="count",
+                              aggfunc="sum").reindex(index=labels, columns=labels).fillna(0)
+    ax.imshow(shares.to_numpy(), vmin=0.0, vmax=1.0, cmap="Blues")
+    ticks = np.arange(len(labels))
+    ax.set_xticks(ticks, [_tick(n) for n in labels], fontsize=7)
+    ax.set_yticks(ticks, [_tick(n) for n in labels], fontsize=7)
+    ax.set_xlabel("predicted")
+    ax.set_ylabel("true")
+    ax.grid(False)
+    for (i, j), share in np.ndenumerate(shares.to_numpy()):
+        ax.text(j, i, str(int(counts.iat[i, j])), ha="center", va="center", fontsize=7,
+                color="white" if share > 0.5 else "black")
+    ax.set_title(f"{classifier}, {observed_percent:g} % observed", fontsize=9)
     return ax
 
 

@@ -336,8 +336,8 @@ def regularisation_figures(ctx: Context) -> list[Block]:
         return [ctx.missing("regularisation", "the regularisation sweep")]
     table = run_table(runs, "statistics.csv")
     wide = table.pivot_table(index=["interaction", "reg"], columns="metric",
-                             values=["mean", "std"], sort=False)
-    wide.columns = [f"{metric}_{stat}".replace("_std", "_sd") for stat, metric in wide.columns]
+                             values=["mean", "sd"], sort=False)
+    wide.columns = [f"{metric}_{stat}" for stat, metric in wide.columns]
     wide = wide.reset_index()
     order = [c for m in ("mse_position", "jaggedness", "jaggedness_truth")
              for c in (f"{m}_mean", f"{m}_sd") if c in wide.columns]
@@ -354,7 +354,7 @@ def regularisation_figures(ctx: Context) -> list[Block]:
         for j, name in enumerate(_interaction_order(table["interaction"])):
             block = table[(table["interaction"] == name) & (table["metric"] == metric)]
             block = block.sort_values("reg")
-            ax.errorbar(block["reg"], block["mean"], yerr=block["std"], marker="o",
+            ax.errorbar(block["reg"], block["mean"], yerr=block["sd"], marker="o",
                         capsize=2, label=style.label(name),
                         color=style.colour(name, j))
             if metric == "jaggedness":

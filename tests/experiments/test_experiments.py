@@ -9,6 +9,7 @@ from scipy import stats
 from hsmm_study.data import observations
 from hsmm_study.experiments import (
     classifier_accuracy,
+    loading,
     headline,
     hyperparameters,
     model_comparison,
@@ -27,6 +28,21 @@ def _welch(results, model, baseline, metric, interaction):
     a = results.loc[sel & (results["model"] == model), "value"]
     b = results.loc[sel & (results["model"] == baseline), "value"]
     return stats.ttest_ind(a, b, equal_var=False)
+
+
+def _corrected_t(results, model, baseline, metric, interaction, n_train, n_test):
+    """Nadeau-Bengio's corrected t of the per-repeat differences, written out here."""
+    sel = (results["metric"] == metric) & (results["interaction"] == interaction)
+    a = results[sel & (results["model"] == model)].set_index("repeat")["value"]
+    b = results[sel & (results["model"] == baseline)].set_index("repeat")["value"]
+    d = (a - b.loc[a.index]).to_numpy()
+    t = d.mean() / np.sqrt((1 / d.size + n_test / n_train) * d.var(ddof=1))
+    return t, 2 * stats.t.sf(abs(t), d.size - 1)
+
+
+def _n_test(cfg, interaction):
+    _, obs = loading.load_observations(cfg, velocity=True)
+    return len(obs.test[interaction])
 
 
 @pytest.fixture(scope="module")
@@ -59,16 +75,27 @@ def test_model_comparison_rows_and_hsmm_beats_the_mean_trajectory(comparison):
 
 
 @pytest.mark.slow
-def test_model_comparison_statistics_are_welch_tests_against_hsmm(comparison):
-    _, out, results = comparison
+def test_model_comparison_statistics_are_paired_corrected_tests_against_hsmm(comparison):
+    cfg, out, results = comparison
     table = pd.read_csv(out / "statistics.csv")
     assert set(table["interaction"]) == {*INTERACTIONS, "average"}
     row = table[(table["model"] == "hmm") & (table["interaction"] == "handshake")
                 & (table["metric"] == "mse_position")].iloc[0]
+    n_test = _n_test(cfg, "handshake")
+    assert (row["n_train"], row["n_test"]) == (4, n_test)  # batch_size=4 of 6 training demos
+    t, p = _corrected_t(results, "hmm", "hsmm", "mse_position", "handshake", 4, n_test)
+    np.testing.assert_allclose([row["t"], row["p"], row["df"]], [t, p, 2], rtol=1e-10)
+    assert row["significant"] == (p < 0.05)
+    assert row["test"] == "corrected resampled t (Nadeau-Bengio)"
+    assert row["ci_low"] < row["mean_diff"] < row["ci_high"]
     expected = _welch(results, "hmm", "hsmm", "mse_position", "handshake")
-    np.testing.assert_allclose([row["t"], row["p"]], [expected.statistic, expected.pvalue],
-                               rtol=1e-10)
-    assert row["significant"] == (expected.pvalue < 0.05)
+    np.testing.assert_allclose([row["t_welch"], row["p_welch"]],
+                               [expected.statistic, expected.pvalue], rtol=1e-10)
+    # the average row pools the interactions' designs
+    avg_mt = table[(table["model"] == "mean_trajectory") & (table["interaction"] == "average")
+                   & (table["metric"] == "mse_position")].iloc[0]
+    assert avg_mt["n_train"] == 4 * 4
+    assert avg_mt["n_test"] == sum(_n_test(cfg, name) for name in INTERACTIONS)
     values = results[(results["model"] == "hmm") & (results["interaction"] == "handshake")
                      & (results["metric"] == "mse_position")]["value"]
     np.testing.assert_allclose([row["mean"], row["sd"], row["min"], row["max"]],
@@ -119,7 +146,24 @@ def test_classifier_accuracy_rises_from_chance_with_more_observed_steps(tiny_con
     assert (wide.xs("overall", level="interaction")["n_test"] == 8).all()
     table = pd.read_csv(tmp_path / "accuracy.csv")
     assert set(table["fraction"]) == {0.05, 0.6}
-    assert (tmp_path / "classifier_accuracy.png").stat().st_size > 0
+    overall_ci = table[table["interaction"] == "overall"]
+    assert (overall_ci["n_demos"] == 8).all()
+    assert ((overall_ci["ci_low"] <= overall_ci["mean"])
+            & (overall_ci["mean"] <= overall_ci["ci_high"])).all()
+    # the confusion matrix pools every decision: repeats x test demos per classifier and part
+    confusion = pd.read_csv(tmp_path / "confusion.csv")
+    decisions = pd.read_csv(tmp_path / "decisions.csv")
+    counts = confusion.groupby(["classifier", "observed_percent"])["count"].sum()
+    assert (counts == cfg.repeats * 8).all() and len(counts) == 2 * 2
+    assert len(decisions) == cfg.repeats * 8 * 2 * 2
+    diagonal = confusion[confusion["true"] == confusion["predicted"]]
+    correct = diagonal.groupby(["classifier", "observed_percent"])["count"].sum()
+    n_correct = wide.xs("overall", level="interaction").groupby(["classifier", "fraction"])[
+        "n_correct"].sum()
+    np.testing.assert_allclose(correct.sort_index().to_numpy(),
+                               n_correct.sort_index().to_numpy())
+    for figure in ("classifier_accuracy", "classifier_accuracy_per_interaction", "confusion"):
+        assert (tmp_path / f"{figure}.png").stat().st_size > 0
 
 
 @pytest.mark.slow
@@ -141,9 +185,13 @@ def test_noise_test_compares_hsmm_and_hmm_with_a_t_test(tiny_config, tmp_path):
     table = pd.read_csv(tmp_path / "statistics.csv")
     row = table[(table["model"] == "hmm") & (table["interaction"] == "rocket_fist_bump")
                 & (table["metric"] == "mse_position")].iloc[0]
+    # 5 demos: 4 train (all of them in every batch, but the noise differs), 1 test
+    n_test = _n_test(cfg, "rocket_fist_bump")
+    t, p = _corrected_t(results, "hmm", "hsmm", "mse_position", "rocket_fist_bump", 4, n_test)
+    np.testing.assert_allclose([row["t"], row["p"]], [t, p], rtol=1e-10)
     expected = _welch(results, "hmm", "hsmm", "mse_position", "rocket_fist_bump")
-    np.testing.assert_allclose([row["t"], row["p"]], [expected.statistic, expected.pvalue],
-                               rtol=1e-10)
+    np.testing.assert_allclose([row["t_welch"], row["p_welch"]],
+                               [expected.statistic, expected.pvalue], rtol=1e-10)
     assert (tmp_path / "noise_test.png").stat().st_size > 0
 
 
@@ -168,6 +216,15 @@ def test_regularisation_measures_error_and_jaggedness_per_reg(tiny_config, tmp_p
     jag = results[results["metric"] == "jaggedness"]
     truth = results[results["metric"] == "jaggedness_truth"]
     assert (jag["value"] > 0).all() and truth["value"].nunique() == 4  # one per interaction
+    table = pd.read_csv(tmp_path / "statistics.csv")
+    assert set(table["baseline"]) == {1e-2}  # the first of experiment.regs
+    assert table.loc[table["reg"] == 1e-2, "mean_diff"].isna().all()
+    row = table[(table["reg"] == 1e-6) & (table["metric"] == "mse_position")
+                & (table["interaction"] == "handshake")].iloc[0]
+    values = results[(results["metric"] == "mse_position")
+                     & (results["interaction"] == "handshake")].set_index("reg")["value"]
+    assert row["mean_diff"] == pytest.approx(values.loc[1e-6] - values.loc[1e-2], rel=1e-12)
+    assert np.isnan(row["p"])  # one repeat: the test is undefined
     assert (tmp_path / "regularisation.png").stat().st_size > 0
 
 
@@ -217,6 +274,12 @@ def test_headline_runs_its_experiments_into_sub_folders(tiny_config, tmp_path):
     expected = results[(results["experiment"] == "noise_test") & (results["model"] == "hsmm")
                        & (results["metric"] == "mse_position")]["value"].mean()
     np.testing.assert_allclose(hsmm, expected)
+    by_quantity = lines.set_index("quantity")["value"]
+    hmm = by_quantity["hmm: position MSE (m²)"]
+    name = "hmm - hsmm: position MSE (m²) difference"
+    np.testing.assert_allclose(by_quantity[name], hmm - hsmm, rtol=1e-10)
+    assert np.isnan(by_quantity[f"{name}: corrected resampled t p"])  # one repeat: undefined
+    assert f"{name}: Welch t p (reference protocol)" in by_quantity.index
 
 
 @pytest.mark.slow

@@ -68,13 +68,24 @@ def test_describe_against_reference_and_undefined_tests():
             for m, values in {"ref": [1.0, 2.0, 3.0], "alt": [4.0, 6.0, 8.0],
                               "const": [5.0, 5.0, 5.0]}.items()
             for r, v in enumerate(values)]
-    table = stats.describe_against(pd.DataFrame(rows), "model", "ref", alpha=0.05)
+    design = {"n_train": 10, "n_test": 2}
+    table = stats.describe_against(pd.DataFrame(rows), "model", "ref", alpha=0.05,
+                                   design=design)
     alt = table.set_index("model").loc["alt"]
     assert (alt["mean"], alt["sd"], alt["min"], alt["max"]) == (6.0, 2.0, 4.0, 8.0)
-    assert 0 < alt["p"] < 0.1
-    assert table.set_index("model").loc["const", "p"] < 0.05  # one sample varies: defined
-    assert np.isnan(stats.t_test([1.0, 1.0], [2.0, 2.0])[1])  # both constant: undefined
+    assert 0 < alt["p_welch"] < 0.1
+    # paired differences 3, 4, 5: mean 4, var 1, se sqrt(1/3 + 2/10)
+    assert alt["t"] == pytest.approx(4.0 / np.sqrt(1 / 3 + 0.2), rel=1e-12)
+    assert alt["df"] == 2 and alt["better"] == "ref"
+    const = table.set_index("model").loc["const"]
+    assert const["p_welch"] < 0.05  # one sample varies: Welch is defined
+    assert const["t"] == pytest.approx(3.0 / np.sqrt((1 / 3 + 0.2) * 1.0), rel=1e-12)
+    assert np.isnan(stats.welch_t_test([1.0, 1.0], [2.0, 2.0])[1])  # both constant: undefined
     assert np.isnan(table.set_index("model").loc["ref", "p"])
+    # without a design (no n_train/n_test columns nor argument) the primary test is undefined
+    bare = stats.describe_against(pd.DataFrame(rows), "model", "ref", alpha=0.05)
+    assert np.isnan(bare.set_index("model").loc["alt", "p"])
+    assert bare.set_index("model").loc["alt", "better"] == "none"
 
 
 def test_average_over_interactions_per_repeat():
