@@ -23,8 +23,10 @@ dim of the model (positions and velocities, per-frame velocity units; not report
 
 Writes ``statistics.csv`` (mean, SD, min, max and the paired comparison with ``hsmm`` per
 approach x interaction and the average over interactions: the corrected resampled t-test,
-mean difference with its 95 % CI, relative difference, and Welch's t beside it; see
-:mod:`hsmm_study.experiments.statistics`) and ``model_comparison.png``.
+mean difference with its 95 % CI, relative difference, Welch's t beside it, and the
+sign-flip test over test demos; see :mod:`hsmm_study.experiments.statistics`),
+``demo_errors.csv`` (each test demo's own MSE per approach, metric and repeat) and
+``model_comparison.png``.
 """
 
 from __future__ import annotations
@@ -71,12 +73,23 @@ def _errors(pairs, obs: Observations, position_only: bool) -> dict[str, float]:
     return out
 
 
+def demo_errors(pairs, obs: Observations, metric_names) -> dict[str, list[float]]:
+    """Per test demo, the MSE over its own steps: ``{metric: [one value per pair]}`` for
+    ``mse_position`` and ``mse_all`` (those in ``metric_names``)."""
+    dims = {"mse_position": obs.follower_position_dims, "mse_all": None}
+    out = {}
+    for metric in metric_names:
+        errors = [metrics.squared_errors(p, t, dims[metric]) for p, t in pairs]
+        out[metric] = [sse / n for sse, n in errors]
+    return out
+
+
 def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, approaches):
     model_cfg = cfg.model
     batch_size = int(cfg.experiment.batch_size)
     # One batch of demo indices per interaction, shared by all approaches of this repeat.
     batches = {name: draw_batch(obs_pv, name, batch_size, rng) for name in obs_pv.interactions}
-    rows = []
+    rows, demo_rows = [], []
 
     def add(approach, interaction, errors):
         design = {"n_train": len(batches[interaction]), "n_test": len(obs_pv.test[interaction])}
@@ -107,14 +120,22 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
                                        model_seed, feature_variance=obs.feature_variance)
                 predictions = [metrics.predict(params, s, obs) for s in obs.test[name]]
             pairs = list(zip(predictions, follower_test[name], strict=True))
-            add(approach, name, _errors(pairs, obs, approach == "position_only"))
-    return rows
+            errors = _errors(pairs, obs, approach == "position_only")
+            add(approach, name, errors)
+            for metric, values in demo_errors(pairs, obs, errors).items():
+                demo_rows.extend({"interaction": name, "model": approach, "metric": metric,
+                                  "demo": demo, "repeat": repeat, "value": value}
+                                 for demo, value in enumerate(values))
+    return rows, demo_rows
 
 
-def statistics(results: pd.DataFrame, alpha: float) -> pd.DataFrame:
+def statistics(results: pd.DataFrame, alpha: float, demo_table: pd.DataFrame | None = None,
+               seed: int = 0) -> pd.DataFrame:
     """Mean/SD/min/max and the paired comparison with ``hsmm`` (corrected resampled t, with
-    Welch's t beside it), per interaction and averaged (:func:`stats.compare_models`)."""
-    return stats.compare_models(results, baseline=HSMM, alpha=alpha)
+    Welch's t beside it), per interaction and averaged (:func:`stats.compare_models`); with
+    the per-demo errors ``demo_table`` also the sign-flip test over test demos."""
+    return stats.compare_models(results, baseline=HSMM, alpha=alpha, demo_errors=demo_table,
+                                random_state=seed)
 
 
 def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
@@ -134,9 +155,11 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
         dataset, feature_spec(cfg.features, dataset, velocity=False)), exp.interactions)
     per_repeat = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                     args=(cfg, obs_pv, obs_p, approaches), label="model_comparison")
-    results = runner.tidy([row for rows in per_repeat for row in rows], cfg, dataset.name)
-    table = statistics(results, float(exp.alpha))
+    results = runner.tidy([row for rows, _ in per_repeat for row in rows], cfg, dataset.name)
+    demo_table = pd.DataFrame([row for _, rows in per_repeat for row in rows])
+    table = statistics(results, float(exp.alpha), demo_table, seed=int(cfg.seed))
     atomic_write_csv(table, output_dir / "statistics.csv")
+    atomic_write_csv(demo_table, output_dir / "demo_errors.csv")
     _figure(table, output_dir)
     return results
 

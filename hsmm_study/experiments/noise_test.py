@@ -7,7 +7,8 @@ per interaction (same states, reg, batch) predict the follower of every test dem
 noise. Metrics as in the model comparison (``mse_position``, ``mse_all``, pooled over test
 steps). The paired comparison of the HMM with the HSMM (same batch and noise per repeat;
 corrected resampled t-test with the mean difference and its 95 % CI, Welch's t beside it;
-:mod:`hsmm_study.experiments.statistics`) per interaction and averaged goes to
+:mod:`hsmm_study.experiments.statistics`; and the sign-flip test over test demos from
+``demo_errors.csv``, each test demo's own MSE) per interaction and averaged goes to
 ``statistics.csv`` whichever way it comes out; ``noise_test.png`` shows the bars and an
 example prediction of both models against the ground truth.
 """
@@ -28,6 +29,7 @@ from hsmm_study.data.observations import (
 )
 from hsmm_study.experiments import loading, metrics, runner
 from hsmm_study.experiments import statistics as stats
+from hsmm_study.experiments.model_comparison import demo_errors
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_noise_test, plot_prediction
@@ -50,7 +52,7 @@ def replace_leader(sequences, obs: Observations, mean: np.ndarray, sd: np.ndarra
 def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
     exp = cfg.experiment
     model_seed = int(rng.integers(2**31))
-    rows, example = [], None
+    rows, demo_rows, example = [], [], None
     for name in obs.interactions:
         batch = batch_sequences(obs, name, draw_batch(obs, name, int(exp.batch_size), rng))
         stacked = np.concatenate(batch)[:, obs.leader_dims]
@@ -71,16 +73,23 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
                                   ("mse_all", metrics.pooled_mse(pairs))):
                 rows.append({"interaction": name, "model": kind, "metric": metric,
                              "value": value, "repeat": repeat, **design})
+            for metric, values in demo_errors(pairs, obs, ("mse_position", "mse_all")).items():
+                demo_rows.extend({"interaction": name, "model": kind, "metric": metric,
+                                  "demo": demo, "repeat": repeat, "value": value}
+                                 for demo, value in enumerate(values))
         if example is None:
             example = {"interaction": name, "truth": truth[0],
                        **{kind: predictions[kind][0] for kind in MODELS}}
-    return rows, example
+    return rows, demo_rows, example
 
 
-def statistics(results: pd.DataFrame, alpha: float) -> pd.DataFrame:
+def statistics(results: pd.DataFrame, alpha: float, demo_table: pd.DataFrame | None = None,
+               seed: int = 0) -> pd.DataFrame:
     """HMM against HSMM: mean/SD/min/max and the paired comparison (corrected resampled t,
-    Welch's t beside it), per interaction and averaged."""
-    return stats.compare_models(results, baseline="hsmm", alpha=alpha)
+    Welch's t beside it), per interaction and averaged; with the per-demo errors
+    ``demo_table`` also the sign-flip test over test demos."""
+    return stats.compare_models(results, baseline="hsmm", alpha=alpha, demo_errors=demo_table,
+                                random_state=seed)
 
 
 def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
@@ -93,11 +102,13 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
         raise ValueError(f"noise_test needs follower columns; dataset {dataset.name!r} has none")
     outputs = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                  args=(cfg, obs), label="noise_test")
-    results = runner.tidy([row for rows, _ in outputs for row in rows], cfg, dataset.name)
-    table = statistics(results, float(exp.alpha))
+    results = runner.tidy([row for rows, _, _ in outputs for row in rows], cfg, dataset.name)
+    demo_table = pd.DataFrame([row for _, rows, _ in outputs for row in rows])
+    table = statistics(results, float(exp.alpha), demo_table, seed=int(cfg.seed))
     atomic_write_csv(table, output_dir / "statistics.csv")
+    atomic_write_csv(demo_table, output_dir / "demo_errors.csv")
 
-    example = outputs[0][1]
+    example = outputs[0][2]
     fig, axes = style.new_figure(1, 2, figsize=(12.0, 4.0))
     plot_noise_test(table, ax=axes[0, 0])
     dim = int(obs.follower_position_dims[0])

@@ -201,6 +201,82 @@ def describe_against(results: pd.DataFrame, group: str, baseline, alpha: float,
     return pd.DataFrame(rows).loc[:, columns]
 
 
+#: The label of the secondary test over test demonstrations (``test_demos`` column).
+DEMO_TEST = "sign-flip permutation over test demos"
+#: Up to this many test demos the sign-flip test enumerates every sign pattern exactly.
+EXACT_SIGN_FLIPS = 16
+
+
+def sign_flip_test(per_demo_differences: Sequence[float], n_permutations: int = 10000,
+                   random_state: int | np.random.Generator = 0) -> float:
+    """Two-sided p of the mean of per-demo differences under random sign flips.
+
+    Under the null that an approach and its baseline are exchangeable on every test
+    demonstration, each demo's difference is as likely to have either sign. Exact (every
+    one of the ``2**n`` sign patterns) for ``n <= EXACT_SIGN_FLIPS`` demos; otherwise
+    ``n_permutations`` random patterns from ``random_state`` with the observed one counted,
+    ``p = (1 + #{|mean*| >= |mean|}) / (1 + n_permutations)``. With ``n`` demos p is at
+    least ``2 / 2**n``: 5 test demos can never reach 0.05. NaN for no demos or all
+    differences zero.
+    """
+    d = np.asarray(per_demo_differences, dtype=float)
+    if d.ndim != 1:
+        raise ValueError(f"per_demo_differences must be 1-D, found shape {d.shape}")
+    if d.size == 0 or not np.any(d):
+        return math.nan
+    observed = abs(d.mean())
+    tolerance = 1e-12 * max(observed, np.abs(d).max())
+    if d.size <= EXACT_SIGN_FLIPS:
+        patterns = ((np.arange(2**d.size)[:, None] >> np.arange(d.size)) & 1) * 2 - 1
+        means = np.abs(patterns @ d) / d.size
+        return float(np.mean(means >= observed - tolerance))
+    rng = np.random.default_rng(random_state)
+    signs = rng.choice(np.array([-1.0, 1.0]), size=(int(n_permutations), d.size))
+    means = np.abs(signs @ d) / d.size
+    return float((1 + np.sum(means >= observed - tolerance)) / (1 + int(n_permutations)))
+
+
+def demo_tests(demo_errors: pd.DataFrame, group: str, baseline,
+               keys: Sequence[str] = ("interaction", "metric"), pooled: str | None = "average",
+               random_state: int = 0) -> pd.DataFrame:
+    """The secondary test over test demonstrations, per ``keys`` and ``group`` level.
+
+    ``demo_errors`` holds one ``value`` per test demo (``interaction``, ``demo``), level
+    and ``repeat``. Each demo's difference from ``baseline`` is averaged over repeats
+    (pairing by repeat and demo), and :func:`sign_flip_test` tests their mean. With
+    ``pooled``, the demos of every interaction together form the ``interaction=pooled``
+    row. Returns ``keys, group, mean_diff_demos, p_demos, n_demos, test_demos``.
+    """
+    missing = [c for c in (*keys, group, "demo", "repeat", "value")
+               if c not in demo_errors.columns]
+    if missing:
+        raise ValueError(f"demo_tests needs columns {missing}; found {list(demo_errors.columns)}")
+    data = demo_errors
+    if pooled is not None:
+        everything = demo_errors.assign(
+            demo=demo_errors["interaction"].astype(str) + "/" + demo_errors["demo"].astype(str),
+            interaction=pooled)
+        data = pd.concat([demo_errors, everything], ignore_index=True)
+    rows = []
+    for key_values, block in data.groupby(list(keys), sort=False):
+        key_values = key_values if isinstance(key_values, tuple) else (key_values,)
+        wide = block.pivot_table(index=["demo", "repeat"], columns=group, values="value",
+                                 aggfunc="mean")
+        if baseline not in wide.columns:
+            continue
+        for level in wide.columns:
+            if level == baseline:
+                continue
+            per_demo = (wide[level] - wide[baseline]).dropna().groupby(level="demo").mean()
+            rows.append({**dict(zip(keys, key_values, strict=True)), group: level,
+                         "mean_diff_demos": float(per_demo.mean()),
+                         "p_demos": sign_flip_test(per_demo.to_numpy(),
+                                                   random_state=random_state),
+                         "n_demos": int(per_demo.size), "test_demos": DEMO_TEST})
+    columns = [*keys, group, "mean_diff_demos", "p_demos", "n_demos", "test_demos"]
+    return pd.DataFrame(rows, columns=columns)
+
+
 def average_over_interactions(results: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
     """Per-repeat mean over interactions, labelled ``interaction='average'``.
 
@@ -221,13 +297,23 @@ def average_over_interactions(results: pd.DataFrame, by: Sequence[str]) -> pd.Da
     return averaged.loc[:, results.columns]
 
 
-def compare_models(results: pd.DataFrame, baseline: str, alpha: float) -> pd.DataFrame:
+def compare_models(results: pd.DataFrame, baseline: str, alpha: float,
+                   demo_errors: pd.DataFrame | None = None, random_state: int = 0
+                   ) -> pd.DataFrame:
     """The ``statistics.csv`` of a model experiment: :func:`describe_against` of every model
     against ``baseline`` per interaction and metric, and over the per-repeat average over
-    interactions (``interaction='average'``, with the pooled ``n_train``/``n_test``)."""
+    interactions (``interaction='average'``, with the pooled ``n_train``/``n_test``).
+
+    With ``demo_errors`` (per-demo errors), the secondary test over test demonstrations
+    (:func:`demo_tests`; the ``average`` row pools every interaction's demos) adds the
+    columns ``mean_diff_demos, p_demos, n_demos, test_demos``."""
     averaged = average_over_interactions(results, by=("model", "metric"))
     both = pd.concat([results, averaged], ignore_index=True)
-    return describe_against(both, group="model", baseline=baseline, alpha=alpha)
+    table = describe_against(both, group="model", baseline=baseline, alpha=alpha)
+    if demo_errors is None:
+        return table
+    demos = demo_tests(demo_errors, "model", baseline, random_state=random_state)
+    return table.merge(demos, on=["interaction", "metric", "model"], how="left")
 
 
 def headline_differences(table: pd.DataFrame, experiment: str, what: str,

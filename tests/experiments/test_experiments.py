@@ -96,6 +96,13 @@ def test_model_comparison_statistics_are_paired_corrected_tests_against_hsmm(com
                    & (table["metric"] == "mse_position")].iloc[0]
     assert avg_mt["n_train"] == 4 * 4
     assert avg_mt["n_test"] == sum(_n_test(cfg, name) for name in INTERACTIONS)
+    # the secondary test: per-demo errors of every approach, demo and repeat
+    demos = pd.read_csv(out / "demo_errors.csv")
+    assert avg_mt["n_demos"] == avg_mt["n_test"] and 0 < avg_mt["p_demos"] <= 1
+    per = demos[(demos["metric"] == "mse_position") & (demos["interaction"] == "handshake")]
+    assert len(per) == 3 * 5 * n_test  # repeats x approaches x test demos
+    d = per.pivot_table(index=["demo", "repeat"], columns="model", values="value")
+    assert row["mean_diff_demos"] == pytest.approx((d["hmm"] - d["hsmm"]).mean(), rel=1e-10)
     values = results[(results["model"] == "hmm") & (results["interaction"] == "handshake")
                      & (results["metric"] == "mse_position")]["value"]
     np.testing.assert_allclose([row["mean"], row["sd"], row["min"], row["max"]],

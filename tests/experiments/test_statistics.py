@@ -176,3 +176,46 @@ def test_confusion_counts_sum_to_the_decisions():
     assert np.isnan(half.loc[("c", "c"), "fraction"])  # no test demo of c
     with pytest.raises(ValueError, match=r"\['a'\]"):
         classifier_accuracy.confusion_table(decisions, ["b"])
+
+
+def test_sign_flip_test_exact_by_enumeration_and_its_floor():
+    # 3 demos, differences 1, 2, 3: of the 8 sign patterns only +++ and --- reach |mean| 2
+    assert stats.sign_flip_test([1.0, 2.0, 3.0]) == pytest.approx(2 / 8)
+    # differences 1, -1, 3 (sum 3): the sums of the 8 patterns are +-3, +-5, +-1, +-3, so
+    # 6 of 8 reach |sum| >= 3
+    assert stats.sign_flip_test([1.0, -1.0, 3.0]) == pytest.approx(6 / 8)
+    assert stats.sign_flip_test([0.5] * 5) == pytest.approx(2 / 32)  # 5 demos: never < 0.05
+    assert np.isnan(stats.sign_flip_test([0.0, 0.0]))
+
+
+def test_sign_flip_test_random_flips_match_the_exact_p():
+    d = np.random.default_rng(5).normal(0.4, 1.0, 16)
+    exact = stats.sign_flip_test(d)  # 16 demos: enumerated
+    original = stats.EXACT_SIGN_FLIPS
+    try:
+        stats.EXACT_SIGN_FLIPS = 10
+        sampled = stats.sign_flip_test(d, n_permutations=20000, random_state=1)
+    finally:
+        stats.EXACT_SIGN_FLIPS = original
+    assert sampled == pytest.approx(exact, abs=0.01)
+
+
+def test_demo_tests_average_over_repeats_per_demo_and_pool_interactions():
+    rows = []
+    for interaction, shift in (("a", 1.0), ("b", 2.0)):
+        for demo in range(3):
+            for repeat in range(2):
+                base = 10.0 + demo + repeat
+                rows.append({"interaction": interaction, "metric": "m", "model": "ref",
+                             "demo": demo, "repeat": repeat, "value": base})
+                rows.append({"interaction": interaction, "metric": "m", "model": "alt",
+                             "demo": demo, "repeat": repeat,
+                             "value": base + shift * (demo + 1) + repeat})
+    table = stats.demo_tests(pd.DataFrame(rows), "model", "ref").set_index("interaction")
+    # per demo, averaged over repeats: a: 1.5, 2.5, 3.5; b: 2.5, 4.5, 6.5
+    assert table.loc["a", "mean_diff_demos"] == pytest.approx(2.5)
+    assert table.loc["a", "p_demos"] == pytest.approx(stats.sign_flip_test([1.5, 2.5, 3.5]))
+    assert table.loc["average", "n_demos"] == 6
+    assert table.loc["average", "p_demos"] == pytest.approx(
+        stats.sign_flip_test([1.5, 2.5, 3.5, 2.5, 4.5, 6.5]))
+    assert set(table["test_demos"]) == {stats.DEMO_TEST}
