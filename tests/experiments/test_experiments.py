@@ -9,9 +9,9 @@ from scipy import stats
 from hsmm_study.data import observations
 from hsmm_study.experiments import (
     classifier_accuracy,
-    loading,
     headline,
     hyperparameters,
+    loading,
     model_comparison,
     model_inspection,
     noise_test,
