@@ -30,6 +30,7 @@ from hsmm_study.plotting.experiments import (
     plot_transition_matrix,
 )
 from hsmm_study.plotting.sim import plot_hand_distance
+from hsmm_study.report import claims
 from hsmm_study.report import reference as ref
 from hsmm_study.report.document import (
     Block,
@@ -284,7 +285,7 @@ def hyperparameters_table(ctx: Context) -> list[Block]:
                "n_states_reference": ref.STATES.get(name), "reg": model.get("reg"),
                "reg_scale": model.get("reg_scale", "absolute"),
                "reg_schedule": model.get("reg_schedule", "constant"),
-               "reg_reference": ref.REG}
+               "reg_reference_absolute": ref.REG}
         if selection is not None:
             for metric in ("best_n_states_bic", "best_n_states_heldout"):
                 hit = selection[(selection["interaction"] == name)
@@ -295,8 +296,12 @@ def hyperparameters_table(ctx: Context) -> list[Block]:
     frame = pd.DataFrame(rows)
     picked = ("; `best_n_states_bic` / `best_n_states_heldout`: the states with the lowest "
               "BIC / highest held-out log-likelihood" if selection is not None else "")
+    scale = ("relative to each feature's training variance" if str(model.get("reg_scale"))
+             == "data" else "absolute")
     return [ctx.table(frame, "hyperparameters", f"Hyperparameters per interaction (from the "
-                      f"`{source}` run's config) beside the reference's{picked}")]
+                      f"`{source}` run's config) beside the reference's; `reg` is {scale} "
+                      f"(`reg_scale`), the reference's `reg_reference_absolute` is absolute "
+                      f"(m² and (m/frame)²){picked}")]
 
 
 def selection_scores(ctx: Context) -> list[Block]:
@@ -431,8 +436,20 @@ def model_inspection_figures(ctx: Context) -> list[Block]:
 
 # -- model comparison ----------------------------------------------------------------------
 
+#: Caption of a paired statistics table (experiments/statistics.py writes the columns).
+TEST_CAPTION = (
+    "`mean_diff`: mean over repeats of the paired difference to {baseline} (same training "
+    "batch), with its 95 % CI (`ci_low`, `ci_high`) and `relative_diff` = mean_diff / "
+    "baseline mean; `t`, `df`, `p`: the corrected resampled t-test (Nadeau & Bengio 2003: "
+    "the repeats share their demonstrations, so the variance is inflated by 1/J + "
+    "n_test/n_train), significant when p < {alpha:g}, `better` the better approach then; "
+    "`t_welch`, `p_welch`: the reference's protocol (Welch over repeats as if independent; "
+    "it grows with the number of repeats and is shown for comparison only)")
+
+
 def _statistics_table(stats: pd.DataFrame, group: str) -> pd.DataFrame:
-    columns = ["interaction", group, "n", "mean", "sd", "min", "max", "t", "p", "significant"]
+    columns = ["interaction", group, "n", "mean", "sd", "mean_diff", "ci_low", "ci_high",
+               "relative_diff", "better", "t", "df", "p", "significant", "t_welch", "p_welch"]
     return stats[[c for c in columns if c in stats.columns]].reset_index(drop=True)
 
 
@@ -467,9 +484,8 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
             continue
         blocks.append(ctx.table(_statistics_table(part, "model"), f"model_comparison_{metric}",
                                 f"Model comparison, {style.label(metric)} ({unit}), {setting}: "
-                                f"mean, SD, min, max over {int(part['n'].max())} repeats; "
-                                f"Welch t-test against `hsmm` (significant: p < "
-                                f"{alpha:g})"))
+                                f"mean and SD over {int(part['n'].max())} repeats; "
+                                f"{TEST_CAPTION.format(baseline='`hsmm`', alpha=alpha)}"))
         blocks.extend(constant_repeats_note(part))
     position = stats[stats["metric"] == "mse_position"]
     per = position[position["interaction"] != "average"]
@@ -614,8 +630,8 @@ def noise_test_figures(ctx: Context) -> list[Block]:
     position = stats[stats["metric"] == "mse_position"]
     blocks: list[Block] = [ctx.table(_statistics_table(position, "model"), "noise_test",
                                      f"Noise test, follower position MSE (m²), {setting}: "
-                                     "mean, SD, min, max over repeats; Welch t-test of the HMM "
-                                     f"against the HSMM (significant: p < {alpha:g})"),
+                                     "mean and SD over repeats; "
+                                     f"{TEST_CAPTION.format(baseline='the HSMM', alpha=alpha)}"),
                        *constant_repeats_note(position)]
     avg = position[position["interaction"] == "average"].set_index("model")
     if {"hsmm", "hmm"} <= set(avg.index):
@@ -627,7 +643,8 @@ def noise_test_figures(ctx: Context) -> list[Block]:
             verdict = "the HSMM better" if hsmm < hmm else "the HMM better"
         blocks.append(Paragraph(
             f"Measured here (average over interactions): HSMM {format_number(hsmm)} m², "
-            f"HMM {format_number(hmm)} m², Welch p = {format_number(p)}: {verdict}. "
+            f"HMM {format_number(hmm)} m², p = {format_number(p)} (primary test): {verdict}; "
+            "the interactions where the HMM is better are listed in the key results. "
             f"Reference: {ref.NOISE_FINDING}."))
     fig, axes = _figure_grid(figsize=(8.0, 4.0))
     plot_noise_test(position, ax=axes[0, 0])
@@ -650,7 +667,8 @@ def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
         part = stats[(stats["metric"] == "mse_position")
                      & (stats["interaction"] == "average")].set_index("model")
         return pd.Series({"hsmm_mean": part.at["hsmm", "mean"],
-                          "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"]})
+                          "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"],
+                          "p_welch": part.at["hmm", "p_welch"] if "p_welch" in part else None})
 
     frame = _per_reg_setting(runs, per_model)
     if frame is None:
@@ -658,7 +676,8 @@ def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
     frame = frame.T.rename_axis("regularisation").reset_index()
     return [ctx.table(frame, "noise_test_regularisation", "Regularisation ablation of the "
                       "noise test: follower position MSE (m², average over interactions) of "
-                      "the HSMM and the HMM and the Welch t-test's p, per setting of the "
+                      "the HSMM and the HMM, the primary test's p and the Welch p, per "
+                      "setting of the "
                       f"covariance regularisation (reg = {_reg_value(runs)})")]
 
 
@@ -883,13 +902,124 @@ def user_study_tables(ctx: Context) -> list[Block]:
     return blocks
 
 
+# -- key results and limitations -----------------------------------------------------------
+
+#: The unit of a position MSE per dataset (the follower's positions in metres; YuMi's and
+#: Pepper's followers are joint angles); a dataset not listed (``tidy``) has no known unit.
+MSE_UNITS = {"synthetic": "m²", "nuisi": "m²", "nuisi_raw": "m²", "buetepage_hh": "m²",
+             "buetepage_hr": "rad²"}
+#: Observed fractions of the classifier quoted in the key results (the reference's extremes).
+KEY_FRACTIONS = (0.1, 0.6)
+
+
+def mse_unit(runs: list[Run]) -> str:
+    """The unit of the runs' follower MSE when their dataset's is known, else ``""``."""
+    units = {MSE_UNITS.get(r.dataset, "") for r in runs}
+    return units.pop() if len(units) == 1 else ""
+
+
+def _setting_note(setting: str, runs: list[Run]) -> str:
+    return f"{runs[-1].dataset}, {setting}, reg = {_reg_value(runs)}"
+
+
+def key_results(ctx: Context) -> list[Block]:
+    """The report's key results: one sentence per finding, built from the statistics tables
+    the runs wrote (direction, effect with 95 % CI, test, p), reversals stated beside wins."""
+    blocks: list[Block] = [Paragraph(
+        "Each sentence below is generated from a table of this report (named in its bullet "
+        "list's lead-in); differences are model minus baseline, lower errors are better, and "
+        "`better` needs p < alpha of the primary test. The primary test of the repeated "
+        "experiments is the corrected resampled t-test (repeats share their training and test "
+        "demonstrations; see the model-comparison section).")]
+
+    def section(lead: str, sentences: list[str]) -> None:
+        if sentences:
+            blocks.append(Paragraph(lead))
+            blocks.append(Paragraph("\n".join(f"- {s}" for s in sentences)))
+
+    for experiment, quantity, lead in (
+            ("model_comparison", "follower position MSE",
+             "Model comparison (`tables/model_comparison_mse_position.csv`), each approach "
+             "against `hsmm`"),
+            ("noise_test", "follower position MSE with the leader replaced by noise",
+             "HSMM vs HMM on noise (`tables/noise_test.csv`)")):
+        runs, setting = main_runs(ctx.runs_of(experiment))
+        if not runs:
+            blocks.append(ctx.missing(experiment, f"the {experiment.replace('_', ' ')}"))
+            continue
+        stats = run_table(runs, "statistics.csv")
+        section(f"{lead}; {_setting_note(setting, runs)}:",
+                claims.paired_claims(stats, quantity, mse_unit(runs)))
+    runs, setting = main_runs(ctx.runs_of("classifier_accuracy"))
+    if runs:
+        accuracy = run_table(runs, "accuracy.csv")
+        sentences = claims.accuracy_claims(accuracy, KEY_FRACTIONS, ref.CLASSIFIER_ACCURACY,
+                                           ref.CLASSIFIER_METHOD.replace("_", " "))
+        for other, chosen in list(by_reg_setting(ctx.runs_of("classifier_accuracy")).items())[1:]:
+            other_acc = run_table(chosen, "accuracy.csv")
+            other_sentences = claims.accuracy_claims(other_acc, KEY_FRACTIONS[-1:])
+            sentences.extend(f"Under {reg_label(other)}: {s[0].lower()}{s[1:]}"
+                             for s in other_sentences)
+        section("Classifier accuracy (`tables/classifier_accuracy.csv`), "
+                f"{_setting_note(setting, runs)}; CIs over the test demonstrations:", sentences)
+    else:
+        blocks.append(ctx.missing("classifier_accuracy", "the classifier accuracy"))
+    selection = ctx.runs_of("hyperparameters")
+    if selection:
+        scores = _concat(selection)
+        if "n_states" in scores.columns:
+            section("Model selection (`tables/model_selection.csv`):",
+                    claims.selection_edge_claims(scores))
+    return blocks
+
+
+def limitations(ctx: Context) -> list[Block]:
+    """What the data and the set-up cannot show: dataset size and origin, what was not
+    measured, which parts are simulated."""
+    items = []
+    datasets = sorted({r.dataset for runs in ctx.runs.values() for r in runs
+                       if r.experiment != "study_analysis"})
+    for name in datasets:
+        if name in DATA_SOURCES:
+            items.append(f"Data: {DATA_SOURCES[name]}. All results of this report come from "
+                         "it; none from the reference's dataset, which is not public in full.")
+    runs, _ = main_runs(ctx.runs_of("model_comparison"))
+    if runs:
+        stats = run_table(runs, "statistics.csv")
+        if {"n_train", "n_test"} <= set(stats.columns):
+            per = stats[(stats["interaction"] != "average") & stats["n_test"].notna()]
+            if not per.empty:
+                n_test = int(per["n_test"].min())
+                items.append(
+                    f"Size: each interaction is tested on {int(per['n_test'].min())}-"
+                    f"{int(per['n_test'].max())} held-out demonstrations and trained on "
+                    f"batches of {int(per['n_train'].max())}; one test demonstration is "
+                    f"{100.0 / n_test:.0f} percentage points of an interaction's accuracy. "
+                    "The repeats resample the same demonstrations, so they narrow the "
+                    "uncertainty of the training batch, not of the test set; the CIs say how "
+                    "much the conclusions rest on few recordings.")
+    items.append("Not measured: why this package's accuracy and errors differ from the "
+                 "reference's under the reference's own regularisation (its data is not "
+                 "public in full, so the difference cannot be separated into data and code).")
+    study = ctx.runs_of("study_analysis")
+    if study and not _config_value(study[-1], "study", "ratings"):
+        items.append(f"User study: {study_source(study[-1])}; its tables show the analysis, "
+                     "not a finding about people.")
+    if ctx.runs_of("pepper_trials"):
+        items.append("Simulation: Pepper is a kinematic model of its right arm in pybullet "
+                     "(this package's URDF, position-controlled motors), the human is a "
+                     "recorded hand (see the simulation section for the human model and the "
+                     "placements); no robot or person took part.")
+    return [Paragraph("\n".join(f"- {item}" for item in items))]
+
+
 def _or_missing(artefact: Callable[[Context], list[Block]]) -> Callable[[Context], list[Block]]:
     """``artefact``, saying which table is missing instead of failing when a run lacks one."""
     @functools.wraps(artefact)
     def wrapped(ctx: Context) -> list[Block]:
         try:
             return artefact(ctx)
-        except MissingTable as exc:
+        except (MissingTable, claims.MissingColumns) as exc:
             return [Paragraph(f"**Missing:** {exc}.")]
 
     return wrapped
@@ -897,6 +1027,8 @@ def _or_missing(artefact: Callable[[Context], list[Block]]) -> Callable[[Context
 
 #: Artefact name -> function; ``analysis/<name>.py`` runs one of them.
 ARTEFACTS: dict[str, Callable[[Context], list[Block]]] = {name: _or_missing(fn) for name, fn in {
+    "key_results": key_results,
+    "limitations": limitations,
     "data_sources": data_table,
     "hyperparameters_table": hyperparameters_table,
     "model_selection": selection_scores,

@@ -83,6 +83,8 @@ def sections(ctx: A.Context) -> list[tuple[str, list[Block]]]:
     """The report's sections, in order: (title, blocks)."""
     art = A.ARTEFACTS
     return [
+        ("Key results", art["key_results"](ctx)),
+        ("Limitations", art["limitations"](ctx)),
         ("Method and data", [*_method_text(ctx), *art["data_sources"](ctx)]),
         ("Hyperparameters", [
             Paragraph("The number of states per interaction and the covariance "

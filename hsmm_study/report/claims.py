@@ -1,0 +1,198 @@
+"""Sentences built from statistics tables: the report's key results, never written by hand.
+
+Every function here takes a table an experiment wrote (its ``statistics.csv``, the
+classifier's accuracy with CIs, the hyperparameter search's scores, the Pepper placement
+tests) and returns sentences that state the direction, the effect with its 95 % CI, the
+test and its p, for reversals as plainly as for wins. Nothing here computes a statistic;
+it only reads and words the tables' columns.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import pandas as pd
+
+from hsmm_study.report.document import format_number
+
+#: Columns a paired statistics table must have (experiments/statistics.py writes them).
+PAIRED_COLUMNS = ("interaction", "model", "mean", "baseline", "mean_diff", "ci_low", "ci_high",
+                  "relative_diff", "better", "t", "df", "p", "significant", "test")
+
+
+class MissingColumns(LookupError):
+    """A statistics table lacks the columns of the paired tests (a run of an older version)."""
+
+
+def require_columns(table: pd.DataFrame, columns: Sequence[str], what: str) -> None:
+    """Raise :class:`MissingColumns` naming the columns of ``columns`` that ``table`` lacks."""
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise MissingColumns(f"{what} has no column(s) {', '.join(missing)} (a run of an "
+                             "older version; rerun it to write them)")
+
+
+def _num(value, digits: int = 3) -> str:
+    return format_number(value, digits)
+
+
+def _p(value) -> str:
+    p = float(value)
+    if not math.isfinite(p):
+        return "p undefined"
+    return f"p = {format_number(p, 2)}"
+
+
+def _percent(fraction) -> str:
+    value = 100.0 * float(fraction)
+    return f"{'+' if value > 0 else '−' if value < 0 else '±'}{abs(value):.1f} %"
+
+
+def _unit(unit: str) -> str:
+    return f" {unit}" if unit else ""
+
+
+def interaction_label(name: str) -> str:
+    return "the average over interactions" if name == "average" else name.replace("_", " ")
+
+
+def comparison_evidence(row: pd.Series, unit: str = "") -> str:
+    """``0.00463 vs 0.00497 m² (−6.8 %; difference −3.4e-04 m², 95 % CI [a, b]; test
+    t(99) = −4.1, p = 5e-05)`` for one paired row against its baseline."""
+    baseline_mean = float(row["mean"]) - float(row["mean_diff"])
+    u = _unit(unit)
+    return (f"{_num(row['mean'], 4)} vs {_num(baseline_mean, 4)}{u} "
+            f"({_percent(row['relative_diff'])}; difference {_num(row['mean_diff'])}{u}, "
+            f"95 % CI [{_num(row['ci_low'])}, {_num(row['ci_high'])}]; {row['test']} "
+            f"t({_num(row['df'])}) = {_num(row['t'])}, {_p(row['p'])})")
+
+
+def comparison_sentence(row: pd.Series, quantity: str, unit: str = "") -> str:
+    """One model against its baseline on one interaction (or the average), in words."""
+    model, baseline = f"`{row['model']}`", f"`{row['baseline']}`"
+    where = interaction_label(str(row["interaction"]))
+    evidence = comparison_evidence(row, unit)
+    if not bool(row["significant"]):
+        return (f"On {where}, {model} and {baseline} do not differ significantly in "
+                f"{quantity}: {evidence}.")
+    better = str(row["better"])
+    worse = baseline if better == str(row["model"]) else model
+    return (f"On {where}, `{better}` has the lower {quantity} (better than {worse}): "
+            f"{evidence}.")
+
+
+def paired_claims(stats: pd.DataFrame, quantity: str, unit: str = "",
+                  metric: str = "mse_position") -> list[str]:
+    """Key-result sentences of one statistics table: per compared model, the average over
+    interactions, then every interaction whose significant result goes the other way than
+    the average's (a reversal) or is significant where the average is not."""
+    require_columns(stats, PAIRED_COLUMNS, "the statistics table")
+    part = stats[stats["metric"] == metric] if "metric" in stats.columns else stats
+    part = part[part["model"] != part["baseline"]]
+    sentences = []
+    for _model, rows in part.groupby("model", sort=False):
+        average = rows[rows["interaction"] == "average"]
+        per = rows[rows["interaction"] != "average"]
+        if average.empty:
+            sentences.extend(comparison_sentence(r, quantity, unit) for _, r in per.iterrows())
+            continue
+        avg = average.iloc[0]
+        sentences.append(comparison_sentence(avg, quantity, unit))
+        avg_winner = str(avg["better"]) if bool(avg["significant"]) else "none"
+        for _, row in per.iterrows():
+            if bool(row["significant"]) and str(row["better"]) != avg_winner:
+                lead = "Reversal: " if avg_winner != "none" else ""
+                sentences.append(lead + comparison_sentence(row, quantity, unit))
+    return sentences
+
+
+def accuracy_claims(accuracy: pd.DataFrame, fractions: Sequence[float],
+                    reference: dict[float, float] | None = None,
+                    reference_classifier: str = "") -> list[str]:
+    """Overall accuracy with its 95 % CI per classifier at each observed fraction given
+    (``accuracy``: classifier, fraction, interaction, mean, ci_low, ci_high in 0-1)."""
+    require_columns(accuracy, ("classifier", "fraction", "interaction", "mean", "ci_low",
+                               "ci_high"), "the classifier accuracy table")
+    overall = accuracy[accuracy["interaction"] == "overall"]
+    sentences = []
+    for fraction in fractions:
+        rows = overall[(overall["fraction"] - fraction).abs() < 1e-9]
+        if rows.empty:
+            continue
+        parts = [f"`{r['classifier']}` {100 * r['mean']:.1f} % (95 % CI "
+                 f"{100 * r['ci_low']:.1f}-{100 * r['ci_high']:.1f} %)"
+                 for _, r in rows.iterrows()]
+        sentence = (f"With {100 * fraction:.0f} % of the leader's motion observed, the "
+                    f"classifiers are correct on {' and '.join(parts)} of the test "
+                    "demonstrations")
+        ref_value = (reference or {}).get(round(float(fraction), 6))
+        if ref_value is not None:
+            sentence += f"; the reference reports {ref_value:g} % ({reference_classifier})"
+        sentences.append(sentence + ".")
+    return sentences
+
+
+def selection_edge_claims(scores: pd.DataFrame) -> list[str]:
+    """Where a model-selection score is best at the edge of the tested grid of states
+    (``scores``: interaction, n_states, metric, value; BIC lower, log-likelihoods higher
+    is better), say so: the optimum may lie beyond the grid."""
+    sentences = []
+    grid = sorted({int(k) for k in scores["n_states"]})
+    if len(grid) < 2:
+        return sentences
+    for metric, lower_is_better in (("bic", True), ("heldout_log_likelihood", False)):
+        block = scores[scores["metric"] == metric]
+        if block.empty:
+            continue
+        mean = block.groupby(["interaction", "n_states"], sort=False)["value"].mean()
+        at_top, at_bottom, interior = [], [], []
+        for interaction, per in mean.groupby(level=0, sort=False):
+            per = per.droplevel(0)
+            best = int(per.idxmin() if lower_is_better else per.idxmax())
+            (at_top if best == grid[-1] else at_bottom if best == grid[0]
+             else interior).append(f"{interaction_label(interaction)} ({best})")
+        name = "BIC" if metric == "bic" else "the held-out log-likelihood"
+        text = f"Over {grid[0]}-{grid[-1]} states, {name} is best"
+        parts = []
+        if interior:
+            parts.append(f"inside the grid for {', '.join(interior)}")
+        if at_top:
+            parts.append(f"at the largest tested number for {', '.join(at_top)}, so its "
+                         "optimum may lie beyond the grid")
+        if at_bottom:
+            parts.append(f"at the smallest tested number for {', '.join(at_bottom)}")
+        sentences.append(f"{text} {'; '.join(parts)}.")
+    return sentences
+
+
+def placement_claims(tests: pd.DataFrame, placement: dict, metrics: Sequence[str],
+                     labels: dict[str, str] | None = None) -> list[str]:
+    """The Pepper placement tests at one placement: for every metric and controller pair,
+    the winner (Holm-corrected), both means and the mean difference, or no difference."""
+    require_columns(tests, ("metric", "A", "B", "n", "mean_A", "mean_B", "mean_diff", "p_holm",
+                            "winner"), "the Pepper placement tests")
+    block = tests
+    for key, value in placement.items():
+        block = block[(block[key] - value).abs() < 1e-9]
+    sentences = []
+    for metric in metrics:
+        rows = block[block["metric"] == metric]
+        if rows.empty:
+            continue
+        label = (labels or {}).get(metric, metric)
+        wins, ties = [], []
+        for _, r in rows.iterrows():
+            pair = f"`{r['A']}` {_num(r['mean_A'])} vs `{r['B']}` {_num(r['mean_B'])}"
+            evidence = (f"{pair} (difference {_num(r['mean_diff'])}, n = {int(r['n'])} demos, "
+                        f"Holm {_p(r['p_holm'])})")
+            (ties if str(r["winner"]) in ("none", "nan", "") else wins).append(
+                f"`{r['winner']}` wins: {evidence}" if str(r["winner"]) not in
+                ("none", "nan", "") else evidence)
+        text = f"{label}: " + "; ".join(wins) if wins else f"{label}: no pair differs"
+        if wins and ties:
+            text += "; no significant difference for " + "; ".join(ties)
+        elif ties and not wins:
+            text += " (" + "; ".join(ties) + ")"
+        sentences.append(text + ".")
+    return sentences
