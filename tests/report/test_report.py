@@ -26,7 +26,7 @@ from tests.runs import compose_configs, run_step_inprocess
 TINY = ("model.n_iter=5", "dataset.n_demos_per_interaction=6", "sim.max_test_demos=1",
         "sim.max_seconds=3.0", "sim.height_offsets=[0.0]", "sim.control_rate_hz=30.0",
         "sim.physics_rate_hz=120.0")
-SECTION_TITLES = ("Method and data", "Hyperparameters", "Regularisation", "Trained models",
+SECTION_TITLES = ("Key results", "Limitations", "Method and data", "Hyperparameters", "Regularisation", "Trained models",
                   "Model comparison", "Classifier accuracy", "HSMM vs HMM on noise",
                   "Simulated Pepper trials", "User study", "Reproducibility")
 #: Files each section must have produced from the tiny run (relative to the report).
@@ -207,6 +207,29 @@ def test_would_repeat_counts_equal_the_study_csvs(built):
         assert int(shown.at[condition, "n"]) == len(block)
     assert "SIMULATED example study" in _section(
         (out / REPORT_MD).read_text(encoding="utf-8"), "User study")
+
+
+@pytest.mark.slow
+def test_key_results_state_every_average_comparison_as_its_table(built):
+    """One sentence per approach's average over interactions, with the table's mean and p and
+    the direction the table's `better` column gives; no key result is missing."""
+    results, out, _ = built
+    markdown = (out / REPORT_MD).read_text(encoding="utf-8")
+    key = _section(markdown, "Key results")
+    assert "**Missing:**" not in key
+    stats = pd.read_csv(out / "tables" / "model_comparison_mse_position.csv")
+    average = stats[(stats["interaction"] == "average") & (stats["model"] != "hsmm")]
+    assert not average.empty
+    for _, row in average.iterrows():
+        sentences = [line for line in key.splitlines()
+                     if line.startswith("- On the average") and f"`{row['model']}`" in line]
+        assert len(sentences) == 1, row["model"]
+        sentence = sentences[0]
+        assert format_number(row["mean"]) in sentence
+        if row["significant"]:
+            assert f"`{row['better']}` has the lower" in sentence
+        else:
+            assert "do not differ significantly" in sentence
 
 
 @pytest.mark.slow
