@@ -157,7 +157,40 @@ line-height:1.45;color:#222}table{border-collapse:collapse;margin:.5rem 0 1.5rem
 th,td{border:1px solid #ccc;padding:.2rem .5rem;text-align:right}th{background:#f3f3f3}
 td:first-child,th:first-child{text-align:left}img{max-width:100%}figure{margin:1rem 0 2rem}
 figcaption,caption{font-style:italic;font-size:.9rem;text-align:left}code{background:#f3f3f3;
-padding:0 .2rem}pre{background:#f6f6f6;padding:.6rem;overflow-x:auto;font-size:.8rem}"""
+padding:0 .2rem}pre{background:#f6f6f6;padding:.6rem;overflow-x:auto;font-size:.8rem}
+.table-wrap{max-width:100%;overflow-x:auto}th.text,td.text{text-align:left}
+@page{size:A4 landscape;margin:10mm}
+@media print{body{max-width:none;margin:0;padding:0;font-size:9pt}.table-wrap{overflow:visible}
+table{font-size:6.5pt;width:100%}th,td{padding:1px 3px;overflow-wrap:anywhere}
+figure,tr{break-inside:avoid}img{max-width:100%;max-height:17cm}pre{white-space:pre-wrap}}"""
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return text in ("inf", "-inf")
+    return True
+
+
+def text_columns(frame: pd.DataFrame) -> list[bool]:
+    """Per column of a formatted table: True when no shown cell is a number (left-aligned)."""
+    return [not any(_is_number(str(v)) for v in frame[c] if str(v) != MISSING_CELL)
+            and frame[c].astype(str).ne(MISSING_CELL).any() for c in frame.columns]
+
+
+def _table_html(block: Table) -> str:
+    """A table in a horizontal-scroll container: text columns left-aligned, numbers right,
+    backticks in cells rendered as code."""
+    kinds = [' class="text"' if is_text else "" for is_text in text_columns(block.frame)]
+    head = "".join(f"<th{k}>{_inline_html(str(c))}</th>"
+                   for c, k in zip(block.frame.columns, kinds, strict=True))
+    rows = "".join("<tr>" + "".join(f"<td{k}>{_inline_html(str(v))}</td>"
+                                    for v, k in zip(row, kinds, strict=True)) + "</tr>"
+                   for row in block.frame.itertuples(index=False))
+    return (f'<div class="table-wrap"><table><caption>{_inline_html(block.caption)} (<code>'
+            f"{html.escape(block.csv)}</code>)</caption><thead><tr>{head}</tr></thead>"
+            f"<tbody>{rows}</tbody></table></div>")
 
 
 def to_html(blocks: list[Block], folder: Path, title: str) -> str:
@@ -171,12 +204,7 @@ def to_html(blocks: list[Block], folder: Path, title: str) -> str:
         elif isinstance(block, Code):
             body.append(f"<pre>{html.escape(block.text)}</pre>")
         elif isinstance(block, Table):
-            head = "".join(f"<th>{html.escape(str(c))}</th>" for c in block.frame.columns)
-            rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in row)
-                           + "</tr>" for row in block.frame.itertuples(index=False))
-            body.append(f"<table><caption>{_inline_html(block.caption)} (<code>"
-                        f"{html.escape(block.csv)}</code>)</caption><thead><tr>{head}</tr>"
-                        f"</thead><tbody>{rows}</tbody></table>")
+            body.append(_table_html(block))
         elif isinstance(block, Figure):
             png = embedded_png((Path(folder) / block.png).read_bytes())
             data = base64.b64encode(png).decode("ascii")

@@ -66,6 +66,16 @@ def test_html_embeds_figures_and_escapes_text(tmp_path):
     assert html.count("data:image/png;base64,") == 1
 
 
+def test_html_tables_scroll_align_text_left_and_render_code(tmp_path):
+    frame = format_frame(pd.DataFrame({"model": ["`hsmm`", "hmm"], "p": [0.5, float("nan")],
+                                       "note": [MISSING_CELL, "ok"]}))
+    html = to_html([Table("cap", frame, "tables/t.csv")], tmp_path, "title")
+    assert '<div class="table-wrap"><table>' in html and "</table></div>" in html
+    assert '<th class="text">model</th><th>p</th><th class="text">note</th>' in html
+    assert '<td class="text"><code>hsmm</code></td><td>0.5</td>' in html
+    assert "@media print" in html and "overflow-x:auto" in html
+
+
 def test_colours_are_shared_and_validated():
     assert colour("position_only") != colour("hsmm")
     assert colour("hmm") != colour("hsmm")

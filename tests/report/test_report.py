@@ -26,7 +26,8 @@ from tests.runs import compose_configs, run_step_inprocess
 TINY = ("model.n_iter=5", "dataset.n_demos_per_interaction=6", "sim.max_test_demos=1",
         "sim.max_seconds=3.0", "sim.height_offsets=[0.0]", "sim.control_rate_hz=30.0",
         "sim.physics_rate_hz=120.0")
-SECTION_TITLES = ("Key results", "Limitations", "Method and data", "Hyperparameters", "Regularisation", "Trained models",
+SECTION_TITLES = ("Key results", "Limitations", "Method and data", "Hyperparameters",
+                  "Regularisation", "Trained models",
                   "Model comparison", "Classifier accuracy", "HSMM vs HMM on noise",
                   "Simulated Pepper trials", "User study", "Reproducibility")
 #: Files each section must have produced from the tiny run (relative to the report).
