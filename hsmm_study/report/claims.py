@@ -138,6 +138,7 @@ def selection_edge_claims(scores: pd.DataFrame) -> list[str]:
     (``scores``: interaction, n_states, metric, value; BIC lower, log-likelihoods higher
     is better), say so: the optimum may lie beyond the grid."""
     sentences = []
+    scores = scores.dropna(subset=["n_states"])
     grid = sorted({int(k) for k in scores["n_states"]})
     if len(grid) < 2:
         return sentences
