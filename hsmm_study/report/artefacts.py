@@ -973,6 +973,11 @@ def key_results(ctx: Context) -> list[Block]:
     return blocks
 
 
+def _span(values: pd.Series) -> str:
+    low, high = int(values.min()), int(values.max())
+    return str(low) if low == high else f"{low}-{high}"
+
+
 def limitations(ctx: Context) -> list[Block]:
     """What the data and the set-up cannot show: dataset size and origin, what was not
     measured, which parts are simulated."""
@@ -991,8 +996,8 @@ def limitations(ctx: Context) -> list[Block]:
             if not per.empty:
                 n_test = int(per["n_test"].min())
                 items.append(
-                    f"Size: each interaction is tested on {int(per['n_test'].min())}-"
-                    f"{int(per['n_test'].max())} held-out demonstrations and trained on "
+                    f"Size: each interaction is tested on {_span(per['n_test'])} held-out "
+                    "demonstrations and trained on "
                     f"batches of {int(per['n_train'].max())}; one test demonstration is "
                     f"{100.0 / n_test:.0f} percentage points of an interaction's accuracy. "
                     "The repeats resample the same demonstrations, so they narrow the "

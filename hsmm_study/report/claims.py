@@ -58,14 +58,19 @@ def interaction_label(name: str) -> str:
 
 
 def comparison_evidence(row: pd.Series, unit: str = "") -> str:
-    """``0.00463 vs 0.00497 m² (−6.8 %; difference −3.4e-04 m², 95 % CI [a, b]; test
-    t(99) = −4.1, p = 5e-05)`` for one paired row against its baseline."""
+    """One paired row as evidence: both means named by their approach, the difference
+    (relative and absolute, with its 95 % CI), the test with df and p."""
     baseline_mean = float(row["mean"]) - float(row["mean_diff"])
+    model, baseline = str(row["model"]), str(row["baseline"])
     u = _unit(unit)
-    return (f"{_num(row['mean'], 4)} vs {_num(baseline_mean, 4)}{u} "
-            f"({_percent(row['relative_diff'])}; difference {_num(row['mean_diff'])}{u}, "
-            f"95 % CI [{_num(row['ci_low'])}, {_num(row['ci_high'])}]; {row['test']} "
-            f"t({_num(row['df'])}) = {_num(row['t'])}, {_p(row['p'])})")
+    text = (f"`{model}` {_num(row['mean'], 4)} vs `{baseline}` {_num(baseline_mean, 4)}{u} "
+            f"({model} − {baseline}: {_percent(row['relative_diff'])}, "
+            f"{_num(row['mean_diff'])}{u}, 95 % CI [{_num(row['ci_low'])}, "
+            f"{_num(row['ci_high'])}]; {row['test']}: t({_num(row['df'])}) = "
+            f"{_num(row['t'])}, {_p(row['p'])}")
+    if "p_demos" in row and pd.notna(row.get("p_demos")):
+        text += f"; over test demonstrations {_p(row['p_demos'])}"
+    return text + ")"
 
 
 def comparison_sentence(row: pd.Series, quantity: str, unit: str = "") -> str:

@@ -42,8 +42,9 @@ def test_the_average_winner_and_its_evidence_are_stated(stats):
     sentences = claims.paired_claims(stats, "position MSE", "m²")
     first = sentences[0]
     assert first.startswith("On the average over interactions, `hmm` has the lower position")
-    assert "0.004 vs 0.005 m²" in first and "−20.0 %" in first
+    assert "`hmm` 0.004 vs `hsmm` 0.005 m²" in first and "hmm − hsmm: −20.0 %" in first
     assert "t(99) = -20" in first and "p = 0.0001" in first
+    assert "95 % CI [-0.0011, -0.0009]" in first
 
 
 def test_a_reversal_is_stated_as_plainly_as_the_win(stats):
@@ -63,6 +64,12 @@ def test_no_difference_is_worded_as_such_and_local_wins_are_kept(stats):
     local = [s for s in sentences if "parachute" in s]
     assert len(local) == 1 and not local[0].startswith("Reversal")
     assert "`position_only` has the lower" in local[0]
+
+
+def test_the_test_over_demonstrations_is_quoted_when_the_table_has_it(stats):
+    stats["p_demos"] = 0.0312
+    sentences = claims.paired_claims(stats, "position MSE")
+    assert all("over test demonstrations p = 0.031" in s for s in sentences)
 
 
 def test_a_table_without_paired_columns_is_named(stats):
