@@ -876,8 +876,13 @@ def user_study_tables(ctx: Context) -> list[Block]:
                                  "condition (yes / all answers)"))
         tests = _study_csv(run, "would_repeat_tests")
         if tests is not None:
-            blocks.append(ctx.table(tests, "study_would_repeat_tests", "McNemar test on the "
-                                    "paired would-repeat answers (`p_exact`: exact binomial)"))
+            blocks.append(ctx.table(tests, "study_would_repeat_tests", "Would-repeat "
+                                    "answers tested per participant (the trials of one person "
+                                    "are not independent): R's McNemar test with one trial "
+                                    "per participant, the clustered McNemar test (Durkalski "
+                                    "et al. 2003) with several; `p_exact`: exact sign test "
+                                    "over the participants who said yes more often in one "
+                                    "condition (`more_yes_A` / `more_yes_B`)"))
     demographics = _study_csv(run, "demographics")
     if demographics is not None:
         demographics = demographics.copy()
