@@ -569,13 +569,29 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
                                      f"{n_repeats} repeats; `reference_overall`: the "
                                      "reference's overall accuracy (majority vote, Bütepage "
                                      "data resampled to 250 steps)")]
+    if {"ci_low", "ci_high", "n_demos"} <= set(acc.columns):
+        ci = acc[["classifier", "fraction", "interaction", "mean", "ci_low", "ci_high",
+                  "n_demos"]].copy()
+        for column in ("mean", "ci_low", "ci_high"):
+            ci[column] = ci[column] * 100.0
+        ci.insert(1, "observed_percent", ci.pop("fraction") * 100.0)
+        ci = ci.rename(columns={"mean": "accuracy"})
+        blocks.append(ctx.table(ci, "classifier_accuracy_ci", "Accuracy (%) with its 95 % "
+                                "Wilson interval over the distinct test demonstrations "
+                                "(`n_demos`; the repeats reuse the same demonstrations, so "
+                                "they do not narrow it), per classifier, observed part and "
+                                "interaction"))
     fig, axes = _figure_grid(figsize=(6.5, 4.0))
     ax = axes[0, 0]
     overall = acc[acc["interaction"] == "overall"]
+    has_ci = {"ci_low", "ci_high"} <= set(acc.columns)
     for method, block in overall.groupby("classifier", sort=False):
-        ax.errorbar(block["fraction"] * 100, block["mean"] * 100,
-                    yerr=np.nan_to_num(block["sd"].to_numpy() * 100), marker="o", capsize=2,
-                    label=f"{style.label(method)} (this package)", color=style.colour(method))
+        x, y = block["fraction"] * 100, block["mean"] * 100
+        ax.plot(x, y, marker="o", label=f"{style.label(method)} (this package)",
+                color=style.colour(method))
+        if has_ci:
+            ax.fill_between(x, block["ci_low"] * 100, block["ci_high"] * 100, alpha=0.2,
+                            color=style.colour(method), linewidth=0)
     fractions = sorted(ref.CLASSIFIER_ACCURACY)
     ax.plot(np.array(fractions) * 100, [ref.CLASSIFIER_ACCURACY[f] for f in fractions],
             linestyle="--", marker="s", color=style.colour("reference_study"),
@@ -588,9 +604,32 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
     ax.set_ylabel("correctly classified, overall (%)")
     ax.set_ylim(0, 102)
     ax.legend(loc="lower right")
+    band = ("bands: 95 % Wilson interval over the test demonstrations" if has_ci
+            else "no CI in this run (an older version)")
     blocks.append(ctx.figure(fig, "classifier_accuracy", "Overall classification accuracy "
-                             f"against the observed part of the motion ({setting}; mean ± SD "
-                             "over repeats) beside the reference's"))
+                             f"against the observed part of the motion ({setting}; {band}) "
+                             "beside the reference's"))
+    for filename, name, caption in (
+            ("classifier_accuracy_per_interaction.png", "classifier_accuracy_per_interaction",
+             "Accuracy per interaction against the observed part, with 95 % Wilson bands "
+             "over the test demonstrations: which interaction the errors come from"),
+            ("confusion.png", "classifier_confusion", "Confusion matrices per classifier and "
+             "observed part: rows the true interaction, columns the decision (share of the "
+             "row's decisions; counts in the cells; drawn by the run)")):
+        copied = ctx.copy_figure(runs[-1], filename, name, caption)
+        if copied is not None:
+            blocks.append(copied)
+    confusion_path = runs[-1].folder / "confusion.csv"
+    if confusion_path.is_file():
+        confusion = pd.read_csv(confusion_path)
+        wide_confusion = confusion.pivot_table(
+            index=["classifier", "observed_percent", "true"], columns="predicted",
+            values="count", sort=False).reset_index()
+        wide_confusion.columns.name = None
+        blocks.append(ctx.table(wide_confusion, "classifier_confusion", "Confusion counts "
+                                "(decisions over all repeats) per classifier, observed part "
+                                "and true interaction (rows) against the decided interaction "
+                                "(columns)"))
     blocks.extend(_classifier_ablation(ctx, all_runs))
     return blocks
 
