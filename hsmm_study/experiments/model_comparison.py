@@ -11,14 +11,22 @@ predicted from its leader alone:
 * ``mean_trajectory``: a baseline that ignores the leader: the training batch's frame-wise
   mean follower trajectory (aligned at the first frame, each demo held at its last frame).
 
+Rows carry the design of the comparison: ``n_train`` (the batch size actually drawn for the
+interaction, the same for every approach; ``single_model`` trains on the batches of every
+interaction but is compared per interaction) and ``n_test`` (the interaction's test demos).
+
 Metrics (per approach, interaction and repeat), pooled over all steps of all test demos of
 the interaction: ``mse_position = sum_{demos, t, j} (yhat_tj - y_tj)^2 / (N_steps * d)``
 over the follower's position dims (m² for metric data), and ``mse_all`` over every follower
 dim of the model (positions and velocities, per-frame velocity units; not reported for
 ``position_only``, whose follower block has positions only).
 
-Writes ``statistics.csv`` (mean, SD, min, max, Welch t-test against ``hsmm`` per
-approach x interaction and the average over interactions) and ``model_comparison.png``.
+Writes ``statistics.csv`` (mean, SD, min, max and the paired comparison with ``hsmm`` per
+approach x interaction and the average over interactions: the corrected resampled t-test,
+mean difference with its 95 % CI, relative difference, Welch's t beside it, and the
+sign-flip test over test demos; see :mod:`hsmm_study.experiments.statistics`),
+``demo_errors.csv`` (each test demo's own MSE per approach, metric and repeat) and
+``model_comparison.png``.
 """
 
 from __future__ import annotations
@@ -65,17 +73,29 @@ def _errors(pairs, obs: Observations, position_only: bool) -> dict[str, float]:
     return out
 
 
+def demo_errors(pairs, obs: Observations, metric_names) -> dict[str, list[float]]:
+    """Per test demo, the MSE over its own steps: ``{metric: [one value per pair]}`` for
+    ``mse_position`` and ``mse_all`` (those in ``metric_names``)."""
+    dims = {"mse_position": obs.follower_position_dims, "mse_all": None}
+    out = {}
+    for metric in metric_names:
+        errors = [metrics.squared_errors(p, t, dims[metric]) for p, t in pairs]
+        out[metric] = [sse / n for sse, n in errors]
+    return out
+
+
 def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, approaches):
     model_cfg = cfg.model
     batch_size = int(cfg.experiment.batch_size)
     # One batch of demo indices per interaction, shared by all approaches of this repeat.
     batches = {name: draw_batch(obs_pv, name, batch_size, rng) for name in obs_pv.interactions}
-    rows = []
+    rows, demo_rows = [], []
 
     def add(approach, interaction, errors):
+        design = {"n_train": len(batches[interaction]), "n_test": len(obs_pv.test[interaction])}
         for metric, value in errors.items():
             rows.append({"interaction": interaction, "model": approach, "metric": metric,
-                         "value": value, "repeat": repeat})
+                         "value": value, "repeat": repeat, **design})
 
     model_seed = int(rng.integers(2**31))
     for approach in approaches:
@@ -100,13 +120,22 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
                                        model_seed, feature_variance=obs.feature_variance)
                 predictions = [metrics.predict(params, s, obs) for s in obs.test[name]]
             pairs = list(zip(predictions, follower_test[name], strict=True))
-            add(approach, name, _errors(pairs, obs, approach == "position_only"))
-    return rows
+            errors = _errors(pairs, obs, approach == "position_only")
+            add(approach, name, errors)
+            for metric, values in demo_errors(pairs, obs, errors).items():
+                demo_rows.extend({"interaction": name, "model": approach, "metric": metric,
+                                  "demo": demo, "repeat": repeat, "value": value}
+                                 for demo, value in enumerate(values))
+    return rows, demo_rows
 
 
-def statistics(results: pd.DataFrame, alpha: float) -> pd.DataFrame:
-    """Mean/SD/min/max and Welch t-tests against ``hsmm``, per interaction and averaged."""
-    return stats.compare_models(results, baseline=HSMM, alpha=alpha)
+def statistics(results: pd.DataFrame, alpha: float, demo_table: pd.DataFrame | None = None,
+               seed: int = 0) -> pd.DataFrame:
+    """Mean/SD/min/max and the paired comparison with ``hsmm`` (corrected resampled t, with
+    Welch's t beside it), per interaction and averaged (:func:`stats.compare_models`); with
+    the per-demo errors ``demo_table`` also the sign-flip test over test demos."""
+    return stats.compare_models(results, baseline=HSMM, alpha=alpha, demo_errors=demo_table,
+                                random_state=seed)
 
 
 def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
@@ -126,9 +155,11 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
         dataset, feature_spec(cfg.features, dataset, velocity=False)), exp.interactions)
     per_repeat = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                     args=(cfg, obs_pv, obs_p, approaches), label="model_comparison")
-    results = runner.tidy([row for rows in per_repeat for row in rows], cfg, dataset.name)
-    table = statistics(results, float(exp.alpha))
+    results = runner.tidy([row for rows, _ in per_repeat for row in rows], cfg, dataset.name)
+    demo_table = pd.DataFrame([row for _, rows in per_repeat for row in rows])
+    table = statistics(results, float(exp.alpha), demo_table, seed=int(cfg.seed))
     atomic_write_csv(table, output_dir / "statistics.csv")
+    atomic_write_csv(demo_table, output_dir / "demo_errors.csv")
     _figure(table, output_dir)
     return results
 
@@ -141,11 +172,15 @@ def _figure(table: pd.DataFrame, output_dir: Path) -> None:
 
 
 def headline(results: pd.DataFrame) -> list[dict]:
-    """Mean position MSE per approach, over interactions and repeats."""
+    """Mean position MSE per approach over interactions and repeats, and per approach its
+    mean difference from ``hsmm`` (average over interactions) with the 95 % CI and the
+    corrected resampled t-test's p."""
     table = results[results["metric"] == "mse_position"]
-    return [{"experiment": "model_comparison", "quantity": f"{model}: position MSE (m²)",
+    rows = [{"experiment": "model_comparison", "quantity": f"{model}: position MSE (m²)",
              "value": float(block["value"].mean())}
             for model, block in table.groupby("model", sort=False)]
+    return rows + stats.headline_differences(statistics(table, alpha=0.05),
+                                             "model_comparison", "position MSE (m²)")
 
 
 #: The printed summary: mean position MSE per model and interaction.

@@ -188,6 +188,8 @@ def test_same_seed_gives_the_same_results(outcome, tmp_path):
         ({"reach_tolerance": 0.5}, r"sim\.reach_tolerance must be in \[0\.001, 0\.2\] m"),
         ({"ik_min_contact_weight": 0.0}, r"sim\.ik_min_contact_weight must be in \(0, 1\]"),
         ({"urdf": "no/such/pepper.urdf"}, r"sim\.urdf: the robot model file .* does not exist"),
+        ({"hand_link": "RForeArm"}, r"sim\.hand_link: 'RForeArm' is not a link of the right "
+                                    r"hand .*\['r_hand', 'r_palm', 'r_wrist'\]"),
         ({"controllers": []}, r"sim\.controllers must list at least one controller"),
         ({"max_seconds": 0.02}, r"sim\.max_seconds=0\.02 with sim\.control_rate_hz=100: .*"
                                 r"gives 2 control steps; need >= 5"),
