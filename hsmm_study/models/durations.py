@@ -91,12 +91,19 @@ def duration_support(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarra
 NEGLIGIBLE_PMF = 1e-12
 
 
-def truncate_negligible(duration_logpmf: np.ndarray, rtol: float = NEGLIGIBLE_PMF) -> np.ndarray:
+def truncate_negligible(duration_logpmf: np.ndarray, rtol: float = NEGLIGIBLE_PMF,
+                        counts: np.ndarray | None = None) -> np.ndarray:
     """The log-pmf with every entry below ``rtol`` times its row's maximum set to ``-inf``,
-    renormalised (each row keeps at least its maximum)."""
+    renormalised (each row keeps at least its maximum). Entries where ``counts`` (the
+    expected duration counts of the M-step, same shape) are positive are never cut: the
+    M-step's objective ``sum_d c_d log p(d)`` would be ``-inf``, and cutting entries
+    without counts and renormalising can only raise it."""
     logpmf = np.array(duration_logpmf, dtype=float)
     peak = logpmf.max(axis=1, keepdims=True)
-    logpmf[logpmf < peak + np.log(rtol)] = -np.inf
+    cut = logpmf < peak + np.log(rtol)
+    if counts is not None:
+        cut &= ~(np.asarray(counts) > 0)
+    logpmf[cut] = -np.inf
     return logpmf - _logsumexp(logpmf, axis=1, keepdims=True)
 
 
@@ -300,8 +307,12 @@ class GaussianDurations:
         std = np.maximum(std, np.maximum(self.min_std, 0.25 * mean))
         return truncate_negligible(gaussian_logpmf(mean, std, max_duration))
 
-    def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
-        """New log-pmf from expected counts; a state without counts keeps its pmf."""
+    def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray,
+               never_worse: bool = True) -> np.ndarray:
+        """New log-pmf from expected counts; a state without counts keeps its pmf.
+        ``never_worse=False`` takes the fit even where the previous pmf (which need not be
+        of the family, e.g. a shorter one padded with ``-inf``) explains the counts
+        better."""
         counts, total, out, has = _start_m_step(counts, previous_logpmf)
         if not np.any(has):
             return out
@@ -313,7 +324,7 @@ class GaussianDurations:
         std = np.maximum(np.sqrt((w * (d - mean[:, None]) ** 2).sum(axis=1)), self.min_std)
         moment_logpmf = gaussian_logpmf(mean, std, max_duration)
         if self.method == "moments":
-            out[has] = truncate_negligible(moment_logpmf)
+            out[has] = truncate_negligible(moment_logpmf, counts=c)
             return out
         # start from the better of the moment estimate and the previous pmf
         p = np.exp(previous)
@@ -327,7 +338,10 @@ class GaussianDurations:
             self.min_std, max_duration,
         )
         better = _expected_log_likelihood(c, fitted) >= _expected_log_likelihood(c, previous)
-        out[np.flatnonzero(has)[better]] = truncate_negligible(fitted[better])
+        if not never_worse:
+            better[:] = True
+        out[np.flatnonzero(has)[better]] = truncate_negligible(fitted[better],
+                                                               counts=c[better])
         return out
 
 
@@ -358,8 +372,10 @@ class NonparametricDurations:
         """Initial log-pmf: the Gaussian initialisation, floored."""
         return self._normalise(np.exp(GaussianDurations().from_lengths(lengths, max_duration)))
 
-    def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
-        """Normalised expected counts; a state without counts keeps its pmf."""
+    def m_step(self, counts: np.ndarray, previous_logpmf: np.ndarray,
+               never_worse: bool = True) -> np.ndarray:
+        """Normalised expected counts; a state without counts keeps its pmf
+        (``never_worse`` is accepted for the interface: this is the closed-form M-step)."""
         counts, _, out, has = _start_m_step(counts, previous_logpmf)
         if np.any(has):
             out[has] = self._normalise(counts[has])

@@ -13,6 +13,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_triangular
 from threadpoolctl import threadpool_limits
 
 from hsmm_study.models import REG_SCALES, REG_SCHEDULES, _kernels, inference
@@ -26,8 +27,8 @@ def _mark_decrease_warned() -> None:
     global _DECREASE_WARNED
     _DECREASE_WARNED = True
 
-#: a log-likelihood drop larger than this (relative, plus the same absolute) is reported
-DECREASE_RTOL = 1e-9
+#: an objective drop larger than this (relative, plus the same absolute) is reported
+DECREASE_RTOL = 1e-10
 #: mass of the initial transition/initial distributions put off the left-to-right path
 #: when training is not strictly left-to-right (so EM can still move it)
 OFF_PATH_MASS = 1e-2
@@ -56,21 +57,57 @@ def single_thread():
 
 @dataclass(frozen=True)
 class ConvergenceMonitor:
-    """Log-likelihood after each E-step, iterations run, and whether ``tol`` was met."""
+    """EM's objective after each E-step, iterations run, and whether ``tol`` was met.
+
+    ``history[i]``: the objective EM ascends (log-likelihood + log-prior of the covariances
+    with ``reg_schedule="constant"``, the log-likelihood alone with ``"init_then_squared"``,
+    docs/models.md) of the parameters of iteration i; ``log_likelihood[i]`` the
+    log-likelihood alone. ``growth_iterations``: the entries of ``history`` that are the
+    first of a larger ``max_duration`` (HSMM; a different model, so the step into them is
+    not an EM step and may lose objective); ``max_durations``: the max_duration of each
+    phase (empty for the HMM)."""
 
     history: tuple[float, ...]
     n_iter: int
     converged: bool
+    log_likelihood: tuple[float, ...] = ()
+    growth_iterations: tuple[int, ...] = ()
+    max_durations: tuple[int, ...] = ()
 
 
 
 
 def regularised_covariances(covariances: np.ndarray, reg) -> np.ndarray:
-    """Symmetrised covariances with ``reg`` (a number, or one value per dimension) added to
-    every diagonal (the only place it is)."""
+    """Symmetrised covariances with ``reg`` (a number, one value per dimension (D,), or one
+    row per state (K, D)) added to every diagonal (the only place it is)."""
     covariances = 0.5 * (covariances + np.swapaxes(covariances, 1, 2))
-    diagonal = np.broadcast_to(np.asarray(reg, dtype=float), covariances.shape[-1:])
-    return covariances + np.diag(diagonal)[None]
+    diagonal = np.broadcast_to(np.asarray(reg, dtype=float), covariances.shape[:-1])
+    out = covariances.copy()
+    idx = np.arange(covariances.shape[-1])
+    out[:, idx, idx] += diagonal
+    return out
+
+
+def covariance_prior(reg_diag: np.ndarray, n_frames: int, n_states: int) -> np.ndarray:
+    """The diagonal ``psi`` (D,) of the fixed prior scale matrix of every state's
+    covariance (``reg_schedule="constant"``): ``reg_diag`` (what :func:`reg_diagonal` gives)
+    times the mean number of frames per state, ``n_frames / n_states``. The MAP M-step is
+    then ``(S_k + diag(psi)) / N_k`` (scatter ``S_k``, mass ``N_k``): ``reg_diag`` added
+    to a state that holds the average mass, less to a heavier one, more to a lighter one."""
+    return np.asarray(reg_diag, dtype=float) * (float(n_frames) / n_states)
+
+
+def covariance_log_prior(chol: np.ndarray, psi: np.ndarray) -> float:
+    """``-1/2 sum_k tr(diag(psi) Sigma_k^-1)`` from the Cholesky factors (K, D, D) of the
+    covariances: the log of the (improper) inverse-Wishart prior ``IW(diag(psi), nu=-(D+1))``
+    of each state, without its normaliser (docs/models.md, "EM objective"). Triangular
+    solves, no inverse."""
+    root = np.diag(np.sqrt(np.asarray(psi, dtype=float)))
+    total = 0.0
+    for factor in chol:
+        solved = solve_triangular(factor, root, lower=True, check_finite=False)
+        total += float(np.einsum("ij,ij->", solved, solved))
+    return -0.5 * total
 
 
 def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
@@ -125,12 +162,15 @@ def _symmetric_from_upper(upper: np.ndarray, n_dims: int) -> np.ndarray:
 
 
 def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariances=None,
-                       moments=None):
+                       moments=None, prior=None):
     """Emission M-step: per-state weighted means and covariances (+ ``reg``).
 
-    Second moments about the data mean, all states in one matrix product; ``moments``
-    (from :func:`centred_outer`) reuses them across iterations. A state whose total weight
-    is below ``MIN_STATE_MASS`` keeps its previous parameters.
+    ``prior`` (D,), the diagonal ``psi`` of :func:`covariance_prior`: the MAP covariance
+    ``(S_k + diag(psi)) / N_k`` (``reg`` is then ignored); ``None``: the weighted covariance
+    plus ``reg`` (the reference's schedule). Second moments about the data mean, all
+    states in one matrix product; ``moments`` (from :func:`centred_outer`) reuses them
+    across iterations. A state whose total weight is below ``MIN_STATE_MASS`` keeps its
+    previous parameters.
     """
     centre, Xc, outer = centred_outer(X) if moments is None else moments
     mass = weights.sum(axis=0)
@@ -141,6 +181,8 @@ def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariance
     safe = np.where(empty, 1.0, mass)
     m = weights.T @ Xc / safe[:, None]
     second = _symmetric_from_upper(weights.T @ outer / safe[:, None], n_dims)
+    if prior is not None:
+        reg = np.asarray(prior, dtype=float)[None, :] / safe[:, None]
     covariances = regularised_covariances(second - m[:, :, None] * m[:, None, :], reg)
     means = m + centre
     if np.any(empty):
@@ -251,22 +293,38 @@ class GaussianEMModel(ABC):
 
     # -- EM -------------------------------------------------------------------------
     def fit(self, X, lengths=None):
-        """Estimate the parameters by EM from k-bins; returns ``self``."""
+        """Estimate the parameters by EM from k-bins; returns ``self``.
+
+        EM ascends the objective of docs/models.md ("EM objective"); ``monitor_.history``
+        holds it after every E-step. An HSMM whose fitted durations reach its max_duration
+        continues EM with a larger one (:meth:`_grown_max_duration`)."""
         self._validate_hyperparameters()
         X, starts, ends = self._validate_data(X, lengths, self.n_states)
+        map_prior = self.reg_schedule == "constant"
         with single_thread():
             labels, bin_lengths = k_bins(X, starts, ends, self.n_states)
             weights = np.zeros((X.shape[0], self.n_states))
             weights[np.arange(X.shape[0]), labels] = 1.0
             moments = centred_outer(X)
             init_reg = reg_diagonal(X, self.reg, self.reg_scale)
-            step_reg = init_reg * (self.reg if self.reg_schedule == "init_then_squared" else 1.0)
-            means, covariances = weighted_gaussians(X, weights, init_reg, moments=moments)
+            if map_prior:
+                prior = covariance_prior(init_reg, X.shape[0], self.n_states)
+                step_reg = init_reg
+            else:  # the reference's protocol: reg at k-bins, reg**2 per M-step
+                prior = None
+                step_reg = init_reg * self.reg
+            means, covariances = weighted_gaussians(X, weights, init_reg, moments=moments,
+                                                    prior=prior)
             state = self._initial_state(bin_lengths, starts, ends)
             history: list[float] = []
+            log_likelihoods: list[float] = []
             decreases: list[tuple[int, float]] = []
+            growth: list[int] = []
+            max_durations = [self._max_duration_of(state)]
             converged = False
-            for iteration in range(self.n_iter):
+            budget = self.n_iter
+            iteration = 0
+            while iteration < budget:
                 chol = cholesky(covariances)
                 log_b = _kernels.gaussian_log_density(X, means, np.ascontiguousarray(chol))
                 post = self._e_step(log_b, starts, ends, state)
@@ -275,46 +333,73 @@ class GaussianEMModel(ABC):
                     raise ValueError(
                         f"log-likelihood became {ll} at iteration {iteration}; increase reg"
                     )
-                if history:
-                    gain = ll - history[-1]
+                objective = ll + (covariance_log_prior(chol, prior) if map_prior else 0.0)
+                if history and iteration not in growth:
+                    gain = objective - history[-1]
                     if gain < -DECREASE_RTOL * (1.0 + abs(history[-1])):
                         decreases.append((iteration, -gain))
-                    if gain < self.tol:
-                        history.append(ll)
-                        converged = True
-                        break
-                history.append(ll)
+                    converged = gain < self.tol
+                history.append(objective)
+                log_likelihoods.append(ll)
+                grow_to = None
+                if converged or iteration == budget - 1:  # the end of a phase
+                    grow_to = self._grown_max_duration(state, ends - starts, len(growth))
+                    if grow_to is None and converged:
+                        break  # (out of iterations: one more M-step, as EM always did)
+                    if grow_to is not None:
+                        growth.append(iteration + 1)
+                        max_durations.append(grow_to)
+                        budget = iteration + 1 + self.n_iter
+                        converged = False
                 means, covariances = weighted_gaussians(
-                    X, post.state_probs, step_reg, means, covariances, moments=moments
+                    X, post.state_probs, step_reg, means, covariances, moments=moments,
+                    prior=prior,
                 )
-                state = self._m_step(post, state, starts.size)
+                state = self._m_step(post, state, starts.size, grow_to=grow_to)
+                iteration += 1
         if decreases:
-            worst = max(decreases, key=lambda item: item[1])
-            # The first such fit of a process warns; later ones (hundreds in a repeated
-            # experiment) are logged at INFO so the warning stays readable.
-            level = logging.INFO if _DECREASE_WARNED else logging.WARNING
-            _mark_decrease_warned()
-            logger.log(
-                level,
-                "%s: log-likelihood decreased in %d of %d iterations (first at iteration "
-                "%d; largest drop %.3g at iteration %d); EM only ascends with an exact "
-                "M-step, and reg=%g%s added to the covariances (like a duration pmf floor) "
-                "makes it inexact when not small against the data's variances%s",
-                type(self).__name__, len(decreases), len(history), decreases[0][0], worst[1],
-                worst[0], self.reg,
-                "" if isinstance(self.reg_scale, str) and self.reg_scale == "absolute"
-                else " (x each dimension's variance)",
-                "" if level == logging.INFO else
-                " (further fits of this process log such decreases at INFO level)",
-            )
+            self._log_decreases(decreases, len(history))
         self.params_ = self._params_class(
             means=means, covariances=covariances, **state
         )
-        self.monitor_ = ConvergenceMonitor(tuple(history), len(history), converged)
+        self.monitor_ = ConvergenceMonitor(
+            tuple(history), len(history), converged, tuple(log_likelihoods), tuple(growth),
+            tuple(d for d in max_durations if d is not None))
         self.reg_diagonal_ = step_reg
-        logger.info("%s fit: %d iterations, log-likelihood %.6g, converged=%s",
-                    type(self).__name__, len(history), history[-1], converged)
+        self.covariance_prior_ = prior
+        logger.info("%s fit: %d iterations, objective %.6g (log-likelihood %.6g), "
+                    "converged=%s", type(self).__name__, len(history), history[-1],
+                    log_likelihoods[-1], converged)
         return self
+
+    def _log_decreases(self, decreases, n_iterations: int) -> None:
+        worst = max(decreases, key=lambda item: item[1])
+        # The first such fit of a process warns; later ones (hundreds in a repeated
+        # experiment) are logged at INFO so the warning stays readable.
+        level = logging.INFO if _DECREASE_WARNED else logging.WARNING
+        _mark_decrease_warned()
+        why = ("reg_schedule='init_then_squared' adds reg to the covariances after each "
+               "M-step, which is not the M-step of any fixed objective"
+               if self.reg_schedule == "init_then_squared" else
+               "with the MAP M-step this is round-off or a bug; please report it")
+        logger.log(
+            level,
+            "%s: EM objective decreased in %d of %d iterations (first at iteration %d; "
+            "largest drop %.3g at iteration %d); %s%s",
+            type(self).__name__, len(decreases), n_iterations, decreases[0][0], worst[1],
+            worst[0], why,
+            "" if level == logging.INFO else
+            " (further fits of this process log such decreases at INFO level)",
+        )
+
+    def _max_duration_of(self, state: dict) -> int | None:
+        """The max_duration of ``state`` (HSMM), ``None`` for the HMM."""
+        return None
+
+    def _grown_max_duration(self, state: dict, lengths: np.ndarray, rounds: int) -> int | None:
+        """A larger max_duration to continue EM with once a phase has ended, or ``None``
+        (the HMM has none)."""
+        return None
 
     def _initial_state_structure(self) -> np.ndarray:
         """Non-zero pattern (K, K) of the initial transition matrix (EM keeps zeros)."""
@@ -333,8 +418,9 @@ class GaussianEMModel(ABC):
         """Posteriors (with ``state_probs`` and ``log_likelihood``) for log-emissions."""
 
     @abstractmethod
-    def _m_step(self, post, state, n_sequences) -> dict:
-        """Re-estimated non-emission parameters from the posteriors."""
+    def _m_step(self, post, state, n_sequences, grow_to=None) -> dict:
+        """Re-estimated non-emission parameters from the posteriors (``grow_to``: the HSMM's
+        new max_duration, ``None`` to keep it)."""
 
     def _initial_probs(self) -> np.ndarray:
         pi = np.zeros(self.n_states)

@@ -43,6 +43,6 @@ class GaussianHMM(GaussianEMModel):
             log_b, starts, ends, state["initial_probs"], state["transition_matrix"]
         )
 
-    def _m_step(self, post, state, n_sequences) -> dict:
+    def _m_step(self, post, state, n_sequences, grow_to=None) -> dict:
         pi, A = self._m_step_start(post, state, n_sequences)
         return {"initial_probs": pi, "transition_matrix": A}

@@ -20,6 +20,13 @@ logger = logging.getLogger(__name__)
 #: MAX_DURATION_SPREAD of their standard deviations, capped by the longest training demo
 MAX_DURATION_FACTOR = 2.0
 MAX_DURATION_SPREAD = 5.0
+#: after an EM phase, a state whose duration pmf puts more than TAIL_MASS on its last
+#: TAIL_DURATIONS allowed durations makes EM continue with max_duration x GROWTH_FACTOR
+TAIL_MASS = 1e-6
+TAIL_DURATIONS = 5
+GROWTH_FACTOR = 1.5
+#: at most this many growth rounds per fit (each may add up to n_iter iterations)
+MAX_GROWTH_ROUNDS = 6
 
 
 def default_max_duration(lengths, n_states: int) -> int:
@@ -111,15 +118,70 @@ class GaussianHSMM(GaussianEMModel):
             state["duration_logpmf"], self.censor_final_segment,
         )
 
-    def _m_step(self, post, state, n_sequences) -> dict:
+    def _m_step(self, post, state, n_sequences, grow_to=None) -> dict:
         pi, A = self._m_step_start(post, state, n_sequences)
         old = state["duration_logpmf"]
         final = post.censored_counts  # final segments: censored, or complete
         if self.censor_final_segment:
             final = spread_censored(final, old)
         counts = post.duration_counts + final
-        return {"initial_probs": pi, "transition_matrix": A,
-                "duration_logpmf": self.duration_model_.m_step(counts, old)}
+        if grow_to is None:
+            logpmf = self.duration_model_.m_step(counts, old)
+        else:  # the best pmf of the larger family for these counts (a new model)
+            extra = grow_to - old.shape[1]
+            logpmf = self.duration_model_.m_step(
+                np.pad(counts, ((0, 0), (0, extra))),
+                np.pad(old, ((0, 0), (0, extra)), constant_values=-np.inf),
+                never_worse=False)
+        return {"initial_probs": pi, "transition_matrix": A, "duration_logpmf": logpmf}
+
+    def _max_duration_of(self, state: dict) -> int:
+        return int(state["duration_logpmf"].shape[1])
+
+    def _grown_max_duration(self, state: dict, lengths: np.ndarray, rounds: int) -> int | None:
+        """``ceil(GROWTH_FACTOR * max_duration)`` when a state's pmf puts more than
+        ``TAIL_MASS`` on its last ``TAIL_DURATIONS`` durations (the cap, not the data,
+        would decide its segment lengths), else ``None``. Only for Gaussian durations (a
+        non-parametric pmf cannot extend itself into durations without counts), at most
+        ``MAX_GROWTH_ROUNDS`` times; with complete final segments never beyond the longest
+        demo (no segment can be longer), with censored ones beyond it (a censored final
+        segment can last longer than its demo). A max_duration given as hyperparameter is
+        kept (logged)."""
+        logpmf = state["duration_logpmf"]
+        current = logpmf.shape[1]
+        tail = np.exp(logpmf[:, -TAIL_DURATIONS:]).sum(axis=1)
+        if not isinstance(self.duration_model_, GaussianDurations) or tail.max() <= TAIL_MASS:
+            return None
+        states = np.flatnonzero(tail > TAIL_MASS).tolist()
+        if self.max_duration is not None:
+            logger.info("states %s put up to %.3g of their duration mass on the last %d of "
+                        "max_duration=%d (given, so kept; max_duration=None grows it)",
+                        states, tail.max(), TAIL_DURATIONS, current)
+            return None
+        if rounds >= MAX_GROWTH_ROUNDS:
+            logger.warning("states %s put up to %.3g of their duration mass on the last %d "
+                           "of max_duration=%d after %d growth rounds (the most allowed); "
+                           "keeping it", states, tail.max(), TAIL_DURATIONS, current, rounds)
+            return None
+        wanted = math.ceil(GROWTH_FACTOR * current)
+        if not self.censor_final_segment:
+            wanted = min(wanted, int(np.max(lengths)))
+        if wanted <= current:
+            logger.info("states %s put up to %.3g of their duration mass on the last %d of "
+                        "max_duration=%d, which is already the longest training demo",
+                        states, tail.max(), TAIL_DURATIONS, current)
+            return None
+        logger.info("states %s put up to %.3g of their duration mass on the last %d of "
+                    "max_duration=%d: continuing EM with max_duration=%d", states,
+                    tail.max(), TAIL_DURATIONS, current, wanted)
+        return wanted
+
+    def fit(self, X, lengths=None):
+        """Estimate the parameters by EM; returns ``self``. The max_duration used at the
+        end (the hyperparameter or its default, possibly grown) is ``max_duration_``."""
+        super().fit(X, lengths)
+        self.max_duration_ = int(self.params_.max_duration)
+        return self
 
     def _n_duration_parameters(self) -> int:
         k, d = self.params_.duration_logpmf.shape

@@ -155,9 +155,9 @@ def test_monitor_logs_a_decrease(caplog, monkeypatch):
     real = em.weighted_gaussians
     calls = {"n": 0}
 
-    def sabotaged(X, weights, reg, means=None, covs=None, moments=None):
+    def sabotaged(X, weights, reg, means=None, covs=None, moments=None, prior=None):
         calls["n"] += 1
-        out_means, out_covs = real(X, weights, reg, means, covs, moments=moments)
+        out_means, out_covs = real(X, weights, reg, means, covs, moments=moments, prior=prior)
         return (out_means + 3.0, out_covs) if calls["n"] == 3 else (out_means, out_covs)
 
     monkeypatch.setattr(em, "weighted_gaussians", sabotaged)
@@ -228,7 +228,16 @@ def test_fitted_model_api():
     log_b = inf.log_emission(model.params_, X)
     np.testing.assert_allclose(model.score(X, lengths), inf.score(model.params_, log_b, lengths),
                                rtol=1e-12)
-    np.testing.assert_allclose(model.monitor_.history[-1], model.score(X, lengths), rtol=1e-10)
+    assert model.monitor_.converged  # so the last E-step scored the fitted parameters
+    np.testing.assert_allclose(model.monitor_.log_likelihood[-1], model.score(X, lengths),
+                               rtol=1e-10)
+    # the objective: log-likelihood + the covariance log-prior -1/2 sum_k tr(Psi Sigma_k^-1)
+    psi = model.covariance_prior_
+    np.testing.assert_allclose(psi, model.reg_diagonal_ * len(X) / 3, rtol=1e-12)
+    log_prior = -0.5 * sum(np.sum(psi * np.diag(np.linalg.inv(c)))
+                           for c in model.params_.covariances)
+    np.testing.assert_allclose(model.monitor_.history[-1], model.score(X, lengths) + log_prior,
+                               rtol=1e-10)
     np.testing.assert_allclose(model.predict_proba(X, lengths).sum(axis=1), 1.0, rtol=1e-9)
     np.testing.assert_array_equal(model.sample(30).X, model.sample(30).X)
     assert model.sample(30, random_state=1).X.shape == (30, 2)

@@ -131,7 +131,9 @@ def test_max_duration_is_fixed_at_fit_time_and_never_taken_from_inference_input(
     X_short = np.vstack([X[a : a + n] for a, n in zip(np.cumsum([0, *lengths[:-1]]), short,
                                                         strict=True)])
     model.fit(X_short, short)
-    assert model.params_.max_duration == default_max_duration(short, 3) < expected
+    # EM starts from the rule's value again (and may grow it: its durations reach the cap)
+    assert model.monitor_.max_durations[0] == default_max_duration(short, 3) < expected
+    assert model.params_.max_duration == model.max_duration_ == model.monitor_.max_durations[-1]
 
 
 def test_default_max_duration_is_capped_by_the_longest_demo():
@@ -145,9 +147,9 @@ def test_decrease_warning_is_logged_once_per_fit(caplog, monkeypatch):
     real = em.weighted_gaussians
     calls = {"n": 0}
 
-    def sabotaged(X, weights, reg, means=None, covs=None, moments=None):
+    def sabotaged(X, weights, reg, means=None, covs=None, moments=None, prior=None):
         calls["n"] += 1
-        out_means, out_covs = real(X, weights, reg, means, covs, moments=moments)
+        out_means, out_covs = real(X, weights, reg, means, covs, moments=moments, prior=prior)
         return (out_means + 3.0, out_covs) if calls["n"] in (3, 5) else (out_means, out_covs)
 
     monkeypatch.setattr(em, "weighted_gaussians", sabotaged)
@@ -158,8 +160,8 @@ def test_decrease_warning_is_logged_once_per_fit(caplog, monkeypatch):
                 and "decreased" in r.getMessage()]
     assert len(warnings) == 1
     message = warnings[0].getMessage()
-    assert "decreased in 2 of 6 iterations (first at iteration 2;" in message
-    assert "reg=0.001 (x each dimension's variance) added to the covariances" in message
+    assert "EM objective decreased in 2 of 6 iterations (first at iteration 2;" in message
+    assert "with the MAP M-step this is round-off or a bug" in message
 
 
 def test_fits_inside_one_single_thread_block_set_the_thread_limit_once(monkeypatch):

@@ -86,11 +86,7 @@ def test_given_variances_regularise_several_models_alike():
     np.testing.assert_allclose(wider.reg_diagonal_, 4 * own.reg_diagonal_, rtol=1e-12)
 
 
-@pytest.mark.parametrize(("schedule", "factor"), [("constant", 1.0),
-                                                  ("init_then_squared", 1e-2)])
-def test_reg_schedule(monkeypatch, schedule, factor):
-    """``init_then_squared``: reg at k-bins, reg**2 per M-step (the reference's pbdlib)."""
-    X, lengths = _demos()
+def _recorded_regs(monkeypatch):
     seen = []
     original = em.regularised_covariances
 
@@ -99,13 +95,41 @@ def test_reg_schedule(monkeypatch, schedule, factor):
         return original(covariances, reg)
 
     monkeypatch.setattr(em, "regularised_covariances", recording)
-    model = _fit(GaussianHSMM, X, lengths, reg=1e-2, reg_schedule=schedule)
+    return seen
+
+
+def test_init_then_squared_schedule(monkeypatch):
+    """``init_then_squared``: reg at k-bins, reg**2 per M-step (the reference's pbdlib)."""
+    X, lengths = _demos()
+    seen = _recorded_regs(monkeypatch)
+    model = _fit(GaussianHSMM, X, lengths, reg=1e-2, reg_schedule="init_then_squared")
     first = em.reg_diagonal(X, 1e-2, "data")
     np.testing.assert_allclose(seen[0], first, rtol=1e-12)
     for later in seen[1:]:
-        np.testing.assert_allclose(later, factor * first, rtol=1e-12)
+        np.testing.assert_allclose(later, 1e-2 * first, rtol=1e-12)
     assert len(seen) == 1 + model.monitor_.n_iter  # k-bins, then one M-step per iteration
-    np.testing.assert_allclose(model.reg_diagonal_, factor * first, rtol=1e-12)
+    np.testing.assert_allclose(model.reg_diagonal_, 1e-2 * first, rtol=1e-12)
+    assert model.covariance_prior_ is None
+    # no prior: the monitor holds the log-likelihood itself
+    np.testing.assert_array_equal(model.monitor_.history, model.monitor_.log_likelihood)
+
+
+def test_constant_schedule_is_a_fixed_map_prior(monkeypatch):
+    """``constant``: the MAP covariance (S_k + diag(psi)) / N_k with one fixed psi = reg x
+    variance x T / K, so state k gets psi / N_k added, and sum_k N_k = T frames."""
+    X, lengths = _demos()
+    seen = _recorded_regs(monkeypatch)
+    model = _fit(GaussianHSMM, X, lengths, reg=1e-2, reg_schedule="constant")
+    psi = em.reg_diagonal(X, 1e-2, "data") * X.shape[0] / 3
+    np.testing.assert_allclose(model.covariance_prior_, psi, rtol=1e-12)
+    labels, _ = em.k_bins(X, *em.inference.sequence_bounds(lengths, X.shape[0]), 3)
+    bin_mass = np.bincount(labels, minlength=3)
+    np.testing.assert_allclose(seen[0], psi / bin_mass[:, None], rtol=1e-12)
+    assert len(seen) == 1 + model.monitor_.n_iter
+    for later in seen[1:]:
+        mass = psi / later  # N_k, the same for every dimension
+        np.testing.assert_allclose(mass, mass[:, :1] * np.ones_like(mass), rtol=1e-10)
+        np.testing.assert_allclose(mass[:, 0].sum(), X.shape[0], rtol=1e-10)
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
