@@ -71,8 +71,9 @@ class ModelConfig:
     states_per_interaction: dict[str, int] = rule(
         default_factory=lambda: dict(REFERENCE_STATES), at_least=1)
     # Covariance regularisation: reg x each dimension's training variance ("data", unit-free)
-    # or reg in the data's units ("absolute"); "init_then_squared" adds reg at k-bins and
-    # reg**2 per M-step (the reference implementation's schedule), "constant" reg every time.
+    # or reg in the data's units ("absolute"); "constant": a fixed prior on the covariances
+    # (MAP, EM monotone); "init_then_squared" adds reg at k-bins and reg**2 per M-step (the
+    # reference implementation's schedule, not monotone).
     # The reference's protocol: reg_scale=absolute reg_schedule=init_then_squared.
     reg: float = rule(1e-2, above=0)
     reg_scale: RegScale = RegScale.data

@@ -10,15 +10,17 @@ from hsmm_study.models.params import HMMParams
 class GaussianHMM(GaussianEMModel):
     """Gaussian HMM: k-bins initialisation, left-to-right initial transitions, EM.
 
-    Parameters: ``n_states``; ``n_iter`` EM iterations at most; ``tol`` on the
-    log-likelihood gain (``-inf`` forces all iterations); ``reg`` added to every covariance
-    diagonal, times each dimension's training variance (``reg_scale="data"``, the default:
-    the fit does not depend on the units of the features) or as it is
-    (``reg_scale="absolute"``); ``reg_schedule="init_then_squared"`` adds ``reg`` at the
-    k-bins initialisation and ``reg**2`` per M-step, as the reference implementation does
-    (``"constant"``: ``reg`` every time); ``left_to_right`` keeps the strict left-to-right
-    structure during training (state k goes to k or k+1 only); ``random_state`` seeds
-    :meth:`sample` by default.
+    Parameters: ``n_states``; ``n_iter`` EM iterations at most; ``tol`` on the gain of
+    EM's objective (``-inf`` forces all iterations); ``reg``: the covariance
+    regularisation, times each dimension's training variance (``reg_scale="data"``, the
+    default: the fit does not depend on the units of the features) or as it is
+    (``reg_scale="absolute"``); ``reg_schedule="constant"`` (default) makes it a fixed
+    inverse-Wishart-style prior on every covariance, so EM is MAP estimation and never
+    lowers its objective (log-likelihood + log-prior, docs/models.md);
+    ``"init_then_squared"`` adds ``reg`` at the k-bins initialisation and ``reg**2`` per
+    M-step, as the reference implementation does (not monotone); ``left_to_right`` keeps
+    the strict left-to-right structure during training (state k goes to k or k+1 only);
+    ``random_state`` seeds :meth:`sample` by default.
     """
 
     _params_class = HMMParams

@@ -27,6 +27,28 @@ TAIL_DURATIONS = 5
 GROWTH_FACTOR = 1.5
 #: at most this many growth rounds per fit (each may add up to n_iter iterations)
 MAX_GROWTH_ROUNDS = 6
+#: one round grows max_duration to at most this factor (see _gaussian_reach)
+MAX_GROWTH_JUMP = 4
+
+
+def _gaussian_reach(duration_logpmf: np.ndarray, n_std: float = 6.0) -> int:
+    """``ceil(mean + n_std * std)`` of the normals whose discretised, truncated log-pmfs are
+    the rows of ``duration_logpmf`` (a row is a quadratic in d: its least-squares fit over
+    the finite entries gives mean and std back); 0 for a row that is not concave (no
+    normal to extend)."""
+    reach = 0
+    d = np.arange(1, duration_logpmf.shape[1] + 1, dtype=float)
+    for row in duration_logpmf:
+        finite = np.isfinite(row)
+        if finite.sum() < 3:
+            continue
+        quadratic, linear, _ = np.polyfit(d[finite], row[finite], 2)
+        if not quadratic < 0:
+            continue
+        std = np.sqrt(-0.5 / quadratic)
+        mean = linear * std ** 2
+        reach = max(reach, math.ceil(mean + n_std * std))
+    return reach
 
 
 def default_max_duration(lengths, n_states: int) -> int:
@@ -45,8 +67,10 @@ class GaussianHSMM(GaussianEMModel):
 
     EM re-estimates the duration pmfs from the expected segment durations (a censored final
     segment spreads over d >= its observed length in proportion to p(d)). Parameters as
-    :class:`~hsmm_study.models.hmm.GaussianHMM` plus ``max_duration`` (``None``: three
-    times the mean training demo length over ``n_states``) and ``duration_model``
+    :class:`~hsmm_study.models.hmm.GaussianHMM` plus ``max_duration`` (``None``: from the
+    training demo lengths, :func:`default_max_duration`, and grown while the fitted
+    durations reach it, see :meth:`_grown_max_duration`; the final value is
+    ``max_duration_``) and ``duration_model``
     ("gaussian", the reference, or "nonparametric"). With ``left_to_right`` state k only
     goes to k+1, and the last state back to the first (a successor is required without
     self-transitions; a demo's final segment is censored, so this is rarely used).
@@ -163,7 +187,8 @@ class GaussianHSMM(GaussianEMModel):
                            "of max_duration=%d after %d growth rounds (the most allowed); "
                            "keeping it", states, tail.max(), TAIL_DURATIONS, current, rounds)
             return None
-        wanted = math.ceil(GROWTH_FACTOR * current)
+        wanted = max(math.ceil(GROWTH_FACTOR * current),
+                     min(_gaussian_reach(logpmf[states]), MAX_GROWTH_JUMP * current))
         if not self.censor_final_segment:
             wanted = min(wanted, int(np.max(lengths)))
         if wanted <= current:
