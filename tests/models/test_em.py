@@ -14,7 +14,7 @@ from tests.models.helpers import left_to_right_hsmm, random_hsmm, sample_left_to
 
 
 def _round_off(history):
-    return 1e-9 * (1.0 + np.abs(np.asarray(history[:-1])))
+    return 1e-10 * np.abs(np.asarray(history[:-1]))
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])

@@ -28,7 +28,10 @@ def test_hsmm_on_nuisi_is_finite_monotone_and_filters(label):
     model = GaussianHSMM(6, n_iter=12, tol=-np.inf, reg=1e-4).fit(X, lengths)
     history = np.array(model.monitor_.history)
     assert np.all(np.isfinite(history))
-    assert np.all(np.diff(history) >= -1e-9 * (1 + np.abs(history[:-1])))
+    ok = np.diff(history) >= -1e-10 * np.abs(history[:-1])
+    # the first iteration after a max_duration growth scores a different model
+    ok[np.asarray(model.monitor_.growth_iterations, dtype=int) - 1] = True
+    assert np.all(ok)
     leader = model.params_.marginal(np.arange(9))
     log_b = inf.log_emission(leader, test[0][:, :9])
     batch = inf.filter_states(leader, log_b)
