@@ -173,3 +173,17 @@ def test_covariance_log_prior_matches_the_formula():
     expected = -0.5 * sum(np.trace(np.diag(psi) @ np.linalg.inv(c)) for c in covs)
     np.testing.assert_allclose(em.covariance_log_prior(np.linalg.cholesky(covs), psi),
                                expected, rtol=1e-12)
+
+
+def test_growth_rounds_are_capped(monkeypatch, caplog):
+    from hsmm_study.models import hsmm
+
+    monkeypatch.setattr(hsmm, "MAX_GROWTH_ROUNDS", 1)
+    monkeypatch.setattr(hsmm, "MAX_GROWTH_JUMP", 1)  # 1.5x per round: the tail stays heavy
+    demos = _generated_long_durations()
+    with caplog.at_level("INFO", logger="hsmm_study.models.hsmm"):
+        model, _, _ = _fit(GaussianHSMM, demos, 8)
+    assert model.monitor_.max_durations == (63, 95)
+    tail = np.exp(model.params_.duration_logpmf[:, -TAIL_DURATIONS:]).sum(axis=1)
+    assert tail.max() <= TAIL_MASS or "after 1 growth rounds (the most allowed)" in caplog.text
+    assert "continuing EM with max_duration=95" in caplog.text
