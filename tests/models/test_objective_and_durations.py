@@ -1,12 +1,11 @@
 """Issue 17: EM ascends a stated objective (log-likelihood + covariance log-prior), and the
 HSMM's max_duration grows until the fitted durations no longer reach it."""
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
 
+from hsmm_study.config import FeaturesConfig
 from hsmm_study.data.nuisi import read_nuisi_npz
 from hsmm_study.data.observations import build_observations, feature_spec
 from hsmm_study.data.synthetic import generate_synthetic
@@ -17,7 +16,7 @@ from hsmm_study.models.hsmm import TAIL_DURATIONS, TAIL_MASS, GaussianHSMM, defa
 from tests.conftest import shared_path
 
 RTOL = 1e-10
-DEFAULT_FEATURES = SimpleNamespace(leader_joints=None, follower_joints=None, n_steps=None)
+DEFAULT_FEATURES = FeaturesConfig()
 
 
 def _phase_drops(monitor):
