@@ -1,27 +1,42 @@
-"""Pepper right-arm angles from shoulder, elbow and wrist positions, inverting Pepper's own arm.
+"""Pepper right-arm angles from shoulder, elbow and wrist positions, by bounded inverse kinematics.
 
 Frame convention: the body frame of the arm being retargeted, x forward, y to its left,
 z up (metres): the NuiSI body frame of a person, or Pepper's torso frame. The arm model is
 Pepper's kinematic chain (:mod:`hsmm_study.data.pepper`; the same numbers as ``pepper.urdf``
-and :mod:`hsmm_study.sim.kinematics`), with its segments scaled to the arm's lengths:
+and :mod:`hsmm_study.sim.kinematics`):
 
-- the elbow (the elbow-yaw joint) lies along ``u = Ry(p) Rz(r) ELBOW_OFFSET / |ELBOW_OFFSET|``
-  from the shoulder (shoulder pitch ``p``, shoulder roll ``r``; the URDF's 15 mm elbow offset
-  and its small z offset are part of that direction);
-- the wrist lies along ``f = Ry(p) Rz(r) Ry(ELBOW_PITCH) Rx(ey) Rz(er) x`` from the elbow
-  (elbow yaw ``ey``, elbow roll ``er``; the fixed -9 degree elbow pitch included).
+- the elbow (the elbow-yaw joint) lies at ``Ry(p) Rz(r) ELBOW_OFFSET`` from the shoulder
+  (shoulder pitch ``p``, shoulder roll ``r``; the URDF's 15 mm elbow offset included);
+- the wrist lies ``|WRIST_OFFSET|`` along ``f = Ry(p) Rz(r) Ry(ELBOW_PITCH) Rx(ey) Rz(er) x``
+  from the elbow (elbow yaw ``ey``, elbow roll ``er``; the fixed -9 degree elbow pitch
+  included), the palm centre ``PALM_OFFSET`` further along ``f``.
 
-:func:`retarget_right_arm` inverts that exactly: on Pepper's own arm points
-(``kinematics.arm_points``) angles -> points -> angles -> hand comes back to rounding error,
-except at the singular poses (a straight elbow, where elbow yaw does not move the wrist, and
-the upper arm along the shoulder-pitch axis, shoulder roll near -85 degrees, where pitch does
-not move the elbow). Of the two exact solutions the one inside Pepper's limits is taken.
-Angles outside the limits are clipped (``clip=True``); :func:`clipped_fractions` counts how
-often that happens.
+The human arm is first scaled to Pepper's segments (:func:`scaled_arm`): the upper arm's
+direction times ``|ELBOW_OFFSET|``, then the forearm's direction times ``|WRIST_OFFSET|``
+(and ``PALM_OFFSET`` more for the palm). :func:`retarget_right_arm` then solves, per frame,
+the bounded least-squares problem (bounds: Pepper's joint limits)
+
+    min_q |palm(q) - palm*|^2 + elbow_weight^2 |elbow_dir(q) - elbow_dir*|^2
+
+with the palm centre as the primary target (metres, weight 1) and the upper arm's direction
+as the secondary one (unit vectors, ``elbow_weight`` = :data:`ELBOW_WEIGHT` metres), by a
+projected Levenberg-Marquardt (compiled, :func:`_solve_frame`). Each frame starts from the
+previous frame's angles, so the solution stays on one branch through time; the first frame
+(and every frame with ``independent_frames=True``) starts from a few seeds, the best kept:
+the two exact solutions of the directions (:func:`_exact_solutions`, clipped), the rest pose
+and the middle of the limits. A later frame whose palm misses its target by more than
+:data:`REACH_TOLERANCE` is also solved from those seeds, and one of them replaces the warm
+start only when it brings the palm :data:`SWITCH_MARGIN` closer. Where the human arm lies
+inside Pepper's limits, the solution is the exact one (the angles of the directions); where
+it does not, the joints at a limit are the clipped ones and the palm is still reached when
+the other joints can make up for them (:func:`retarget_right_arm_detailed` reports both).
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
+import numba
 import numpy as np
 import pandas as pd
 
@@ -33,6 +48,30 @@ _UPPER = pepper.ELBOW_OFFSET / np.linalg.norm(pepper.ELBOW_OFFSET)
 # xy-part at angle r + _UPPER_ANGLE
 _UPPER_XY = float(np.hypot(_UPPER[0], _UPPER[1]))
 _UPPER_ANGLE = float(np.arctan2(_UPPER[1], _UPPER[0]))
+
+#: Pepper's segment lengths (m): shoulder to elbow-yaw joint, elbow to wrist-yaw joint, and
+#: elbow to palm centre.
+PEPPER_UPPER_ARM = float(np.linalg.norm(pepper.ELBOW_OFFSET))
+PEPPER_FOREARM = float(np.linalg.norm(pepper.WRIST_OFFSET))
+PEPPER_PALM_REACH = PEPPER_FOREARM + pepper.PALM_OFFSET
+#: Weight (m) of the upper arm's direction against the palm position (m): a unit of
+#: direction difference (about 57 degrees) costs as much as 20 mm of palm error.
+ELBOW_WEIGHT = 0.02
+#: Weight (m/rad) of the change from the previous frame's angles: one radian of change
+#: costs as much as 15 mm of palm error. It keeps the arm still where the targets do not
+#: decide the angles (a straight elbow; shoulder roll near -85 degrees, where pitch and
+#: elbow yaw turn about nearly one axis) and lags the palm by a fraction of a millimetre.
+SMOOTHING_WEIGHT = 0.015
+#: A frame's palm is "reached" when it lands within this distance (m) of its target.
+REACH_TOLERANCE = 1e-3
+#: How much closer (m) a seed must bring the palm than the warm start to replace it.
+SWITCH_MARGIN = 0.01
+#: Frame-to-frame angle change (rad) counted as a jump by :func:`clipped_fractions`.
+JUMP_THRESHOLD = np.deg2rad(30.0)
+_MAX_ITER = 100
+#: Pepper's chain for the compiled solver: ELBOW_OFFSET (3), ELBOW_PITCH, PEPPER_PALM_REACH.
+_CHAIN = np.array([*pepper.ELBOW_OFFSET, pepper.ELBOW_PITCH, PEPPER_PALM_REACH])
+_UNBOUNDED = np.array([[-1e3, 1e3]] * 4)
 
 
 def _rot_y(angle):
@@ -132,15 +171,10 @@ def two_segment_arm_positions(
     return _arm_points(shoulder, e1, forearm, upper_arm_length, forearm_length)
 
 
-def _excess(angles: np.ndarray) -> np.ndarray:
-    """Sum over joints (T,) of how far angles (T, 4) lie outside Pepper's limits (rad)."""
-    limits = pepper.RIGHT_ARM_LIMITS
-    return np.sum(np.maximum(limits[:, 0] - angles, 0) + np.maximum(angles - limits[:, 1], 0), 1)
-
-
-def _solve(u: np.ndarray, f: np.ndarray, branch: int) -> np.ndarray:
+def _exact_solutions(u: np.ndarray, f: np.ndarray, branch: int) -> np.ndarray:
     """Angles (T, 4) putting the elbow offset's direction on ``u`` and the forearm on ``f``
-    (unit (T, 3)); ``branch`` 0 or 1 picks one of the two shoulder solutions."""
+    (unit (T, 3)) without regard to the limits; ``branch`` 0 or 1 picks one of the two
+    shoulder solutions (roll r, or its mirror -pi - r - 2 a with the pitch turned by pi)."""
     # y is untouched by the pitch: sin(r + a) * |xy| = u_y (a = _UPPER_ANGLE)
     s = np.arcsin(np.clip(u[:, 1] / _UPPER_XY, -1.0, 1.0))
     roll = s - _UPPER_ANGLE if branch == 0 else -np.pi - s - _UPPER_ANGLE
@@ -155,19 +189,202 @@ def _solve(u: np.ndarray, f: np.ndarray, branch: int) -> np.ndarray:
     return np.stack([pitch, roll, elbow_yaw, elbow_roll], axis=1)
 
 
-def retarget_right_arm(positions: np.ndarray, clip: bool = True) -> np.ndarray:
-    """Pepper right-arm angles (T, 4) from shoulder, elbow, wrist positions (T, 9).
+def _excess(angles: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """Sum over joints (T,) of how far angles (T, 4) lie outside ``limits`` (rad)."""
+    return np.sum(np.maximum(limits[:, 0] - angles, 0) + np.maximum(angles - limits[:, 1], 0), 1)
 
-    Angles are in ``pepper.RIGHT_ARM_JOINTS`` order, clipped with
-    :func:`pepper.clip_to_limits` unless ``clip=False``. Of the two exact solutions per
-    frame (shoulder roll r or -pi - r - 2 a with the pitch turned by pi), the one with
-    the smaller excess beyond Pepper's limits is taken (the first on a tie).
-    """
+
+@numba.njit(cache=True)
+def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pragma: no cover
+    """Fill ``r`` (6,) with the palm error (m) and the weighted upper-arm direction error, and
+    ``jac`` (6, 4) with their Jacobian, for angles ``q`` (4,) in the shoulder frame;
+    ``chain`` is :data:`_CHAIN`."""
+    eo = chain[0:3]
+    ep = chain[3]
+    reach = chain[4]
+    c0, s0 = np.cos(q[0]), np.sin(q[0])
+    c1, s1 = np.cos(q[1]), np.sin(q[1])
+    c2, s2 = np.cos(q[2]), np.sin(q[2])
+    c3, s3 = np.cos(q[3]), np.sin(q[3])
+    ce, se = np.cos(ep), np.sin(ep)
+    r1 = np.array([[c0, 0.0, s0], [0.0, 1.0, 0.0], [-s0, 0.0, c0]])
+    r2 = r1 @ np.array([[c1, -s1, 0.0], [s1, c1, 0.0], [0.0, 0.0, 1.0]])
+    r2e = r2 @ np.array([[ce, 0.0, se], [0.0, 1.0, 0.0], [-se, 0.0, ce]])
+    r3 = r2e @ np.array([[1.0, 0.0, 0.0], [0.0, c2, -s2], [0.0, s2, c2]])
+    r4 = r3 @ np.array([[c3, -s3, 0.0], [s3, c3, 0.0], [0.0, 0.0, 1.0]])
+    elbow = r2 @ eo
+    palm = elbow + reach * r4[:, 0]
+    direction = elbow / np.sqrt(np.sum(eo * eo))
+    axes = np.empty((4, 3))
+    axes[0] = np.array([0.0, 1.0, 0.0])
+    axes[1] = r1[:, 2]
+    axes[2] = r2e[:, 0]
+    axes[3] = r3[:, 2]
+    for i in range(4):
+        a = axes[i]
+        lever = palm if i < 2 else palm - elbow
+        jac[0, i] = a[1] * lever[2] - a[2] * lever[1]
+        jac[1, i] = a[2] * lever[0] - a[0] * lever[2]
+        jac[2, i] = a[0] * lever[1] - a[1] * lever[0]
+        if i < 2:
+            jac[3, i] = elbow_weight * (a[1] * direction[2] - a[2] * direction[1])
+            jac[4, i] = elbow_weight * (a[2] * direction[0] - a[0] * direction[2])
+            jac[5, i] = elbow_weight * (a[0] * direction[1] - a[1] * direction[0])
+        else:
+            jac[3, i] = 0.0
+            jac[4, i] = 0.0
+            jac[5, i] = 0.0
+    for k in range(3):
+        r[k] = palm[k] - palm_target[k]
+        r[3 + k] = elbow_weight * (direction[k] - elbow_target[k])
+
+
+@numba.njit(cache=True)
+def _cholesky_solve(system, rhs):  # pragma: no cover - compiled
+    """x with system x = rhs for a small symmetric positive definite ``system``."""
+    n = rhs.shape[0]
+    low = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            total = system[i, j]
+            for k in range(j):
+                total -= low[i, k] * low[j, k]
+            if i == j:
+                low[i, i] = np.sqrt(max(total, 1e-300))
+            else:
+                low[i, j] = total / low[j, j]
+    x = rhs.copy()
+    for i in range(n):
+        for k in range(i):
+            x[i] -= low[i, k] * x[k]
+        x[i] /= low[i, i]
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            x[i] -= low[k, i] * x[k]
+        x[i] /= low[i, i]
+    return x
+
+
+@numba.njit(cache=True)
+def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_target,
+                 elbow_target, elbow_weight, max_iter):  # pragma: no cover - compiled
+    """Projected Levenberg-Marquardt from ``q0`` on the palm and upper-arm residuals plus
+    ``smoothing_weight^2 |q - reference|^2``: angles (4,), cost, palm error (m) and the
+    number of iterations."""
+    smooth = smoothing_weight * smoothing_weight
+    q = np.minimum(np.maximum(q0, lower), upper)
+    r, jac = np.empty(6), np.empty((6, 4))
+    r_new, jac_new = np.empty(6), np.empty((6, 4))
+    _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac)
+    cost = np.sum(r * r) + smooth * np.sum((q - reference) ** 2)
+    damping = 1e-6
+    iterations = 0
+    for _ in range(max_iter):
+        iterations += 1
+        if cost < 1e-26:
+            break
+        gradient = jac.T @ r + smooth * (q - reference)
+        system = jac.T @ jac
+        rhs = -gradient
+        for i in range(4):
+            pinned = ((q[i] <= lower[i] and gradient[i] > 0.0)
+                      or (q[i] >= upper[i] and gradient[i] < 0.0))
+            if pinned:  # the descent direction leaves the box: hold the joint at its limit
+                system[i, :] = 0.0
+                system[:, i] = 0.0
+                system[i, i] = 1.0
+                rhs[i] = 0.0
+            else:
+                system[i, i] += damping + smooth
+        step = _cholesky_solve(system, rhs)
+        largest = np.max(np.abs(step))
+        if largest > 0.5:  # at most 0.5 rad per iteration
+            step *= 0.5 / largest
+        q_new = np.minimum(np.maximum(q + step, lower), upper)
+        moved = np.max(np.abs(q_new - q))
+        if moved < 1e-13:
+            if damping > 1e4:
+                break
+            damping *= 10.0
+            continue
+        _residual(q_new, chain, palm_target, elbow_target, elbow_weight, r_new, jac_new)
+        cost_new = np.sum(r_new * r_new) + smooth * np.sum((q_new - reference) ** 2)
+        if cost_new < cost:
+            q = q_new
+            r[:] = r_new
+            jac[:, :] = jac_new
+            improved = cost - cost_new
+            cost = cost_new
+            damping = max(damping * 0.1, 1e-15)
+            if moved < 1e-11 or improved < 1e-14 * cost:
+                break
+        else:
+            damping *= 10.0
+            if damping > 1e4:
+                break
+    palm_error = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    return q, cost, palm_error, iterations
+
+
+@numba.njit(cache=True)
+def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight, smoothing_weight,
+           independent, reach_tolerance, switch_margin, max_iter):  # pragma: no cover
+    """Angles (T, 4) and palm errors (T,) of a trajectory, each frame warm-started from the
+    last and pulled towards it by ``smoothing_weight`` (from the seeds (T, S, 4), without
+    the pull, on the first frame and on every frame when ``independent``)."""
+    n = palm_targets.shape[0]
+    angles = np.empty((n, 4))
+    errors = np.empty(n)
+    previous = np.zeros(4)
+    for t in range(n):
+        warm = t > 0 and not independent
+        best_q, best_cost, best_error = previous, np.inf, np.inf
+        pull = smoothing_weight if warm else 0.0
+        if warm:
+            best_q, best_cost, best_error, _ = _solve_frame(
+                previous, previous, pull, lower, upper, chain, palm_targets[t], elbow_targets[t],
+                elbow_weight, max_iter)
+        if not warm or best_error > reach_tolerance:
+            for s in range(seeds.shape[1]):
+                if best_cost < 1e-20:  # exact: no seed can do better
+                    break
+                q, cost, error, _ = _solve_frame(
+                    seeds[t, s], previous, pull, lower, upper, chain, palm_targets[t],
+                    elbow_targets[t], elbow_weight, max_iter)
+                if warm:  # a seed replaces the warm start only when it reaches the
+                    # palm that the warm start misses by more than the margin
+                    better = error <= reach_tolerance and best_error > switch_margin
+                    warm = not better  # once one has, the seeds compete by cost
+                else:
+                    better = cost < best_cost
+                if better:
+                    best_q, best_cost, best_error = q, cost, error
+        angles[t] = best_q
+        errors[t] = best_error
+        previous = best_q
+    return angles, errors
+
+
+class RetargetResult(NamedTuple):
+    """What :func:`retarget_right_arm_detailed` found, per frame."""
+
+    angles: np.ndarray  # (T, 4) in pepper.RIGHT_ARM_JOINTS order (rad)
+    hand_error: np.ndarray  # (T,) palm centre to the scaled human palm (m)
+    at_limit: np.ndarray  # (T, 4) bool: the joint sits at one of its limits (clipped)
+    reached: np.ndarray  # (T,) bool: hand_error <= REACH_TOLERANCE
+
+
+def _checked_positions(positions) -> tuple[np.ndarray, np.ndarray]:
+    """Unit upper-arm and forearm directions (T, 3) each, after checking ``positions``."""
     positions = np.atleast_2d(np.asarray(positions, dtype=float))
     if positions.ndim != 2 or positions.shape[1] != 9:
         raise ValueError(
             f"expected shoulder, elbow, wrist positions of shape (T, 9), found {positions.shape}"
         )
+    if not np.isfinite(positions).all():
+        row = int(np.flatnonzero(~np.isfinite(positions).all(axis=1))[0])
+        raise ValueError(f"arm positions must be finite, found {positions[row].tolist()} "
+                         f"at frame {row}")
     shoulder, elbow, wrist = positions[:, 0:3], positions[:, 3:6], positions[:, 6:9]
     upper = elbow - shoulder
     fore = wrist - elbow
@@ -180,25 +397,106 @@ def retarget_right_arm(positions: np.ndarray, clip: bool = True) -> np.ndarray:
             f"arm segment of zero length at frame {row}: shoulder {shoulder[row].tolist()}, "
             f"elbow {elbow[row].tolist()}, wrist {wrist[row].tolist()}"
         )
-    u = upper / upper_len[:, None]
-    f = fore / fore_len[:, None]
-    first, second = _solve(u, f, 0), _solve(u, f, 1)
-    take_second = _excess(second) < _excess(first) - 1e-12
-    angles = np.where(take_second[:, None], second, first)
-    return pepper.clip_to_limits(angles) if clip else angles
+    return upper / upper_len[:, None], fore / fore_len[:, None]
+
+
+def scaled_arm(positions: np.ndarray) -> np.ndarray:
+    """The arm (T, 12) scaled to Pepper's segments, shoulder at the origin: shoulder, elbow,
+    wrist and palm centre xyz (the targets of :func:`retarget_right_arm`).
+
+    The elbow lies ``|ELBOW_OFFSET|`` along the human upper arm, the wrist ``|WRIST_OFFSET|``
+    and the palm centre ``|WRIST_OFFSET| + PALM_OFFSET`` along the human forearm from it.
+    """
+    u, f = _checked_positions(positions)
+    elbow = PEPPER_UPPER_ARM * u
+    return np.hstack([np.zeros_like(u), elbow, elbow + PEPPER_FOREARM * f,
+                      elbow + PEPPER_PALM_REACH * f])
+
+
+def pepper_arm(angles: np.ndarray) -> np.ndarray:
+    """Pepper's shoulder, elbow, wrist and palm centre (T, 12), shoulder at the origin, for
+    angles (T, 4): :func:`scaled_arm`'s points of the robot itself."""
+    points = arm_positions(angles, PEPPER_UPPER_ARM, PEPPER_FOREARM)
+    forearm = (points[:, 6:9] - points[:, 3:6]) / PEPPER_FOREARM
+    return np.hstack([points, points[:, 6:9] + pepper.PALM_OFFSET * forearm])
+
+
+def retarget_right_arm_detailed(
+    positions: np.ndarray,
+    clip: bool = True,
+    independent_frames: bool = False,
+    elbow_weight: float = ELBOW_WEIGHT,
+    smoothing_weight: float = SMOOTHING_WEIGHT,
+) -> RetargetResult:
+    """Pepper right-arm angles for shoulder, elbow, wrist positions (T, 9), with the palm
+    error and the clipped joints of every frame.
+
+    Bounded least squares on the scaled arm's palm centre and upper-arm direction (module
+    docstring). ``clip=False`` drops Pepper's limits (then every frame is reached exactly:
+    the angles of the two directions, on the branch continued from the first frame).
+    ``independent_frames=True`` solves each frame on its own from the seeds (for poses that
+    are not a trajectory).
+    """
+    if not np.isfinite(elbow_weight) or elbow_weight <= 0:
+        raise ValueError(f"elbow_weight must be a positive number of metres, found "
+                         f"{elbow_weight!r}")
+    if not np.isfinite(smoothing_weight) or smoothing_weight < 0:
+        raise ValueError(f"smoothing_weight must be a number of metres per radian >= 0, "
+                         f"found {smoothing_weight!r}")
+    u, f = _checked_positions(positions)
+    targets = scaled_arm(positions)
+    limits = pepper.RIGHT_ARM_LIMITS if clip else _UNBOUNDED
+    lower = np.ascontiguousarray(limits[:, 0], dtype=float)
+    upper = np.ascontiguousarray(limits[:, 1], dtype=float)
+    n = len(u)
+    first, second = _exact_solutions(u, f, 0), _exact_solutions(u, f, 1)
+    swap = (_excess(second, limits) < _excess(first, limits))[:, None]
+    seeds = np.stack(
+        [np.where(swap, second, first), np.where(swap, first, second),
+         np.broadcast_to(pepper.REST_POSE, (n, 4)),
+         np.broadcast_to(pepper.RIGHT_ARM_LIMITS.mean(axis=1), (n, 4))], axis=1)
+    angles, errors = _track(
+        np.ascontiguousarray(targets[:, 9:12]), np.ascontiguousarray(u),
+        np.ascontiguousarray(seeds), lower, upper, _CHAIN, float(elbow_weight),
+        float(smoothing_weight), bool(independent_frames), REACH_TOLERANCE, SWITCH_MARGIN,
+        _MAX_ITER)
+    at_limit = (angles <= lower) | (angles >= upper) if clip else np.zeros((n, 4), bool)
+    return RetargetResult(angles, errors, at_limit, errors <= REACH_TOLERANCE)
+
+
+def retarget_right_arm(
+    positions: np.ndarray, clip: bool = True, independent_frames: bool = False
+) -> np.ndarray:
+    """Pepper right-arm angles (T, 4) in ``pepper.RIGHT_ARM_JOINTS`` order from shoulder,
+    elbow, wrist positions (T, 9): :func:`retarget_right_arm_detailed`'s angles."""
+    return retarget_right_arm_detailed(positions, clip, independent_frames).angles
+
+
+def angle_jumps(angles: np.ndarray, threshold: float = JUMP_THRESHOLD) -> np.ndarray:
+    """Boolean (T - 1, 4): which joints change by more than ``threshold`` (rad) between
+    consecutive frames of angles (T, 4)."""
+    angles = np.atleast_2d(np.asarray(angles, dtype=float))
+    if angles.ndim != 2 or angles.shape[1] != 4:
+        raise ValueError(f"expected angles of shape (T, 4), found {angles.shape}")
+    return np.abs(np.diff(angles, axis=0)) > threshold
 
 
 def clipped_fractions(demos, side: str = "follower") -> pd.DataFrame:
-    """Fraction of frames whose retargeted angle lies outside Pepper's limits (and is clipped),
-    per interaction and joint, over demonstrations with an arm (shoulder, elbow, wrist xyz
-    first) as their ``side`` (``"follower"`` or ``"leader"``).
+    """How the retargeting of each interaction's demonstrations went, per joint: the fraction
+    of frames in which the joint is clipped (held at one of Pepper's limits by
+    :func:`retarget_right_arm_detailed`) and its frame-to-frame jumps over 30 degrees, with
+    the palm errors of the interaction, over demonstrations with an arm (shoulder, elbow,
+    wrist xyz first) as their ``side`` (``"follower"`` or ``"leader"``).
 
-    Tidy columns: ``interaction, joint, n_frames, clipped_fraction``; the joint ``any`` counts
-    the frames with at least one clipped angle.
+    Tidy columns: ``interaction, joint, n_frames, clipped_fraction, n_jumps``, then the
+    interaction's ``unreached_fraction`` (palm more than :data:`REACH_TOLERANCE` from its
+    target) and ``hand_error_median_mm``, ``hand_error_p95_mm``, ``hand_error_max_mm`` (the
+    same on each of its rows); the joint ``any`` counts the frames with at least one
+    clipped joint or jumping joint.
     """
     if side not in ("follower", "leader"):
         raise ValueError(f"side must be 'follower' or 'leader', found {side!r}")
-    frames: dict[str, list[np.ndarray]] = {}
+    found: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
     for demo in demos:
         arm = getattr(demo, side)
         if arm is None or arm.shape[1] < 9:
@@ -206,21 +504,33 @@ def clipped_fractions(demos, side: str = "follower") -> pd.DataFrame:
                 f"demo {demo.source_id!r}: its {side} has no shoulder, elbow, wrist xyz "
                 f"(9 columns); found {None if arm is None else arm.shape}"
             )
-        raw = retarget_right_arm(arm[:, :9], clip=False)
-        frames.setdefault(demo.interaction, []).append(pepper.outside_limits(raw))
-    if not frames:
+        result = retarget_right_arm_detailed(arm[:, :9])
+        found.setdefault(demo.interaction, []).append(
+            (result.at_limit, angle_jumps(result.angles), result.hand_error))
+    if not found:
         raise ValueError("no demonstrations to count clipped frames of")
     rows = []
-    for interaction, masks in frames.items():
-        mask = np.vstack(masks)
+    for interaction, parts in found.items():
+        clipped = np.vstack([part[0] for part in parts])
+        jumps = np.vstack([part[1] for part in parts])
+        error_mm = 1e3 * np.concatenate([part[2] for part in parts])
+        shared = {
+            "unreached_fraction": float(np.mean(error_mm > 1e3 * REACH_TOLERANCE)),
+            "hand_error_median_mm": float(np.median(error_mm)),
+            "hand_error_p95_mm": float(np.percentile(error_mm, 95)),
+            "hand_error_max_mm": float(error_mm.max()),
+        }
         for j, joint in enumerate((*pepper.RIGHT_ARM_JOINTS, "any")):
-            column = mask.any(axis=1) if joint == "any" else mask[:, j]
+            column = clipped.any(axis=1) if joint == "any" else clipped[:, j]
+            jumped = jumps.any(axis=1) if joint == "any" else jumps[:, j]
             rows.append(
                 {
                     "interaction": interaction,
                     "joint": joint,
-                    "n_frames": int(len(mask)),
+                    "n_frames": int(len(clipped)),
                     "clipped_fraction": float(column.mean()),
+                    "n_jumps": int(jumped.sum()),
+                    **shared,
                 }
             )
     return pd.DataFrame(rows)
