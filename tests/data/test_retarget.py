@@ -4,6 +4,7 @@ from scipy.optimize import least_squares
 
 from hsmm_study.data import pepper
 from hsmm_study.data.core import Demonstration
+from hsmm_study.data.nuisi import read_nuisi_npz
 from hsmm_study.data.retarget import (
     angle_jumps,
     arm_positions,
@@ -14,6 +15,7 @@ from hsmm_study.data.retarget import (
     scaled_arm,
 )
 from hsmm_study.sim.kinematics import arm_points, forward_kinematics, palm_position
+from tests.conftest import shared_path
 
 PEPPER_UPPER = float(np.linalg.norm(pepper.ELBOW_OFFSET))
 PEPPER_FORE = float(np.linalg.norm(pepper.WRIST_OFFSET))
@@ -269,3 +271,36 @@ def test_rejects_bad_shapes_and_zero_segments():
         retarget_right_arm_detailed(arm, elbow_weight=0.0)
     with pytest.raises(ValueError, match="smoothing_weight must be"):
         retarget_right_arm_detailed(arm, smoothing_weight=-1.0)
+
+
+def _segment_turn(arm: np.ndarray) -> np.ndarray:
+    """Per frame change (T - 1,) of the larger of the upper arm's and the forearm's turns (rad)."""
+    shoulder, elbow, wrist = arm[:, 0:3], arm[:, 3:6], arm[:, 6:9]
+    turns = []
+    for segment in (elbow - shoulder, wrist - elbow):
+        unit = segment / np.linalg.norm(segment, axis=1, keepdims=True)
+        turns.append(np.arccos(np.clip(np.sum(unit[1:] * unit[:-1], axis=1), -1.0, 1.0)))
+    return np.maximum(*turns)
+
+
+@pytest.mark.slow
+def test_real_nuisi_followers_jump_only_where_the_human_arm_does():
+    # NuiSI is the source the Pepper trials retarget (experiment=pepper_trials dataset=nuisi)
+    dataset = read_nuisi_npz(shared_path("nuisi", "traj_data.npz"))
+    errors: dict[str, list[np.ndarray]] = {}
+    n_jumps = 0
+    for demo in dataset.demos:
+        arm = demo.follower[:, :9]
+        result = retarget_right_arm_detailed(arm)
+        jumps = angle_jumps(result.angles).any(axis=1)
+        # the human makes the jump: its own angles (no limits) jump over 30 degrees, or an arm
+        # segment turns more than 15 degrees in one frame (over 440 degrees/s at 29.4 Hz)
+        human = angle_jumps(retarget_right_arm(arm, clip=False)).any(axis=1)
+        human |= _segment_turn(arm) > np.deg2rad(15.0)
+        unexplained = np.flatnonzero(jumps & ~human)
+        assert unexplained.size == 0, f"{demo.source_id}: jumps at frames {unexplained}"
+        n_jumps += int(jumps.sum())
+        errors.setdefault(demo.interaction, []).append(result.hand_error)
+    assert n_jumps < 57  # main's joint-by-joint copy with clipping made 57
+    for interaction in ("handshake", "rocket_fist_bump", "parachute_fist_bump"):
+        assert np.median(np.concatenate(errors[interaction])) < 1e-3, interaction

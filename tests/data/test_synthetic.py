@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from hsmm_study.data.core import INTERACTIONS
-from hsmm_study.data.retarget import retarget_right_arm
+from hsmm_study.data.retarget import retarget_right_arm_detailed
 from hsmm_study.data.synthetic import SEGMENT_NAMES, generate_synthetic, synthetic_demo
 
 
@@ -101,9 +101,9 @@ def test_follower_lags_leader():
 def test_noise_std_zero_is_smooth_and_inside_pepper_limits():
     demo = synthetic_demo("parachute_fist_bump", noise_std=0.0, random_state=1)
     assert np.abs(np.diff(demo.leader, axis=0)).max() < 0.1
-    angles = retarget_right_arm(demo.follower, clip=False)
-    clipped = retarget_right_arm(demo.follower)
-    assert np.mean(np.isclose(angles, clipped)) > 0.9
+    retargeted = retarget_right_arm_detailed(demo.follower)
+    assert retargeted.at_limit.mean() < 0.1  # fewer than 10 % of the angles clipped
+    assert retargeted.reached.mean() > 0.95  # and the palm still reached
 
 
 def test_invalid_arguments():
