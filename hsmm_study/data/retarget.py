@@ -17,6 +17,7 @@ direction times ``|ELBOW_OFFSET|``, then the forearm's direction times ``|WRIST_
 the bounded least-squares problem (bounds: Pepper's joint limits)
 
     min_q |palm(q) - palm*|^2 + elbow_weight^2 |elbow_dir(q) - elbow_dir*|^2
+          (+ smoothing_weight^2 |q - q_previous|^2 after the first frame)
 
 with the palm centre as the primary target (metres, weight 1) and the upper arm's direction
 as the secondary one (unit vectors, ``elbow_weight`` = :data:`ELBOW_WEIGHT` metres), by a
@@ -24,12 +25,16 @@ projected Levenberg-Marquardt (compiled, :func:`_solve_frame`). Each frame start
 previous frame's angles, so the solution stays on one branch through time; the first frame
 (and every frame with ``independent_frames=True``) starts from a few seeds, the best kept:
 the two exact solutions of the directions (:func:`_exact_solutions`, clipped), the rest pose
-and the middle of the limits. A later frame whose palm misses its target by more than
-:data:`REACH_TOLERANCE` is also solved from those seeds, and one of them replaces the warm
-start only when it brings the palm :data:`SWITCH_MARGIN` closer. Where the human arm lies
-inside Pepper's limits, the solution is the exact one (the angles of the directions); where
-it does not, the joints at a limit are the clipped ones and the palm is still reached when
-the other joints can make up for them (:func:`retarget_right_arm_detailed` reports both).
+and the middle of the limits. Later frames are also pulled towards the previous frame's
+angles (``smoothing_weight`` = :data:`SMOOTHING_WEIGHT` m/rad), which decides the angles
+where the targets do not; a later frame whose palm misses its target by more than
+:data:`SWITCH_MARGIN` is solved from the seeds too, and one of them replaces the warm start
+only when it reaches the palm (within :data:`REACH_TOLERANCE`). Where the human arm lies
+inside Pepper's limits, the solution is the exact one (the angles of the directions, up to a
+lag of the palm by a fraction of a millimetre that the pull towards the previous frame
+makes); where it does not, the joints at a limit are the clipped ones and the palm is still
+reached when the other joints can make up for them (:func:`retarget_right_arm_detailed`
+reports both).
 """
 
 from __future__ import annotations
@@ -64,7 +69,7 @@ ELBOW_WEIGHT = 0.02
 SMOOTHING_WEIGHT = 0.015
 #: A frame's palm is "reached" when it lands within this distance (m) of its target.
 REACH_TOLERANCE = 1e-3
-#: How much closer (m) a seed must bring the palm than the warm start to replace it.
+#: A warm start whose palm misses by more than this (m) is tried against the seeds.
 SWITCH_MARGIN = 0.01
 #: Frame-to-frame angle change (rad) counted as a jump by :func:`clipped_fractions`.
 JUMP_THRESHOLD = np.deg2rad(30.0)
@@ -195,6 +200,31 @@ def _excess(angles: np.ndarray, limits: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
+def _set_rotation(out, axis, angle):  # pragma: no cover - compiled
+    """Write the rotation (3, 3) by ``angle`` about axis ``axis`` (0=x, 1=y, 2=z) to ``out``."""
+    c, s = np.cos(angle), np.sin(angle)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 1.0 if i == j else 0.0
+    i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
+    out[i, i] = c
+    out[j, j] = c
+    out[i, j] = -s
+    out[j, i] = s
+
+
+@numba.njit(cache=True)
+def _matmul3(a, b):  # pragma: no cover - compiled
+    """The product (3, 3) of two 3 x 3 matrices, by loops (quick to compile)."""
+    out = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                out[i, j] += a[i, k] * b[k, j]
+    return out
+
+
+@numba.njit(cache=True)
 def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pragma: no cover
     """Fill ``r`` (6,) with the palm error (m) and the weighted upper-arm direction error, and
     ``jac`` (6, 4) with their Jacobian, for angles ``q`` (4,) in the shoulder frame;
@@ -202,27 +232,36 @@ def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pra
     eo = chain[0:3]
     ep = chain[3]
     reach = chain[4]
-    c0, s0 = np.cos(q[0]), np.sin(q[0])
-    c1, s1 = np.cos(q[1]), np.sin(q[1])
-    c2, s2 = np.cos(q[2]), np.sin(q[2])
-    c3, s3 = np.cos(q[3]), np.sin(q[3])
-    ce, se = np.cos(ep), np.sin(ep)
-    r1 = np.array([[c0, 0.0, s0], [0.0, 1.0, 0.0], [-s0, 0.0, c0]])
-    r2 = r1 @ np.array([[c1, -s1, 0.0], [s1, c1, 0.0], [0.0, 0.0, 1.0]])
-    r2e = r2 @ np.array([[ce, 0.0, se], [0.0, 1.0, 0.0], [-se, 0.0, ce]])
-    r3 = r2e @ np.array([[1.0, 0.0, 0.0], [0.0, c2, -s2], [0.0, s2, c2]])
-    r4 = r3 @ np.array([[c3, -s3, 0.0], [s3, c3, 0.0], [0.0, 0.0, 1.0]])
-    elbow = r2 @ eo
-    palm = elbow + reach * r4[:, 0]
-    direction = elbow / np.sqrt(np.sum(eo * eo))
+    rot = np.empty((5, 3, 3))  # Ry(q0), Rz(q1), Ry(elbow pitch), Rx(q2), Rz(q3)
+    _set_rotation(rot[0], 1, q[0])
+    _set_rotation(rot[1], 2, q[1])
+    _set_rotation(rot[2], 1, ep)
+    _set_rotation(rot[3], 0, q[2])
+    _set_rotation(rot[4], 2, q[3])
+    r1 = rot[0]
+    r2 = _matmul3(r1, rot[1])
+    r2e = _matmul3(r2, rot[2])
+    r3 = _matmul3(r2e, rot[3])
+    r4 = _matmul3(r3, rot[4])
+    norm = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
+    elbow = np.empty(3)
+    palm = np.empty(3)
+    direction = np.empty(3)
+    for k in range(3):
+        elbow[k] = r2[k, 0] * eo[0] + r2[k, 1] * eo[1] + r2[k, 2] * eo[2]
+        palm[k] = elbow[k] + reach * r4[k, 0]
+        direction[k] = elbow[k] / norm
     axes = np.empty((4, 3))
-    axes[0] = np.array([0.0, 1.0, 0.0])
-    axes[1] = r1[:, 2]
-    axes[2] = r2e[:, 0]
-    axes[3] = r3[:, 2]
+    for k in range(3):
+        axes[0, k] = 1.0 if k == 1 else 0.0
+        axes[1, k] = r1[k, 2]
+        axes[2, k] = r2e[k, 0]
+        axes[3, k] = r3[k, 2]
+    lever = np.empty(3)
     for i in range(4):
         a = axes[i]
-        lever = palm if i < 2 else palm - elbow
+        for k in range(3):
+            lever[k] = palm[k] if i < 2 else palm[k] - elbow[k]
         jac[0, i] = a[1] * lever[2] - a[2] * lever[1]
         jac[1, i] = a[2] * lever[0] - a[0] * lever[2]
         jac[2, i] = a[0] * lever[1] - a[1] * lever[0]
@@ -266,25 +305,51 @@ def _cholesky_solve(system, rhs):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _clip4(q, lower, upper):  # pragma: no cover - compiled
+    """``q`` (4,) clipped to [lower, upper], as a new array."""
+    out = np.empty(4)
+    for i in range(4):
+        out[i] = min(max(q[i], lower[i]), upper[i])
+    return out
+
+
+@numba.njit(cache=True)
+def _cost(r, q, reference, smooth):  # pragma: no cover - compiled
+    """|r|^2 + smooth |q - reference|^2."""
+    total = 0.0
+    for k in range(r.shape[0]):
+        total += r[k] * r[k]
+    for i in range(4):
+        total += smooth * (q[i] - reference[i]) ** 2
+    return total
+
+
+@numba.njit(cache=True)
 def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_target,
                  elbow_target, elbow_weight, max_iter):  # pragma: no cover - compiled
     """Projected Levenberg-Marquardt from ``q0`` on the palm and upper-arm residuals plus
     ``smoothing_weight^2 |q - reference|^2``: angles (4,), cost, palm error (m) and the
     number of iterations."""
     smooth = smoothing_weight * smoothing_weight
-    q = np.minimum(np.maximum(q0, lower), upper)
+    q = _clip4(q0, lower, upper)
     r, jac = np.empty(6), np.empty((6, 4))
     r_new, jac_new = np.empty(6), np.empty((6, 4))
     _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac)
-    cost = np.sum(r * r) + smooth * np.sum((q - reference) ** 2)
+    cost = _cost(r, q, reference, smooth)
     damping = 1e-6
     iterations = 0
     for _ in range(max_iter):
         iterations += 1
         if cost < 1e-26:
             break
-        gradient = jac.T @ r + smooth * (q - reference)
-        system = jac.T @ jac
+        gradient = np.zeros(4)
+        system = np.zeros((4, 4))
+        for i in range(4):
+            for k in range(6):
+                gradient[i] += jac[k, i] * r[k]
+                for j in range(4):
+                    system[i, j] += jac[k, i] * jac[k, j]
+            gradient[i] += smooth * (q[i] - reference[i])
         rhs = -gradient
         for i in range(4):
             pinned = ((q[i] <= lower[i] and gradient[i] > 0.0)
@@ -297,18 +362,19 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
             else:
                 system[i, i] += damping + smooth
         step = _cholesky_solve(system, rhs)
-        largest = np.max(np.abs(step))
+        largest = max(abs(step[0]), abs(step[1]), abs(step[2]), abs(step[3]))
         if largest > 0.5:  # at most 0.5 rad per iteration
             step *= 0.5 / largest
-        q_new = np.minimum(np.maximum(q + step, lower), upper)
-        moved = np.max(np.abs(q_new - q))
+        q_new = _clip4(q + step, lower, upper)
+        moved = max(abs(q_new[0] - q[0]), abs(q_new[1] - q[1]), abs(q_new[2] - q[2]),
+                    abs(q_new[3] - q[3]))
         if moved < 1e-13:
             if damping > 1e4:
                 break
             damping *= 10.0
             continue
         _residual(q_new, chain, palm_target, elbow_target, elbow_weight, r_new, jac_new)
-        cost_new = np.sum(r_new * r_new) + smooth * np.sum((q_new - reference) ** 2)
+        cost_new = _cost(r_new, q_new, reference, smooth)
         if cost_new < cost:
             q = q_new
             r[:] = r_new
@@ -344,7 +410,7 @@ def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight
             best_q, best_cost, best_error, _ = _solve_frame(
                 previous, previous, pull, lower, upper, chain, palm_targets[t], elbow_targets[t],
                 elbow_weight, max_iter)
-        if not warm or best_error > reach_tolerance:
+        if not warm or best_error > switch_margin:
             for s in range(seeds.shape[1]):
                 if best_cost < 1e-20:  # exact: no seed can do better
                     break
@@ -353,7 +419,7 @@ def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight
                     elbow_targets[t], elbow_weight, max_iter)
                 if warm:  # a seed replaces the warm start only when it reaches the
                     # palm that the warm start misses by more than the margin
-                    better = error <= reach_tolerance and best_error > switch_margin
+                    better = error <= reach_tolerance
                     warm = not better  # once one has, the seeds compete by cost
                 else:
                     better = cost < best_cost
