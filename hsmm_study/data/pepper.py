@@ -1,6 +1,6 @@
 """Pepper's right-arm joints: names, limits and reference poses (radians).
 
-The one place for these constants: retargeting clips to them, the URDF and the
+The one place for these constants: the retargeting's bounds and chain, the URDF and the
 controllers read them. Values from Pepper's published kinematics.
 """
 
