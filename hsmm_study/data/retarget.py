@@ -28,11 +28,12 @@ the two exact solutions of the directions (:func:`_exact_solutions`, clipped), t
 and the middle of the limits. Later frames are also pulled towards the previous frame's
 angles (``smoothing_weight`` = :data:`SMOOTHING_WEIGHT` m/rad), which decides the angles
 where the targets do not; a later frame whose palm misses its target by more than
-:data:`SWITCH_MARGIN` is solved from the seeds too, and one of them replaces the warm start
-only when it reaches the palm (within :data:`REACH_TOLERANCE`). Where the human arm lies
-inside Pepper's limits, the solution is the exact one (the angles of the directions, up to a
-lag of the palm by a fraction of a millimetre that the pull towards the previous frame
-makes); where it does not, the joints at a limit are the clipped ones and the palm is still
+:data:`SWITCH_MARGIN` is solved again without the pull, from the previous frame's angles and
+from the seeds, and one of those replaces the pulled solution only when it reaches the palm
+(within :data:`REACH_TOLERANCE`). The pull assumes a trajectory: for unrelated poses pass
+``independent_frames=True``. Where the human arm lies inside Pepper's limits, the solution
+is the exact one (the angles of the directions, up to a lag of the palm by a fraction of a
+millimetre that the pull makes); where it does not, the joints at a limit are the clipped ones and the palm is still
 reached when the other joints can make up for them (:func:`retarget_right_arm_detailed`
 reports both).
 """
@@ -411,16 +412,18 @@ def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight
                 previous, previous, pull, lower, upper, chain, palm_targets[t], elbow_targets[t],
                 elbow_weight, max_iter)
         if not warm or best_error > switch_margin:
-            for s in range(seeds.shape[1]):
+            # without the pull: from the previous frame's angles (warm), then from the seeds
+            for s in range(-1 if warm else 0, seeds.shape[1]):
                 if best_cost < 1e-20:  # exact: no seed can do better
                     break
+                start = previous if s < 0 else seeds[t, s]
                 q, cost, error, _ = _solve_frame(
-                    seeds[t, s], previous, pull, lower, upper, chain, palm_targets[t],
+                    start, previous, 0.0, lower, upper, chain, palm_targets[t],
                     elbow_targets[t], elbow_weight, max_iter)
-                if warm:  # a seed replaces the warm start only when it reaches the
-                    # palm that the warm start misses by more than the margin
+                if warm:  # replaces the pulled warm start only when it reaches the palm
+                    # that the pulled warm start misses by more than the margin
                     better = error <= reach_tolerance
-                    warm = not better  # once one has, the seeds compete by cost
+                    warm = not better  # once one has, the rest compete by cost
                 else:
                     better = cost < best_cost
                 if better:
