@@ -33,9 +33,9 @@ from the seeds, and one of those replaces the pulled solution only when it reach
 (within :data:`REACH_TOLERANCE`). The pull assumes a trajectory: for unrelated poses pass
 ``independent_frames=True``. Where the human arm lies inside Pepper's limits, the solution
 is the exact one (the angles of the directions, up to a lag of the palm by a fraction of a
-millimetre that the pull makes); where it does not, the joints at a limit are the clipped ones and the palm is still
-reached when the other joints can make up for them (:func:`retarget_right_arm_detailed`
-reports both).
+millimetre that the pull makes); where it does not, the joints at a limit are the clipped
+ones and the palm is still reached when the other joints can make up for them
+(:func:`retarget_right_arm_detailed` reports both).
 """
 
 from __future__ import annotations
