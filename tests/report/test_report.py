@@ -223,6 +223,7 @@ def test_key_results_state_every_average_comparison_as_its_table(built):
     markdown = (out / REPORT_MD).read_text(encoding="utf-8")
     key = _section(markdown, "Key results")
     assert "**Missing:**" not in key
+    key = key[key.index("Model comparison ("):key.index("HSMM vs HMM on noise (")]
     stats = pd.read_csv(out / "tables" / "model_comparison_mse_position.csv")
     average = stats[(stats["interaction"] == "average") & (stats["model"] != "hsmm")]
     assert not average.empty
