@@ -889,12 +889,24 @@ def simulation_figures(ctx: Context) -> list[Block]:
         wide = frame.pivot_table(index=["dataset", "interaction"], columns="joint",
                                  values="clipped_fraction", sort=False).reset_index()
         wide.columns.name = None
-        counts = frame.groupby(["dataset", "interaction"], sort=False)["n_frames"].first()
+        per_interaction = [c for c in ("n_frames", "unreached_fraction",
+                                       "hand_error_median_mm", "hand_error_p95_mm",
+                                       "hand_error_max_mm") if c in frame]
+        counts = frame.groupby(["dataset", "interaction"], sort=False)[per_interaction].first()
         wide = wide.merge(counts.reset_index(), on=["dataset", "interaction"])
-        blocks.append(ctx.table(wide, "retarget_clipping", "Fraction of the follower's "
-                                "frames whose angle, retargeted onto Pepper's arm, lies "
-                                "outside Pepper's limits and is clipped, per interaction and "
-                                "joint (any: at least one joint), all demonstrations"))
+        if "n_jumps" in frame:
+            jumps = frame[frame["joint"] == "any"].set_index(["dataset", "interaction"])
+            wide = wide.merge(jumps["n_jumps"].rename("jumps_over_30deg").reset_index(),
+                              on=["dataset", "interaction"])
+        blocks.append(ctx.table(wide, "retarget_clipping", "Retargeting the follower's arm "
+                                "onto Pepper's (bounded least squares on the palm, then the "
+                                "upper arm's direction, warm-started per frame): per joint the "
+                                "fraction of frames held at one of Pepper's limits (any: at "
+                                "least one joint); `unreached_fraction`: frames whose palm "
+                                "stays more than the reach tolerance from the scaled human "
+                                "palm, with the palm error's median, 95th percentile and "
+                                "maximum (mm); `jumps_over_30deg`: frames in which a joint "
+                                "turns more than 30° (all demonstrations)"))
     for metric in sim_statistics.TEST_METRICS:
         scope = "the contact interactions"  # the pooled tests' scope, every metric
         drawn = (r for r in runs if (r.folder / f"placement_{metric}.png").is_file())
