@@ -1118,9 +1118,9 @@ def key_results(ctx: Context) -> list[Block]:
     return blocks
 
 
-def _span(values: pd.Series) -> str:
-    low, high = int(values.min()), int(values.max())
-    return str(low) if low == high else f"{low}-{high}"
+def _span(values: pd.Series, fmt: str = "{:.0f}") -> str:
+    low, high = fmt.format(values.min()), fmt.format(values.max())
+    return low if low == high else f"{low}-{high}"
 
 
 def limitations(ctx: Context) -> list[Block]:
@@ -1139,12 +1139,12 @@ def limitations(ctx: Context) -> list[Block]:
         if {"n_train", "n_test"} <= set(stats.columns):
             per = stats[(stats["interaction"] != "average") & stats["n_test"].notna()]
             if not per.empty:
-                n_test = int(per["n_test"].min())
+                worth = _span(100.0 / per["n_test"], "{:.0f}")
                 items.append(
                     f"Size: each interaction is tested on {_span(per['n_test'])} held-out "
                     "demonstrations and trained on "
                     f"batches of {int(per['n_train'].max())}; one test demonstration is "
-                    f"{100.0 / n_test:.0f} percentage points of an interaction's accuracy. "
+                    f"{worth} percentage points of an interaction's accuracy. "
                     "The repeats resample the same demonstrations, so they narrow the "
                     "uncertainty of the training batch, not of the test set; the CIs say how "
                     "much the conclusions rest on few recordings.")
