@@ -1067,6 +1067,22 @@ def _setting_note(setting: str, runs: list[Run]) -> str:
     return f"{runs[-1].dataset}, {setting}, reg = {_reg_value(runs)}"
 
 
+#: The Pepper metrics of the key results, and their words.
+PEPPER_KEY_METRICS = ("distance_mean", "contact_reached", "sparc", "log_dimensionless_jerk")
+PEPPER_METRIC_LABELS = {
+    "distance_mean": "Mean palm-to-palm distance (m; lower is better)",
+    "contact_reached": "Contact reached inside the human's contact phase (share of demos)",
+    "sparc": "SPARC smoothness of Pepper's palm speed (higher is smoother)",
+    "log_dimensionless_jerk": "Log dimensionless jerk of Pepper's palm path (higher is "
+                              "smoother)",
+}
+
+
+def _placement_text(placement: dict) -> str:
+    return ", ".join(f"{k.replace('_', ' ')} {v:+g} m" if k == "height_offset"
+                     else f"{k.replace('_', ' ')} {v:g} m" for k, v in placement.items())
+
+
 def key_results(ctx: Context) -> list[Block]:
     """The report's key results: one sentence per finding, built from the statistics tables
     the runs wrote (direction, effect with 95 % CI, test, p), reversals stated beside wins."""
@@ -1109,6 +1125,33 @@ def key_results(ctx: Context) -> list[Block]:
                 f"{_setting_note(setting, runs)}; CIs over the test demonstrations:", sentences)
     else:
         blocks.append(ctx.missing("classifier_accuracy", "the classifier accuracy"))
+    pepper = ctx.runs_of("pepper_trials")
+    if pepper:
+        tests = pd.concat([run_table([r], "placement_tests.csv") for r in pepper],
+                          ignore_index=True)
+        pooled = tests[tests["scope"] == sim_statistics.POOLED] if "scope" in tests else tests
+        main = _main_placement(_concat(pepper), pepper)
+        reach_path = pepper[-1].folder / "reach_feasibility.csv"
+        sentences = []
+        if reach_path.is_file():
+            feasibility = claims.feasibility_per_placement(pd.read_csv(reach_path))
+            at_main = _at(feasibility, main)
+            if not at_main.empty:
+                sentences.append(
+                    f"At the main placement ({_placement_text(main)}) Pepper can reach "
+                    f"{100 * float(at_main['reach_feasibility'].iloc[0]):.1f} % of the "
+                    "contact-phase frames of the contact test demonstrations.")
+        sentences.extend(claims.placement_claims(pooled, main, PEPPER_KEY_METRICS,
+                                                 PEPPER_METRIC_LABELS))
+        if reach_path.is_file():
+            sentences.extend(claims.placement_win_claims(
+                pooled, feasibility, ("distance_mean", "contact_reached"),
+                labels=PEPPER_METRIC_LABELS))
+        human = _config_value(pepper[-1], "sim", "human", default="replay")
+        section(f"Simulated Pepper trials (`tables/pepper_placement_tests.csv`, "
+                f"`tables/pepper_reach_feasibility.csv`; human: `{human}`; paired t-tests over "
+                "the contact interactions' test demonstrations, Holm over placements):",
+                sentences)
     selection = ctx.runs_of("hyperparameters")
     if selection:
         scores = _concat(selection)

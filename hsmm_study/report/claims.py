@@ -202,3 +202,45 @@ def placement_claims(tests: pd.DataFrame, placement: dict, metrics: Sequence[str
             text += " (" + "; ".join(ties) + ")"
         sentences.append(text + ".")
     return sentences
+
+
+def feasibility_per_placement(reach: pd.DataFrame) -> pd.DataFrame:
+    """Pooled reach feasibility per placement (frames of every contact demo weighted by
+    their number): ``height_offset, human_distance, reach_feasibility``."""
+    require_columns(reach, ("height_offset", "human_distance", "n_frames", "reach_feasibility"),
+                    "the reach-feasibility table")
+    weighted = reach.assign(reachable=reach["reach_feasibility"] * reach["n_frames"])
+    pooled = weighted.groupby(["height_offset", "human_distance"], as_index=False)[
+        ["reachable", "n_frames"]].sum()
+    pooled["reach_feasibility"] = pooled["reachable"] / pooled["n_frames"]
+    return pooled[["height_offset", "human_distance", "reach_feasibility"]]
+
+
+def placement_win_claims(tests: pd.DataFrame, feasibility: pd.DataFrame, metrics: Sequence[str],
+                         threshold: float = 0.5,
+                         labels: dict[str, str] | None = None) -> list[str]:
+    """Per metric and controller pair, at how many reachable placements (pooled feasibility
+    >= ``threshold``) and at how many others each controller wins (Holm p < 0.05)."""
+    merged = tests.merge(feasibility, on=["height_offset", "human_distance"], how="left")
+    merged["reachable"] = merged["reach_feasibility"] >= threshold
+    sentences = []
+    for metric in metrics:
+        rows = merged[merged["metric"] == metric]
+        if rows.empty:
+            continue
+        parts = []
+        for (a, b), pair in rows.groupby(["A", "B"], sort=False):
+            counts = []
+            for reachable, label in ((True, "reachable"), (False, "unreachable")):
+                block = pair[pair["reachable"] == reachable]
+                if block.empty:
+                    continue
+                wins = block["winner"].astype(str)
+                counts.append(f"{label} {int((wins == a).sum())} / {int((wins == b).sum())} / "
+                              f"{int((~wins.isin([a, b])).sum())} of {len(block)}")
+            parts.append(f"`{a}` / `{b}` / neither wins at " + ", ".join(counts))
+        name = (labels or {}).get(metric, metric)
+        sentences.append(f"{name}, placements with at least {100 * threshold:.0f} % of the "
+                         f"contact-phase frames reachable (reachable) and the others: "
+                         + "; ".join(parts) + ".")
+    return sentences

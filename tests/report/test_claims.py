@@ -117,3 +117,38 @@ def test_readme_results_quote_the_committed_reports_key_results():
     assert numbers, "README's results paragraph quotes no number"
     missing = [n for n in numbers if n not in key]
     assert not missing, f"README quotes numbers the key results do not hold: {missing}"
+
+
+def _placement_tests():
+    rows = []
+    for offset, winner in ((0.0, "hard_coded"), (-0.45, "hsmm_ik"), (-0.6, "none")):
+        rows.append({"height_offset": offset, "human_distance": 0.75, "metric": "distance_mean",
+                     "A": "hsmm_ik", "B": "hard_coded", "n": 8, "mean_A": 0.07, "mean_B": 0.26,
+                     "mean_diff": -0.19, "p_holm": 0.001 if winner != "none" else 0.4,
+                     "winner": winner})
+    return pd.DataFrame(rows)
+
+
+def test_feasibility_is_pooled_over_frames():
+    reach = pd.DataFrame({"height_offset": [0.0, 0.0], "human_distance": [0.75, 0.75],
+                          "n_frames": [100, 300], "reach_feasibility": [1.0, 0.0]})
+    pooled = claims.feasibility_per_placement(reach)
+    assert pooled["reach_feasibility"].tolist() == [0.25]
+
+
+def test_placement_claims_name_the_winner_with_both_means():
+    (sentence,) = claims.placement_claims(_placement_tests(), {"height_offset": -0.45,
+                                                               "human_distance": 0.75},
+                                          ["distance_mean"], {"distance_mean": "Distance"})
+    assert sentence.startswith("Distance: `hsmm_ik` wins: `hsmm_ik` 0.07 vs `hard_coded` 0.26")
+    assert "n = 8 demos" in sentence and "Holm p = 0.001" in sentence
+
+
+def test_wins_are_counted_at_reachable_and_unreachable_placements_apart():
+    feasibility = pd.DataFrame({"height_offset": [0.0, -0.45, -0.6],
+                                "human_distance": [0.75] * 3,
+                                "reach_feasibility": [0.1, 0.96, 0.9]})
+    (sentence,) = claims.placement_win_claims(_placement_tests(), feasibility,
+                                              ["distance_mean"])
+    assert "reachable 1 / 0 / 1 of 2" in sentence
+    assert "unreachable 0 / 1 / 0 of 1" in sentence
