@@ -31,6 +31,15 @@ def _check_columns(data: pd.DataFrame, columns, what: str) -> None:
                          f"found {list(data.columns)}")
 
 
+
+def _rows_with(table: pd.DataFrame, column: str, value) -> pd.DataFrame:
+    """The rows of ``table`` whose ``column`` is ``value``; ValueError naming what is there."""
+    data = table[table[column] == value]
+    if data.empty:
+        found = sorted(table[column].unique())
+        raise ValueError(f"no rows with {column} {value!r}; found {found}")
+    return data
+
 def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
                       ylabel: str | None = None):
     """Bars of ``mean`` ± ``sd`` per interaction and ``group`` level, min-max as thin lines,
@@ -38,10 +47,7 @@ def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
     _check_columns(table, ("interaction", group, "metric", "mean", "sd", "min", "max",
                            "significant"), "plot_grouped_bars")
     ax = _axes(ax)
-    data = table[table["metric"] == metric]
-    if data.empty:
-        found = sorted(table["metric"].unique())
-        raise ValueError(f"no rows with metric {metric!r}; found {found}")
+    data = _rows_with(table, "metric", metric)
     interactions = list(dict.fromkeys(data["interaction"]))
     levels = list(dict.fromkeys(data[group]))
     width = 0.8 / len(levels)
@@ -103,10 +109,7 @@ def plot_accuracy_with_ci(table: pd.DataFrame, interaction: str = "overall", ax=
     _check_columns(table, ("interaction", "classifier", "fraction", "mean", "ci_low",
                            "ci_high"), "plot_accuracy_with_ci")
     ax = _axes(ax)
-    data = table[table["interaction"] == interaction]
-    if data.empty:
-        found = sorted(table["interaction"].unique())
-        raise ValueError(f"no accuracy rows for interaction {interaction!r}; found {found}")
+    data = _rows_with(table, "interaction", interaction)
     for j, (name, block) in enumerate(data.groupby("classifier", sort=False)):
         block = block.sort_values("fraction")
         x = block["fraction"].to_numpy() * 100
@@ -237,10 +240,7 @@ def plot_selection_scores(scores: pd.DataFrame, metric: str = "bic", ax=None):
     """A model-selection score against n_states, one line per interaction."""
     _check_columns(scores, ("interaction", "metric", "n_states", "value"), "plot_selection_scores")
     ax = _axes(ax)
-    data = scores[scores["metric"] == metric]
-    if data.empty:
-        found = sorted(scores["metric"].unique())
-        raise ValueError(f"no rows with metric {metric!r}; found {found}")
+    data = _rows_with(scores, "metric", metric)
     for j, (name, block) in enumerate(data.groupby("interaction", sort=False)):
         block = block.sort_values("n_states")
         ax.plot(block["n_states"], block["value"], marker="o", label=name,
