@@ -32,6 +32,8 @@ steps:
   - {name: model_inspection_rocket_fist_bump, config: report/model_inspection,
      overrides: [experiment.interaction=rocket_fist_bump]}
   - {name: pepper_trials, config: report/pepper_trials}
+  # The human-model ablation: the recorded hand replayed open loop (it never meets the robot).
+  - {name: pepper_trials_replay, config: report/pepper_trials, overrides: [sim.human=replay]}
   - {name: study_analysis, config: report/study_analysis}
 
 # Overrides a profile adds to every step. full: the reported reproduction (the settings

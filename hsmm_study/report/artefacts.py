@@ -831,11 +831,51 @@ def _at(table: pd.DataFrame, placement: dict) -> pd.DataFrame:
     return table[mask]
 
 
+def human_model(run: Run) -> str:
+    """The human model of a Pepper-trials run (``sim.human``; runs written before the key
+    existed replayed the recording)."""
+    return str(_config_value(run, "sim", "human", default="replay"))
+
+
+def pepper_runs(ctx: Context) -> tuple[list[Run], dict[str, list[Run]]]:
+    """The Pepper-trials runs of the main human model (``responsive`` when present) and the
+    others by human model (the ablation, e.g. the open-loop ``replay``)."""
+    groups: dict[str, list[Run]] = {}
+    for run in ctx.runs_of("pepper_trials"):
+        groups.setdefault(human_model(run), []).append(run)
+    if not groups:
+        return [], {}
+    main = "responsive" if "responsive" in groups else next(iter(groups))
+    return groups.pop(main), groups
+
+
+def _pooled_tests(runs: list[Run]) -> pd.DataFrame:
+    tests = pd.concat([run_table([r], "placement_tests.csv") for r in runs], ignore_index=True)
+    return tests[tests["scope"] == sim_statistics.POOLED] if "scope" in tests else tests
+
+
+def _human_ablation(ctx: Context, ablation: dict[str, list[Run]], main: dict,
+                    where: str) -> list[Block]:
+    """Tables: the placement tests at the main placement under each other human model."""
+    blocks: list[Block] = []
+    for human, runs in ablation.items():
+        pooled = _at(_pooled_tests(runs), main)
+        keep = [c for c in ("metric", "A", "B", "n", "mean_A", "mean_B", "mean_diff", "p_val",
+                            "p_holm", "winner") if c in pooled]
+        blocks.append(ctx.table(pooled[keep].reset_index(drop=True),
+                                f"pepper_placement_tests_{human}",
+                                f"Human-model ablation: which controller wins at the main "
+                                f"condition ({where}) when the human is `{human}` "
+                                "(`replay`: the recorded hand, open loop, never meeting the "
+                                "robot), same tests as above"))
+    return blocks
+
+
 def simulation_figures(ctx: Context) -> list[Block]:
     """Tables and figures of the Pepper trials: the main condition, which controller wins
     at which placement, the retargeting's clipped frames, metrics against placement, frame
-    strips and hand distance."""
-    runs = ctx.runs_of("pepper_trials")
+    strips and hand distance; the other human models as an ablation."""
+    runs, ablation = pepper_runs(ctx)
     if not runs:
         return [ctx.missing("pepper_trials", "the simulated Pepper trials (frame strips, "
                             "hand-distance plot, per-controller metrics)")]
@@ -852,6 +892,10 @@ def simulation_figures(ctx: Context) -> list[Block]:
     blocks += _reach_table(ctx, runs)
     summaries = pd.concat([run_table([r], "summary.csv") for r in runs], ignore_index=True)
     tests = pd.concat([run_table([r], "placement_tests.csv") for r in runs], ignore_index=True)
+    blocks.append(Paragraph(f"Human model of these trials: `{human_model(runs[-1])}`"
+                            + (f"; the ablation tables at the end repeat the tests with "
+                               f"{', '.join(f'`{h}`' for h in ablation)}" if ablation else "")
+                            + "."))
     summary = _at(summaries, main)
     keys = [*_placement_cols(summary), "interaction", "controller"]
     table = summary[[*keys, *(m for m in sim_statistics.KEY_METRICS if m in summary),
@@ -929,6 +973,7 @@ def simulation_figures(ctx: Context) -> list[Block]:
                                      "(drawn by the run)")
             if copied is not None:
                 blocks.append(copied)
+    blocks.extend(_human_ablation(ctx, ablation, main, where))
     return blocks
 
 
@@ -1125,11 +1170,9 @@ def key_results(ctx: Context) -> list[Block]:
                 f"{_setting_note(setting, runs)}; CIs over the test demonstrations:", sentences)
     else:
         blocks.append(ctx.missing("classifier_accuracy", "the classifier accuracy"))
-    pepper = ctx.runs_of("pepper_trials")
+    pepper, ablation = pepper_runs(ctx)
     if pepper:
-        tests = pd.concat([run_table([r], "placement_tests.csv") for r in pepper],
-                          ignore_index=True)
-        pooled = tests[tests["scope"] == sim_statistics.POOLED] if "scope" in tests else tests
+        pooled = _pooled_tests(pepper)
         main = _main_placement(_concat(pepper), pepper)
         reach_path = pepper[-1].folder / "reach_feasibility.csv"
         sentences = []
@@ -1147,11 +1190,15 @@ def key_results(ctx: Context) -> list[Block]:
             sentences.extend(claims.placement_win_claims(
                 pooled, feasibility, ("distance_mean", "contact_reached"),
                 labels=PEPPER_METRIC_LABELS))
-        human = _config_value(pepper[-1], "sim", "human", default="replay")
         section(f"Simulated Pepper trials (`tables/pepper_placement_tests.csv`, "
-                f"`tables/pepper_reach_feasibility.csv`; human: `{human}`; paired t-tests over "
-                "the contact interactions' test demonstrations, Holm over placements):",
-                sentences)
+                f"`tables/pepper_reach_feasibility.csv`; human: `{human_model(pepper[-1])}`; "
+                "paired t-tests over the contact interactions' test demonstrations, Holm over "
+                "placements):", sentences)
+        for human, runs_ in ablation.items():
+            section(f"The same at the main placement with the human `{human}` "
+                    f"(`tables/pepper_placement_tests_{human}.csv`):",
+                    claims.placement_claims(_pooled_tests(runs_), main, PEPPER_KEY_METRICS[:2],
+                                            PEPPER_METRIC_LABELS))
     selection = ctx.runs_of("hyperparameters")
     if selection:
         scores = _concat(selection)

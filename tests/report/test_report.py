@@ -52,6 +52,7 @@ EXPECTED_FILES = {
                              "figures/noise_test.png",
                              "figures/noise_test_example.png"],
     "Simulated Pepper trials": ["tables/pepper_trials.csv", "tables/pepper_placement_tests.csv",
+                                "tables/pepper_placement_tests_replay.csv",
                                 "tables/pepper_placement_wins.csv",
                                 "tables/retarget_clipping.csv",
                                 "tables/pepper_reach_feasibility.csv",
