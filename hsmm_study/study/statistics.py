@@ -60,6 +60,9 @@ def degenerate_item(wide: pd.DataFrame) -> str:
     between conditions by the same amounts (zero variance of the differences: the ANOVA's
     error term is zero, so F would be rounding noise)."""
     values = wide.to_numpy(float)
+    if values.shape[0] < 3:
+        return (f"undefined: {values.shape[0]} participant(s); the Friedman test here needs "
+                "at least 3")
     if _is_constant(values):
         return f"undefined: every rating is {values.flat[0]:g} (zero variance)"
     residual = (values - values.mean(axis=1, keepdims=True) - values.mean(axis=0, keepdims=True)
@@ -285,8 +288,12 @@ def _rank_note_pair(x: np.ndarray, y: np.ndarray, diff: np.ndarray) -> str:
 
 def _rank_note_item(wide: pd.DataFrame) -> str:
     """Why the Friedman test of ``wide`` (rounded ratings) is undefined, or ``""``: only when
-    every participant rates every condition alike (no within-participant ranking)."""
+    every participant rates every condition alike (no within-participant ranking), or with
+    fewer than 3 participants (pingouin's Friedman test needs 3)."""
     values = wide.to_numpy(float)
+    if values.shape[0] < 3:
+        return (f"undefined: {values.shape[0]} participant(s); the Friedman test here needs "
+                "at least 3")
     if _is_constant(values):
         return f"undefined: every rating is {values.flat[0]:g} (zero variance)"
     if np.all(values == values[:, :1]):

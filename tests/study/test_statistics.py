@@ -135,6 +135,15 @@ def test_pairwise_effect_size_ci_and_holm():
     assert (table["p_corr"] >= table["p_unc"]).all()
 
 
+def test_friedman_with_two_participants_is_undefined_not_an_error():
+    _, means = study_means(2, conditions=("a", "b", "c"), seed=6, effects={"c": 0.7})
+    table = S.nonparametric(means)
+    friedman = table[table["test"] == "friedman"]
+    assert not friedman.empty and (friedman["method"] == "undefined").all()
+    assert friedman["note"].str.contains("2 participant").all()
+    assert friedman["p_unc"].isna().all()
+
+
 def test_nonparametric_against_scipy():
     _, means = study_means(12, conditions=("a", "b", "c"), seed=6, effects={"c": 0.7})
     table = S.nonparametric(means)
