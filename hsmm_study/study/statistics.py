@@ -60,9 +60,6 @@ def degenerate_item(wide: pd.DataFrame) -> str:
     between conditions by the same amounts (zero variance of the differences: the ANOVA's
     error term is zero, so F would be rounding noise)."""
     values = wide.to_numpy(float)
-    if values.shape[0] < 3:
-        return (f"undefined: {values.shape[0]} participant(s); the Friedman test here needs "
-                "at least 3")
     if _is_constant(values):
         return f"undefined: every rating is {values.flat[0]:g} (zero variance)"
     residual = (values - values.mean(axis=1, keepdims=True) - values.mean(axis=0, keepdims=True)
