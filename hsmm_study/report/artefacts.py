@@ -791,13 +791,25 @@ def _placement_paragraphs(runs: list[Run], where: str) -> list[Block]:
     return blocks
 
 
+#: The ``demo`` entry of the pooled rows the Pepper trials write to ``reach_feasibility.csv``.
+POOLED_REACH_DEMO = "all"
+
+
+def pooled_reach(runs: list[Run]) -> pd.DataFrame | None:
+    """The runs' reach feasibility per placement, contact-phase frames of every contact test
+    demonstration pooled (the rows the experiment wrote); None when no run wrote it."""
+    reach = _run_file(runs, "reach_feasibility.csv")
+    if reach is None or reach.empty:
+        return None
+    return reach[reach["demo"] == POOLED_REACH_DEMO]
+
+
 def _reach_table(ctx: Context, runs: list[Run]) -> list[Block]:
     """Reach feasibility per placement (pooled contact-phase frames of the contact test
     demonstrations) as a table, and the run's figure of it."""
-    reach = _run_file(runs, "reach_feasibility.csv")
-    if reach is None or reach.empty:
+    pooled = pooled_reach(runs)
+    if pooled is None:
         return []
-    pooled = reach[reach["demo"] == "all"]
     wide = pooled.pivot_table(index="height_offset", columns="human_distance",
                               values="reach_feasibility", sort=True)
     wide = wide.sort_index(ascending=False)
@@ -1128,6 +1140,38 @@ def _placement_text(placement: dict) -> str:
                      else f"{k.replace('_', ' ')} {v:g} m" for k, v in placement.items())
 
 
+def _pepper_key_results(ctx: Context) -> list[tuple[str, list[str]]]:
+    """(lead-in, sentences) of the Pepper trials: reach at the main placement, the winners
+    there, wins at reachable and unreachable placements, and the human-model ablation."""
+    pepper, ablation = pepper_runs(ctx)
+    if not pepper:
+        return []
+    pooled = _pooled_tests(pepper)
+    main = _main_placement(_concat(pepper), pepper)
+    reach = pooled_reach(pepper)
+    sentences = []
+    at_main = _at(reach, main) if reach is not None else pd.DataFrame()
+    if not at_main.empty:
+        sentences.append(f"At the main placement ({_placement_text(main)}) Pepper can reach "
+                         f"{100 * float(at_main['reach_feasibility'].iloc[0]):.1f} % of the "
+                         "contact-phase frames of the contact test demonstrations.")
+    sentences.extend(claims.placement_claims(pooled, main, PEPPER_KEY_METRICS,
+                                             PEPPER_METRIC_LABELS))
+    if reach is not None:
+        sentences.extend(claims.placement_win_claims(
+            pooled, reach, ("distance_mean", "contact_reached"), labels=PEPPER_METRIC_LABELS))
+    found = [(f"Simulated Pepper trials (`tables/pepper_placement_tests.csv`, "
+              f"`tables/pepper_reach_feasibility.csv`; human: `{human_model(pepper[-1])}`; "
+              "paired t-tests over the contact interactions' test demonstrations, Holm over "
+              "placements):", sentences)]
+    for human, runs in ablation.items():
+        found.append((f"The same at the main placement with the human `{human}` "
+                      f"(`tables/pepper_placement_tests_{human}.csv`):",
+                      claims.placement_claims(_pooled_tests(runs), main,
+                                              PEPPER_KEY_METRICS[:2], PEPPER_METRIC_LABELS)))
+    return found
+
+
 def key_results(ctx: Context) -> list[Block]:
     """The report's key results: one sentence per finding, built from the statistics tables
     the runs wrote (direction, effect with 95 % CI, test, p), reversals stated beside wins."""
@@ -1170,35 +1214,8 @@ def key_results(ctx: Context) -> list[Block]:
                 f"{_setting_note(setting, runs)}; CIs over the test demonstrations:", sentences)
     else:
         blocks.append(ctx.missing("classifier_accuracy", "the classifier accuracy"))
-    pepper, ablation = pepper_runs(ctx)
-    if pepper:
-        pooled = _pooled_tests(pepper)
-        main = _main_placement(_concat(pepper), pepper)
-        reach_path = pepper[-1].folder / "reach_feasibility.csv"
-        sentences = []
-        if reach_path.is_file():
-            feasibility = claims.feasibility_per_placement(pd.read_csv(reach_path))
-            at_main = _at(feasibility, main)
-            if not at_main.empty:
-                sentences.append(
-                    f"At the main placement ({_placement_text(main)}) Pepper can reach "
-                    f"{100 * float(at_main['reach_feasibility'].iloc[0]):.1f} % of the "
-                    "contact-phase frames of the contact test demonstrations.")
-        sentences.extend(claims.placement_claims(pooled, main, PEPPER_KEY_METRICS,
-                                                 PEPPER_METRIC_LABELS))
-        if reach_path.is_file():
-            sentences.extend(claims.placement_win_claims(
-                pooled, feasibility, ("distance_mean", "contact_reached"),
-                labels=PEPPER_METRIC_LABELS))
-        section(f"Simulated Pepper trials (`tables/pepper_placement_tests.csv`, "
-                f"`tables/pepper_reach_feasibility.csv`; human: `{human_model(pepper[-1])}`; "
-                "paired t-tests over the contact interactions' test demonstrations, Holm over "
-                "placements):", sentences)
-        for human, runs_ in ablation.items():
-            section(f"The same at the main placement with the human `{human}` "
-                    f"(`tables/pepper_placement_tests_{human}.csv`):",
-                    claims.placement_claims(_pooled_tests(runs_), main, PEPPER_KEY_METRICS[:2],
-                                            PEPPER_METRIC_LABELS))
+    for lead, sentences in _pepper_key_results(ctx):
+        section(lead, sentences)
     selection = ctx.runs_of("hyperparameters")
     if selection:
         scores = _concat(selection)

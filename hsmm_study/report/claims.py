@@ -172,6 +172,10 @@ def selection_edge_claims(scores: pd.DataFrame) -> list[str]:
     return sentences
 
 
+#: ``winner`` values of a placement test without a significant winner.
+NO_WINNER = ("none", "nan", "")
+
+
 def placement_claims(tests: pd.DataFrame, placement: dict, metrics: Sequence[str],
                      labels: dict[str, str] | None = None) -> list[str]:
     """The Pepper placement tests at one placement: for every metric and controller pair,
@@ -192,10 +196,12 @@ def placement_claims(tests: pd.DataFrame, placement: dict, metrics: Sequence[str
             pair = f"`{r['A']}` {_num(r['mean_A'])} vs `{r['B']}` {_num(r['mean_B'])}"
             evidence = (f"{pair} (difference {_num(r['mean_diff'])}, n = {int(r['n'])} demos, "
                         f"Holm {_p(r['p_holm'])})")
-            (ties if str(r["winner"]) in ("none", "nan", "") else wins).append(
-                f"`{r['winner']}` wins: {evidence}" if str(r["winner"]) not in
-                ("none", "nan", "") else evidence)
-        text = f"{label}: " + "; ".join(wins) if wins else f"{label}: no pair differs"
+            winner = str(r["winner"])
+            if winner in NO_WINNER:
+                ties.append(evidence)
+            else:
+                wins.append(f"`{winner}` wins: {evidence}")
+        text = f"{label}: " + ("; ".join(wins) if wins else "no pair differs")
         if wins and ties:
             text += "; no significant difference for " + "; ".join(ties)
         elif ties and not wins:
@@ -204,24 +210,14 @@ def placement_claims(tests: pd.DataFrame, placement: dict, metrics: Sequence[str
     return sentences
 
 
-def feasibility_per_placement(reach: pd.DataFrame) -> pd.DataFrame:
-    """Pooled reach feasibility per placement (frames of every contact demo weighted by
-    their number): ``height_offset, human_distance, reach_feasibility``."""
-    require_columns(reach, ("height_offset", "human_distance", "n_frames", "reach_feasibility"),
-                    "the reach-feasibility table")
-    weighted = reach.assign(reachable=reach["reach_feasibility"] * reach["n_frames"])
-    pooled = weighted.groupby(["height_offset", "human_distance"], as_index=False)[
-        ["reachable", "n_frames"]].sum()
-    pooled["reach_feasibility"] = pooled["reachable"] / pooled["n_frames"]
-    return pooled[["height_offset", "human_distance", "reach_feasibility"]]
-
-
 def placement_win_claims(tests: pd.DataFrame, feasibility: pd.DataFrame, metrics: Sequence[str],
                          threshold: float = 0.5,
                          labels: dict[str, str] | None = None) -> list[str]:
-    """Per metric and controller pair, at how many reachable placements (pooled feasibility
-    >= ``threshold``) and at how many others each controller wins (Holm p < 0.05)."""
-    merged = tests.merge(feasibility, on=["height_offset", "human_distance"], how="left")
+    """Per metric and controller pair, at how many reachable placements (``feasibility``:
+    the pooled ``reach_feasibility`` per placement, >= ``threshold``) and at how many others
+    each controller wins (Holm p < 0.05)."""
+    keys = ["height_offset", "human_distance"]
+    merged = tests.merge(feasibility[[*keys, "reach_feasibility"]], on=keys, how="left")
     merged["reachable"] = merged["reach_feasibility"] >= threshold
     sentences = []
     for metric in metrics:

@@ -129,13 +129,6 @@ def _placement_tests():
     return pd.DataFrame(rows)
 
 
-def test_feasibility_is_pooled_over_frames():
-    reach = pd.DataFrame({"height_offset": [0.0, 0.0], "human_distance": [0.75, 0.75],
-                          "n_frames": [100, 300], "reach_feasibility": [1.0, 0.0]})
-    pooled = claims.feasibility_per_placement(reach)
-    assert pooled["reach_feasibility"].tolist() == [0.25]
-
-
 def test_placement_claims_name_the_winner_with_both_means():
     (sentence,) = claims.placement_claims(_placement_tests(), {"height_offset": -0.45,
                                                                "human_distance": 0.75},
