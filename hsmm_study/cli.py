@@ -108,7 +108,7 @@ def _run_configured(cfg: DictConfig) -> None:
     # lazily: the experiments load pandas and the models; ``hsmm-study --help`` starts fast
     import pandas as pd
 
-    from hsmm_study.experiments.jobs import experiment_module, run_job, summary_table
+    from hsmm_study.experiments.jobs import experiment, run_job, summary_table
 
     hydra_cfg = HydraConfig.get()
     output_dir = Path(hydra_cfg.runtime.output_dir)
@@ -116,10 +116,9 @@ def _run_configured(cfg: DictConfig) -> None:
     if results is None:
         print(f"{cfg.experiment.name}: already complete in {output_dir} (skipped)")
         return
-    module = experiment_module(cfg.experiment.name)
     with pd.option_context("display.width", 120, "display.max_rows", 60,
                            "display.float_format", "{:.4g}".format):
-        print(summary_table(module, results).to_string(index=False))
+        print(summary_table(experiment(cfg.experiment.name), results).to_string(index=False))
     print(f"\n{cfg.experiment.name}: results in {output_dir / RESULTS_FILE}, "
           f"manifest in {output_dir / MANIFEST_FILE}")
 

@@ -7,7 +7,9 @@ field type (OmegaConf rejects another word at composition); a range is the field
 (:func:`hsmm_study.config_rules.rule`), and :func:`hsmm_study.config_rules.validate_config`
 is the one check of every schema-typed node's fields against theirs. ``conf/`` lives at the
 top of the repository (beside ``hsmm_study/``) and is found relative to this package:
-:data:`CONF_DIR`. :data:`EXPERIMENTS` is the experiment registry.
+:data:`CONF_DIR`. The experiments' schemas are stored as ``schema/experiment/<name>``
+(:data:`EXPERIMENT_SCHEMAS`, :data:`GROUP_EXPERIMENTS`); the experiment registry is
+:mod:`hsmm_study.experiments.registry`.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ from hsmm_study.config_rules import (
 from hsmm_study.data.core import VELOCITY_UNITS
 from hsmm_study.interaction import CLASSIFIERS, MODEL_KINDS
 from hsmm_study.models import DURATION_MODEL_NAMES, REG_SCALES, REG_SCHEDULES
+from hsmm_study.sim.config import PepperTrialsConfig
+from hsmm_study.study.config import StudyConfig
 
 logger = logging.getLogger(__name__)
 
@@ -170,37 +174,26 @@ class HeadlineConfig:
     )
 
 
-@dataclass(frozen=True)
-class Experiment:
-    """One entry of the experiment registry: the module ``hsmm_study.experiments.<name>``.
-
-    ``schema`` is the dataclass of its ``experiment`` node, or ``group`` names the config
-    group that holds its settings (``hsmm_study.<group>.config.CONFIG_SCHEMA``);
-    ``repeated``: its ``repeats`` draw random training batches.
-    """
-
-    name: str
-    schema: type | None = None
-    group: str | None = None
-    repeated: bool = False
-
-
-#: The experiment registry, read by the CLI, the reproduction plan and the report.
-EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
-    Experiment("model_comparison", ModelComparisonConfig, repeated=True),
-    Experiment("classifier_accuracy", ClassifierAccuracyConfig, repeated=True),
-    Experiment("noise_test", NoiseTestConfig, repeated=True),
-    Experiment("regularisation", RegularisationConfig, repeated=True),
-    Experiment("model_inspection", ModelInspectionConfig),
-    Experiment("hyperparameters", HyperparametersConfig),
-    Experiment("headline", HeadlineConfig, repeated=True),
-    Experiment("pepper_trials", group="sim"),
-    Experiment("study_analysis", group="study"),
-)}
-#: Experiment name -> schema of its ``experiment`` node.
-EXPERIMENT_SCHEMAS: dict[str, type] = {n: e.schema for n, e in EXPERIMENTS.items() if e.schema}
-#: Experiments whose settings are a group: name -> the group its CONFIG_SCHEMA fills.
-EXTERNAL_EXPERIMENTS = {n: e.group for n, e in EXPERIMENTS.items() if e.group}
+#: Experiment name -> schema of its ``experiment`` node, stored in Hydra's ConfigStore as
+#: ``schema/experiment/<name>`` when this module is imported: cheaply, since the experiment
+#: modules (numba, pandas, pingouin) are not imported to register their schemas. Each
+#: experiment module's ``EXPERIMENT`` entry names its schema
+#: (:mod:`hsmm_study.experiments.registry`; a test keeps the two equal).
+EXPERIMENT_SCHEMAS: dict[str, type] = {
+    "model_comparison": ModelComparisonConfig,
+    "classifier_accuracy": ClassifierAccuracyConfig,
+    "noise_test": NoiseTestConfig,
+    "regularisation": RegularisationConfig,
+    "model_inspection": ModelInspectionConfig,
+    "hyperparameters": HyperparametersConfig,
+    "headline": HeadlineConfig,
+}
+#: Experiments whose settings are a config group: name -> (group, schema of that group),
+#: stored as ``schema/<group>/<name>``.
+GROUP_EXPERIMENTS: dict[str, tuple[str, type]] = {
+    "pepper_trials": ("sim", PepperTrialsConfig),
+    "study_analysis": ("study", StudyConfig),
+}
 
 
 @dataclass
@@ -238,16 +231,17 @@ class Config:
     sim: Any = None
 
 
-def _external_schemas() -> dict[str, Any]:
-    """Experiment module -> (group, schema) for the experiments whose settings are a group.
-
-    The schemas live in light modules (``hsmm_study.<layer>.config``), so registering them
-    does not import pybullet or pingouin.
-    """
-    return {
-        module_name: (group, importlib.import_module(f"hsmm_study.{group}.config").CONFIG_SCHEMA)
-        for module_name, group in EXTERNAL_EXPERIMENTS.items()
-    }
+def store_experiment_schema(name: str, schema: type, group: str | None = None) -> None:
+    """Store experiment ``name``'s schema in Hydra's ConfigStore: ``schema/experiment/<name>``
+    (its ``experiment`` node) or, when its settings are the config group ``group``,
+    ``schema/<group>/<name>`` and a ``schema/experiment/<name>`` that holds only the name."""
+    cs = ConfigStore.instance()
+    if group is None:
+        cs.store(group="schema/experiment", name=name, node=schema, package="experiment")
+        return
+    cs.store(group=f"schema/{group}", name=name, node=schema, package=group)
+    cs.store(group="schema/experiment", name=name, node=NamedExperimentConfig(name=name),
+             package="experiment")
 
 
 def register_configs() -> None:
@@ -256,11 +250,9 @@ def register_configs() -> None:
     cs.store(name="config_schema", node=Config)
     cs.store(group="model", name="model_schema", node=ModelConfig)
     for name, schema in EXPERIMENT_SCHEMAS.items():
-        cs.store(group="experiment", name=f"{name}_schema", node=schema, package="experiment")
-    for module_name, (group, schema) in _external_schemas().items():
-        cs.store(group=group, name=f"{module_name}_schema", node=schema, package=group)
-        cs.store(group="experiment", name=f"{module_name}_schema",
-                 node=NamedExperimentConfig(name=module_name), package="experiment")
+        store_experiment_schema(name, schema)
+    for name, (group, schema) in GROUP_EXPERIMENTS.items():
+        store_experiment_schema(name, schema, group)
     try:
         data_config = importlib.import_module("hsmm_study.data.config")
     except ModuleNotFoundError as exc:

@@ -6,7 +6,9 @@ a few overrides) and a profile's extra overrides; :func:`run_plan` runs every st
 ``DIR/reproduce.json`` (every step's command, status and wall time). ``hsmm-study
 reproduce`` (the CLI) runs the plan, then builds the report. A step whose folder already
 holds complete results for the same config is skipped by the CLI (resume); ``fresh``
-deletes the steps' folders first so everything is recomputed.
+deletes the steps' folders first so everything is recomputed. A step's experiment is the
+last part of its config's name, looked up in :mod:`hsmm_study.experiments.registry` (which
+also says whether it is ``repeated``, so ``repeats`` applies).
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ from pathlib import Path
 
 import yaml
 
-from hsmm_study.config import CONF_DIR, EXPERIMENTS
+from hsmm_study.config import CONF_DIR
+from hsmm_study.experiments.registry import experiments
 from hsmm_study.results import atomic_write_text
 
 logger = logging.getLogger(__name__)
@@ -72,9 +75,9 @@ def read_plan(path: Path = PLAN_YAML) -> dict:
         if not isinstance(step, dict) or not {"name", "config"} <= set(step):
             raise ValueError(f"{path}: step {index} needs a 'name' and a 'config', found {step!r}")
         experiment = Path(step["config"]).name
-        if experiment not in EXPERIMENTS:
+        if experiment not in experiments():
             raise ValueError(f"{path}: step {step['name']!r} runs config {step['config']!r}, "
-                             f"whose name is no experiment of {sorted(EXPERIMENTS)}")
+                             f"whose name is no experiment of {sorted(experiments())}")
     return plan
 
 
@@ -100,10 +103,11 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
                          f"found {profile!r}")
     profile_overrides = tuple(_flat(content["profiles"][profile] or ()))
     steps = []
+    registry = experiments()
     for step in content["steps"]:
         experiment = Path(step["config"]).name
         count = (f"repeats={int(repeats)}",) if (
-            repeats is not None and EXPERIMENTS[experiment].repeated) else ()
+            repeats is not None and registry[experiment].repeated) else ()
         steps.append(Step(str(step["name"]), experiment, (
             f"experiment={step['config']}", *_flat(step.get("overrides") or ()),
             *profile_overrides, *count, *extra)))

@@ -24,7 +24,8 @@ FLOORS = (
     ("interaction",),
     ("sim", "study"),
     ("config",),
-    ("experiments", "reproduction"),
+    ("experiments",),
+    ("reproduction",),
     ("report",),
     ("cli",),
 )
@@ -130,8 +131,8 @@ def test_no_import_cycle_between_parts():
 
 @pytest.mark.parametrize(("part", "forbidden"), [
     ("models", set(FLOOR) - {"models"}),
-    ("report", {"experiments", "cli"}),
-    ("reproduction", {"cli", "report", "experiments"}),
+    ("report", {"cli"}),
+    ("reproduction", {"cli", "report"}),
     ("plotting", set(FLOOR) - {"plotting", "results"}),
     ("results", set(FLOOR) - {"results"}),
 ])
@@ -148,3 +149,37 @@ def test_the_checker_sees_imports_inside_functions(tmp_path):
     module.write_text("def f():\n    from hsmm_study.report import build\n", encoding="utf-8")
     edges = package_edges(tmp_path / "hsmm_study")
     assert ("models", "report", "hsmm_study/models/probe.py", 2) in edges
+
+
+def _names_imported_from_experiments(path: Path) -> list[tuple[int, str]]:
+    """(line, name) of every name a module imports from ``hsmm_study.experiments``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
+                "hsmm_study.experiments"):
+            found += [(node.lineno, alias.name) for alias in node.names]
+        elif isinstance(node, ast.Import):
+            found += [(node.lineno, alias.name) for alias in node.names
+                      if alias.name.startswith("hsmm_study.experiments")]
+    return found
+
+
+def test_the_report_reads_what_experiments_declare_and_runs_none():
+    """The report imports the names of the files experiments write (UPPER_CASE constants)
+    and the registry's lookups, never an experiment's functions: it reads files only."""
+    allowed = {"experiment", "experiments", "Experiment"}
+    bad = [f"{path.relative_to(PACKAGE.parent)}:{line}: imports {name}"
+           for path in sorted((PACKAGE / "report").rglob("*.py"))
+           for line, name in _names_imported_from_experiments(path)
+           if not (name.isupper() or name in allowed)]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_declared_names_rule_can_fail(tmp_path):
+    module = tmp_path / "probe.py"
+    module.write_text("from hsmm_study.experiments.model_comparison import run, FIGURE\n"
+                      "import hsmm_study.experiments.jobs\n", encoding="utf-8")
+    names = [name for _, name in _names_imported_from_experiments(module)]
+    assert names == ["run", "FIGURE", "hsmm_study.experiments.jobs"]
+    assert [n for n in names if not n.isupper()] == ["run", "hsmm_study.experiments.jobs"]

@@ -1,4 +1,4 @@
 # @package _global_
 # Keys: hsmm_study.config.ClassifierAccuracyConfig
 defaults:
-  - /experiment/classifier_accuracy_schema@experiment
+  - /schema/experiment/classifier_accuracy@experiment

@@ -1,4 +1,4 @@
 # @package _global_
 # Keys: hsmm_study.config.HyperparametersConfig
 defaults:
-  - /experiment/hyperparameters_schema@experiment
+  - /schema/experiment/hyperparameters@experiment

@@ -2,4 +2,4 @@
 # Four approaches (+ a mean-trajectory baseline) on random training batches.
 # Keys: hsmm_study.config.ModelComparisonConfig
 defaults:
-  - /experiment/model_comparison_schema@experiment
+  - /schema/experiment/model_comparison@experiment

@@ -1,4 +1,4 @@
 # @package _global_
 # Keys: hsmm_study.config.ModelInspectionConfig
 defaults:
-  - /experiment/model_inspection_schema@experiment
+  - /schema/experiment/model_inspection@experiment

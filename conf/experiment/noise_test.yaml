@@ -1,4 +1,4 @@
 # @package _global_
 # Keys: hsmm_study.config.NoiseTestConfig
 defaults:
-  - /experiment/noise_test_schema@experiment
+  - /schema/experiment/noise_test@experiment

@@ -1,4 +1,4 @@
 # @package _global_
 # Keys: hsmm_study.config.RegularisationConfig
 defaults:
-  - /experiment/regularisation_schema@experiment
+  - /schema/experiment/regularisation@experiment

@@ -4,7 +4,7 @@
 #   hsmm-study collect multirun/state_sweep
 # Keys: hsmm_study.config.ModelComparisonConfig
 defaults:
-  - /experiment/model_comparison_schema@experiment
+  - /schema/experiment/model_comparison@experiment
 
 experiment:
   approaches: [hsmm, hmm, mean_trajectory]

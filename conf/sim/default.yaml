@@ -3,7 +3,7 @@
 # origin at the right collar) faces Pepper with its origin at
 # (distance, lateral, collar_height + height_offset) in Pepper's world.
 defaults:
-  - pepper_trials_schema
+  - /schema/sim/pepper_trials@_here_
   - _self_
 
 controllers: [hard_coded, hsmm, hsmm_ik]

@@ -1,9 +1,9 @@
-# The user-study analysis (keys: hsmm_study.experiments.study_analysis.StudyConfig).
+# The user-study analysis (keys: hsmm_study.study.config.StudyConfig).
 # Default input: the shipped SIMULATED example study; paths are relative to the working
 # directory. repeat/participants: auto = repeat.csv / participants.csv beside the ratings
 # file when present; null = none.
 defaults:
-  - study_analysis_schema
+  - /schema/study/study_analysis@_here_
   - _self_
 
 ratings: examples/study/simulated/ratings.csv

@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from hsmm_study.config import ClassifierAccuracyConfig
 from hsmm_study.data.observations import (
     Observations,
     batch_sequences,
@@ -38,11 +39,22 @@ from hsmm_study.data.observations import (
 )
 from hsmm_study.experiments import loading, runner
 from hsmm_study.experiments import statistics as stats
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.interaction.classification import classify_prefixes
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_accuracy_with_ci, plot_confusion_matrix
 from hsmm_study.results import atomic_write_csv
+
+#: Mean and SD of the accuracy over repeats, with the CI over test demonstrations.
+ACCURACY_TABLE = "accuracy.csv"
+#: One row per repeat, classifier, fraction and test demonstration.
+DECISIONS_TABLE = "decisions.csv"
+#: Decisions pooled over repeats per classifier, fraction, truth and prediction.
+CONFUSION_TABLE = "confusion.csv"
+ACCURACY_FIGURE = "classifier_accuracy.png"
+PER_INTERACTION_FIGURE = "classifier_accuracy_per_interaction.png"
+CONFUSION_FIGURE = "confusion.png"
 
 
 def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
@@ -146,10 +158,10 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     decisions = pd.concat([d for _, d in per_repeat], ignore_index=True)
     table = accuracy_table(results)
     confusion = confusion_table(decisions, obs.interactions)
-    atomic_write_csv(table, output_dir / "accuracy.csv")
+    atomic_write_csv(table, output_dir / ACCURACY_TABLE)
     atomic_write_csv(decisions.loc[:, ["repeat", "classifier", "fraction", "truth", "demo",
-                                       "predicted"]], output_dir / "decisions.csv")
-    atomic_write_csv(confusion, output_dir / "confusion.csv")
+                                       "predicted"]], output_dir / DECISIONS_TABLE)
+    atomic_write_csv(confusion, output_dir / CONFUSION_TABLE)
     _figures(table, confusion, obs.interactions, output_dir)
     return results
 
@@ -159,7 +171,7 @@ def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_
     plot_accuracy_with_ci(table, "overall", ax=axes[0, 0])
     axes[0, 0].set_title("mean over repeats; band: 95 % CI over test demonstrations",
                          fontsize=8)
-    style.save_figure(fig, output_dir / "classifier_accuracy")
+    style.save_figure(fig, output_dir / ACCURACY_FIGURE)
 
     panels = [*interactions, "overall"]
     ncols = min(3, len(panels))
@@ -170,7 +182,7 @@ def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_
         ax.set_title(style.label(name))
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    style.save_figure(fig, output_dir / "classifier_accuracy_per_interaction")
+    style.save_figure(fig, output_dir / PER_INTERACTION_FIGURE)
 
     classifiers = list(dict.fromkeys(confusion["classifier"]))
     percents = list(dict.fromkeys(confusion["observed_percent"]))
@@ -180,7 +192,7 @@ def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_
     for i, classifier in enumerate(classifiers):
         for j, percent in enumerate(percents):
             plot_confusion_matrix(confusion, classifier, percent, ax=axes[i, j])
-    style.save_figure(fig, output_dir / "confusion")
+    style.save_figure(fig, output_dir / CONFUSION_FIGURE)
 
 
 def summary(results: pd.DataFrame) -> pd.DataFrame:
@@ -199,3 +211,9 @@ def headline(results: pd.DataFrame) -> list[dict]:
              "value": 100 * float(block["value"].mean())}
             for (classifier, fraction), block in acc.groupby(["classifier", "fraction"],
                                                              sort=False)]
+
+
+EXPERIMENT = Experiment(
+    name="classifier_accuracy", schema=ClassifierAccuracyConfig, run=run, summary=summary,
+    headline=headline, tables=(ACCURACY_TABLE, DECISIONS_TABLE, CONFUSION_TABLE),
+    figures=(ACCURACY_FIGURE, PER_INTERACTION_FIGURE, CONFUSION_FIGURE), repeated=True)

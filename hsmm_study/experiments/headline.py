@@ -8,25 +8,33 @@ output dir (its figures and tables there), and returns their rows together with 
 
 from __future__ import annotations
 
-import importlib
 import logging
 from pathlib import Path
 
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from hsmm_study.config import EXPERIMENT_SCHEMAS
+from hsmm_study.config import HeadlineConfig
+from hsmm_study.experiments.registry import Experiment, experiments
 
 logger = logging.getLogger(__name__)
 
 
+def _part(name: str) -> Experiment:
+    """The registered experiment ``name`` if the headline can run it (it has a ``headline``
+    and its settings are its ``experiment`` node), else ``ValueError`` naming those that can."""
+    entry = experiments().get(name)
+    if entry is None or entry.headline is None or entry.group is not None or name == "headline":
+        known = sorted(n for n, e in experiments().items()
+                       if e.headline is not None and e.group is None and n != "headline")
+        raise ValueError(f"headline experiment {name!r} unknown; expected some of {known}")
+    return entry
+
+
 def sub_config(cfg: DictConfig, name: str) -> DictConfig:
     """``cfg`` with its ``experiment`` node replaced by ``name``'s default schema."""
-    if name not in EXPERIMENT_SCHEMAS or name == "headline":
-        known = sorted(set(EXPERIMENT_SCHEMAS) - {"headline"})
-        raise ValueError(f"headline experiment {name!r} unknown; expected some of {known}")
     plain = OmegaConf.to_container(cfg, resolve=True)
-    plain["experiment"] = OmegaConf.to_container(OmegaConf.structured(EXPERIMENT_SCHEMAS[name]))
+    plain["experiment"] = OmegaConf.to_container(OmegaConf.structured(_part(name).schema))
     return OmegaConf.create(plain)
 
 
@@ -37,8 +45,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     for name in cfg.experiment.experiments:
         sub = sub_config(cfg, name)
         logger.info("headline: running %s", name)
-        module = importlib.import_module(f"hsmm_study.experiments.{name}")
-        table = module.run(sub, output_dir / name)
+        table = _part(name).run(sub, output_dir / name)
         table.insert(0, "experiment", name)
         tables.append(table)
     return pd.concat(tables, ignore_index=True, sort=False)
@@ -48,6 +55,9 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
     """One line per experiment's headline number."""
     rows = []
     for name, block in results.groupby("experiment", sort=False):
-        module = importlib.import_module(f"hsmm_study.experiments.{name}")
-        rows.extend(module.headline(block))
+        rows.extend(_part(name).headline(block))
     return pd.DataFrame(rows)
+
+
+EXPERIMENT = Experiment(name="headline", schema=HeadlineConfig, run=run, summary=summary,
+                        repeated=True)

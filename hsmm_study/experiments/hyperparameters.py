@@ -17,13 +17,20 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from hsmm_study.config import HyperparametersConfig
 from hsmm_study.data.observations import Observations, select_interactions
 from hsmm_study.experiments import loading, runner
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.interaction.fitting import model_kwargs, n_states_for
 from hsmm_study.models.selection import select_n_states
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_selection_scores
 from hsmm_study.results import atomic_write_csv
+
+#: One row per interaction: the configured and the data-selected numbers of states.
+HYPERPARAMETERS_TABLE = "hyperparameters.csv"
+#: BIC and held-out log-likelihood per number of states.
+FIGURE = "selection_scores.png"
 
 SCORES = ("log_likelihood", "bic", "heldout_log_likelihood")
 
@@ -74,13 +81,13 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
                      "best_n_states_bic": best_bic, "best_n_states_heldout": best_heldout,
                      "n_train": len(obs.train[name]), "n_test": len(obs.test[name])})
     results = runner.tidy(rows, cfg, dataset.name)
-    atomic_write_csv(pd.DataFrame(wide), output_dir / "hyperparameters.csv")
+    atomic_write_csv(pd.DataFrame(wide), output_dir / HYPERPARAMETERS_TABLE)
 
     scored = results.dropna(subset=["n_states"])
     fig, axes = style.new_figure(1, 2, figsize=(11.0, 4.0))
     plot_selection_scores(scored, "bic", ax=axes[0, 0])
     plot_selection_scores(scored, "heldout_log_likelihood", ax=axes[0, 1])
-    style.save_figure(fig, output_dir / "selection_scores")
+    style.save_figure(fig, output_dir / FIGURE)
     return results
 
 
@@ -90,3 +97,8 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
     table = results[results["metric"].isin(keep) & results["n_states"].isna()]
     return table.pivot_table(index="interaction", columns="metric", values="value",
                              sort=False).reset_index()
+
+
+EXPERIMENT = Experiment(
+    name="hyperparameters", schema=HyperparametersConfig, run=run, summary=summary,
+    tables=(HYPERPARAMETERS_TABLE,), figures=(FIGURE,))

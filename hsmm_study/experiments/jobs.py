@@ -3,13 +3,13 @@
 :func:`run_job` is what ``hsmm-study`` runs per Hydra job and the reproduction's steps run
 through the console script: it validates the config, refuses a folder that holds a
 complete run of another config, skips one that holds this config's complete results
-(resume; changed input files run it again), runs ``hsmm_study.experiments.<name>.run`` and
-writes ``results.csv`` then ``manifest.json`` (:mod:`hsmm_study.results`).
+(resume; changed input files run it again), runs the registered experiment's ``run``
+(:func:`hsmm_study.experiments.registry.experiment`) and writes ``results.csv`` then
+``manifest.json`` (:mod:`hsmm_study.results`).
 """
 
 from __future__ import annotations
 
-import importlib
 import logging
 import time
 from pathlib import Path
@@ -17,9 +17,9 @@ from pathlib import Path
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from hsmm_study.config import EXPERIMENTS
 from hsmm_study.config_rules import validate_config
 from hsmm_study.data.loading import dataset_files
+from hsmm_study.experiments.registry import Experiment, experiment
 from hsmm_study.results import (
     MANIFEST_FILE,
     changed_inputs,
@@ -38,17 +38,10 @@ def _comparable(config: dict) -> dict:
     return {k: v for k, v in config.items() if k not in SPEED_ONLY_KEYS}
 
 
-def experiment_module(name: str):
-    """The module ``hsmm_study.experiments.<name>``; ``ValueError`` naming the known ones."""
-    if name not in EXPERIMENTS:
-        raise ValueError(f"experiment.name must be one of {sorted(EXPERIMENTS)}, found {name!r}")
-    return importlib.import_module(f"hsmm_study.experiments.{name}")
-
-
-def summary_table(module, results: pd.DataFrame) -> pd.DataFrame:
+def summary_table(entry: Experiment, results: pd.DataFrame) -> pd.DataFrame:
     """The experiment's own ``summary(results)`` or the mean/SD/count per model and metric."""
-    if hasattr(module, "summary"):
-        return module.summary(results)
+    if entry.summary is not None:
+        return entry.summary(results)
     return (
         results.groupby(["model", "metric"], sort=False)["value"]
         .agg(["mean", "std", "count"])
@@ -74,11 +67,11 @@ def config_differences(previous: dict, current: dict, limit: int = 5) -> list[st
     return shown + ([f"... and {len(keys) - limit} more"] if len(keys) > limit else [])
 
 
-def input_files(cfg: DictConfig, module) -> list[Path]:
+def input_files(cfg: DictConfig, entry: Experiment) -> list[Path]:
     """The data files a job reads: its dataset's and those the experiment names itself."""
     files = dataset_files(cfg.dataset) if cfg.get("dataset") is not None else []
-    if hasattr(module, "input_files"):
-        files += list(module.input_files(cfg))
+    if entry.input_files is not None:
+        files += list(entry.input_files(cfg))
     return files
 
 
@@ -92,8 +85,8 @@ def run_job(cfg: DictConfig, output_dir: Path,
     output_dir = Path(output_dir)
     resolved = OmegaConf.to_container(cfg, resolve=True)
     validate_config(cfg)
-    module = experiment_module(cfg.experiment.name)
-    inputs = input_files(cfg, module)
+    entry = experiment(cfg.experiment.name)
+    inputs = input_files(cfg, entry)
     if is_complete(output_dir):
         manifest = read_manifest(output_dir) or {}
         differences = config_differences(manifest.get("config", {}), resolved)
@@ -111,7 +104,7 @@ def run_job(cfg: DictConfig, output_dir: Path,
                        output_dir, "; ".join(changes))
         (output_dir / MANIFEST_FILE).unlink()  # the old results no longer count as complete
     start = time.perf_counter()
-    results = module.run(cfg, output_dir)
+    results = entry.run(cfg, output_dir)
     wall_time = time.perf_counter() - start
     write_results(results, output_dir)
     write_manifest(output_dir, cfg, seed=cfg.seed, wall_time=wall_time, inputs=inputs,

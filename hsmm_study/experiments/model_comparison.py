@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from hsmm_study.config import ModelComparisonConfig
 from hsmm_study.data.observations import (
     Observations,
     build_observations,
@@ -47,12 +48,19 @@ from hsmm_study.data.observations import (
 )
 from hsmm_study.experiments import loading, metrics, runner
 from hsmm_study.experiments import statistics as stats
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_model_comparison
 from hsmm_study.results import atomic_write_csv
 
 logger = logging.getLogger(__name__)
+#: The statistics table: per approach x interaction (and averaged) against ``hsmm``.
+STATISTICS_TABLE = "statistics.csv"
+#: Each test demo's own MSE per approach, metric and repeat.
+DEMO_ERRORS_TABLE = "demo_errors.csv"
+#: The bar chart of the position MSE per approach.
+FIGURE = "model_comparison.png"
 #: The approach the others are compared with: the method itself.
 HSMM = "hsmm"
 BASELINE = "mean_trajectory"
@@ -158,8 +166,8 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     results = runner.tidy([row for rows, _ in per_repeat for row in rows], cfg, dataset.name)
     demo_table = pd.DataFrame([row for _, rows in per_repeat for row in rows])
     table = statistics(results, float(exp.alpha), demo_table, seed=int(cfg.seed))
-    atomic_write_csv(table, output_dir / "statistics.csv")
-    atomic_write_csv(demo_table, output_dir / "demo_errors.csv")
+    atomic_write_csv(table, output_dir / STATISTICS_TABLE)
+    atomic_write_csv(demo_table, output_dir / DEMO_ERRORS_TABLE)
     _figure(table, output_dir)
     return results
 
@@ -168,7 +176,7 @@ def _figure(table: pd.DataFrame, output_dir: Path) -> None:
 
     fig, axes = style.new_figure(figsize=(9.0, 4.0))
     plot_model_comparison(table, metric="mse_position", ax=axes[0, 0])
-    style.save_figure(fig, output_dir / "model_comparison")
+    style.save_figure(fig, output_dir / FIGURE)
 
 
 def headline(results: pd.DataFrame) -> list[dict]:
@@ -185,3 +193,9 @@ def headline(results: pd.DataFrame) -> list[dict]:
 
 #: The printed summary: mean position MSE per model and interaction.
 summary = stats.mean_mse_per_model
+
+
+EXPERIMENT = Experiment(
+    name="model_comparison", schema=ModelComparisonConfig, run=run, summary=summary,
+    headline=headline, tables=(STATISTICS_TABLE, DEMO_ERRORS_TABLE), figures=(FIGURE,),
+    repeated=True)

@@ -18,13 +18,22 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from hsmm_study.config import ModelInspectionConfig
 from hsmm_study.data.core import normalise_interaction
 from hsmm_study.experiments import loading, runner
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.models import inference
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_durations, plot_gaussians, plot_transition_matrix
 from hsmm_study.results import atomic_write_csv
+
+#: The transition matrix in temporal order of the states.
+TRANSITION_TABLE = "transition_matrix.csv"
+#: Each state's duration pmf (one column per state, in temporal order).
+DURATIONS_TABLE = "durations.csv"
+#: The states' Gaussians, the transition matrix and the durations.
+FIGURE = "model_inspection.png"
 
 
 def temporal_order(params, sequences) -> list[int]:
@@ -99,10 +108,10 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     transition = pd.DataFrame(params.transition_matrix[np.ix_(order, order)], index=labels,
                               columns=labels)
     atomic_write_csv(transition.reset_index(names="from_state"),
-                     output_dir / "transition_matrix.csv")
+                     output_dir / TRANSITION_TABLE)
     durations = pd.DataFrame(pmf[order].T, columns=labels)
     durations.insert(0, "duration_frames", d)
-    atomic_write_csv(durations, output_dir / "durations.csv")
+    atomic_write_csv(durations, output_dir / DURATIONS_TABLE)
 
 
     fig, axes = style.new_figure(1, 3, figsize=(15.0, 4.5))
@@ -115,7 +124,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     axes[0, 0].set_title(f"{interaction}: follower training trajectories and states")
     plot_transition_matrix(params.transition_matrix, order=order, ax=axes[0, 1])
     plot_durations(pmf, order=order, rate_hz=dataset.rate_hz, ax=axes[0, 2])
-    style.save_figure(fig, output_dir / "model_inspection")
+    style.save_figure(fig, output_dir / FIGURE)
     return results
 
 
@@ -123,3 +132,8 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
     """Per state (temporal order): mean duration and self-transition."""
     table = results[results["metric"].isin(["mean_duration_frames", "self_transition"])]
     return table.pivot_table(index="rank", columns="metric", values="value").reset_index()
+
+
+EXPERIMENT = Experiment(
+    name="model_inspection", schema=ModelInspectionConfig, run=run, summary=summary,
+    tables=(TRANSITION_TABLE, DURATIONS_TABLE), figures=(FIGURE,))

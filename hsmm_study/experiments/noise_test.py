@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from hsmm_study.config import NoiseTestConfig
 from hsmm_study.data.observations import (
     Observations,
     batch_sequences,
@@ -30,10 +31,18 @@ from hsmm_study.data.observations import (
 from hsmm_study.experiments import loading, metrics, runner
 from hsmm_study.experiments import statistics as stats
 from hsmm_study.experiments.model_comparison import demo_errors
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_noise_test, plot_prediction
 from hsmm_study.results import atomic_write_csv
+
+#: HSMM vs HMM per interaction and averaged (the tests of :func:`statistics`).
+STATISTICS_TABLE = "statistics.csv"
+#: Each test demo's own MSE per model, metric and repeat.
+DEMO_ERRORS_TABLE = "demo_errors.csv"
+#: The bars and an example prediction.
+FIGURE = "noise_test.png"
 
 MODELS = ("hsmm", "hmm")
 
@@ -105,8 +114,8 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     results = runner.tidy([row for rows, _, _ in outputs for row in rows], cfg, dataset.name)
     demo_table = pd.DataFrame([row for _, rows, _ in outputs for row in rows])
     table = statistics(results, float(exp.alpha), demo_table, seed=int(cfg.seed))
-    atomic_write_csv(table, output_dir / "statistics.csv")
-    atomic_write_csv(demo_table, output_dir / "demo_errors.csv")
+    atomic_write_csv(table, output_dir / STATISTICS_TABLE)
+    atomic_write_csv(demo_table, output_dir / DEMO_ERRORS_TABLE)
 
     example = outputs[0][2]
     fig, axes = style.new_figure(1, 2, figsize=(12.0, 4.0))
@@ -116,7 +125,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
                     rate_hz=dataset.rate_hz, ax=axes[0, 1],
                     ylabel=f"{obs.follower_columns[dim]} (m)")
     axes[0, 1].set_title(f"{example['interaction']}: first test demo, repeat 0")
-    style.save_figure(fig, output_dir / "noise_test")
+    style.save_figure(fig, output_dir / FIGURE)
     return results
 
 
@@ -132,3 +141,8 @@ def headline(results: pd.DataFrame) -> list[dict]:
 
 #: The printed summary: mean position MSE per model and interaction.
 summary = stats.mean_mse_per_model
+
+
+EXPERIMENT = Experiment(
+    name="noise_test", schema=NoiseTestConfig, run=run, summary=summary, headline=headline,
+    tables=(STATISTICS_TABLE, DEMO_ERRORS_TABLE), figures=(FIGURE,), repeated=True)

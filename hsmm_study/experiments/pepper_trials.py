@@ -35,6 +35,7 @@ from hsmm_study.config_rules import describe_validation_error, validate_config
 from hsmm_study.data import load_dataset
 from hsmm_study.data.retarget import clipped_fractions
 from hsmm_study.experiments import runner
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting.sim import (
     plot_frame_strip,
@@ -214,9 +215,9 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
         [d for i in interactions for d in groups[i] if d.follower is not None]
     )
     clipping.insert(0, "dataset", dataset.name)
-    atomic_write_csv(clipping, output_dir / "retarget_clipping.csv")
+    atomic_write_csv(clipping, output_dir / CLIPPING_TABLE)
     reach = _reach_table(sim, sweep, tests, main)
-    atomic_write_csv(reach, output_dir / "reach_feasibility.csv")
+    atomic_write_csv(reach, output_dir / REACH_TABLE)
     feasible = {(r.height_offset, r.human_distance, r.demo): r.reach_feasibility
                 for r in reach.itertuples() if r.demo != POOLED_DEMOS}
     rows, steps = [], []
@@ -303,9 +304,9 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                     len(test) * len(controllers),
                 )
     results = pd.DataFrame(rows, columns=TIDY_COLUMNS)
-    atomic_write_csv(summary(results, metrics=None), output_dir / "summary.csv")
-    atomic_write_csv(placement_tests(results), output_dir / "placement_tests.csv")
-    atomic_write_csv(pd.concat(steps, ignore_index=True), output_dir / "hand_distance.csv")
+    atomic_write_csv(summary(results, metrics=None), output_dir / SUMMARY_TABLE)
+    atomic_write_csv(placement_tests(results), output_dir / PLACEMENT_TESTS_TABLE)
+    atomic_write_csv(pd.concat(steps, ignore_index=True), output_dir / HAND_DISTANCE_TABLE)
     if sim.figures:
         _placement_figures(results, output_dir)
         _reach_figure(reach, output_dir)
@@ -335,8 +336,8 @@ def _main_condition(sim: PepperTrialsConfig, groups, interactions, output_dir: P
         train, lateral=sim.lateral, collar_height=sim.collar_height,
         palm_offset=sim.palm_offset, extension_fraction=sim.extension_fraction,
         tolerance=sim.reach_tolerance)
-    atomic_write_csv(derivation.numbers, output_dir / "placement_derivation.csv")
-    atomic_write_csv(derivation.grid, output_dir / "placement_candidates.csv")
+    atomic_write_csv(derivation.numbers, output_dir / DERIVATION_TABLE)
+    atomic_write_csv(derivation.grid, output_dir / CANDIDATES_TABLE)
     return derivation.height_offset, derivation.distance
 
 
@@ -377,7 +378,7 @@ def _reach_figure(reach: pd.DataFrame, output_dir: Path) -> None:
     fig, axes = new_figure(figsize=(1.2 * pooled["human_distance"].nunique() + 2.5,
                                     0.6 * pooled["height_offset"].nunique() + 1.6))
     plot_reach_feasibility(pooled, ax=axes[0, 0])
-    save_figure(fig, output_dir / "placement_reach_feasibility")
+    save_figure(fig, output_dir / REACH_FIGURE)
 
 
 def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
@@ -398,7 +399,7 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
         for ax, distance in zip(axes[0], distances, strict=True):
             plot_metric_by_placement(part[part["human_distance"] == distance], metric, ax=ax,
                                      title=f"human at {distance:g} m (contact interactions)")
-        save_figure(fig, output_dir / f"placement_{metric}")
+        save_figure(fig, output_dir / PLACEMENT_FIGURE.format(metric=metric))
 
 
 def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
@@ -410,7 +411,7 @@ def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
             ax=axes[0, 0],
             title=f"{name}: {demo.source_id} ({demo.interaction})",
         )
-        save_figure(fig, output_dir / f"frame_strip_{name}")
+        save_figure(fig, output_dir / FRAME_STRIP_FIGURE.format(controller=name))
     parts = [
         pd.DataFrame(
             {
@@ -432,4 +433,31 @@ def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
         contact_distance=sim.contact_distance,
         title=f"{demo.source_id} ({demo.interaction})",
     )
-    save_figure(fig, output_dir / "hand_distance")
+    save_figure(fig, output_dir / HAND_DISTANCE_FIGURE)
+
+
+#: The main condition's derivation (its numbers) and the candidates it chose from.
+DERIVATION_TABLE = "placement_derivation.csv"
+CANDIDATES_TABLE = "placement_candidates.csv"
+#: Per placement and contact test: can Pepper's palm reach the human's (rows per demo and
+#: pooled, ``demo`` = :data:`POOLED_DEMOS`).
+REACH_TABLE = "reach_feasibility.csv"
+#: The mean of every metric per placement x interaction x controller.
+SUMMARY_TABLE = "summary.csv"
+#: The controllers' paired tests per placement (:mod:`hsmm_study.sim.statistics`).
+PLACEMENT_TESTS_TABLE = "placement_tests.csv"
+CLIPPING_TABLE = "retarget_clipping.csv"
+#: Every control step of every trial: time and hand distance.
+HAND_DISTANCE_TABLE = "hand_distance.csv"
+REACH_FIGURE = "placement_reach_feasibility.png"
+#: A metric against the placement (``.format(metric=...)``).
+PLACEMENT_FIGURE = "placement_{metric}.png"
+#: Rendered frames of one trial (``.format(controller=...)``).
+FRAME_STRIP_FIGURE = "frame_strip_{controller}.png"
+HAND_DISTANCE_FIGURE = "hand_distance.png"
+
+EXPERIMENT = Experiment(
+    name="pepper_trials", schema=PepperTrialsConfig, group="sim", run=run, summary=summary,
+    tables=(DERIVATION_TABLE, CANDIDATES_TABLE, REACH_TABLE, SUMMARY_TABLE,
+            PLACEMENT_TESTS_TABLE, CLIPPING_TABLE, HAND_DISTANCE_TABLE),
+    figures=(REACH_FIGURE, HAND_DISTANCE_FIGURE))

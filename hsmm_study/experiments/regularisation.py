@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from hsmm_study.config import RegularisationConfig
 from hsmm_study.data.observations import (
     Observations,
     batch_sequences,
@@ -30,10 +31,16 @@ from hsmm_study.data.observations import (
 )
 from hsmm_study.experiments import loading, metrics, runner
 from hsmm_study.experiments import statistics as stats
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_prediction
 from hsmm_study.results import atomic_write_csv
+
+#: Mean, SD, min, max per interaction, reg and metric, and each reg against the first.
+STATISTICS_TABLE = "statistics.csv"
+#: One prediction per reg.
+FIGURE = "regularisation.png"
 
 
 def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations, plot_name):
@@ -84,7 +91,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     outputs = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                  args=(cfg, obs, exp.plot_interaction), label="regularisation")
     results = runner.tidy([row for rows, _ in outputs for row in rows], cfg, dataset.name)
-    atomic_write_csv(statistics(results, regs[0]), output_dir / "statistics.csv")
+    atomic_write_csv(statistics(results, regs[0]), output_dir / STATISTICS_TABLE)
     example = outputs[0][1]
     truth = example.pop("truth")
     jag = (results[(results["metric"] == "jaggedness")
@@ -97,11 +104,11 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
         plot_prediction(truth, {label: prediction}, dim=pos.tolist(), rate_hz=dataset.rate_hz,
                         ax=ax, ylabel="follower position (m)")
         ax.set_title(f"{exp.plot_interaction}, {label}: jaggedness {jag.loc[reg]:.3g} m/step²")
-    style.save_figure(fig, output_dir / "regularisation")
+    style.save_figure(fig, output_dir / FIGURE)
     return results
 
 
-#: The metrics of ``statistics.csv``.
+#: The metrics of :data:`STATISTICS_TABLE`.
 STATISTICS_METRICS = ("mse_position", "jaggedness", "jaggedness_truth")
 
 
@@ -128,3 +135,8 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
     keep = results[results["metric"].isin(["mse_position", "jaggedness", "jaggedness_truth"])]
     return keep.pivot_table(index="reg", columns="metric", values="value",
                             aggfunc="mean").reset_index()
+
+
+EXPERIMENT = Experiment(
+    name="regularisation", schema=RegularisationConfig, run=run, summary=summary,
+    tables=(STATISTICS_TABLE,), figures=(FIGURE,), repeated=True)

@@ -26,8 +26,10 @@ import pandas as pd
 from omegaconf import OmegaConf
 
 from hsmm_study.experiments import runner
+from hsmm_study.experiments.registry import Experiment
 from hsmm_study.results import RESULT_COLUMNS
 from hsmm_study.study.analysis import StudyResults, analyse, companion_file
+from hsmm_study.study.config import StudyConfig
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
@@ -151,3 +153,27 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
     columns = [c for c in ("n", "ddof1", "ddof2", "F", "p_unc", "np2", "ng2", "eps",
                            "p_GG_corr") if c in table]
     return table[columns].rename_axis(index="item", columns=None).reset_index()
+
+
+#: The tables :func:`hsmm_study.study.analysis.analyse` writes (see its docstring).
+DESCRIPTIVES_TABLE = "descriptives.csv"
+ANOVA_TABLE = "anova.csv"
+PAIRWISE_TABLE = "pairwise.csv"
+NONPARAMETRIC_TABLE = "nonparametric.csv"
+WOULD_REPEAT_TABLE = "would_repeat.csv"
+WOULD_REPEAT_TESTS_TABLE = "would_repeat_tests.csv"
+DEMOGRAPHICS_TABLE = "demographics.csv"
+EXCLUSIONS_TABLE = "exclusions.csv"
+MIXED_ANOVA_TABLE = "mixed_anova.csv"
+CRONBACH_TABLE = "cronbach_alpha.csv"
+ITEM_MEANS_FIGURE = "item_means.png"
+WOULD_REPEAT_FIGURE = "would_repeat.png"
+LIKERT_FIGURE = "likert.png"
+
+EXPERIMENT = Experiment(
+    name="study_analysis", schema=StudyConfig, group="study", run=run, summary=summary,
+    input_files=input_files,
+    tables=(DESCRIPTIVES_TABLE, ANOVA_TABLE, PAIRWISE_TABLE, NONPARAMETRIC_TABLE,
+            WOULD_REPEAT_TABLE, WOULD_REPEAT_TESTS_TABLE, DEMOGRAPHICS_TABLE, EXCLUSIONS_TABLE,
+            MIXED_ANOVA_TABLE, CRONBACH_TABLE),
+    figures=(ITEM_MEANS_FIGURE, WOULD_REPEAT_FIGURE, LIKERT_FIGURE))

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hsmm_study.config import EXPERIMENTS
+from hsmm_study.experiments.registry import experiments
 from hsmm_study.plotting import study as plot_study
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import (
@@ -235,7 +235,7 @@ def data_table(ctx: Context) -> list[Block]:
                 "dataset": run.dataset,
                 "data": data_source(run),
                 "repeats": (_config_value(run, "repeats")
-                            if experiment in EXPERIMENTS and EXPERIMENTS[experiment].repeated
+                            if experiment in experiments() and experiments()[experiment].repeated
                             else None),
                 "batch_size": _config_value(run, "experiment", "batch_size"),
                 "resampled_steps": n_steps,

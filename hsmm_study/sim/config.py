@@ -77,7 +77,7 @@ _PHYSICS_RANGE = Range(60.0, 10000.0, unit="Hz")
 
 @dataclass
 class PepperTrialsConfig:
-    """The ``sim`` config group (registered as ``sim/pepper_trials_schema``)."""
+    """The ``sim`` config group (stored as ``schema/sim/pepper_trials``)."""
 
     controllers: list[Controller] = rule(default_factory=lambda: list(Controller), min_items=1,
                                          unique=True, what="controller")

@@ -11,7 +11,7 @@ EXAMPLE_DIR = "examples/study/simulated"
 
 @dataclass
 class StudyConfig:
-    """The ``study`` config group (registered as ``study/study_analysis_schema``)."""
+    """The ``study`` config group (stored as ``schema/study/study_analysis``)."""
 
     ratings: str = f"{EXAMPLE_DIR}/ratings.csv"
     repeat: str | None = AUTO

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hsmm_study.config import EXPERIMENTS
+from hsmm_study.experiments import registry
 from hsmm_study.report import artefacts
 from hsmm_study.report.build import REPORT_HTML, REPORT_MD, artefact_main, build_report, sections
 from hsmm_study.report.document import MISSING_CELL, format_number
@@ -372,7 +372,7 @@ def test_full_plan_uses_real_data_for_the_model_experiments():
         assert cfg.experiment.name == step.experiment, name
         expected = "synthetic" if name == "study_analysis" else "nuisi"
         assert cfg.dataset.name == expected, name
-        if EXPERIMENTS[cfg.experiment.name].repeated:
+        if registry.experiment(cfg.experiment.name).repeated:
             assert (cfg.repeats, cfg.experiment.batch_size) == (100, 6), name
     assert full["classifier_accuracy"].features.n_steps == 250
     assert full["model_comparison"].features.n_steps is None

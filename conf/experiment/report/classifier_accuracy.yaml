@@ -4,7 +4,7 @@
 # report/model_comparison.yaml), every demonstration resampled to 250 steps as the
 # reference did.
 defaults:
-  - /experiment/classifier_accuracy_schema@experiment
+  - /schema/experiment/classifier_accuracy@experiment
   - override /dataset: nuisi
 
 repeats: 100

@@ -1,7 +1,7 @@
 # @package _global_
 # The report's model selection (`make reproduce`, conf/reproduce/plan.yaml): NuiSI.
 defaults:
-  - /experiment/hyperparameters_schema@experiment
+  - /schema/experiment/hyperparameters@experiment
   - override /dataset: nuisi
 # The grid reaches past the states the scores favour on NuiSI (8 was the top of the old
 # grid and the optimum of most interactions), so that an optimum at its edge shows.

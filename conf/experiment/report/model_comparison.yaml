@@ -4,7 +4,7 @@
 # NuiSI has 7-9 per interaction (the reference drew 15 of its 24-56): a batch of 15 would
 # take all of them in every repeat and make the repeats identical.
 defaults:
-  - /experiment/model_comparison_schema@experiment
+  - /schema/experiment/model_comparison@experiment
   - override /dataset: nuisi
 
 repeats: 100

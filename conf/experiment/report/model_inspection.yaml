@@ -2,5 +2,5 @@
 # The report's trained-model inspection (`make reproduce`, conf/reproduce/plan.yaml): NuiSI;
 # the plan runs it for the handshake and the rocket fist bump (experiment.interaction).
 defaults:
-  - /experiment/model_inspection_schema@experiment
+  - /schema/experiment/model_inspection@experiment
   - override /dataset: nuisi

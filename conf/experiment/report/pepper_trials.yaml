@@ -2,5 +2,5 @@
 # The report's simulated Pepper trials (`make reproduce`, conf/reproduce/plan.yaml): NuiSI,
 # every test demonstration at every placement of conf/sim/default.yaml.
 defaults:
-  - /experiment/pepper_trials_schema@experiment
+  - /schema/experiment/pepper_trials@experiment
   - override /dataset: nuisi

@@ -2,4 +2,4 @@
 # The report's user-study analysis (`make reproduce`, conf/reproduce/plan.yaml): the
 # simulated example study of conf/study/default.yaml.
 defaults:
-  - /experiment/study_analysis_schema@experiment
+  - /schema/experiment/study_analysis@experiment

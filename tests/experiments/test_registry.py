@@ -1,0 +1,77 @@
+"""The experiment registry: one entry per experiment, found without a list to edit."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+from hydra.core.config_store import ConfigStore
+from hydra.errors import MissingConfigException
+
+from hsmm_study.config import CONF_DIR, EXPERIMENT_SCHEMAS, GROUP_EXPERIMENTS
+from hsmm_study.experiments import jobs
+from hsmm_study.experiments.registry import (
+    Experiment,
+    experiment,
+    experiments,
+    register_experiment,
+)
+from tests.runs import compose_config
+
+#: Experiment YAMLs that are no experiment of their own (a saved sweep of another one).
+SWEEPS = {"state_sweep"}
+
+
+def test_every_experiment_module_is_found_with_its_yaml():
+    yamls = {p.stem for p in (CONF_DIR / "experiment").glob("*.yaml")} - SWEEPS
+    package = {n for n, e in experiments().items()
+               if e.run.__module__ == f"hsmm_study.experiments.{n}"}
+    assert package == yamls
+
+
+@pytest.mark.parametrize("name", sorted(EXPERIMENT_SCHEMAS) + sorted(GROUP_EXPERIMENTS))
+def test_each_entry_names_the_schema_stored_at_start_up(name):
+    entry = experiment(name)
+    if name in GROUP_EXPERIMENTS:
+        assert (entry.group, entry.schema) == GROUP_EXPERIMENTS[name]
+        cfg = compose_config([f"experiment={name}"])
+        assert cfg[entry.group]._metadata.object_type is entry.schema
+    else:
+        assert entry.group is None and entry.schema is EXPERIMENT_SCHEMAS[name]
+    repo = ConfigStore.instance().repo["schema"]["experiment"]
+    assert f"{name}.yaml" in repo
+
+
+def test_schemas_are_no_choice_of_the_experiment_group():
+    with pytest.raises(MissingConfigException):
+        compose_config(["experiment=model_comparison_schema"])
+
+
+def test_declared_files_are_file_names():
+    for name, entry in experiments().items():
+        for file in (*entry.tables, *entry.figures):
+            assert "/" not in file and file.endswith((".csv", ".png")), (name, file)
+
+
+def test_an_unknown_experiment_names_the_registered_ones():
+    with pytest.raises(ValueError, match="must be one of .*'model_comparison'.*found 'nope'"):
+        experiment("nope")
+
+
+def test_register_refuses_a_second_entry_of_a_name_and_a_non_entry():
+    known = experiment("model_comparison")
+    assert register_experiment(known) is known  # the same entry again: a no-op
+    other = Experiment(name="model_comparison", schema=known.schema, run=lambda cfg, out: None)
+    with pytest.raises(ValueError, match="'model_comparison' is already registered"):
+        register_experiment(other)
+    with pytest.raises(TypeError, match="expects an Experiment, found dict"):
+        register_experiment({"name": "x"})
+
+
+def test_summary_table_uses_the_entry_summary_or_the_mean_per_model_and_metric():
+    results = pd.DataFrame({"model": ["a", "a", "b"], "metric": ["m", "m", "m"],
+                            "value": [1.0, 3.0, 5.0]})
+    plain = Experiment(name="plain", schema=dict, run=lambda cfg, out: results)
+    table = jobs.summary_table(plain, results)
+    assert table["mean"].tolist() == [2.0, 5.0] and table["count"].tolist() == [2, 1]
+    own = Experiment(name="own", schema=dict, run=plain.run, summary=lambda r: r.head(1))
+    assert jobs.summary_table(own, results).equals(results.head(1))
