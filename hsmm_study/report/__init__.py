@@ -1,4 +1,5 @@
 """The report: ``build`` assembles ``reports/`` from the files complete runs wrote
-(``runs`` finds them, ``artefacts`` makes each table and figure, ``document`` renders
-Markdown and HTML, ``reference`` holds the reference study's own numbers). It imports no
-experiment and recomputes no statistic."""
+(``runs`` finds them, ``sections`` holds one module per section that makes its tables and
+figures, ``context`` the rules that choose runs, ``document`` renders Markdown and HTML,
+``reference`` holds the reference study's own numbers). From the experiments it imports
+only the names of the files they write; it runs none and recomputes no statistic."""

@@ -1,7 +1,7 @@
 """Assemble the report from collected runs: ``build_report(results_dir, out_dir)``.
 
-It finds every complete run under ``results_dir`` (:mod:`hsmm_study.report.runs`), runs
-every artefact of :mod:`hsmm_study.report.artefacts` (figures as PNG + PDF under
+It finds every complete run under ``results_dir`` (:mod:`hsmm_study.report.runs`), builds
+every section of :mod:`hsmm_study.report.sections` in order (figures as PNG + PDF under
 ``figures/``, tables as CSV + Markdown under ``tables/``), and writes ``report.md``, a
 self-contained ``report.html`` (figures embedded as base64) and ``manifest.json`` (every run
 that fed the report: folder, experiment, config, seed, versions, commit, command; and the
@@ -25,10 +25,12 @@ from pathlib import Path
 import matplotlib
 
 from hsmm_study.plotting import style
-from hsmm_study.report import artefacts as A
-from hsmm_study.report import reference as ref
+from hsmm_study.report.context import Context, clean_stale, folder_label
 from hsmm_study.report.document import Block, Code, Heading, Paragraph, Table, to_html, to_markdown
 from hsmm_study.report.runs import Run, find_runs
+from hsmm_study.report.sections import artefacts
+from hsmm_study.report.sections import sections as report_sections
+from hsmm_study.report.sections.data import data_source
 from hsmm_study.reproduction import DEFAULT_RESULTS_DIR, PLAN_FILE, REPO_ROOT
 from hsmm_study.results import atomic_write_text, dependency_versions, git_commit
 
@@ -40,107 +42,18 @@ REPORT_HTML = "report.html"
 MANIFEST = "manifest.json"
 
 
-def _method_text(ctx: A.Context) -> list[Block]:
-    datasets = sorted({run.dataset for runs in ctx.runs.values() for run in runs
-                       if run.experiment != "study_analysis"})
-    used = ", ".join(f"`{d}`" for d in datasets) or "none yet"
-    return [
-        Paragraph(
-            "One HSMM per interaction learns the joint distribution of the leader's (the "
-            "human's) right-wrist positions and velocities and the follower's; conditioning "
-            "on the leader's observations predicts the follower (Gaussian mixture "
-            "regression on the forward variable), and comparing the models on a partial "
-            "observation classifies the interaction. Every number below was computed by this "
-            "package from the runs listed in the table below and in the reproducibility section; "
-            "where a result is missing, its section says so and names the command that "
-            "produces it."),
-        Paragraph(
-            f"What differs from the reference: the reference's main dataset, {ref.DATASET}, "
-            "is not public in full (only its segmentation indices are), so no result here "
-            "comes from it. The real-data experiments use the NuiSI human-human recordings "
-            "(the same four interactions, Nuitrack skeletons at about 29.4 Hz, 33 training / "
-            "11 test demonstrations, far fewer than the reference's); runs on the built-in "
-            "synthetic interactions check the pipeline and are labelled `synthetic`. The "
-            "user-study tables come from the simulated example study unless the study run "
-            "was given real questionnaire CSVs; the section names its source. The reference's "
-            "numbers are quoted beside ours for orientation. Its reg = 1e-2 was absolute (in "
-            "m² and (m/frame)²) and its implementation adds 1e-2 at the k-bins "
-            "initialisation and reg² = 1e-4 per EM step; this package's default is reg "
-            "relative to each dimension's training variance, so that a model does not "
-            "depend on the units of the data. The model-comparison and classifier sections "
-            "measure both settings side by side (a regularisation ablation); a difference "
-            "to the reference that remains under its own setting has not been measured "
-            "further (its data is not public in full). Each repeat trains on a random batch of "
-            "`batch_size` training demonstrations per interaction (the reference: 15 of its "
-            "24-56 per interaction); NuiSI has only 7-9 per interaction, so a batch of 15 would "
-            "take all of them in every repeat and make the repeats identical, which is why the "
-            "reproduction draws smaller batches (column `batch_size` below). Datasets of this "
-            f"report's model runs: {used}."),
-    ]
-
-
-def sections(ctx: A.Context) -> list[tuple[str, list[Block]]]:
-    """The report's sections, in order: (title, blocks)."""
-    art = A.ARTEFACTS
-    return [
-        ("Key results", art["key_results"](ctx)),
-        ("Limitations", art["limitations"](ctx)),
-        ("Method and data", [*_method_text(ctx), *art["data_sources"](ctx)]),
-        ("Hyperparameters", [
-            Paragraph("The number of states per interaction and the covariance "
-                      "regularisation `reg`, and the model-selection scores over the number of "
-                      "states that support (or question) the reference's choice of 4 / 4 / 8 / "
-                      "3 states and reg = 1e-2."),
-            *art["hyperparameters_table"](ctx), *art["model_selection"](ctx)]),
-        ("Regularisation", [
-            Paragraph("Predictions against the ground truth for each `reg`, with the "
-                      "jaggedness of the prediction (mean absolute second difference of the "
-                      "predicted follower positions). The reference compared reg in {1e-2, "
-                      "1e-3, 1e-6} (absolute) and used 1e-2; here each reg is applied with "
-                      "the run's `reg_scale` (hyperparameter table; by default relative to "
-                      "each dimension's training variance)."),
-            *art["regularisation"](ctx)]),
-        ("Trained models", [Paragraph(f"Reference: {ref.INSPECTION_FINDING}."),
-                            *art["model_inspection"](ctx)]),
-        ("Model comparison", [
-            Paragraph("Approaches: `hsmm` (one HSMM per interaction on positions and "
-                      "velocities), `position_only`, `single_model` (one HSMM over all "
-                      "interactions), `hmm` (one HMM per interaction) and, beyond the "
-                      "reference, `mean_trajectory` (a baseline that ignores the leader). "
-                      "Metric: the MSE between predicted and recorded follower trajectory "
-                      "pooled over all test steps. "
-                      f"Reference finding: {ref.MODEL_COMPARISON_FINDING}."),
-            *art["model_comparison"](ctx)]),
-        ("Classifier accuracy", [
-            Paragraph("Test demonstrations classified from the first part of the leader's "
-                      "motion, by the majority-vote classifier (the reference's) and by the "
-                      "log-likelihood classifier (this package's addition). The ablation "
-                      "table repeats the experiment with the reference's absolute "
-                      "regularisation: with it, reg = 1e-2 dwarfs the variance of the velocity "
-                      "features (on NuiSI at most 4e-4 (m/frame)² per dimension, against "
-                      "0.02-0.07 m² for the positions)."),
-            *art["classifier_accuracy"](ctx)]),
-        ("HSMM vs HMM on noise", [
-            Paragraph("The leader's data is replaced by Gaussian noise in training and "
-                      "conditioning, so only timing can predict the follower."),
-            *art["noise_test"](ctx)]),
-        ("Simulated Pepper trials", [Paragraph(f"Reference: {ref.SIMULATION_FINDING}."),
-                                     *art["simulation"](ctx)]),
-        ("User study", [
-            Paragraph("Within-subject design as in the reference: each participant rates "
-                      "seven items after every trial with the HSMM and the hard-coded "
-                      "algorithm (two trials each); per participant and condition the mean "
-                      "of the trials is analysed."),
-            *art["user_study"](ctx)]),
-    ]
+def sections(ctx: Context) -> list[tuple[str, list[Block]]]:
+    """The report's sections, in order: (title, blocks), from the section modules
+    (:mod:`hsmm_study.report.sections`)."""
+    return [(section.title, section.blocks(ctx)) for section in report_sections()]
 
 
 def _run_entry(run: Run, plan_commands: dict[str, str], results_dir: Path) -> dict:
-    label = A.folder_label(run.parent or run.folder, results_dir)
+    label = folder_label(run.parent or run.folder, results_dir)
     command = run.command(REPO_ROOT) or plan_commands.get(label)
     manifest = {k: v for k, v in run.manifest.items() if k != "config"}
-    return {"experiment": run.experiment, "folder": A.folder_label(run.folder, results_dir),
-            "dataset": run.dataset, "data": A.data_source(run), "seed": manifest.get("seed"),
+    return {"experiment": run.experiment, "folder": folder_label(run.folder, results_dir),
+            "dataset": run.dataset, "data": data_source(run), "seed": manifest.get("seed"),
             "git_commit": manifest.get("git_commit"), "git_note": manifest.get("git_note"),
             "wall_time_s": manifest.get("wall_time_s"),
             "finished_utc": manifest.get("finished_utc"), "versions": manifest.get("versions"),
@@ -166,7 +79,7 @@ def _display_dir(path: Path) -> str:
     return path.name
 
 
-def _reproducibility(ctx: A.Context, entries: list[dict], results_label: str,
+def _reproducibility(ctx: Context, entries: list[dict], results_label: str,
                      out_label: str) -> list[Block]:
     import pandas as pd
 
@@ -217,7 +130,7 @@ def build_report(results_dir: Path | str, out_dir: Path | str = "reports") -> Pa
     results_dir, out_dir = Path(results_dir), Path(out_dir)
     runs = find_runs(results_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    ctx = A.Context(runs=runs, out_dir=out_dir, results_dir=results_dir)
+    ctx = Context(runs=runs, out_dir=out_dir, results_dir=results_dir)
     start = time.perf_counter()
     blocks: list[Block] = [Heading(TITLE, 1)]
     results_label, out_label = _display_dir(results_dir), _display_dir(out_dir)
@@ -256,7 +169,7 @@ def build_report(results_dir: Path | str, out_dir: Path | str = "reports") -> Pa
         "runs": entries,
     }
     atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=2, default=str) + "\n")
-    removed = A.clean_stale(out_dir, ctx.written)
+    removed = clean_stale(out_dir, ctx.written)
     if removed:
         logger.info("removed %d stale file(s) of an earlier build", len(removed))
     logger.info("report written to %s in %.1f s (%d files)", md_path,
@@ -266,19 +179,20 @@ def build_report(results_dir: Path | str, out_dir: Path | str = "reports") -> Pa
 
 def artefact_main(name: str, argv: Sequence[str] | None = None) -> int:
     """Build one artefact (``analysis/<name>.py``): ``RESULTS_DIR [--out reports]``."""
-    if name not in A.ARTEFACTS:
-        raise ValueError(f"artefact {name!r} unknown; expected one of {sorted(A.ARTEFACTS)}")
+    known = artefacts()
+    if name not in known:
+        raise ValueError(f"artefact {name!r} unknown; expected one of {sorted(known)}")
     parser = argparse.ArgumentParser(
         prog=f"analysis/{name}.py",
-        description=(A.ARTEFACTS[name].__doc__ or name).strip().splitlines()[0])
+        description=(known[name].__doc__ or name).strip().splitlines()[0])
     parser.add_argument("results_dir", nargs="?", type=Path, default=DEFAULT_RESULTS_DIR)
     parser.add_argument("--out", type=Path, default=Path("reports"))
     args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
-    ctx = A.Context(runs=find_runs(args.results_dir), out_dir=args.out,
+    ctx = Context(runs=find_runs(args.results_dir), out_dir=args.out,
                     results_dir=args.results_dir)
     with matplotlib.rc_context(style.RC_PARAMS):
-        blocks = A.ARTEFACTS[name](ctx)
+        blocks = known[name](ctx)
     for block in blocks:
         if isinstance(block, Paragraph) and block.text.startswith("**Missing:**"):
             logger.warning("%s", block.text)

@@ -111,7 +111,7 @@ def test_a_headline_run_is_split_into_its_experiments(tmp_path):
 
 
 def test_constant_repeats_are_flagged_and_varying_ones_are_not():
-    from hsmm_study.report.artefacts import constant_repeats_note
+    from hsmm_study.report.context import constant_repeats_note
 
     stats = pd.DataFrame({"n": [3, 3], "sd": [0.0, float("nan")]})
     [note] = constant_repeats_note(stats)

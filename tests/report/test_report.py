@@ -12,10 +12,11 @@ import pandas as pd
 import pytest
 
 from hsmm_study.experiments import registry
-from hsmm_study.report import artefacts
+from hsmm_study.report import context
 from hsmm_study.report.build import REPORT_HTML, REPORT_MD, artefact_main, build_report, sections
 from hsmm_study.report.document import MISSING_CELL, format_number
 from hsmm_study.report.runs import find_runs
+from hsmm_study.report.sections import artefacts
 from hsmm_study.reproduction import REPO_ROOT, plan, run_plan
 from hsmm_study.results import RESULTS_FILE, atomic_write_csv
 from tests.report.markdown import parse_markdown_tables
@@ -258,7 +259,7 @@ def test_manifest_lists_every_run_and_file(built):
     manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
     runs = find_runs(results)
     folders = {e["folder"] for e in manifest["runs"]}
-    assert folders == {artefacts.folder_label(r.folder, results) for rs in runs.values()
+    assert folders == {context.folder_label(r.folder, results) for rs in runs.values()
                        for r in rs}
     for entry in manifest["runs"]:
         assert entry["command"].startswith("hsmm-study experiment=")
@@ -297,13 +298,13 @@ def test_analysis_script_writes_the_same_table(built, tmp_path):
     assert ((tmp_path / "tables" / "classifier_accuracy.csv").read_text()
             == (out / "tables" / "classifier_accuracy.csv").read_text())
     scripts = {p.stem for p in (REPO_ROOT / "analysis").glob("*.py")}
-    assert scripts == set(artefacts.ARTEFACTS)
+    assert scripts == set(artefacts())
 
 
 @pytest.mark.slow
 def test_sections_cover_every_artefact(built, tmp_path):
     results, _, _ = built
-    ctx = artefacts.Context(runs=find_runs(results), out_dir=tmp_path, results_dir=results)
+    ctx = context.Context(runs=find_runs(results), out_dir=tmp_path, results_dir=results)
     titles = [title for title, _ in sections(ctx)]
     assert titles == list(SECTION_TITLES[:-1])
 
@@ -314,7 +315,7 @@ def test_regularisation_ablation_tables_match_their_runs(built):
     results, out, _ = built
     ablation = pd.read_csv(out / "tables" / "classifier_accuracy_regularisation.csv")
     main = pd.read_csv(out / "tables" / "classifier_accuracy.csv")
-    default = artefacts.reg_label(artefacts.DEFAULT_REG_SETTING)
+    default = context.reg_label(context.DEFAULT_REG_SETTING)
     assert list(ablation.columns[2:5]) == [default, "absolute reg",
                                            "absolute reg, reg² per M-step (reference "
                                            "implementation)"]
@@ -357,7 +358,7 @@ def test_report_of_one_run_shows_it_and_names_every_missing_run(built_small):
         assert f"hsmm-study experiment=report/{experiment}" in markdown, experiment
     runs = find_runs(results)
     assert set(runs) == {"model_inspection"}
-    ctx = artefacts.Context(runs=runs, out_dir=out / "ctx", results_dir=results)
+    ctx = context.Context(runs=runs, out_dir=out / "ctx", results_dir=results)
     assert [title for title, _ in sections(ctx)] == list(SECTION_TITLES[:-1])
 
 

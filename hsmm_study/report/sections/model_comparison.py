@@ -1,0 +1,102 @@
+"""Model comparison: the follower-prediction MSE per approach and its tests, with the
+regularisation ablation (the ``model_comparison`` experiment)."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from hsmm_study.experiments.model_comparison import STATISTICS_TABLE
+from hsmm_study.plotting import style
+from hsmm_study.plotting.experiments import (
+    plot_model_comparison,
+)
+from hsmm_study.report import reference as ref
+from hsmm_study.report.context import (
+    TEST_CAPTION,
+    Context,
+    constant_repeats_note,
+    figure_grid,
+    interaction_order,
+    main_runs,
+    per_reg_setting,
+    reg_value,
+    run_statistics,
+    statistics_table,
+)
+from hsmm_study.report.document import (
+    Block,
+    Paragraph,
+)
+from hsmm_study.report.runs import Run
+from hsmm_study.report.sections import Section
+
+
+def model_comparison_figures(ctx: Context) -> list[Block]:
+    """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
+    all_runs = ctx.runs_of("model_comparison")
+    if not all_runs:
+        return [ctx.missing("model_comparison", "the model comparison")]
+    runs, setting = main_runs(all_runs)
+    alpha, stats = run_statistics(runs, STATISTICS_TABLE)
+    blocks: list[Block] = []
+    for metric, unit in (("mse_position", "m²"), ("mse_all", "mixed units")):
+        part = stats[stats["metric"] == metric]
+        if part.empty:
+            continue
+        blocks.append(ctx.table(statistics_table(part, "model"), f"model_comparison_{metric}",
+                                f"Model comparison, {style.label(metric)} ({unit}), {setting}: "
+                                f"mean and SD over {int(part['n'].max())} repeats; "
+                                f"{TEST_CAPTION.format(baseline='`hsmm`', alpha=alpha)}"))
+        blocks.extend(constant_repeats_note(part))
+    position = stats[stats["metric"] == "mse_position"]
+    per = position[position["interaction"] != "average"]
+    avg = position[position["interaction"] == "average"]
+    fig, axes = figure_grid(1, 2, figsize=(12.0, 4.2), gridspec_kw={"width_ratios": [4, 1.3]})
+    plot_model_comparison(per, metric="mse_position", ax=axes[0, 0])
+    axes[0, 0].set_title("per interaction")
+    plot_model_comparison(avg, metric="mse_position", ax=axes[0, 1])
+    axes[0, 1].set_title("average over interactions")
+    axes[0, 1].legend().remove()
+    for ax in axes[0]:
+        ax.set_ylabel("follower position MSE (m²)")
+    blocks.append(ctx.figure(fig, "model_comparison", "Follower position MSE per approach: "
+                             "bars mean ± SD, thin lines min-max, * p < 0.05 against the "
+                             "`hsmm` approach (one HSMM per interaction on positions and "
+                             "velocities)"))
+    blocks.extend(_model_comparison_ablation(ctx, all_runs))
+    return blocks
+
+
+def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
+    """Table: the `hsmm` approach's position MSE per regularisation setting."""
+    def hsmm_mse(chosen: list[Run]) -> pd.Series:
+        stats = run_statistics(chosen, STATISTICS_TABLE)[1]
+        part = stats[(stats["metric"] == "mse_position") & (stats["model"] == "hsmm")]
+        return part.set_index("interaction")["mean"]
+
+    frame = per_reg_setting(runs, hsmm_mse)
+    if frame is None:
+        return []
+    frame = frame.loc[[*interaction_order([i for i in frame.index if i != "average"]),
+                       *(["average"] if "average" in frame.index else [])]]
+    frame = frame.rename_axis("interaction").reset_index()
+    return [ctx.table(frame, "model_comparison_regularisation", "Regularisation ablation: "
+                      "follower position MSE (m²) of the `hsmm` approach, mean over "
+                      "repeats, per setting of the covariance regularisation (reg = "
+                      f"{reg_value(runs)}): relative to each dimension's training variance "
+                      "(the default), absolute (in m² and (m/frame)²), and the reference "
+                      "implementation's schedule (absolute reg at k-bins, reg² per M-step)")]
+
+
+INTRO = (
+    Paragraph("Approaches: `hsmm` (one HSMM per interaction on positions and "
+              "velocities), `position_only`, `single_model` (one HSMM over all "
+              "interactions), `hmm` (one HMM per interaction) and, beyond the "
+              "reference, `mean_trajectory` (a baseline that ignores the leader). "
+              "Metric: the MSE between predicted and recorded follower trajectory "
+              "pooled over all test steps. "
+              f"Reference finding: {ref.MODEL_COMPARISON_FINDING}."),
+)
+
+SECTION = Section("Model comparison", order=70, intro=INTRO,
+                  artefacts={"model_comparison": model_comparison_figures})

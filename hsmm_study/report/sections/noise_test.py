@@ -1,0 +1,102 @@
+"""HSMM vs HMM on noise: the position MSE when the leader is noise, with the
+regularisation ablation (the ``noise_test`` experiment)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from hsmm_study.experiments.noise_test import FIGURE, STATISTICS_TABLE
+from hsmm_study.plotting.experiments import (
+    plot_noise_test,
+)
+from hsmm_study.report import reference as ref
+from hsmm_study.report.context import (
+    TEST_CAPTION,
+    Context,
+    constant_repeats_note,
+    figure_grid,
+    main_runs,
+    per_reg_setting,
+    reg_value,
+    run_statistics,
+    statistics_table,
+)
+from hsmm_study.report.document import (
+    Block,
+    Paragraph,
+    format_number,
+)
+from hsmm_study.report.runs import Run
+from hsmm_study.report.sections import Section
+
+# -- noise test ---------------------------------------------------------------------------
+
+def noise_test_figures(ctx: Context) -> list[Block]:
+    """Figure and table: HSMM vs HMM with the leader replaced by noise, and the verdict."""
+    all_runs = ctx.runs_of("noise_test")
+    if not all_runs:
+        return [ctx.missing("noise_test", "the HSMM-vs-HMM noise test")]
+    runs, setting = main_runs(all_runs)
+    alpha, stats = run_statistics(runs, STATISTICS_TABLE)
+    position = stats[stats["metric"] == "mse_position"]
+    blocks: list[Block] = [ctx.table(statistics_table(position, "model"), "noise_test",
+                                     f"Noise test, follower position MSE (m²), {setting}: "
+                                     "mean and SD over repeats; "
+                                     f"{TEST_CAPTION.format(baseline='the HSMM', alpha=alpha)}"),
+                       *constant_repeats_note(position)]
+    avg = position[position["interaction"] == "average"].set_index("model")
+    if {"hsmm", "hmm"} <= set(avg.index):
+        hsmm, hmm = float(avg.at["hsmm", "mean"]), float(avg.at["hmm", "mean"])
+        p = float(avg.at["hmm", "p"])
+        if not np.isfinite(p) or p >= alpha:
+            verdict = "not significantly different"
+        else:
+            verdict = "the HSMM better" if hsmm < hmm else "the HMM better"
+        blocks.append(Paragraph(
+            f"Measured here (average over interactions): HSMM {format_number(hsmm)} m², "
+            f"HMM {format_number(hmm)} m², p = {format_number(p)} (primary test): {verdict}; "
+            "the interactions where the HMM is better are listed in the key results. "
+            f"Reference: {ref.NOISE_FINDING}."))
+    fig, axes = figure_grid(figsize=(8.0, 4.0))
+    plot_noise_test(position, ax=axes[0, 0])
+    axes[0, 0].set_ylabel("follower position MSE (m²)")
+    blocks.append(ctx.figure(fig, "noise_test", "Leader replaced by Gaussian noise: follower "
+                             "position MSE of HSMM and HMM (mean ± SD, min-max, * p < 0.05)"))
+    copied = ctx.copy_figure(runs[0], FIGURE, "noise_test_example",
+                             "Noise test as drawn by the run: the bars and an example "
+                             "prediction of both models against the ground truth")
+    if copied is not None:
+        blocks.append(copied)
+    blocks.extend(_noise_test_ablation(ctx, all_runs))
+    return blocks
+
+
+def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
+    """Table: HSMM and HMM position MSE and the t-test's p per regularisation setting."""
+    def per_model(chosen: list[Run]) -> pd.Series:
+        stats = run_statistics(chosen, STATISTICS_TABLE)[1]
+        part = stats[(stats["metric"] == "mse_position")
+                     & (stats["interaction"] == "average")].set_index("model")
+        return pd.Series({"hsmm_mean": part.at["hsmm", "mean"],
+                          "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"],
+                          "p_welch": part.at["hmm", "p_welch"] if "p_welch" in part else None})
+
+    frame = per_reg_setting(runs, per_model)
+    if frame is None:
+        return []
+    frame = frame.T.rename_axis("regularisation").reset_index()
+    return [ctx.table(frame, "noise_test_regularisation", "Regularisation ablation of the "
+                      "noise test: follower position MSE (m², average over interactions) of "
+                      "the HSMM and the HMM, the primary test's p and the Welch p, per "
+                      "setting of the "
+                      f"covariance regularisation (reg = {reg_value(runs)})")]
+
+
+INTRO = (
+    Paragraph("The leader's data is replaced by Gaussian noise in training and "
+              "conditioning, so only timing can predict the follower."),
+)
+
+SECTION = Section("HSMM vs HMM on noise", order=90, intro=INTRO,
+                  artefacts={"noise_test": noise_test_figures})

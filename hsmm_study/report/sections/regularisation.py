@@ -1,0 +1,80 @@
+"""Regularisation: predictions and jaggedness per ``reg`` (the ``regularisation``
+experiment)."""
+
+from __future__ import annotations
+
+from hsmm_study.experiments.regularisation import FIGURE, STATISTICS_TABLE
+from hsmm_study.plotting import style
+from hsmm_study.report import reference as ref
+from hsmm_study.report.context import Context, figure_grid, interaction_order, run_table
+from hsmm_study.report.document import (
+    Block,
+    Paragraph,
+)
+from hsmm_study.report.sections import Section
+
+# -- regularisation ------------------------------------------------------------------------
+
+def regularisation_figures(ctx: Context) -> list[Block]:
+    """Figures and table: MSE and jaggedness per reg, and predictions against ground truth."""
+    runs = ctx.runs_of("regularisation")
+    if not runs:
+        return [ctx.missing("regularisation", "the regularisation sweep")]
+    table = run_table(runs, STATISTICS_TABLE)
+    wide = table.pivot_table(index=["interaction", "reg"], columns="metric",
+                             values=["mean", "sd"], sort=False)
+    wide.columns = [f"{metric}_{stat}" for stat, metric in wide.columns]
+    wide = wide.reset_index()
+    order = [c for m in ("mse_position", "jaggedness", "jaggedness_truth")
+             for c in (f"{m}_mean", f"{m}_sd") if c in wide.columns]
+    rank = {name: i for i, name in enumerate(interaction_order(wide["interaction"]))}
+    wide = wide[["interaction", "reg", *order]].sort_values(
+        ["interaction", "reg"], ascending=[True, False],
+        key=lambda col: col.map(rank) if col.name == "interaction" else col)
+    blocks: list[Block] = [ctx.table(wide, "regularisation", "Position MSE (m²) and "
+                                     "jaggedness (mean absolute second difference, m/step²) "
+                                     "per reg; reference reg = 1e-2")]
+    fig, axes = figure_grid(1, 2, figsize=(10.0, 3.8))
+    for ax, metric, ylabel in ((axes[0, 0], "mse_position", "position MSE (m²)"),
+                               (axes[0, 1], "jaggedness", "jaggedness (m/step²)")):
+        for j, name in enumerate(interaction_order(table["interaction"])):
+            block = table[(table["interaction"] == name) & (table["metric"] == metric)]
+            block = block.sort_values("reg")
+            ax.errorbar(block["reg"], block["mean"], yerr=block["sd"], marker="o",
+                        capsize=2, label=style.label(name),
+                        color=style.colour(name, j))
+            if metric == "jaggedness":
+                truth = table[(table["interaction"] == name)
+                              & (table["metric"] == "jaggedness_truth")]["mean"]
+                if not truth.empty:
+                    ax.axhline(float(truth.iloc[0]), linestyle=":", linewidth=0.8,
+                               color=style.colour(name, j))
+        ax.set_xscale("log")
+        ax.set_xlabel("covariance regularisation reg")
+        ax.set_ylabel(ylabel)
+        ax.axvline(ref.REG, color=style.colour("reference_study"), linewidth=0.6,
+                   linestyle="--")
+    axes[0, 1].set_title("dotted: the recorded follower's jaggedness", fontsize=8)
+    axes[0, 0].legend()
+    blocks.append(ctx.figure(fig, "regularisation_metrics", "Position MSE and jaggedness "
+                             "against reg (mean ± SD over repeats; dashed line: the "
+                             "reference's reg = 1e-2)"))
+    copied = ctx.copy_figure(runs[0], FIGURE, "regularisation_predictions",
+                             "Predicted follower positions against the ground truth for each "
+                             "reg (first test demonstration, repeat 0; drawn by the run)")
+    if copied is not None:
+        blocks.append(copied)
+    return blocks
+
+
+INTRO = (
+    Paragraph("Predictions against the ground truth for each `reg`, with the "
+              "jaggedness of the prediction (mean absolute second difference of the "
+              "predicted follower positions). The reference compared reg in {1e-2, "
+              "1e-3, 1e-6} (absolute) and used 1e-2; here each reg is applied with "
+              "the run's `reg_scale` (hyperparameter table; by default relative to "
+              "each dimension's training variance)."),
+)
+
+SECTION = Section("Regularisation", order=50, intro=INTRO,
+                  artefacts={"regularisation": regularisation_figures})

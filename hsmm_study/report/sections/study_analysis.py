@@ -1,0 +1,119 @@
+"""User study: descriptives, ANOVA, pairwise tests, would-repeat answers and demographics
+(the ``study_analysis`` experiment)."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from hsmm_study.experiments.study_analysis import (
+    ANOVA_TABLE,
+    DEMOGRAPHICS_TABLE,
+    DESCRIPTIVES_TABLE,
+    EXCLUSIONS_TABLE,
+    NONPARAMETRIC_TABLE,
+    PAIRWISE_TABLE,
+    WOULD_REPEAT_TABLE,
+    WOULD_REPEAT_TESTS_TABLE,
+)
+from hsmm_study.plotting import study as plot_study
+from hsmm_study.report import reference as ref
+from hsmm_study.report.context import Context, config_value, figure_grid
+from hsmm_study.report.document import (
+    Block,
+    Paragraph,
+)
+from hsmm_study.report.runs import Run
+from hsmm_study.report.sections import Section
+from hsmm_study.report.sections.data import study_source
+
+# -- user study ----------------------------------------------------------------------------
+
+def _study_csv(run: Run, filename: str) -> pd.DataFrame | None:
+    path = run.folder / filename
+    return pd.read_csv(path) if path.is_file() else None
+
+
+def user_study_tables(ctx: Context) -> list[Block]:
+    """Tables and figures of the user study, labelled with their data source."""
+    runs = ctx.runs_of("study_analysis")
+    if not runs:
+        return [ctx.missing("study_analysis", "the user-study analysis")]
+    run = runs[-1]
+    blocks: list[Block] = [Paragraph(f"Data: {study_source(run)}.")]
+    descriptives = _study_csv(run, DESCRIPTIVES_TABLE)
+    pairwise = _study_csv(run, PAIRWISE_TABLE)
+    alpha = float(config_value(run, "study", "alpha", default=0.05))
+    scale = (int(config_value(run, "study", "scale_min", default=1)),
+             int(config_value(run, "study", "scale_max", default=7)))
+    if descriptives is not None:
+        blocks.append(ctx.table(descriptives, "study_descriptives", "User study: rating per "
+                                "item and condition (participant means over their trials)"))
+        fig, axes = figure_grid(figsize=(8.0, 4.2))
+        plot_study.plot_item_means(descriptives, pairwise, alpha=alpha, scale=scale,
+                                   ax=axes[0, 0])
+        axes[0, 0].set_ylabel(f"mean rating ± SD ({scale[0]}–{scale[1]} scale)")
+        blocks.append(ctx.figure(fig, "study_item_means", "Item means ± SD per condition; "
+                                 f"* Holm-corrected paired t-test p < {alpha:g}"))
+    for filename, name, caption in (
+            (ANOVA_TABLE, "anova", "Repeated-measures ANOVA per item (pingouin columns)"),
+            (PAIRWISE_TABLE, "pairwise", "Paired t-tests per item (Holm-corrected `p_corr`, "
+                                         "Cohen's d_z)"),
+            (NONPARAMETRIC_TABLE, "nonparametric",
+             "Wilcoxon signed-rank and Friedman tests per item")):
+        frame = _study_csv(run, filename)
+        if frame is not None:
+            blocks.append(ctx.table(frame, f"study_{name}", f"User study: {caption}"))
+    repeat = _study_csv(run, WOULD_REPEAT_TABLE)
+    if repeat is not None:
+        repeat = repeat.copy()
+        repeat["reference"] = repeat["condition"].map(ref.STUDY_WOULD_REPEAT)
+        blocks.append(ctx.table(repeat, "study_would_repeat", "Would you like to have the "
+                                "interaction again: answers per condition beside the "
+                                "reference's (16 of 28 yes for the HSMM algorithm, slightly "
+                                "fewer than for the hard-coded one)"))
+        fig, axes = figure_grid(figsize=(4.5, 4.0))
+        plot_study.plot_would_repeat(repeat, ax=axes[0, 0])
+        blocks.append(ctx.figure(fig, "study_would_repeat", "Would-repeat answers per "
+                                 "condition (yes / all answers)"))
+        tests = _study_csv(run, WOULD_REPEAT_TESTS_TABLE)
+        if tests is not None:
+            blocks.append(ctx.table(tests, "study_would_repeat_tests", "Would-repeat "
+                                    "answers tested per participant (the trials of one person "
+                                    "are not independent): R's McNemar test with one trial "
+                                    "per participant, the clustered McNemar test (Durkalski "
+                                    "et al. 2003) with several; `p_exact`: exact sign test "
+                                    "over the participants who said yes more often in one "
+                                    "condition (`more_yes_A` / `more_yes_B`)"))
+    demographics = _study_csv(run, DEMOGRAPHICS_TABLE)
+    if demographics is not None:
+        demographics = demographics.copy()
+        reference_cells = []
+        for row in demographics.itertuples(index=False):
+            if row.variable == "age":
+                reference_cells.append(f"{ref.STUDY_AGE_MEAN} ± {ref.STUDY_AGE_SD}")
+            elif row.variable == "gender" and str(row.level) in ref.STUDY_GENDER:
+                reference_cells.append(str(ref.STUDY_GENDER[str(row.level)]))
+            else:
+                reference_cells.append(None)
+        demographics["reference"] = reference_cells
+        blocks.append(ctx.table(demographics, "study_demographics", "Pre-questionnaire "
+                                "(included participants) beside the reference's (14 "
+                                "analysed: age 24.29 ± 2.76, 3 female, 11 male)"))
+    exclusions = _study_csv(run, EXCLUSIONS_TABLE)
+    if exclusions is not None:
+        listed = ", ".join(map(str, exclusions["participant"])) or "none"
+        blocks.append(Paragraph(f"Excluded participants: {len(exclusions)} ({listed}); the "
+                                f"reference recruited {ref.STUDY_RECRUITED} and analysed "
+                                f"{ref.STUDY_PARTICIPANTS}."))
+    return blocks
+
+
+INTRO = (
+    Paragraph("Within-subject design as in the reference: each participant rates "
+              "seven items after every trial with the HSMM and the hard-coded "
+              "algorithm (two trials each); per participant and condition the mean "
+              "of the trials is analysed."),
+)
+
+SECTION = Section("User study", order=110, intro=INTRO,
+                  artefacts={"user_study": user_study_tables})
