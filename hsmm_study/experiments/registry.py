@@ -67,6 +67,14 @@ def register_experiment(entry: Experiment) -> Experiment:
     return entry
 
 
+def unregister_experiment(name: str) -> None:
+    """Remove experiment ``name`` from the registry (e.g. a test's); its stored schema stays,
+    unused. ``ValueError`` when no experiment of that name is registered."""
+    if _REGISTERED.pop(name, None) is None:
+        raise ValueError(f"no experiment {name!r} is registered; registered: "
+                         f"{sorted(_REGISTERED)}")
+
+
 def _discover() -> None:
     """Import every module of this package once and register the ``EXPERIMENT`` it defines."""
     global _DISCOVERED
