@@ -5,7 +5,14 @@ Only what the reference states is here; a section with no reference number says 
 
 from __future__ import annotations
 
+import re
+
 from hsmm_study.config import REFERENCE_STATES
+
+
+def exponent(value: float) -> str:
+    """``value`` in the reference's notation: ``1e-2``, ``1e-6``."""
+    return re.sub(r"e([+-])0*(\d)", r"e\1\2", f"{value:.0e}")
 
 #: The reference's main dataset and protocol.
 DATASET = ("the Bütepage et al. human-human recordings (hand wave, handshake, rocket fist "
@@ -13,10 +20,15 @@ DATASET = ("the Bütepage et al. human-human recordings (hand wave, handshake, r
 #: Repeats on random training batches of 15 demonstrations.
 REPEATS = 100
 BATCH_SIZE = 15
+#: The fewest and most training demonstrations of an interaction in the reference's data.
+TRAIN_DEMOS_PER_INTERACTION = (24, 56)
 
 #: States per interaction and the covariance regularisation of the reference experiments.
 STATES = dict(REFERENCE_STATES)
 REG = 1e-2
+#: The reference's choices as the report writes them: "4 / 4 / 8 / 3" and "1e-2".
+STATES_TEXT = " / ".join(str(n) for n in STATES.values())
+REG_TEXT = exponent(REG)
 
 #: Overall classifier accuracy (%) by observed fraction of the leader's motion (Bütepage
 #: human-human data, every demonstration resampled to 250 steps; majority-vote classifier).

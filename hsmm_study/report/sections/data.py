@@ -79,6 +79,7 @@ def method_text(ctx: Context) -> list[Block]:
     datasets = sorted({run.dataset for runs in ctx.runs.values() for run in runs
                        if run.experiment != "study_analysis"})
     used = ", ".join(f"`{d}`" for d in datasets) or "none yet"
+    low, high = ref.TRAIN_DEMOS_PER_INTERACTION
     return [
         Paragraph(
             "One HSMM per interaction learns the joint distribution of the leader's (the "
@@ -98,16 +99,18 @@ def method_text(ctx: Context) -> list[Block]:
             "synthetic interactions check the pipeline and are labelled `synthetic`. The "
             "user-study tables come from the simulated example study unless the study run "
             "was given real questionnaire CSVs; the section names its source. The reference's "
-            "numbers are quoted beside ours for orientation. Its reg = 1e-2 was absolute (in "
-            "m² and (m/frame)²) and its implementation adds 1e-2 at the k-bins "
-            "initialisation and reg² = 1e-4 per EM step; this package's default is reg "
+            f"numbers are quoted beside ours for orientation. Its reg = {ref.REG_TEXT} was "
+            f"absolute (in m² and (m/frame)²) and its implementation adds {ref.REG_TEXT} at "
+            f"the k-bins initialisation and reg² = {ref.exponent(ref.REG ** 2)} per EM step; "
+            "this package's default is reg "
             "relative to each dimension's training variance, so that a model does not "
             "depend on the units of the data. The model-comparison and classifier sections "
             "measure both settings side by side (a regularisation ablation); a difference "
             "to the reference that remains under its own setting has not been measured "
             "further (its data is not public in full). Each repeat trains on a random batch of "
-            "`batch_size` training demonstrations per interaction (the reference: 15 of its "
-            "24-56 per interaction); NuiSI has only 7-9 per interaction, so a batch of 15 would "
+            f"`batch_size` training demonstrations per interaction (the reference: "
+            f"{ref.BATCH_SIZE} of its {low}-{high} per interaction); NuiSI has only 7-9 per "
+            f"interaction, so a batch of {ref.BATCH_SIZE} would "
             "take all of them in every repeat and make the repeats identical, which is why the "
             "reproduction draws smaller batches (column `batch_size` below). Datasets of this "
             f"report's model runs: {used}."),

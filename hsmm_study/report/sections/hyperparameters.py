@@ -101,8 +101,8 @@ def selection_scores(ctx: Context) -> list[Block]:
 INTRO = (
     Paragraph("The number of states per interaction and the covariance "
               "regularisation `reg`, and the model-selection scores over the number of "
-              "states that support (or question) the reference's choice of 4 / 4 / 8 / "
-              "3 states and reg = 1e-2."),
+              "states that support (or question) the reference's choice of "
+              f"{ref.STATES_TEXT} states and reg = {ref.REG_TEXT}."),
 )
 
 SECTION = Section("Hyperparameters", order=40, intro=INTRO, artefacts={

@@ -33,7 +33,7 @@ def regularisation_figures(ctx: Context) -> list[Block]:
         key=lambda col: col.map(rank) if col.name == "interaction" else col)
     blocks: list[Block] = [ctx.table(wide, "regularisation", "Position MSE (m²) and "
                                      "jaggedness (mean absolute second difference, m/step²) "
-                                     "per reg; reference reg = 1e-2")]
+                                     f"per reg; reference reg = {ref.REG_TEXT}")]
     fig, axes = figure_grid(1, 2, figsize=(10.0, 3.8))
     for ax, metric, ylabel in ((axes[0, 0], "mse_position", "position MSE (m²)"),
                                (axes[0, 1], "jaggedness", "jaggedness (m/step²)")):
@@ -58,7 +58,7 @@ def regularisation_figures(ctx: Context) -> list[Block]:
     axes[0, 0].legend()
     blocks.append(ctx.figure(fig, "regularisation_metrics", "Position MSE and jaggedness "
                              "against reg (mean ± SD over repeats; dashed line: the "
-                             "reference's reg = 1e-2)"))
+                             f"reference's reg = {ref.REG_TEXT})"))
     copied = ctx.copy_figure(runs[0], FIGURE, "regularisation_predictions",
                              "Predicted follower positions against the ground truth for each "
                              "reg (first test demonstration, repeat 0; drawn by the run)")
@@ -70,8 +70,9 @@ def regularisation_figures(ctx: Context) -> list[Block]:
 INTRO = (
     Paragraph("Predictions against the ground truth for each `reg`, with the "
               "jaggedness of the prediction (mean absolute second difference of the "
-              "predicted follower positions). The reference compared reg in {1e-2, "
-              "1e-3, 1e-6} (absolute) and used 1e-2; here each reg is applied with "
+              "predicted follower positions). The reference compared reg in "
+              f"{{{', '.join(ref.exponent(r) for r in ref.REGULARISATION_VALUES)}}} "
+              f"(absolute) and used {ref.REG_TEXT}; here each reg is applied with "
               "the run's `reg_scale` (hyperparameter table; by default relative to "
               "each dimension's training variance)."),
 )
