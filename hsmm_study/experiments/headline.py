@@ -15,18 +15,24 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from hsmm_study.config import HeadlineConfig
-from hsmm_study.experiments.registry import Experiment, experiments
+from hsmm_study.experiments.registry import Experiment, experiment, experiments
 
 logger = logging.getLogger(__name__)
+
+
+def _runnable(entry: Experiment) -> bool:
+    return entry.headline is not None and entry.group is None and entry.name != "headline"
 
 
 def _part(name: str) -> Experiment:
     """The registered experiment ``name`` if the headline can run it (it has a ``headline``
     and its settings are its ``experiment`` node), else ``ValueError`` naming those that can."""
-    entry = experiments().get(name)
-    if entry is None or entry.headline is None or entry.group is not None or name == "headline":
-        known = sorted(n for n, e in experiments().items()
-                       if e.headline is not None and e.group is None and n != "headline")
+    try:
+        entry = experiment(name)
+    except ValueError:
+        entry = None
+    if entry is None or not _runnable(entry):
+        known = sorted(n for n, e in experiments().items() if _runnable(e))
         raise ValueError(f"headline experiment {name!r} unknown; expected some of {known}")
     return entry
 

@@ -4,7 +4,8 @@ Each experiment module of this package ends with ``EXPERIMENT = Experiment(...)`
 schema, its callables and the names of the files it writes (module constants that the
 report imports). :func:`experiments` finds every module of ``hsmm_study.experiments`` that
 defines one (no list to edit); plugins and tests add theirs with :func:`register_experiment`.
-This module is light: it imports no experiment until :func:`experiments` is asked.
+This module is light: it imports no experiment until one is asked for (:func:`experiment`
+imports only the module of that name, :func:`experiments` all of them).
 """
 
 from __future__ import annotations
@@ -75,15 +76,25 @@ def unregister_experiment(name: str) -> None:
                          f"{sorted(_REGISTERED)}")
 
 
+def _register_module(module_name: str) -> None:
+    entry = vars(importlib.import_module(module_name)).get("EXPERIMENT")
+    if isinstance(entry, Experiment):
+        register_experiment(entry)
+
+
+def _package_modules() -> dict[str, str]:
+    """Last part of each module name of this package -> the full name (nothing imported)."""
+    return {info.name.rpartition(".")[2]: info.name
+            for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}.")}
+
+
 def _discover() -> None:
     """Import every module of this package once and register the ``EXPERIMENT`` it defines."""
     global _DISCOVERED
     if _DISCOVERED:
         return
-    for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}."):
-        entry = vars(importlib.import_module(info.name)).get("EXPERIMENT")
-        if isinstance(entry, Experiment):
-            register_experiment(entry)
+    for module_name in _package_modules().values():
+        _register_module(module_name)
     _DISCOVERED = True
 
 
@@ -94,7 +105,12 @@ def experiments() -> dict[str, Experiment]:
 
 
 def experiment(name: str) -> Experiment:
-    """The entry called ``name``; ``ValueError`` naming the registered ones."""
+    """The entry called ``name``; ``ValueError`` naming the registered ones.
+
+    A package experiment's module bears its name (a test checks it), so that module is
+    looked in first: one job imports its own experiment only, not all of them."""
+    if name not in _REGISTERED and name in _package_modules():
+        _register_module(_package_modules()[name])
     entry = _REGISTERED.get(name) or experiments().get(name)
     if entry is None:
         raise ValueError(f"experiment.name must be one of {sorted(experiments())}, "

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
+import subprocess
+import sys
+
 import pandas as pd
 import pytest
 from hydra.core.config_store import ConfigStore
@@ -24,8 +28,27 @@ SWEEPS = {"state_sweep"}
 def test_every_experiment_module_is_found_with_its_yaml():
     yamls = {p.stem for p in (CONF_DIR / "experiment").glob("*.yaml")} - SWEEPS
     package = {n for n, e in experiments().items()
-               if e.run.__module__ == f"hsmm_study.experiments.{n}"}
+               if e.run.__module__.startswith("hsmm_study.")}
     assert package == yamls
+
+
+def test_a_package_experiment_is_defined_in_the_module_of_its_name():
+    """What lets ``experiment(name)`` import only that module."""
+    for name, entry in experiments().items():
+        if entry.run.__module__.startswith("hsmm_study."):
+            module = importlib.import_module(entry.run.__module__)
+            assert module.EXPERIMENT is entry
+            assert entry.run.__module__ == f"hsmm_study.experiments.{name}"
+
+
+def test_one_experiment_is_found_without_importing_the_others():
+    code = ("import sys; from hsmm_study.experiments.registry import experiment; "
+            "experiment('model_inspection'); "
+            "print(sorted(m for m in sys.modules if m.startswith('hsmm_study.experiments.')))")
+    shown = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True).stdout
+    assert "'hsmm_study.experiments.model_inspection'" in shown
+    assert "study_analysis" not in shown and "pepper_trials" not in shown
 
 
 @pytest.mark.parametrize("name", sorted(EXPERIMENT_SCHEMAS) + sorted(GROUP_EXPERIMENTS))
