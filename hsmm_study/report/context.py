@@ -132,7 +132,6 @@ def interaction_order(values) -> list[str]:
     return [n for n in known if n in found] + [n for n in found if n not in known]
 
 
-# -- the covariance regularisation of a run -----------------------------------------------
 
 #: (model.reg_scale, model.reg_schedule) -> label; runs written before these keys existed
 #: used absolute reg at every M-step.
@@ -182,7 +181,6 @@ def folder_label(folder: Path, results_dir: Path) -> str:
         return Path(folder).name
 
 
-# -- model comparison ----------------------------------------------------------------------
 
 #: Caption of a paired statistics table (experiments/statistics.py writes the columns).
 TEST_CAPTION = (

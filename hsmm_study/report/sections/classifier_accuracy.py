@@ -23,14 +23,10 @@ from hsmm_study.report.context import (
     reg_value,
     run_table,
 )
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 
-# -- classifier accuracy -------------------------------------------------------------------
 
 def classifier_accuracy_table(ctx: Context) -> list[Block]:
     """Table and figure: accuracy (%) vs observed fraction, both classifiers, reference."""

@@ -10,14 +10,9 @@ import pandas as pd
 from hsmm_study.experiments.registry import experiments
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import SIMULATED_STUDY_DIR, Context, config_value, folder_label
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
-
-# -- method and data ---------------------------------------------------------------------
 
 DATA_SOURCES = {
     "synthetic": "built-in synthetic interactions (`hsmm_study.data.synthetic`), generated, "

@@ -6,9 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from hsmm_study.plotting import style
-from hsmm_study.plotting.experiments import (
-    plot_selection_scores,
-)
+from hsmm_study.plotting.experiments import plot_selection_scores
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import (
     Context,
@@ -18,13 +16,9 @@ from hsmm_study.report.context import (
     interaction_order,
     main_runs,
 )
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
 
-# -- hyperparameters ----------------------------------------------------------------------
 
 def _model_config(ctx: Context) -> tuple[dict | None, str | None]:
     for experiment in ("hyperparameters", "model_comparison", "classifier_accuracy",

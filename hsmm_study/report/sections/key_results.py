@@ -18,10 +18,7 @@ from hsmm_study.report.context import (
     reg_value,
     run_table,
 )
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 from hsmm_study.report.sections.pepper_trials import (
@@ -32,8 +29,6 @@ from hsmm_study.report.sections.pepper_trials import (
     pooled_reach,
     pooled_tests,
 )
-
-# -- key results and limitations -----------------------------------------------------------
 
 #: The unit of a position MSE per dataset (the follower's positions in metres; YuMi's and
 #: Pepper's followers are joint angles); a dataset not listed (``tidy``) has no known unit.

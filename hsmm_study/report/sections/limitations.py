@@ -7,10 +7,7 @@ import pandas as pd
 
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE as COMPARISON_TABLE
 from hsmm_study.report.context import Context, config_value, main_runs, run_table
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
 from hsmm_study.report.sections.data import DATA_SOURCES, study_source
 

@@ -7,9 +7,7 @@ import pandas as pd
 
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE
 from hsmm_study.plotting import style
-from hsmm_study.plotting.experiments import (
-    plot_model_comparison,
-)
+from hsmm_study.plotting.experiments import plot_model_comparison
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import (
     TEST_CAPTION,
@@ -23,10 +21,7 @@ from hsmm_study.report.context import (
     run_statistics,
     statistics_table,
 )
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 

@@ -7,18 +7,12 @@ import numpy as np
 
 from hsmm_study.experiments.model_inspection import FIGURE
 from hsmm_study.plotting import style
-from hsmm_study.plotting.experiments import (
-    plot_transition_matrix,
-)
+from hsmm_study.plotting.experiments import plot_transition_matrix
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import Context, config_value, figure_grid, interaction_order
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
 
-# -- model inspection ----------------------------------------------------------------------
 
 def model_inspection_figures(ctx: Context) -> list[Block]:
     """Figures and tables: a trained model per inspected interaction (handshake, rocket)."""

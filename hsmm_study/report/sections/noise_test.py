@@ -7,9 +7,7 @@ import numpy as np
 import pandas as pd
 
 from hsmm_study.experiments.noise_test import FIGURE, STATISTICS_TABLE
-from hsmm_study.plotting.experiments import (
-    plot_noise_test,
-)
+from hsmm_study.plotting.experiments import plot_noise_test
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import (
     TEST_CAPTION,
@@ -22,15 +20,10 @@ from hsmm_study.report.context import (
     run_statistics,
     statistics_table,
 )
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-    format_number,
-)
+from hsmm_study.report.document import Block, Paragraph, format_number
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 
-# -- noise test ---------------------------------------------------------------------------
 
 def noise_test_figures(ctx: Context) -> list[Block]:
     """Figure and table: HSMM vs HMM with the leader replaced by noise, and the verdict."""

@@ -30,17 +30,12 @@ from hsmm_study.report.context import (
     run_file,
     run_table,
 )
-from hsmm_study.report.document import (
-    Block,
-    Figure,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Figure, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 from hsmm_study.results import atomic_write_csv
 from hsmm_study.sim import statistics as sim_statistics
 
-# -- simulation -----------------------------------------------------------------------------
 
 def main_placement(results: pd.DataFrame, runs: list[Run] | None = None) -> dict:
     """The main condition of a Pepper-trials table: the one the runs marked in their

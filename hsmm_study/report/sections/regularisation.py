@@ -7,13 +7,9 @@ from hsmm_study.experiments.regularisation import FIGURE, STATISTICS_TABLE
 from hsmm_study.plotting import style
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import Context, figure_grid, interaction_order, run_table
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
 
-# -- regularisation ------------------------------------------------------------------------
 
 def regularisation_figures(ctx: Context) -> list[Block]:
     """Figures and table: MSE and jaggedness per reg, and predictions against ground truth."""

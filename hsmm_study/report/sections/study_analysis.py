@@ -18,15 +18,11 @@ from hsmm_study.experiments.study_analysis import (
 from hsmm_study.plotting import study as plot_study
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import Context, config_value, figure_grid
-from hsmm_study.report.document import (
-    Block,
-    Paragraph,
-)
+from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 from hsmm_study.report.sections.data import study_source
 
-# -- user study ----------------------------------------------------------------------------
 
 def _study_csv(run: Run, filename: str) -> pd.DataFrame | None:
     path = run.folder / filename
