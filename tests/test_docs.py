@@ -58,3 +58,34 @@ def test_runnable_doc_command(doc, command, tmp_path):
     out = subprocess.run(["bash", "-c", command], cwd=REPO, env=env, capture_output=True,
                          text=True, timeout=600, check=False)
     assert out.returncode == 0, f"{doc}: {command}\n{out.stdout[-2000:]}\n{out.stderr[-2000:]}"
+
+
+def readme_layout() -> list[str]:
+    """The paths the README's layout block names (first word of each line)."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    block = section.split("```", 2)[1]
+    return [line.split()[0] for line in block.splitlines()
+            if line.strip() and not line.startswith(" ")]
+
+
+def test_readme_layout_matches_the_tree():
+    listed = readme_layout()
+    missing = [p for p in listed if not (REPO / p).exists()]
+    assert not missing, f"README's layout names paths that do not exist: {missing}"
+    package = REPO / "hsmm_study"
+    parts = [f"hsmm_study/{p.name}/" for p in package.iterdir()
+             if p.is_dir() and (p / "__init__.py").is_file()]
+    parts += [f"hsmm_study/{p.name}" for p in package.glob("*.py") if p.name != "__init__.py"]
+    tracked = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True,
+                             check=False).stdout.split()
+    folders = {f"{path.split('/')[0]}/" for path in tracked
+               if "/" in path and not path.startswith(".")}
+    unlisted = sorted(p for p in {*parts, *folders} - {"hsmm_study/"} if p not in listed)
+    assert not unlisted, f"README's layout block does not list: {unlisted}"
+
+
+def test_docs_do_not_send_readers_outside_the_repository():
+    offenders = [p.relative_to(REPO).as_posix() for p in DOCS
+                 if "shared/DESIGN.md" in p.read_text(encoding="utf-8")]
+    assert not offenders, f"these docs point at ../shared/DESIGN.md: {offenders}"
