@@ -31,6 +31,7 @@ from hsmm_study.config_rules import (
     rule,
 )
 from hsmm_study.data.core import VELOCITY_UNITS
+from hsmm_study.data.registry import dataset_entries, register_dataset_schemas
 from hsmm_study.interaction import CLASSIFIERS, MODEL_KINDS
 from hsmm_study.models import DURATION_MODEL_NAMES, REG_SCALES, REG_SCHEDULES
 
@@ -211,11 +212,10 @@ class NamedExperimentConfig:
 
 
 def _dataset_schema(name) -> type | None:
-    """The schema of the dataset called ``name`` (its YAML file is not typed by it)."""
-    try:
-        return importlib.import_module("hsmm_study.data.config").DATASET_SCHEMAS.get(name)
-    except ModuleNotFoundError:
-        return None
+    """The schema of the dataset called ``name`` (None: unknown), for a ``dataset`` node
+    that composition did not type (e.g. a config rebuilt from a manifest)."""
+    entries = {entry.name: entry for entry in dataset_entries()}
+    return entries[name].schema if name in entries else None
 
 
 @dataclass
@@ -261,15 +261,7 @@ def register_configs() -> None:
         cs.store(group=group, name=f"{module_name}_schema", node=schema, package=group)
         cs.store(group="experiment", name=f"{module_name}_schema",
                  node=NamedExperimentConfig(name=module_name), package="experiment")
-    try:
-        data_config = importlib.import_module("hsmm_study.data.config")
-    except ModuleNotFoundError as exc:
-        if exc.name != "hsmm_study.data.config":
-            raise
-        logger.debug("hsmm_study.data.config is not installed; dataset schemas unregistered")
-    else:
-        for name, schema in data_config.DATASET_SCHEMAS.items():
-            cs.store(group="dataset", name=f"{name}_schema", node=schema, package="dataset")
+    register_dataset_schemas()  # schema/dataset/<name>, from the dataset registry
 
 
 def _valid_keys(node) -> list[str]:

@@ -1,11 +1,8 @@
-# Bütepage human-human CSVs: set root (folder with p1/ and p2/) and rate_hz.
-# Keys match hsmm_study.data.config.BuetepageHHDatasetConfig.
+# Bütepage human-human CSVs: set root (folder with p1/ and p2/) and rate_hz (the CSVs'
+# frame rate; the files do not state it).
+# Keys and defaults: hsmm_study.data.buetepage.BuetepageHHDatasetConfig.
+defaults:
+  - /schema/dataset/buetepage_hh@_here_
+  - _self_
+
 name: buetepage_hh
-root: ???
-segmentation: ../shared/data/buetepage_hh/segmentation
-rate_hz: ???
-downsample: 1
-train_fraction: 0.8
-relative: true
-repair_truncated: true
-min_length: 2

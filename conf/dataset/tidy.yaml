@@ -1,14 +1,8 @@
-# Your own recordings in the tidy format (docs/data.md): set path, leader, follower, rate_hz.
-# Keys match hsmm_study.data.config.TidyDatasetConfig.
+# Your own recordings in the tidy format (docs/data.md): set path, leader, rate_hz (and
+# follower; [] for leader-only data).
+# Keys and defaults: hsmm_study.data.tidy.TidyDatasetConfig.
+defaults:
+  - /schema/dataset/tidy@_here_
+  - _self_
+
 name: tidy
-path: ???
-leader: ???
-follower: []
-# columns of the file to skip, e.g. the follower columns for leader-only classification
-ignore: []
-rate_hz: ???
-split_unlabelled: true
-train_fraction: 0.8
-min_length: 2
-# text encoding of a CSV; null: UTF-8 (with or without a byte-order mark), e.g. latin-1
-encoding: null

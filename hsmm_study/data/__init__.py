@@ -1,19 +1,27 @@
 """hsmm_study.data: demonstrations, dataset readers, features, Pepper retargeting.
 
-The readers, features and the synthetic generator (pandas, scipy) load on first use, so
-that importing the config schemas (``hsmm_study.data.config``) stays light.
+In a notebook::
+
+    from hsmm_study.data import load_dataset
+    dataset = load_dataset({"name": "nuisi"})           # any ``dataset=`` option, by name
+    train = dataset.split("train")                      # a Dataset of Demonstrations
+
+The readers (``read_nuisi_npz``, ``read_buetepage_hr``, ``read_tidy`` ...) take a path;
+``load_dataset`` takes a dataset config (a schema such as ``NuisiDatasetConfig``, a
+DictConfig or a mapping) and looks its reader up in the registry
+(:mod:`hsmm_study.data.registry`), where ``register_dataset(DatasetEntry(...))`` adds one
+(docs/data.md, "Adding a dataset"). What loads numba or pandas (``load_dataset``, the
+features, the synthetic generator's arm model, the tidy reader's parser) loads on first
+use, so that importing the readers and their schemas stays light.
 """
 
 import importlib
 
-from hsmm_study.data.config import (
-    DATASET_SCHEMAS,
+from hsmm_study.data.buetepage import (
     BuetepageHHDatasetConfig,
     BuetepageHRDatasetConfig,
-    NuisiDatasetConfig,
-    NuisiRawDatasetConfig,
-    SyntheticDatasetConfig,
-    TidyDatasetConfig,
+    read_buetepage_hh,
+    read_buetepage_hr,
 )
 from hsmm_study.data.core import (
     INTERACTIONS,
@@ -21,8 +29,17 @@ from hsmm_study.data.core import (
     Demonstration,
     normalise_interaction,
 )
+from hsmm_study.data.nuisi import (
+    NuisiDatasetConfig,
+    NuisiRawDatasetConfig,
+    read_nuisi_npz,
+    read_nuitrack_raw,
+)
+from hsmm_study.data.registry import DatasetEntry, dataset_entries, register_dataset
+from hsmm_study.data.synthetic import SyntheticDatasetConfig, generate_synthetic
+from hsmm_study.data.tidy import TidyDatasetConfig, read_tidy, write_tidy
 
-#: Names loaded on first use: name -> the submodule defining it.
+#: Names loaded on first use (numba): name -> the submodule defining it.
 _LAZY = {
     "FeatureSpec": "features",
     "FeatureSequences": "features",
@@ -32,7 +49,6 @@ _LAZY = {
     "sample_batch": "features",
     "split_per_interaction": "features",
     "load_dataset": "loading",
-    "generate_synthetic": "synthetic",
 }
 
 
@@ -43,14 +59,15 @@ def __getattr__(name: str):
         return value
     raise AttributeError(f"module 'hsmm_study.data' has no attribute {name!r}")
 
+
 __all__ = [
-    "DATASET_SCHEMAS",
-    "FeatureSequences",
     "INTERACTIONS",
     "BuetepageHHDatasetConfig",
     "BuetepageHRDatasetConfig",
     "Dataset",
+    "DatasetEntry",
     "Demonstration",
+    "FeatureSequences",
     "FeatureSpec",
     "NuisiDatasetConfig",
     "NuisiRawDatasetConfig",
@@ -58,10 +75,18 @@ __all__ = [
     "SyntheticDatasetConfig",
     "TidyDatasetConfig",
     "build_observations",
+    "dataset_entries",
     "feature_sequences",
     "generate_synthetic",
     "load_dataset",
     "normalise_interaction",
+    "read_buetepage_hh",
+    "read_buetepage_hr",
+    "read_nuisi_npz",
+    "read_nuitrack_raw",
+    "read_tidy",
+    "register_dataset",
     "sample_batch",
     "split_per_interaction",
+    "write_tidy",
 ]

@@ -18,15 +18,20 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from omegaconf import MISSING
 
+from hsmm_study.config_rules import fraction, rule
 from hsmm_study.data.core import (
     INTERACTIONS,
     Dataset,
     Demonstration,
     arm_columns,
     check_min_length,
+    existing_path,
+    paired_demo,
     read_text,
 )
+from hsmm_study.data.registry import DatasetEntry
 from hsmm_study.data.safe_npz import load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
@@ -83,19 +88,10 @@ def read_buetepage_hr(
                 keep = ~inactive
                 trimmed += int(inactive.sum())
                 trajectory, inactive = trajectory[keep], inactive[keep]
-            demos.append(
-                Demonstration(
-                    leader=trajectory[:, :9],
-                    follower=trajectory[:, 9:],
-                    interaction=interaction,
-                    split=split,
-                    rate_hz=rate_hz,
-                    source_id=f"buetepage_hr-{split}-{i:03d}",
-                    leader_columns=arm_columns(),
-                    follower_columns=YUMI_COLUMNS,
-                    frame_labels=inactive.astype(np.int64),
-                )
-            )
+            demos.append(paired_demo(trajectory, 9, interaction=interaction, split=split,
+                                     rate_hz=rate_hz, source_id=f"buetepage_hr-{split}-{i:03d}",
+                                     leader_columns=arm_columns(), follower_columns=YUMI_COLUMNS,
+                                     frame_labels=inactive.astype(np.int64)))
     if trim_inactive:
         logger.info(
             "%s: trimmed %d not-active frames in %d trajectories", path, trimmed, len(demos)
@@ -372,3 +368,66 @@ def read_buetepage_hh(
         )
     check_min_length(demos, min_length, str(root))
     return Dataset("buetepage_hh", tuple(demos), rate_hz / downsample, {"root": str(root)})
+
+
+
+# --------------------------------------------------------------------------- the datasets
+@dataclass
+class BuetepageHHDatasetConfig:
+    """Bütepage human-human CSVs under ``root`` (p1/, p2/) with their segmentation files."""
+
+    name: str = "buetepage_hh"
+    root: str = MISSING
+    segmentation: str = "../shared/data/buetepage_hh/segmentation"
+    rate_hz: float = rule(MISSING, above=0)
+    downsample: int = rule(1, at_least=1)
+    train_fraction: float = fraction(0.8)
+    relative: bool = True
+    repair_truncated: bool = True
+    min_length: int = rule(2, at_least=1)
+
+
+@dataclass
+class BuetepageHRDatasetConfig:
+    """The preprocessed Bütepage human-robot file ``root/file``."""
+
+    name: str = "buetepage_hr"
+    root: str = "../shared/data/buetepage_hr"
+    file: str = "traj_data.npz"
+    rate_hz: float = rule(HR_RATE_HZ, above=0)
+    trim_inactive: bool = False
+    min_length: int = rule(2, at_least=1)
+
+
+def _hh_inputs(cfg: BuetepageHHDatasetConfig) -> list[Path]:
+    root = Path(cfg.root)
+    segmentation = Path(cfg.segmentation) if cfg.segmentation else root / "segmentation"
+    return [path for (action, trial), pair in hh_files(root).items()
+            for path in (*pair, segmentation / f"{action}_{trial}.npy")]
+
+
+def _load_hh(cfg: BuetepageHHDatasetConfig) -> Dataset:
+    existing_path(Path(cfg.root), "p1/ACTION_s1_TRIAL.csv and p2/ACTION_s2_TRIAL.csv")
+    return read_buetepage_hh(cfg.root, rate_hz=cfg.rate_hz, segmentation=cfg.segmentation,
+                             downsample=cfg.downsample, train_fraction=cfg.train_fraction,
+                             relative=cfg.relative, repair_truncated=cfg.repair_truncated,
+                             min_length=cfg.min_length)
+
+
+def _hr_file(cfg: BuetepageHRDatasetConfig) -> list[Path]:
+    return [Path(cfg.root) / cfg.file]
+
+
+def _load_hr(cfg: BuetepageHRDatasetConfig) -> Dataset:
+    path = existing_path(_hr_file(cfg)[0], f"the Bütepage file {cfg.file} in {cfg.root}")
+    return read_buetepage_hr(path, cfg.rate_hz, cfg.trim_inactive, cfg.min_length)
+
+
+DATASETS = (
+    DatasetEntry("buetepage_hh", BuetepageHHDatasetConfig, _load_hh, _hh_inputs,
+                 "Bütepage et al. human-human recordings (user-supplied)"),
+    # the follower is the YuMi arm's joint angles (radians, ../shared/data/README.md)
+    DatasetEntry("buetepage_hr", BuetepageHRDatasetConfig, _load_hr, _hr_file,
+                 "Bütepage et al. human-robot data (`../shared/data/buetepage_hr`)",
+                 units="rad"),
+)

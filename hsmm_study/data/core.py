@@ -287,3 +287,16 @@ def arm_columns(prefix: str = "right") -> tuple[str, ...]:
     return tuple(
         f"{prefix}_{joint}_{axis}" for joint in ("shoulder", "elbow", "wrist") for axis in "xyz"
     )
+
+
+def existing_path(path: Path, expected: str) -> Path:
+    """``path`` when it exists, else a ValueError naming it resolved and what belongs there."""
+    if not path.exists():
+        raise ValueError(f"dataset path {path.resolve()} does not exist; expected {expected}")
+    return path
+
+
+def paired_demo(frames: np.ndarray, n_leader: int, **fields: Any) -> Demonstration:
+    """The demonstration of ``frames`` (T, d): the leader's ``n_leader`` columns, then the
+    follower's (a published file's one array per trajectory); ``fields`` are the rest."""
+    return Demonstration(leader=frames[:, :n_leader], follower=frames[:, n_leader:], **fields)

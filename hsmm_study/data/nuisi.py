@@ -16,19 +16,23 @@ the field count). Any other malformed line is always an error naming the file an
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from hsmm_study.config_rules import fraction, rule
 from hsmm_study.data.core import (
     Dataset,
     Demonstration,
     arm_columns,
     check_min_length,
+    existing_path,
     normalise_interaction,
+    paired_demo,
     read_text,
 )
+from hsmm_study.data.registry import DatasetEntry
 from hsmm_study.data.safe_npz import load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
@@ -72,18 +76,9 @@ def read_nuisi_npz(
                 interaction = normalise_interaction(label)
             except (ValueError, TypeError) as error:
                 raise ValueError(f"{path}: {split}_labels[{i}]: {error}") from error
-            demos.append(
-                Demonstration(
-                    leader=trajectory[:, :9],
-                    follower=trajectory[:, 9:],
-                    interaction=interaction,
-                    split=split,
-                    rate_hz=rate_hz,
-                    source_id=f"nuisi-{split}-{i:03d}",
-                    leader_columns=columns,
-                    follower_columns=columns,
-                )
-            )
+            demos.append(paired_demo(trajectory, 9, interaction=interaction, split=split,
+                                     rate_hz=rate_hz, source_id=f"nuisi-{split}-{i:03d}",
+                                     leader_columns=columns, follower_columns=columns))
     check_min_length(demos, min_length, str(path))
     return Dataset("nuisi", tuple(demos), rate_hz, {"path": str(path)})
 
@@ -281,3 +276,82 @@ def rebuild_segments(
             )
         )
     return demos
+
+
+# --------------------------------------------------------------------------- the datasets
+@dataclass
+class NuisiDatasetConfig:
+    """The preprocessed NuiSI file ``root/file``."""
+
+    name: str = "nuisi"
+    root: str = "../shared/data/nuisi"
+    file: str = "traj_data.npz"
+    rate_hz: float = rule(NUISI_RATE_HZ, above=0)
+    # glitch filter (hsmm_study.data.features.filter_glitches): wrist jumps over max_jump m
+    filter_glitches: bool = False
+    max_jump: float = rule(0.2, above=0)
+    min_length: int = rule(2, at_least=1)
+
+
+@dataclass
+class NuisiRawDatasetConfig:
+    """One raw NuiSI session: two synchronous Nuitrack files and its segments."""
+
+    name: str = "nuisi_raw"
+    root: str = "../shared/data/nuisi/raw"
+    interaction: str = "rocket_fist_bump"
+    leader_file: str = "Rocket_p1.txt"
+    follower_file: str = "Rocket_p2.txt"
+    segments: list[list[int]] = field(default_factory=lambda: [list(s) for s in ROCKET_SEGMENTS])
+    train_fraction: float = fraction(0.8)
+    rate_hz: float = rule(NUISI_RATE_HZ, above=0)
+    repair_truncated: bool = True
+    filter_glitches: bool = False
+    max_jump: float = rule(0.2, above=0)
+    min_length: int = rule(2, at_least=1)
+
+
+def _glitch_filtered(dataset: Dataset, cfg) -> Dataset:
+    if not cfg.filter_glitches:
+        return dataset
+    from hsmm_study.data.features import filter_dataset_glitches  # numba: loaded when used
+
+    return filter_dataset_glitches(dataset, max_jump=cfg.max_jump)[0]
+
+
+def _npz_file(cfg: NuisiDatasetConfig) -> list[Path]:
+    return [Path(cfg.root) / cfg.file]
+
+
+def _load_npz(cfg: NuisiDatasetConfig) -> Dataset:
+    path = existing_path(_npz_file(cfg)[0], f"the NuiSI file {cfg.file} in {cfg.root}")
+    return _glitch_filtered(read_nuisi_npz(path, cfg.rate_hz, cfg.min_length), cfg)
+
+
+def _raw_files(cfg: NuisiRawDatasetConfig) -> list[Path]:
+    return [Path(cfg.root) / cfg.leader_file, Path(cfg.root) / cfg.follower_file]
+
+
+def _load_raw(cfg: NuisiRawDatasetConfig) -> Dataset:
+    files = _raw_files(cfg)
+    for path in files:
+        existing_path(path, f"raw Nuitrack files {cfg.leader_file} and {cfg.follower_file}")
+    recordings = [read_nuitrack_raw(p, cfg.repair_truncated) for p in files]
+    demos = rebuild_segments(*recordings, [tuple(s) for s in cfg.segments], cfg.interaction,
+                             cfg.train_fraction, cfg.rate_hz,
+                             repair_truncated=cfg.repair_truncated)
+    root = str(Path(cfg.root))
+    check_min_length(demos, cfg.min_length, root)
+    dataset = Dataset("nuisi_raw", tuple(demos), cfg.rate_hz, {"root": root})
+    return _glitch_filtered(dataset, cfg)
+
+
+DATASETS = (
+    DatasetEntry(
+        "nuisi", NuisiDatasetConfig, _load_npz, _npz_file,
+        "NuiSI human-human recordings (`../shared/data/nuisi/traj_data.npz`, 33 train / 11 "
+        "test demonstrations, 29.4 Hz)"),
+    DatasetEntry(
+        "nuisi_raw", NuisiRawDatasetConfig, _load_raw, _raw_files,
+        "NuiSI raw Nuitrack rocket fist bump session (`../shared/data/nuisi/raw`)"),
+)

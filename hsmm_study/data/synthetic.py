@@ -17,18 +17,20 @@ per frame (names in :data:`SEGMENT_NAMES`).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from hsmm_study.config_rules import fraction, rule
 from hsmm_study.data.core import (
     INTERACTIONS,
     Dataset,
     Demonstration,
     arm_columns,
+    check_min_length,
     normalise_interaction,
 )
-from hsmm_study.data.retarget import two_segment_arm_positions
+from hsmm_study.data.registry import DatasetEntry
 
 logger = logging.getLogger(__name__)
 
@@ -53,37 +55,27 @@ class _Phase:
     cycles: tuple[int, ...] = (0,)
 
 
+def _plan(reach_seconds: float, contact: tuple, *own: _Phase,
+          retract_seconds: float) -> tuple[_Phase, ...]:
+    """Rest, reach the ``contact`` pose, the interaction's ``own`` phases, retract, rest."""
+    return (_Phase("rest", 0.8, _REST), _Phase("reach", reach_seconds, contact), *own,
+            _Phase("retract", retract_seconds, _REST), _Phase("rest_end", 0.6, _REST))
+
+
 _PLANS: dict[str, tuple[_Phase, ...]] = {
-    "hand_wave": (
-        _Phase("rest", 0.8, _REST),
-        _Phase("reach", 0.9, _WAVE),
-        _Phase("wave", 0.7, _WAVE, joint=2, amplitude=0.5, cycles=(3, 4)),
-        _Phase("retract", 0.9, _REST),
-        _Phase("rest_end", 0.6, _REST),
-    ),
-    "handshake": (
-        _Phase("rest", 0.8, _REST),
-        _Phase("reach", 0.9, _SHAKE),
-        _Phase("shake", 0.5, _SHAKE, joint=0, amplitude=0.15, cycles=(3, 4)),
-        _Phase("retract", 0.9, _REST),
-        _Phase("rest_end", 0.6, _REST),
-    ),
-    "rocket_fist_bump": (
-        _Phase("rest", 0.8, _REST),
-        _Phase("reach", 0.9, _BUMP_LOW),
-        _Phase("bump", 0.4, _BUMP_LOW),
-        _Phase("up_together", 1.0, _UP),
-        _Phase("retract", 1.1, _REST),
-        _Phase("rest_end", 0.6, _REST),
-    ),
-    "parachute_fist_bump": (
-        _Phase("rest", 0.8, _REST),
-        _Phase("reach", 1.0, _BUMP_HIGH),
-        _Phase("bump", 0.4, _BUMP_HIGH),
+    "hand_wave": _plan(
+        0.9, _WAVE, _Phase("wave", 0.7, _WAVE, joint=2, amplitude=0.5, cycles=(3, 4)),
+        retract_seconds=0.9),
+    "handshake": _plan(
+        0.9, _SHAKE, _Phase("shake", 0.5, _SHAKE, joint=0, amplitude=0.15, cycles=(3, 4)),
+        retract_seconds=0.9),
+    "rocket_fist_bump": _plan(
+        0.9, _BUMP_LOW, _Phase("bump", 0.4, _BUMP_LOW), _Phase("up_together", 1.0, _UP),
+        retract_seconds=1.1),
+    "parachute_fist_bump": _plan(
+        1.0, _BUMP_HIGH, _Phase("bump", 0.4, _BUMP_HIGH),
         _Phase("down_oscillating", 0.6, _DOWN, joint=1, amplitude=0.25, cycles=(2, 3)),
-        _Phase("retract", 0.8, _REST),
-        _Phase("rest_end", 0.6, _REST),
-    ),
+        retract_seconds=0.8),
 }
 
 #: Names of the ground-truth segments per interaction, indexed by ``Demonstration.segments``.
@@ -131,6 +123,10 @@ def _body(rng: np.random.Generator) -> dict[str, float | np.ndarray]:
 
 
 def _positions(angles: np.ndarray, body: dict, noise_std: float, rng: np.random.Generator):
+    # retarget loads numba and pandas: imported when data is generated, so that this
+    # module (the dataset's schema and entry) stays light for the console script
+    from hsmm_study.data.retarget import two_segment_arm_positions
+
     clean = two_segment_arm_positions(angles, body["upper"], body["fore"], body["shoulder"])
     return clean + rng.normal(0.0, noise_std, clean.shape) if noise_std > 0 else clean
 
@@ -228,3 +224,38 @@ def generate_synthetic(
         rate_hz,
         {"segment_names": {name: SEGMENT_NAMES[name] for name in names}},
     )
+
+
+# --------------------------------------------------------------------------- the dataset
+@dataclass
+class SyntheticDatasetConfig:
+    """The built-in synthetic interactions (:func:`generate_synthetic`)."""
+
+    name: str = "synthetic"
+    n_demos_per_interaction: int = rule(24, at_least=1)
+    interactions: list[str] = field(default_factory=lambda: list(INTERACTIONS))
+    rate_hz: float = rule(30.0, above=0)
+    noise_std: float = rule(0.005, at_least=0)
+    max_lag_frames: int = rule(5, at_least=0)
+    train_fraction: float = fraction(0.8)
+    seed: int = rule(0, at_least=0)
+    min_length: int = rule(2, at_least=1)
+    # seconds at rest before the motion starts (NuiSI's segments start at its onset)
+    rest_seconds: float = 0.1
+
+
+def _load(cfg: SyntheticDatasetConfig) -> Dataset:
+    dataset = generate_synthetic(
+        n_demos_per_interaction=cfg.n_demos_per_interaction,
+        interactions=tuple(cfg.interactions), rate_hz=cfg.rate_hz, noise_std=cfg.noise_std,
+        max_lag_frames=cfg.max_lag_frames, train_fraction=cfg.train_fraction,
+        random_state=cfg.seed, rest_seconds=cfg.rest_seconds)
+    check_min_length(dataset, cfg.min_length, "synthetic dataset")
+    return dataset
+
+
+DATASETS = (
+    DatasetEntry("synthetic", SyntheticDatasetConfig, _load,
+                 description="built-in synthetic interactions (`hsmm_study.data.synthetic`), "
+                             "generated, not recorded"),
+)

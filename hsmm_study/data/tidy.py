@@ -19,11 +19,14 @@ from __future__ import annotations
 import csv
 import logging
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+from omegaconf import MISSING
 
+from hsmm_study.config_rules import fraction, rule
 from hsmm_study.data.core import (
     Dataset,
     Demonstration,
@@ -32,7 +35,11 @@ from hsmm_study.data.core import (
     normalise_interaction,
     read_text,
 )
+from hsmm_study.data.registry import DatasetEntry
 from hsmm_study.results import atomic_write_text
+
+if TYPE_CHECKING:  # pandas loads where a file is read or written, not with the schema
+    import pandas as pd
 
 logger = logging.getLogger(__name__)
 
@@ -43,6 +50,8 @@ OPTIONAL_COLUMNS = ("split",)
 
 
 def _read_csv_strict(path: Path, encoding: str | None = None) -> tuple[pd.DataFrame, np.ndarray]:
+    import pandas as pd
+
     text = read_text(path, encoding, "dataset.encoding")  # Excel writes a BOM: allowed
     rows = list(csv.reader(text.splitlines()))
     if not rows:
@@ -87,6 +96,8 @@ def _read_csv_fast(path: Path, encoding: str | None, numeric: Sequence[str],
     """The file through pandas' C parser (numeric columns as float64, labels as text),
     or None when anything is unusual (a parse error, a missing or non-finite value): the
     strict reader then finds the problem and names its line."""
+    import pandas as pd
+
     raw = _csv_header(path, encoding)
     names = [name.strip() for name in raw]
     if not names or len(set(names)) != len(names) or not set(numeric) | set(labels) <= set(names):
@@ -143,6 +154,8 @@ def _read_csv_fast(path: Path, encoding: str | None, numeric: Sequence[str],
 
 
 def _read_parquet(path: Path) -> tuple[pd.DataFrame, np.ndarray]:
+    import pandas as pd
+
     try:
         frame = pd.read_parquet(path)
     except ImportError as error:
@@ -332,6 +345,8 @@ def _grouped(numeric: dict[str, np.ndarray], columns: Sequence[str],
 
 def _numeric(raw: pd.Series, column: str, at) -> np.ndarray:
     """``raw`` as float64; the first missing, non-numeric or non-finite value is an error."""
+    import pandas as pd
+
     if pd.api.types.is_float_dtype(raw.dtype):  # the fast reader's already checked column
         return raw.to_numpy(dtype=float)
     empty = raw.isna() | (raw.astype(str).str.strip() == "")
@@ -352,6 +367,8 @@ def _numeric(raw: pd.Series, column: str, at) -> np.ndarray:
 def _labels(series: pd.Series) -> tuple[np.ndarray, list[str | None]]:
     """Codes of the stripped text values of ``series`` in order of first appearance, and
     the values (None for a missing one)."""
+    import pandas as pd
+
     if isinstance(series.dtype, pd.CategoricalDtype):
         categories = pd.Series(series.cat.categories).astype(str).str.strip()
         category_codes, stripped = pd.factorize(categories)
@@ -384,6 +401,8 @@ def _inconstant(sorted_values: np.ndarray, values: list, sorted_codes: np.ndarra
 
 def to_tidy_frame(dataset: Dataset) -> pd.DataFrame:
     """The tidy table of a dataset; leader and follower columns get a role prefix."""
+    import pandas as pd
+
     tables = []
     for demo in dataset:
         table = {
@@ -408,3 +427,43 @@ def write_tidy(dataset: Dataset, path: str | Path, float_format: str = "%.6f") -
     text = to_tidy_frame(dataset).to_csv(index=False, float_format=float_format,
                                          lineterminator="\n")
     return atomic_write_text(Path(path), text)
+
+
+# --------------------------------------------------------------------------- the dataset
+@dataclass
+class TidyDatasetConfig:
+    """A tidy CSV/Parquet file (``docs/data.md``); ``follower: []`` for leader-only data.
+
+    Demonstrations without a ``split`` get the per-interaction first-``train_fraction``
+    split unless ``split_unlabelled`` is false.
+    """
+
+    name: str = "tidy"
+    path: str = MISSING
+    leader: list[str] = MISSING
+    follower: list[str] = field(default_factory=list)
+    # Columns of the file to skip (e.g. the follower's, for leader-only classification).
+    ignore: list[str] = field(default_factory=list)
+    rate_hz: float = rule(MISSING, above=0)
+    split_unlabelled: bool = True
+    train_fraction: float = fraction(0.8)
+    min_length: int = rule(2, at_least=1)
+    # Text encoding of a CSV; null: UTF-8 (a byte-order mark allowed), e.g. latin-1, utf-16.
+    encoding: str | None = None
+    # Unit of the follower's columns (m for positions, rad for joint angles).
+    units: str = "m"
+
+
+def _file(cfg: TidyDatasetConfig) -> list[Path]:
+    return [Path(cfg.path)]
+
+
+def _load(cfg: TidyDatasetConfig) -> Dataset:
+    from hsmm_study.data.loading import split_unlabelled  # features (numba): when used
+
+    dataset = read_tidy(cfg.path, cfg.leader, cfg.follower, cfg.rate_hz,
+                        min_length=cfg.min_length, ignore=cfg.ignore, encoding=cfg.encoding)
+    return split_unlabelled(dataset, cfg.train_fraction) if cfg.split_unlabelled else dataset
+
+
+DATASETS = (DatasetEntry("tidy", TidyDatasetConfig, _load, _file, "user-supplied tidy CSV"),)

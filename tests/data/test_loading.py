@@ -2,29 +2,76 @@ import dataclasses
 from pathlib import Path
 
 import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
+from hsmm_study.config import CONF_DIR, register_configs
 from hsmm_study.data import (
-    DATASET_SCHEMAS,
     NuisiDatasetConfig,
     SyntheticDatasetConfig,
     TidyDatasetConfig,
     load_dataset,
 )
 from hsmm_study.data.loading import as_dataset_config, split_unlabelled
+from hsmm_study.data.registry import dataset_entries, dataset_entry
 from hsmm_study.data.synthetic import generate_synthetic
 from hsmm_study.data.tidy import write_tidy
 from tests.conftest import shared_path
 
-CONF = Path(__file__).resolve().parents[2] / "conf" / "dataset"
+CONF = CONF_DIR / "dataset"
+YAMLS = sorted(p.stem for p in CONF.glob("*.yaml"))
 
 
-@pytest.mark.parametrize("name", sorted(DATASET_SCHEMAS))
-def test_yaml_matches_dataclass_defaults(name):
+def composed_datasets(names) -> dict:
+    """``cfg.dataset`` of ``hsmm-study dataset=<name>`` for each name (Hydra's public API)."""
+    register_configs()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            return {n: compose("config", overrides=[f"dataset={n}"]).dataset for n in names}
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def test_every_package_dataset_has_its_yaml():
+    package = sorted(e.name for e in dataset_entries()
+                     if e.schema.__module__.startswith("hsmm_study.data."))
+    assert package == YAMLS
+
+
+@pytest.mark.parametrize("name", YAMLS)
+def test_yaml_is_its_schema_plus_the_values_that_differ(name):
+    """Each conf/dataset YAML types itself with its schema and lists only the values that
+    differ from the schema's defaults; composed, the dataset node is the schema's defaults
+    updated by those values, typed by the schema."""
     yaml = OmegaConf.load(CONF / f"{name}.yaml")
-    schema = OmegaConf.structured(DATASET_SCHEMAS[name])
-    assert OmegaConf.to_container(yaml) == OmegaConf.to_container(schema)
-    assert yaml.name == name
+    assert list(yaml.defaults) == [f"/schema/dataset/{name}@_here_", "_self_"]
+    own = OmegaConf.masked_copy(yaml, [k for k in yaml if k != "defaults"])
+    schema = OmegaConf.structured(dataset_entry(name).schema)
+    assert own.name == name == schema.name
+    same = [k for k in own if k != "name" and OmegaConf.select(schema, k) == own[k]]
+    assert not same, f"{name}.yaml repeats the schema's defaults of {same}"
+    composed = composed_datasets([name])[name]
+    assert OmegaConf.get_type(composed) is dataset_entry(name).schema
+    expected = OmegaConf.merge(schema, own)
+    assert OmegaConf.to_container(composed) == OmegaConf.to_container(expected)
+    assert list(composed) == list(expected)  # the schema's key order
+
+
+def test_misspelt_dataset_key_fails_at_composition():
+    from hydra.errors import ConfigCompositionException
+
+    register_configs()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            with pytest.raises(ConfigCompositionException, match="dataset.rott"):
+                compose("config", overrides=["dataset=nuisi", "dataset.rott=1"])
+            with pytest.raises(ConfigCompositionException, match="dataset.max_jump"):
+                compose("config", overrides=["dataset=nuisi", "dataset.max_jump=far"])
+    finally:
+        GlobalHydra.instance().clear()
 
 
 def test_synthetic_from_dataclass_dictconfig_and_mapping():
@@ -39,7 +86,7 @@ def test_synthetic_from_dataclass_dictconfig_and_mapping():
 
 
 def test_default_config_is_synthetic_and_loads():
-    config = OmegaConf.load(CONF / "synthetic.yaml")
+    config = composed_datasets(["synthetic"])["synthetic"]
     dataset = load_dataset(config)
     assert dataset.name == "synthetic"
     assert len(dataset) == 4 * config.n_demos_per_interaction
@@ -98,9 +145,8 @@ def test_real_dataset_configs_from_yaml(monkeypatch):
     shared_path("nuisi", "traj_data.npz")
     shared_path("buetepage_hr", "traj_data.npz")
     monkeypatch.chdir(Path(__file__).resolve().parents[2])  # relative defaults: the repo root
-    nuisi = load_dataset(OmegaConf.load(CONF / "nuisi.yaml"))
-    raw = load_dataset(OmegaConf.load(CONF / "nuisi_raw.yaml"))
-    hr = load_dataset(OmegaConf.load(CONF / "buetepage_hr.yaml"))
+    composed = composed_datasets(["nuisi", "nuisi_raw", "buetepage_hr"])
+    nuisi, raw, hr = (load_dataset(cfg) for cfg in composed.values())
     assert (len(nuisi), len(raw), len(hr)) == (44, 12, 41)
     filtered = load_dataset(as_dataset_config({"name": "nuisi", "filter_glitches": True}))
     assert len(filtered) == 44
