@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from hsmm_study.config import EXPERIMENTS
+from hsmm_study.data.registry import dataset_entries
 from hsmm_study.plotting import study as plot_study
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import (
@@ -194,16 +195,7 @@ def main_runs(runs: list[Run]) -> tuple[list[Run], str]:
 
 # -- method and data ---------------------------------------------------------------------
 
-DATA_SOURCES = {
-    "synthetic": "built-in synthetic interactions (`hsmm_study.data.synthetic`), generated, "
-                 "not recorded",
-    "nuisi": "NuiSI human-human recordings (`../shared/data/nuisi/traj_data.npz`, 33 train / "
-             "11 test demonstrations, 29.4 Hz)",
-    "nuisi_raw": "NuiSI raw Nuitrack rocket fist bump session (`../shared/data/nuisi/raw`)",
-    "buetepage_hr": "Bütepage et al. human-robot data (`../shared/data/buetepage_hr`)",
-    "buetepage_hh": "Bütepage et al. human-human recordings (user-supplied)",
-    "tidy": "user-supplied tidy CSV",
-}
+DATA_SOURCES = {entry.name: entry.description for entry in dataset_entries()}
 
 
 def study_source(run: Run) -> str:

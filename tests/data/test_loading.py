@@ -59,6 +59,16 @@ def test_yaml_is_its_schema_plus_the_values_that_differ(name):
     assert list(composed) == list(expected)  # the schema's key order
 
 
+def test_docs_list_the_tidy_keys_and_defaults_of_the_schema():
+    """docs/data.md's block of the tidy keys: the schema's keys, defaults and ??? (required)."""
+    text = (CONF_DIR.parent / "docs" / "data.md").read_text(encoding="utf-8")
+    start = text.index("```yaml\n# The keys of dataset=tidy") + len("```yaml\n")
+    block = text[start:text.index("```", start)]
+    documented = OmegaConf.to_container(OmegaConf.create(block))
+    assert documented == OmegaConf.to_container(OmegaConf.structured(TidyDatasetConfig))
+    assert documented["rate_hz"] == "???"
+
+
 def test_misspelt_dataset_key_fails_at_composition():
     from hydra.errors import ConfigCompositionException
 
