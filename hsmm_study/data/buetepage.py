@@ -32,7 +32,13 @@ from hsmm_study.data.core import (
     read_text,
 )
 from hsmm_study.data.registry import DatasetEntry
-from hsmm_study.data.safe_npz import load_train_test, numeric_array
+from hsmm_study.data.safe_npz import (
+    TrajDataConfig,
+    existing_traj_data,
+    load_train_test,
+    numeric_array,
+    traj_data_file,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -388,12 +394,11 @@ class BuetepageHHDatasetConfig:
 
 
 @dataclass
-class BuetepageHRDatasetConfig:
+class BuetepageHRDatasetConfig(TrajDataConfig):
     """The preprocessed Bütepage human-robot file ``root/file``."""
 
     name: str = "buetepage_hr"
     root: str = "../shared/data/buetepage_hr"
-    file: str = "traj_data.npz"
     rate_hz: float = rule(HR_RATE_HZ, above=0)
     trim_inactive: bool = False
     min_length: int = rule(2, at_least=1)
@@ -414,12 +419,8 @@ def _load_hh(cfg: BuetepageHHDatasetConfig) -> Dataset:
                              min_length=cfg.min_length)
 
 
-def _hr_file(cfg: BuetepageHRDatasetConfig) -> list[Path]:
-    return [Path(cfg.root) / cfg.file]
-
-
 def _load_hr(cfg: BuetepageHRDatasetConfig) -> Dataset:
-    path = existing_path(_hr_file(cfg)[0], f"the Bütepage file {cfg.file} in {cfg.root}")
+    path = existing_traj_data(cfg, "Bütepage")
     return read_buetepage_hr(path, cfg.rate_hz, cfg.trim_inactive, cfg.min_length)
 
 
@@ -427,7 +428,7 @@ DATASETS = (
     DatasetEntry("buetepage_hh", BuetepageHHDatasetConfig, _load_hh, _hh_inputs,
                  "Bütepage et al. human-human recordings (user-supplied)"),
     # the follower is the YuMi arm's joint angles (radians, ../shared/data/README.md)
-    DatasetEntry("buetepage_hr", BuetepageHRDatasetConfig, _load_hr, _hr_file,
+    DatasetEntry("buetepage_hr", BuetepageHRDatasetConfig, _load_hr, traj_data_file,
                  "Bütepage et al. human-robot data (`../shared/data/buetepage_hr`)",
                  units="rad"),
 )

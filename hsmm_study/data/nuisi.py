@@ -33,7 +33,13 @@ from hsmm_study.data.core import (
     read_text,
 )
 from hsmm_study.data.registry import DatasetEntry
-from hsmm_study.data.safe_npz import load_train_test, numeric_array
+from hsmm_study.data.safe_npz import (
+    TrajDataConfig,
+    existing_traj_data,
+    load_train_test,
+    numeric_array,
+    traj_data_file,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -280,12 +286,11 @@ def rebuild_segments(
 
 # --------------------------------------------------------------------------- the datasets
 @dataclass
-class NuisiDatasetConfig:
+class NuisiDatasetConfig(TrajDataConfig):
     """The preprocessed NuiSI file ``root/file``."""
 
     name: str = "nuisi"
     root: str = "../shared/data/nuisi"
-    file: str = "traj_data.npz"
     rate_hz: float = rule(NUISI_RATE_HZ, above=0)
     # glitch filter (hsmm_study.data.features.filter_glitches): wrist jumps over max_jump m
     filter_glitches: bool = False
@@ -319,12 +324,8 @@ def _glitch_filtered(dataset: Dataset, cfg) -> Dataset:
     return filter_dataset_glitches(dataset, max_jump=cfg.max_jump)[0]
 
 
-def _npz_file(cfg: NuisiDatasetConfig) -> list[Path]:
-    return [Path(cfg.root) / cfg.file]
-
-
 def _load_npz(cfg: NuisiDatasetConfig) -> Dataset:
-    path = existing_path(_npz_file(cfg)[0], f"the NuiSI file {cfg.file} in {cfg.root}")
+    path = existing_traj_data(cfg, "NuiSI")
     return _glitch_filtered(read_nuisi_npz(path, cfg.rate_hz, cfg.min_length), cfg)
 
 
@@ -348,7 +349,7 @@ def _load_raw(cfg: NuisiRawDatasetConfig) -> Dataset:
 
 DATASETS = (
     DatasetEntry(
-        "nuisi", NuisiDatasetConfig, _load_npz, _npz_file,
+        "nuisi", NuisiDatasetConfig, _load_npz, traj_data_file,
         "NuiSI human-human recordings (`../shared/data/nuisi/traj_data.npz`, 33 train / 11 "
         "test demonstrations, 29.4 Hz)"),
     DatasetEntry(

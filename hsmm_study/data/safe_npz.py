@@ -13,9 +13,14 @@ from __future__ import annotations
 import io
 import pickle
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from omegaconf import MISSING
+
+from hsmm_study.config_rules import rule
+from hsmm_study.data.core import existing_path
 
 _ALLOWED = {
     ("numpy", "ndarray"),
@@ -153,3 +158,25 @@ def numeric_array(values, where: str) -> np.ndarray:
     except (ValueError, TypeError) as error:
         raise ValueError(f"{where}: expected numbers, found {array.dtype} values "
                          f"({error})") from error
+
+
+@dataclass
+class TrajDataConfig:
+    """The keys every reader of a published ``traj_data.npz`` has, first: its name, the
+    file ``root/file`` and the frame rate. A dataset's schema derives from it and sets
+    its own defaults (a field set again keeps its place)."""
+
+    name: str = MISSING
+    root: str = MISSING
+    file: str = "traj_data.npz"
+    rate_hz: float = rule(MISSING, above=0)
+
+
+def traj_data_file(cfg: TrajDataConfig) -> list[Path]:
+    """The one input file of such a dataset: ``root/file``."""
+    return [Path(cfg.root) / cfg.file]
+
+
+def existing_traj_data(cfg: TrajDataConfig, what: str) -> Path:
+    """``root/file`` when it exists, else a ValueError naming it and "the ``what`` file"."""
+    return existing_path(traj_data_file(cfg)[0], f"the {what} file {cfg.file} in {cfg.root}")
