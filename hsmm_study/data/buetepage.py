@@ -32,13 +32,7 @@ from hsmm_study.data.core import (
     read_text,
 )
 from hsmm_study.data.registry import DatasetEntry
-from hsmm_study.data.safe_npz import (
-    TrajDataConfig,
-    existing_traj_data,
-    load_train_test,
-    numeric_array,
-    traj_data_file,
-)
+from hsmm_study.data.safe_npz import TrajDataConfig, load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
 
@@ -420,7 +414,7 @@ def _load_hh(cfg: BuetepageHHDatasetConfig) -> Dataset:
 
 
 def _load_hr(cfg: BuetepageHRDatasetConfig) -> Dataset:
-    path = existing_traj_data(cfg, "Bütepage")
+    path = cfg.existing_file("Bütepage")
     return read_buetepage_hr(path, cfg.rate_hz, cfg.trim_inactive, cfg.min_length)
 
 
@@ -428,7 +422,8 @@ DATASETS = (
     DatasetEntry("buetepage_hh", BuetepageHHDatasetConfig, _load_hh, _hh_inputs,
                  "Bütepage et al. human-human recordings (user-supplied)"),
     # the follower is the YuMi arm's joint angles (radians, ../shared/data/README.md)
-    DatasetEntry("buetepage_hr", BuetepageHRDatasetConfig, _load_hr, traj_data_file,
+    DatasetEntry("buetepage_hr", BuetepageHRDatasetConfig, _load_hr,
+                 BuetepageHRDatasetConfig.input_files,
                  "Bütepage et al. human-robot data (`../shared/data/buetepage_hr`)",
                  units="rad"),
 )

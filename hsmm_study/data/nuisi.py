@@ -33,13 +33,7 @@ from hsmm_study.data.core import (
     read_text,
 )
 from hsmm_study.data.registry import DatasetEntry
-from hsmm_study.data.safe_npz import (
-    TrajDataConfig,
-    existing_traj_data,
-    load_train_test,
-    numeric_array,
-    traj_data_file,
-)
+from hsmm_study.data.safe_npz import TrajDataConfig, load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
 
@@ -325,7 +319,7 @@ def _glitch_filtered(dataset: Dataset, cfg) -> Dataset:
 
 
 def _load_npz(cfg: NuisiDatasetConfig) -> Dataset:
-    path = existing_traj_data(cfg, "NuiSI")
+    path = cfg.existing_file("NuiSI")
     return _glitch_filtered(read_nuisi_npz(path, cfg.rate_hz, cfg.min_length), cfg)
 
 
@@ -349,7 +343,7 @@ def _load_raw(cfg: NuisiRawDatasetConfig) -> Dataset:
 
 DATASETS = (
     DatasetEntry(
-        "nuisi", NuisiDatasetConfig, _load_npz, traj_data_file,
+        "nuisi", NuisiDatasetConfig, _load_npz, NuisiDatasetConfig.input_files,
         "NuiSI human-human recordings (`../shared/data/nuisi/traj_data.npz`, 33 train / 11 "
         "test demonstrations, 29.4 Hz)"),
     DatasetEntry(

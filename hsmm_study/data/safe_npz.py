@@ -171,12 +171,10 @@ class TrajDataConfig:
     file: str = "traj_data.npz"
     rate_hz: float = rule(MISSING, above=0)
 
+    def input_files(self) -> list[Path]:
+        """The one input file: ``root/file``."""
+        return [Path(self.root) / self.file]
 
-def traj_data_file(cfg: TrajDataConfig) -> list[Path]:
-    """The one input file of such a dataset: ``root/file``."""
-    return [Path(cfg.root) / cfg.file]
-
-
-def existing_traj_data(cfg: TrajDataConfig, what: str) -> Path:
-    """``root/file`` when it exists, else a ValueError naming it and "the ``what`` file"."""
-    return existing_path(traj_data_file(cfg)[0], f"the {what} file {cfg.file} in {cfg.root}")
+    def existing_file(self, what: str) -> Path:
+        """``root/file`` when it exists, else a ValueError naming it and "the ``what`` file"."""
+        return existing_path(self.input_files()[0], f"the {what} file {self.file} in {self.root}")
