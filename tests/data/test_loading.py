@@ -160,3 +160,15 @@ def test_real_dataset_configs_from_yaml(monkeypatch):
     assert (len(nuisi), len(raw), len(hr)) == (44, 12, 41)
     filtered = load_dataset(as_dataset_config({"name": "nuisi", "filter_glitches": True}))
     assert len(filtered) == 44
+
+
+def test_public_api_exports_what_a_notebook_needs():
+    import hsmm_study.data as data
+
+    needed = {"load_dataset", "generate_synthetic", "read_nuisi_npz", "read_nuitrack_raw",
+              "read_buetepage_hr", "read_buetepage_hh", "read_tidy", "Dataset",
+              "Demonstration", "register_dataset", "DatasetEntry"}
+    assert needed <= set(data.__all__)
+    assert all(getattr(data, name) is not None for name in data.__all__)
+    assert data.load_dataset({"name": "synthetic", "n_demos_per_interaction": 1}).name == \
+        "synthetic"
