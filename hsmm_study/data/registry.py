@@ -91,7 +91,6 @@ def _discover() -> None:
     global _discovered
     if _discovered:
         return
-    _discovered = True
     package = importlib.import_module("hsmm_study.data")
     for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}."):
         spec = importlib.util.find_spec(info.name)
@@ -99,6 +98,7 @@ def _discover() -> None:
         if source and _DEFINES_DATASETS.search(source):
             for entry in importlib.import_module(info.name).DATASETS:
                 _add(entry)
+    _discovered = True
 
 
 def register_dataset(entry: DatasetEntry) -> DatasetEntry:
