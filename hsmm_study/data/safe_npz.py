@@ -13,9 +13,14 @@ from __future__ import annotations
 import io
 import pickle
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from omegaconf import MISSING
+
+from hsmm_study.config_rules import rule
+from hsmm_study.data.core import existing_path
 
 _ALLOWED = {
     ("numpy", "ndarray"),
@@ -153,3 +158,23 @@ def numeric_array(values, where: str) -> np.ndarray:
     except (ValueError, TypeError) as error:
         raise ValueError(f"{where}: expected numbers, found {array.dtype} values "
                          f"({error})") from error
+
+
+@dataclass
+class TrajDataConfig:
+    """The keys every reader of a published ``traj_data.npz`` has, first: its name, the
+    file ``root/file`` and the frame rate. A dataset's schema derives from it and sets
+    its own defaults (a field set again keeps its place)."""
+
+    name: str = MISSING
+    root: str = MISSING
+    file: str = "traj_data.npz"
+    rate_hz: float = rule(MISSING, above=0)
+
+    def input_files(self) -> list[Path]:
+        """The one input file: ``root/file``."""
+        return [Path(self.root) / self.file]
+
+    def existing_file(self, what: str) -> Path:
+        """``root/file`` when it exists, else a ValueError naming it and "the ``what`` file"."""
+        return existing_path(self.input_files()[0], f"the {what} file {self.file} in {self.root}")

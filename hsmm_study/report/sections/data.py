@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from hsmm_study.data.registry import dataset_entries
 from hsmm_study.experiments.registry import experiments
 from hsmm_study.report import reference as ref
 from hsmm_study.report.context import SIMULATED_STUDY_DIR, Context, config_value, folder_label
@@ -14,16 +15,7 @@ from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 
-DATA_SOURCES = {
-    "synthetic": "built-in synthetic interactions (`hsmm_study.data.synthetic`), generated, "
-                 "not recorded",
-    "nuisi": "NuiSI human-human recordings (`../shared/data/nuisi/traj_data.npz`, 33 train / "
-             "11 test demonstrations, 29.4 Hz)",
-    "nuisi_raw": "NuiSI raw Nuitrack rocket fist bump session (`../shared/data/nuisi/raw`)",
-    "buetepage_hr": "Bütepage et al. human-robot data (`../shared/data/buetepage_hr`)",
-    "buetepage_hh": "Bütepage et al. human-human recordings (user-supplied)",
-    "tidy": "user-supplied tidy CSV",
-}
+DATA_SOURCES = {entry.name: entry.description for entry in dataset_entries()}
 
 
 def study_source(run: Run) -> str:
