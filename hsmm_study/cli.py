@@ -7,35 +7,37 @@ works from any folder) and runs the job in Hydra's output folder
 holds complete results for the same config and unchanged input files is skipped
 (resume); changed input files run it again (the old manifest is removed first, so the
 folder never vouches for stale results); a different config is refused (exit code 2), so
-a folder never holds results labelled with another run's settings. ``hsmm-study collect
-MULTIRUN_DIR`` merges a sweep's results;
-``hsmm-study report [RESULTS_DIR]`` rebuilds ``reports/`` from collected runs and
-``hsmm-study reproduce`` reruns every experiment that feeds the report (the plan in
-``conf/reproduce/plan.yaml``, :mod:`hsmm_study.reproduction`), then rebuilds it;
-``hsmm-study study RATINGS --out DIR`` is the short form of the user-study analysis.
+a folder never holds results labelled with another run's settings. The subcommands
+(:data:`COMMANDS`): ``collect MULTIRUN_DIR`` merges a sweep's results, ``report`` rebuilds
+``reports/`` from collected runs, ``reproduce`` reruns every experiment that feeds the
+report (``conf/reproduce/plan.yaml``, :mod:`hsmm_study.reproduction`) and ``study RATINGS
+--out DIR`` is the short form of the user-study analysis. ``hsmm-study --help`` is one
+screen built from ``conf/`` (:func:`help_text`).
+
+Hydra reads ``sys.argv`` itself (:func:`main` never rewrites it). A bad override or value
+is one ``error:`` line and exit code 2 (:func:`error_lines`): :func:`main` sets Hydra's
+public switch ``HYDRA_FULL_ERROR=1`` for the call, so Hydra raises instead of printing;
+set by the user, Hydra's full traceback is kept.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import logging
 import os
 import sys
+import textwrap
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import ConfigCompositionException, HydraException, MissingConfigException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
+from omegaconf.errors import OmegaConfBaseException
 
-from hsmm_study import reproduction
-from hsmm_study.config import CONF_DIR, check_overrides
-from hsmm_study.results import (
-    MANIFEST_FILE,
-    RESULTS_FILE,
-    atomic_write_csv,
-    collect,
-)
+from hsmm_study.config_rules import describe_validation_error
 
 logger = logging.getLogger(__name__)
 
@@ -83,13 +85,19 @@ class SweepProgress(Callback):
             self._bar = None
 
 
-#: Set by ``--debug``: bad-input errors raise with their traceback instead of one line.
-_DEBUG = False
+#: ``conf/`` beside the package, as :data:`hsmm_study.config.CONF_DIR` (a test keeps them
+#: equal); named here so that ``--help`` does not import the schemas (and numpy).
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+#: The environment switch of full tracebacks (Hydra's own, public and documented).
+FULL_ERROR_ENV = "HYDRA_FULL_ERROR"
+TRACEBACK_HINT = f"hint: {FULL_ERROR_ENV}=1 hsmm-study ... shows the full traceback"
+
+#: True while :func:`main` turns errors into one line (the user did not set HYDRA_FULL_ERROR).
+_one_line_errors = False
 
 
-def full_errors() -> bool:
-    """True when errors should keep their traceback (``--debug`` or HYDRA_FULL_ERROR=1)."""
-    return _DEBUG or os.environ.get("HYDRA_FULL_ERROR") == "1"
+def _one_line(text: str) -> str:
+    return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
@@ -97,10 +105,10 @@ def _hydra_entry(cfg: DictConfig) -> None:
     try:
         _run_configured(cfg)
     except (ValueError, TypeError) as exc:  # bad input: one line, exit code 2
-        if full_errors():
+        if not _one_line_errors:
             raise
-        print(f"error: {exc}\n(the full traceback: hsmm-study --debug ... or "
-              "HYDRA_FULL_ERROR=1)", file=sys.stderr)
+        # here, not in main(): Hydra would first print "Error executing job with overrides"
+        print(f"error: {_one_line(exc)}\n{TRACEBACK_HINT}", file=sys.stderr)
         sys.exit(2)
 
 
@@ -109,6 +117,7 @@ def _run_configured(cfg: DictConfig) -> None:
     import pandas as pd
 
     from hsmm_study.experiments.jobs import experiment_module, run_job, summary_table
+    from hsmm_study.results import MANIFEST_FILE, RESULTS_FILE
 
     hydra_cfg = HydraConfig.get()
     output_dir = Path(hydra_cfg.runtime.output_dir)
@@ -124,12 +133,78 @@ def _run_configured(cfg: DictConfig) -> None:
           f"manifest in {output_dir / MANIFEST_FILE}")
 
 
+def _is_schema(path: str) -> bool:
+    """A structured-config schema's name (``*_schema``, or under ``schema/``), never a choice."""
+    return any(part == "schema" or part.endswith("_schema") for part in path.split("/"))
+
+
+def config_groups() -> dict[str, str | None]:
+    """Group -> its default option, from the defaults list of ``conf/config.yaml``."""
+    import yaml  # lazily: only --help and the error messages read the YAML
+
+    defaults = yaml.safe_load((CONF_DIR / "config.yaml").read_text(encoding="utf-8"))
+    groups: dict[str, str | None] = {}
+    for entry in defaults.get("defaults", []):
+        if isinstance(entry, dict):
+            ((key, value),) = entry.items()
+            group = key.split()[-1].strip("/")  # "optional study", "override hydra/launcher"
+            if not _is_schema(group):
+                groups[group] = value
+    return groups
+
+
+def group_options(group: str, also=()) -> list[str]:
+    """The options of config ``group``: its YAML files under ``conf/`` (``report/x`` for
+    a subfolder's), plus ``also`` (e.g. Hydra's own launchers), without schemas."""
+    folder = CONF_DIR / group
+    found = {p.relative_to(folder).with_suffix("").as_posix() for p in folder.rglob("*.yaml")}
+    return sorted(o for o in found | set(also) if not _is_schema(o))
+
+
+def _shown(options: list[str], default: str | None = None) -> str:
+    """Options for a listing: a subfolder's as ``report/...``; ``*`` marks the default."""
+    top = [f"{o}*" if o == default else o for o in options if "/" not in o]
+    folders = sorted({o.split("/")[0] for o in options if "/" in o})
+    return ", ".join(top + [f"{f}/..." for f in folders])
+
+
+def _missing_option(exc: MissingConfigException) -> str:
+    """``dataset=nusi``: the group, the option, the nearest options and the real ones."""
+    missing = str(exc.missing_cfg_file)
+    groups = sorted(config_groups(), key=len, reverse=True)
+    group = next((g for g in groups if missing.startswith(f"{g}/")), missing.rpartition("/")[0])
+    option = missing[len(group) + 1:]
+    # Hydra's own groups (hydra/launcher: basic, joblib, ...) are partly outside conf/
+    options = group_options(group, exc.options or () if group.startswith("hydra/") else ())
+    if not options:
+        return _one_line(exc)
+    close = difflib.get_close_matches(option, options, n=3)
+    guess = f" (did you mean {' or '.join(close)}?)" if close else ""
+    return f"config group {group} has no option {option!r}{guess}; options: {_shown(options)}"
+
+
+def error_lines(exc: BaseException) -> list[str]:
+    """The ``error:`` line (and at most one ``hint:`` line) of an error Hydra raised for
+    the command line, or of bad input: a missing group option, an unknown key, a value
+    outside its field's type or words
+    (:func:`hsmm_study.config_rules.describe_validation_error`)."""
+    cause = exc.__cause__
+    if isinstance(exc, MissingConfigException) and exc.missing_cfg_file:
+        return [f"error: {_missing_option(exc)}"]
+    if isinstance(exc, ConfigCompositionException) and isinstance(cause, OmegaConfBaseException) \
+            and cause.full_key:
+        return [f"error: {describe_validation_error(cause)}"]
+    if isinstance(exc, OmegaConfBaseException) and exc.full_key:
+        return [f"error: {describe_validation_error(exc)}"]
+    return [f"error: {_one_line(exc)}", TRACEBACK_HINT]
+
+
 def collect_main(argv: list[str]) -> int:
     """``hsmm-study collect MULTIRUN_DIR [--output FILE]``."""
-    parser = argparse.ArgumentParser(
-        prog="hsmm-study collect",
-        description="Merge the results of every complete job of a multirun folder.",
-    )
+    from hsmm_study.results import atomic_write_csv, collect
+
+    parser = argparse.ArgumentParser(prog="hsmm-study collect",
+                                     description=COMMANDS["collect"][1])
     parser.add_argument("multirun_dir", type=Path)
     parser.add_argument("--output", type=Path, default=None,
                         help="where to write the merged CSV (default MULTIRUN_DIR/collected.csv)")
@@ -148,10 +223,10 @@ def collect_main(argv: list[str]) -> int:
 def reproduce_main(argv: list[str]) -> int:
     """``hsmm-study reproduce``: run the report's plan (``conf/reproduce/plan.yaml``), then
     rebuild the report from its runs."""
-    parser = argparse.ArgumentParser(
-        prog="hsmm-study reproduce",
-        description="Rerun every experiment that feeds the report (the steps of "
-                    "conf/reproduce/plan.yaml), then rebuild the report.")
+    from hsmm_study import reproduction  # lazily: it imports the experiment registry
+
+    parser = argparse.ArgumentParser(prog="hsmm-study reproduce",
+                                     description=COMMANDS["reproduce"][1])
     parser.add_argument("--results", type=Path, default=None,
                         help="folder for the runs (relative to the working directory, like "
                              "--out; default outputs/reproduce in the repository)")
@@ -188,45 +263,123 @@ def reproduce_main(argv: list[str]) -> int:
     return 0
 
 
+def _report_main(argv: list[str]) -> int:
+    from hsmm_study.report.build import main as report_main
+
+    return report_main(argv)
+
+
+def _study_main(argv: list[str]) -> int:
+    from hsmm_study.study.analysis import main as study_main
+
+    return study_main(argv)
+
+
+#: The subcommands: name -> (arguments, one-line description, entry point).
+COMMANDS = {
+    "collect": ("MULTIRUN_DIR", "Merge the results of every complete job of a multirun folder.",
+                collect_main),
+    "report": ("[RESULTS_DIR]", "Rebuild reports/ from the collected runs.", _report_main),
+    "study": ("RATINGS --out DIR", "The user-study analysis of questionnaire CSVs.",
+              _study_main),
+    "reproduce": ("", "Rerun the steps of conf/reproduce/plan.yaml, rebuild the report.",
+                  reproduce_main),
+}
+
+
+def help_text(width: int = 88) -> str:
+    """``hsmm-study --help``: usage, the subcommands, the experiments and the config groups
+    with their options (read from ``conf/``, no schemas), and where the full config is."""
+    groups = config_groups()
+    experiments = group_options("experiment")
+    commands = {f"{name} {args}".strip(): text for name, (args, text, _) in COMMANDS.items()}
+    pad = max(map(len, commands)) + 2
+
+    def wrapped(text: str, indent: str = "  ") -> list[str]:
+        return textwrap.wrap(text, width, initial_indent=indent, subsequent_indent=indent)
+
+    lines = [
+        "usage: hsmm-study [KEY=VALUE ...] [-m] [--cfg job] [--hydra-help]",
+        "       hsmm-study COMMAND [-h] ...",
+        "",
+        "Runs the experiment the overrides configure (-m: a sweep over comma-separated",
+        "values), e.g.  hsmm-study experiment=model_comparison dataset=nuisi model.reg=1e-3",
+        "",
+        "commands:",
+        *(f"  {usage.ljust(pad)}{text}" for usage, text in commands.items()),
+        "",
+        "experiments (experiment=NAME, conf/experiment/; * the default):",
+        *wrapped(_shown([o for o in experiments if "/" not in o], groups.get("experiment"))),
+    ]
+    for folder in sorted({o.split("/")[0] for o in experiments if "/" in o}):
+        lines += wrapped(f"{folder}/NAME: the same experiments with the settings of "
+                         f"conf/experiment/{folder}/")
+    lines += ["", "config groups (GROUP=OPTION; * the default):"]
+    others = {g: d for g, d in groups.items() if g != "experiment"}
+    gpad = max(map(len, others), default=0) + 2
+    for group, default in others.items():
+        options = group_options(group, [default] if default else [])
+        lines += textwrap.wrap(_shown(options, default), width,
+                               initial_indent=f"  {group.ljust(gpad)}",
+                               subsequent_indent=" " * (gpad + 2))
+    lines += [
+        "",
+        "every key and its value: hsmm-study [OVERRIDES] --cfg job; Hydra's own flags:",
+        "hsmm-study --hydra-help. A bad override is one error line (exit code 2);",
+        f"{FULL_ERROR_ENV}=1 hsmm-study ... shows the full traceback.",
+    ]
+    return "\n".join(lines)
+
+
+def _run_hydra() -> int:
+    """The Hydra path, on the real ``sys.argv``: one ``error:`` line and exit code 2 for a
+    bad override or value unless the user set HYDRA_FULL_ERROR=1."""
+    global _one_line_errors
+    from hsmm_study.config import register_configs  # lazily: the schemas import numpy
+
+    register_configs()
+    if os.environ.get(FULL_ERROR_ENV) == "1":  # the user's: Hydra's own full traceback
+        _hydra_entry()
+        return 0
+    os.environ[FULL_ERROR_ENV] = "1"  # Hydra raises instead of printing and exiting 1
+    _one_line_errors = True
+    try:
+        _hydra_entry()
+    except (HydraException, OmegaConfBaseException, ValueError, TypeError) as exc:
+        print("\n".join(error_lines(exc)), file=sys.stderr)
+        return 2
+    except SystemExit as stop:  # a job's one-line error, argparse's usage error
+        return stop.code if isinstance(stop.code, int) else 1
+    finally:
+        os.environ.pop(FULL_ERROR_ENV, None)
+        _one_line_errors = False
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Console-script entry point."""
-    global _DEBUG
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if "--debug" in argv:
-        _DEBUG = True
-        argv = [a for a in argv if a != "--debug"]
-    if argv and argv[0] == "collect":
-        return collect_main(argv[1:])
-    if argv and argv[0] == "report":
-        from hsmm_study.report.build import main as report_main
+    """Console-script entry point: a subcommand of :data:`COMMANDS`, the help, or Hydra.
 
-        return report_main(argv[1:])
-    if argv and argv[0] == "study":
-        from hsmm_study.study.analysis import main as study_main
-
-        return study_main(argv[1:])
-    if argv and argv[0] == "reproduce":
-        return reproduce_main(argv[1:])
+    Hydra reads ``sys.argv`` itself, so an ``argv`` other than ``sys.argv[1:]`` may only
+    name a subcommand or ``--help`` (``ValueError`` otherwise).
+    """
+    args = sys.argv[1:] if argv is None else list(argv)
+    if args and args[0] in COMMANDS:
+        return COMMANDS[args[0]][2](args[1:])
+    if "-h" in args or "--help" in args:
+        print(help_text())
+        return 0
+    if args != sys.argv[1:]:
+        raise ValueError(f"main({args!r}): Hydra reads the overrides from sys.argv, which holds "
+                         f"{sys.argv[1:]!r}; call main() with them in sys.argv (only a "
+                         f"subcommand, one of {sorted(COMMANDS)}, or --help takes argv)")
+    if "--debug" in args:
+        print(f"error: --debug is not an option\n{TRACEBACK_HINT}", file=sys.stderr)
+        return 2
     if not (CONF_DIR / "config.yaml").is_file():
         print(f"error: the config folder {CONF_DIR} is missing; hsmm-study runs from a "
               "checkout installed with `pip install -e .`", file=sys.stderr)
         return 2
-    from hydra._internal.utils import get_args_parser
-
-    known, _ = get_args_parser().parse_known_args(argv)
-    if not (known.help or known.hydra_help or known.info or known.shell_completion):
-        try:
-            check_overrides(known.overrides)
-        except ValueError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-    saved = sys.argv
-    sys.argv = [saved[0] if saved else "hsmm-study", *argv]
-    try:
-        _hydra_entry()
-    finally:
-        sys.argv = saved
-    return 0
+    return _run_hydra()
 
 
 if __name__ == "__main__":

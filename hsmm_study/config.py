@@ -1,8 +1,8 @@
 """Structured-config schemas, registered in Hydra's ConfigStore.
 
 Every YAML file under ``conf/`` extends one of these schemas, so an override of a key that
-does not exist fails at composition; :func:`check_overrides` runs the same check before
-Hydra starts and names the valid keys. Values: a closed set of words is an ``enum.StrEnum``
+does not exist fails at composition, and ``hsmm-study`` prints that as one line naming
+the valid keys. Values: a closed set of words is an ``enum.StrEnum``
 field type (OmegaConf rejects another word at composition); a range is the field's metadata
 (:func:`hsmm_study.config_rules.rule`), and :func:`hsmm_study.config_rules.validate_config`
 is the one check of every schema-typed node's fields against theirs. ``conf/`` lives at the
@@ -13,7 +13,6 @@ top of the repository (beside ``hsmm_study/``) and is found relative to this pac
 from __future__ import annotations
 
 import importlib
-import itertools
 import logging
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -21,11 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf import MISSING, OmegaConf
 
 from hsmm_study.config_rules import (
     Range,
-    describe_validation_error,
     fraction,
     probability,
     rule,
@@ -270,99 +268,6 @@ def register_configs() -> None:
     else:
         for name, schema in data_config.DATASET_SCHEMAS.items():
             cs.store(group="dataset", name=f"{name}_schema", node=schema, package="dataset")
-
-
-def _valid_keys(node) -> list[str]:
-    return sorted(str(k) for k in node.keys()) if isinstance(node, DictConfig) else []
-
-
-def _missing_key(cfg: DictConfig, key: str) -> tuple[str, list[str]] | None:
-    """The first part of dotted ``key`` absent from ``cfg``, with the keys valid there."""
-    node: Any = cfg
-    parts = key.split(".")
-    for depth, part in enumerate(parts):
-        if not isinstance(node, DictConfig):
-            return None  # a list index or a leaf: left to OmegaConf's own checks
-        if part not in node.keys():  # ``in node`` is False for a MISSING (???) value
-            if node._get_flag("struct") is False:
-                return None
-            return ".".join(parts[: depth + 1]), _valid_keys(node)
-        node = node._get_node(part)
-    return None
-
-
-def check_overrides(overrides: list[str], max_combinations: int = 64) -> None:
-    """Raise ``ValueError`` naming the valid keys when an override names a missing key.
-
-    Group choices (also swept ones, e.g. ``experiment=a,b``) are composed first, so the
-    keys of the chosen groups count. ``+key``/``++key``/``~key`` and ``hydra.*`` overrides
-    are left to Hydra.
-    """
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.errors import ConfigCompositionException
-    from omegaconf.errors import ValidationError
-
-    parser = OverridesParser.create()
-    parsed = parser.parse_overrides(list(overrides))
-    groups = {p.name for p in CONF_DIR.iterdir() if p.is_dir()} | {
-        "dataset", "model", "experiment", "study", "sim"}
-    group_choices: list[list[str]] = []
-    value_keys: list[str] = []
-    value_choices: list[list[str]] = []
-    for item in parsed:
-        key = item.key_or_group
-        if key.startswith("hydra") or item.is_add() or item.is_force_add() or item.is_delete():
-            continue
-        if key in groups or item.package is not None:
-            values = (list(item.sweep_string_iterator()) if item.is_sweep_override()
-                      else [item.get_value_element_as_str()])
-            group_choices.append([f"{key}={v}" for v in values])
-        else:
-            value_keys.append(key)
-            try:
-                values = (list(item.sweep_string_iterator()) if item.is_sweep_override()
-                          else [item.get_value_element_as_str()])
-            except Exception:  # noqa: BLE001 - e.g. a sweeper's interval(): left to Hydra
-                continue
-            value_choices.append([f"{key}={v}" for v in values])
-    if not value_keys:
-        return
-    register_configs()
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            combos = itertools.islice(itertools.product(*group_choices), max_combinations)
-            for combo in combos:
-                cfg = compose(config_name="config", overrides=list(combo))
-                for key in value_keys:
-                    missing = _missing_key(cfg, key)
-                    if missing is not None:
-                        where, valid = missing
-                        parent = where.rpartition(".")[0] or "the top level"
-                        if not valid:  # an open mapping such as study.scales, empty here
-                            raise ValueError(
-                                f"override key '{key}' is not in the config: {parent} is an "
-                                f"empty mapping; add an entry with '+{key}=...' or set the "
-                                f"whole mapping with '++{parent}={{...}}'"
-                            )
-                        raise ValueError(
-                            f"override key '{key}' is not in the config: '{where}' does not "
-                            f"exist under {parent}; valid keys there: {', '.join(valid)}"
-                        )
-            # the values: a wrong type or a word outside an Enum field's members
-            combos = itertools.islice(itertools.product(*group_choices, *value_choices),
-                                      max_combinations)
-            for combo in combos:
-                try:
-                    compose(config_name="config", overrides=list(combo))
-                except ConfigCompositionException as error:
-                    if isinstance(error.__cause__, ValidationError):
-                        raise ValueError(describe_validation_error(error.__cause__)) from error
-                    return  # another composition error: Hydra reports it
-    finally:
-        GlobalHydra.instance().clear()
 
 
 def to_container(cfg) -> dict:

@@ -12,14 +12,22 @@ This module imports nothing of the package (only OmegaConf), so every schema mod
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import enum
 import math
-import re
+import typing
 from collections.abc import Callable
 from dataclasses import MISSING, dataclass, field
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+from omegaconf.errors import (
+    ConfigAttributeError,
+    ConfigKeyError,
+    KeyValidationError,
+    OmegaConfBaseException,
+    ValidationError,
+)
 
 #: The metadata key of a field's :class:`Rule`.
 RULE_KEY = "rule"
@@ -206,26 +214,78 @@ def validate_config(cfg, prefix: str = "") -> None:
     walk(cfg, plain, prefix)
 
 
-_ENUM_VALUE = re.compile(r"Invalid value '(?P<value>.*)', expected one of \[(?P<choices>.*)\]")
-_ENUM_KEY = re.compile(r"Key '(?P<value>.*)' is incompatible with the enum type '.*', "
-                       r"valid: \[(?P<choices>.*)\]")
+#: What a value of each plain field type must be, in messages.
+_TYPE_WORDS = {int: "an integer", float: "a number", bool: "true or false", str: "a string",
+               list: "a list", dict: "a mapping"}
+
+
+def _field_type(error: OmegaConfBaseException) -> Any:
+    """The declared type of the value ``error`` is about: the schema field's annotation, or
+    the item/value type of a typed list or mapping (None when the error does not say)."""
+    schema, key, ref = error.object_type, error.key, error.ref_type
+    if dataclasses.is_dataclass(schema) and isinstance(key, str):
+        try:
+            return typing.get_type_hints(schema).get(key)
+        except (NameError, TypeError):  # an annotation that does not resolve here
+            return None
+    if typing.get_origin(ref) in (list, dict):
+        return typing.get_args(ref)[-1]
+    return None
+
+
+def _allowed(annotation: Any) -> str | None:
+    """``one of [...]`` for an Enum, ``an integer`` ... for a plain type (None: unknown)."""
+    args = typing.get_args(annotation)
+    optional = type(None) in args
+    if optional and len(args) == 2:  # X | None
+        annotation = next(a for a in args if a is not type(None))
+    if isinstance(annotation, type) and issubclass(annotation, enum.Enum):
+        text = f"one of {[member.name for member in annotation]}"
+    else:
+        text = _TYPE_WORDS.get(typing.get_origin(annotation) or annotation)
+    return f"{text} or null" if text and optional else text
+
+
+def _valid_keys(error: OmegaConfBaseException) -> list[str]:
+    """The keys of the node an unknown key was looked up in: its schema's fields, else the
+    keys the composed node has."""
+    if dataclasses.is_dataclass(error.object_type):
+        return sorted(f.name for f in dataclasses.fields(error.object_type))
+    if isinstance(error.parent_node, DictConfig):
+        return sorted(str(k) for k in error.parent_node.keys())
+    return []
+
+
+def _unknown_key(key: str, valid: list[str]) -> str:
+    parent, _, name = key.rpartition(".")
+    if not valid:  # an open mapping such as study.scales, empty here
+        return (f"config key {key} is not in the config: {parent or 'the config'} is an empty "
+                f"mapping; add an entry with '+{key}=...' or set the whole mapping with "
+                f"'++{parent}={{...}}'")
+    close = difflib.get_close_matches(name, valid, n=1)
+    guess = f" (did you mean {parent + '.' if parent else ''}{close[0]}?)" if close else ""
+    level = f"under {parent}" if parent else "at the top level"
+    return f"config key {key} is not in the config{guess}; valid keys {level}: {', '.join(valid)}"
 
 
 def describe_validation_error(error: OmegaConfBaseException, prefix: str = "") -> str:
-    """One line naming the full key, the allowed values and the value of an OmegaConf
-    validation error (a word outside an Enum field's members, a value of the wrong type)."""
+    """One line for an OmegaConf error, from the facts it carries (``full_key``, ``key``,
+    ``value``, ``object_type``, ``ref_type``, ``parent_node``): an unknown key names the
+    valid keys at its level (and the nearest one); a word outside an Enum field's members or
+    a value of the wrong type names the key, what is allowed and the value."""
+    key = f"{prefix}{error.full_key}" if error.full_key else None
+    where = f"config key {key}" if key else "config"
+    if key and isinstance(error, KeyValidationError):  # a mapping key outside its Enum
+        allowed = _allowed(typing.get_args(error.ref_type)[0]) if typing.get_args(
+            error.ref_type) else None
+        if allowed:
+            return (f"config key {key.rpartition('.')[0]} keys must be {allowed}, "
+                    f"found {error.key!r}")
+    elif key and isinstance(error, ConfigKeyError | ConfigAttributeError):
+        return _unknown_key(key, _valid_keys(error))
+    elif key and isinstance(error, ValidationError):
+        allowed = _allowed(_field_type(error))
+        if allowed:
+            return f"{where} must be {allowed}, found {error.value!r}"
     message = str(error).splitlines()[0] if str(error) else type(error).__name__
-    key = getattr(error, "full_key", None)
-    where = f"config key {prefix}{key}" if key else "config"
-    schema = getattr(error, "object_type", None)
-    if isinstance(error, ConfigKeyError) and dataclasses.is_dataclass(schema):
-        valid = ", ".join(sorted(f.name for f in dataclasses.fields(schema)))
-        return f"{where} is not in the config; valid keys there: {valid}"
-    for pattern, what in ((_ENUM_VALUE, ""), (_ENUM_KEY, " key")):
-        match = pattern.fullmatch(message)
-        if match:
-            choices = [c.strip() for c in match["choices"].split(",")]
-            if what:
-                where = where.rpartition(".")[0] or where
-            return (f"{where}{what} must be one of {choices}, found {match['value']!r}")
     return f"{where}: {message}"

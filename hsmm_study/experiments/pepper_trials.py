@@ -29,9 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
-from omegaconf.errors import OmegaConfBaseException
 
-from hsmm_study.config_rules import describe_validation_error, validate_config
 from hsmm_study.data import load_dataset
 from hsmm_study.data.retarget import clipped_fractions
 from hsmm_study.experiments import runner
@@ -79,17 +77,16 @@ TIDY_COLUMNS = [
 
 
 def _sim_config(cfg) -> PepperTrialsConfig:
-    """The validated ``sim`` node (keys, types and values:
-    :func:`hsmm_study.config_rules.validate_config`)."""
+    """The ``sim`` node as its schema (typed at composition; its values are checked once, by
+    :func:`hsmm_study.config_rules.validate_config` in the job)."""
     node = cfg.sim if "sim" in cfg and cfg.sim is not None else None
     if node is None:
         raise ValueError("the config has no 'sim' node; expected the pepper_trials settings there")
-    try:
-        merged = OmegaConf.merge(OmegaConf.structured(PepperTrialsConfig), node)
-    except OmegaConfBaseException as error:
-        raise ValueError(describe_validation_error(error, "sim.")) from error
-    validate_config(merged, "sim")
-    return OmegaConf.to_object(merged)
+    sim = OmegaConf.to_object(node)
+    if not isinstance(sim, PepperTrialsConfig):
+        raise TypeError(f"config node sim must be typed by PepperTrialsConfig (compose the config "
+                        f"with Hydra), found {type(sim).__name__}")
+    return sim
 
 
 def _run_id(cfg) -> str:
