@@ -21,7 +21,7 @@ hydra:
     sweep_progress:   # a progress bar over a multirun's jobs on stderr (when a terminal)
       _target_: hsmm_study.cli.SweepProgress
   job:
-    name: hsmm-study   # log file name and the --help header
+    name: hsmm-study   # the log file name (hsmm-study --help is built from conf/)
     chdir: false
     config:
       override_dirname:

@@ -9,7 +9,7 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from hsmm_study.config import CONF_DIR, check_overrides, register_configs
+from hsmm_study.config import CONF_DIR, register_configs
 from hsmm_study.experiments.jobs import run_job
 from hsmm_study.reproduction import REPO_ROOT, Step
 
@@ -34,7 +34,6 @@ def compose_config(overrides, with_hydra: bool = False):
 
 def run_step_inprocess(step: Step, folder: Path) -> int:
     """Run ``step`` into ``folder`` in this process, from the repository root; returns 0."""
-    check_overrides(list(step.overrides))  # as the CLI does before Hydra starts
     cfg = compose_config(step.overrides)
     cwd = Path.cwd()
     os.chdir(REPO_ROOT)

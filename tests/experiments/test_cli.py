@@ -11,7 +11,6 @@ import pandas as pd
 import pytest
 from hydra.errors import ConfigCompositionException
 
-from hsmm_study.config import check_overrides
 from hsmm_study.experiments.jobs import run_job
 from hsmm_study.results import MANIFEST_FILE, RESULTS_FILE, collect, is_complete
 from tests.experiments.conftest import compose_config
@@ -61,10 +60,11 @@ def test_single_run_writes_results_manifest_and_figure_from_any_folder(tmp_path)
 @pytest.mark.slow
 def test_misspelt_override_fails_before_running_and_lists_valid_keys(tmp_path):
     out = hsmm_study("experiment=model_inspection", "experiment.interactoin=rocket",
-                     f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+                     f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path, full_error=False)
     assert out.returncode == 2
-    assert "'experiment.interactoin' does not exist" in out.stderr
-    assert "valid keys there: interaction, name, plot_dims" in out.stderr
+    assert out.stderr == ("error: config key experiment.interactoin is not in the config (did "
+                          "you mean experiment.interaction?); valid keys under experiment: "
+                          "interaction, name, plot_dims\n")
     assert not (tmp_path / "run").exists()
 
 
@@ -218,14 +218,18 @@ def test_bad_config_values_name_the_key(override, message, tmp_path):
      "config key experiment.classifiers[1] must be one of ['majority_vote', 'log_likelihood'], "
      "found 'vote'"),
 ])
-def test_a_word_outside_an_enum_fails_at_composition(overrides, message):
+def test_a_word_outside_an_enum_fails_at_composition(overrides, message, tmp_path):
     """Closed sets are Enum field types: composition rejects a wrong word, and
-    ``check_overrides`` (before Hydra starts) names the key and the allowed words."""
+    ``hsmm-study`` (also for a sweep, before any job) names the key and the allowed words."""
     single = [o.replace("hsmm,", "") for o in overrides]
     with pytest.raises(ConfigCompositionException):
         compose_config(single)
-    with pytest.raises(ValueError, match=re.escape(message)):
-        check_overrides(overrides)
+    sweep = ["-m", f"hydra.sweep.dir={tmp_path / 'sweep'}"] if single != overrides else []
+    out = hsmm_study(*sweep, *overrides, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path,
+                     full_error=False)
+    assert out.returncode == 2
+    assert out.stderr == f"error: {message}\n"
+    assert not (tmp_path / "run").exists() and not list(tmp_path.glob("sweep/*/.hydra"))
 
 
 @pytest.mark.slow
@@ -245,9 +249,11 @@ def test_bad_input_is_one_line_on_stderr_with_exit_code_2(tmp_path):
     assert out.returncode == 2
     assert out.stderr.startswith("error: config key model.tol must be >= 0, found -1")
     assert "Traceback" not in out.stderr and len(out.stderr.splitlines()) == 2
-    debug = hsmm_study("--debug", *CHEAP, "model.tol=-1", f"hydra.run.dir={tmp_path / 'run'}",
-                       cwd=tmp_path, full_error=False)
-    assert debug.returncode != 0 and "Traceback" in debug.stderr
+    assert out.stderr.splitlines()[1].startswith("hint: HYDRA_FULL_ERROR=1 hsmm-study")
+    full = hsmm_study(*CHEAP, "model.tol=-1", f"hydra.run.dir={tmp_path / 'run'}",
+                      cwd=tmp_path, full_error=True)
+    assert full.returncode != 0 and "Traceback" in full.stderr
+    assert "ValueError: config key model.tol must be >= 0" in full.stderr
 
 
 @pytest.mark.slow

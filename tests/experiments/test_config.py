@@ -7,7 +7,8 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from hsmm_study.config import EXPERIMENT_SCHEMAS, check_overrides
+from hsmm_study.config import EXPERIMENT_SCHEMAS
+from tests.cli_runs import run_cli
 from tests.experiments.conftest import compose_config
 
 
@@ -41,46 +42,60 @@ def test_a_wrong_type_fails_at_composition():
     assert isinstance(info.value.__cause__, ValidationError)
 
 
-def test_check_overrides_names_the_valid_keys():
-    with pytest.raises(ValueError, match="batchsize") as info:
-        check_overrides(["experiment=model_comparison", "experiment.batchsize=3"])
-    message = str(info.value)
+def _error(monkeypatch, capsys, *overrides) -> str:
+    """The one error line of ``hsmm-study OVERRIDES`` (exit code 2)."""
+    code, err = run_cli(monkeypatch, capsys, *overrides)
+    assert code == 2 and len(err) == 1, err
+    return err[0]
+
+
+def test_a_misspelt_key_is_one_line_naming_the_valid_keys(monkeypatch, capsys):
+    message = _error(monkeypatch, capsys, "experiment=model_comparison", "experiment.batchsize=3")
+    assert "experiment.batchsize" in message
     for key in ("batch_size", "approaches", "alpha"):
         assert key in message
-    with pytest.raises(ValueError, match="valid keys there: .*repeats"):
-        check_overrides(["repeat=5"])
+    assert re.search("valid keys at the top level: .*repeats",
+                     _error(monkeypatch, capsys, "repeat=5"))
 
 
-@pytest.mark.slow
-def test_check_overrides_uses_the_keys_of_swept_group_choices():
-    check_overrides(["experiment=regularisation,noise_test", "experiment.batch_size=4"])
-    with pytest.raises(ValueError, match="regs"):
-        check_overrides(["experiment=regularisation,noise_test", "experiment.regs=[0.1]"])
+def test_each_group_choice_has_its_own_keys():
+    # A key counts for the choice that has it (Hydra composes every job of a sweep before
+    # launching one: tests/test_cli_errors.py runs a sweep with a key one choice lacks).
+    assert compose_config(["experiment=regularisation", "experiment.batch_size=4"]
+                          ).experiment.batch_size == 4
+    assert compose_config(["experiment=noise_test", "experiment.batch_size=4"]
+                          ).experiment.batch_size == 4
+    with pytest.raises(ConfigCompositionException):
+        compose_config(["experiment=noise_test", "experiment.regs=[0.1]"])
 
 
-@pytest.mark.slow
-def test_check_overrides_accepts_keys_whose_default_is_missing():
+def test_keys_whose_default_is_missing_can_be_set(monkeypatch, capsys):
     # dataset=tidy leaves path, leader and rate_hz MISSING (???) until the user sets them.
-    check_overrides(["dataset=tidy", "dataset.path=x.csv", "dataset.leader=[a,b]",
-                     "dataset.follower=[]", "dataset.rate_hz=30"])
-    with pytest.raises(ValueError, match="valid keys there: .*path"):
-        check_overrides(["dataset=tidy", "dataset.pth=x.csv"])
+    cfg = compose_config(["dataset=tidy", "dataset.path=x.csv", "dataset.leader=[a,b]",
+                          "dataset.follower=[]", "dataset.rate_hz=30"])
+    assert (cfg.dataset.path, cfg.dataset.rate_hz) == ("x.csv", 30)
+    assert re.search("valid keys under dataset: .*path",
+                     _error(monkeypatch, capsys, "dataset=tidy", "dataset.pth=x.csv"))
 
 
-def test_check_overrides_explains_how_to_fill_an_empty_mapping():
+def test_a_key_under_an_empty_mapping_explains_how_to_add_it(monkeypatch, capsys):
     # study.scales is an empty dict: a key under it is added with + (docs/study.md).
-    with pytest.raises(ValueError, match=r"empty mapping.*'\+study\.scales\.social=\.\.\.'"
-                       r".*'\+\+study\.scales="):
-        check_overrides(["experiment=study_analysis", "study.scales.social=[fun]"])
-    check_overrides(["experiment=study_analysis", "+study.scales.social=[fun]"])
+    assert re.search(r"empty mapping.*'\+study\.scales\.social=\.\.\.'.*'\+\+study\.scales=",
+                     _error(monkeypatch, capsys, "experiment=study_analysis",
+                            "study.scales.social=[fun]"))
+    cfg = compose_config(["experiment=study_analysis", "+study.scales.social=[fun]"])
+    assert dict(cfg.study.scales) == {"social": ["fun"]}
     cfg = compose_config(["experiment=study_analysis",
                           "++study.scales={social: [friendliness, connection]}"])
     assert dict(cfg.study.scales) == {"social": ["friendliness", "connection"]}
 
 
-def test_check_overrides_accepts_valid_and_hydra_overrides():
-    check_overrides(["experiment=classifier_accuracy", "experiment.fractions=[0.2,0.4]",
-                     "model.reg=1e-3,1e-6", "hydra.sweep.dir=x", "+extra=1", "seed=3"])
+def test_valid_and_hydra_overrides_compose():
+    cfg = compose_config(["experiment=classifier_accuracy", "experiment.fractions=[0.2,0.4]",
+                          "model.reg=1e-3", "hydra.sweep.dir=x", "+extra=1", "seed=3"],
+                         with_hydra=True)
+    assert list(cfg.experiment.fractions) == [0.2, 0.4] and cfg.model.reg == 1e-3
+    assert (cfg.hydra.sweep.dir, cfg.extra, cfg.seed) == ("x", 1, 3)
 
 
 def test_the_saved_sweep_lists_its_parameters_under_the_sweeper():

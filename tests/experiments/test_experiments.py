@@ -327,16 +327,15 @@ def test_results_do_not_depend_on_n_jobs(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("experiment", ["model_comparison", "noise_test"])
 def test_a_misspelt_model_kind_fails_even_where_the_approaches_are_fixed(
-    tiny_config, tmp_path, experiment
+    tiny_config, tmp_path, experiment, monkeypatch, capsys
 ):
-    # model.kind is an Enum field: the config does not compose, and the CLI's check before
-    # Hydra starts names the key, the allowed kinds and the value
+    # model.kind is an Enum field: the config does not compose, and the CLI's error line
+    # names the key, the allowed kinds and the value
     from hydra.errors import ConfigCompositionException
 
-    from hsmm_study.config import check_overrides
+    from tests.cli_runs import run_cli
 
     with pytest.raises(ConfigCompositionException):
         tiny_config(f"experiment={experiment}", "model.kind=hsm")
-    with pytest.raises(ValueError, match=r"model.kind must be one of \['hsmm', 'hmm'\], "
-                                         r"found 'hsm'"):
-        check_overrides([f"experiment={experiment}", "model.kind=hsm"])
+    assert run_cli(monkeypatch, capsys, f"experiment={experiment}", "model.kind=hsm") == (
+        2, ["error: config key model.kind must be one of ['hsmm', 'hmm'], found 'hsm'"])

@@ -6,6 +6,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from hsmm_study.config import ModelConfig
+from hsmm_study.config_rules import validate_config
 from hsmm_study.data.config import SyntheticDatasetConfig
 from hsmm_study.experiments import pepper_trials
 from hsmm_study.experiments.pepper_trials import TIDY_COLUMNS
@@ -201,20 +202,16 @@ def test_bad_sim_values_fail_before_any_fit(override, message, tmp_path, monkeyp
 
     monkeypatch.setattr(pepper_trials, "_fit", no_fit)
     with pytest.raises(ValueError, match=message):
-        pepper_trials.run(_cfg(**override), tmp_path)
-
-
-def test_unknown_controller_and_sim_key_are_value_errors(tmp_path):
-    with pytest.raises(ValueError, match=r"sim\.controllers\[1\] must be one of "
-                                         r"\['hard_coded', 'hsmm', 'hsmm_ik'\], found 'magic'"):
-        # a word outside the Controller enum: OmegaConf's check, as a ValueError
-        cfg = _cfg()
-        cfg.sim = OmegaConf.create({"controllers": ["hsmm", "magic"]})
+        cfg = _cfg(**override)
+        validate_config(cfg)  # the job's one check (run_job), before the experiment runs
         pepper_trials.run(cfg, tmp_path)
+
+
+def test_an_untyped_sim_node_is_a_type_error(tmp_path):
+    # a misspelt key or controller fails at composition (tests/test_cli_errors.py)
     cfg = _cfg()
-    cfg.sim = OmegaConf.create({"controlrate": 10})
-    with pytest.raises(ValueError, match=r"config key sim\.controlrate is not in the config; "
-                                         r"valid keys there: .*control_rate_hz"):
+    cfg.sim = OmegaConf.create({"controllers": ["hsmm"]})
+    with pytest.raises(TypeError, match="sim must be typed by PepperTrialsConfig"):
         pepper_trials.run(cfg, tmp_path)
 
 
