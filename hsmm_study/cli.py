@@ -175,10 +175,11 @@ def _missing_option(exc: MissingConfigException) -> str:
     group = next((g for g in groups if missing.startswith(f"{g}/")), missing.rpartition("/")[0])
     option = missing[len(group) + 1:]
     # Hydra's own groups (hydra/launcher: basic, joblib, ...) are partly outside conf/
-    options = group_options(group, exc.options or () if group.startswith("hydra/") else ())
-    if not options:
+    options = group and group_options(
+        group, (exc.options or ()) if group.startswith("hydra/") else ())
+    if not options:  # not a group's option (e.g. the primary config)
         return _one_line(exc)
-    close = difflib.get_close_matches(option, options, n=3)
+    close = difflib.get_close_matches(option, options, n=2)
     guess = f" (did you mean {' or '.join(close)}?)" if close else ""
     return f"config group {group} has no option {option!r}{guess}; options: {_shown(options)}"
 
@@ -196,7 +197,8 @@ def error_lines(exc: BaseException) -> list[str]:
         return [f"error: {describe_validation_error(cause)}"]
     if isinstance(exc, OmegaConfBaseException) and exc.full_key:
         return [f"error: {describe_validation_error(exc)}"]
-    return [f"error: {_one_line(exc)}", TRACEBACK_HINT]
+    text = _one_line(exc) + (f": {_one_line(cause)}" if cause is not None else "")
+    return [f"error: {text}", TRACEBACK_HINT]
 
 
 def collect_main(argv: list[str]) -> int:
@@ -349,7 +351,9 @@ def _run_hydra() -> int:
         print("\n".join(error_lines(exc)), file=sys.stderr)
         return 2
     except SystemExit as stop:  # a job's one-line error, argparse's usage error
-        return stop.code if isinstance(stop.code, int) else 1
+        if isinstance(stop.code, int):
+            return stop.code
+        raise
     finally:
         os.environ.pop(FULL_ERROR_ENV, None)
         _one_line_errors = False
@@ -365,6 +369,10 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else list(argv)
     if args and args[0] in COMMANDS:
         return COMMANDS[args[0]][2](args[1:])
+    if not (CONF_DIR / "config.yaml").is_file():
+        print(f"error: the config folder {CONF_DIR} is missing; hsmm-study runs from a "
+              "checkout installed with `pip install -e .`", file=sys.stderr)
+        return 2
     if "-h" in args or "--help" in args:
         print(help_text())
         return 0
@@ -374,10 +382,6 @@ def main(argv: list[str] | None = None) -> int:
                          f"subcommand, one of {sorted(COMMANDS)}, or --help takes argv)")
     if "--debug" in args:
         print(f"error: --debug is not an option\n{TRACEBACK_HINT}", file=sys.stderr)
-        return 2
-    if not (CONF_DIR / "config.yaml").is_file():
-        print(f"error: the config folder {CONF_DIR} is missing; hsmm-study runs from a "
-              "checkout installed with `pip install -e .`", file=sys.stderr)
         return 2
     return _run_hydra()
 

@@ -276,8 +276,8 @@ def describe_validation_error(error: OmegaConfBaseException, prefix: str = "") -
     key = f"{prefix}{error.full_key}" if error.full_key else None
     where = f"config key {key}" if key else "config"
     if key and isinstance(error, KeyValidationError):  # a mapping key outside its Enum
-        allowed = _allowed(typing.get_args(error.ref_type)[0]) if typing.get_args(
-            error.ref_type) else None
+        key_type = typing.get_args(error.ref_type)[:1]  # Dict[K, V] -> (K,)
+        allowed = _allowed(key_type[0]) if key_type else None
         if allowed:
             return (f"config key {key.rpartition('.')[0]} keys must be {allowed}, "
                     f"found {error.key!r}")

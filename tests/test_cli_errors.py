@@ -109,6 +109,9 @@ def test_help_imports_no_numpy_pandas_or_experiments():
     (["experiment=pepper_trials", "sim.controlrate=10"],
      r"config key sim\.controlrate is not in the config.*valid keys under sim: .*"
      r"\bcontrol_rate_hz\b"),
+    (["experiment=pepper_trials", "sim.contact_states={rocket: [1]}"],
+     r"config key sim\.contact_states keys must be one of \['hand_wave', 'handshake', .*\], "
+     r"found 'rocket'$"),
     (["hydra/launcher=jobib"], r"config group hydra/launcher has no option 'jobib' "
                                r"\(did you mean joblib\?\)"),
 ])
