@@ -228,17 +228,24 @@ def _field_type(error: OmegaConfBaseException) -> Any:
             return typing.get_type_hints(schema).get(key)
         except (NameError, TypeError):  # an annotation that does not resolve here
             return None
+    ref = _without_none(ref)
     if typing.get_origin(ref) in (list, dict):
         return typing.get_args(ref)[-1]
     return None
 
 
+def _without_none(annotation: Any) -> Any:
+    """``X`` of ``X | None`` (``Optional[X]``), else ``annotation``."""
+    args = typing.get_args(annotation)
+    if type(None) in args and len(args) == 2:
+        return next(a for a in args if a is not type(None))
+    return annotation
+
+
 def _allowed(annotation: Any) -> str | None:
     """``one of [...]`` for an Enum, ``an integer`` ... for a plain type (None: unknown)."""
-    args = typing.get_args(annotation)
-    optional = type(None) in args
-    if optional and len(args) == 2:  # X | None
-        annotation = next(a for a in args if a is not type(None))
+    optional = type(None) in typing.get_args(annotation)
+    annotation = _without_none(annotation)
     if isinstance(annotation, type) and issubclass(annotation, enum.Enum):
         text = f"one of {[member.name for member in annotation]}"
     else:

@@ -31,8 +31,7 @@ def test_the_defaults_and_the_shipped_group_are_valid():
     [
         ({"lateral": 2.0}, r"sim\.lateral must be in \[-1, 1\] m, found 2\.0"),
         ({"palm_offset": -0.01}, r"sim\.palm_offset must be in \[0, 0\.2\] m"),
-        ({"ik_n_iter": 2.5}, r"sim\.ik_n_iter: Value '2\.5' of type 'float' could not be "
-                             r"converted to Integer"),
+        ({"ik_n_iter": 2.5}, r"sim\.ik_n_iter must be an integer, found 2\.5"),
         ({"distances": []}, r"sim\.distances must list at least one distance"),
         ({"height_offsets": [0.0, 0.0]}, r"sim\.height_offsets lists an offset twice"),
         ({"interactions": ["clap"]}, r"sim\.interactions\[0\] must be one of \['hand_wave', "
