@@ -216,7 +216,7 @@ def test_the_package_uses_public_hydra_and_never_rewrites_sys_argv():
 def test_the_console_script_reports_a_swept_bad_key_before_any_job(tmp_path):
     """The installed ``hsmm-study``: Hydra composes every job of a sweep before launching
     one, so a key that one choice lacks is one line and no job runs."""
-    from hsmm_study.data.config import TidyDatasetConfig
+    from hsmm_study.data import TidyDatasetConfig
 
     script = Path(sys.executable).with_name("hsmm-study")
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}

@@ -7,7 +7,7 @@ from omegaconf import OmegaConf
 
 from hsmm_study.config import ModelConfig
 from hsmm_study.config_rules import validate_config
-from hsmm_study.data.config import SyntheticDatasetConfig
+from hsmm_study.data import SyntheticDatasetConfig
 from hsmm_study.experiments import pepper_trials
 from hsmm_study.experiments.pepper_trials import TIDY_COLUMNS
 from hsmm_study.sim import statistics as sim_statistics
