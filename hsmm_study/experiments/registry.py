@@ -10,10 +10,10 @@ imports only the module of that name, :func:`experiments` all of them).
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import pkgutil
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +21,7 @@ import hsmm_study.experiments as package
 from hsmm_study.config import store_experiment_schema
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class Experiment:
     """One experiment: what runs it and what it writes.
 
@@ -46,6 +46,23 @@ class Experiment:
     figures: tuple[str, ...] = ()
     repeated: bool = False
     group: str | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ValueError(f"experiment name must be an identifier, found {self.name!r}")
+        if not (isinstance(self.schema, type) and dataclasses.is_dataclass(self.schema)):
+            raise TypeError(f"experiment {self.name!r}: schema must be a dataclass, found "
+                            f"{self.schema!r}")
+        for what in ("run", "summary", "headline", "input_files"):
+            value = getattr(self, what)
+            if not (callable(value) or (value is None and what != "run")):
+                raise TypeError(f"experiment {self.name!r}: {what} must be callable, found "
+                                f"{value!r}")
+        for what in ("tables", "figures"):
+            files = getattr(self, what)
+            if not (isinstance(files, tuple) and all(isinstance(f, str) for f in files)):
+                raise TypeError(f"experiment {self.name!r}: {what} must be a tuple of file "
+                                f"names, found {files!r}")
 
 
 _REGISTERED: dict[str, Experiment] = {}

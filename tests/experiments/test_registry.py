@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import subprocess
 import sys
+from dataclasses import dataclass
 
 import pandas as pd
 import pytest
@@ -90,11 +91,29 @@ def test_register_refuses_a_second_entry_of_a_name_and_a_non_entry():
         register_experiment({"name": "x"})
 
 
+@dataclass
+class _Settings:
+    name: str = "plain"
+
+
+def test_an_entry_names_what_is_wrong_with_it():
+    with pytest.raises(ValueError, match="name must be an identifier, found 'a-b'"):
+        Experiment(name="a-b", schema=_Settings, run=print)
+    with pytest.raises(TypeError, match="'plain': schema must be a dataclass, found <class"):
+        Experiment(name="plain", schema=dict, run=print)
+    with pytest.raises(TypeError, match="'plain': run must be callable, found None"):
+        Experiment(name="plain", schema=_Settings, run=None)
+    with pytest.raises(TypeError, match="'plain': summary must be callable, found 'x'"):
+        Experiment(name="plain", schema=_Settings, run=print, summary="x")
+    with pytest.raises(TypeError, match=r"tables must be a tuple of file names, found \['a.csv'\]"):
+        Experiment(name="plain", schema=_Settings, run=print, tables=["a.csv"])
+
+
 def test_summary_table_uses_the_entry_summary_or_the_mean_per_model_and_metric():
     results = pd.DataFrame({"model": ["a", "a", "b"], "metric": ["m", "m", "m"],
                             "value": [1.0, 3.0, 5.0]})
-    plain = Experiment(name="plain", schema=dict, run=lambda cfg, out: results)
+    plain = Experiment(name="plain", schema=_Settings, run=lambda cfg, out: results)
     table = jobs.summary_table(plain, results)
     assert table["mean"].tolist() == [2.0, 5.0] and table["count"].tolist() == [2, 1]
-    own = Experiment(name="own", schema=dict, run=plain.run, summary=lambda r: r.head(1))
+    own = Experiment(name="own", schema=_Settings, run=plain.run, summary=lambda r: r.head(1))
     assert jobs.summary_table(own, results).equals(results.head(1))
