@@ -3,7 +3,8 @@
 # and then rebuilds reports/ from their folders. The settings of each run (dataset, batch
 # size, repeats, resampling) live in its experiment config, conf/experiment/<config>.yaml;
 # a step adds only what differs from it. The experiment of a step is the last part of its
-# config name (report/model_comparison -> model_comparison).
+# config name (report/model_comparison -> model_comparison), a registered experiment
+# (hsmm_study.experiments.registry); --repeats applies to the steps whose entry is `repeated`.
 
 # The regularisation ablation: the package's default (reg relative to each dimension's
 # training variance) beside absolute reg, and beside the reference implementation's
