@@ -457,4 +457,4 @@ EXPERIMENT = Experiment(
     name="pepper_trials", schema=PepperTrialsConfig, group="sim", run=run, summary=summary,
     tables=(DERIVATION_TABLE, CANDIDATES_TABLE, REACH_TABLE, SUMMARY_TABLE,
             PLACEMENT_TESTS_TABLE, CLIPPING_TABLE, HAND_DISTANCE_TABLE),
-    figures=(REACH_FIGURE, HAND_DISTANCE_FIGURE))
+    figures=(REACH_FIGURE, HAND_DISTANCE_FIGURE, PLACEMENT_FIGURE, FRAME_STRIP_FIGURE))

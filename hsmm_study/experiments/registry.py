@@ -32,8 +32,9 @@ class Experiment:
     CLI prints (default: mean/SD/count per model and metric); ``headline(results) ->
     list[dict]`` its rows in the headline job; ``input_files(cfg) -> list[Path]`` the files it
     reads besides the dataset's (fingerprinted in the manifest). ``tables``/``figures``: the
-    file names it writes into its folder; ``repeated``: its ``repeats`` draw random training
-    batches.
+    file names it writes into its folder (a figure also as PDF; ``{...}`` in a name stands for
+    a part it fills in, e.g. ``placement_{metric}.png``); ``repeated``: its ``repeats`` draw
+    random training batches.
     """
 
     name: str

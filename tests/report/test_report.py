@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -120,6 +121,26 @@ def test_every_step_ran(built):
     statuses = {s["name"]: s["status"] for s in record["steps"]}
     assert "failed" not in statuses.values(), statuses
     assert statuses["model_comparison"] == "ok" and statuses["study_analysis"] == "ok"
+
+
+def _declared(entry) -> list[re.Pattern]:
+    """The file names ``entry`` declares, ``{...}`` parts matching any name part."""
+    names = [*entry.tables, *entry.figures,
+             *(str(Path(f).with_suffix(".pdf")) for f in entry.figures)]
+    return [re.compile(re.sub(r"\\\{\w+\\\}", r"[A-Za-z0-9_]+", re.escape(n)) + "$")
+            for n in names]
+
+
+@pytest.mark.slow
+def test_every_file_a_run_writes_is_declared_by_its_experiment(built):
+    results, _, _ = built
+    for folder in sorted(p.parent for p in results.glob("*/manifest.json")):
+        name = json.loads((folder / "manifest.json").read_text())["config"]["experiment"]["name"]
+        patterns = _declared(registry.experiment(name))
+        written = [p.name for p in folder.iterdir()
+                   if p.is_file() and p.name not in (RESULTS_FILE, "manifest.json")]
+        undeclared = [f for f in written if not any(pt.match(f) for pt in patterns)]
+        assert not undeclared, (folder.name, undeclared)
 
 
 @pytest.mark.slow
