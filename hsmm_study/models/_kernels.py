@@ -1,14 +1,27 @@
 """Compiled (numba) time recursions for the HMM and the explicit-duration HSMM.
 
 All kernels take the concatenated log-emissions (T, K) and the sequence bounds
-``starts``/``ends``. The fast ones are scaled recursions with per-step normaliser
-``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
-is shared by the forward and backward passes. The ``*_log`` kernels are the same
-recursions in log space (exact for any sequence, several times slower); ``inference``
-runs the scaled ones and recomputes in log space every sequence for which it cannot prove
-that underflow is negligible (see ``inference`` for the bound). Duration loops run over
-each state's support ``lo[k] … hi[k]``. The pure-numpy oracles they are tested against are
-in ``tests/models/oracles.py``.
+``starts``/``ends``. Each recursion (HMM forward step and backward, HSMM forward step and
+backward) is written once, as an ``inline="always"`` function that takes its arithmetic
+as arguments, and compiled twice behind ``cache=True`` wrappers:
+
+- scaled (``hmm_forward``, ``hsmm_backward``, ...): probabilities with per-step normaliser
+  ``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
+  is shared by the forward and backward passes. Fast; the HSMM wrappers let LLVM
+  vectorise the (state, duration) reductions (``_FLAGS``).
+- log space (``*_log``): the logs of the same quantities, products as sums and sums as
+  log-sum-exp, with the same normalisation, so their outputs are the same quantities in
+  log form. Exact for any sequence, 5-30x slower (``benchmarks/bench_kernels.py``).
+
+An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
+linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times
+matrix), ``emit`` (normalise one step), ``mass_hazard`` (an HSMM state's predicted and
+ending mass), ``segments`` (an HSMM cell's backward message and duration counts),
+``count`` (a linear count from two factors), plus its zero. ``inference`` runs the scaled
+kernels and recomputes in log space every sequence for which it cannot prove that
+underflow is negligible (``exactness``). Duration loops run over each state's support
+``lo[k] … hi[k]``. The pure-numpy oracles they are tested against are in
+``tests/models/oracles.py``.
 """
 
 import numpy as np
@@ -18,6 +31,74 @@ _MAX_EXP = 700.0
 _FAST_MIN = 1e-250
 # reassociation lets numba vectorise the (state, duration) reductions; no inf/NaN flags
 _FLAGS = {"nsz", "arcp", "contract", "reassoc"}
+
+
+# -- the scaled arithmetic (inlined: it takes the flags of the wrapper it is compiled in) ---
+
+
+@njit(inline="always")
+def _mul(a, b):
+    return a * b
+
+
+@njit(inline="always")
+def _lin(x):
+    return x
+
+
+@njit(inline="always")
+def _dot(x, y, first, stop):
+    acc = 0.0
+    for d in range(first, stop):
+        acc += x[d] * y[d]
+    return acc
+
+
+@njit(inline="always")
+def _vecmat(X, i, M, out):
+    """``out[k] = sum_j X[i, j] M[j, k]``, skipping the zero entries of ``X[i]``."""
+    n = out.shape[0]
+    for k in range(n):
+        out[k] = 0.0
+    for j in range(X.shape[1]):
+        a = X[i, j]
+        if a != 0.0:
+            for k in range(n):
+                out[k] += a * M[j, k]
+
+
+@njit(inline="always")
+def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
+    """``(sum_d q_k[d], sum_d q_k[d] hazard_k[d])`` over ``d < hi_k`` (the hazard is 0
+    below ``lo_k``), in one pass."""
+    mass = 0.0
+    hm = 0.0
+    for d in range(hi_k):
+        v = q_k[d]
+        mass += v
+        hm += v * hazard_k[d]
+    return mass, hm
+
+
+@njit(inline="always")
+def _segments(p, pmf, bend, dur, st, first, stop, final):
+    """``sum_d p[d] pmf[d] bend[d] + final`` over ``first <= d < stop``, adding
+    ``st * p[d] pmf[d] bend[d]`` to ``dur[d]``; 1-d slices let LLVM vectorise."""
+    p_sup = p[first:stop]
+    pmf_sup = pmf[first:stop]
+    bend_sup = bend[first:stop]
+    dur_sup = dur[first:stop]
+    acc = 0.0
+    for d in range(stop - first):
+        v = p_sup[d] * pmf_sup[d] * bend_sup[d]
+        acc += v
+        dur_sup[d] += st * v
+    return acc + final
+
+
+@njit(inline="always")
+def _count(a, b):
+    return a * b
 
 
 @njit(cache=True)
@@ -44,7 +125,8 @@ def _emit(pred_mass, log_b_row, out_row):
 
     An entry whose ``exp(log_b - max)`` would underflow is computed as
     ``exp(log_b - log C)`` directly, so a scaled emission is never lost while it is
-    representable (it matters when ``C`` is far below the largest emission)."""
+    representable (it matters when ``C`` is far below the largest emission). Not inlined:
+    it keeps its own (strict) floating-point flags in every wrapper."""
     n = pred_mass.shape[0]
     m = log_b_row[0]
     for k in range(1, n):
@@ -73,236 +155,22 @@ def _emit(pred_mass, log_b_row, out_row):
     return log_c, m
 
 
-@njit(cache=True)
-def hmm_forward(log_b, starts, ends, pi, A):
-    """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
-    sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``inference``)."""
-    T, K = log_b.shape
-    probs = np.zeros((T, K))
-    log_c = np.empty(T)
-    scaled_b = np.empty((T, K))
-    pred = np.empty(K)
-    gap = np.zeros(starts.shape[0])
-    for s in range(starts.shape[0]):
-        for t in range(starts[s], ends[s]):
-            if t == starts[s]:
-                for k in range(K):
-                    pred[k] = pi[k]
-            else:
-                for k in range(K):
-                    pred[k] = 0.0
-                for i in range(K):
-                    a = probs[t - 1, i]
-                    if a != 0.0:
-                        for k in range(K):
-                            pred[k] += a * A[i, k]
-            lc, m = _emit(pred, log_b[t], scaled_b[t])
-            log_c[t] = lc
-            gap[s] += m - lc
-            for k in range(K):
-                probs[t, k] = pred[k] * scaled_b[t, k]
-    return probs, log_c, scaled_b, gap
+# -- the log-space arithmetic ---------------------------------------------------------
 
 
-@njit(cache=True)
-def hmm_backward(alpha, scaled_b, starts, ends, seqs, A):
-    """Scaled backward over the sequences ``seqs``: posteriors (T, K), transition counts
-    (K, K), messages (T, K) (rows of the other sequences are zero)."""
-    T, K = alpha.shape
-    gamma = np.zeros((T, K))
-    beta = np.zeros((T, K))
-    trans = np.zeros((K, K))
-    nxt = np.empty(K)
-    for si in range(seqs.shape[0]):
-        s = seqs[si]
-        t1 = ends[s] - 1
-        for k in range(K):
-            beta[t1, k] = 1.0
-            gamma[t1, k] = alpha[t1, k]
-        for t in range(t1 - 1, starts[s] - 1, -1):
-            for j in range(K):
-                nxt[j] = scaled_b[t + 1, j] * beta[t + 1, j]
-            for i in range(K):
-                acc = 0.0
-                a = alpha[t, i]
-                for j in range(K):
-                    v = A[i, j] * nxt[j]
-                    acc += v
-                    trans[i, j] += a * v
-                beta[t, i] = acc
-                gamma[t, i] = a * acc
-    return gamma, trans, beta
+@njit(inline="always")
+def _log_mul(a, b):
+    return a + b
 
 
-@njit(cache=True, fastmath=_FLAGS)
-def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
-    """Scaled explicit-duration forward over (state, elapsed duration).
-
-    Returns filtered state probs (T, K), log C (T,), scaled emissions (T, K), segment
-    start mass (T, K) and segment end mass (T, K), all scaled by the forward normalisers,
-    and per sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``inference``).
-    The (K, D) predicted variable ``q[k, d]`` (before step t's emission) is updated in
-    place, one pass per step; the previous step's emission is folded into the shift. Only the
-    durations ``d <= hi[k]`` carry mass and only ``lo[k] <= d <= hi[k]`` can end, so the
-    loops run over that support.
-    """
-    T, K = log_b.shape
-    D = hazard.shape[1]
-    probs = np.empty((T, K))
-    log_c = np.empty(T)
-    scaled_b = np.empty((T, K))
-    start = np.empty((T, K))
-    end = np.empty((T, K))
-    q = np.zeros((K, D))
-    pred_mass = np.empty(K)
-    hend = np.empty(K)
-    gap = np.zeros(starts.shape[0])
-    for s in range(starts.shape[0]):
-        for t in range(starts[s], ends[s]):
-            if t == starts[s]:
-                for k in range(K):
-                    start[t, k] = pi[k]
-                    q[k, 0] = pi[k]
-                    for d in range(1, hi[k]):
-                        q[k, d] = 0.0
-            else:
-                for k in range(K):
-                    start[t, k] = 0.0
-                for j in range(K):
-                    e = end[t - 1, j]
-                    if e != 0.0:
-                        for k in range(K):
-                            start[t, k] += e * A[j, k]
-                for k in range(K):
-                    c = scaled_b[t - 1, k]
-                    q_k = q[k]
-                    ratio_k = ratio[k]
-                    # in place, from the top: one array, no aliasing, vectorises
-                    for d in range(hi[k] - 1, 0, -1):
-                        q_k[d] = q_k[d - 1] * c * ratio_k[d - 1]
-                    q_k[0] = start[t, k]
-            for k in range(K):
-                mass = 0.0
-                hm = 0.0
-                q_k = q[k]
-                hazard_k = hazard[k]
-                h_k = hi[k]
-                for d in range(h_k):  # the hazard is 0 below lo[k]
-                    v = q_k[d]
-                    mass += v
-                    hm += v * hazard_k[d]
-                pred_mass[k] = mass
-                hend[k] = hm
-            lc, m = _emit(pred_mass, log_b[t], scaled_b[t])
-            log_c[t] = lc
-            gap[s] += m - lc
-            for k in range(K):
-                b = scaled_b[t, k]
-                end[t, k] = hend[k] * b
-                probs[t, k] = pred_mass[k] * b
-    return probs, log_c, scaled_b, start, end, gap
+@njit(inline="always")
+def _exp(x):
+    return np.exp(x)
 
 
-@njit(cache=True, fastmath=_FLAGS)
-def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
-                  lo, hi):
-    """Scaled explicit-duration backward with segment posteriors, over the sequences
-    ``seqs`` (rows of the others are zero).
-
-    ``P[k, d]`` is the scaled emission product of a segment of k over t … t+d, shifted
-    in place by one step per t. A sequence's final segment of observed length d weighs
-    ``final[k, d-1] * final_scale[s]``: the survival with scale 1 (right-censored), or the
-    pmf over the forward probability that a segment ends at the last frame (complete).
-    Returns state posteriors (T, K), segment-start backward messages (T, K), expected
-    counts of non-final segments (K, D), of final segments by observed length (K, D), of
-    transitions (K, K), and per sequence the largest segment-end message or final-segment
-    scale (``inference`` bounds the backward messages with it).
-    Durations outside ``[lo[k], hi[k]]`` are skipped.
-    """
-    T, K = scaled_b.shape
-    D = pmf.shape[1]
-    bend = np.zeros((K, T + D))  # bend[k, t]: backward message after a segment ends at t
-    bstart = np.zeros((T, K))
-    gamma = np.zeros((T, K))
-    dur = np.zeros((K, D))
-    cens = np.zeros((K, D))
-    trans = np.zeros((K, K))
-    P = np.zeros((K, D))
-    largest_bend = np.zeros(starts.shape[0])
-    for si in range(seqs.shape[0]):
-        s = seqs[si]
-        t0 = starts[s]
-        t1 = ends[s]
-        for k in range(K):
-            for d in range(D):
-                P[k, d] = 0.0
-        bend_max = final_scale[s]
-        for t in range(t1 - 1, t0 - 1, -1):
-            for k in range(K):
-                if t == t1 - 1:
-                    bend[k, t] = 0.0  # the final segment is censored (handled below)
-                else:
-                    acc = 0.0
-                    for j in range(K):
-                        acc += A[k, j] * bstart[t + 1, j]
-                    bend[k, t] = acc
-                    if not acc <= bend_max:  # NaN or inf propagate
-                        bend_max = acc
-            n_fin = t1 - t  # duration of a segment from t to the sequence end
-            for k in range(K):
-                b = scaled_b[t, k]
-                h_k = hi[k]
-                # 1-d views let LLVM vectorise the duration loops; P shifts in place
-                p_new = P[k]
-                pmf_k = pmf[k]
-                bend_k = bend[k, t : t + D]
-                dur_k = dur[k]
-                for d in range(h_k - 1, 0, -1):
-                    p_new[d] = p_new[d - 1] * b
-                p_new[0] = b
-                st = start[t, k]
-                acc = 0.0
-                l_k = lo[k] - 1
-                p_sup = p_new[l_k:h_k]
-                pmf_sup = pmf_k[l_k:h_k]
-                bend_sup = bend_k[l_k:h_k]
-                dur_sup = dur_k[l_k:h_k]
-                for d in range(h_k - l_k):
-                    v = p_sup[d] * pmf_sup[d] * bend_sup[d]
-                    acc += v
-                    dur_sup[d] += st * v
-                if n_fin <= h_k:
-                    v = p_new[n_fin - 1] * final[k, n_fin - 1] * final_scale[s]
-                    acc += v
-                    cens[k, n_fin - 1] += st * v
-                bstart[t, k] = acc
-        largest_bend[s] = bend_max
-        # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
-        for t in range(t0 + 1, t1):
-            for j in range(K):
-                e = end[t - 1, j]
-                if e != 0.0:
-                    for k in range(K):
-                        trans[j, k] += e * A[j, k] * bstart[t, k]
-        for k in range(K):
-            g = 0.0
-            for t in range(t0, t1):
-                g += start[t, k] * bstart[t, k]
-                if t > t0:
-                    g -= end[t - 1, k] * bend[k, t - 1]
-                gamma[t, k] = g if g > 0.0 else 0.0
-    return gamma, bstart, dur, cens, trans, largest_bend
-
-
-# -- exact log-space kernels (the fallback for sequences the scaled ones cannot carry) ---
-# They mirror the scaled kernels term by term, with products as sums and sums as
-# log-sum-exp, and keep the same normalisation (log C per step), so their outputs are
-# the same quantities in log form.
-
-
-@njit(cache=True)
+@njit(inline="always")
 def _lse_row(values, offset, first, stop):
-    """``log sum_{d in [first, stop)} exp(values[d] + offset[d])``."""
+    """``log sum_{d in [first, stop)} exp(values[d] + offset[d])`` (the log ``dot``)."""
     m = -np.inf
     for d in range(first, stop):
         v = values[d] + offset[d]
@@ -316,7 +184,7 @@ def _lse_row(values, offset, first, stop):
     return m + np.log(acc)
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _lse_plain(values, first, stop):
     """``log sum_{d in [first, stop)} exp(values[d])``."""
     m = -np.inf
@@ -331,71 +199,365 @@ def _lse_plain(values, first, stop):
     return m + np.log(acc)
 
 
-@njit(cache=True)
-def _log_normalise(log_pred, log_b_row, out_row):
+@njit(inline="always")
+def _log_vecmat(X, i, M, out):
+    """``out[k] = log sum_j exp(X[i, j] + M[j, k])``."""
+    n = X.shape[1]
+    for k in range(out.shape[0]):
+        m = -np.inf
+        for j in range(n):
+            v = X[i, j] + M[j, k]
+            if v > m:
+                m = v
+        if m == -np.inf:
+            out[k] = m
+            continue
+        acc = 0.0
+        for j in range(n):
+            acc += np.exp(X[i, j] + M[j, k] - m)
+        out[k] = m + np.log(acc)
+
+
+@njit(inline="always")
+def _log_emit(log_pred, log_b_row, out_row):
     """``log C = log sum_k exp(log_pred + log_b)``; writes ``log_b - log C`` (or -inf when
-    no state can emit the row) into ``out_row``."""
+    no state can emit the row) into ``out_row``; returns ``(log C, log C)`` (the scaled
+    pass's underflow bound has no use here)."""
     K = log_pred.shape[0]
     lc = _lse_row(log_pred, log_b_row, 0, K)
     for k in range(K):
         out_row[k] = log_b_row[k] - lc if lc > -np.inf else -np.inf
-    return lc
+    return lc, lc
 
 
-@njit(cache=True)
-def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
-    """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
-    (T, K) and the log scaled emissions (T, K)."""
+@njit(inline="always")
+def _log_mass_hazard(lq_k, log_h_k, lo_k, hi_k):
+    return _lse_plain(lq_k, 0, hi_k), _lse_row(lq_k, log_h_k, lo_k - 1, hi_k)
+
+
+@njit(inline="always")
+def _log_segments(lp, lpmf, lbend, dur, st, first, stop, final):
+    """``log(sum_d exp(lp[d] + lpmf[d] + lbend[d]) + exp(final))`` over
+    ``first <= d < stop``, adding ``exp(st + lp[d] + lpmf[d] + lbend[d])`` to ``dur[d]``."""
+    m = final
+    for d in range(first, stop):
+        v = lp[d] + lpmf[d] + lbend[d]
+        if v > m:
+            m = v
+    if m == -np.inf:
+        return m
+    acc = 0.0
+    for d in range(first, stop):
+        acc += np.exp(lp[d] + lpmf[d] + lbend[d] - m)
+    acc += np.exp(final - m)
+    if st > -np.inf:
+        for d in range(first, stop):
+            dur[d] += np.exp(st + (lp[d] + lpmf[d] + lbend[d]))
+    return m + np.log(acc)
+
+
+@njit(inline="always")
+def _log_count(a, b):
+    return np.exp(a + b) if a > -np.inf and b > -np.inf else 0.0
+
+
+# -- the recursions, each written once ------------------------------------------------
+
+
+@njit(inline="always")
+def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b, log_c, gap,
+              s, pi, A, pred):
+    """The HMM forward over rows ``t_first … t_stop-1`` (``first``: row ``t_first`` starts
+    a sequence, else it continues from row ``t_first - 1``): ``pred = pi`` or
+    ``alpha[t-1] A``, the emission normalised into ``scaled_b[t]``, ``alpha[t] = pred *
+    scaled_b[t]``, ``log_c[t] = log C_t``; adds ``sum_t (max_k log_b[t, k] - log C_t)``
+    (the bound of ``exactness``) to ``gap[s]``. Called once per sequence (per step, its
+    arguments would cost more than the step)."""
+    K = pred.shape[0]
+    for t in range(t_first, t_stop):
+        if first and t == t_first:
+            for k in range(K):
+                pred[k] = pi[k]
+        else:
+            vecmat(alpha, t - 1, A, pred)
+        lc, m = emit(pred, log_b[t], scaled_b[t])
+        log_c[t] = lc
+        gap[s] += m - lc
+        for k in range(K):
+            alpha[t, k] = mul(pred[k], scaled_b[t, k])
+
+
+@njit(inline="always")
+def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A):
+    """HMM forward over ``seqs``: forward variable (T, K), log C (T,), scaled emissions
+    (T, K), per sequence the bound of :func:`_hmm_rows`; rows of the other sequences are
+    ``zero``."""
     T, K = log_b.shape
-    probs = np.zeros((T, K))
+    alpha = np.full((T, K), zero)
     log_c = np.zeros(T)
-    la = np.full((T, K), -np.inf)
-    lsb = np.full((T, K), -np.inf)
-    lpred = np.empty(K)
-    col = np.empty(K)
+    scaled_b = np.full((T, K), zero)
+    pred = np.empty(K)
+    gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
-        for t in range(starts[s], ends[s]):
-            if t == starts[s]:
-                for k in range(K):
-                    lpred[k] = log_pi[k]
-            else:
-                for k in range(K):
-                    for i in range(K):
-                        col[i] = log_A[i, k]
-                    lpred[k] = _lse_row(la[t - 1], col, 0, K)
-            log_c[t] = _log_normalise(lpred, log_b[t], lsb[t])
-            for k in range(K):
-                la[t, k] = lpred[k] + lsb[t, k]
-                probs[t, k] = np.exp(la[t, k])
-    return probs, log_c, la, lsb
+        _hmm_rows(mul, vecmat, emit, log_b, starts[s], ends[s], True, alpha, scaled_b, log_c,
+                  gap, s, pi, A, pred)
+    return alpha, log_c, scaled_b, gap
 
 
-@njit(cache=True)
-def hmm_backward_log(la, lsb, starts, ends, seqs, log_A):
-    """Log-space HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K),
-    log messages (T, K)."""
-    T, K = la.shape
+@njit(inline="always")
+def _scaled_backward_row(a, A_i, nxt, trans_i):
+    acc = 0.0
+    for j in range(nxt.shape[0]):
+        v = A_i[j] * nxt[j]
+        acc += v
+        trans_i[j] += a * v
+    return acc
+
+
+@njit(inline="always")
+def _log_backward_row(a, A_i, nxt, trans_i):
+    K = nxt.shape[0]
+    acc = _lse_row(A_i, nxt, 0, K)
+    if a > -np.inf:
+        for j in range(K):
+            trans_i[j] += np.exp(a + A_i[j] + nxt[j])
+    return acc
+
+
+@njit(inline="always")
+def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, ends, seqs, A):
+    """HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K), messages
+    (T, K) (rows of the other sequences are zero / ``zero``). ``backward_row(a, A[i], nxt,
+    trans[i])`` returns ``beta[t, i]`` and adds row i's transition counts."""
+    T, K = alpha.shape
     gamma = np.zeros((T, K))
-    lbeta = np.full((T, K), -np.inf)
+    beta = np.full((T, K), zero)
     trans = np.zeros((K, K))
     nxt = np.empty(K)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         t1 = ends[s] - 1
         for k in range(K):
-            lbeta[t1, k] = 0.0
-            gamma[t1, k] = np.exp(la[t1, k])
+            beta[t1, k] = one
+            gamma[t1, k] = lin(alpha[t1, k])
         for t in range(t1 - 1, starts[s] - 1, -1):
             for j in range(K):
-                nxt[j] = lsb[t + 1, j] + lbeta[t + 1, j]
+                nxt[j] = mul(scaled_b[t + 1, j], beta[t + 1, j])
             for i in range(K):
-                lbeta[t, i] = _lse_row(log_A[i], nxt, 0, K)
-                gamma[t, i] = np.exp(la[t, i] + lbeta[t, i])
-                if la[t, i] > -np.inf:
-                    for j in range(K):
-                        trans[i, j] += np.exp(la[t, i] + log_A[i, j] + nxt[j])
-    return gamma, trans, lbeta
+                a = alpha[t, i]
+                acc = backward_row(a, A[i], nxt, trans[i])
+                beta[t, i] = acc
+                gamma[t, i] = lin(mul(a, acc))
+    return gamma, trans, beta
+
+
+@njit(inline="always")
+def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop, first, q,
+               scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi, mass,
+               hm):
+    """The explicit-duration forward over rows ``t_first … t_stop-1`` (``first``: row
+    ``t_first`` starts a sequence, else it continues from row ``t_first - 1``), over
+    (state, elapsed duration).
+
+    ``q[k, d]`` (K, D), the predicted variable before step t's emission, is updated in
+    place, one pass per step (the previous emission ``scaled_b[t-1]`` is folded into the
+    shift); ``start[t]`` gets the segment-start mass (``pi`` or ``end[t-1] A``),
+    ``scaled_b[t]`` the normalised emission, ``end[t]`` the mass of segments ending at t,
+    ``probs[t]`` the filtered state probs, ``log_c[t]`` log C_t; ``mass``/``hm`` are
+    scratch (K,). Only ``d < hi[k]`` carries mass and only ``lo[k] <= d`` can end, so the
+    loops run over that support. Adds ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of
+    ``exactness``) to ``gap[s]``. Called once per sequence, like :func:`_hmm_rows`.
+    """
+    K = start.shape[1]
+    for t in range(t_first, t_stop):
+        if first and t == t_first:
+            for k in range(K):
+                start[t, k] = pi[k]
+                q[k, 0] = pi[k]
+                for d in range(1, hi[k]):
+                    q[k, d] = zero
+        else:
+            vecmat(end, t - 1, A, start[t])
+            for k in range(K):
+                c = scaled_b[t - 1, k]
+                q_k = q[k]
+                ratio_k = ratio[k]
+                # in place, from the top: one array, no aliasing, vectorises
+                for d in range(hi[k] - 1, 0, -1):
+                    q_k[d] = mul(mul(q_k[d - 1], c), ratio_k[d - 1])
+                q_k[0] = start[t, k]
+        for k in range(K):
+            mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], hi[k])
+        lc, m = emit(mass, log_b[t], scaled_b[t])
+        log_c[t] = lc
+        gap[s] += m - lc
+        for k in range(K):
+            b = scaled_b[t, k]
+            end[t, k] = mul(hm[k], b)
+            probs[t, k] = lin(mul(mass[k], b))
+
+
+@njit(inline="always")
+def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends, seqs, pi,
+                  A, hazard, ratio, lo, hi):
+    """Explicit-duration forward over ``seqs`` (:func:`_hsmm_rows`): filtered state probs
+    (T, K), log C (T,), scaled emissions (T, K), segment start and end masses (T, K), all
+    scaled by the forward normalisers, and per sequence the bound."""
+    T, K = log_b.shape
+    D = hazard.shape[1]
+    probs = np.zeros((T, K))
+    log_c = np.zeros(T)
+    scaled_b = np.full((T, K), zero)
+    start = np.full((T, K), zero)
+    end = np.full((T, K), zero)
+    q = np.full((K, D), zero)
+    mass = np.empty(K)
+    hm = np.empty(K)
+    gap = np.zeros(starts.shape[0])
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts[s], ends[s], True,
+                   q, scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi,
+                   mass, hm)
+    return probs, log_c, scaled_b, start, end, gap
+
+
+@njit(inline="always")
+def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, starts, ends,
+                   seqs, A, pmf, final, final_scale, lo, hi):
+    """Explicit-duration backward with segment posteriors, over the sequences ``seqs``
+    (rows of the others are zero / ``zero``).
+
+    ``P[k, d]`` is the scaled emission product of a segment of k over t … t+d, shifted
+    in place by one step per t. A sequence's final segment of observed length d weighs
+    ``final[k, d-1] * final_scale[s]``: the survival with scale 1 (right-censored), or the
+    pmf over the forward probability that a segment ends at the last frame (complete).
+    Returns state posteriors (T, K), segment-start backward messages (T, K), expected
+    counts of non-final segments (K, D), of final segments by observed length (K, D), of
+    transitions (K, K), and per sequence the largest segment-end message or final-segment
+    scale (``exactness`` bounds the backward messages with it).
+    Durations outside ``[lo[k], hi[k]]`` are skipped.
+    """
+    T, K = scaled_b.shape
+    D = pmf.shape[1]
+    bend = np.full((K, T + D), zero)  # bend[k, t]: backward message after a segment ends at t
+    bstart = np.full((T, K), zero)
+    gamma = np.zeros((T, K))
+    dur = np.zeros((K, D))
+    cens = np.zeros((K, D))
+    trans = np.zeros((K, K))
+    P = np.full((K, D), zero)
+    largest_bend = np.zeros(starts.shape[0])
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        t0 = starts[s]
+        t1 = ends[s]
+        for k in range(K):
+            for d in range(D):
+                P[k, d] = zero
+        bend_max = final_scale[s]
+        for t in range(t1 - 1, t0 - 1, -1):
+            for k in range(K):
+                if t == t1 - 1:
+                    bend[k, t] = zero  # the final segment is censored (handled below)
+                else:
+                    acc = dot(A[k], bstart[t + 1], 0, K)
+                    bend[k, t] = acc
+                    if not acc <= bend_max:  # NaN or inf propagate
+                        bend_max = acc
+            n_fin = t1 - t  # duration of a segment from t to the sequence end
+            for k in range(K):
+                b = scaled_b[t, k]
+                h_k = hi[k]
+                p_k = P[k]
+                for d in range(h_k - 1, 0, -1):
+                    p_k[d] = mul(p_k[d - 1], b)
+                p_k[0] = b
+                st = start[t, k]
+                fin = zero
+                if n_fin <= h_k:
+                    fin = mul(mul(p_k[n_fin - 1], final[k, n_fin - 1]), final_scale[s])
+                bstart[t, k] = segments(p_k, pmf[k], bend[k, t : t + D], dur[k], st,
+                                        lo[k] - 1, h_k, fin)
+                if n_fin <= h_k:
+                    cens[k, n_fin - 1] += count(st, fin)
+        largest_bend[s] = bend_max
+        # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
+        for t in range(t0 + 1, t1):
+            for j in range(K):
+                e = end[t - 1, j]
+                if e != zero:
+                    for k in range(K):
+                        trans[j, k] += lin(mul(mul(e, A[j, k]), bstart[t, k]))
+        for k in range(K):
+            g = 0.0
+            for t in range(t0, t1):
+                g += lin(mul(start[t, k], bstart[t, k]))
+                if t > t0:
+                    g -= lin(mul(end[t - 1, k], bend[k, t - 1]))
+                gamma[t, k] = g if g > 0.0 else 0.0
+    return gamma, bstart, dur, cens, trans, largest_bend
+
+
+# -- the compiled kernels: each recursion in each arithmetic --------------------------
+
+
+@njit(cache=True)
+def hmm_forward(log_b, starts, ends, pi, A):
+    """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
+    sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
+    return _hmm_forward(_mul, _vecmat, _emit, 0.0, log_b, starts, ends,
+                        np.arange(starts.shape[0]), pi, A)
+
+
+@njit(cache=True)
+def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
+    """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
+    (T, K) and the log scaled emissions (T, K)."""
+    la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _log_emit, -np.inf, log_b,
+                                     starts, ends, seqs, log_pi, log_A)
+    return np.exp(la), log_c, la, lsb
+
+
+@njit(cache=True)
+def hmm_backward(alpha, scaled_b, starts, ends, seqs, A):
+    """Scaled backward over the sequences ``seqs``: posteriors (T, K), transition counts
+    (K, K), messages (T, K) (rows of the other sequences are zero)."""
+    return _hmm_backward(_mul, _lin, _scaled_backward_row, 0.0, 1.0, alpha, scaled_b,
+                         starts, ends, seqs, A)
+
+
+@njit(cache=True)
+def hmm_backward_log(la, lsb, starts, ends, seqs, log_A):
+    """Log-space HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K),
+    log messages (T, K)."""
+    return _hmm_backward(_log_mul, _exp, _log_backward_row, -np.inf, 0.0, la, lsb, starts,
+                         ends, seqs, log_A)
+
+
+@njit(cache=True)
+def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
+    """One exact HMM filter step in log space (:func:`_hmm_rows` over one row): new log
+    probs (K,), state probs (K,), log-likelihood increment."""
+    K = log_probs.shape[0]
+    alpha = np.empty((2, K))  # row 0: the previous step, row 1: this one
+    alpha[0] = log_probs
+    log_b = np.empty((2, K))
+    log_b[1] = log_b_row
+    lsb = np.empty((2, K))
+    log_c = np.zeros(2)
+    _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, lsb, log_c,
+              np.zeros(1), 0, log_pi, log_A, np.empty(K))
+    new = alpha[1].copy()
+    return new, np.exp(new), log_c[1]
+
+
+@njit(cache=True, fastmath=_FLAGS)
+def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
+    """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
+    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
+                         np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi)
 
 
 @njit(cache=True)
@@ -403,46 +565,18 @@ def hsmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A, log_h, log_r, lo,
     """Log-space explicit-duration forward over ``seqs``: filtered state probs (T, K),
     log C (T,), and the logs of the scaled emissions, segment start and end masses
     (T, K) of :func:`hsmm_forward`."""
-    T, K = log_b.shape
-    D = log_h.shape[1]
-    probs = np.zeros((T, K))
-    log_c = np.zeros(T)
-    lsb = np.full((T, K), -np.inf)
-    ls = np.full((T, K), -np.inf)
-    le = np.full((T, K), -np.inf)
-    lq = np.full((K, D), -np.inf)
-    lq_new = np.full((K, D), -np.inf)
-    lpm = np.empty(K)
-    lhe = np.empty(K)
-    col = np.empty(K)
-    for si in range(seqs.shape[0]):
-        s = seqs[si]
-        for t in range(starts[s], ends[s]):
-            if t == starts[s]:
-                for k in range(K):
-                    ls[t, k] = log_pi[k]
-                    lq_new[k, 0] = log_pi[k]
-                    for d in range(1, hi[k]):
-                        lq_new[k, d] = -np.inf
-            else:
-                for k in range(K):
-                    for j in range(K):
-                        col[j] = log_A[j, k]
-                    ls[t, k] = _lse_row(le[t - 1], col, 0, K)
-                for k in range(K):
-                    c = lsb[t - 1, k]
-                    lq_new[k, 0] = ls[t, k]
-                    for d in range(1, hi[k]):
-                        lq_new[k, d] = lq[k, d - 1] + c + log_r[k, d - 1]
-            for k in range(K):
-                lpm[k] = _lse_plain(lq_new[k], 0, hi[k])
-                lhe[k] = _lse_row(lq_new[k], log_h[k], lo[k] - 1, hi[k])
-            log_c[t] = _log_normalise(lpm, log_b[t], lsb[t])
-            for k in range(K):
-                le[t, k] = lhe[k] + lsb[t, k]
-                probs[t, k] = np.exp(lpm[k] + lsb[t, k])
-            lq, lq_new = lq_new, lq
+    probs, log_c, lsb, ls, le, _ = _hsmm_forward(
+        _log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, starts,
+        ends, seqs, log_pi, log_A, log_h, log_r, lo, hi)
     return probs, log_c, lsb, ls, le
+
+
+@njit(cache=True, fastmath=_FLAGS)
+def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
+                  lo, hi):
+    """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
+    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, scaled_b, start, end,
+                          starts, ends, seqs, A, pmf, final, final_scale, lo, hi)
 
 
 @njit(cache=True)
@@ -451,128 +585,46 @@ def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
     """Log-space :func:`hsmm_backward` over ``seqs`` (inputs from
     :func:`hsmm_forward_log`): state posteriors (T, K), posterior segment starts (T, K),
     log segment-start messages (T, K), duration, final-segment and transition counts."""
-    T, K = lsb.shape
-    D = logpmf.shape[1]
-    lbend = np.full((K, T), -np.inf)
-    lbstart = np.full((T, K), -np.inf)
-    gamma = np.zeros((T, K))
-    start_probs = np.zeros((T, K))
-    dur = np.zeros((K, D))
-    cens = np.zeros((K, D))
-    trans = np.zeros((K, K))
-    LP = np.full((K, D), -np.inf)
-    LP_new = np.full((K, D), -np.inf)
-    terms = np.empty(D + 1)
+    gamma, lbstart, dur, cens, trans, _ = _hsmm_backward(
+        _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, lsb, ls, le, starts,
+        ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
+    start_probs = np.zeros(gamma.shape)
     for si in range(seqs.shape[0]):
-        s = seqs[si]
-        t0 = starts[s]
-        t1 = ends[s]
-        for k in range(K):
-            for d in range(D):
-                LP[k, d] = -np.inf
-        for t in range(t1 - 1, t0 - 1, -1):
-            for k in range(K):
-                if t < t1 - 1:
-                    lbend[k, t] = _lse_row(log_A[k], lbstart[t + 1], 0, K)
-            n_fin = t1 - t
-            for k in range(K):
-                b = lsb[t, k]
-                h_k = hi[k]
-                LP_new[k, 0] = b
-                for d in range(1, h_k):
-                    LP_new[k, d] = LP[k, d - 1] + b
-                first = lo[k] - 1
-                stop = min(h_k, n_fin - 1)  # segments that end before the last frame
-                n = 0
-                for d in range(first, stop):
-                    terms[n] = LP_new[k, d] + logpmf[k, d] + lbend[k, t + d]
-                    n += 1
-                fin = -np.inf
-                if n_fin <= h_k:
-                    fin = LP_new[k, n_fin - 1] + log_final[k, n_fin - 1] + log_final_scale[s]
-                terms[n] = fin
-                lbstart[t, k] = _lse_plain(terms, 0, n + 1)
-                st = ls[t, k]
-                if st > -np.inf:
-                    n = 0
-                    for d in range(first, stop):
-                        dur[k, d] += np.exp(st + terms[n])
-                        n += 1
-                    if fin > -np.inf:
-                        cens[k, n_fin - 1] += np.exp(st + fin)
-            LP, LP_new = LP_new, LP
-        for t in range(t0 + 1, t1):
-            for j in range(K):
-                e = le[t - 1, j]
-                if e > -np.inf:
-                    for k in range(K):
-                        trans[j, k] += np.exp(e + log_A[j, k] + lbstart[t, k])
-        for k in range(K):
-            g = 0.0
-            for t in range(t0, t1):
-                p = np.exp(ls[t, k] + lbstart[t, k])
-                start_probs[t, k] = p
-                g += p
-                if t > t0:
-                    g -= np.exp(le[t - 1, k] + lbend[k, t - 1])
-                gamma[t, k] = g if g > 0.0 else 0.0
+        for t in range(starts[seqs[si]], ends[seqs[si]]):
+            for k in range(gamma.shape[1]):
+                start_probs[t, k] = np.exp(ls[t, k] + lbstart[t, k])
     return gamma, start_probs, lbstart, dur, cens, trans
 
 
 @njit(cache=True)
 def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_r, lo, hi):
-    """One exact HSMM filter step in log space over (state, elapsed): new log probs (K, D),
-    state probs (K,), log-likelihood increment."""
+    """One exact HSMM filter step in log space over (state, elapsed) (:func:`_hsmm_rows`
+    over one row): new log probs (K, D), state probs (K,), log-likelihood increment.
+    ``log_probs`` is the filtered variable (emission included), so the shift multiplies
+    by one and the segment ends are read from it (the step's own ending mass is not
+    needed: its hazard range is left empty, ``lo = hi + 1``)."""
     K, D = log_probs.shape
-    pred = np.full((K, D), -np.inf)
-    lend = np.empty(K)
-    col = np.empty(K)
-    if first:
-        for k in range(K):
-            pred[k, 0] = log_pi[k]
-    else:
+    q = log_probs.copy()
+    lsb = np.zeros((2, K))  # row 0: log 1, row 1: this step's normalised emission
+    lend = np.empty((2, K))
+    if not first:
         for j in range(K):
-            lend[j] = _lse_row(log_probs[j], log_h[j], lo[j] - 1, hi[j])
-        for k in range(K):
-            for j in range(K):
-                col[j] = log_A[j, k]
-            pred[k, 0] = _lse_row(lend, col, 0, K)
-            for d in range(1, hi[k]):
-                pred[k, d] = log_probs[k, d - 1] + log_r[k, d - 1]
-    lpm = np.empty(K)
+            lend[0, j] = _lse_row(log_probs[j], log_h[j], lo[j] - 1, hi[j])
+    log_b = np.empty((2, K))
+    log_b[1] = log_b_row
+    start = np.empty((2, K))
+    probs = np.empty((2, K))
+    log_c = np.zeros(2)
+    _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, 1, 2,
+               first, q, lsb, start, lend, probs, log_c, np.zeros(1), 0, log_pi, log_A, log_h,
+               log_r, hi + 1, hi, np.empty(K), np.empty(K))
     for k in range(K):
-        lpm[k] = _lse_plain(pred[k], 0, hi[k])
-    lsb = np.empty(K)
-    log_c = _log_normalise(lpm, log_b_row, lsb)
-    state_probs = np.empty(K)
-    for k in range(K):
-        state_probs[k] = np.exp(lpm[k] + lsb[k])
         for d in range(hi[k]):
-            pred[k, d] += lsb[k]
-    return pred, state_probs, log_c
+            q[k, d] += lsb[1, k]
+    return q, probs[1].copy(), log_c[1]
 
 
-@njit(cache=True)
-def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
-    """One exact HMM filter step in log space: new log probs (K,), state probs (K,),
-    log-likelihood increment."""
-    K = log_probs.shape[0]
-    pred = np.empty(K)
-    col = np.empty(K)
-    for k in range(K):
-        if first:
-            pred[k] = log_pi[k]
-        else:
-            for j in range(K):
-                col[j] = log_A[j, k]
-            pred[k] = _lse_row(log_probs, col, 0, K)
-    lsb = np.empty(K)
-    log_c = _log_normalise(pred, log_b_row, lsb)
-    state_probs = np.empty(K)
-    for k in range(K):
-        pred[k] += lsb[k]
-        state_probs[k] = np.exp(pred[k])
-    return pred, state_probs, log_c
+# -- Viterbi and the Gaussian log-density (one arithmetic each) ------------------------
 
 
 @njit(cache=True)
