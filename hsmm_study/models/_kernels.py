@@ -81,9 +81,11 @@ def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _segments(p, pmf, bend, dur, st, first, stop, final):
+def _segments(p, pmf, bend, dur, st, first, stop, last, final, terms):
     """``sum_d p[d] pmf[d] bend[d] + final`` over ``first <= d < stop``, adding
-    ``st * p[d] pmf[d] bend[d]`` to ``dur[d]``; 1-d slices let LLVM vectorise."""
+    ``st * p[d] pmf[d] bend[d]`` to ``dur[d]``; 1-d slices let LLVM vectorise. ``bend`` is
+    zero from ``last`` on (the sequence ends there), but the loop keeps its bounds (its
+    vectorised sums round as they did); ``terms``, the log arithmetic's scratch, is unused."""
     p_sup = p[first:stop]
     pmf_sup = pmf[first:stop]
     bend_sup = bend[first:stop]
@@ -202,20 +204,8 @@ def _lse_plain(values, first, stop):
 @njit(inline="always")
 def _log_vecmat(X, i, M, out):
     """``out[k] = log sum_j exp(X[i, j] + M[j, k])``."""
-    n = X.shape[1]
     for k in range(out.shape[0]):
-        m = -np.inf
-        for j in range(n):
-            v = X[i, j] + M[j, k]
-            if v > m:
-                m = v
-        if m == -np.inf:
-            out[k] = m
-            continue
-        acc = 0.0
-        for j in range(n):
-            acc += np.exp(X[i, j] + M[j, k] - m)
-        out[k] = m + np.log(acc)
+        out[k] = _lse_row(X[i], M[:, k], 0, X.shape[1])
 
 
 @njit(inline="always")
@@ -236,24 +226,19 @@ def _log_mass_hazard(lq_k, log_h_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _log_segments(lp, lpmf, lbend, dur, st, first, stop, final):
+def _log_segments(lp, lpmf, lbend, dur, st, first, stop, last, final, terms):
     """``log(sum_d exp(lp[d] + lpmf[d] + lbend[d]) + exp(final))`` over
-    ``first <= d < stop``, adding ``exp(st + lp[d] + lpmf[d] + lbend[d])`` to ``dur[d]``."""
-    m = final
-    for d in range(first, stop):
-        v = lp[d] + lpmf[d] + lbend[d]
-        if v > m:
-            m = v
-    if m == -np.inf:
-        return m
-    acc = 0.0
-    for d in range(first, stop):
-        acc += np.exp(lp[d] + lpmf[d] + lbend[d] - m)
-    acc += np.exp(final - m)
+    ``first <= d < min(stop, last)`` (``lbend`` is -inf from ``last`` on), adding
+    ``exp(st + lp[d] + lpmf[d] + lbend[d])`` to ``dur[d]``; ``terms`` is scratch (at least
+    ``stop - first + 1``)."""
+    n = max(min(stop, last) - first, 0)
+    for d in range(n):
+        terms[d] = lp[first + d] + lpmf[first + d] + lbend[first + d]
+    terms[n] = final
     if st > -np.inf:
-        for d in range(first, stop):
-            dur[d] += np.exp(st + (lp[d] + lpmf[d] + lbend[d]))
-    return m + np.log(acc)
+        for d in range(n):
+            dur[first + d] += np.exp(st + terms[d])
+    return _lse_plain(terms, 0, n + 1)
 
 
 @njit(inline="always")
@@ -306,30 +291,31 @@ def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A):
 
 
 @njit(inline="always")
-def _scaled_backward_row(a, A_i, nxt, trans_i):
+def _scaled_backward_row(a, A, i, nxt, trans):
+    """``sum_j A[i, j] nxt[j]``, adding ``a A[i, j] nxt[j]`` to ``trans[i, j]``."""
     acc = 0.0
     for j in range(nxt.shape[0]):
-        v = A_i[j] * nxt[j]
+        v = A[i, j] * nxt[j]
         acc += v
-        trans_i[j] += a * v
+        trans[i, j] += a * v
     return acc
 
 
 @njit(inline="always")
-def _log_backward_row(a, A_i, nxt, trans_i):
+def _log_backward_row(a, A, i, nxt, trans):
     K = nxt.shape[0]
-    acc = _lse_row(A_i, nxt, 0, K)
+    acc = _lse_row(A[i], nxt, 0, K)
     if a > -np.inf:
         for j in range(K):
-            trans_i[j] += np.exp(a + A_i[j] + nxt[j])
+            trans[i, j] += np.exp(a + A[i, j] + nxt[j])
     return acc
 
 
 @njit(inline="always")
 def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, ends, seqs, A):
     """HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K), messages
-    (T, K) (rows of the other sequences are zero / ``zero``). ``backward_row(a, A[i], nxt,
-    trans[i])`` returns ``beta[t, i]`` and adds row i's transition counts."""
+    (T, K) (rows of the other sequences are zero / ``zero``). ``backward_row(a, A, i, nxt,
+    trans)`` returns ``beta[t, i]`` and adds row i's transition counts."""
     T, K = alpha.shape
     gamma = np.zeros((T, K))
     beta = np.full((T, K), zero)
@@ -346,7 +332,7 @@ def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, en
                 nxt[j] = mul(scaled_b[t + 1, j], beta[t + 1, j])
             for i in range(K):
                 a = alpha[t, i]
-                acc = backward_row(a, A[i], nxt, trans[i])
+                acc = backward_row(a, A, i, nxt, trans)
                 beta[t, i] = acc
                 gamma[t, i] = lin(mul(a, acc))
     return gamma, trans, beta
@@ -448,6 +434,7 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
     cens = np.zeros((K, D))
     trans = np.zeros((K, K))
     P = np.full((K, D), zero)
+    terms = np.empty(D + 1)
     largest_bend = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
@@ -479,7 +466,7 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
                 if n_fin <= h_k:
                     fin = mul(mul(p_k[n_fin - 1], final[k, n_fin - 1]), final_scale[s])
                 bstart[t, k] = segments(p_k, pmf[k], bend[k, t : t + D], dur[k], st,
-                                        lo[k] - 1, h_k, fin)
+                                        lo[k] - 1, h_k, n_fin - 1, fin, terms)
                 if n_fin <= h_k:
                     cens[k, n_fin - 1] += count(st, fin)
         largest_bend[s] = bend_max
@@ -627,6 +614,19 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
 # -- Viterbi and the Gaussian log-density (one arithmetic each) ------------------------
 
 
+@njit(inline="always")
+def _best_predecessor(V, i, log_A, k):
+    """``(max_j V[i, j] + log_A[j, k], argmax)``: the max-plus ``vecmat`` of Viterbi."""
+    best = -np.inf
+    arg = 0
+    for j in range(V.shape[1]):
+        v = V[i, j] + log_A[j, k]
+        if v > best:
+            best = v
+            arg = j
+    return best, arg
+
+
 @njit(cache=True)
 def hmm_viterbi(log_b, starts, ends, log_pi, log_A):
     """Most probable state path (T,) and its log-probability per sequence."""
@@ -642,13 +642,7 @@ def hmm_viterbi(log_b, starts, ends, log_pi, log_A):
             delta[t0, k] = log_pi[k] + log_b[t0, k]
         for t in range(t0 + 1, t1):
             for k in range(K):
-                best = -np.inf
-                arg = 0
-                for i in range(K):
-                    v = delta[t - 1, i] + log_A[i, k]
-                    if v > best:
-                        best = v
-                        arg = i
+                best, arg = _best_predecessor(delta, t - 1, log_A, k)
                 delta[t, k] = best + log_b[t, k]
                 back[t, k] = arg
         best = -np.inf
@@ -687,15 +681,7 @@ def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv, hi):
                 if t == t0:
                     vstart[t, k] = log_pi[k]
                 else:
-                    best = -np.inf
-                    arg = 0
-                    for j in range(K):
-                        v = vend[t - 1, j] + log_A[j, k]
-                        if v > best:
-                            best = v
-                            arg = j
-                    vstart[t, k] = best
-                    arg_prev[t, k] = arg
+                    vstart[t, k], arg_prev[t, k] = _best_predecessor(vend, t - 1, log_A, k)
             for k in range(K):
                 best = -np.inf
                 arg = 1
