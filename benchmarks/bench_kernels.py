@@ -171,7 +171,8 @@ def run(repeats, baseline):
                     best[name] = min(best[name], _best(table[name][label], 1))
             line = f"{label:<28} {D:>7} " + " ".join(f"{1e3 * best[n]:>12.3f}" for n in kernels)
             if baseline:
-                line += f"   {_max_difference(table['package'][label](), table['baseline'][label]()):.1e}"
+                diff = _max_difference(table["package"][label](), table["baseline"][label]())
+                line += f"   {diff:.1e}"
             print(line)
     sec, model = em_fit_time(max(1, repeats // 10))
     print(f"{'hsmm EM fit (15 x 250, 40 it)':<28} {96:>7} {1e3 * sec:>12.1f}   "

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from hsmm_study.models import inference
+from hsmm_study.models import exactness, inference
 from hsmm_study.models.hmm import GaussianHMM
 from hsmm_study.models.hsmm import GaussianHSMM
 
@@ -216,7 +216,7 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
     test = [(np.asarray(x, float), int(y)) for x, y in zip(data["test_data"],
                                                             data["test_labels"], strict=True)]
     counts = {}
-    original = inference._needs_log_space
+    original = exactness.needs_log_space
 
     def counting(*args, **kwargs):
         flagged = original(*args, **kwargs)
@@ -227,7 +227,7 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
 
     phase = ["train"]
     rows = []
-    inference._needs_log_space = counting
+    exactness.needs_log_space = counting
     try:
         for scale, reg in ((scale, reg) for scale in scales for reg in regs):
             counts.clear()
@@ -249,7 +249,7 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
                              f"K={n_states} reg={reg:g} ({scale})",
                              100.0 * flagged / max(total, 1), f"% of {total}"))
     finally:
-        inference._needs_log_space = original
+        exactness.needs_log_space = original
     return rows
 
 

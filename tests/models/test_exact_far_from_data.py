@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from scipy.special import logsumexp
 
+from hsmm_study.models import exactness
 from hsmm_study.models import inference as inf
 from hsmm_study.models.params import HMMParams, HSMMParams
 from tests.models.enumeration import enumerate_hmm, enumerate_hsmm
@@ -259,7 +260,7 @@ def test_structured_far_apart_families_match_enumeration(family, seed):
 def test_the_families_defeat_the_scaled_pass_alone(monkeypatch):
     # the oracles above can fail: without the log-space pass (a bound that accepts
     # every scaled result) a good part of these cases is wrong
-    monkeypatch.setattr(inf, "EXACT_RTOL", 1e300)
+    monkeypatch.setattr(exactness, "EXACT_RTOL", 1e300)
     failures = 0
     for family in FAMILIES.values():
         for seed in range(16):
@@ -283,9 +284,9 @@ def test_well_fitted_sequences_stay_on_the_scaled_path():
     params = left_to_right_hsmm()
     X = inf.sample(params, 120, random_state=0).X
     log_b = inf.log_emission(params, X)
-    fwd = inf._hsmm_forward(log_b, *inf.sequence_bounds(None, 120), params.initial_probs,
-                            np.ascontiguousarray(params.transition_matrix),
-                            inf._duration_constants(params.duration_logpmf), True)
+    fwd = exactness.hsmm_forward(log_b, *inf.sequence_bounds(None, 120), params.initial_probs,
+                                 np.ascontiguousarray(params.transition_matrix),
+                                 exactness.duration_constants(params.duration_logpmf), True)
     assert not fwd.risky.any()
 
 
@@ -300,10 +301,11 @@ def test_long_sequences_are_certified_by_the_backward_pass(monkeypatch):
     X = inf.sample(params, 3000, random_state=1).X
     X += np.random.default_rng(0).normal(size=X.shape)
     log_b = inf.log_emission(params, X)
-    fwd = inf._hsmm_scaled_forward(log_b, *inf.sequence_bounds(None, 3000),
-                                   params.initial_probs,
-                                   np.ascontiguousarray(params.transition_matrix),
-                                   inf._duration_constants(params.duration_logpmf), True)
+    fwd = exactness.hsmm_scaled_forward(log_b, *inf.sequence_bounds(None, 3000),
+                                        params.initial_probs,
+                                        np.ascontiguousarray(params.transition_matrix),
+                                        exactness.duration_constants(params.duration_logpmf),
+                                        True)
     assert fwd.risky.all() and 660 < fwd.gap[0] < 1300  # the two limits: 665 and 1358
 
     def refuse(*args):
@@ -312,7 +314,7 @@ def test_long_sequences_are_certified_by_the_backward_pass(monkeypatch):
     monkeypatch.setattr(_kernels, "hsmm_backward_log", refuse)
     post = inf.posteriors(params, log_b)
     monkeypatch.undo()
-    monkeypatch.setattr(inf, "_SECOND_ORDER_LIMIT", -np.inf)  # now it must run
+    monkeypatch.setattr(exactness, "_SECOND_ORDER_LIMIT", -np.inf)  # now it must run
     forced = inf.posteriors(params, log_b)
     np.testing.assert_allclose(post.log_likelihood, forced.log_likelihood, rtol=1e-12)
     np.testing.assert_allclose(post.state_probs, forced.state_probs, rtol=0, atol=1e-9)
