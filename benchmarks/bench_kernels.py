@@ -15,12 +15,13 @@ import argparse
 import importlib.util
 import subprocess
 import sys
-import time
+from pathlib import Path
 
 import numpy as np
+from bench_models import N_ITER, _best_time, reference_data
 from threadpoolctl import threadpool_limits
 
-from hsmm_study.models import _kernels
+from hsmm_study.models import GaussianHSMM, _kernels
 from hsmm_study.models.durations import (
     duration_support,
     gaussian_logpmf,
@@ -115,15 +116,6 @@ def calls(kern, p):
     }
 
 
-def _best(fn, repeats):
-    best = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
 def _max_difference(a, b):
     """Largest absolute difference over the (nested tuples of) arrays of two outputs,
     ``inf`` where their finite/infinite pattern differs."""
@@ -142,15 +134,10 @@ def _max_difference(a, b):
 
 def em_fit_time(repeats):
     """One 8-state HSMM fit (max_duration 96, 40 iterations) on bench_models' data."""
-    sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
-    from bench_models import N_ITER, reference_data
-
-    from hsmm_study.models.hsmm import GaussianHSMM
-
     X, lengths = reference_data()
     model = GaussianHSMM(K, n_iter=N_ITER, tol=-np.inf, max_duration=96)
     model.fit(X[:500], lengths[:2])  # warm-up
-    return _best(lambda: model.fit(X, lengths), repeats), model
+    return _best_time(lambda: model.fit(X, lengths), repeats), model
 
 
 def run(repeats, baseline):
@@ -168,7 +155,7 @@ def run(repeats, baseline):
             best = {name: np.inf for name in kernels}
             for _ in range(repeats):  # alternate, so both see the same load
                 for name in kernels:
-                    best[name] = min(best[name], _best(table[name][label], 1))
+                    best[name] = min(best[name], _best_time(table[name][label], 1))
             line = f"{label:<28} {D:>7} " + " ".join(f"{1e3 * best[n]:>12.3f}" for n in kernels)
             if baseline:
                 diff = _max_difference(table["package"][label](), table["baseline"][label]())
@@ -180,20 +167,22 @@ def run(repeats, baseline):
 
 
 _COLD = """
-import time
+import sys, time
 t = time.perf_counter()
-from benchmarks.bench_kernels import calls, problem
+sys.path.insert(0, {here!r})
+from bench_kernels import calls, problem
 from hsmm_study.models import _kernels
 for fn in calls(_kernels, problem(12)).values():
     fn()
-print(f"{time.perf_counter() - t:.2f}")
+print(f"{{time.perf_counter() - t:.2f}}")
 """
 
 
 def cold_start():
     """Seconds of import + first call of every kernel in two fresh processes."""
     for run_number in (1, 2):
-        out = subprocess.run([sys.executable, "-c", _COLD], capture_output=True, text=True,
+        code = _COLD.format(here=str(Path(__file__).resolve().parent))
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                              check=True)
         print(f"fresh process {run_number}: import + first calls {out.stdout.strip()} s")
 

@@ -17,6 +17,7 @@ from scipy.linalg import solve_triangular
 from threadpoolctl import threadpool_limits
 
 from hsmm_study.models import REG_SCALES, REG_SCHEDULES, _kernels, inference
+from hsmm_study.models.estimator import EstimatorMixin
 from hsmm_study.models.gaussian import cholesky
 
 logger = logging.getLogger(__name__)
@@ -229,8 +230,12 @@ def _check_real(value, name: str, positive: bool) -> float:
     return float(value)
 
 
-class GaussianEMModel(ABC):
-    """Base class of the full-covariance Gaussian HMM and HSMM (EM over ``X, lengths``)."""
+class GaussianEMModel(EstimatorMixin, ABC):
+    """Base class of the full-covariance Gaussian HMM and HSMM (EM over ``X, lengths``).
+
+    scikit-learn's conventions: the ``__init__`` arguments are the hyperparameters
+    (``get_params``/``set_params``, ``sklearn.base.clone``, a repr of the non-default
+    ones), checked in ``fit``; fitted state ends in ``_``."""
 
     _params_class = None
 
