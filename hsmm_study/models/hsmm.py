@@ -67,13 +67,23 @@ class GaussianHSMM(GaussianEMModel):
 
     EM re-estimates the duration pmfs from the expected segment durations (a censored final
     segment spreads over d >= its observed length in proportion to p(d)). Parameters as
-    :class:`~hsmm_study.models.hmm.GaussianHMM` plus ``max_duration`` (``None``: from the
-    training demo lengths, :func:`default_max_duration`, and grown while the fitted
-    durations reach it, see :meth:`_grown_max_duration`; the final value is
-    ``max_duration_``) and ``duration_model``
-    ("gaussian", the reference, or "nonparametric"). With ``left_to_right`` state k only
-    goes to k+1, and the last state back to the first (a successor is required without
-    self-transitions; a demo's final segment is censored, so this is rarely used).
+    :class:`~hsmm_study.models.hmm.GaussianHMM` plus ``max_duration`` and
+    ``duration_model`` ("gaussian", the reference, or "nonparametric").
+
+    ``max_duration`` given is a hard cap. ``None`` (default) starts from
+    :func:`default_max_duration`: ``ceil(2 m + 5 s)`` for the mean ``m`` and standard
+    deviation ``s`` of the k-bins segment lengths (demo length / ``n_states``), capped by
+    the longest training demo; then, with Gaussian durations, whenever an EM phase ends with
+    a state putting more than ``TAIL_MASS`` (1e-6) of its pmf on its last
+    ``TAIL_DURATIONS`` (5) durations, EM continues with ``ceil(1.5 * max_duration)`` (or
+    the heavy states' fitted reach, at most ``MAX_GROWTH_JUMP`` times larger), at most
+    ``MAX_GROWTH_ROUNDS`` (6) times, and with complete final segments never beyond the
+    longest demo (:meth:`_grown_max_duration`). The value used at the end is
+    ``max_duration_``.
+
+    With ``left_to_right`` state k only goes to k+1, and the last state back to the first
+    (a successor is required without self-transitions; a demo's final segment is censored,
+    so this is rarely used).
 
     ``censor_final_segment=True`` (the default) treats each training demo's last segment
     as still running at its last frame (its duration is only bounded from below, so the
