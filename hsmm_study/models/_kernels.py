@@ -1,27 +1,36 @@
 """Compiled (numba) time recursions for the HMM and the explicit-duration HSMM.
 
 All kernels take the concatenated log-emissions (T, K) and the sequence bounds
-``starts``/``ends``. Each recursion (HMM forward step and backward, HSMM forward step and
-backward) is written once, as an ``inline="always"`` function that takes its arithmetic
-as arguments, and compiled twice behind ``cache=True`` wrappers:
+``starts``/``ends``. Each recursion is written once, as an ``inline="always"`` function
+that takes its arithmetic as arguments: the HMM and HSMM forward over the rows of one
+sequence (:func:`_hmm_rows`, :func:`_hsmm_rows`; the online filter step is one such row)
+and the HMM and HSMM backward. Each is compiled per arithmetic behind ``cache=True``
+wrappers:
 
 - scaled (``hmm_forward``, ``hsmm_backward``, ...): probabilities with per-step normaliser
   ``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
   is shared by the forward and backward passes. Fast; the HSMM wrappers let LLVM
-  vectorise the (state, duration) reductions (``_FLAGS``).
+  vectorise the (state, duration) reductions (``_FLAGS``; the inlined arithmetic takes
+  the flags of the wrapper it is compiled in).
 - log space (``*_log``): the logs of the same quantities, products as sums and sums as
   log-sum-exp, with the same normalisation, so their outputs are the same quantities in
-  log form. Exact for any sequence, 5-30x slower (``benchmarks/bench_kernels.py``).
+  log form. Exact for any sequence, 4-32x slower (K=8, T=250:
+  ``benchmarks/bench_kernels.py``).
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
 linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times
 matrix), ``emit`` (normalise one step), ``mass_hazard`` (an HSMM state's predicted and
 ending mass), ``segments`` (an HSMM cell's backward message and duration counts),
-``count`` (a linear count from two factors), plus its zero. ``inference`` runs the scaled
-kernels and recomputes in log space every sequence for which it cannot prove that
-underflow is negligible (``exactness``). Duration loops run over each state's support
+``count`` (a linear count from two factors), ``backward_row`` (an HMM backward message
+and its transition counts), plus its zero. ``inference`` runs the scaled kernels and
+recomputes in log space every sequence for which it cannot prove that underflow is
+negligible (``exactness``). Duration loops run over each state's support
 ``lo[k] … hi[k]``. The pure-numpy oracles they are tested against are in
 ``tests/models/oracles.py``.
+
+Everything stays in this one file: numba's disk cache of a wrapper is invalidated by a
+change of the wrapper's own file only, so an inlined function elsewhere could leave a stale
+compiled kernel behind.
 """
 
 import numpy as np
@@ -103,7 +112,7 @@ def _count(a, b):
     return a * b
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _normaliser_log(pred_mass, log_b_row):
     m = -np.inf
     n = pred_mass.shape[0]
@@ -121,14 +130,16 @@ def _normaliser_log(pred_mass, log_b_row):
     return m + np.log(s)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _emit(pred_mass, log_b_row, out_row):
     """Write ``exp(log_b - log C)`` into ``out_row``; return ``log C`` and ``max log_b``.
 
     An entry whose ``exp(log_b - max)`` would underflow is computed as
     ``exp(log_b - log C)`` directly, so a scaled emission is never lost while it is
-    representable (it matters when ``C`` is far below the largest emission). Not inlined:
-    it keeps its own (strict) floating-point flags in every wrapper."""
+    representable (it matters when ``C`` is far below the largest emission). Not inlined,
+    and strict in every wrapper: ``fastmath=False`` is explicit because numba otherwise
+    compiles a callee with the flags of its first caller (the fast HSMM wrappers' or the
+    strict HMM ones'), so that results depended on which kernel a process compiled first."""
     n = pred_mass.shape[0]
     m = log_b_row[0]
     for k in range(1, n):
