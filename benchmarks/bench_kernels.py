@@ -70,13 +70,15 @@ def calls(kern, p):
     """name -> zero-argument call of one kernel on problem ``p`` (the inputs of the
     backward passes and the filter step come from the matching forward pass)."""
     s, e, q = p["starts"], p["ends"], p["seqs"]
+    # the HMM first: a baseline whose _emit does not say fastmath=False compiles it with
+    # the flags of its first caller (strict here, as the package's is)
+    hf = kern.hmm_forward(p["log_b"], s, e, p["pi"], p["A"])
     fwd = kern.hsmm_forward(p["log_b"], s, e, p["pi"], p["A"], p["h"], p["r"], p["lo"], p["hi"])
     _, _, sb, start, end, _ = fwd
     lfwd = kern.hsmm_forward_log(p["log_b"], s, e, q, p["log_pi"], p["log_A"], p["log_h"],
                                  p["log_r"], p["lo"], p["hi"])
     _, _, lsb, ls, le = lfwd
     final = np.ascontiguousarray(np.exp(p["log_final"]))
-    hf = kern.hmm_forward(p["log_b"], s, e, p["pi"], p["A"])
     hlf = kern.hmm_forward_log(p["log_b"], s, e, q, p["log_pi"], p["log_A"])
     D = p["logpmf"].shape[1]
 

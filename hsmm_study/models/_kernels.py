@@ -14,7 +14,7 @@ wrappers:
   the flags of the wrapper it is compiled in).
 - log space (``*_log``): the logs of the same quantities, products as sums and sums as
   log-sum-exp, with the same normalisation, so their outputs are the same quantities in
-  log form. Exact for any sequence, 4-32x slower (K=8, T=250:
+  log form. Exact for any sequence, 4-34x slower (K=8, T=250:
   ``benchmarks/bench_kernels.py``).
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
