@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hsmm_study"
 #: Floor of each top-level part of the package, lowest first. A part may import parts on
 #: its own floor's lower floors only; parts that share a floor do not import each other.
 FLOORS = (
-    ("results", "config_rules"),
+    ("results", "config_rules", "registry", "lazy"),
     ("plotting",),
     ("models",),
     ("data",),
@@ -130,7 +130,7 @@ def test_no_import_cycle_between_parts():
 
 
 @pytest.mark.parametrize(("part", "forbidden"), [
-    ("models", set(FLOOR) - {"models"}),
+    ("models", set(FLOOR) - {"models", "lazy"}),  # lazy: a PEP 562 helper, no package import
     ("report", {"cli"}),
     ("reproduction", {"cli", "report"}),
     ("plotting", set(FLOOR) - {"plotting", "results"}),

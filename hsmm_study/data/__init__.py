@@ -15,8 +15,6 @@ features, the synthetic generator's arm model, the tidy reader's parser) loads o
 use, so that importing the readers and their schemas stays light.
 """
 
-import importlib
-
 from hsmm_study.data.buetepage import (
     BuetepageHHDatasetConfig,
     BuetepageHRDatasetConfig,
@@ -38,6 +36,7 @@ from hsmm_study.data.nuisi import (
 from hsmm_study.data.registry import DatasetEntry, dataset_entries, register_dataset
 from hsmm_study.data.synthetic import SyntheticDatasetConfig, generate_synthetic
 from hsmm_study.data.tidy import TidyDatasetConfig, read_tidy, write_tidy
+from hsmm_study.lazy import lazy_exports
 
 #: Names loaded on first use (numba): name -> the submodule defining it.
 _LAZY = {
@@ -52,13 +51,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f"hsmm_study.data.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'hsmm_study.data' has no attribute {name!r}")
-
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY)
 
 __all__ = [
     "INTERACTIONS",

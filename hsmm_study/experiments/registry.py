@@ -3,7 +3,8 @@
 Each experiment module of this package ends with ``EXPERIMENT = Experiment(...)``: its
 schema, its callables and the names of the files it writes (module constants that the
 report imports). :func:`experiments` finds every module of ``hsmm_study.experiments`` that
-defines one (no list to edit); plugins and tests add theirs with :func:`register_experiment`.
+defines one (no list to edit; :mod:`hsmm_study.registry`); plugins and tests add theirs with
+:func:`register_experiment`.
 This module is light: it imports no experiment until one is asked for (:func:`experiment`
 imports only the module of that name, :func:`experiments` all of them).
 """
@@ -11,14 +12,12 @@ imports only the module of that name, :func:`experiments` all of them).
 from __future__ import annotations
 
 import dataclasses
-import importlib
-import pkgutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import hsmm_study.experiments as package
 from hsmm_study.config import store_experiment_schema
+from hsmm_study.registry import Registry, check_named_entry
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,16 +48,9 @@ class Experiment:
     group: str | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name.isidentifier():
-            raise ValueError(f"experiment name must be an identifier, found {self.name!r}")
-        if not (isinstance(self.schema, type) and dataclasses.is_dataclass(self.schema)):
-            raise TypeError(f"experiment {self.name!r}: schema must be a dataclass, found "
-                            f"{self.schema!r}")
-        for what in ("run", "summary", "headline", "input_files"):
-            value = getattr(self, what)
-            if not (callable(value) or (value is None and what != "run")):
-                raise TypeError(f"experiment {self.name!r}: {what} must be callable, found "
-                                f"{value!r}")
+        check_named_entry("experiment", self.name, self.schema, {
+            what: (getattr(self, what), what == "run")
+            for what in ("run", "summary", "headline", "input_files")})
         for what in ("tables", "figures"):
             files = getattr(self, what)
             if not (isinstance(files, tuple) and all(isinstance(f, str) for f in files)):
@@ -66,8 +58,14 @@ class Experiment:
                                 f"names, found {files!r}")
 
 
-_REGISTERED: dict[str, Experiment] = {}
-_DISCOVERED = False
+def _store_schema(entry: Experiment, registered: dict) -> None:
+    store_experiment_schema(entry.name, entry.schema, entry.group)
+
+
+#: The package's experiments: every module of ``hsmm_study.experiments`` that assigns
+#: ``EXPERIMENT``; a module bears its experiment's name (a test checks it).
+EXPERIMENT_REGISTRY = Registry("experiment", Experiment, "hsmm_study.experiments",
+                               "EXPERIMENT", on_register=_store_schema)
 
 
 def register_experiment(entry: Experiment) -> Experiment:
@@ -75,62 +73,21 @@ def register_experiment(entry: Experiment) -> Experiment:
 
     Registering the same entry again is a no-op; another entry of a registered name is a
     ``ValueError``."""
-    if not isinstance(entry, Experiment):
-        raise TypeError(f"register_experiment expects an Experiment, found {type(entry).__name__}")
-    known = _REGISTERED.get(entry.name)
-    if known is not None and known != entry:
-        raise ValueError(f"experiment {entry.name!r} is already registered (by "
-                         f"{getattr(known.run, '__module__', '?')})")
-    _REGISTERED[entry.name] = entry
-    store_experiment_schema(entry.name, entry.schema, entry.group)
-    return entry
+    return EXPERIMENT_REGISTRY.register(entry)
 
 
 def unregister_experiment(name: str) -> None:
     """Remove experiment ``name`` from the registry (e.g. a test's); its stored schema stays,
     unused. ``ValueError`` when no experiment of that name is registered."""
-    if _REGISTERED.pop(name, None) is None:
-        raise ValueError(f"no experiment {name!r} is registered; registered: "
-                         f"{sorted(_REGISTERED)}")
-
-
-def _register_module(module_name: str) -> None:
-    entry = vars(importlib.import_module(module_name)).get("EXPERIMENT")
-    if isinstance(entry, Experiment):
-        register_experiment(entry)
-
-
-def _package_modules() -> dict[str, str]:
-    """Last part of each module name of this package -> the full name (nothing imported)."""
-    return {info.name.rpartition(".")[2]: info.name
-            for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}.")}
-
-
-def _discover() -> None:
-    """Import every module of this package once and register the ``EXPERIMENT`` it defines."""
-    global _DISCOVERED
-    if _DISCOVERED:
-        return
-    for module_name in _package_modules().values():
-        _register_module(module_name)
-    _DISCOVERED = True
+    EXPERIMENT_REGISTRY.unregister(name)
 
 
 def experiments() -> dict[str, Experiment]:
     """Every registered experiment, by name (the package's are found on the first call)."""
-    _discover()
-    return dict(_REGISTERED)
+    return EXPERIMENT_REGISTRY.all()
 
 
 def experiment(name: str) -> Experiment:
-    """The entry called ``name``; ``ValueError`` naming the registered ones.
-
-    A package experiment's module bears its name (a test checks it), so that module is
-    looked in first: one job imports its own experiment only, not all of them."""
-    if name not in _REGISTERED and name in _package_modules():
-        _register_module(_package_modules()[name])
-    entry = _REGISTERED.get(name) or experiments().get(name)
-    if entry is None:
-        raise ValueError(f"experiment.name must be one of {sorted(experiments())}, "
-                         f"found {name!r}")
-    return entry
+    """The entry called ``name``; ``ValueError`` naming the registered ones. One job imports
+    its own experiment's module only, not all of them."""
+    return EXPERIMENT_REGISTRY.get(name)

@@ -7,7 +7,7 @@
 below (as the config schemas do) stays light.
 """
 
-from hsmm_study.models.lazy import lazy_exports
+from hsmm_study.lazy import lazy_exports
 
 #: The classifiers of :mod:`~hsmm_study.interaction.classification` (here, light to import,
 #: so that the config schemas can offer them).

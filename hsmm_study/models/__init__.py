@@ -17,7 +17,7 @@ recursions), ``em`` (shared EM machinery), ``estimator`` (scikit-learn's convent
 (number of states).
 """
 
-from hsmm_study.models.lazy import lazy_exports
+from hsmm_study.lazy import lazy_exports
 
 #: ``reg_scale`` values: ``reg`` relative to each dimension's training variance, or absolute
 REG_SCALES = ("data", "absolute")

@@ -106,7 +106,7 @@ def test_default_config_is_synthetic_and_loads():
 
 
 def test_config_errors():
-    with pytest.raises(ValueError, match="unknown dataset name 'nusi'"):
+    with pytest.raises(ValueError, match="unknown dataset 'nusi'"):
         load_dataset({"name": "nusi"})
     with pytest.raises(ValueError, match="n_demo"):
         load_dataset({"name": "synthetic", "n_demo": 3})

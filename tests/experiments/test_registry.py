@@ -77,7 +77,8 @@ def test_declared_files_are_file_names():
 
 
 def test_an_unknown_experiment_names_the_registered_ones():
-    with pytest.raises(ValueError, match="must be one of .*'model_comparison'.*found 'nope'"):
+    with pytest.raises(ValueError,
+                       match="unknown experiment 'nope'; expected one of .*'model_comparison'"):
         experiment("nope")
 
 
@@ -87,7 +88,7 @@ def test_register_refuses_a_second_entry_of_a_name_and_a_non_entry():
     other = Experiment(name="model_comparison", schema=known.schema, run=lambda cfg, out: None)
     with pytest.raises(ValueError, match="'model_comparison' is already registered"):
         register_experiment(other)
-    with pytest.raises(TypeError, match="expects an Experiment, found dict"):
+    with pytest.raises(TypeError, match="must be Experiment objects, found dict"):
         register_experiment({"name": "x"})
 
 

@@ -42,9 +42,9 @@ def test_register_refuses_a_clash():
     with pytest.raises(ValueError, match=r"artefact names \['key_results'\] belong to"):
         register_section(Section("Another", order=999,
                                  artefacts={"key_results": lambda ctx: []}))
-    with pytest.raises(TypeError, match="expects a Section"):
+    with pytest.raises(TypeError, match="must be Section objects"):
         register_section("Key results")
-    with pytest.raises(ValueError, match="no report section titled 'Nope'"):
+    with pytest.raises(ValueError, match="no report section 'Nope' is registered"):
         sections_package.unregister_section("Nope")
 
 

@@ -7,17 +7,16 @@ experiment module), writes its figures (PNG + PDF, ``figures/``) and tables (CSV
 reference's number or finding. When the runs it needs are absent it returns a paragraph
 saying which results are missing and the command that produces them; it never invents a
 number. :func:`sections` finds every module of this package that defines ``SECTION`` (no list
-to edit); :func:`register_section` adds one from elsewhere. ``analysis/`` holds one thin
-script per artefact (:func:`artefacts`).
+to edit; :mod:`hsmm_study.registry`); :func:`register_section` adds one from elsewhere.
+``analysis/`` holds one thin script per artefact (:func:`artefacts`).
 """
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
+from hsmm_study.registry import Registry
 from hsmm_study.report.context import Context, or_missing
 from hsmm_study.report.document import Block
 
@@ -43,49 +42,35 @@ class Section:
                           for block in or_missing(artefact)(ctx))]
 
 
-_REGISTERED: dict[str, Section] = {}
-_DISCOVERED = False
+def _check_artefact_names(section: Section, registered: dict) -> None:
+    taken = {name: s.title for s in registered.values() for name in s.artefacts}
+    clash = sorted(set(section.artefacts) & set(taken))
+    if clash:
+        raise ValueError(f"section {section.title!r}: artefact names {clash} belong to "
+                         f"{sorted({taken[n] for n in clash})}")
+
+
+#: The report's sections: every module of this package that assigns ``SECTION``.
+SECTION_REGISTRY = Registry("report section", Section, __name__, "SECTION",
+                            key=lambda section: section.title,
+                            on_register=_check_artefact_names)
 
 
 def register_section(section: Section) -> Section:
     """Add ``section`` to the report; returns it. The same section again is a no-op; another
     section of a registered title, or an artefact name another section has, a ``ValueError``."""
-    if not isinstance(section, Section):
-        raise TypeError(f"register_section expects a Section, found {type(section).__name__}")
-    known = _REGISTERED.get(section.title)
-    if known is not None and known != section:
-        raise ValueError(f"a report section titled {section.title!r} is already registered")
-    taken = {name: s.title for s in _REGISTERED.values() if s.title != section.title
-             for name in s.artefacts}
-    clash = sorted(set(section.artefacts) & set(taken))
-    if clash:
-        raise ValueError(f"section {section.title!r}: artefact names {clash} belong to "
-                         f"{sorted({taken[n] for n in clash})}")
-    _REGISTERED[section.title] = section
-    return section
+    SECTION_REGISTRY.all()  # the package's own first, so that a clash with one is caught
+    return SECTION_REGISTRY.register(section)
 
 
 def unregister_section(title: str) -> None:
     """Remove the section titled ``title`` (e.g. a test's); ``ValueError`` when unknown."""
-    if _REGISTERED.pop(title, None) is None:
-        raise ValueError(f"no report section titled {title!r}; registered: {sorted(_REGISTERED)}")
-
-
-def _discover() -> None:
-    global _DISCOVERED
-    if _DISCOVERED:
-        return
-    for info in pkgutil.iter_modules(__path__, f"{__name__}."):
-        section = vars(importlib.import_module(info.name)).get("SECTION")
-        if isinstance(section, Section):
-            register_section(section)
-    _DISCOVERED = True
+    SECTION_REGISTRY.unregister(title)
 
 
 def sections() -> list[Section]:
     """Every registered section in report order (the package's are found on the first call)."""
-    _discover()
-    return sorted(_REGISTERED.values(), key=lambda s: (s.order, s.title))
+    return sorted(SECTION_REGISTRY.all().values(), key=lambda s: (s.order, s.title))
 
 
 def artefacts() -> dict[str, Artefact]:
