@@ -271,7 +271,7 @@ def _report_main(argv: list[str]) -> int:
 
 
 def _study_main(argv: list[str]) -> int:
-    from hsmm_study.study.analysis import main as study_main
+    from hsmm_study.study.pipeline import main as study_main
 
     return study_main(argv)
 

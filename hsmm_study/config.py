@@ -41,8 +41,8 @@ logger = logging.getLogger(__name__)
 #: The Hydra config folder: ``conf/`` beside the package in the repository checkout.
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
-#: Number of states per interaction in the reference study.
-REFERENCE_STATES = {"hand_wave": 4, "handshake": 4, "rocket_fist_bump": 8, "parachute_fist_bump": 3}
+#: Number of states per interaction in the paper (the thesis reproduced here).
+PAPER_STATES = {"hand_wave": 4, "handshake": 4, "rocket_fist_bump": 8, "parachute_fist_bump": 3}
 APPROACHES = ("hsmm", "position_only", "single_model", "hmm", "mean_trajectory")
 
 
@@ -73,12 +73,12 @@ class ModelConfig:
     # One number of states for every interaction; None uses states_per_interaction.
     n_states: int | None = rule(None, at_least=1)
     states_per_interaction: dict[str, int] = rule(
-        default_factory=lambda: dict(REFERENCE_STATES), at_least=1)
+        default_factory=lambda: dict(PAPER_STATES), at_least=1)
     # Covariance regularisation: reg x each dimension's training variance ("data", unit-free)
     # or reg in the data's units ("absolute"); "constant": a fixed prior on the covariances
     # (MAP, EM monotone); "init_then_squared" adds reg at k-bins and reg**2 per M-step (the
-    # reference implementation's schedule, not monotone).
-    # The reference's protocol: reg_scale=absolute reg_schedule=init_then_squared.
+    # original implementation's schedule, not monotone).
+    # The paper's protocol: reg_scale=absolute reg_schedule=init_then_squared.
     reg: float = rule(1e-2, above=0)
     reg_scale: RegScale = RegScale.data
     reg_schedule: RegSchedule = RegSchedule.constant
@@ -86,7 +86,7 @@ class ModelConfig:
     tol: float = rule(1e-4, at_least=0)
     # HSMM only. None: from the training demo lengths (hsmm_study.models.hsmm.default_max_duration).
     max_duration: int | None = rule(None, at_least=1)
-    # HSMM only: gaussian (the reference) | nonparametric
+    # HSMM only: gaussian (the paper's) | nonparametric
     duration_model: DurationModel = DurationModel.gaussian
     # HSMM only: True treats each demo's last segment as possibly still running (the
     # default); False as complete, so the last state's duration is estimated unbiased.
@@ -103,7 +103,7 @@ class FeaturesConfig:
 
     leader_joints: list[str] | None = None
     follower_joints: list[str] | None = None
-    # Resample every demonstration to n_steps (250 in the reference); None keeps lengths.
+    # Resample every demonstration to n_steps (250 in the paper); None keeps lengths.
     n_steps: int | None = rule(None, at_least=2)
     # Velocities per frame of the (resampled) sequence, or per second (x its frame rate,
     # from the dataset's rate_hz). With model.reg_scale=data the results do not depend on it.

@@ -34,7 +34,7 @@ import yaml
 logger = logging.getLogger(__name__)
 
 #: Columns every results table starts with; experiment keys follow.
-RESULT_COLUMNS = ("run_id", "seed", "dataset", "interaction", "model", "metric", "value")
+RESULT_COLUMNS = ("run_id", "seed", "dataset", "interaction", "metric", "value")
 RESULTS_FILE = "results.csv"
 MANIFEST_FILE = "manifest.json"
 #: Distributions whose versions go into every manifest.

@@ -84,7 +84,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
             n_correct, n_test = int(sub["correct"].sum()), len(sub)
             for metric, value in (("n_correct", n_correct), ("n_test", n_test),
                                   ("accuracy", n_correct / n_test)):
-                rows.append({"interaction": name, "model": cfg.model.kind, "metric": metric,
+                rows.append({"interaction": name, "model_kind": cfg.model.kind, "metric": metric,
                              "value": float(value), "classifier": classifier,
                              "fraction": float(fraction), "repeat": repeat})
     decisions = labels.loc[:, ["classifier", "fraction", "truth", "demo", "label"]]

@@ -1,7 +1,7 @@
 """The hyperparameter table: states and reg per interaction, and the scores behind them.
 
-For every interaction: the configured ``n_states`` and ``reg`` (rows with ``model =
-"config"``), and the model-selection scores of ``hsmm_study.models.selection`` for every
+For every interaction: the configured ``n_states`` and ``reg`` (rows without ``n_states``
+key), and the model-selection scores of ``hsmm_study.models.selection`` for every
 value of ``experiment.n_states_grid`` (``model.kind`` fitted on all training demos, scored
 on them and on the test demos): ``log_likelihood``, ``bic`` and ``heldout_log_likelihood``
 (key ``n_states``), plus ``best_n_states_bic`` (lowest BIC) and
@@ -63,19 +63,20 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     seed = int(np.random.SeedSequence(int(cfg.seed)).generate_state(1)[0])
     for name in obs.interactions:
         n_states, reg = n_states_for(cfg.model, name), float(cfg.model.reg)
-        rows += [{"interaction": name, "model": "config", "metric": "n_states",
+        kind = str(cfg.model.kind)
+        rows += [{"interaction": name, "model_kind": kind, "metric": "n_states",
                   "value": float(n_states)},
-                 {"interaction": name, "model": "config", "metric": "reg", "value": reg}]
+                 {"interaction": name, "model_kind": kind, "metric": "reg", "value": reg}]
         scores = _scores(cfg, obs, name, grid, seed)
         for r in scores.itertuples():
-            rows.append({"interaction": name, "model": cfg.model.kind, "metric": r.metric,
+            rows.append({"interaction": name, "model_kind": kind, "metric": r.metric,
                          "value": r.value, "n_states": int(r.n_states)})
         by_metric = scores.pivot(index="n_states", columns="metric", values="value")
         best_bic = int(by_metric["bic"].idxmin())
         best_heldout = int(by_metric["heldout_log_likelihood"].idxmax())
-        rows += [{"interaction": name, "model": cfg.model.kind, "metric": "best_n_states_bic",
+        rows += [{"interaction": name, "model_kind": kind, "metric": "best_n_states_bic",
                   "value": float(best_bic)},
-                 {"interaction": name, "model": cfg.model.kind,
+                 {"interaction": name, "model_kind": kind,
                   "metric": "best_n_states_heldout", "value": float(best_heldout)}]
         wide.append({"interaction": name, "n_states": n_states, "reg": reg,
                      "best_n_states_bic": best_bic, "best_n_states_heldout": best_heldout,

@@ -39,11 +39,11 @@ def _comparable(config: dict) -> dict:
 
 
 def summary_table(entry: Experiment, results: pd.DataFrame) -> pd.DataFrame:
-    """The experiment's own ``summary(results)`` or the mean/SD/count per model and metric."""
+    """The experiment's own ``summary(results)`` or the mean/SD/count per metric."""
     if entry.summary is not None:
         return entry.summary(results)
     return (
-        results.groupby(["model", "metric"], sort=False)["value"]
+        results.groupby("metric", sort=False)["value"]
         .agg(["mean", "std", "count"])
         .reset_index()
     )

@@ -102,7 +102,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
     def add(approach, interaction, errors):
         design = {"n_train": len(batches[interaction]), "n_test": len(obs_pv.test[interaction])}
         for metric, value in errors.items():
-            rows.append({"interaction": interaction, "model": approach, "metric": metric,
+            rows.append({"interaction": interaction, "approach": approach, "metric": metric,
                          "value": value, "repeat": repeat, **design})
 
     model_seed = int(rng.integers(2**31))
@@ -131,7 +131,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
             errors = _errors(pairs, obs, approach == "position_only")
             add(approach, name, errors)
             for metric, values in demo_errors(pairs, obs, errors).items():
-                demo_rows.extend({"interaction": name, "model": approach, "metric": metric,
+                demo_rows.extend({"interaction": name, "approach": approach, "metric": metric,
                                   "demo": demo, "repeat": repeat, "value": value}
                                  for demo, value in enumerate(values))
     return rows, demo_rows
@@ -140,9 +140,9 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, appro
 def statistics(results: pd.DataFrame, alpha: float, demo_table: pd.DataFrame | None = None,
                seed: int = 0) -> pd.DataFrame:
     """Mean/SD/min/max and the paired comparison with ``hsmm`` (corrected resampled t, with
-    Welch's t beside it), per interaction and averaged (:func:`stats.compare_models`); with
+    Welch's t beside it), per interaction and averaged (:func:`stats.compare_approaches`); with
     the per-demo errors ``demo_table`` also the sign-flip test over test demos."""
-    return stats.compare_models(results, baseline=HSMM, alpha=alpha, demo_errors=demo_table,
+    return stats.compare_approaches(results, against=HSMM, alpha=alpha, demo_errors=demo_table,
                                 random_state=seed)
 
 
@@ -184,15 +184,15 @@ def headline(results: pd.DataFrame) -> list[dict]:
     mean difference from ``hsmm`` (average over interactions) with the 95 % CI and the
     corrected resampled t-test's p."""
     table = results[results["metric"] == "mse_position"]
-    rows = [{"experiment": "model_comparison", "quantity": f"{model}: position MSE (m²)",
+    rows = [{"experiment": "model_comparison", "quantity": f"{approach}: position MSE (m²)",
              "value": float(block["value"].mean())}
-            for model, block in table.groupby("model", sort=False)]
+            for approach, block in table.groupby("approach", sort=False)]
     return rows + stats.headline_differences(statistics(table, alpha=0.05),
                                              "model_comparison", "position MSE (m²)")
 
 
-#: The printed summary: mean position MSE per model and interaction.
-summary = stats.mean_mse_per_model
+#: The printed summary: mean position MSE per approach and interaction.
+summary = stats.mean_mse_per_approach
 
 
 EXPERIMENT = Experiment(

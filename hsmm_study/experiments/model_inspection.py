@@ -93,7 +93,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 
     rows = []
     for k in range(n_states):
-        base = {"interaction": interaction, "model": cfg.model.kind, "state": k,
+        base = {"interaction": interaction, "model_kind": cfg.model.kind, "state": k,
                 "rank": rank[k]}
         rows += [{**base, "metric": "temporal_rank", "value": float(rank[k])},
                  {**base, "metric": "mean_duration_frames", "value": float(mean_duration[k])},

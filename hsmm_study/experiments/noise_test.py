@@ -80,10 +80,10 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
             positions = metrics.pooled_mse(pairs, obs.follower_position_dims)
             for metric, value in (("mse_position", positions),
                                   ("mse_all", metrics.pooled_mse(pairs))):
-                rows.append({"interaction": name, "model": kind, "metric": metric,
+                rows.append({"interaction": name, "approach": kind, "metric": metric,
                              "value": value, "repeat": repeat, **design})
             for metric, values in demo_errors(pairs, obs, ("mse_position", "mse_all")).items():
-                demo_rows.extend({"interaction": name, "model": kind, "metric": metric,
+                demo_rows.extend({"interaction": name, "approach": kind, "metric": metric,
                                   "demo": demo, "repeat": repeat, "value": value}
                                  for demo, value in enumerate(values))
         if example is None:
@@ -97,8 +97,8 @@ def statistics(results: pd.DataFrame, alpha: float, demo_table: pd.DataFrame | N
     """HMM against HSMM: mean/SD/min/max and the paired comparison (corrected resampled t,
     Welch's t beside it), per interaction and averaged; with the per-demo errors
     ``demo_table`` also the sign-flip test over test demos."""
-    return stats.compare_models(results, baseline="hsmm", alpha=alpha, demo_errors=demo_table,
-                                random_state=seed)
+    return stats.compare_approaches(results, against="hsmm", alpha=alpha,
+                                   demo_errors=demo_table, random_state=seed)
 
 
 def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
@@ -134,13 +134,13 @@ def headline(results: pd.DataFrame) -> list[dict]:
     from the HSMM with its 95 % CI, the corrected resampled t-test's p and Welch's p."""
     table = statistics(results, alpha=0.05)
     avg = table[(table["interaction"] == "average") & (table["metric"] == "mse_position")]
-    rows = [{"experiment": "noise_test", "quantity": f"{r.model}: position MSE (m²)",
+    rows = [{"experiment": "noise_test", "quantity": f"{r.approach}: position MSE (m²)",
              "value": float(r.mean)} for r in avg.itertuples()]
     return rows + stats.headline_differences(table, "noise_test", "position MSE (m²)")
 
 
-#: The printed summary: mean position MSE per model and interaction.
-summary = stats.mean_mse_per_model
+#: The printed summary: mean position MSE per approach (model kind) and interaction.
+summary = stats.mean_mse_per_approach
 
 
 EXPERIMENT = Experiment(

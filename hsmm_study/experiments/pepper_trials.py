@@ -53,7 +53,7 @@ from hsmm_study.sim.config import (
 )
 from hsmm_study.sim.controllers import (
     WRIST,
-    BaselineTiming,
+    HardCodedTiming,
     HardCodedController,
     HSMMController,
     HSMMIKController,
@@ -122,7 +122,7 @@ def _controller(name: str, interaction: str, params, sim: PepperTrialsConfig, pl
     if name == "hard_coded":
         return HardCodedController(
             interaction,
-            BaselineTiming(reach_s=sim.baseline_reach_s),
+            HardCodedTiming(reach_s=sim.hard_coded_reach_s),
             start_displacement=sim.start_displacement,
         )
     if name == "hsmm":
@@ -232,7 +232,6 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                 ]
                 for demo in test:
                     for controller in controllers:
-                        model = "none" if controller.name == "hard_coded" else str(cfg.model.kind)
                         figure = (
                             sim.figures
                             and demo.source_id == figure_demo
@@ -267,7 +266,6 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
                                     "seed": seed,
                                     "dataset": dataset.name,
                                     "interaction": interaction,
-                                    "model": model,
                                     "metric": metric,
                                     "value": value,
                                     "demo": demo.source_id,

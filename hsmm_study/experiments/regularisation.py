@@ -66,7 +66,7 @@ def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations, p
                 "jaggedness_truth": truth_jag,
             }
             for metric, value in values.items():
-                rows.append({"interaction": name, "model": cfg.model.kind, "metric": metric,
+                rows.append({"interaction": name, "model_kind": cfg.model.kind, "metric": metric,
                              "value": value, "reg": float(reg), "repeat": repeat, **design})
             if name == plot_name:
                 example[f"reg={float(reg):g}"] = predictions[0]
@@ -112,22 +112,22 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 STATISTICS_METRICS = ("mse_position", "jaggedness", "jaggedness_truth")
 
 
-def statistics(results: pd.DataFrame, baseline_reg: float | None = None,
+def statistics(results: pd.DataFrame, against: float | None = None,
                alpha: float = 0.05) -> pd.DataFrame:
     """``statistics.csv``: mean, SD, min, max over repeats of :data:`STATISTICS_METRICS` per
     interaction, reg and metric, and the paired comparison of every reg with
-    ``baseline_reg`` (default: the first reg of ``results``) on the same batches
+    ``against`` (default: the first reg of ``results``) on the same batches
     (:func:`stats.describe_against`; lower is better: error and roughness). The regs of
-    ``better`` and ``baseline`` are written as numbers (``better`` as text, e.g. ``0.001``).
+    ``better`` and ``against`` are written as numbers (``better`` as text, e.g. ``0.001``).
     ``jaggedness_truth`` does not depend on reg, so its tests are undefined (NaN)."""
     keep = results[results["metric"].isin(STATISTICS_METRICS)]
-    if baseline_reg is None:
-        baseline_reg = float(keep["reg"].iloc[0])
-    if float(baseline_reg) not in set(keep["reg"].astype(float)):
-        raise ValueError(f"baseline_reg {baseline_reg} is not among the regs "
+    if against is None:
+        against = float(keep["reg"].iloc[0])
+    if float(against) not in set(keep["reg"].astype(float)):
+        raise ValueError(f"against={against} is not among the regs "
                          f"{sorted(keep['reg'].unique())}")
-    return stats.describe_against(keep, group="reg", baseline=float(baseline_reg), alpha=alpha,
-                                  keys=("interaction", "model", "metric"))
+    return stats.describe_against(keep, group="reg", against=float(against), alpha=alpha,
+                                  keys=("interaction", "model_kind", "metric"))
 
 
 def summary(results: pd.DataFrame) -> pd.DataFrame:

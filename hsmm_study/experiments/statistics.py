@@ -3,7 +3,7 @@
 Every repeat of an experiment trains all approaches on the *same* random batch and tests
 them on the *same* fixed test demonstrations, so
 
-* the unit of a comparison is the per-repeat difference ``d_j = approach_j - baseline_j``
+* the unit of a comparison is the per-repeat difference ``d_j = approach_j - against_j``
   (paired, same batch), and
 * the repeats are not independent samples: they resample training batches from one fixed
   pool and reuse one test set. The primary test is therefore the corrected resampled t-test
@@ -11,7 +11,7 @@ them on the *same* fixed test demonstrations, so
   ``t = mean(d) / sqrt((1/J + n_test/n_train) var(d))`` with ``J`` repeats and ``J - 1``
   degrees of freedom, whose variance does not shrink to zero as ``J`` grows.
 
-Welch's unpaired two-sample t-test over repeats (the reference protocol) is kept beside it
+Welch's unpaired two-sample t-test over repeats (the paper's protocol) is kept beside it
 (``t_welch``, ``p_welch``); it treats the repeats as independent, so its ``|t|`` grows like
 ``sqrt(J)`` and its p-values mean nothing about new data.
 
@@ -35,7 +35,7 @@ PRIMARY_TEST = "corrected resampled t (Nadeau-Bengio)"
 #: Confidence level of every interval.
 CONFIDENCE = 0.95
 #: Columns of a statistics table after the keys and the group column, in order.
-STAT_COLUMNS = ("n", "mean", "sd", "min", "max", "baseline", "mean_diff", "ci_low", "ci_high",
+STAT_COLUMNS = ("n", "mean", "sd", "min", "max", "against", "mean_diff", "ci_low", "ci_high",
                 "relative_diff", "better", "t", "df", "p", "significant", "test", "n_train",
                 "n_test", "t_welch", "p_welch")
 
@@ -96,14 +96,14 @@ def corrected_resampled_t(differences: Sequence[float], n_train: float, n_test: 
     return PairedTest(mean, mean - half, mean + half, float(t), float(df), p)
 
 
-def welch_t_test(sample: Sequence[float], baseline: Sequence[float]) -> tuple[float, float]:
-    """Welch's unpaired two-sample t-test of ``sample`` against ``baseline``: (t, p
-    two-sided). The reference protocol; it ignores the pairing and the shared data.
+def welch_t_test(sample: Sequence[float], other: Sequence[float]) -> tuple[float, float]:
+    """Welch's unpaired two-sample t-test of ``sample`` against ``other``: (t, p
+    two-sided). The paper's protocol; it ignores the pairing and the shared data.
 
     NaN when a sample has fewer than 2 values or both have zero variance (e.g. every repeat
     trained on all demonstrations of a small dataset): the test is then undefined.
     """
-    a, b = np.asarray(sample, float), np.asarray(baseline, float)
+    a, b = np.asarray(sample, float), np.asarray(other, float)
     if a.size < 2 or b.size < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
         return float("nan"), float("nan")
     with warnings.catch_warnings():
@@ -114,14 +114,14 @@ def welch_t_test(sample: Sequence[float], baseline: Sequence[float]) -> tuple[fl
     return float(result.statistic), float(result.pvalue)
 
 
-def better_of(level, baseline, mean_diff: float, significant: bool,
+def better_of(level, against, mean_diff: float, significant: bool,
               lower_is_better: bool = True) -> str:
-    """``level`` or ``baseline`` (as text), whichever the significant difference
-    ``mean_diff = level - baseline`` favours, or ``"none"``."""
+    """``level`` or ``against`` (as text), whichever the significant difference
+    ``mean_diff = level - against`` favours, or ``"none"``."""
     if not significant or not np.isfinite(mean_diff) or mean_diff == 0:
         return "none"
     level_wins = (mean_diff < 0) == lower_is_better
-    return _name(level if level_wins else baseline)
+    return _name(level if level_wins else against)
 
 
 def _name(level) -> str:
@@ -144,19 +144,19 @@ def _design(block: pd.DataFrame, design: Mapping | None) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def describe_against(results: pd.DataFrame, group: str, baseline, alpha: float,
+def describe_against(results: pd.DataFrame, group: str, against, alpha: float,
                      keys: Sequence[str] = ("interaction", "metric"),
                      design: Mapping | None = None, lower_is_better: bool = True
                      ) -> pd.DataFrame:
     """Mean, SD, min, max of ``value`` per ``group`` level and ``keys``, and the paired
-    comparison of every level with the level ``baseline``.
+    comparison of every level with the level ``against``.
 
-    Levels are paired with the baseline by ``repeat`` (the same batch); the primary test is
+    Levels are paired with ``against`` by ``repeat`` (the same batch); the primary test is
     :func:`corrected_resampled_t` with the block's ``n_train``/``n_test`` columns (or
     ``design``), ``significant`` when its p < ``alpha``; ``t_welch``/``p_welch`` is
-    :func:`welch_t_test` over the same values. ``relative_diff = mean_diff / baseline
-    mean``; ``better`` (lower values are better unless ``lower_is_better=False``) names the
-    level the significant difference favours, or ``none``. The baseline's own row has
+    :func:`welch_t_test` over the same values. ``relative_diff = mean_diff /
+    against's mean``; ``better`` (lower values are better unless ``lower_is_better=False``) names the
+    level the significant difference favours, or ``none``. The ``against`` level's own row has
     these columns empty.
     """
     missing = [c for c in (*keys, group, "value", "repeat") if c not in results.columns]
@@ -166,7 +166,7 @@ def describe_against(results: pd.DataFrame, group: str, baseline, alpha: float,
     rows = []
     for key_values, block in results.groupby(list(keys), sort=False):
         key_values = key_values if isinstance(key_values, tuple) else (key_values,)
-        base = block.loc[block[group] == baseline]
+        base = block.loc[block[group] == against]
         base_by_repeat = base.groupby("repeat")["value"].mean()
         base_mean = float(base["value"].mean()) if len(base) else math.nan
         n_train, n_test = _design(block, design)
@@ -175,8 +175,8 @@ def describe_against(results: pd.DataFrame, group: str, baseline, alpha: float,
             row = {**dict(zip(keys, key_values, strict=True)), group: level,
                    "n": values.size, "mean": values.mean(),
                    "sd": values.std(ddof=1) if values.size > 1 else 0.0,
-                   "min": values.min(), "max": values.max(), "baseline": baseline}
-            if level == baseline or base.empty:
+                   "min": values.min(), "max": values.max(), "against": against}
+            if level == against or base.empty:
                 row.update({c: math.nan for c in ("mean_diff", "ci_low", "ci_high",
                                                   "relative_diff", "t", "df", "p", "t_welch",
                                                   "p_welch")},
@@ -192,7 +192,7 @@ def describe_against(results: pd.DataFrame, group: str, baseline, alpha: float,
                 row.update(test._asdict(), significant=significant, test=PRIMARY_TEST,
                            relative_diff=(test.mean_diff / base_mean if base_mean
                                           else math.nan),
-                           better=better_of(level, baseline, test.mean_diff, significant,
+                           better=better_of(level, against, test.mean_diff, significant,
                                             lower_is_better),
                            t_welch=t_welch, p_welch=p_welch)
             row.update(n_train=n_train, n_test=n_test)
@@ -211,7 +211,7 @@ def sign_flip_test(per_demo_differences: Sequence[float], n_permutations: int = 
                    random_state: int | np.random.Generator = 0) -> float:
     """Two-sided p of the mean of per-demo differences under random sign flips.
 
-    Under the null that an approach and its baseline are exchangeable on every test
+    Under the null that an approach and the one it is tested against are exchangeable on every test
     demonstration, each demo's difference is as likely to have either sign. Exact (every
     one of the ``2**n`` sign patterns) for ``n <= EXACT_SIGN_FLIPS`` demos; otherwise
     ``n_permutations`` random patterns from ``random_state`` with the observed one counted,
@@ -236,13 +236,13 @@ def sign_flip_test(per_demo_differences: Sequence[float], n_permutations: int = 
     return float((1 + np.sum(means >= observed - tolerance)) / (1 + int(n_permutations)))
 
 
-def demo_tests(demo_errors: pd.DataFrame, group: str, baseline,
+def demo_tests(demo_errors: pd.DataFrame, group: str, against,
                keys: Sequence[str] = ("interaction", "metric"), pooled: str | None = "average",
                random_state: int = 0) -> pd.DataFrame:
     """The secondary test over test demonstrations, per ``keys`` and ``group`` level.
 
     ``demo_errors`` holds one ``value`` per test demo (``interaction``, ``demo``), level
-    and ``repeat``. Each demo's difference from ``baseline`` is averaged over repeats
+    and ``repeat``. Each demo's difference from ``against`` is averaged over repeats
     (pairing by repeat and demo), and :func:`sign_flip_test` tests their mean. With
     ``pooled``, the demos of every interaction together form the ``interaction=pooled``
     row. Returns ``keys, group, mean_diff_demos, p_demos, n_demos, test_demos``.
@@ -262,12 +262,12 @@ def demo_tests(demo_errors: pd.DataFrame, group: str, baseline,
         key_values = key_values if isinstance(key_values, tuple) else (key_values,)
         wide = block.pivot_table(index=["demo", "repeat"], columns=group, values="value",
                                  aggfunc="mean")
-        if baseline not in wide.columns:
+        if against not in wide.columns:
             continue
         for level in wide.columns:
-            if level == baseline:
+            if level == against:
                 continue
-            per_demo = (wide[level] - wide[baseline]).dropna().groupby(level="demo").mean()
+            per_demo = (wide[level] - wide[against]).dropna().groupby(level="demo").mean()
             rows.append({**dict(zip(keys, key_values, strict=True)), group: level,
                          "mean_diff_demos": float(per_demo.mean()),
                          "p_demos": sign_flip_test(per_demo.to_numpy(),
@@ -297,39 +297,40 @@ def average_over_interactions(results: pd.DataFrame, by: Sequence[str]) -> pd.Da
     return averaged.loc[:, results.columns]
 
 
-def compare_models(results: pd.DataFrame, baseline: str, alpha: float,
-                   demo_errors: pd.DataFrame | None = None, random_state: int = 0
-                   ) -> pd.DataFrame:
-    """The ``statistics.csv`` of a model experiment: :func:`describe_against` of every model
-    against ``baseline`` per interaction and metric, and over the per-repeat average over
-    interactions (``interaction='average'``, with the pooled ``n_train``/``n_test``).
+def compare_approaches(results: pd.DataFrame, against: str, alpha: float,
+                       demo_errors: pd.DataFrame | None = None, random_state: int = 0
+                       ) -> pd.DataFrame:
+    """The ``statistics.csv`` of a model experiment: :func:`describe_against` of every
+    ``approach`` against the approach ``against`` per interaction and metric, and over the
+    per-repeat average over interactions (``interaction='average'``, with the pooled
+    ``n_train``/``n_test``).
 
     With ``demo_errors`` (per-demo errors), the secondary test over test demonstrations
     (:func:`demo_tests`; the ``average`` row pools every interaction's demos) adds the
     columns ``mean_diff_demos, p_demos, n_demos, test_demos``."""
-    averaged = average_over_interactions(results, by=("model", "metric"))
+    averaged = average_over_interactions(results, by=("approach", "metric"))
     both = pd.concat([results, averaged], ignore_index=True)
-    table = describe_against(both, group="model", baseline=baseline, alpha=alpha)
+    table = describe_against(both, group="approach", against=against, alpha=alpha)
     if demo_errors is None:
         return table
-    demos = demo_tests(demo_errors, "model", baseline, random_state=random_state)
-    return table.merge(demos, on=["interaction", "metric", "model"], how="left")
+    demos = demo_tests(demo_errors, "approach", against, random_state=random_state)
+    return table.merge(demos, on=["interaction", "metric", "approach"], how="left")
 
 
 def headline_differences(table: pd.DataFrame, experiment: str, what: str,
                          metric: str = "mse_position") -> list[dict]:
-    """Headline lines of a :func:`compare_models` table: per compared level, on the
-    ``average`` row of ``metric``, the mean difference from the baseline, its 95 % CI, the
+    """Headline lines of a :func:`compare_approaches` table: per compared approach, on the
+    ``average`` row of ``metric``, the mean difference from ``against``, its 95 % CI, the
     primary test's p and Welch's p."""
     rows = []
     avg = table[(table["interaction"] == "average") & (table["metric"] == metric)
                 & (table["test"] == PRIMARY_TEST)]
     for r in avg.itertuples():
-        name = f"{r.model} - {r.baseline}: {what} difference"
+        name = f"{r.approach} - {r.against}: {what} difference"
         for quantity, value in ((name, r.mean_diff), (f"{name}, 95 % CI low", r.ci_low),
                                 (f"{name}, 95 % CI high", r.ci_high),
                                 (f"{name}: corrected resampled t p", r.p),
-                                (f"{name}: Welch t p (reference protocol)", r.p_welch)):
+                                (f"{name}: Welch t p (paper's protocol)", r.p_welch)):
             rows.append({"experiment": experiment, "quantity": quantity, "value": float(value)})
     return rows
 
@@ -355,8 +356,8 @@ def wilson_interval(proportion, n, confidence: float = CONFIDENCE) -> tuple[floa
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def mean_mse_per_model(results: pd.DataFrame) -> pd.DataFrame:
-    """Mean position MSE per model (rows) and interaction (columns): the printed summary."""
+def mean_mse_per_approach(results: pd.DataFrame) -> pd.DataFrame:
+    """Mean position MSE per approach (rows) and interaction (columns): the printed summary."""
     table = results[results["metric"] == "mse_position"]
-    return table.pivot_table(index="model", columns="interaction", values="value",
+    return table.pivot_table(index="approach", columns="interaction", values="value",
                              aggfunc="mean", sort=False).reset_index()

@@ -3,16 +3,16 @@
 ``hsmm-study experiment=study_analysis study.ratings=PATH [study.repeat=PATH]
 [study.participants=PATH] study.scale_min=1 study.scale_max=5`` validates the files, runs
 every analysis of ``hsmm_study.study.statistics`` and writes the tables and figures of
-``hsmm_study.study.analysis`` into the output folder. Relative paths are relative to the
+``hsmm_study.study.pipeline`` into the output folder. Relative paths are relative to the
 working directory; ``repeat``/``participants`` set to ``auto`` mean ``repeat.csv`` /
 ``participants.csv`` beside the ratings file when present (null: none). The default is the
 shipped simulated example study (``examples/study/simulated``, run from the repository root).
 
 The returned tidy table has ``run_id, seed, dataset="user_study", interaction="all",
-model=<item>, metric, value`` plus ``analysis`` (``descriptives``, ``rm_anova``,
+item, metric, value`` plus ``analysis`` (``descriptives``, ``rm_anova``,
 ``pairwise_ttest``, ``wilcoxon``, ``friedman``, ``mixed_anova``, ``would_repeat``,
 ``mcnemar``), ``condition`` and ``contrast`` (``A-B``); would-repeat rows have
-``model="would_repeat"``; two rows ``model="participants"``, ``analysis="participants"``
+``item="would_repeat"``; two rows ``item="participants"``, ``analysis="participants"``
 give ``n_included`` and ``n_excluded``.
 """
 
@@ -28,13 +28,13 @@ from omegaconf import OmegaConf
 from hsmm_study.experiments import runner
 from hsmm_study.experiments.registry import Experiment
 from hsmm_study.results import RESULT_COLUMNS
-from hsmm_study.study.analysis import StudyResults, analyse, companion_file
+from hsmm_study.study.pipeline import StudyResults, analyse, companion_file
 from hsmm_study.study.config import StudyConfig
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
 
-_TIDY = [*RESULT_COLUMNS, "analysis", "condition", "contrast"]
+_TIDY = [*RESULT_COLUMNS, "item", "analysis", "condition", "contrast"]
 
 
 def is_simulated(ratings: Path) -> bool:
@@ -62,19 +62,19 @@ def _run_id(cfg) -> str:
     return runner.run_id(cfg)
 
 
-def _melt(table: pd.DataFrame, analysis: str, metrics: list[str], model: pd.Series | str,
+def _melt(table: pd.DataFrame, analysis: str, metrics: list[str], item: pd.Series | str,
           condition: pd.Series | str = "", contrast: pd.Series | str = "") -> pd.DataFrame:
-    frame = pd.DataFrame({"model": model, "analysis": analysis, "condition": condition,
+    frame = pd.DataFrame({"item": item, "analysis": analysis, "condition": condition,
                           "contrast": contrast}, index=table.index)
     frame = pd.concat([frame, table[metrics].astype(float)], axis=1)
-    long = frame.melt(id_vars=["model", "analysis", "condition", "contrast"], value_vars=metrics,
+    long = frame.melt(id_vars=["item", "analysis", "condition", "contrast"], value_vars=metrics,
                       var_name="metric", value_name="value")
     return long[np.isfinite(long["value"])]
 
 
 def tidy_results(results: StudyResults, run_id: str, seed: int) -> pd.DataFrame:
-    """The study tables in the long ``run_id, seed, dataset, interaction, model, metric,
-    value`` form (plus ``analysis, condition, contrast``)."""
+    """The study tables in the long ``run_id, seed, dataset, interaction, metric, value``
+    form (plus ``item, analysis, condition, contrast``)."""
     parts = [
         _melt(results.descriptives, "descriptives", ["n", "mean", "SD", "median", "IQR"],
               results.descriptives["item"], condition=results.descriptives["condition"]),
@@ -109,7 +109,7 @@ def tidy_results(results: StudyResults, run_id: str, seed: int) -> pd.DataFrame:
                                               "p_approx", "p_exact"], "would_repeat",
                            contrast=tests["A"] + "-" + tests["B"]))
     n_included = int(results.descriptives["n"].max())
-    parts.append(pd.DataFrame({"model": "participants", "analysis": "participants",
+    parts.append(pd.DataFrame({"item": "participants", "analysis": "participants",
                                "condition": "", "contrast": "",
                                "metric": ["n_included", "n_excluded"],
                                "value": [float(n_included), float(len(results.exclusions))]}))
@@ -149,13 +149,13 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
 def summary(results: pd.DataFrame) -> pd.DataFrame:
     """The ANOVA table (one row per item) from the tidy results, for the CLI to print."""
     anova = results[results["analysis"] == "rm_anova"]
-    table = anova.pivot_table(index="model", columns="metric", values="value", sort=False)
+    table = anova.pivot_table(index="item", columns="metric", values="value", sort=False)
     columns = [c for c in ("n", "ddof1", "ddof2", "F", "p_unc", "np2", "ng2", "eps",
                            "p_GG_corr") if c in table]
-    return table[columns].rename_axis(index="item", columns=None).reset_index()
+    return table[columns].rename_axis(columns=None).reset_index()
 
 
-#: The tables :func:`hsmm_study.study.analysis.analyse` writes (see its docstring).
+#: The tables :func:`hsmm_study.study.pipeline.analyse` writes (see its docstring).
 DESCRIPTIVES_TABLE = "descriptives.csv"
 ANOVA_TABLE = "anova.csv"
 PAIRWISE_TABLE = "pairwise.csv"

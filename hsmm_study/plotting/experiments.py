@@ -69,7 +69,7 @@ def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
 
 def plot_model_comparison(statistics: pd.DataFrame, metric: str = "mse_position", ax=None):
     """Model comparison: mean ± SD (min-max) MSE per approach and interaction; * p < 0.05."""
-    ax = plot_grouped_bars(statistics, "model", metric, ax=ax,
+    ax = plot_grouped_bars(statistics, "approach", metric, ax=ax,
                            ylabel=f"{metric.replace('_', ' ')} (m² for positions)")
     ax.set_title("Follower prediction error per approach (* p < 0.05 vs hsmm, corrected "
                  "resampled t)")
@@ -78,7 +78,7 @@ def plot_model_comparison(statistics: pd.DataFrame, metric: str = "mse_position"
 
 def plot_noise_test(statistics: pd.DataFrame, metric: str = "mse_position", ax=None):
     """HSMM vs HMM with the leader replaced by noise: mean ± SD MSE; * p < 0.05."""
-    ax = plot_grouped_bars(statistics, "model", metric, ax=ax,
+    ax = plot_grouped_bars(statistics, "approach", metric, ax=ax,
                            ylabel=f"{metric.replace('_', ' ')} (m² for positions)")
     ax.set_title("Leader replaced by noise: HSMM vs HMM (* p < 0.05, corrected resampled t)")
     return ax

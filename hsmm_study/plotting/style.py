@@ -13,7 +13,8 @@ from pathlib import Path
 
 from hsmm_study.results import atomic_write_bytes
 
-#: Name -> colour. HSMM-based methods are green, HMMs orange, baselines grey/brown.
+#: Name -> colour. HSMM-based methods are green, HMMs orange, the mean-trajectory baseline
+#: and the hard-coded controller grey/brown.
 COLOURS = {
     # model-comparison approaches and model kinds
     "hsmm": "#1b9e77",
@@ -32,9 +33,9 @@ COLOURS = {
     "handshake": "#ee6677",
     "rocket_fist_bump": "#228833",
     "parachute_fist_bump": "#aa3377",
-    # ground truth and the reference study's own numbers
+    # ground truth and the paper's own numbers
     "truth": "#000000",
-    "reference_study": "#000000",
+    "paper": "#000000",
 }
 #: Colours for names not in :data:`COLOURS`, cycled by index.
 FALLBACK_COLOURS = ("#66ccee", "#ccbb44", "#bbbbbb", "#666666", "#b15928", "#6a3d9a")

@@ -17,7 +17,7 @@ import pandas as pd
 from hsmm_study.report.document import format_number
 
 #: Columns a paired statistics table must have (experiments/statistics.py writes them).
-PAIRED_COLUMNS = ("interaction", "model", "mean", "baseline", "mean_diff", "ci_low", "ci_high",
+PAIRED_COLUMNS = ("interaction", "approach", "mean", "against", "mean_diff", "ci_low", "ci_high",
                   "relative_diff", "better", "t", "df", "p", "significant", "test")
 
 
@@ -60,11 +60,11 @@ def interaction_label(name: str) -> str:
 def comparison_evidence(row: pd.Series, unit: str = "") -> str:
     """One paired row as evidence: both means named by their approach, the difference
     (relative and absolute, with its 95 % CI), the test with df and p."""
-    baseline_mean = float(row["mean"]) - float(row["mean_diff"])
-    model, baseline = str(row["model"]), str(row["baseline"])
+    against_mean = float(row["mean"]) - float(row["mean_diff"])
+    approach, against = str(row["approach"]), str(row["against"])
     u = _unit(unit)
-    text = (f"`{model}` {_num(row['mean'], 4)} vs `{baseline}` {_num(baseline_mean, 4)}{u} "
-            f"({model} − {baseline}: {_percent(row['relative_diff'])}, "
+    text = (f"`{approach}` {_num(row['mean'], 4)} vs `{against}` {_num(against_mean, 4)}{u} "
+            f"({approach} − {against}: {_percent(row['relative_diff'])}, "
             f"{_num(row['mean_diff'])}{u}, 95 % CI [{_num(row['ci_low'])}, "
             f"{_num(row['ci_high'])}]; {row['test']}: t({_num(row['df'])}) = "
             f"{_num(row['t'])}, {_p(row['p'])}")
@@ -74,29 +74,30 @@ def comparison_evidence(row: pd.Series, unit: str = "") -> str:
 
 
 def comparison_sentence(row: pd.Series, quantity: str, unit: str = "") -> str:
-    """One model against its baseline on one interaction (or the average), in words."""
-    model, baseline = f"`{row['model']}`", f"`{row['baseline']}`"
+    """One approach against the one it is tested against on one interaction (or the
+    average), in words."""
+    approach, against = f"`{row['approach']}`", f"`{row['against']}`"
     where = interaction_label(str(row["interaction"]))
     evidence = comparison_evidence(row, unit)
     if not bool(row["significant"]):
-        return (f"On {where}, {model} and {baseline} do not differ significantly in "
+        return (f"On {where}, {approach} and {against} do not differ significantly in "
                 f"{quantity}: {evidence}.")
     better = str(row["better"])
-    worse = baseline if better == str(row["model"]) else model
+    worse = against if better == str(row["approach"]) else approach
     return (f"On {where}, `{better}` has the lower {quantity} (better than {worse}): "
             f"{evidence}.")
 
 
 def paired_claims(stats: pd.DataFrame, quantity: str, unit: str = "",
                   metric: str = "mse_position") -> list[str]:
-    """Key-result sentences of one statistics table: per compared model, the average over
+    """Key-result sentences of one statistics table: per compared approach, the average over
     interactions, then every interaction whose significant result goes the other way than
     the average's (a reversal) or is significant where the average is not."""
     require_columns(stats, PAIRED_COLUMNS, "the statistics table")
     part = stats[stats["metric"] == metric] if "metric" in stats.columns else stats
-    part = part[part["model"] != part["baseline"]]
+    part = part[part["approach"] != part["against"]]
     sentences = []
-    for _model, rows in part.groupby("model", sort=False):
+    for _approach, rows in part.groupby("approach", sort=False):
         average = rows[rows["interaction"] == "average"]
         per = rows[rows["interaction"] != "average"]
         if average.empty:
@@ -113,8 +114,8 @@ def paired_claims(stats: pd.DataFrame, quantity: str, unit: str = "",
 
 
 def accuracy_claims(accuracy: pd.DataFrame, fractions: Sequence[float],
-                    reference: dict[float, float] | None = None,
-                    reference_classifier: str = "") -> list[str]:
+                    paper: dict[float, float] | None = None,
+                    paper_classifier: str = "") -> list[str]:
     """Overall accuracy with its 95 % CI per classifier at each observed fraction given
     (``accuracy``: classifier, fraction, interaction, mean, ci_low, ci_high in 0-1)."""
     require_columns(accuracy, ("classifier", "fraction", "interaction", "mean", "ci_low",
@@ -131,9 +132,9 @@ def accuracy_claims(accuracy: pd.DataFrame, fractions: Sequence[float],
         sentence = (f"With {100 * fraction:.0f} % of the leader's motion observed, the "
                     f"classifiers are correct on {' and '.join(parts)} of the test "
                     "demonstrations")
-        ref_value = (reference or {}).get(round(float(fraction), 6))
-        if ref_value is not None:
-            sentence += f"; the reference reports {ref_value:g} % ({reference_classifier})"
+        paper_value = (paper or {}).get(round(float(fraction), 6))
+        if paper_value is not None:
+            sentence += f"; the paper reports {paper_value:g} % ({paper_classifier})"
         sentences.append(sentence + ".")
     return sentences
 

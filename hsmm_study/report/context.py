@@ -14,7 +14,7 @@ import pandas as pd
 
 from hsmm_study.plotting import style
 from hsmm_study.report import claims
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.document import (
     Block,
     Figure,
@@ -127,7 +127,7 @@ def run_table(runs: list[Run], filename: str) -> pd.DataFrame:
 
 
 def interaction_order(values) -> list[str]:
-    known = list(ref.STATES)
+    known = list(paper.STATES)
     found = list(dict.fromkeys(values))
     return [n for n in known if n in found] + [n for n in found if n not in known]
 
@@ -184,12 +184,12 @@ def folder_label(folder: Path, results_dir: Path) -> str:
 
 #: Caption of a paired statistics table (experiments/statistics.py writes the columns).
 TEST_CAPTION = (
-    "`mean_diff`: mean over repeats of the paired difference to {baseline} (same training "
+    "`mean_diff`: mean over repeats of the paired difference to {against} (same training "
     "batch), with its 95 % CI (`ci_low`, `ci_high`) and `relative_diff` = mean_diff / "
-    "baseline mean; `t`, `df`, `p`: the corrected resampled t-test (Nadeau & Bengio 2003: "
+    "the mean of {against}; `t`, `df`, `p`: the corrected resampled t-test (Nadeau & Bengio 2003: "
     "the repeats share their demonstrations, so the variance is inflated by 1/J + "
     "n_test/n_train), significant when p < {alpha:g}, `better` the better approach then; "
-    "`t_welch`, `p_welch`: the reference's protocol (Welch over repeats as if independent; "
+    "`t_welch`, `p_welch`: the paper's protocol (Welch over repeats as if independent; "
     "it grows with the number of repeats and is shown for comparison only)")
 
 

@@ -3,7 +3,7 @@
 - ``kinematics``: numpy forward kinematics and Jacobian of ``pepper.urdf``'s arms;
 - ``scene``: the pybullet world (Pepper, the human's arm, offscreen rendering) and
   ``HumanPlacement`` (body frame to world);
-- ``controllers``: hard-coded baseline, HSMM and HSMM+IK behind one interface; ``ik``: the
+- ``controllers``: hard-coded controller, HSMM and HSMM+IK behind one interface; ``ik``: the
   regularised inverse kinematics; ``training``: the trial models' observations (through
   ``hsmm_study.data.features``);
 - ``trial``: one replayed demonstration; ``metrics``: the trial metrics; ``statistics``:

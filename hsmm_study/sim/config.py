@@ -123,10 +123,10 @@ class PepperTrialsConfig:
     ik_standoff: float = rule(0.07, range=Range(0.0, 0.3, unit="m"))
     # IK only while the filter's probability of the contact states is at least this
     ik_min_contact_weight: float = fraction(0.05)
-    # baseline: start when the human's hand moved this far (m); null: at t = 0
+    # hard_coded: start when the human's hand moved this far (m); null: at t = 0
     start_displacement: float | None = rule(0.05, range=Range(0.0, 1.0, unit="m",
                                                               note=" or null"))
-    baseline_reach_s: float = rule(1.0, range=Range(0.01, 10.0, unit="s"))
+    hard_coded_reach_s: float = rule(1.0, range=Range(0.01, 10.0, unit="s"))
     # metrics
     contact_distance: float = rule(0.1, range=Range(0.001, 1.0, unit="m"))
     extension_fraction: float = fraction(0.8)

@@ -1,4 +1,4 @@
-"""Controllers of Pepper's right arm: hard-coded baseline, HSMM, and HSMM + IK.
+"""Controllers of Pepper's right arm: hard-coded controller, HSMM, and HSMM + IK.
 
 Every controller has the same small interface (:class:`Controller`): ``reset(initial_angles)``
 before a trial, then ``command(observation, t)`` once per control step, returning the four
@@ -57,15 +57,15 @@ class Controller(Protocol):
     def command(self, observation: Observation, t: float) -> np.ndarray: ...
 
 
-# -- hard-coded baseline ------------------------------------------------------------------
+# -- hard-coded controller ------------------------------------------------------------------
 
-#: The source's baseline goals (degrees): rest, reach, shake-up and fist-bump-up poses.
-BASELINE_POSES_DEG = {
+#: The source's hard-coded goals (degrees): rest, reach, shake-up and fist-bump-up poses.
+HARD_CODED_POSES_DEG = {
     "rest": (90.0, -1.0, 90.0, 1.0),
     "reach": (51.0, -1.0, 74.0, 52.0),
     "shake": (31.0, -1.0, 74.0, 52.0),
     "bump": (-35.0, -1.0, 74.0, 19.0),
-    # the wave is not in the source's baseline: the raised arm swings sideways (shoulder roll)
+    # the wave is not in the source's hard-coded controller: the raised arm swings sideways (shoulder roll)
     "wave_out": (-30.0, -60.0, 90.0, 60.0),
     "wave_in": (-30.0, -20.0, 90.0, 60.0),
 }
@@ -77,8 +77,8 @@ SOURCE_SHAKE_HALF_PERIOD_S = 8.0 / SOURCE_CONTROL_RATE_HZ
 
 
 @dataclass(frozen=True)
-class BaselineTiming:
-    """The baseline's schedule, in seconds after its start."""
+class HardCodedTiming:
+    """The hard-coded controller's schedule, in seconds after its start."""
 
     reach_s: float = 1.0
     shake_half_period_s: float = SOURCE_SHAKE_HALF_PERIOD_S
@@ -91,10 +91,10 @@ class BaselineTiming:
     def __post_init__(self):
         for name in ("reach_s", "shake_half_period_s", "bump_s", "wave_half_period_s", "hold_s"):
             if not getattr(self, name) >= 0:
-                raise ValueError(f"BaselineTiming.{name} must be >= 0, found {getattr(self, name)}")
+                raise ValueError(f"HardCodedTiming.{name} must be >= 0, found {getattr(self, name)}")
         for name in ("n_shakes", "n_waves"):
             if getattr(self, name) < 0:
-                raise ValueError(f"BaselineTiming.{name} must be >= 0, found {getattr(self, name)}")
+                raise ValueError(f"HardCodedTiming.{name} must be >= 0, found {getattr(self, name)}")
 
 
 def _oscillation(base: str, swing: str, start_s: float, half_period_s: float, n: int):
@@ -107,14 +107,14 @@ def _oscillation(base: str, swing: str, start_s: float, half_period_s: float, n:
     return steps, start_s + 2 * n * half_period_s
 
 
-def baseline_schedule(interaction: str, timing: BaselineTiming = BaselineTiming()):
-    """Goal changes ``[(seconds after start, goal angles (4,)), ...]`` of the baseline.
+def hard_coded_schedule(interaction: str, timing: HardCodedTiming = HardCodedTiming()):
+    """Goal changes ``[(seconds after start, goal angles (4,)), ...]`` of the hard-coded controller.
 
     Handshake: reach, then alternate shake/reach ``n_shakes`` times, hold, rest. Both fist
     bumps: reach, then bump, rest. Hand wave (not in the source): raise the arm, swing it
     ``n_waves`` times, rest. Before the start the goal is the rest pose.
     """
-    pose = {name: np.deg2rad(value) for name, value in BASELINE_POSES_DEG.items()}
+    pose = {name: np.deg2rad(value) for name, value in HARD_CODED_POSES_DEG.items()}
     if interaction == "handshake":
         steps, end = _oscillation(
             "reach", "shake", timing.reach_s, timing.shake_half_period_s, timing.n_shakes
@@ -133,16 +133,16 @@ def baseline_schedule(interaction: str, timing: BaselineTiming = BaselineTiming(
         steps.append((end + timing.hold_s, "rest"))
     else:
         raise ValueError(
-            f"no baseline for interaction {interaction!r}; expected hand_wave, handshake, "
+            f"no hard-coded controller for interaction {interaction!r}; expected hand_wave, handshake, "
             "rocket_fist_bump or parachute_fist_bump"
         )
     return [(time, pose[name]) for time, name in steps]
 
 
 class HardCodedController:
-    """The source's hard-coded baseline, with its timing in seconds.
+    """The source's hard-coded controller, with its timing in seconds.
 
-    The goal is piecewise constant (:func:`baseline_schedule`); the command follows it as the
+    The goal is piecewise constant (:func:`hard_coded_schedule`); the command follows it as the
     continuous first-order lag whose samples at 30 Hz are the source's per-frame blend
     ``q <- 0.3 q + 0.7 goal`` (time constant ``(1/30) / ln(1/0.3)`` = 27.7 ms). The command is
     evaluated in closed form at the step time, so it is the same at any control rate. The
@@ -154,11 +154,11 @@ class HardCodedController:
     def __init__(
         self,
         interaction: str,
-        timing: BaselineTiming = BaselineTiming(),
+        timing: HardCodedTiming = HardCodedTiming(),
         start_displacement: float | None = 0.05,
         name: str = "hard_coded",
     ):
-        self.schedule = baseline_schedule(interaction, timing)
+        self.schedule = hard_coded_schedule(interaction, timing)
         if start_displacement is not None and not start_displacement >= 0:
             raise ValueError(f"start_displacement must be >= 0 or None, found {start_displacement}")
         self.interaction = interaction
@@ -201,7 +201,7 @@ class HardCodedController:
             if np.linalg.norm(hand - self._first_hand) > self.start_displacement:
                 # the recorded time of the frame, so the start is the same at any control rate
                 self._start = float(t if observation.frame_time is None else observation.frame_time)
-                logger.debug("baseline %s started at t=%.3f s", self.interaction, t)
+                logger.debug("hard-coded controller %s started at t=%.3f s", self.interaction, t)
         return self.command_at(t)
 
 

@@ -23,18 +23,18 @@ from tests.experiments.conftest import compose_config
 INTERACTIONS = ["hand_wave", "handshake", "rocket_fist_bump", "parachute_fist_bump"]
 
 
-def _welch(results, model, baseline, metric, interaction):
+def _welch(results, approach, against, metric, interaction):
     sel = (results["metric"] == metric) & (results["interaction"] == interaction)
-    a = results.loc[sel & (results["model"] == model), "value"]
-    b = results.loc[sel & (results["model"] == baseline), "value"]
+    a = results.loc[sel & (results["approach"] == approach), "value"]
+    b = results.loc[sel & (results["approach"] == against), "value"]
     return stats.ttest_ind(a, b, equal_var=False)
 
 
-def _corrected_t(results, model, baseline, metric, interaction, n_train, n_test):
+def _corrected_t(results, approach, against, metric, interaction, n_train, n_test):
     """Nadeau-Bengio's corrected t of the per-repeat differences, written out here."""
     sel = (results["metric"] == metric) & (results["interaction"] == interaction)
-    a = results[sel & (results["model"] == model)].set_index("repeat")["value"]
-    b = results[sel & (results["model"] == baseline)].set_index("repeat")["value"]
+    a = results[sel & (results["approach"] == approach)].set_index("repeat")["value"]
+    b = results[sel & (results["approach"] == against)].set_index("repeat")["value"]
     d = (a - b.loc[a.index]).to_numpy()
     t = d.mean() / np.sqrt((1 / d.size + n_test / n_train) * d.var(ddof=1))
     return t, 2 * stats.t.sf(abs(t), d.size - 1)
@@ -66,10 +66,10 @@ def test_model_comparison_rows_and_hsmm_beats_the_mean_trajectory(comparison):
     assert set(results["seed"]) == {cfg.seed}
     # 3 repeats x 4 interactions x (4 approaches x 2 metrics + position_only's 1)
     assert len(results) == 3 * 4 * (4 * 2 + 1)
-    assert set(results["model"]) == {"hsmm", "position_only", "single_model", "hmm",
+    assert set(results["approach"]) == {"hsmm", "position_only", "single_model", "hmm",
                                      "mean_trajectory"}
-    assert not results.loc[results["model"] == "position_only", "metric"].eq("mse_all").any()
-    mse = results[results["metric"] == "mse_position"].groupby("model")["value"].mean()
+    assert not results.loc[results["approach"] == "position_only", "metric"].eq("mse_all").any()
+    mse = results[results["metric"] == "mse_position"].groupby("approach")["value"].mean()
     assert mse["hsmm"] < mse["mean_trajectory"]
     assert (results["value"] > 0).all()
 
@@ -79,7 +79,7 @@ def test_model_comparison_statistics_are_paired_corrected_tests_against_hsmm(com
     cfg, out, results = comparison
     table = pd.read_csv(out / "statistics.csv")
     assert set(table["interaction"]) == {*INTERACTIONS, "average"}
-    row = table[(table["model"] == "hmm") & (table["interaction"] == "handshake")
+    row = table[(table["approach"] == "hmm") & (table["interaction"] == "handshake")
                 & (table["metric"] == "mse_position")].iloc[0]
     n_test = _n_test(cfg, "handshake")
     assert (row["n_train"], row["n_test"]) == (4, n_test)  # batch_size=4 of 6 training demos
@@ -92,7 +92,7 @@ def test_model_comparison_statistics_are_paired_corrected_tests_against_hsmm(com
     np.testing.assert_allclose([row["t_welch"], row["p_welch"]],
                                [expected.statistic, expected.pvalue], rtol=1e-10)
     # the average row pools the interactions' designs
-    avg_mt = table[(table["model"] == "mean_trajectory") & (table["interaction"] == "average")
+    avg_mt = table[(table["approach"] == "mean_trajectory") & (table["interaction"] == "average")
                    & (table["metric"] == "mse_position")].iloc[0]
     assert avg_mt["n_train"] == 4 * 4
     assert avg_mt["n_test"] == sum(_n_test(cfg, name) for name in INTERACTIONS)
@@ -101,20 +101,20 @@ def test_model_comparison_statistics_are_paired_corrected_tests_against_hsmm(com
     assert avg_mt["n_demos"] == avg_mt["n_test"] and 0 < avg_mt["p_demos"] <= 1
     per = demos[(demos["metric"] == "mse_position") & (demos["interaction"] == "handshake")]
     assert len(per) == 3 * 5 * n_test  # repeats x approaches x test demos
-    d = per.pivot_table(index=["demo", "repeat"], columns="model", values="value")
+    d = per.pivot_table(index=["demo", "repeat"], columns="approach", values="value")
     assert row["mean_diff_demos"] == pytest.approx((d["hmm"] - d["hsmm"]).mean(), rel=1e-10)
-    values = results[(results["model"] == "hmm") & (results["interaction"] == "handshake")
+    values = results[(results["approach"] == "hmm") & (results["interaction"] == "handshake")
                      & (results["metric"] == "mse_position")]["value"]
     np.testing.assert_allclose([row["mean"], row["sd"], row["min"], row["max"]],
                                [values.mean(), values.std(ddof=1), values.min(), values.max()])
     # the average row of a repeat is the mean over the four interactions
-    avg = table[(table["model"] == "hsmm") & (table["interaction"] == "average")
+    avg = table[(table["approach"] == "hsmm") & (table["interaction"] == "average")
                 & (table["metric"] == "mse_position")].iloc[0]
-    per_repeat = (results[(results["model"] == "hsmm")
+    per_repeat = (results[(results["approach"] == "hsmm")
                           & (results["metric"] == "mse_position")]
                   .groupby("repeat")["value"].mean())
     np.testing.assert_allclose(avg["mean"], per_repeat.mean())
-    assert table.loc[table["model"] == "hsmm", "p"].isna().all()
+    assert table.loc[table["approach"] == "hsmm", "p"].isna().all()
     assert (out / "model_comparison.png").stat().st_size > 0
 
 
@@ -126,13 +126,13 @@ def test_model_comparison_one_small_repeat_has_every_row_and_statistic(tiny_conf
     check_results(results)
     assert list(results.columns[: len(RESULT_COLUMNS)]) == list(RESULT_COLUMNS)
     assert len(results) == 1 * 4 * (4 * 2 + 1)
-    assert set(results["model"]) == {"hsmm", "position_only", "single_model", "hmm",
+    assert set(results["approach"]) == {"hsmm", "position_only", "single_model", "hmm",
                                      "mean_trajectory"}
-    assert not results.loc[results["model"] == "position_only", "metric"].eq("mse_all").any()
+    assert not results.loc[results["approach"] == "position_only", "metric"].eq("mse_all").any()
     assert (results["value"] > 0).all()
     table = pd.read_csv(tmp_path / "statistics.csv")
     assert set(table["interaction"]) == {*INTERACTIONS, "average"}
-    assert table.loc[table["model"] == "hsmm", "p"].isna().all()
+    assert table.loc[table["approach"] == "hsmm", "p"].isna().all()
     assert (tmp_path / "model_comparison.png").stat().st_size > 0
 
 
@@ -187,10 +187,10 @@ def test_classifier_accuracy_runs_on_leader_only_observations(tiny_config, tmp_p
 def test_noise_test_compares_hsmm_and_hmm_with_a_t_test(tiny_config, tmp_path):
     cfg = tiny_config("experiment=noise_test", "repeats=3")
     results = noise_test.run(cfg, tmp_path)
-    assert set(results["model"]) == {"hsmm", "hmm"}
+    assert set(results["approach"]) == {"hsmm", "hmm"}
     assert len(results) == 3 * 4 * 2 * 2
     table = pd.read_csv(tmp_path / "statistics.csv")
-    row = table[(table["model"] == "hmm") & (table["interaction"] == "rocket_fist_bump")
+    row = table[(table["approach"] == "hmm") & (table["interaction"] == "rocket_fist_bump")
                 & (table["metric"] == "mse_position")].iloc[0]
     # 5 demos: 4 train (all of them in every batch, but the noise differs), 1 test
     n_test = _n_test(cfg, "rocket_fist_bump")
@@ -224,7 +224,7 @@ def test_regularisation_measures_error_and_jaggedness_per_reg(tiny_config, tmp_p
     truth = results[results["metric"] == "jaggedness_truth"]
     assert (jag["value"] > 0).all() and truth["value"].nunique() == 4  # one per interaction
     table = pd.read_csv(tmp_path / "statistics.csv")
-    assert set(table["baseline"]) == {1e-2}  # the first of experiment.regs
+    assert set(table["against"]) == {1e-2}  # the first of experiment.regs
     assert table.loc[table["reg"] == 1e-2, "mean_diff"].isna().all()
     row = table[(table["reg"] == 1e-6) & (table["metric"] == "mse_position")
                 & (table["interaction"] == "handshake")].iloc[0]
@@ -278,7 +278,7 @@ def test_headline_runs_its_experiments_into_sub_folders(tiny_config, tmp_path):
     lines = headline.summary(results)
     assert {"experiment", "quantity", "value"} <= set(lines.columns)
     hsmm = lines[lines["quantity"] == "hsmm: position MSE (m²)"]["value"].iloc[0]
-    expected = results[(results["experiment"] == "noise_test") & (results["model"] == "hsmm")
+    expected = results[(results["experiment"] == "noise_test") & (results["approach"] == "hsmm")
                        & (results["metric"] == "mse_position")]["value"].mean()
     np.testing.assert_allclose(hsmm, expected)
     by_quantity = lines.set_index("quantity")["value"]
@@ -286,7 +286,7 @@ def test_headline_runs_its_experiments_into_sub_folders(tiny_config, tmp_path):
     name = "hmm - hsmm: position MSE (m²) difference"
     np.testing.assert_allclose(by_quantity[name], hmm - hsmm, rtol=1e-10)
     assert np.isnan(by_quantity[f"{name}: corrected resampled t p"])  # one repeat: undefined
-    assert f"{name}: Welch t p (reference protocol)" in by_quantity.index
+    assert f"{name}: Welch t p (paper's protocol)" in by_quantity.index
 
 
 @pytest.mark.slow

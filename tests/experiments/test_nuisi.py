@@ -24,12 +24,12 @@ def test_hsmm_beats_the_mean_trajectory_on_nuisi(tmp_path):
     assert set(results["interaction"]) == {"hand_wave", "handshake", "rocket_fist_bump",
                                            "parachute_fist_bump"}
     mse = (results[results["metric"] == "mse_position"]
-           .pivot_table(index="interaction", columns="model", values="value"))
+           .pivot_table(index="interaction", columns="approach", values="value"))
     # per interaction, and by a wide margin on average (m² of the follower's wrist)
     assert (mse["hsmm"] < mse["mean_trajectory"]).all()
     assert mse["hsmm"].mean() < 0.6 * mse["mean_trajectory"].mean()
     table = pd.read_csv(tmp_path / "statistics.csv")
-    assert table.loc[table["model"] == "mean_trajectory", "p"].between(0, 1).all()
+    assert table.loc[table["approach"] == "mean_trajectory", "p"].between(0, 1).all()
 
 
 def test_classifier_accuracy_on_nuisi_rises_above_chance(tmp_path):
@@ -47,7 +47,7 @@ def test_noise_test_runs_on_nuisi(tmp_path):
     cfg = _nuisi("experiment=noise_test", "repeats=2",
                  "experiment.interactions=[handshake,rocket_fist_bump]")
     results = noise_test.run(cfg, tmp_path)
-    assert set(results["model"]) == {"hsmm", "hmm"}
+    assert set(results["approach"]) == {"hsmm", "hmm"}
     assert results["value"].gt(0).all()
     table = pd.read_csv(tmp_path / "statistics.csv")
     assert set(table["interaction"]) == {"handshake", "rocket_fist_bump", "average"}
@@ -59,7 +59,7 @@ def test_full_batches_on_nuisi_give_identical_repeats_and_undefined_tests(tmp_pa
                  "experiment.interactions=[rocket_fist_bump]")
     results = model_comparison.run(cfg, tmp_path)
     assert "every one of the 2 repeats trains on all of them" in caplog.text
-    per_repeat = results.pivot_table(index="repeat", columns=["model", "metric"], values="value")
+    per_repeat = results.pivot_table(index="repeat", columns=["approach", "metric"], values="value")
     assert (per_repeat.nunique() == 1).all()
     table = pd.read_csv(tmp_path / "statistics.csv")
     assert table["p"].isna().all() and (table["sd"] == 0).all()

@@ -64,34 +64,34 @@ def test_n_states_per_interaction_or_one_for_all():
 
 
 def test_describe_against_reference_and_undefined_tests():
-    rows = [{"interaction": "x", "metric": "m", "model": m, "value": v, "repeat": r}
+    rows = [{"interaction": "x", "metric": "m", "approach": m, "value": v, "repeat": r}
             for m, values in {"ref": [1.0, 2.0, 3.0], "alt": [4.0, 6.0, 8.0],
                               "const": [5.0, 5.0, 5.0]}.items()
             for r, v in enumerate(values)]
     design = {"n_train": 10, "n_test": 2}
-    table = stats.describe_against(pd.DataFrame(rows), "model", "ref", alpha=0.05,
+    table = stats.describe_against(pd.DataFrame(rows), "approach", "ref", alpha=0.05,
                                    design=design)
-    alt = table.set_index("model").loc["alt"]
+    alt = table.set_index("approach").loc["alt"]
     assert (alt["mean"], alt["sd"], alt["min"], alt["max"]) == (6.0, 2.0, 4.0, 8.0)
     assert 0 < alt["p_welch"] < 0.1
     # paired differences 3, 4, 5: mean 4, var 1, se sqrt(1/3 + 2/10)
     assert alt["t"] == pytest.approx(4.0 / np.sqrt(1 / 3 + 0.2), rel=1e-12)
     assert alt["df"] == 2 and alt["better"] == "ref"
-    const = table.set_index("model").loc["const"]
+    const = table.set_index("approach").loc["const"]
     assert const["p_welch"] < 0.05  # one sample varies: Welch is defined
     assert const["t"] == pytest.approx(3.0 / np.sqrt((1 / 3 + 0.2) * 1.0), rel=1e-12)
     assert np.isnan(stats.welch_t_test([1.0, 1.0], [2.0, 2.0])[1])  # both constant: undefined
-    assert np.isnan(table.set_index("model").loc["ref", "p"])
+    assert np.isnan(table.set_index("approach").loc["ref", "p"])
     # without a design (no n_train/n_test columns nor argument) the primary test is undefined
-    bare = stats.describe_against(pd.DataFrame(rows), "model", "ref", alpha=0.05)
-    assert np.isnan(bare.set_index("model").loc["alt", "p"])
-    assert bare.set_index("model").loc["alt", "better"] == "none"
+    bare = stats.describe_against(pd.DataFrame(rows), "approach", "ref", alpha=0.05)
+    assert np.isnan(bare.set_index("approach").loc["alt", "p"])
+    assert bare.set_index("approach").loc["alt", "better"] == "none"
 
 
 def test_average_over_interactions_per_repeat():
-    rows = pd.DataFrame({"interaction": ["a", "b", "a", "b"], "model": "m", "metric": "mse",
+    rows = pd.DataFrame({"interaction": ["a", "b", "a", "b"], "approach": "m", "metric": "mse",
                          "value": [1.0, 3.0, 5.0, 9.0], "repeat": [0, 0, 1, 1]})
-    averaged = stats.average_over_interactions(rows, by=("model", "metric"))
+    averaged = stats.average_over_interactions(rows, by=("approach", "metric"))
     assert averaged["value"].tolist() == [2.0, 7.0]
     assert set(averaged["interaction"]) == {"average"}
 

@@ -18,7 +18,7 @@ def _stats():
     rows = []
     for interaction in ("handshake", "average"):
         for model, mean, sig in (("hsmm", 1.0, False), ("hmm", 2.0, True)):
-            rows.append({"interaction": interaction, "model": model, "metric": "mse_position",
+            rows.append({"interaction": interaction, "approach": model, "metric": "mse_position",
                          "mean": mean, "sd": 0.1, "min": mean - 0.2, "max": mean + 0.2,
                          "significant": sig})
     return pd.DataFrame(rows)

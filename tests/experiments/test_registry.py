@@ -109,9 +109,8 @@ def test_an_entry_names_what_is_wrong_with_it():
         Experiment(name="plain", schema=_Settings, run=print, tables=["a.csv"])
 
 
-def test_summary_table_uses_the_entry_summary_or_the_mean_per_model_and_metric():
-    results = pd.DataFrame({"model": ["a", "a", "b"], "metric": ["m", "m", "m"],
-                            "value": [1.0, 3.0, 5.0]})
+def test_summary_table_uses_the_entry_summary_or_the_mean_per_metric():
+    results = pd.DataFrame({"metric": ["m", "m", "n"], "value": [1.0, 3.0, 5.0]})
     plain = Experiment(name="plain", schema=_Settings, run=lambda cfg, out: results)
     table = jobs.summary_table(plain, results)
     assert table["mean"].tolist() == [2.0, 5.0] and table["count"].tolist() == [2, 1]

@@ -16,7 +16,6 @@ def _table(n=3, **extra):
         "seed": [7] * n,
         "dataset": ["synthetic"] * n,
         "interaction": ["handshake"] * n,
-        "model": ["hsmm"] * n,
         "metric": ["mse_position"] * n,
         "value": np.arange(n, dtype=float),
     }

@@ -67,11 +67,11 @@ def test_paired_detects_a_shift_that_welch_misses_in_noisy_repeats():
     rng = np.random.default_rng(4)
     base = rng.normal(10.0, 3.0, 20)  # repeats differ a lot (batch to batch)
     alt = base + 0.5 + rng.normal(0.0, 0.2, 20)  # but the approach is always 0.5 worse
-    rows = [{"interaction": "x", "metric": "mse", "model": model, "value": value, "repeat": r,
+    rows = [{"interaction": "x", "metric": "mse", "approach": model, "value": value, "repeat": r,
              "n_train": 15, "n_test": 1}
             for model, values in (("ref", base), ("alt", alt)) for r, value in enumerate(values)]
-    table = stats.describe_against(pd.DataFrame(rows), "model", "ref", alpha=0.05)
-    alt_row = table.set_index("model").loc["alt"]
+    table = stats.describe_against(pd.DataFrame(rows), "approach", "ref", alpha=0.05)
+    alt_row = table.set_index("approach").loc["alt"]
     assert alt_row["p"] < 0.001 and alt_row["significant"]
     assert alt_row["p_welch"] > 0.3
     assert alt_row["better"] == "ref"  # alt's error is higher: the baseline is better
@@ -80,19 +80,19 @@ def test_paired_detects_a_shift_that_welch_misses_in_noisy_repeats():
     assert alt_row["relative_diff"] == pytest.approx(d.mean() / base.mean(), rel=1e-12)
     assert alt_row["test"] == stats.PRIMARY_TEST
     assert (alt_row["n_train"], alt_row["n_test"]) == (15, 1)
-    ref_row = table.set_index("model").loc["ref"]
+    ref_row = table.set_index("approach").loc["ref"]
     assert ref_row["better"] == "" and np.isnan(ref_row["p"]) and np.isnan(ref_row["t_welch"])
 
 
 def test_pairing_is_by_repeat_not_by_row_order():
-    rows = [{"interaction": "x", "metric": "m", "model": m, "value": v, "repeat": r,
+    rows = [{"interaction": "x", "metric": "m", "approach": m, "value": v, "repeat": r,
              "n_train": 4, "n_test": 1}
             for m, pairs in {"ref": [(0, 1.0), (1, 5.0), (2, 3.0)],
                              "alt": [(2, 2.0), (0, 0.0), (1, 4.5)]}.items()
             for r, v in pairs]
-    table = stats.describe_against(pd.DataFrame(rows), "model", "ref", alpha=0.05)
+    table = stats.describe_against(pd.DataFrame(rows), "approach", "ref", alpha=0.05)
     expected = stats.corrected_resampled_t([-1.0, -0.5, -1.0], 4, 1)
-    assert table.set_index("model").loc["alt", "t"] == pytest.approx(expected.t, rel=1e-12)
+    assert table.set_index("approach").loc["alt", "t"] == pytest.approx(expected.t, rel=1e-12)
 
 
 def test_better_follows_the_sign_and_the_direction():
@@ -104,10 +104,10 @@ def test_better_follows_the_sign_and_the_direction():
 
 
 def test_average_row_pools_the_design():
-    rows = pd.DataFrame({"interaction": ["a", "b", "a", "b"], "model": "m", "metric": "mse",
+    rows = pd.DataFrame({"interaction": ["a", "b", "a", "b"], "approach": "m", "metric": "mse",
                          "value": [1.0, 3.0, 5.0, 9.0], "repeat": [0, 0, 1, 1],
                          "n_train": [15, 10, 15, 10], "n_test": [5, 3, 5, 3]})
-    averaged = stats.average_over_interactions(rows, by=("model", "metric"))
+    averaged = stats.average_over_interactions(rows, by=("approach", "metric"))
     assert averaged["value"].tolist() == [2.0, 7.0]
     assert averaged["n_train"].tolist() == [25, 25] and averaged["n_test"].tolist() == [8, 8]
 
@@ -143,7 +143,7 @@ def _accuracy_rows(correct_by_repeat, n_test):
     for repeat, n_correct in enumerate(correct_by_repeat):
         for metric, value in (("n_correct", n_correct), ("n_test", n_test),
                               ("accuracy", n_correct / n_test)):
-            rows.append({"interaction": "overall", "model": "hsmm", "metric": metric,
+            rows.append({"interaction": "overall", "model_kind": "hsmm", "metric": metric,
                          "value": float(value), "classifier": "c", "fraction": 0.5,
                          "repeat": repeat})
     return pd.DataFrame(rows)
@@ -206,12 +206,12 @@ def test_demo_tests_average_over_repeats_per_demo_and_pool_interactions():
         for demo in range(3):
             for repeat in range(2):
                 base = 10.0 + demo + repeat
-                rows.append({"interaction": interaction, "metric": "m", "model": "ref",
+                rows.append({"interaction": interaction, "metric": "m", "approach": "ref",
                              "demo": demo, "repeat": repeat, "value": base})
-                rows.append({"interaction": interaction, "metric": "m", "model": "alt",
+                rows.append({"interaction": interaction, "metric": "m", "approach": "alt",
                              "demo": demo, "repeat": repeat,
                              "value": base + shift * (demo + 1) + repeat})
-    table = stats.demo_tests(pd.DataFrame(rows), "model", "ref").set_index("interaction")
+    table = stats.demo_tests(pd.DataFrame(rows), "approach", "ref").set_index("interaction")
     # per demo, averaged over repeats: a: 1.5, 2.5, 3.5; b: 2.5, 4.5, 6.5
     assert table.loc["a", "mean_diff_demos"] == pytest.approx(2.5)
     assert table.loc["a", "p_demos"] == pytest.approx(stats.sign_flip_test([1.5, 2.5, 3.5]))

@@ -50,7 +50,7 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     squares["square"] = squares["k"] ** 2
     atomic_write_csv(squares, Path(output_dir) / SQUARES_TABLE)
     return pd.DataFrame({"run_id": "toy", "seed": cfg.seed, "dataset": "none",
-                         "interaction": "none", "model": "none", "metric": "square",
+                         "interaction": "none", "metric": "square",
                          "value": squares["square"].astype(float)})[list(RESULT_COLUMNS)]
 
 

@@ -13,10 +13,10 @@ from hsmm_study.report import claims
 REPO = Path(__file__).resolve().parents[2]
 
 
-def _row(interaction, model, mean, mean_diff, p, better, baseline="hsmm"):
+def _row(interaction, approach, mean, mean_diff, p, better, against="hsmm"):
     significant = p < 0.05
-    return {"interaction": interaction, "model": model, "metric": "mse_position",
-            "mean": mean, "baseline": baseline, "mean_diff": mean_diff,
+    return {"interaction": interaction, "approach": approach, "metric": "mse_position",
+            "mean": mean, "against": against, "mean_diff": mean_diff,
             "ci_low": mean_diff - 1e-4, "ci_high": mean_diff + 1e-4,
             "relative_diff": mean_diff / (mean - mean_diff), "better": better,
             "t": mean_diff / 5e-5, "df": 99.0, "p": p, "significant": significant,
@@ -26,8 +26,8 @@ def _row(interaction, model, mean, mean_diff, p, better, baseline="hsmm"):
 @pytest.fixture
 def stats():
     rows = [
-        {"interaction": "average", "model": "hsmm", "metric": "mse_position", "mean": 0.005,
-         "baseline": "hsmm"},
+        {"interaction": "average", "approach": "hsmm", "metric": "mse_position", "mean": 0.005,
+         "against": "hsmm"},
         _row("average", "hmm", 0.004, -0.001, 1e-4, "hmm"),
         _row("hand_wave", "hmm", 0.003, -0.0005, 0.01, "hmm"),
         _row("handshake", "hmm", 0.006, 0.002, 0.001, "hsmm"),
@@ -87,7 +87,7 @@ def test_accuracy_claims_quote_ci_and_reference():
          "mean": 0.5, "ci_low": 0.3, "ci_high": 0.7}])
     (sentence,) = claims.accuracy_claims(acc, [0.6], {0.6: 98.5}, "majority vote")
     assert "97.6 % (95 % CI 91.0-99.5 %)" in sentence
-    assert "the reference reports 98.5 % (majority vote)" in sentence
+    assert "the paper reports 98.5 % (majority vote)" in sentence
 
 
 def test_selection_at_the_edge_of_the_grid_is_said():

@@ -200,8 +200,8 @@ def test_accuracy_in_markdown_equals_the_runs_results(built):
         assert float(row.overall) == pytest.approx(value, rel=5e-4, abs=1e-9)
     # the reference's percentages sit beside the majority-vote rows only
     majority = shown[shown["classifier"] == "majority_vote"]
-    assert majority["reference_overall"].tolist()[:2] == ["49.3", "71.1"]
-    assert set(shown.loc[shown["classifier"] != "majority_vote", "reference_overall"]) == {
+    assert majority["paper_overall"].tolist()[:2] == ["49.3", "71.1"]
+    assert set(shown.loc[shown["classifier"] != "majority_vote", "paper_overall"]) == {
         MISSING_CELL}
 
 
@@ -210,14 +210,14 @@ def test_model_comparison_means_equal_the_runs_results(built):
     results, out, _ = built
     raw = pd.read_csv(results / "model_comparison" / RESULTS_FILE)
     raw = raw[raw["metric"] == "mse_position"]
-    means = raw.groupby(["interaction", "model"])["value"].mean()
+    means = raw.groupby(["interaction", "approach"])["value"].mean()
     shown = _md_table(out, "model_comparison_mse_position")
     per = shown[shown["interaction"] != "average"]
     assert len(per) == len(means)
     for row in per.itertuples(index=False):
         assert float(row.mean) == pytest.approx(means[(row.interaction, row.model)], rel=5e-4)
-    average = shown[shown["interaction"] == "average"].set_index("model")["mean"].astype(float)
-    expected = raw.groupby(["model", "repeat"])["value"].mean().groupby("model").mean()
+    average = shown[shown["interaction"] == "average"].set_index("approach")["mean"].astype(float)
+    expected = raw.groupby(["approach", "repeat"])["value"].mean().groupby("approach").mean()
     for model, value in expected.items():
         assert average[model] == pytest.approx(value, rel=5e-4)
 
@@ -248,12 +248,12 @@ def test_key_results_state_every_average_comparison_as_its_table(built):
     assert "**Missing:**" not in key
     key = key[key.index("Model comparison ("):key.index("HSMM vs HMM on noise (")]
     stats = pd.read_csv(out / "tables" / "model_comparison_mse_position.csv")
-    average = stats[(stats["interaction"] == "average") & (stats["model"] != "hsmm")]
+    average = stats[(stats["interaction"] == "average") & (stats["approach"] != "hsmm")]
     assert not average.empty
     for _, row in average.iterrows():
         sentences = [line for line in key.splitlines()
-                     if line.startswith("- On the average") and f"`{row['model']}`" in line]
-        assert len(sentences) == 1, row["model"]
+                     if line.startswith("- On the average") and f"`{row['approach']}`" in line]
+        assert len(sentences) == 1, row["approach"]
         sentence = sentences[0]
         assert format_number(row["mean"]) in sentence
         if row["significant"]:
@@ -352,7 +352,7 @@ def test_regularisation_ablation_tables_match_their_runs(built):
                                rtol=1e-12)
     noise = pd.read_csv(out / "tables" / "noise_test_regularisation.csv")
     main_noise = pd.read_csv(out / "tables" / "noise_test.csv")
-    average = main_noise[main_noise["interaction"] == "average"].set_index("model")["mean"]
+    average = main_noise[main_noise["interaction"] == "average"].set_index("approach")["mean"]
     assert list(noise["regularisation"]) == list(ablation.columns[2:5])
     np.testing.assert_allclose(noise.loc[0, ["hsmm_mean", "hmm_mean"]].to_numpy(dtype=float),
                                [average["hsmm"], average["hmm"]], rtol=1e-12)

@@ -1,4 +1,4 @@
-"""Controllers: baseline timing in seconds, HSMM == offline GMR, HSMM+IK contact."""
+"""Controllers: hard-coded timing in seconds, HSMM == offline GMR, HSMM+IK contact."""
 
 import numpy as np
 import pytest
@@ -8,12 +8,12 @@ from hsmm_study.data.synthetic import synthetic_demo
 from hsmm_study.interaction.prediction import predict_follower
 from hsmm_study.sim.controllers import (
     SOURCE_BLEND_RETENTION,
-    BaselineTiming,
+    HardCodedTiming,
     HardCodedController,
     HSMMController,
     HSMMIKController,
     Observation,
-    baseline_schedule,
+    hard_coded_schedule,
     contact_states,
     state_hand_distances,
 )
@@ -41,7 +41,7 @@ def _observation(t, frame=0, new_frame=True, leader=None, hand=(0.3, -0.1, 0.9))
     )
 
 
-def _baseline_commands(interaction, rate_hz, seconds, hands=None):
+def _hard_coded_commands(interaction, rate_hz, seconds, hands=None):
     controller = HardCodedController(interaction, start_displacement=None)
     controller.reset(REST_POSE)
     times = np.arange(int(round(seconds * rate_hz))) / rate_hz
@@ -53,17 +53,17 @@ def _baseline_commands(interaction, rate_hz, seconds, hands=None):
 
 
 @pytest.mark.parametrize("interaction", INTERACTIONS)
-def test_baseline_is_the_same_at_30_and_100_hz(interaction):
-    t30, q30 = _baseline_commands(interaction, 30.0, 5.0)
-    t100, q100 = _baseline_commands(interaction, 100.0, 5.0)
+def test_hard_coded_is_the_same_at_30_and_100_hz(interaction):
+    t30, q30 = _hard_coded_commands(interaction, 30.0, 5.0)
+    t100, q100 = _hard_coded_commands(interaction, 100.0, 5.0)
     # common instants: every 0.1 s is frame 3k at 30 Hz and step 10k at 100 Hz
     np.testing.assert_allclose(q30[::3], q100[::10][: len(q30[::3])], atol=1e-12)
     assert np.ptp(q30, axis=0).max() > 0.5  # the schedule really moves the arm
 
 
-def test_baseline_at_30_hz_is_the_source_per_frame_blend():
-    timing = BaselineTiming()
-    schedule = baseline_schedule("handshake", timing)
+def test_hard_coded_at_30_hz_is_the_source_per_frame_blend():
+    timing = HardCodedTiming()
+    schedule = hard_coded_schedule("handshake", timing)
     frames = [int(round(t * 30.0)) for t, _ in schedule]
     n = 120
     q = REST_POSE.copy()
@@ -78,22 +78,22 @@ def test_baseline_at_30_hz_is_the_source_per_frame_blend():
 
 
 def test_handshake_schedule_shakes_three_times_every_8_frames_at_30_hz():
-    schedule = baseline_schedule("handshake")
+    schedule = hard_coded_schedule("handshake")
     times = np.array([t for t, _ in schedule])
     shake_times = times[1:-1]
     np.testing.assert_allclose(np.diff(shake_times), 8.0 / 30.0, atol=1e-12)
     assert len(shake_times) == 6  # three shakes: down, up
 
 
-def test_baseline_ignores_the_human_after_the_start():
+def test_hard_coded_ignores_the_human_after_the_start():
     still = [(0.3, -0.1, 0.9)] * 300
     moving = [(0.3 + 0.2 * np.sin(i / 7), -0.1, 0.9) for i in range(300)]
-    _, a = _baseline_commands("rocket_fist_bump", 100.0, 3.0, still)
-    _, b = _baseline_commands("rocket_fist_bump", 100.0, 3.0, moving)
+    _, a = _hard_coded_commands("rocket_fist_bump", 100.0, 3.0, still)
+    _, b = _hard_coded_commands("rocket_fist_bump", 100.0, 3.0, moving)
     np.testing.assert_array_equal(a, b)
 
 
-def test_baseline_waits_at_rest_until_the_human_moves():
+def test_hard_coded_waits_at_rest_until_the_human_moves():
     controller = HardCodedController("handshake", start_displacement=0.05)
     controller.reset(REST_POSE)
     for k in range(50):
@@ -106,7 +106,7 @@ def test_baseline_waits_at_rest_until_the_human_moves():
 
 
 def test_unknown_interaction_is_a_value_error():
-    with pytest.raises(ValueError, match="no baseline"):
+    with pytest.raises(ValueError, match="no hard-coded controller"):
         HardCodedController("hug")
 
 

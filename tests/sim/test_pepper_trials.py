@@ -53,8 +53,7 @@ def test_every_controller_runs_on_every_test_demo_at_both_heights(outcome):
     trials = results.groupby(["interaction", "demo", "controller", "height_offset"]).size()
     assert len(trials) == 2 * 1 * len(CONTROLLERS) * 2
     assert set(results["controller"]) == set(CONTROLLERS)
-    assert set(results.loc[results["controller"] == "hard_coded", "model"]) == {"none"}
-    assert set(results.loc[results["controller"] != "hard_coded", "model"]) == {"hsmm"}
+    assert "model" not in results.columns  # the controller column names what is compared
     assert (results["seed"] == 3).all() and results["run_id"].nunique() == 1
     assert np.isfinite(results["value"]).all()
     assert set(METRIC_NAMES) - set(results["metric"]) <= set(CONDITIONAL_METRICS)

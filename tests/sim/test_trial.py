@@ -81,7 +81,7 @@ def test_executed_angles_follow_the_commands(demo, scene):
         demo, HardCodedController("handshake", start_displacement=None), SETTINGS, scene=scene
     )
     np.testing.assert_allclose(result.executed[0], REST_POSE, atol=1e-9)
-    # Pepper's motors (URDF effort 2.666-5.428 N m, velocity limits) follow the baseline's
+    # Pepper's motors (URDF effort 2.666-5.428 N m, velocity limits) follow the hard-coded controller's
     # stepped goals about 4 control steps late; the largest error is at the goal steps
     lag_steps = 4
     error = np.abs(result.executed[lag_steps:] - result.commands[:-lag_steps])
@@ -149,7 +149,7 @@ def test_a_robot_model_without_peppers_joints_is_a_value_error(tmp_path):
         PepperScene(urdf=str(urdf))
 
 
-def test_baseline_trial_commands_are_the_same_at_30_and_100_hz(demo):
+def test_hard_coded_trial_commands_are_the_same_at_30_and_100_hz(demo):
     # at NuiSI's 29.4 Hz the recorded frames fall between the control steps of both rates
     demo = demo.replace(rate_hz=29.4)
     commands = {}

@@ -347,7 +347,7 @@ def test_constant_difference_does_not_report_rounding_noise_as_f():
 
 @pytest.mark.slow
 def test_ceiling_item_leaves_the_study_analysis_writing_every_table(tmp_path):
-    from hsmm_study.study.analysis import analyse
+    from hsmm_study.study.pipeline import analyse
 
     sim = simulate_study(10, conditions=("hsmm", "hard_coded"), random_state=1)
     ratings = sim.ratings.copy()

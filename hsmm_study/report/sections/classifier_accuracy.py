@@ -13,7 +13,7 @@ from hsmm_study.experiments.classifier_accuracy import (
     PER_INTERACTION_FIGURE,
 )
 from hsmm_study.plotting import style
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
     Context,
     figure_grid,
@@ -29,7 +29,7 @@ from hsmm_study.report.sections import Section
 
 
 def classifier_accuracy_table(ctx: Context) -> list[Block]:
-    """Table and figure: accuracy (%) vs observed fraction, both classifiers, reference."""
+    """Table and figure: accuracy (%) vs observed fraction, both classifiers, the paper."""
     all_runs = ctx.runs_of("classifier_accuracy")
     if not all_runs:
         return [ctx.missing("classifier_accuracy", "the classifier accuracy")]
@@ -41,18 +41,18 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
     wide = wide[[*interactions, "overall"]].reset_index()
     wide.columns.name = None
     wide["observed_percent"] = wide["fraction"] * 100.0
-    wide["reference_overall"] = [ref.CLASSIFIER_ACCURACY.get(round(float(f), 6))
-                                 if c == ref.CLASSIFIER_METHOD else None
+    wide["paper_overall"] = [paper.CLASSIFIER_ACCURACY.get(round(float(f), 6))
+                                 if c == paper.CLASSIFIER_METHOD else None
                                  for c, f in zip(wide["classifier"], wide["fraction"],
                                                  strict=True)]
     wide = wide[["classifier", "observed_percent", *interactions, "overall",
-                 "reference_overall"]]
+                 "paper_overall"]]
     n_repeats = int(acc["n_repeats"].max())
     blocks: list[Block] = [ctx.table(wide, "classifier_accuracy", "Correctly "
                                      "classified test demonstrations (%) against the observed "
                                      f"part of the leader's motion, {setting}, mean over "
-                                     f"{n_repeats} repeats; `reference_overall`: the "
-                                     "reference's overall accuracy (majority vote, Bütepage "
+                                     f"{n_repeats} repeats; `paper_overall`: the "
+                                     "paper's overall accuracy (majority vote, Bütepage "
                                      "data resampled to 250 steps)")]
     if {"ci_low", "ci_high", "n_demos"} <= set(acc.columns):
         ci = acc[["classifier", "fraction", "interaction", "mean", "ci_low", "ci_high",
@@ -77,10 +77,10 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
         if has_ci:
             ax.fill_between(x, block["ci_low"] * 100, block["ci_high"] * 100, alpha=0.2,
                             color=style.colour(method), linewidth=0)
-    fractions = sorted(ref.CLASSIFIER_ACCURACY)
-    ax.plot(np.array(fractions) * 100, [ref.CLASSIFIER_ACCURACY[f] for f in fractions],
-            linestyle="--", marker="s", color=style.colour("reference_study"),
-            label="reference study (majority vote)")
+    fractions = sorted(paper.CLASSIFIER_ACCURACY)
+    ax.plot(np.array(fractions) * 100, [paper.CLASSIFIER_ACCURACY[f] for f in fractions],
+            linestyle="--", marker="s", color=style.colour("paper"),
+            label="the paper (majority vote)")
     n_classes = len(interactions)
     if n_classes:
         ax.axhline(100.0 / n_classes, color="grey", linewidth=0.6, linestyle=":",
@@ -93,7 +93,7 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
             else "no CI in this run (an older version)")
     blocks.append(ctx.figure(fig, "classifier_accuracy", "Overall classification accuracy "
                              f"against the observed part of the motion ({setting}; {band}) "
-                             "beside the reference's"))
+                             "beside the paper's"))
     for filename, name, caption in (
             (PER_INTERACTION_FIGURE, "classifier_accuracy_per_interaction",
              "Accuracy per interaction against the observed part, with 95 % Wilson bands "
@@ -131,22 +131,22 @@ def _classifier_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
         return []
     frame = frame.reset_index()
     frame.insert(1, "observed_percent", frame.pop("fraction") * 100.0)
-    frame["reference_overall"] = [ref.CLASSIFIER_ACCURACY.get(round(p / 100.0, 6))
-                                  if c == ref.CLASSIFIER_METHOD else None
+    frame["paper_overall"] = [paper.CLASSIFIER_ACCURACY.get(round(p / 100.0, 6))
+                                  if c == paper.CLASSIFIER_METHOD else None
                                   for c, p in zip(frame["classifier"], frame["observed_percent"],
                                                   strict=True)]
     return [ctx.table(frame, "classifier_accuracy_regularisation", "Regularisation "
                       "ablation: overall accuracy (%) per classifier and observed part, mean "
                       "over repeats, per setting of the covariance regularisation (reg = "
                       f"{reg_value(runs)}; see the model comparison's ablation for the "
-                      "settings) beside the reference's")]
+                      "settings) beside the paper's")]
 
 
 INTRO = (
     Paragraph("Test demonstrations classified from the first part of the leader's "
-              "motion, by the majority-vote classifier (the reference's) and by the "
+              "motion, by the majority-vote classifier (the paper's) and by the "
               "log-likelihood classifier (this package's addition). The ablation "
-              "table repeats the experiment with the reference's absolute "
+              "table repeats the experiment with the paper's absolute "
               "regularisation: with it, reg = 1e-2 dwarfs the variance of the velocity "
               "features (on NuiSI at most 4e-4 (m/frame)² per dimension, against "
               "0.02-0.07 m² for the positions)."),

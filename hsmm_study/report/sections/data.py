@@ -1,4 +1,4 @@
-"""Method and data: the method in brief, what differs from the reference, and one row per
+"""Method and data: the method in brief, what differs from the paper, and one row per
 run naming its data source."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import pandas as pd
 
 from hsmm_study.data.registry import dataset_entries
 from hsmm_study.experiments.registry import experiments
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import SIMULATED_STUDY_DIR, Context, config_value, folder_label
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
@@ -62,11 +62,11 @@ def data_table(ctx: Context) -> list[Block]:
 
 
 def method_text(ctx: Context) -> list[Block]:
-    """The method in brief and what differs from the reference; the datasets of the runs."""
+    """The method in brief and what differs from the paper; the datasets of the runs."""
     datasets = sorted({run.dataset for runs in ctx.runs.values() for run in runs
                        if run.experiment != "study_analysis"})
     used = ", ".join(f"`{d}`" for d in datasets) or "none yet"
-    low, high = ref.TRAIN_DEMOS_PER_INTERACTION
+    low, high = paper.TRAIN_DEMOS_PER_INTERACTION
     return [
         Paragraph(
             "One HSMM per interaction learns the joint distribution of the leader's (the "
@@ -78,26 +78,26 @@ def method_text(ctx: Context) -> list[Block]:
             "where a result is missing, its section says so and names the command that "
             "produces it."),
         Paragraph(
-            f"What differs from the reference: the reference's main dataset, {ref.DATASET}, "
+            f"What differs from the paper: the paper's main dataset, {paper.DATASET}, "
             "is not public in full (only its segmentation indices are), so no result here "
             "comes from it. The real-data experiments use the NuiSI human-human recordings "
             "(the same four interactions, Nuitrack skeletons at about 29.4 Hz, 33 training / "
-            "11 test demonstrations, far fewer than the reference's); runs on the built-in "
+            "11 test demonstrations, far fewer than the paper's); runs on the built-in "
             "synthetic interactions check the pipeline and are labelled `synthetic`. The "
             "user-study tables come from the simulated example study unless the study run "
-            "was given real questionnaire CSVs; the section names its source. The reference's "
-            f"numbers are quoted beside ours for orientation. Its reg = {ref.REG_TEXT} was "
-            f"absolute (in m² and (m/frame)²) and its implementation adds {ref.REG_TEXT} at "
-            f"the k-bins initialisation and reg² = {ref.exponent(ref.REG ** 2)} per EM step; "
+            "was given real questionnaire CSVs; the section names its source. The paper's "
+            f"numbers are quoted beside ours for orientation. Its reg = {paper.REG_TEXT} was "
+            f"absolute (in m² and (m/frame)²) and its implementation adds {paper.REG_TEXT} at "
+            f"the k-bins initialisation and reg² = {paper.exponent(paper.REG ** 2)} per EM step; "
             "this package's default is reg "
             "relative to each dimension's training variance, so that a model does not "
             "depend on the units of the data. The model-comparison and classifier sections "
             "measure both settings side by side (a regularisation ablation); a difference "
-            "to the reference that remains under its own setting has not been measured "
+            "to the paper that remains under its own setting has not been measured "
             "further (its data is not public in full). Each repeat trains on a random batch of "
-            f"`batch_size` training demonstrations per interaction (the reference: "
-            f"{ref.BATCH_SIZE} of its {low}-{high} per interaction); NuiSI has only 7-9 per "
-            f"interaction, so a batch of {ref.BATCH_SIZE} would "
+            f"`batch_size` training demonstrations per interaction (the paper: "
+            f"{paper.BATCH_SIZE} of its {low}-{high} per interaction); NuiSI has only 7-9 per "
+            f"interaction, so a batch of {paper.BATCH_SIZE} would "
             "take all of them in every repeat and make the repeats identical, which is why the "
             "reproduction draws smaller batches (column `batch_size` below). Datasets of this "
             f"report's model runs: {used}."),

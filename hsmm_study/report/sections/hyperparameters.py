@@ -7,7 +7,7 @@ import pandas as pd
 
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_selection_scores
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
     Context,
     concat_results,
@@ -31,7 +31,7 @@ def _model_config(ctx: Context) -> tuple[dict | None, str | None]:
 
 
 def hyperparameters_table(ctx: Context) -> list[Block]:
-    """Table: states and reg per interaction beside the reference's, and the numbers of
+    """Table: states and reg per interaction beside the paper's, and the numbers of
     states the model-selection scores pick (when a ``hyperparameters`` run exists)."""
     model, source = _model_config(ctx)
     if model is None:
@@ -40,12 +40,12 @@ def hyperparameters_table(ctx: Context) -> list[Block]:
     selection = concat_results(ctx.runs_of("hyperparameters")) if ctx.runs_of("hyperparameters") \
         else None
     rows = []
-    for name in interaction_order([*ref.STATES, *per]):
+    for name in interaction_order([*paper.STATES, *per]):
         row = {"interaction": name, "n_states": model.get("n_states") or per.get(name),
-               "n_states_reference": ref.STATES.get(name), "reg": model.get("reg"),
+               "n_states_paper": paper.STATES.get(name), "reg": model.get("reg"),
                "reg_scale": model.get("reg_scale", "absolute"),
                "reg_schedule": model.get("reg_schedule", "constant"),
-               "reg_reference_absolute": ref.REG}
+               "reg_paper_absolute": paper.REG}
         if selection is not None:
             for metric in ("best_n_states_bic", "best_n_states_heldout"):
                 hit = selection[(selection["interaction"] == name)
@@ -59,8 +59,8 @@ def hyperparameters_table(ctx: Context) -> list[Block]:
     scale = ("relative to each feature's training variance" if str(model.get("reg_scale"))
              == "data" else "absolute")
     return [ctx.table(frame, "hyperparameters", f"Hyperparameters per interaction (from the "
-                      f"`{source}` run's config) beside the reference's; `reg` is {scale} "
-                      f"(`reg_scale`), the reference's `reg_reference_absolute` is absolute "
+                      f"`{source}` run's config) beside the paper's; `reg` is {scale} "
+                      f"(`reg_scale`), the paper's `reg_paper_absolute` is absolute "
                       f"(m² and (m/frame)²){picked}")]
 
 
@@ -88,15 +88,15 @@ def selection_scores(ctx: Context) -> list[Block]:
         plot_selection_scores(scores, metric=metric, ax=ax)
         ax.set_title(style.label(metric))
     blocks.append(ctx.figure(fig, "model_selection", "Model-selection scores against the "
-                             "number of states; the reference used 4 / 4 / 8 / 3 states"))
+                             "number of states; the paper used 4 / 4 / 8 / 3 states"))
     return blocks
 
 
 INTRO = (
     Paragraph("The number of states per interaction and the covariance "
               "regularisation `reg`, and the model-selection scores over the number of "
-              "states that support (or question) the reference's choice of "
-              f"{ref.STATES_TEXT} states and reg = {ref.REG_TEXT}."),
+              "states that support (or question) the paper's choice of "
+              f"{paper.STATES_TEXT} states and reg = {paper.REG_TEXT}."),
 )
 
 SECTION = Section("Hyperparameters", order=40, intro=INTRO, artefacts={

@@ -9,7 +9,7 @@ from hsmm_study.experiments.classifier_accuracy import ACCURACY_TABLE
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE as COMPARISON_TABLE
 from hsmm_study.experiments.noise_test import STATISTICS_TABLE as NOISE_TABLE
 from hsmm_study.report import claims
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
     Context,
     by_reg_setting,
@@ -34,7 +34,7 @@ from hsmm_study.report.sections.pepper_trials import (
 
 #: The unit of a position MSE per dataset (the follower's positions in metres; YuMi's and
 #: Pepper's followers are joint angles); a dataset not listed (``tidy``) has no known unit.
-#: Observed fractions of the classifier quoted in the key results (the reference's extremes).
+#: Observed fractions of the classifier quoted in the key results (the paper's extremes).
 KEY_FRACTIONS = (0.1, 0.6)
 
 
@@ -138,8 +138,8 @@ def key_results(ctx: Context) -> list[Block]:
     runs, setting = main_runs(ctx.runs_of("classifier_accuracy"))
     if runs:
         accuracy = run_table(runs, ACCURACY_TABLE)
-        sentences = claims.accuracy_claims(accuracy, KEY_FRACTIONS, ref.CLASSIFIER_ACCURACY,
-                                           ref.CLASSIFIER_METHOD.replace("_", " "))
+        sentences = claims.accuracy_claims(accuracy, KEY_FRACTIONS, paper.CLASSIFIER_ACCURACY,
+                                           paper.CLASSIFIER_METHOD.replace("_", " "))
         for other, chosen in list(by_reg_setting(ctx.runs_of("classifier_accuracy")).items())[1:]:
             other_acc = run_table(chosen, ACCURACY_TABLE)
             other_sentences = claims.accuracy_claims(other_acc, KEY_FRACTIONS[-1:])

@@ -26,7 +26,7 @@ def limitations(ctx: Context) -> list[Block]:
     for name in datasets:
         if name in DATA_SOURCES:
             items.append(f"Data: {DATA_SOURCES[name]}. All results of this report come from "
-                         "it; none from the reference's dataset, which is not public in full.")
+                         "it; none from the paper's dataset, which is not public in full.")
     runs, _ = main_runs(ctx.runs_of("model_comparison"))
     if runs:
         stats = run_table(runs, COMPARISON_TABLE)
@@ -43,7 +43,7 @@ def limitations(ctx: Context) -> list[Block]:
                     "uncertainty of the training batch, not of the test set; the CIs say how "
                     "much the conclusions rest on few recordings.")
     items.append("Not measured: why this package's accuracy and errors differ from the "
-                 "reference's under the reference's own regularisation (its data is not "
+                 "paper's under the paper's own regularisation (its data is not "
                  "public in full, so the difference cannot be separated into data and code).")
     study = ctx.runs_of("study_analysis")
     if study and not config_value(study[-1], "study", "ratings"):

@@ -8,7 +8,7 @@ import pandas as pd
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_model_comparison
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
     TEST_CAPTION,
     Context,
@@ -38,10 +38,10 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
         part = stats[stats["metric"] == metric]
         if part.empty:
             continue
-        blocks.append(ctx.table(statistics_table(part, "model"), f"model_comparison_{metric}",
+        blocks.append(ctx.table(statistics_table(part, "approach"), f"model_comparison_{metric}",
                                 f"Model comparison, {style.label(metric)} ({unit}), {setting}: "
                                 f"mean and SD over {int(part['n'].max())} repeats; "
-                                f"{TEST_CAPTION.format(baseline='`hsmm`', alpha=alpha)}"))
+                                f"{TEST_CAPTION.format(against='`hsmm`', alpha=alpha)}"))
         blocks.extend(constant_repeats_note(part))
     position = stats[stats["metric"] == "mse_position"]
     per = position[position["interaction"] != "average"]
@@ -66,7 +66,7 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
     """Table: the `hsmm` approach's position MSE per regularisation setting."""
     def hsmm_mse(chosen: list[Run]) -> pd.Series:
         stats = run_statistics(chosen, STATISTICS_TABLE)[1]
-        part = stats[(stats["metric"] == "mse_position") & (stats["model"] == "hsmm")]
+        part = stats[(stats["metric"] == "mse_position") & (stats["approach"] == "hsmm")]
         return part.set_index("interaction")["mean"]
 
     frame = per_reg_setting(runs, hsmm_mse)
@@ -87,10 +87,10 @@ INTRO = (
     Paragraph("Approaches: `hsmm` (one HSMM per interaction on positions and "
               "velocities), `position_only`, `single_model` (one HSMM over all "
               "interactions), `hmm` (one HMM per interaction) and, beyond the "
-              "reference, `mean_trajectory` (a baseline that ignores the leader). "
+              "paper, `mean_trajectory` (a baseline that ignores the leader). "
               "Metric: the MSE between predicted and recorded follower trajectory "
               "pooled over all test steps. "
-              f"Reference finding: {ref.MODEL_COMPARISON_FINDING}."),
+              f"The paper: {paper.MODEL_COMPARISON_FINDING}."),
 )
 
 SECTION = Section("Model comparison", order=70, intro=INTRO,

@@ -8,7 +8,7 @@ import numpy as np
 from hsmm_study.experiments.model_inspection import FIGURE
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_transition_matrix
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import Context, config_value, figure_grid, interaction_order
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
@@ -61,5 +61,5 @@ def model_inspection_figures(ctx: Context) -> list[Block]:
 
 
 SECTION = Section("Trained models", order=60,
-                  intro=(Paragraph(f"Reference: {ref.INSPECTION_FINDING}."),),
+                  intro=(Paragraph(f"The paper: {paper.INSPECTION_FINDING}."),),
                   artefacts={"model_inspection": model_inspection_figures})

@@ -8,7 +8,7 @@ import pandas as pd
 
 from hsmm_study.experiments.noise_test import FIGURE, STATISTICS_TABLE
 from hsmm_study.plotting.experiments import plot_noise_test
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
     TEST_CAPTION,
     Context,
@@ -33,12 +33,12 @@ def noise_test_figures(ctx: Context) -> list[Block]:
     runs, setting = main_runs(all_runs)
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
     position = stats[stats["metric"] == "mse_position"]
-    blocks: list[Block] = [ctx.table(statistics_table(position, "model"), "noise_test",
+    blocks: list[Block] = [ctx.table(statistics_table(position, "approach"), "noise_test",
                                      f"Noise test, follower position MSE (m²), {setting}: "
                                      "mean and SD over repeats; "
-                                     f"{TEST_CAPTION.format(baseline='the HSMM', alpha=alpha)}"),
+                                     f"{TEST_CAPTION.format(against='the HSMM', alpha=alpha)}"),
                        *constant_repeats_note(position)]
-    avg = position[position["interaction"] == "average"].set_index("model")
+    avg = position[position["interaction"] == "average"].set_index("approach")
     if {"hsmm", "hmm"} <= set(avg.index):
         hsmm, hmm = float(avg.at["hsmm", "mean"]), float(avg.at["hmm", "mean"])
         p = float(avg.at["hmm", "p"])
@@ -50,7 +50,7 @@ def noise_test_figures(ctx: Context) -> list[Block]:
             f"Measured here (average over interactions): HSMM {format_number(hsmm)} m², "
             f"HMM {format_number(hmm)} m², p = {format_number(p)} (primary test): {verdict}; "
             "the interactions where the HMM is better are listed in the key results. "
-            f"Reference: {ref.NOISE_FINDING}."))
+            f"The paper: {paper.NOISE_FINDING}."))
     fig, axes = figure_grid(figsize=(8.0, 4.0))
     plot_noise_test(position, ax=axes[0, 0])
     axes[0, 0].set_ylabel("follower position MSE (m²)")
@@ -70,7 +70,7 @@ def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
     def per_model(chosen: list[Run]) -> pd.Series:
         stats = run_statistics(chosen, STATISTICS_TABLE)[1]
         part = stats[(stats["metric"] == "mse_position")
-                     & (stats["interaction"] == "average")].set_index("model")
+                     & (stats["interaction"] == "average")].set_index("approach")
         return pd.Series({"hsmm_mean": part.at["hsmm", "mean"],
                           "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"],
                           "p_welch": part.at["hmm", "p_welch"] if "p_welch" in part else None})

@@ -19,7 +19,7 @@ from hsmm_study.experiments.pepper_trials import (
 )
 from hsmm_study.plotting import style
 from hsmm_study.plotting.sim import plot_hand_distance
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
     TABLES,
     Context,
@@ -334,5 +334,5 @@ def _hand_distance_figure(ctx: Context, runs: list[Run], main: dict | None = Non
 
 
 SECTION = Section("Simulated Pepper trials", order=100,
-                  intro=(Paragraph(f"Reference: {ref.SIMULATION_FINDING}."),),
+                  intro=(Paragraph(f"The paper: {paper.SIMULATION_FINDING}."),),
                   artefacts={"simulation": simulation_figures})

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from hsmm_study.experiments.regularisation import FIGURE, STATISTICS_TABLE
 from hsmm_study.plotting import style
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import Context, figure_grid, interaction_order, run_table
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
@@ -29,7 +29,7 @@ def regularisation_figures(ctx: Context) -> list[Block]:
         key=lambda col: col.map(rank) if col.name == "interaction" else col)
     blocks: list[Block] = [ctx.table(wide, "regularisation", "Position MSE (m²) and "
                                      "jaggedness (mean absolute second difference, m/step²) "
-                                     f"per reg; reference reg = {ref.REG_TEXT}")]
+                                     f"per reg; paper's reg = {paper.REG_TEXT}")]
     fig, axes = figure_grid(1, 2, figsize=(10.0, 3.8))
     for ax, metric, ylabel in ((axes[0, 0], "mse_position", "position MSE (m²)"),
                                (axes[0, 1], "jaggedness", "jaggedness (m/step²)")):
@@ -48,13 +48,13 @@ def regularisation_figures(ctx: Context) -> list[Block]:
         ax.set_xscale("log")
         ax.set_xlabel("covariance regularisation reg")
         ax.set_ylabel(ylabel)
-        ax.axvline(ref.REG, color=style.colour("reference_study"), linewidth=0.6,
+        ax.axvline(paper.REG, color=style.colour("paper"), linewidth=0.6,
                    linestyle="--")
     axes[0, 1].set_title("dotted: the recorded follower's jaggedness", fontsize=8)
     axes[0, 0].legend()
     blocks.append(ctx.figure(fig, "regularisation_metrics", "Position MSE and jaggedness "
                              "against reg (mean ± SD over repeats; dashed line: the "
-                             f"reference's reg = {ref.REG_TEXT})"))
+                             f"paper's reg = {paper.REG_TEXT})"))
     copied = ctx.copy_figure(runs[0], FIGURE, "regularisation_predictions",
                              "Predicted follower positions against the ground truth for each "
                              "reg (first test demonstration, repeat 0; drawn by the run)")
@@ -66,9 +66,9 @@ def regularisation_figures(ctx: Context) -> list[Block]:
 INTRO = (
     Paragraph("Predictions against the ground truth for each `reg`, with the "
               "jaggedness of the prediction (mean absolute second difference of the "
-              "predicted follower positions). The reference compared reg in "
-              f"{{{', '.join(ref.exponent(r) for r in ref.REGULARISATION_VALUES)}}} "
-              f"(absolute) and used {ref.REG_TEXT}; here each reg is applied with "
+              "predicted follower positions). The paper compared reg in "
+              f"{{{', '.join(paper.exponent(r) for r in paper.REGULARISATION_VALUES)}}} "
+              f"(absolute) and used {paper.REG_TEXT}; here each reg is applied with "
               "the run's `reg_scale` (hyperparameter table; by default relative to "
               "each dimension's training variance)."),
 )

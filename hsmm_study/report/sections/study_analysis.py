@@ -16,7 +16,7 @@ from hsmm_study.experiments.study_analysis import (
     WOULD_REPEAT_TESTS_TABLE,
 )
 from hsmm_study.plotting import study as plot_study
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import Context, config_value, figure_grid
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
@@ -62,10 +62,10 @@ def user_study_tables(ctx: Context) -> list[Block]:
     repeat = _study_csv(run, WOULD_REPEAT_TABLE)
     if repeat is not None:
         repeat = repeat.copy()
-        repeat["reference"] = repeat["condition"].map(ref.STUDY_WOULD_REPEAT)
+        repeat["paper"] = repeat["condition"].map(paper.STUDY_WOULD_REPEAT)
         blocks.append(ctx.table(repeat, "study_would_repeat", "Would you like to have the "
                                 "interaction again: answers per condition beside the "
-                                "reference's (16 of 28 yes for the HSMM algorithm, slightly "
+                                "paper's (16 of 28 yes for the HSMM algorithm, slightly "
                                 "fewer than for the hard-coded one)"))
         fig, axes = figure_grid(figsize=(4.5, 4.0))
         plot_study.plot_would_repeat(repeat, ax=axes[0, 0])
@@ -83,29 +83,29 @@ def user_study_tables(ctx: Context) -> list[Block]:
     demographics = _study_csv(run, DEMOGRAPHICS_TABLE)
     if demographics is not None:
         demographics = demographics.copy()
-        reference_cells = []
+        paper_cells = []
         for row in demographics.itertuples(index=False):
             if row.variable == "age":
-                reference_cells.append(f"{ref.STUDY_AGE_MEAN} ± {ref.STUDY_AGE_SD}")
-            elif row.variable == "gender" and str(row.level) in ref.STUDY_GENDER:
-                reference_cells.append(str(ref.STUDY_GENDER[str(row.level)]))
+                paper_cells.append(f"{paper.STUDY_AGE_MEAN} ± {paper.STUDY_AGE_SD}")
+            elif row.variable == "gender" and str(row.level) in paper.STUDY_GENDER:
+                paper_cells.append(str(paper.STUDY_GENDER[str(row.level)]))
             else:
-                reference_cells.append(None)
-        demographics["reference"] = reference_cells
+                paper_cells.append(None)
+        demographics["paper"] = paper_cells
         blocks.append(ctx.table(demographics, "study_demographics", "Pre-questionnaire "
-                                "(included participants) beside the reference's (14 "
+                                "(included participants) beside the paper's (14 "
                                 "analysed: age 24.29 ± 2.76, 3 female, 11 male)"))
     exclusions = _study_csv(run, EXCLUSIONS_TABLE)
     if exclusions is not None:
         listed = ", ".join(map(str, exclusions["participant"])) or "none"
         blocks.append(Paragraph(f"Excluded participants: {len(exclusions)} ({listed}); the "
-                                f"reference recruited {ref.STUDY_RECRUITED} and analysed "
-                                f"{ref.STUDY_PARTICIPANTS}."))
+                                f"paper recruited {paper.STUDY_RECRUITED} and analysed "
+                                f"{paper.STUDY_PARTICIPANTS}."))
     return blocks
 
 
 INTRO = (
-    Paragraph("Within-subject design as in the reference: each participant rates "
+    Paragraph("Within-subject design as in the paper: each participant rates "
               "seven items after every trial with the HSMM and the hard-coded "
               "algorithm (two trials each); per participant and condition the mean "
               "of the trials is analysed."),

@@ -11,7 +11,7 @@ folder, then a rename)
 * ``mixed_anova.csv`` when ``mixed_between`` is set, ``cronbach_alpha.csv`` when scales are;
 * ``item_means.png``, ``would_repeat.png`` and (``likert=True``) ``likert.png``.
 
-``analyse_files`` does the same from CSV paths; ``python -m hsmm_study.study.analysis
+``analyse_files`` does the same from CSV paths; ``python -m hsmm_study.study.pipeline
 RATINGS --out DIR [--repeat PATH] [--participants PATH] [--scale-min 1 --scale-max 5]`` is
 its short command line (it prints the ANOVA table).
 """
@@ -186,14 +186,14 @@ def companion_file(value: str | None, ratings: Path, name: str) -> Path | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The short command line: ``python -m hsmm_study.study.analysis RATINGS --out DIR``."""
+    """The short command line: ``python -m hsmm_study.study.pipeline RATINGS --out DIR``."""
     import argparse
     import sys
 
     # The same parser serves ``hsmm-study study``: its usage line names the command typed.
     via_cli = Path(sys.argv[0]).name == "hsmm-study" if sys.argv else False
     parser = argparse.ArgumentParser(
-        prog="hsmm-study study" if via_cli else "python -m hsmm_study.study.analysis",
+        prog="hsmm-study study" if via_cli else "python -m hsmm_study.study.pipeline",
         description="Validate questionnaire CSVs and write the user-study tables and figures.")
     parser.add_argument("ratings", help="ratings.csv (long format, see docs/study.md)")
     parser.add_argument("--out", required=True, help="output folder")

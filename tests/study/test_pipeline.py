@@ -16,7 +16,7 @@ from hsmm_study.experiments import study_analysis  # noqa: E402
 from hsmm_study.plotting import study as plot_study  # noqa: E402
 from hsmm_study.results import check_results  # noqa: E402
 from hsmm_study.study import statistics as S  # noqa: E402
-from hsmm_study.study.analysis import analyse, analyse_files  # noqa: E402
+from hsmm_study.study.pipeline import analyse, analyse_files  # noqa: E402
 from hsmm_study.study.config import StudyConfig  # noqa: E402
 from hsmm_study.study.simulate import simulate_study, write_study  # noqa: E402
 from hsmm_study.study.validation import validate_study  # noqa: E402
@@ -97,12 +97,12 @@ def test_run_with_omegaconf_on_the_shipped_example(tmp_path, monkeypatch, caplog
     assert any("SIMULATED" in r.getMessage() and r.levelname == "WARNING"
                for r in caplog.records)
     check_results(table)
-    assert list(table.columns[:7]) == ["run_id", "seed", "dataset", "interaction", "model",
-                                       "metric", "value"]
+    assert list(table.columns[:7]) == ["run_id", "seed", "dataset", "interaction", "metric",
+                                       "value", "item"]
     assert (table["seed"] == 7).all() and (table["dataset"] == "user_study").all()
     anova = pd.read_csv(tmp_path / "anova.csv").set_index("item")
     f_rows = table[(table["analysis"] == "rm_anova") & (table["metric"] == "F")]
-    assert dict(zip(f_rows["model"], f_rows["value"], strict=True)) == pytest.approx(
+    assert dict(zip(f_rows["item"], f_rows["value"], strict=True)) == pytest.approx(
         anova["F"].to_dict())
     summary = study_analysis.summary(table)
     assert list(summary["item"]) == list(anova.index)
@@ -220,7 +220,7 @@ def test_mixed_anova_with_a_between_factor_from_participants(study_dir, tmp_path
 
 @pytest.mark.slow
 def test_short_command_line_prints_the_anova_table(study_dir, tmp_path, capsys):
-    from hsmm_study.study.analysis import main
+    from hsmm_study.study.pipeline import main
 
     out = tmp_path / "cli"
     assert main([str(study_dir / "ratings.csv"), "--out", str(out), "--repeat",
@@ -239,7 +239,7 @@ def test_short_command_line_prints_the_anova_table(study_dir, tmp_path, capsys):
 @pytest.mark.slow
 def test_short_command_line_finds_companion_files_beside_the_ratings(study_dir, complete_dir,
                                                                      tmp_path):
-    from hsmm_study.study.analysis import main
+    from hsmm_study.study.pipeline import main
 
     out = tmp_path / "auto"
     assert main([str(study_dir / "ratings.csv"), "--out", str(out), "--no-likert"]) == 0
@@ -252,7 +252,7 @@ def test_short_command_line_finds_companion_files_beside_the_ratings(study_dir, 
 
 @pytest.mark.parametrize(("argv0", "prog"), [
     ("/somewhere/bin/hsmm-study", "usage: hsmm-study study"),
-    ("/somewhere/hsmm_study/study/analysis.py", "usage: python -m hsmm_study.study.analysis"),
+    ("/somewhere/hsmm_study/study/pipeline.py", "usage: python -m hsmm_study.study.pipeline"),
 ])
 def test_short_command_line_usage_names_the_command_typed(monkeypatch, capsys, argv0, prog):
     from hsmm_study.cli import main
