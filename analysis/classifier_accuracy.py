@@ -1,4 +1,4 @@
-"""Table and figure: accuracy vs observed steps beside the reference
+"""Table and figure: accuracy vs observed steps beside the paper
 (tables/, figures/classifier_accuracy.*).
 
 Usage: python analysis/classifier_accuracy.py [RESULTS_DIR] [--out reports]

@@ -1,4 +1,4 @@
-"""Table: states and reg per interaction beside the reference's (tables/hyperparameters.*).
+"""Table: states and reg per interaction beside the paper's (tables/hyperparameters.*).
 
 Usage: python analysis/hyperparameters_table.py [RESULTS_DIR] [--out reports]
 """

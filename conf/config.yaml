@@ -13,7 +13,7 @@ defaults:
   - override hydra/launcher: basic   # local_parallel | local_submitit | slurm (conf/hydra/launcher)
 
 seed: 0        # every random draw of a run derives from this (np.random.SeedSequence)
-repeats: 3     # repeats on random training batches (100 in the reference)
+repeats: 3     # repeats on random training batches (100 in the paper)
 n_jobs: 1      # processes for the repeats inside one run (-1: all cores)
 
 hydra:

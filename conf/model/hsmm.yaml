@@ -1,4 +1,4 @@
-# Explicit-duration HSMM (the reference model).
+# Explicit-duration HSMM (the paper's model).
 defaults:
   - model_schema
   - _self_

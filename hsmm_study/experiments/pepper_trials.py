@@ -53,8 +53,8 @@ from hsmm_study.sim.config import (
 )
 from hsmm_study.sim.controllers import (
     WRIST,
-    HardCodedTiming,
     HardCodedController,
+    HardCodedTiming,
     HSMMController,
     HSMMIKController,
     contact_states,

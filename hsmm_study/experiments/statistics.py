@@ -155,8 +155,9 @@ def describe_against(results: pd.DataFrame, group: str, against, alpha: float,
     :func:`corrected_resampled_t` with the block's ``n_train``/``n_test`` columns (or
     ``design``), ``significant`` when its p < ``alpha``; ``t_welch``/``p_welch`` is
     :func:`welch_t_test` over the same values. ``relative_diff = mean_diff /
-    against's mean``; ``better`` (lower values are better unless ``lower_is_better=False``) names the
-    level the significant difference favours, or ``none``. The ``against`` level's own row has
+    against's mean``; ``better`` (lower values are better unless
+    ``lower_is_better=False``) names the level the significant difference favours, or
+    ``none``. The ``against`` level's own row has
     these columns empty.
     """
     missing = [c for c in (*keys, group, "value", "repeat") if c not in results.columns]

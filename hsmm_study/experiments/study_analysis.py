@@ -28,8 +28,8 @@ from omegaconf import OmegaConf
 from hsmm_study.experiments import runner
 from hsmm_study.experiments.registry import Experiment
 from hsmm_study.results import RESULT_COLUMNS
-from hsmm_study.study.pipeline import StudyResults, analyse, companion_file
 from hsmm_study.study.config import StudyConfig
+from hsmm_study.study.pipeline import StudyResults, analyse, companion_file
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)

@@ -13,8 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from hsmm_study.plotting import style
-from hsmm_study.report import claims
-from hsmm_study.report import paper
+from hsmm_study.report import claims, paper
 from hsmm_study.report.document import (
     Block,
     Figure,
@@ -224,6 +223,17 @@ def per_reg_setting(runs: list[Run], value_of) -> pd.DataFrame | None:
     if len(groups) < 2:
         return None
     return pd.DataFrame({reg_label(s): value_of(chosen) for s, chosen in groups.items()})
+
+
+def reg_ablation(ctx: Context, runs: list[Run], value_of, shape, name: str,
+                 caption: str) -> list[Block]:
+    """The regularisation-ablation table ``name`` of a section: :func:`per_reg_setting` of
+    ``value_of``, reshaped by ``shape``; ``{reg}`` in ``caption`` is :func:`reg_value`.
+    Empty when the runs have a single setting."""
+    frame = per_reg_setting(runs, value_of)
+    if frame is None:
+        return []
+    return [ctx.table(shape(frame), name, caption.format(reg=reg_value(runs)))]
 
 
 def reg_value(runs: list[Run]) -> str:

@@ -65,7 +65,8 @@ HARD_CODED_POSES_DEG = {
     "reach": (51.0, -1.0, 74.0, 52.0),
     "shake": (31.0, -1.0, 74.0, 52.0),
     "bump": (-35.0, -1.0, 74.0, 19.0),
-    # the wave is not in the source's hard-coded controller: the raised arm swings sideways (shoulder roll)
+    # the wave is not in the source's hard-coded controller: the raised arm swings sideways
+    # (shoulder roll)
     "wave_out": (-30.0, -60.0, 90.0, 60.0),
     "wave_in": (-30.0, -20.0, 90.0, 60.0),
 }
@@ -91,10 +92,12 @@ class HardCodedTiming:
     def __post_init__(self):
         for name in ("reach_s", "shake_half_period_s", "bump_s", "wave_half_period_s", "hold_s"):
             if not getattr(self, name) >= 0:
-                raise ValueError(f"HardCodedTiming.{name} must be >= 0, found {getattr(self, name)}")
+                raise ValueError(f"HardCodedTiming.{name} must be >= 0, "
+                                 f"found {getattr(self, name)}")
         for name in ("n_shakes", "n_waves"):
             if getattr(self, name) < 0:
-                raise ValueError(f"HardCodedTiming.{name} must be >= 0, found {getattr(self, name)}")
+                raise ValueError(f"HardCodedTiming.{name} must be >= 0, "
+                                 f"found {getattr(self, name)}")
 
 
 def _oscillation(base: str, swing: str, start_s: float, half_period_s: float, n: int):
@@ -133,8 +136,8 @@ def hard_coded_schedule(interaction: str, timing: HardCodedTiming = HardCodedTim
         steps.append((end + timing.hold_s, "rest"))
     else:
         raise ValueError(
-            f"no hard-coded controller for interaction {interaction!r}; expected hand_wave, handshake, "
-            "rocket_fist_bump or parachute_fist_bump"
+            f"no hard-coded controller for interaction {interaction!r}; expected hand_wave, "
+            "handshake, rocket_fist_bump or parachute_fist_bump"
         )
     return [(time, pose[name]) for time, name in steps]
 

@@ -8,13 +8,13 @@ from hsmm_study.data.synthetic import synthetic_demo
 from hsmm_study.interaction.prediction import predict_follower
 from hsmm_study.sim.controllers import (
     SOURCE_BLEND_RETENTION,
-    HardCodedTiming,
     HardCodedController,
+    HardCodedTiming,
     HSMMController,
     HSMMIKController,
     Observation,
-    hard_coded_schedule,
     contact_states,
+    hard_coded_schedule,
     state_hand_distances,
 )
 from hsmm_study.sim.kinematics import palm_position

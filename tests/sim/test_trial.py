@@ -81,8 +81,8 @@ def test_executed_angles_follow_the_commands(demo, scene):
         demo, HardCodedController("handshake", start_displacement=None), SETTINGS, scene=scene
     )
     np.testing.assert_allclose(result.executed[0], REST_POSE, atol=1e-9)
-    # Pepper's motors (URDF effort 2.666-5.428 N m, velocity limits) follow the hard-coded controller's
-    # stepped goals about 4 control steps late; the largest error is at the goal steps
+    # Pepper's motors (URDF effort 2.666-5.428 N m, velocity limits) follow the hard-coded
+    # controller's stepped goals about 4 control steps late; the largest error is at the goal steps
     lag_steps = 4
     error = np.abs(result.executed[lag_steps:] - result.commands[:-lag_steps])
     assert error.mean() < 0.01

@@ -16,8 +16,8 @@ from hsmm_study.experiments import study_analysis  # noqa: E402
 from hsmm_study.plotting import study as plot_study  # noqa: E402
 from hsmm_study.results import check_results  # noqa: E402
 from hsmm_study.study import statistics as S  # noqa: E402
-from hsmm_study.study.pipeline import analyse, analyse_files  # noqa: E402
 from hsmm_study.study.config import StudyConfig  # noqa: E402
+from hsmm_study.study.pipeline import analyse, analyse_files  # noqa: E402
 from hsmm_study.study.simulate import simulate_study, write_study  # noqa: E402
 from hsmm_study.study.validation import validate_study  # noqa: E402
 

@@ -1,7 +1,7 @@
 # @package _global_
 # The report's regularisation run (`make reproduce`, conf/reproduce/plan.yaml): NuiSI, 100 repeats
-# (as the reference), each on a random batch of 6 training demonstrations per interaction.
-# NuiSI has 7-9 per interaction (the reference drew 15 of its 24-56): a batch of 15 would
+# (as the paper), each on a random batch of 6 training demonstrations per interaction.
+# NuiSI has 7-9 per interaction (the paper drew 15 of its 24-56): a batch of 15 would
 # take all of them in every repeat and make the repeats identical.
 defaults:
   - /schema/experiment/regularisation@experiment

@@ -19,8 +19,7 @@ from hsmm_study.report.context import (
     figure_grid,
     interaction_order,
     main_runs,
-    per_reg_setting,
-    reg_value,
+    reg_ablation,
     run_table,
 )
 from hsmm_study.report.document import Block, Paragraph
@@ -126,20 +125,20 @@ def _classifier_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
         overall = acc[acc["interaction"] == "overall"]
         return overall.set_index(["classifier", "fraction"])["mean"] * 100
 
-    frame = per_reg_setting(runs, overall_accuracy)
-    if frame is None:
-        return []
-    frame = frame.reset_index()
-    frame.insert(1, "observed_percent", frame.pop("fraction") * 100.0)
-    frame["paper_overall"] = [paper.CLASSIFIER_ACCURACY.get(round(p / 100.0, 6))
+    def shape(frame: pd.DataFrame) -> pd.DataFrame:
+        frame = frame.reset_index()
+        frame.insert(1, "observed_percent", frame.pop("fraction") * 100.0)
+        frame["paper_overall"] = [paper.CLASSIFIER_ACCURACY.get(round(p / 100.0, 6))
                                   if c == paper.CLASSIFIER_METHOD else None
-                                  for c, p in zip(frame["classifier"], frame["observed_percent"],
-                                                  strict=True)]
-    return [ctx.table(frame, "classifier_accuracy_regularisation", "Regularisation "
-                      "ablation: overall accuracy (%) per classifier and observed part, mean "
-                      "over repeats, per setting of the covariance regularisation (reg = "
-                      f"{reg_value(runs)}; see the model comparison's ablation for the "
-                      "settings) beside the paper's")]
+                                  for c, p in zip(frame["classifier"],
+                                                  frame["observed_percent"], strict=True)]
+        return frame
+
+    return reg_ablation(ctx, runs, overall_accuracy, shape, "classifier_accuracy_regularisation",
+                        "Regularisation ablation: overall accuracy (%) per classifier and "
+                        "observed part, mean over repeats, per setting of the covariance "
+                        "regularisation (reg = {reg}; see the model comparison's ablation for "
+                        "the settings) beside the paper's")
 
 
 INTRO = (

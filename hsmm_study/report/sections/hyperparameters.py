@@ -51,7 +51,7 @@ def hyperparameters_table(ctx: Context) -> list[Block]:
                 hit = selection[(selection["interaction"] == name)
                                 & (selection["metric"] == metric)]["value"]
                 row[metric] = float(hit.iloc[0]) if not hit.empty else None
-        row.update({"model": model.get("kind"), "duration_model": model.get("duration_model")})
+        row.update({"model_kind": model.get("kind"), "duration_model": model.get("duration_model")})
         rows.append(row)
     frame = pd.DataFrame(rows)
     picked = ("; `best_n_states_bic` / `best_n_states_heldout`: the states with the lowest "

@@ -8,8 +8,7 @@ from hsmm_study.data.registry import dataset_entries
 from hsmm_study.experiments.classifier_accuracy import ACCURACY_TABLE
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE as COMPARISON_TABLE
 from hsmm_study.experiments.noise_test import STATISTICS_TABLE as NOISE_TABLE
-from hsmm_study.report import claims
-from hsmm_study.report import paper
+from hsmm_study.report import claims, paper
 from hsmm_study.report.context import (
     Context,
     by_reg_setting,

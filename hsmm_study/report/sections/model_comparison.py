@@ -16,8 +16,7 @@ from hsmm_study.report.context import (
     figure_grid,
     interaction_order,
     main_runs,
-    per_reg_setting,
-    reg_value,
+    reg_ablation,
     run_statistics,
     statistics_table,
 )
@@ -69,18 +68,18 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
         part = stats[(stats["metric"] == "mse_position") & (stats["approach"] == "hsmm")]
         return part.set_index("interaction")["mean"]
 
-    frame = per_reg_setting(runs, hsmm_mse)
-    if frame is None:
-        return []
-    frame = frame.loc[[*interaction_order([i for i in frame.index if i != "average"]),
-                       *(["average"] if "average" in frame.index else [])]]
-    frame = frame.rename_axis("interaction").reset_index()
-    return [ctx.table(frame, "model_comparison_regularisation", "Regularisation ablation: "
-                      "follower position MSE (m²) of the `hsmm` approach, mean over "
-                      "repeats, per setting of the covariance regularisation (reg = "
-                      f"{reg_value(runs)}): relative to each dimension's training variance "
-                      "(the default), absolute (in m² and (m/frame)²), and the reference "
-                      "implementation's schedule (absolute reg at k-bins, reg² per M-step)")]
+    def shape(frame: pd.DataFrame) -> pd.DataFrame:
+        frame = frame.loc[[*interaction_order([i for i in frame.index if i != "average"]),
+                           *(["average"] if "average" in frame.index else [])]]
+        return frame.rename_axis("interaction").reset_index()
+
+    return reg_ablation(ctx, runs, hsmm_mse, shape, "model_comparison_regularisation",
+                        "Regularisation ablation: follower position MSE (m²) of the `hsmm` "
+                        "approach, mean over repeats, per setting of the covariance "
+                        "regularisation (reg = {reg}): relative to each dimension's training "
+                        "variance (the default), absolute (in m² and (m/frame)²), and the "
+                        "reference implementation's schedule (absolute reg at k-bins, reg² "
+                        "per M-step)")
 
 
 INTRO = (

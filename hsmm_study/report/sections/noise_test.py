@@ -15,8 +15,7 @@ from hsmm_study.report.context import (
     constant_repeats_note,
     figure_grid,
     main_runs,
-    per_reg_setting,
-    reg_value,
+    reg_ablation,
     run_statistics,
     statistics_table,
 )
@@ -75,15 +74,12 @@ def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
                           "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"],
                           "p_welch": part.at["hmm", "p_welch"] if "p_welch" in part else None})
 
-    frame = per_reg_setting(runs, per_model)
-    if frame is None:
-        return []
-    frame = frame.T.rename_axis("regularisation").reset_index()
-    return [ctx.table(frame, "noise_test_regularisation", "Regularisation ablation of the "
-                      "noise test: follower position MSE (m², average over interactions) of "
-                      "the HSMM and the HMM, the primary test's p and the Welch p, per "
-                      "setting of the "
-                      f"covariance regularisation (reg = {reg_value(runs)})")]
+    return reg_ablation(ctx, runs, per_model,
+                        lambda frame: frame.T.rename_axis("regularisation").reset_index(),
+                        "noise_test_regularisation", "Regularisation ablation of the noise "
+                        "test: follower position MSE (m², average over interactions) of the "
+                        "HSMM and the HMM, the primary test's p and the Welch p, per setting "
+                        "of the covariance regularisation (reg = {reg})")
 
 
 INTRO = (
