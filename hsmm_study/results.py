@@ -36,6 +36,13 @@ logger = logging.getLogger(__name__)
 #: Columns every results table starts with; experiment keys follow.
 RESULT_COLUMNS = ("run_id", "seed", "dataset", "interaction", "metric", "value")
 RESULTS_FILE = "results.csv"
+#: Columns of older versions and what replaced them: a table holding one was written before
+#: the rename, and reading it fails with this hint instead of a column that means two things.
+RENAMED_COLUMNS = {
+    "model": "'approach' (model_comparison, noise_test), 'model_kind' (one configured model "
+             "kind), 'item' (study_analysis) or no column (pepper_trials: 'controller')",
+    "baseline": "'against' (the level a paired test compares with)",
+}
 MANIFEST_FILE = "manifest.json"
 #: Distributions whose versions go into every manifest.
 TRACKED_DISTRIBUTIONS = (
@@ -99,6 +106,15 @@ def atomic_write_csv(df: pd.DataFrame, path: Path) -> Path:
     return atomic_write_text(path, buffer.getvalue())
 
 
+def check_current_columns(columns, where: str) -> None:
+    """Raise ValueError naming ``where`` when ``columns`` hold a :data:`RENAMED_COLUMNS` name."""
+    old = [c for c in RENAMED_COLUMNS if c in columns]
+    if old:
+        renamed = "; ".join(f"'{c}' is now {RENAMED_COLUMNS[c]}" for c in old)
+        raise ValueError(f"{where} has the column(s) {old} of an older version: {renamed}; "
+                         "rerun the experiment with this version")
+
+
 def check_results(df: pd.DataFrame) -> pd.DataFrame:
     """Validate a tidy results table and return it with the standard columns first."""
     import pandas as pd
@@ -111,6 +127,7 @@ def check_results(df: pd.DataFrame) -> pd.DataFrame:
             f"results table lacks columns {missing}; expected {list(RESULT_COLUMNS)} "
             f"plus experiment keys, found {list(df.columns)}"
         )
+    check_current_columns(df.columns, "results table")
     if not pd.api.types.is_numeric_dtype(df["value"]):
         raise ValueError(f"results column 'value' must be numeric, found dtype {df['value'].dtype}")
     extra = [c for c in df.columns if c not in RESULT_COLUMNS]
@@ -321,6 +338,7 @@ def collect(multirun_dir: Path) -> pd.DataFrame:
             incomplete.append(job_dir)
             continue
         table = pd.read_csv(job_dir / RESULTS_FILE)
+        check_current_columns(table.columns, str(job_dir / RESULTS_FILE))
         for key, value in _job_overrides(job_dir).items():
             if key in table.columns:
                 key = f"override.{key}"

@@ -25,7 +25,12 @@ from hsmm_study.report.document import (
 )
 from hsmm_study.report.runs import Run
 from hsmm_study.reproduction import commands_for
-from hsmm_study.results import atomic_write_bytes, atomic_write_csv, atomic_write_text
+from hsmm_study.results import (
+    atomic_write_bytes,
+    atomic_write_csv,
+    atomic_write_text,
+    check_current_columns,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -114,7 +119,8 @@ class MissingTable(LookupError):
 def run_table(runs: list[Run], filename: str) -> pd.DataFrame:
     """The table ``filename`` that the runs' experiment wrote beside its results (its
     statistics: the report recomputes none). Of several runs with one setting the last
-    found is shown (logged); ``MissingTable`` when it has no such file."""
+    found is shown (logged); ``MissingTable`` when it has no such file or one with a column of
+    an older version (:data:`hsmm_study.results.RENAMED_COLUMNS`)."""
     if len(runs) > 1:
         logger.warning("%d runs of %s with one setting; the report shows the last found, %s",
                        len(runs), runs[-1].experiment, runs[-1].folder)
@@ -122,7 +128,12 @@ def run_table(runs: list[Run], filename: str) -> pd.DataFrame:
     if not path.is_file():
         raise MissingTable(f"{path} is missing (rerun {runs[-1].experiment} with this "
                            "version to write it)")
-    return pd.read_csv(path)
+    table = pd.read_csv(path)
+    try:
+        check_current_columns(table.columns, str(path))
+    except ValueError as exc:
+        raise MissingTable(str(exc)) from None
+    return table
 
 
 def interaction_order(values) -> list[str]:
@@ -196,6 +207,15 @@ def statistics_table(stats: pd.DataFrame, group: str) -> pd.DataFrame:
     columns = ["interaction", group, "n", "mean", "sd", "mean_diff", "ci_low", "ci_high",
                "relative_diff", "better", "t", "df", "p", "significant", "t_welch", "p_welch"]
     return stats[[c for c in columns if c in stats.columns]].reset_index(drop=True)
+
+
+def paired_table(ctx: Context, stats: pd.DataFrame, name: str, caption: str, against: str,
+                 alpha: float) -> list[Block]:
+    """Table ``name`` of a paired statistics table per ``approach``, its caption followed by
+    :data:`TEST_CAPTION` (differences to ``against``), and :func:`constant_repeats_note`."""
+    return [ctx.table(statistics_table(stats, "approach"), name,
+                      f"{caption}; {TEST_CAPTION.format(against=against, alpha=alpha)}"),
+            *constant_repeats_note(stats)]
 
 
 def constant_repeats_note(stats: pd.DataFrame) -> list[Block]:

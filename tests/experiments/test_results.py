@@ -110,6 +110,18 @@ def test_collect_without_complete_jobs_fails(tmp_path):
         R.collect(tmp_path / "absent")
 
 
+def test_tables_with_a_renamed_column_are_refused_with_its_new_name(tmp_path):
+    with pytest.raises(ValueError, match="'model' is now 'approach'"):
+        R.write_results(_table(model=["hsmm"] * 3), tmp_path)
+    # an old run's folder: complete, its results.csv written before the rename
+    job = _job(tmp_path, "old", [], [1.0, 2.0])
+    old = pd.read_csv(job / R.RESULTS_FILE).assign(model="hsmm")
+    R.atomic_write_csv(old, job / R.RESULTS_FILE)
+    R.write_manifest(job, {}, seed=0, wall_time=0.1)
+    with pytest.raises(ValueError, match=r"old/results.csv has the column\(s\) \['model'\]"):
+        R.collect(tmp_path)
+
+
 def test_atomic_writes_get_the_usual_permissions(tmp_path):
     import os
     import stat

@@ -97,7 +97,7 @@ def test_a_headline_run_is_split_into_its_experiments(tmp_path):
     folder = tmp_path / "headline"
     rows = pd.DataFrame({"experiment": ["model_comparison", "noise_test"], "run_id": ["r", "r"],
                          "seed": [0, 0], "dataset": ["synthetic"] * 2,
-                         "interaction": ["handshake"] * 2, "model": ["hsmm", "hsmm"],
+                         "interaction": ["handshake"] * 2, "approach": ["hsmm", "hsmm"],
                          "metric": ["mse_position"] * 2, "value": [0.1, 0.2]})
     write_results(rows, folder)
     write_manifest(folder, {"seed": 0, "experiment": {"name": "headline"}}, seed=0,
@@ -108,6 +108,25 @@ def test_a_headline_run_is_split_into_its_experiments(tmp_path):
     assert noise.folder == folder / "noise_test" and noise.parent == folder
     assert noise.results["value"].tolist() == [0.2]
     assert "experiment" not in noise.results.columns
+
+
+def test_a_table_of_an_older_version_is_missing_with_the_new_column_names(tmp_path):
+    from hsmm_study.report.context import MissingTable, run_table
+    from hsmm_study.results import write_manifest, write_results
+
+    folder = tmp_path / "model_comparison"
+    write_results(pd.DataFrame({"run_id": ["r"], "seed": [0], "dataset": ["synthetic"],
+                                "interaction": ["handshake"], "approach": ["hsmm"],
+                                "metric": ["mse_position"], "value": [0.1]}), folder)
+    write_manifest(folder, {"seed": 0, "experiment": {"name": "model_comparison"}}, seed=0,
+                   wall_time=1.0)
+    atomic_write_csv(pd.DataFrame({"interaction": ["handshake"], "model": ["hmm"],
+                                   "baseline": ["hsmm"], "mean": [0.1]}),
+                     folder / "statistics.csv")
+    [run] = find_runs(tmp_path)["model_comparison"]
+    with pytest.raises(MissingTable, match="'model' is now 'approach'.*'baseline' is now "
+                                           "'against'"):
+        run_table([run], "statistics.csv")
 
 
 def test_constant_repeats_are_flagged_and_varying_ones_are_not():

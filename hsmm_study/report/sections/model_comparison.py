@@ -10,15 +10,13 @@ from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_model_comparison
 from hsmm_study.report import paper
 from hsmm_study.report.context import (
-    TEST_CAPTION,
     Context,
-    constant_repeats_note,
     figure_grid,
     interaction_order,
     main_runs,
+    paired_table,
     reg_ablation,
     run_statistics,
-    statistics_table,
 )
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
@@ -37,11 +35,10 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
         part = stats[stats["metric"] == metric]
         if part.empty:
             continue
-        blocks.append(ctx.table(statistics_table(part, "approach"), f"model_comparison_{metric}",
-                                f"Model comparison, {style.label(metric)} ({unit}), {setting}: "
-                                f"mean and SD over {int(part['n'].max())} repeats; "
-                                f"{TEST_CAPTION.format(against='`hsmm`', alpha=alpha)}"))
-        blocks.extend(constant_repeats_note(part))
+        blocks.extend(paired_table(ctx, part, f"model_comparison_{metric}",
+                                   f"Model comparison, {style.label(metric)} ({unit}), "
+                                   f"{setting}: mean and SD over {int(part['n'].max())} repeats",
+                                   "`hsmm`", alpha))
     position = stats[stats["metric"] == "mse_position"]
     per = position[position["interaction"] != "average"]
     avg = position[position["interaction"] == "average"]

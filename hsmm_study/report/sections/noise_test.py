@@ -10,14 +10,12 @@ from hsmm_study.experiments.noise_test import FIGURE, STATISTICS_TABLE
 from hsmm_study.plotting.experiments import plot_noise_test
 from hsmm_study.report import paper
 from hsmm_study.report.context import (
-    TEST_CAPTION,
     Context,
-    constant_repeats_note,
     figure_grid,
     main_runs,
+    paired_table,
     reg_ablation,
     run_statistics,
-    statistics_table,
 )
 from hsmm_study.report.document import Block, Paragraph, format_number
 from hsmm_study.report.runs import Run
@@ -32,11 +30,8 @@ def noise_test_figures(ctx: Context) -> list[Block]:
     runs, setting = main_runs(all_runs)
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
     position = stats[stats["metric"] == "mse_position"]
-    blocks: list[Block] = [ctx.table(statistics_table(position, "approach"), "noise_test",
-                                     f"Noise test, follower position MSE (m²), {setting}: "
-                                     "mean and SD over repeats; "
-                                     f"{TEST_CAPTION.format(against='the HSMM', alpha=alpha)}"),
-                       *constant_repeats_note(position)]
+    blocks = paired_table(ctx, position, "noise_test", "Noise test, follower position MSE "
+                          f"(m²), {setting}: mean and SD over repeats", "the HSMM", alpha)
     avg = position[position["interaction"] == "average"].set_index("approach")
     if {"hsmm", "hmm"} <= set(avg.index):
         hsmm, hmm = float(avg.at["hsmm", "mean"]), float(avg.at["hmm", "mean"])
