@@ -215,11 +215,11 @@ def test_model_comparison_means_equal_the_runs_results(built):
     per = shown[shown["interaction"] != "average"]
     assert len(per) == len(means)
     for row in per.itertuples(index=False):
-        assert float(row.mean) == pytest.approx(means[(row.interaction, row.model)], rel=5e-4)
+        assert float(row.mean) == pytest.approx(means[(row.interaction, row.approach)], rel=5e-4)
     average = shown[shown["interaction"] == "average"].set_index("approach")["mean"].astype(float)
     expected = raw.groupby(["approach", "repeat"])["value"].mean().groupby("approach").mean()
-    for model, value in expected.items():
-        assert average[model] == pytest.approx(value, rel=5e-4)
+    for approach, value in expected.items():
+        assert average[approach] == pytest.approx(value, rel=5e-4)
 
 
 @pytest.mark.slow

@@ -111,7 +111,8 @@ def key_results(ctx: Context) -> list[Block]:
     the runs wrote (direction, effect with 95 % CI, test, p), reversals stated beside wins."""
     blocks: list[Block] = [Paragraph(
         "Each sentence below is generated from a table of this report (named in its bullet "
-        "list's lead-in); differences are model minus baseline, lower errors are better, and "
+        "list's lead-in); differences are an approach minus the one it is tested against, lower "
+        "errors are better, and "
         "`better` needs p < alpha of the primary test. The primary test of the repeated "
         "experiments is the corrected resampled t-test (repeats share their training and test "
         "demonstrations; see the model-comparison section).")]
