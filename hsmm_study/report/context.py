@@ -13,8 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from hsmm_study.plotting import style
-from hsmm_study.report import claims
-from hsmm_study.report import reference as ref
+from hsmm_study.report import claims, paper
 from hsmm_study.report.document import (
     Block,
     Figure,
@@ -26,7 +25,12 @@ from hsmm_study.report.document import (
 )
 from hsmm_study.report.runs import Run
 from hsmm_study.reproduction import commands_for
-from hsmm_study.results import atomic_write_bytes, atomic_write_csv, atomic_write_text
+from hsmm_study.results import (
+    atomic_write_bytes,
+    atomic_write_csv,
+    atomic_write_text,
+    check_current_columns,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -115,7 +119,8 @@ class MissingTable(LookupError):
 def run_table(runs: list[Run], filename: str) -> pd.DataFrame:
     """The table ``filename`` that the runs' experiment wrote beside its results (its
     statistics: the report recomputes none). Of several runs with one setting the last
-    found is shown (logged); ``MissingTable`` when it has no such file."""
+    found is shown (logged); ``MissingTable`` when it has no such file or one with a column of
+    an older version (:data:`hsmm_study.results.RENAMED_COLUMNS`)."""
     if len(runs) > 1:
         logger.warning("%d runs of %s with one setting; the report shows the last found, %s",
                        len(runs), runs[-1].experiment, runs[-1].folder)
@@ -123,11 +128,16 @@ def run_table(runs: list[Run], filename: str) -> pd.DataFrame:
     if not path.is_file():
         raise MissingTable(f"{path} is missing (rerun {runs[-1].experiment} with this "
                            "version to write it)")
-    return pd.read_csv(path)
+    table = pd.read_csv(path)
+    try:
+        check_current_columns(table.columns, str(path))
+    except ValueError as exc:
+        raise MissingTable(str(exc)) from None
+    return table
 
 
 def interaction_order(values) -> list[str]:
-    known = list(ref.STATES)
+    known = list(paper.STATES)
     found = list(dict.fromkeys(values))
     return [n for n in known if n in found] + [n for n in found if n not in known]
 
@@ -184,12 +194,12 @@ def folder_label(folder: Path, results_dir: Path) -> str:
 
 #: Caption of a paired statistics table (experiments/statistics.py writes the columns).
 TEST_CAPTION = (
-    "`mean_diff`: mean over repeats of the paired difference to {baseline} (same training "
+    "`mean_diff`: mean over repeats of the paired difference to {against} (same training "
     "batch), with its 95 % CI (`ci_low`, `ci_high`) and `relative_diff` = mean_diff / "
-    "baseline mean; `t`, `df`, `p`: the corrected resampled t-test (Nadeau & Bengio 2003: "
+    "the mean of {against}; `t`, `df`, `p`: the corrected resampled t-test (Nadeau & Bengio 2003: "
     "the repeats share their demonstrations, so the variance is inflated by 1/J + "
     "n_test/n_train), significant when p < {alpha:g}, `better` the better approach then; "
-    "`t_welch`, `p_welch`: the reference's protocol (Welch over repeats as if independent; "
+    "`t_welch`, `p_welch`: the paper's protocol (Welch over repeats as if independent; "
     "it grows with the number of repeats and is shown for comparison only)")
 
 
@@ -197,6 +207,15 @@ def statistics_table(stats: pd.DataFrame, group: str) -> pd.DataFrame:
     columns = ["interaction", group, "n", "mean", "sd", "mean_diff", "ci_low", "ci_high",
                "relative_diff", "better", "t", "df", "p", "significant", "t_welch", "p_welch"]
     return stats[[c for c in columns if c in stats.columns]].reset_index(drop=True)
+
+
+def paired_table(ctx: Context, stats: pd.DataFrame, name: str, caption: str, against: str,
+                 alpha: float) -> list[Block]:
+    """Table ``name`` of a paired statistics table per ``approach``, its caption followed by
+    :data:`TEST_CAPTION` (differences to ``against``), and :func:`constant_repeats_note`."""
+    return [ctx.table(statistics_table(stats, "approach"), name,
+                      f"{caption}; {TEST_CAPTION.format(against=against, alpha=alpha)}"),
+            *constant_repeats_note(stats)]
 
 
 def constant_repeats_note(stats: pd.DataFrame) -> list[Block]:
@@ -224,6 +243,17 @@ def per_reg_setting(runs: list[Run], value_of) -> pd.DataFrame | None:
     if len(groups) < 2:
         return None
     return pd.DataFrame({reg_label(s): value_of(chosen) for s, chosen in groups.items()})
+
+
+def reg_ablation(ctx: Context, runs: list[Run], value_of, shape, name: str,
+                 caption: str) -> list[Block]:
+    """The regularisation-ablation table ``name`` of a section: :func:`per_reg_setting` of
+    ``value_of``, reshaped by ``shape``; ``{reg}`` in ``caption`` is :func:`reg_value`.
+    Empty when the runs have a single setting."""
+    frame = per_reg_setting(runs, value_of)
+    if frame is None:
+        return []
+    return [ctx.table(shape(frame), name, caption.format(reg=reg_value(runs)))]
 
 
 def reg_value(runs: list[Run]) -> str:

@@ -8,8 +8,7 @@ from hsmm_study.data.registry import dataset_entries
 from hsmm_study.experiments.classifier_accuracy import ACCURACY_TABLE
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE as COMPARISON_TABLE
 from hsmm_study.experiments.noise_test import STATISTICS_TABLE as NOISE_TABLE
-from hsmm_study.report import claims
-from hsmm_study.report import reference as ref
+from hsmm_study.report import claims, paper
 from hsmm_study.report.context import (
     Context,
     by_reg_setting,
@@ -34,7 +33,7 @@ from hsmm_study.report.sections.pepper_trials import (
 
 #: The unit of a position MSE per dataset (the follower's positions in metres; YuMi's and
 #: Pepper's followers are joint angles); a dataset not listed (``tidy``) has no known unit.
-#: Observed fractions of the classifier quoted in the key results (the reference's extremes).
+#: Observed fractions of the classifier quoted in the key results (the paper's extremes).
 KEY_FRACTIONS = (0.1, 0.6)
 
 
@@ -112,7 +111,8 @@ def key_results(ctx: Context) -> list[Block]:
     the runs wrote (direction, effect with 95 % CI, test, p), reversals stated beside wins."""
     blocks: list[Block] = [Paragraph(
         "Each sentence below is generated from a table of this report (named in its bullet "
-        "list's lead-in); differences are model minus baseline, lower errors are better, and "
+        "list's lead-in); differences are an approach minus the one it is tested against, lower "
+        "errors are better, and "
         "`better` needs p < alpha of the primary test. The primary test of the repeated "
         "experiments is the corrected resampled t-test (repeats share their training and test "
         "demonstrations; see the model-comparison section).")]
@@ -138,8 +138,8 @@ def key_results(ctx: Context) -> list[Block]:
     runs, setting = main_runs(ctx.runs_of("classifier_accuracy"))
     if runs:
         accuracy = run_table(runs, ACCURACY_TABLE)
-        sentences = claims.accuracy_claims(accuracy, KEY_FRACTIONS, ref.CLASSIFIER_ACCURACY,
-                                           ref.CLASSIFIER_METHOD.replace("_", " "))
+        sentences = claims.accuracy_claims(accuracy, KEY_FRACTIONS, paper.CLASSIFIER_ACCURACY,
+                                           paper.CLASSIFIER_METHOD.replace("_", " "))
         for other, chosen in list(by_reg_setting(ctx.runs_of("classifier_accuracy")).items())[1:]:
             other_acc = run_table(chosen, ACCURACY_TABLE)
             other_sentences = claims.accuracy_claims(other_acc, KEY_FRACTIONS[-1:])

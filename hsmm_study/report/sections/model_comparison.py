@@ -8,18 +8,15 @@ import pandas as pd
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_model_comparison
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
-    TEST_CAPTION,
     Context,
-    constant_repeats_note,
     figure_grid,
     interaction_order,
     main_runs,
-    per_reg_setting,
-    reg_value,
+    paired_table,
+    reg_ablation,
     run_statistics,
-    statistics_table,
 )
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
@@ -38,11 +35,10 @@ def model_comparison_figures(ctx: Context) -> list[Block]:
         part = stats[stats["metric"] == metric]
         if part.empty:
             continue
-        blocks.append(ctx.table(statistics_table(part, "model"), f"model_comparison_{metric}",
-                                f"Model comparison, {style.label(metric)} ({unit}), {setting}: "
-                                f"mean and SD over {int(part['n'].max())} repeats; "
-                                f"{TEST_CAPTION.format(baseline='`hsmm`', alpha=alpha)}"))
-        blocks.extend(constant_repeats_note(part))
+        blocks.extend(paired_table(ctx, part, f"model_comparison_{metric}",
+                                   f"Model comparison, {style.label(metric)} ({unit}), "
+                                   f"{setting}: mean and SD over {int(part['n'].max())} repeats",
+                                   "`hsmm`", alpha))
     position = stats[stats["metric"] == "mse_position"]
     per = position[position["interaction"] != "average"]
     avg = position[position["interaction"] == "average"]
@@ -66,31 +62,31 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
     """Table: the `hsmm` approach's position MSE per regularisation setting."""
     def hsmm_mse(chosen: list[Run]) -> pd.Series:
         stats = run_statistics(chosen, STATISTICS_TABLE)[1]
-        part = stats[(stats["metric"] == "mse_position") & (stats["model"] == "hsmm")]
+        part = stats[(stats["metric"] == "mse_position") & (stats["approach"] == "hsmm")]
         return part.set_index("interaction")["mean"]
 
-    frame = per_reg_setting(runs, hsmm_mse)
-    if frame is None:
-        return []
-    frame = frame.loc[[*interaction_order([i for i in frame.index if i != "average"]),
-                       *(["average"] if "average" in frame.index else [])]]
-    frame = frame.rename_axis("interaction").reset_index()
-    return [ctx.table(frame, "model_comparison_regularisation", "Regularisation ablation: "
-                      "follower position MSE (m²) of the `hsmm` approach, mean over "
-                      "repeats, per setting of the covariance regularisation (reg = "
-                      f"{reg_value(runs)}): relative to each dimension's training variance "
-                      "(the default), absolute (in m² and (m/frame)²), and the reference "
-                      "implementation's schedule (absolute reg at k-bins, reg² per M-step)")]
+    def shape(frame: pd.DataFrame) -> pd.DataFrame:
+        frame = frame.loc[[*interaction_order([i for i in frame.index if i != "average"]),
+                           *(["average"] if "average" in frame.index else [])]]
+        return frame.rename_axis("interaction").reset_index()
+
+    return reg_ablation(ctx, runs, hsmm_mse, shape, "model_comparison_regularisation",
+                        "Regularisation ablation: follower position MSE (m²) of the `hsmm` "
+                        "approach, mean over repeats, per setting of the covariance "
+                        "regularisation (reg = {reg}): relative to each dimension's training "
+                        "variance (the default), absolute (in m² and (m/frame)²), and the "
+                        "reference implementation's schedule (absolute reg at k-bins, reg² "
+                        "per M-step)")
 
 
 INTRO = (
     Paragraph("Approaches: `hsmm` (one HSMM per interaction on positions and "
               "velocities), `position_only`, `single_model` (one HSMM over all "
               "interactions), `hmm` (one HMM per interaction) and, beyond the "
-              "reference, `mean_trajectory` (a baseline that ignores the leader). "
+              "paper, `mean_trajectory` (a baseline that ignores the leader). "
               "Metric: the MSE between predicted and recorded follower trajectory "
               "pooled over all test steps. "
-              f"Reference finding: {ref.MODEL_COMPARISON_FINDING}."),
+              f"The paper: {paper.MODEL_COMPARISON_FINDING}."),
 )
 
 SECTION = Section("Model comparison", order=70, intro=INTRO,

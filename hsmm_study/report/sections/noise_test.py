@@ -8,17 +8,14 @@ import pandas as pd
 
 from hsmm_study.experiments.noise_test import FIGURE, STATISTICS_TABLE
 from hsmm_study.plotting.experiments import plot_noise_test
-from hsmm_study.report import reference as ref
+from hsmm_study.report import paper
 from hsmm_study.report.context import (
-    TEST_CAPTION,
     Context,
-    constant_repeats_note,
     figure_grid,
     main_runs,
-    per_reg_setting,
-    reg_value,
+    paired_table,
+    reg_ablation,
     run_statistics,
-    statistics_table,
 )
 from hsmm_study.report.document import Block, Paragraph, format_number
 from hsmm_study.report.runs import Run
@@ -33,12 +30,9 @@ def noise_test_figures(ctx: Context) -> list[Block]:
     runs, setting = main_runs(all_runs)
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
     position = stats[stats["metric"] == "mse_position"]
-    blocks: list[Block] = [ctx.table(statistics_table(position, "model"), "noise_test",
-                                     f"Noise test, follower position MSE (m²), {setting}: "
-                                     "mean and SD over repeats; "
-                                     f"{TEST_CAPTION.format(baseline='the HSMM', alpha=alpha)}"),
-                       *constant_repeats_note(position)]
-    avg = position[position["interaction"] == "average"].set_index("model")
+    blocks = paired_table(ctx, position, "noise_test", "Noise test, follower position MSE "
+                          f"(m²), {setting}: mean and SD over repeats", "the HSMM", alpha)
+    avg = position[position["interaction"] == "average"].set_index("approach")
     if {"hsmm", "hmm"} <= set(avg.index):
         hsmm, hmm = float(avg.at["hsmm", "mean"]), float(avg.at["hmm", "mean"])
         p = float(avg.at["hmm", "p"])
@@ -50,7 +44,7 @@ def noise_test_figures(ctx: Context) -> list[Block]:
             f"Measured here (average over interactions): HSMM {format_number(hsmm)} m², "
             f"HMM {format_number(hmm)} m², p = {format_number(p)} (primary test): {verdict}; "
             "the interactions where the HMM is better are listed in the key results. "
-            f"Reference: {ref.NOISE_FINDING}."))
+            f"The paper: {paper.NOISE_FINDING}."))
     fig, axes = figure_grid(figsize=(8.0, 4.0))
     plot_noise_test(position, ax=axes[0, 0])
     axes[0, 0].set_ylabel("follower position MSE (m²)")
@@ -70,20 +64,17 @@ def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
     def per_model(chosen: list[Run]) -> pd.Series:
         stats = run_statistics(chosen, STATISTICS_TABLE)[1]
         part = stats[(stats["metric"] == "mse_position")
-                     & (stats["interaction"] == "average")].set_index("model")
+                     & (stats["interaction"] == "average")].set_index("approach")
         return pd.Series({"hsmm_mean": part.at["hsmm", "mean"],
                           "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"],
                           "p_welch": part.at["hmm", "p_welch"] if "p_welch" in part else None})
 
-    frame = per_reg_setting(runs, per_model)
-    if frame is None:
-        return []
-    frame = frame.T.rename_axis("regularisation").reset_index()
-    return [ctx.table(frame, "noise_test_regularisation", "Regularisation ablation of the "
-                      "noise test: follower position MSE (m², average over interactions) of "
-                      "the HSMM and the HMM, the primary test's p and the Welch p, per "
-                      "setting of the "
-                      f"covariance regularisation (reg = {reg_value(runs)})")]
+    return reg_ablation(ctx, runs, per_model,
+                        lambda frame: frame.T.rename_axis("regularisation").reset_index(),
+                        "noise_test_regularisation", "Regularisation ablation of the noise "
+                        "test: follower position MSE (m², average over interactions) of the "
+                        "HSMM and the HMM, the primary test's p and the Welch p, per setting "
+                        "of the covariance regularisation (reg = {reg})")
 
 
 INTRO = (
