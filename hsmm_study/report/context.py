@@ -85,6 +85,14 @@ class Context:
         self._record(md)
         return Table(caption, shown, self._record(csv))
 
+    def required_runs(self, experiment: str, what: str) -> list[Run]:
+        """The runs of ``experiment``; :class:`MissingRuns` (shown as :meth:`missing`'s
+        paragraph by :func:`or_missing`) when there are none."""
+        runs = self.runs_of(experiment)
+        if not runs:
+            raise MissingRuns(self.missing(experiment, what))
+        return runs
+
     def missing(self, experiment: str, what: str) -> Paragraph:
         """The paragraph that names missing results and the command that produces them."""
         commands = commands_for(experiment, self.results_dir) or [
@@ -110,6 +118,14 @@ def config_value(run: Run, *keys, default=None):
             return default
         node = node[key]
     return node
+
+
+class MissingRuns(LookupError):
+    """An artefact's experiment has no complete run; ``paragraph`` says so."""
+
+    def __init__(self, paragraph: Paragraph) -> None:
+        super().__init__(paragraph.text)
+        self.paragraph = paragraph
 
 
 class MissingTable(LookupError):
@@ -273,6 +289,8 @@ def or_missing(artefact: Callable[[Context], list[Block]]) -> Callable[[Context]
     def wrapped(ctx: Context) -> list[Block]:
         try:
             return artefact(ctx)
+        except MissingRuns as exc:
+            return [exc.paragraph]
         except (MissingTable, claims.MissingColumns) as exc:
             return [Paragraph(f"**Missing:** {exc}.")]
 

@@ -29,9 +29,7 @@ from hsmm_study.report.sections import Section
 
 def classifier_accuracy_table(ctx: Context) -> list[Block]:
     """Table and figure: accuracy (%) vs observed fraction, both classifiers, the paper."""
-    all_runs = ctx.runs_of("classifier_accuracy")
-    if not all_runs:
-        return [ctx.missing("classifier_accuracy", "the classifier accuracy")]
+    all_runs = ctx.required_runs("classifier_accuracy", "the classifier accuracy")
     runs, setting = main_runs(all_runs)
     acc = run_table(runs, ACCURACY_TABLE)
     wide = acc.pivot_table(index=["classifier", "fraction"], columns="interaction",

@@ -66,10 +66,8 @@ def hyperparameters_table(ctx: Context) -> list[Block]:
 
 def selection_scores(ctx: Context) -> list[Block]:
     """Table and figure: model-selection scores over n_states (the hyperparameters run)."""
-    runs = ctx.runs_of("hyperparameters")
-    if not runs:
-        return [ctx.missing("hyperparameters", "the model-selection scores (BIC, held-out "
-                            "log-likelihood over n_states)")]
+    runs = ctx.required_runs("hyperparameters", "the model-selection scores (BIC, held-out "
+                             "log-likelihood over n_states)")
     results = concat_results(runs)
     if "n_states" not in results.columns:
         return [Paragraph("**Missing:** the `hyperparameters` results have no `n_states` "

@@ -25,9 +25,7 @@ from hsmm_study.report.sections import Section
 
 def model_comparison_figures(ctx: Context) -> list[Block]:
     """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
-    all_runs = ctx.runs_of("model_comparison")
-    if not all_runs:
-        return [ctx.missing("model_comparison", "the model comparison")]
+    all_runs = ctx.required_runs("model_comparison", "the model comparison")
     runs, setting = main_runs(all_runs)
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
     blocks: list[Block] = []

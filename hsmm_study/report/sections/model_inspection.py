@@ -16,9 +16,7 @@ from hsmm_study.report.sections import Section
 
 def model_inspection_figures(ctx: Context) -> list[Block]:
     """Figures and tables: a trained model per inspected interaction (handshake, rocket)."""
-    runs = ctx.runs_of("model_inspection")
-    if not runs:
-        return [ctx.missing("model_inspection", "the trained-model inspection")]
+    runs = ctx.required_runs("model_inspection", "the trained-model inspection")
     blocks: list[Block] = []
     for run in sorted(runs, key=lambda r: interaction_order([r.results["interaction"].iloc[0]])):
         results = run.results

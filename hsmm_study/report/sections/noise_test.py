@@ -24,9 +24,7 @@ from hsmm_study.report.sections import Section
 
 def noise_test_figures(ctx: Context) -> list[Block]:
     """Figure and table: HSMM vs HMM with the leader replaced by noise, and the verdict."""
-    all_runs = ctx.runs_of("noise_test")
-    if not all_runs:
-        return [ctx.missing("noise_test", "the HSMM-vs-HMM noise test")]
+    all_runs = ctx.required_runs("noise_test", "the HSMM-vs-HMM noise test")
     runs, setting = main_runs(all_runs)
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
     position = stats[stats["metric"] == "mse_position"]

@@ -13,9 +13,7 @@ from hsmm_study.report.sections import Section
 
 def regularisation_figures(ctx: Context) -> list[Block]:
     """Figures and table: MSE and jaggedness per reg, and predictions against ground truth."""
-    runs = ctx.runs_of("regularisation")
-    if not runs:
-        return [ctx.missing("regularisation", "the regularisation sweep")]
+    runs = ctx.required_runs("regularisation", "the regularisation sweep")
     table = run_table(runs, STATISTICS_TABLE)
     wide = table.pivot_table(index=["interaction", "reg"], columns="metric",
                              values=["mean", "sd"], sort=False)

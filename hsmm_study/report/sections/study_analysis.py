@@ -31,9 +31,7 @@ def _study_csv(run: Run, filename: str) -> pd.DataFrame | None:
 
 def user_study_tables(ctx: Context) -> list[Block]:
     """Tables and figures of the user study, labelled with their data source."""
-    runs = ctx.runs_of("study_analysis")
-    if not runs:
-        return [ctx.missing("study_analysis", "the user-study analysis")]
+    runs = ctx.required_runs("study_analysis", "the user-study analysis")
     run = runs[-1]
     blocks: list[Block] = [Paragraph(f"Data: {study_source(run)}.")]
     descriptives = _study_csv(run, DESCRIPTIVES_TABLE)
