@@ -151,3 +151,9 @@ def test_an_experiment_runs_on_the_toy_dataset(toy, tmp_path):
     manifest = json.loads((tmp_path / "run" / "manifest.json").read_text())
     assert str(path) in json.dumps(manifest["inputs"])
     assert (tmp_path / "run" / "transition_matrix.csv").is_file()
+
+    from hsmm_study.report.build import build_report
+
+    build_report(tmp_path, tmp_path / "report")
+    markdown = (tmp_path / "report" / "report.md").read_text(encoding="utf-8")
+    assert TOY.description in markdown  # the data-source table names the toy dataset

@@ -15,7 +15,11 @@ from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 
-DATA_SOURCES = {entry.name: entry.description for entry in dataset_entries()}
+def dataset_description(name: str) -> str | None:
+    """The registered dataset's description (read at build time, so that a dataset
+    registered by a plugin is described too); None for an unknown name."""
+    entry = {e.name: e for e in dataset_entries()}.get(name)
+    return entry.description if entry is not None and entry.description else None
 
 
 def study_source(run: Run) -> str:
@@ -32,7 +36,7 @@ def data_source(run: Run) -> str:
     if run.experiment == "study_analysis":
         return study_source(run)
     name = str(config_value(run, "dataset", "name", default=run.dataset))
-    return DATA_SOURCES.get(name, f"dataset `{name}`")
+    return dataset_description(name) or f"dataset `{name}`"
 
 
 def data_table(ctx: Context) -> list[Block]:

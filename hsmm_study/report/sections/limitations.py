@@ -9,7 +9,7 @@ from hsmm_study.experiments.model_comparison import STATISTICS_TABLE as COMPARIS
 from hsmm_study.report.context import Context, config_value, main_runs, run_table
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
-from hsmm_study.report.sections.data import DATA_SOURCES, study_source
+from hsmm_study.report.sections.data import dataset_description, study_source
 
 
 def _span(values: pd.Series, fmt: str = "{:.0f}") -> str:
@@ -24,8 +24,9 @@ def limitations(ctx: Context) -> list[Block]:
     datasets = sorted({r.dataset for runs in ctx.runs.values() for r in runs
                        if r.experiment != "study_analysis"})
     for name in datasets:
-        if name in DATA_SOURCES:
-            items.append(f"Data: {DATA_SOURCES[name]}. All results of this report come from "
+        description = dataset_description(name)
+        if description:
+            items.append(f"Data: {description}. All results of this report come from "
                          "it; none from the paper's dataset, which is not public in full.")
     runs, _ = main_runs(ctx.runs_of("model_comparison"))
     if runs:
