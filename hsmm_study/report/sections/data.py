@@ -15,6 +15,7 @@ from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 
+
 def dataset_description(name: str) -> str | None:
     """The registered dataset's description (read at build time, so that a dataset
     registered by a plugin is described too); None for an unknown name."""

@@ -10,6 +10,7 @@ from hsmm_study.report.context import Context, config_value, main_runs, run_tabl
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
 from hsmm_study.report.sections.data import dataset_description, study_source
+from hsmm_study.report.sections.pepper_trials import human_model
 
 
 def _span(values: pd.Series, fmt: str = "{:.0f}") -> str:
@@ -50,10 +51,16 @@ def limitations(ctx: Context) -> list[Block]:
     if study and not config_value(study[-1], "study", "ratings"):
         items.append(f"User study: {study_source(study[-1])}; its tables show the analysis, "
                      "not a finding about people.")
-    if ctx.runs_of("pepper_trials"):
+    pepper = ctx.runs_of("pepper_trials")
+    if pepper:
+        humans = {"responsive": "a recorded hand that moves towards Pepper's in the contact "
+                                "phase (the responsive human)",
+                  "replay": "a recorded hand replayed open loop"}
+        shown = "; ".join(humans.get(h, f"the `{h}` human model")
+                          for h in sorted({human_model(run) for run in pepper}))
         items.append("Simulation: Pepper is a kinematic model of its right arm in pybullet "
-                     "(this package's URDF, position-controlled motors), the human is a "
-                     "recorded hand (see the simulation section for the human model and the "
+                     "(this package's URDF, position-controlled motors), the human is "
+                     f"{shown} (see the simulation section for the human model and the "
                      "placements); no robot or person took part.")
     return [Paragraph("\n".join(f"- {item}" for item in items))]
 
