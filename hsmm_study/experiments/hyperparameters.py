@@ -6,7 +6,8 @@ value of ``experiment.n_states_grid`` (``model.kind`` fitted on all training dem
 on them and on the test demos): ``log_likelihood``, ``bic`` and ``heldout_log_likelihood``
 (key ``n_states``), plus ``best_n_states_bic`` (lowest BIC) and
 ``best_n_states_heldout`` (highest held-out log-likelihood). Writes
-``hyperparameters.csv`` (one row per interaction) and ``selection_scores.png``.
+``hyperparameters.csv`` (one row per interaction, with its train/test demo counts),
+``feature_variance.csv`` (each feature's training variance) and ``selection_scores.png``.
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ from hsmm_study.results import atomic_write_csv
 HYPERPARAMETERS_TABLE = "hyperparameters.csv"
 #: BIC and held-out log-likelihood per number of states.
 FIGURE = "selection_scores.png"
+#: One row per observation feature: its variance over every training sequence (the scale of
+#: ``model.reg_scale=data``), in the data's units squared (velocities per frame or second).
+FEATURE_VARIANCE_TABLE = "feature_variance.csv"
 
 SCORES = ("log_likelihood", "bic", "heldout_log_likelihood")
 
@@ -83,6 +87,10 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
                      "n_train": len(obs.train[name]), "n_test": len(obs.test[name])})
     results = runner.tidy(rows, cfg, dataset.name)
     atomic_write_csv(pd.DataFrame(wide), output_dir / HYPERPARAMETERS_TABLE)
+    atomic_write_csv(pd.DataFrame({"feature": list(obs.columns),
+                                   "velocity": [c.endswith("_vel") for c in obs.columns],
+                                   "variance": obs.feature_variance}),
+                     output_dir / FEATURE_VARIANCE_TABLE)
 
     scored = results.dropna(subset=["n_states"])
     fig, axes = style.new_figure(1, 2, figsize=(11.0, 4.0))
@@ -102,4 +110,4 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
 
 EXPERIMENT = Experiment(
     name="hyperparameters", schema=HyperparametersConfig, run=run, summary=summary,
-    tables=(HYPERPARAMETERS_TABLE,), figures=(FIGURE,))
+    tables=(HYPERPARAMETERS_TABLE, FEATURE_VARIANCE_TABLE), figures=(FIGURE,))

@@ -12,17 +12,20 @@ from hsmm_study.experiments.classifier_accuracy import (
     CONFUSION_TABLE,
     PER_INTERACTION_FIGURE,
 )
+from hsmm_study.experiments.hyperparameters import FEATURE_VARIANCE_TABLE
 from hsmm_study.plotting import style
 from hsmm_study.report import paper
 from hsmm_study.report.context import (
     Context,
+    MissingTable,
+    config_value,
     figure_grid,
     interaction_order,
     main_runs,
     reg_ablation,
     run_table,
 )
-from hsmm_study.report.document import Block, Paragraph
+from hsmm_study.report.document import Block, Paragraph, format_number
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 
@@ -139,15 +142,35 @@ def _classifier_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
                         "the settings) beside the paper's")
 
 
-INTRO = (
-    Paragraph("Test demonstrations classified from the first part of the leader's "
-              "motion, by the majority-vote classifier (the paper's) and by the "
-              "log-likelihood classifier (this package's addition). The ablation "
-              "table repeats the experiment with the paper's absolute "
-              "regularisation: with it, reg = 1e-2 dwarfs the variance of the velocity "
-              "features (on NuiSI at most 4e-4 (m/frame)² per dimension, against "
-              "0.02-0.07 m² for the positions)."),
-)
+def _variance_phrase(ctx: Context) -> str:
+    """The NuiSI features' training variances as the hyperparameters run wrote them (largest
+    velocity variance, range of the position variances); empty without that table."""
+    runs = [run for run in ctx.runs_of("hyperparameters") if run.dataset == "nuisi"]
+    try:
+        table = run_table(runs[-1:], FEATURE_VARIANCE_TABLE) if runs else None
+    except MissingTable:
+        return ""
+    if table is None or table.empty:
+        return ""
+    unit = "m/s" if config_value(runs[-1], "features", "velocity_units") == "per_second" \
+        else "m/frame"
+    velocity, position = table[table["velocity"]], table[~table["velocity"]]
+    return (f" (on NuiSI at most {format_number(velocity['variance'].max(), 2)} ({unit})² per "
+            f"velocity dimension, against {format_number(position['variance'].min(), 2)}-"
+            f"{format_number(position['variance'].max(), 2)} m² for the positions)")
 
-SECTION = Section("Classifier accuracy", order=80, intro=INTRO,
+
+def intro(ctx: Context) -> list[Block]:
+    """What the section shows, with the feature variances that explain the ablation."""
+    variances = _variance_phrase(ctx)
+    verb = "dwarfs" if variances else "can dwarf"
+    return [Paragraph(
+        "Test demonstrations classified from the first part of the leader's motion, by the "
+        "majority-vote classifier (the paper's) and by the log-likelihood classifier (this "
+        "package's addition). The ablation table repeats the experiment with the paper's "
+        f"absolute regularisation: with it, reg = {paper.REG_TEXT} {verb} the variance of the "
+        f"velocity features{variances}.")]
+
+
+SECTION = Section("Classifier accuracy", order=80, intro=intro,
                   artefacts={"classifier_accuracy": classifier_accuracy_table})

@@ -8,10 +8,18 @@ from pathlib import Path
 import pandas as pd
 
 from hsmm_study.data.registry import dataset_entries
+from hsmm_study.experiments.hyperparameters import HYPERPARAMETERS_TABLE
 from hsmm_study.experiments.registry import experiments
 from hsmm_study.report import paper
-from hsmm_study.report.context import SIMULATED_STUDY_DIR, Context, config_value, folder_label
-from hsmm_study.report.document import Block, Paragraph
+from hsmm_study.report.context import (
+    SIMULATED_STUDY_DIR,
+    Context,
+    MissingTable,
+    config_value,
+    folder_label,
+    run_table,
+)
+from hsmm_study.report.document import Block, Paragraph, format_number
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
 
@@ -66,12 +74,55 @@ def data_table(ctx: Context) -> list[Block]:
                       "(`resampled_steps` empty: recorded lengths kept)")]
 
 
+def _real_data_runs(ctx: Context) -> list[Run]:
+    """The NuiSI hyperparameters runs: the report's record of the data it was fitted on."""
+    return [run for run in ctx.runs_of("hyperparameters") if run.dataset == "nuisi"]
+
+
+def demo_counts(ctx: Context) -> pd.DataFrame | None:
+    """``interaction, n_train, n_test`` of the NuiSI data, as the hyperparameters run counted
+    them; None without such a run (or a run written before it counted them)."""
+    runs = _real_data_runs(ctx)
+    try:
+        table = run_table(runs[-1:], HYPERPARAMETERS_TABLE) if runs else None
+    except MissingTable:
+        return None
+    if table is None or not {"n_train", "n_test"} <= set(table.columns):
+        return None
+    return table[["interaction", "n_train", "n_test"]]
+
+
+def _nuisi_facts(ctx: Context) -> tuple[str, str]:
+    """What the runs record of the NuiSI data: its rate and demonstration counts as one
+    phrase (empty when no run records them), and the training demos per interaction."""
+    rates = {config_value(run, "dataset", "rate_hz") for runs in ctx.runs.values()
+             for run in runs if run.dataset == "nuisi"} - {None}
+    phrase = f" at {format_number(rates.pop())} Hz" if len(rates) == 1 else ""
+    counts, per = demo_counts(ctx), ""
+    if counts is not None:
+        low, high = int(counts["n_train"].min()), int(counts["n_train"].max())
+        per = f"{low}-{high}" if low != high else str(low)
+        phrase += (f"; {int(counts['n_train'].sum())} training / "
+                   f"{int(counts['n_test'].sum())} test demonstrations, {per} training per "
+                   "interaction,")
+    return phrase, per
+
+
 def method_text(ctx: Context) -> list[Block]:
     """The method in brief and what differs from the paper; the datasets of the runs."""
     datasets = sorted({run.dataset for runs in ctx.runs.values() for run in runs
                        if run.experiment != "study_analysis"})
     used = ", ".join(f"`{d}`" for d in datasets) or "none yet"
     low, high = paper.TRAIN_DEMOS_PER_INTERACTION
+    facts, per = _nuisi_facts(ctx)
+    counts = demo_counts(ctx)
+    if counts is not None and int(counts["n_train"].max()) <= paper.BATCH_SIZE:
+        batches = (f"NuiSI has only {per} per interaction, so a batch of {paper.BATCH_SIZE} "
+                   "would take all of them in every repeat and make the repeats identical, "
+                   "which is why the reproduction draws smaller batches")
+    else:
+        batches = ("NuiSI has far fewer per interaction, which is why the reproduction draws "
+                   "smaller batches")
     return [
         Paragraph(
             "One HSMM per interaction learns the joint distribution of the leader's (the "
@@ -86,8 +137,8 @@ def method_text(ctx: Context) -> list[Block]:
             f"What differs from the paper: the paper's main dataset, {paper.DATASET}, "
             "is not public in full (only its segmentation indices are), so no result here "
             "comes from it. The real-data experiments use the NuiSI human-human recordings "
-            "(the same four interactions, Nuitrack skeletons at about 29.4 Hz, 33 training / "
-            "11 test demonstrations, far fewer than the paper's); runs on the built-in "
+            f"(the same four interactions, Nuitrack skeletons{facts} far fewer "
+            "demonstrations than the paper's); runs on the built-in "
             "synthetic interactions check the pipeline and are labelled `synthetic`. The "
             "user-study tables come from the simulated example study unless the study run "
             "was given real questionnaire CSVs; the section names its source. The paper's "
@@ -101,10 +152,8 @@ def method_text(ctx: Context) -> list[Block]:
             "to the paper that remains under its own setting has not been measured "
             "further (its data is not public in full). Each repeat trains on a random batch of "
             f"`batch_size` training demonstrations per interaction (the paper: "
-            f"{paper.BATCH_SIZE} of its {low}-{high} per interaction); NuiSI has only 7-9 per "
-            f"interaction, so a batch of {paper.BATCH_SIZE} would "
-            "take all of them in every repeat and make the repeats identical, which is why the "
-            "reproduction draws smaller batches (column `batch_size` below). Datasets of this "
+            f"{paper.BATCH_SIZE} of its {low}-{high} per interaction); {batches} (column "
+            "`batch_size` below). Datasets of this "
             f"report's model runs: {used}."),
     ]
 
