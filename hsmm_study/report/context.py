@@ -93,6 +93,31 @@ class Context:
             raise MissingRuns(self.missing(experiment, what))
         return runs
 
+    def main_runs(self, experiment: str, what: str) -> tuple[list[Run], list[Run], str]:
+        """Every run of ``experiment`` (:meth:`required_runs`), the main ones among them
+        (:func:`main_runs`) and the label of their regularisation setting."""
+        runs = self.required_runs(experiment, what)
+        return (runs, *main_runs(runs))
+
+    def paired_table(self, stats: pd.DataFrame, name: str, caption: str, against: str,
+                     alpha: float) -> list[Block]:
+        """Table ``name`` of a paired statistics table per ``approach``, its caption followed
+        by :data:`TEST_CAPTION` (differences to ``against``), and
+        :func:`constant_repeats_note`."""
+        return [self.table(statistics_table(stats, "approach"), name,
+                           f"{caption}; {TEST_CAPTION.format(against=against, alpha=alpha)}"),
+                *constant_repeats_note(stats)]
+
+    def reg_ablation(self, runs: list[Run], value_of, shape, name: str,
+                     caption: str) -> list[Block]:
+        """The regularisation-ablation table ``name`` of a section: :func:`per_reg_setting`
+        of ``value_of``, reshaped by ``shape``; ``{reg}`` in ``caption`` is
+        :func:`reg_value`. Empty when the runs have a single setting."""
+        frame = per_reg_setting(runs, value_of)
+        if frame is None:
+            return []
+        return [self.table(shape(frame), name, caption.format(reg=reg_value(runs)))]
+
     def missing(self, experiment: str, what: str) -> Paragraph:
         """The paragraph that names missing results and the command that produces them."""
         commands = commands_for(experiment, self.results_dir) or [
@@ -225,15 +250,6 @@ def statistics_table(stats: pd.DataFrame, group: str) -> pd.DataFrame:
     return stats[[c for c in columns if c in stats.columns]].reset_index(drop=True)
 
 
-def paired_table(ctx: Context, stats: pd.DataFrame, name: str, caption: str, against: str,
-                 alpha: float) -> list[Block]:
-    """Table ``name`` of a paired statistics table per ``approach``, its caption followed by
-    :data:`TEST_CAPTION` (differences to ``against``), and :func:`constant_repeats_note`."""
-    return [ctx.table(statistics_table(stats, "approach"), name,
-                      f"{caption}; {TEST_CAPTION.format(against=against, alpha=alpha)}"),
-            *constant_repeats_note(stats)]
-
-
 def constant_repeats_note(stats: pd.DataFrame) -> list[Block]:
     """A warning when no value varied over the repeats (t-tests between constants)."""
     if stats.empty or int(stats["n"].max()) < 2 or not (stats["sd"].fillna(0.0) == 0.0).all():
@@ -259,17 +275,6 @@ def per_reg_setting(runs: list[Run], value_of) -> pd.DataFrame | None:
     if len(groups) < 2:
         return None
     return pd.DataFrame({reg_label(s): value_of(chosen) for s, chosen in groups.items()})
-
-
-def reg_ablation(ctx: Context, runs: list[Run], value_of, shape, name: str,
-                 caption: str) -> list[Block]:
-    """The regularisation-ablation table ``name`` of a section: :func:`per_reg_setting` of
-    ``value_of``, reshaped by ``shape``; ``{reg}`` in ``caption`` is :func:`reg_value`.
-    Empty when the runs have a single setting."""
-    frame = per_reg_setting(runs, value_of)
-    if frame is None:
-        return []
-    return [ctx.table(shape(frame), name, caption.format(reg=reg_value(runs)))]
 
 
 def reg_value(runs: list[Run]) -> str:

@@ -21,8 +21,6 @@ from hsmm_study.report.context import (
     config_value,
     figure_grid,
     interaction_order,
-    main_runs,
-    reg_ablation,
     run_table,
 )
 from hsmm_study.report.document import Block, Paragraph, format_number
@@ -32,8 +30,7 @@ from hsmm_study.report.sections import Section
 
 def classifier_accuracy_table(ctx: Context) -> list[Block]:
     """Table and figure: accuracy (%) vs observed fraction, both classifiers, the paper."""
-    all_runs = ctx.required_runs("classifier_accuracy", "the classifier accuracy")
-    runs, setting = main_runs(all_runs)
+    all_runs, runs, setting = ctx.main_runs("classifier_accuracy", "the classifier accuracy")
     acc = run_table(runs, ACCURACY_TABLE)
     wide = acc.pivot_table(index=["classifier", "fraction"], columns="interaction",
                            values="mean", sort=False) * 100.0
@@ -135,11 +132,11 @@ def _classifier_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
                                                   frame["observed_percent"], strict=True)]
         return frame
 
-    return reg_ablation(ctx, runs, overall_accuracy, shape, "classifier_accuracy_regularisation",
-                        "Regularisation ablation: overall accuracy (%) per classifier and "
-                        "observed part, mean over repeats, per setting of the covariance "
-                        "regularisation (reg = {reg}; see the model comparison's ablation for "
-                        "the settings) beside the paper's")
+    return ctx.reg_ablation(runs, overall_accuracy, shape, "classifier_accuracy_regularisation",
+                            "Regularisation ablation: overall accuracy (%) per classifier and "
+                            "observed part, mean over repeats, per setting of the covariance "
+                            "regularisation (reg = {reg}; see the model comparison's ablation for "
+                            "the settings) beside the paper's")
 
 
 def _variance_phrase(ctx: Context) -> str:

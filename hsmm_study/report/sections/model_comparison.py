@@ -9,15 +9,7 @@ from hsmm_study.experiments.model_comparison import STATISTICS_TABLE
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_model_comparison
 from hsmm_study.report import paper
-from hsmm_study.report.context import (
-    Context,
-    figure_grid,
-    interaction_order,
-    main_runs,
-    paired_table,
-    reg_ablation,
-    run_statistics,
-)
+from hsmm_study.report.context import Context, figure_grid, interaction_order, run_statistics
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
@@ -25,15 +17,14 @@ from hsmm_study.report.sections import Section
 
 def model_comparison_figures(ctx: Context) -> list[Block]:
     """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
-    all_runs = ctx.required_runs("model_comparison", "the model comparison")
-    runs, setting = main_runs(all_runs)
+    all_runs, runs, setting = ctx.main_runs("model_comparison", "the model comparison")
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
     blocks: list[Block] = []
     for metric, unit in (("mse_position", "m²"), ("mse_all", "mixed units")):
         part = stats[stats["metric"] == metric]
         if part.empty:
             continue
-        blocks.extend(paired_table(ctx, part, f"model_comparison_{metric}",
+        blocks.extend(ctx.paired_table(part, f"model_comparison_{metric}",
                                    f"Model comparison, {style.label(metric)} ({unit}), "
                                    f"{setting}: mean and SD over {int(part['n'].max())} repeats",
                                    "`hsmm`", alpha))
@@ -68,13 +59,13 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
                            *(["average"] if "average" in frame.index else [])]]
         return frame.rename_axis("interaction").reset_index()
 
-    return reg_ablation(ctx, runs, hsmm_mse, shape, "model_comparison_regularisation",
-                        "Regularisation ablation: follower position MSE (m²) of the `hsmm` "
-                        "approach, mean over repeats, per setting of the covariance "
-                        "regularisation (reg = {reg}): relative to each dimension's training "
-                        "variance (the default), absolute (in m² and (m/frame)²), and the "
-                        "reference implementation's schedule (absolute reg at k-bins, reg² "
-                        "per M-step)")
+    return ctx.reg_ablation(runs, hsmm_mse, shape, "model_comparison_regularisation",
+                            "Regularisation ablation: follower position MSE (m²) of the `hsmm` "
+                            "approach, mean over repeats, per setting of the covariance "
+                            "regularisation (reg = {reg}): relative to each dimension's training "
+                            "variance (the default), absolute (in m² and (m/frame)²), and the "
+                            "reference implementation's schedule (absolute reg at k-bins, reg² "
+                            "per M-step)")
 
 
 INTRO = (

@@ -9,14 +9,7 @@ import pandas as pd
 from hsmm_study.experiments.noise_test import FIGURE, STATISTICS_TABLE
 from hsmm_study.plotting.experiments import plot_noise_test
 from hsmm_study.report import paper
-from hsmm_study.report.context import (
-    Context,
-    figure_grid,
-    main_runs,
-    paired_table,
-    reg_ablation,
-    run_statistics,
-)
+from hsmm_study.report.context import Context, figure_grid, run_statistics
 from hsmm_study.report.document import Block, Paragraph, format_number
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
@@ -24,11 +17,10 @@ from hsmm_study.report.sections import Section
 
 def noise_test_figures(ctx: Context) -> list[Block]:
     """Figure and table: HSMM vs HMM with the leader replaced by noise, and the verdict."""
-    all_runs = ctx.required_runs("noise_test", "the HSMM-vs-HMM noise test")
-    runs, setting = main_runs(all_runs)
+    all_runs, runs, setting = ctx.main_runs("noise_test", "the HSMM-vs-HMM noise test")
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
     position = stats[stats["metric"] == "mse_position"]
-    blocks = paired_table(ctx, position, "noise_test", "Noise test, follower position MSE "
+    blocks = ctx.paired_table(position, "noise_test", "Noise test, follower position MSE "
                           f"(m²), {setting}: mean and SD over repeats", "the HSMM", alpha)
     avg = position[position["interaction"] == "average"].set_index("approach")
     if {"hsmm", "hmm"} <= set(avg.index):
@@ -67,12 +59,12 @@ def _noise_test_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
                           "hmm_mean": part.at["hmm", "mean"], "p": part.at["hmm", "p"],
                           "p_welch": part.at["hmm", "p_welch"] if "p_welch" in part else None})
 
-    return reg_ablation(ctx, runs, per_model,
-                        lambda frame: frame.T.rename_axis("regularisation").reset_index(),
-                        "noise_test_regularisation", "Regularisation ablation of the noise "
-                        "test: follower position MSE (m², average over interactions) of the "
-                        "HSMM and the HMM, the primary test's p and the Welch p, per setting "
-                        "of the covariance regularisation (reg = {reg})")
+    return ctx.reg_ablation(runs, per_model,
+                            lambda frame: frame.T.rename_axis("regularisation").reset_index(),
+                            "noise_test_regularisation", "Regularisation ablation of the noise "
+                            "test: follower position MSE (m², average over interactions) of the "
+                            "HSMM and the HMM, the primary test's p and the Welch p, per setting "
+                            "of the covariance regularisation (reg = {reg})")
 
 
 INTRO = (
