@@ -340,19 +340,13 @@ class HSMMIKController:
             logger.info("HSMM+IK controller %r has no contact states: it equals the HSMM", name)
         self.hsmm = hsmm
         self.contact = contact
-        self.damping = damping
-        self.posture_weight = posture_weight
-        self.n_iter = n_iter
         self.name = name
         self.contact_weight = 0.0
+        #: The keyword arguments of every :func:`~hsmm_study.sim.ik.solve_ik` call.
+        self.ik_options = {"damping": damping, "posture_weight": posture_weight,
+                           "n_iter": n_iter}
         # compile (or load) the IK kernel now, so that no control step pays for it
-        solve_ik(
-            forward_kinematics(REST_POSE),
-            REST_POSE,
-            damping=damping,
-            posture_weight=posture_weight,
-            n_iter=n_iter,
-        )
+        solve_ik(forward_kinematics(REST_POSE), REST_POSE, **self.ik_options)
 
     def reset(self, initial_angles) -> None:
         self.hsmm.reset(initial_angles)
@@ -372,11 +366,5 @@ class HSMMIKController:
             length = float(np.linalg.norm(gap))
             if length > 1e-9:
                 target = target + min(self.standoff, length) / length * gap
-        solution = solve_ik(
-            target,
-            q_ref=q_h,
-            damping=self.damping,
-            posture_weight=self.posture_weight,
-            n_iter=self.n_iter,
-        )
+        solution = solve_ik(target, q_ref=q_h, **self.ik_options)
         return q_h + self.contact_weight * (solution.angles - q_h)
