@@ -5,7 +5,9 @@ write files) and the rules that choose runs (``main_runs``, the reg settings, ``
 from __future__ import annotations
 
 import functools
+import json
 import logging
+import shlex
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,9 +24,10 @@ from hsmm_study.report.document import (
     format_frame,
     format_number,
     markdown_table,
+    split_constant_columns,
 )
-from hsmm_study.report.runs import Run
-from hsmm_study.reproduction import commands_for
+from hsmm_study.report.runs import Run, shown_path
+from hsmm_study.reproduction import DEFAULT_RESULTS_DIR, PLAN_FILE, REPO_ROOT, plan, profiles
 from hsmm_study.results import (
     atomic_write_bytes,
     atomic_write_csv,
@@ -45,9 +48,14 @@ class Context:
 
     runs: dict[str, list[Run]]
     out_dir: Path
-    results_dir: Path = Path("outputs/reproduce")
+    results_dir: Path = DEFAULT_RESULTS_DIR
     #: Every file written, relative to ``out_dir``.
     written: list[str] = field(default_factory=list)
+
+    @functools.cached_property
+    def commands(self) -> ReportCommands:
+        """The commands that rebuild this report, as typed from the repository root."""
+        return ReportCommands.of(self.results_dir, self.out_dir)
 
     def runs_of(self, experiment: str) -> list[Run]:
         return self.runs.get(experiment, [])
@@ -77,13 +85,15 @@ class Context:
         return Figure(caption, self._record(png), self._record(pdf))
 
     def table(self, frame: pd.DataFrame, name: str, caption: str) -> Table:
-        """Write ``frame`` as ``tables/name.csv`` (full precision) and ``.md``."""
+        """Write ``frame`` as ``tables/name.csv`` (full precision, every column) and
+        ``.md`` (formatted; columns with one value in every row named in the caption)."""
         csv = atomic_write_csv(frame, self.out_dir / TABLES / f"{name}.csv")
-        shown = format_frame(frame)
+        shown, constants = split_constant_columns(format_frame(frame))
+        block = Table(caption, shown, self._record(csv), constants)
         md = atomic_write_text(self.out_dir / TABLES / f"{name}.md",
-                               f"{caption}\n\n{markdown_table(shown)}\n")
+                               f"{block.full_caption}\n\n{markdown_table(shown)}\n")
         self._record(md)
-        return Table(caption, shown, self._record(csv))
+        return block
 
     def required_runs(self, experiment: str, what: str) -> list[Run]:
         """The runs of ``experiment``; :class:`MissingRuns` (shown as :meth:`missing`'s
@@ -119,13 +129,89 @@ class Context:
         return [self.table(shape(frame), name, caption.format(reg=reg_value(runs)))]
 
     def missing(self, experiment: str, what: str) -> Paragraph:
-        """The paragraph that names missing results and the command that produces them."""
-        commands = commands_for(experiment, self.results_dir) or [
-            f"hsmm-study experiment={experiment}"]
-        listed = "; ".join(f"`{c}`" for c in commands)
+        """The paragraph that names missing results, the commands (from the repository
+        root) that produce them into this report's results folder with the reproduction's
+        profile, and the command that rebuilds this report."""
+        commands = self.commands
+        steps = commands.steps(experiment) or [f"hsmm-study experiment={experiment}"]
+        listed = "; ".join(f"`{c}`" for c in steps)
         return Paragraph(f"**Missing:** {what}: no complete `{experiment}` run under the "
                          f"results folder. Produce it with {listed}, then rebuild the "
-                         "report with `make report`.")
+                         f"report with `{commands.report}` (from the repository root).")
+
+
+@dataclass(frozen=True)
+class ReportCommands:
+    """The commands that rebuild a report, run from the repository root: its results and
+    report folders as typed from there (:func:`~hsmm_study.report.runs.shown_path`), and
+    the profile, repeats and extra overrides of the reproduction that filled the results
+    folder (its ``reproduce.json``; the full profile when there is none)."""
+
+    results: str
+    out: str
+    profile: str = "full"
+    repeats: int | None = None
+    extra: tuple[str, ...] = ()
+
+    @classmethod
+    def of(cls, results_dir: Path, out_dir: Path) -> ReportCommands:
+        record = reproduction_record(results_dir)
+        profile = str(record.get("profile") or "full")
+        if profile not in profiles():
+            logger.warning("%s names profile %r, which the plan no longer has; the report's "
+                           "commands use 'full'", Path(results_dir) / PLAN_FILE, profile)
+            profile = "full"
+        repeats = record.get("repeats")
+        return cls(shown_path(results_dir, REPO_ROOT), shown_path(out_dir, REPO_ROOT),
+                   profile, None if repeats is None else int(repeats),
+                   tuple(str(o) for o in record.get("extra_overrides") or ()))
+
+    @property
+    def report(self) -> str:
+        """``hsmm-study report RESULTS --out OUT``."""
+        return _shell("hsmm-study", "report", self.results, "--out", self.out)
+
+    @property
+    def reproduce(self) -> str:
+        """The ``hsmm-study reproduce --fresh`` command that reruns the same plan."""
+        options = [] if self.profile == "full" else ["--profile", self.profile]
+        if self.repeats is not None:
+            options += ["--repeats", str(self.repeats)]
+        return _shell("hsmm-study", "reproduce", "--fresh", *options, "--results",
+                      self.results, "--out", self.out, *self.extra)
+
+    def make(self, target: str) -> str | None:
+        """``make report`` / ``make reproduce`` with the variables that give the same
+        command; None when make cannot (a profile, repeats or overrides other than the
+        Makefile's)."""
+        if target == "reproduce" and (self.profile != "full" or self.repeats is not None
+                                      or self.extra):
+            return None
+        variables = [f"RESULTS={shlex.quote(self.results)}"] if self.results != (
+            DEFAULT_RESULTS_DIR.as_posix()) else []
+        variables += [f"OUT={shlex.quote(self.out)}"] if self.out != "reports" else []
+        return " ".join(["make", target, *variables])
+
+    def steps(self, experiment: str) -> list[str]:
+        """The commands of the reproduction's steps that produce ``experiment``'s runs."""
+        return [step.command(Path(self.results))
+                for step in plan(self.profile, self.extra, self.repeats)
+                if step.experiment == experiment]
+
+
+def _shell(*parts: str) -> str:
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def reproduction_record(results_dir: Path) -> dict:
+    """The ``reproduce.json`` record of ``results_dir`` ({} when it has none)."""
+    path = Path(results_dir) / PLAN_FILE
+    if not path.is_file():
+        return {}
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON: {exc}") from None
 
 
 def figure_grid(nrows=1, ncols=1, figsize=(7.0, 4.0), **kwargs):

@@ -20,6 +20,8 @@ import pandas as pd
 #: Significant digits of every number shown in the report.
 DIGITS = 4
 MISSING_CELL = "–"
+#: Opens the list of a table's constant columns in its caption.
+CONSTANTS_PREFIX = "Same in every row:"
 
 
 @dataclass(frozen=True)
@@ -30,7 +32,11 @@ class Heading:
 
 @dataclass(frozen=True)
 class Paragraph:
+    """A paragraph (lines starting ``- `` make a list); ``alert`` marks a warning the
+    reader must not miss (a quote in Markdown, a red box in HTML)."""
+
     text: str
+    alert: bool = False
 
 
 @dataclass(frozen=True)
@@ -40,11 +46,22 @@ class Code:
 
 @dataclass(frozen=True)
 class Table:
-    """A formatted table; ``csv`` is its full-precision file relative to the report."""
+    """A formatted table; ``csv`` is its full-precision file relative to the report;
+    ``constants`` the ``(column, shown value)`` pairs of columns with one value in every
+    row, shown in the caption instead of as columns (:func:`split_constant_columns`)."""
 
     caption: str
     frame: pd.DataFrame
     csv: str
+    constants: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def full_caption(self) -> str:
+        """The caption followed by the constant columns (:data:`CONSTANTS_PREFIX`)."""
+        if not self.constants:
+            return self.caption
+        pairs = "; ".join(f"`{name}` = {value}" for name, value in self.constants)
+        return f"{self.caption.rstrip('. ')}. {CONSTANTS_PREFIX} {pairs}"
 
 
 @dataclass(frozen=True)
@@ -91,9 +108,43 @@ def format_number(value, digits: int = DIGITS) -> str:
     return f"{number:.{digits}g}"
 
 
+def _column_cell(value, digits: int, integral: bool) -> str:
+    if isinstance(value, int) and not isinstance(value, bool):
+        return str(value)  # counts and sizes exactly
+    if isinstance(value, float) and math.isfinite(value) and not (
+            integral and abs(value) < 10**digits):
+        text = f"{value:#.{digits}g}"  # '#' keeps trailing zeros: the same digits per cell
+        return text.replace(".e", "e").rstrip(".")
+    return format_number(value, digits)
+
+
+def format_column(values: pd.Series, digits: int = DIGITS) -> pd.Series:
+    """The cells of one column as text, with the same number of significant digits in
+    each: integers exactly (and a float column whose every value is a whole number below
+    ``10**digits``) as integers, every other float with ``digits`` significant digits
+    (trailing zeros kept, so ``0.5`` is ``0.5000`` beside ``0.1235``); text unchanged."""
+    floats = [v for v in values if isinstance(v, float) and math.isfinite(v)]
+    integral = all(v == int(v) for v in floats)
+    return values.map(lambda v: _column_cell(v, digits, integral)).astype(str)
+
+
 def format_frame(frame: pd.DataFrame, digits: int = DIGITS) -> pd.DataFrame:
-    """Every cell of ``frame`` as text (numbers through :func:`format_number`)."""
-    return frame.apply(lambda col: col.map(lambda v: format_number(v, digits))).astype(str)
+    """Every cell of ``frame`` as text, column by column (:func:`format_column`)."""
+    return frame.apply(lambda col: format_column(col, digits)).astype(str)
+
+
+def split_constant_columns(shown: pd.DataFrame) -> tuple[pd.DataFrame, tuple[tuple[str, str],
+                                                                            ...]]:
+    """``shown`` without its columns that show one value in every row, and those columns
+    as ``(name, value)`` pairs (for the caption). Tables of one row, and a table whose
+    every column is constant, are returned whole."""
+    if len(shown) < 2:
+        return shown, ()
+    constant = [c for c in shown.columns if shown[c].nunique(dropna=False) == 1]
+    if len(constant) == len(shown.columns):
+        return shown, ()
+    pairs = tuple((str(c), str(shown[c].iloc[0])) for c in constant)
+    return shown.drop(columns=constant), pairs
 
 
 def _escape_cell(text: str) -> str:
@@ -116,11 +167,12 @@ def to_markdown(blocks: list[Block]) -> str:
         if isinstance(block, Heading):
             out.append(f"{'#' * block.level} {block.text}")
         elif isinstance(block, Paragraph):
-            out.append(block.text)
+            out.append("> " + block.text.replace("\n", "\n> ") if block.alert else block.text)
         elif isinstance(block, Code):
             out.append(f"```\n{block.text}\n```")
         elif isinstance(block, Table):
-            out.append(f"*{block.caption}* (full precision: [`{block.csv}`]({block.csv}))\n\n"
+            out.append(f"*{block.full_caption}* (full precision: [`{block.csv}`]({block.csv}))"
+                       "\n\n"
                        + markdown_table(block.frame))
         elif isinstance(block, Figure):
             pdf = f" ([PDF]({block.pdf}))" if block.pdf else ""
@@ -144,25 +196,43 @@ def _inline_html(text: str) -> str:
     return text
 
 
-def _paragraph_html(text: str) -> str:
-    lines = text.splitlines()
+def _paragraph_html(block: Paragraph) -> str:
+    lines = block.text.splitlines()
     if lines and all(line.startswith("- ") for line in lines):
         items = "".join(f"<li>{_inline_html(line[2:])}</li>" for line in lines)
         return f"<ul>{items}</ul>"
-    return f"<p>{_inline_html(text)}</p>"
+    opening = '<p class="alert">' if block.alert else "<p>"
+    return f"{opening}{_inline_html(block.text)}</p>"
 
 
+#: The report's stylesheet. Screen: a 62rem text column; a table wider than it scrolls in
+#: its own container (``.table-wrap``), never the page. Print: A4 landscape, every table
+#: at the font size :func:`print_font_pt` gives it (``--print-font``), so no column is cut.
 _CSS = """body{font-family:system-ui,sans-serif;max-width:62rem;margin:2rem auto;padding:0 1rem;
-line-height:1.45;color:#222}table{border-collapse:collapse;margin:.5rem 0 1.5rem;font-size:.85rem}
-th,td{border:1px solid #ccc;padding:.2rem .5rem;text-align:right}th{background:#f3f3f3}
-td:first-child,th:first-child{text-align:left}img{max-width:100%}figure{margin:1rem 0 2rem}
+line-height:1.45;color:#222}table{border-collapse:collapse;margin:.5rem 0 1.5rem;font-size:.85rem;
+font-variant-numeric:tabular-nums}th,td{border:1px solid #ccc;padding:.2rem .5rem;text-align:right;
+vertical-align:top}td{white-space:nowrap}th{background:#f3f3f3}th.text,td.text{text-align:left;
+white-space:normal}img{max-width:100%;height:auto}figure{margin:1rem 0 2rem}
 figcaption,caption{font-style:italic;font-size:.9rem;text-align:left}code{background:#f3f3f3;
 padding:0 .2rem}pre{background:#f6f6f6;padding:.6rem;overflow-x:auto;font-size:.8rem}
-.table-wrap{max-width:100%;overflow-x:auto}th.text,td.text{text-align:left}
+.table-wrap{max-width:100%;overflow-x:auto}.alert{border-left:4px solid #c0392b;background:#fdf0ee;
+padding:.4rem .7rem}
 @page{size:A4 landscape;margin:10mm}
 @media print{body{max-width:none;margin:0;padding:0;font-size:9pt}.table-wrap{overflow:visible}
-table{font-size:6.5pt;width:100%}th,td{padding:1px 3px;overflow-wrap:anywhere}
-figure,tr{break-inside:avoid}img{max-width:100%;max-height:17cm}pre{white-space:pre-wrap}}"""
+table{font-size:var(--print-font,7pt);max-width:100%}caption{font-size:8pt}
+th,td{padding:1px 2px}th,td.text{overflow-wrap:anywhere}
+figure,tr{break-inside:avoid}img{max-width:100%;max-height:17cm;object-fit:contain}
+pre{white-space:pre-wrap;overflow-wrap:anywhere}}"""
+
+#: Printable width of an A4 landscape page with 10 mm margins, in points (277 mm).
+PRINT_WIDTH_PT = 277 / 25.4 * 72
+#: Largest and smallest font size of a printed table, in points.
+PRINT_FONT_PT = (7.5, 4.5)
+#: Below this size a printed table breaks its headers (at ``_``) and text cells instead.
+PRINT_FONT_PREFERRED_PT = 5.5
+#: Width of one character in em (DejaVu Sans digits are 0.64 em; a margin over that), and
+#: of a cell's padding and border in points.
+CHAR_EM, CELL_PAD_PT = 0.66, 5.5
 
 
 def _is_number(text: str) -> bool:
@@ -179,18 +249,57 @@ def text_columns(frame: pd.DataFrame) -> list[bool]:
             and frame[c].astype(str).ne(MISSING_CELL).any() for c in frame.columns]
 
 
+def _plain(text: str) -> str:
+    return re.sub(r"[`*]", "", str(text))
+
+
+def print_font_pt(frame: pd.DataFrame) -> float:
+    """The font size (pt) at which a formatted table fits the printed page's width: the
+    largest up to :data:`PRINT_FONT_PT`'s maximum at which it fits unbroken; when that is
+    below :data:`PRINT_FONT_PREFERRED_PT`, the size at which it fits with its headers
+    broken at ``_`` and its text cells at any character (numbers never break), down to
+    :data:`PRINT_FONT_PT`'s minimum."""
+    texts = text_columns(frame)
+    natural = shortest = 0.0
+    for column, is_text in zip(frame.columns, texts, strict=True):
+        cells = [_plain(v) for v in frame[column]]
+        header = _plain(column)
+        widest = max([len(header), *map(len, cells)])
+        parts = [len(p) + 1 for p in header.split("_")]
+        unbreakable = max([*parts, *(() if is_text else map(len, cells)), 1])
+        natural += widest * CHAR_EM
+        shortest += unbreakable * CHAR_EM
+    room = PRINT_WIDTH_PT - CELL_PAD_PT * len(frame.columns)
+    largest, smallest = PRINT_FONT_PT
+    fits_unbroken = room / max(natural, 1e-9)
+    if fits_unbroken >= PRINT_FONT_PREFERRED_PT:
+        return round(min(largest, fits_unbroken), 1)
+    fits_broken = room / max(shortest, 1e-9)
+    return round(max(smallest, fits_unbroken, min(PRINT_FONT_PREFERRED_PT, fits_broken)), 1)
+
+
+def _breakable(html_text: str) -> str:
+    """``html_text`` with a line-break opportunity after every ``_`` outside tags."""
+    parts = re.split(r"(<[^>]+>)", html_text)
+    return "".join(p if p.startswith("<") else p.replace("_", "_<wbr>") for p in parts)
+
+
 def _table_html(block: Table) -> str:
-    """A table in a horizontal-scroll container: text columns left-aligned, numbers right,
-    backticks in cells rendered as code."""
-    kinds = [' class="text"' if is_text else "" for is_text in text_columns(block.frame)]
-    head = "".join(f"<th{k}>{_inline_html(str(c))}</th>"
+    """A table in a horizontal-scroll container: text columns left-aligned, numbers right
+    (never broken), headers and text breakable after ``_``, backticks rendered as code,
+    its print font size (:func:`print_font_pt`) as ``--print-font``."""
+    texts = text_columns(block.frame)
+    kinds = [' class="text"' if is_text else "" for is_text in texts]
+    head = "".join(f"<th{k}>{_breakable(_inline_html(str(c)))}</th>"
                    for c, k in zip(block.frame.columns, kinds, strict=True))
-    rows = "".join("<tr>" + "".join(f"<td{k}>{_inline_html(str(v))}</td>"
-                                    for v, k in zip(row, kinds, strict=True)) + "</tr>"
-                   for row in block.frame.itertuples(index=False))
-    return (f'<div class="table-wrap"><table><caption>{_inline_html(block.caption)} (<code>'
-            f"{html.escape(block.csv)}</code>)</caption><thead><tr>{head}</tr></thead>"
-            f"<tbody>{rows}</tbody></table></div>")
+    rows = "".join("<tr>" + "".join(
+        f"<td{k}>{_breakable(_inline_html(str(v))) if k else _inline_html(str(v))}</td>"
+        for v, k in zip(row, kinds, strict=True)) + "</tr>"
+        for row in block.frame.itertuples(index=False))
+    font = print_font_pt(block.frame)
+    return (f'<div class="table-wrap"><table style="--print-font:{font:g}pt"><caption>'
+            f"{_inline_html(block.full_caption)} (<code>{html.escape(block.csv)}</code>)"
+            f"</caption><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table></div>")
 
 
 def to_html(blocks: list[Block], folder: Path, title: str) -> str:
@@ -200,7 +309,7 @@ def to_html(blocks: list[Block], folder: Path, title: str) -> str:
         if isinstance(block, Heading):
             body.append(f"<h{block.level}>{_inline_html(block.text)}</h{block.level}>")
         elif isinstance(block, Paragraph):
-            body.append(_paragraph_html(block.text))
+            body.append(_paragraph_html(block))
         elif isinstance(block, Code):
             body.append(f"<pre>{html.escape(block.text)}</pre>")
         elif isinstance(block, Table):

@@ -10,6 +10,7 @@ experiment's figures: it is split into one run per experiment.
 from __future__ import annotations
 
 import logging
+import os
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,22 +56,24 @@ class Run:
         return str((self.config.get("dataset") or {}).get("name", "unknown"))
 
     def command(self, relative_to: Path | None = None) -> str | None:
-        """The ``hsmm-study`` command that regenerates this run, or None without overrides."""
+        """The ``hsmm-study`` command that regenerates this run, or None without overrides;
+        its folder as typed from ``relative_to`` (:func:`shown_path`) when given."""
         if self.overrides is None:
             return None
         folder = self.parent if self.parent is not None else self.folder
-        if relative_to is not None:
-            folder = _relative(folder, relative_to)
-        parts = ["hsmm-study", *self.overrides, f"hydra.run.dir={folder.as_posix()}"]
+        shown = folder.as_posix() if relative_to is None else shown_path(folder, relative_to)
+        parts = ["hsmm-study", *self.overrides, f"hydra.run.dir={shown}"]
         return " ".join(shlex.quote(p) for p in parts)
 
 
-def _relative(path: Path, base: Path) -> Path:
+def shown_path(path: Path | str, base: Path | str) -> str:
+    """``path`` as typed in a command run from ``base``: relative to it (``..`` steps when
+    outside it) when the two share a folder below the file-system root, else absolute. A
+    relative ``path`` is taken relative to the working directory."""
     path, base = Path(path).resolve(), Path(base).resolve()
-    try:
-        return path.relative_to(base)
-    except ValueError:
-        return path
+    if os.path.commonpath([path, base]) == path.anchor:
+        return path.as_posix()
+    return Path(os.path.relpath(path, base)).as_posix()
 
 
 def _experiment_name(manifest: dict, folder: Path) -> str:

@@ -49,7 +49,55 @@ def test_markdown_tables_round_trip_with_pipes_and_captions():
     [(link, cells)] = parse_markdown_tables(text)
     assert link == "tables/t.csv"
     assert cells["name"].tolist() == ["a|b", "c"]
-    assert cells["value"].tolist() == ["0.5", MISSING_CELL]
+    assert cells["value"].tolist() == ["0.5000", MISSING_CELL]
+
+
+def test_columns_show_the_same_significant_digits_in_every_cell():
+    frame = pd.DataFrame({"mean": [0.5, 0.123456, 12.3456, 1.2e-10, 1234.0, float("nan")],
+                          "n": [1, 2, 25273499, 4, 5, 6],
+                          "whole": [0.0, 2.0, 3.0, 4.0, 5.0, float("nan")],
+                          "mixed": [1.0, 0.25, -0.45, 2.0, 3.0, 4.0]})
+    shown = format_frame(frame)
+    assert shown["mean"].tolist() == ["0.5000", "0.1235", "12.35", "1.200e-10", "1234",
+                                      MISSING_CELL]
+    assert shown["n"].tolist() == ["1", "2", "25273499", "4", "5", "6"]
+    assert shown["whole"].tolist() == ["0", "2", "3", "4", "5", MISSING_CELL]
+    assert shown["mixed"].tolist() == ["1.000", "0.2500", "-0.4500", "2.000", "3.000", "4.000"]
+    for column in ("mean", "mixed"):  # 4 significant digits in every finite cell
+        for text in shown[column]:
+            if text != MISSING_CELL:
+                digits = text.lstrip("-").split("e")[0].replace(".", "").lstrip("0")
+                assert len(digits) == 4 or text.startswith("0.") and len(digits) <= 4, text
+
+
+def test_constant_columns_move_into_the_caption_and_read_back(tmp_path):
+    from hsmm_study.report.context import Context
+
+    frame = pd.DataFrame({"height_offset": [-0.45, -0.45], "interaction": ["a", "b"],
+                          "self_transition": [0.0, 0.0], "note": [float("nan")] * 2,
+                          "mean": [0.5, 0.25]})
+    ctx = Context(runs={}, out_dir=tmp_path)
+    block = ctx.table(frame, "t", "Trial metrics")
+    assert list(block.frame.columns) == ["interaction", "mean"]
+    assert block.constants == (("height_offset", "-0.4500"), ("self_transition", "0"),
+                               ("note", MISSING_CELL))
+    text = to_markdown([block])
+    assert "*Trial metrics. Same in every row: `height_offset` = -0.4500; `self_transition` " \
+           "= 0; `note` = –* (full precision" in text
+    assert (tmp_path / "tables" / "t.md").read_text(encoding="utf-8").startswith(
+        block.full_caption + "\n")
+    assert list(pd.read_csv(tmp_path / "tables" / "t.csv").columns) == list(frame.columns)
+    [(link, cells)] = parse_markdown_tables(text)
+    assert link == "tables/t.csv"
+    assert cells.to_dict("list") == {"interaction": ["a", "b"], "mean": ["0.5000", "0.2500"],
+                                     "height_offset": ["-0.4500"] * 2,
+                                     "self_transition": ["0"] * 2, "note": [MISSING_CELL] * 2}
+    html = to_html([block], tmp_path, "title")
+    assert "Same in every row: <code>height_offset</code> = -0.4500;" in html
+    assert "<th>height_<wbr>offset</th>" not in html
+    # one row, or every column constant: nothing to move
+    assert ctx.table(frame.iloc[:1], "one", "c").constants == ()
+    assert ctx.table(frame[["height_offset", "note"]], "all", "c").constants == ()
 
 
 def test_html_embeds_figures_and_escapes_text(tmp_path):
@@ -70,10 +118,36 @@ def test_html_tables_scroll_align_text_left_and_render_code(tmp_path):
     frame = format_frame(pd.DataFrame({"model": ["`hsmm`", "hmm"], "p": [0.5, float("nan")],
                                        "note": [MISSING_CELL, "ok"]}))
     html = to_html([Table("cap", frame, "tables/t.csv")], tmp_path, "title")
-    assert '<div class="table-wrap"><table>' in html and "</table></div>" in html
+    assert '<div class="table-wrap"><table style="--print-font:' in html
+    assert "</table></div>" in html
     assert '<th class="text">model</th><th>p</th><th class="text">note</th>' in html
-    assert '<td class="text"><code>hsmm</code></td><td>0.5</td>' in html
+    assert '<td class="text"><code>hsmm</code></td><td>0.5000</td>' in html
     assert "@media print" in html and "overflow-x:auto" in html
+
+
+def test_wide_tables_print_in_smaller_type_and_break_headers_not_numbers(tmp_path):
+    from hsmm_study.report.document import PRINT_FONT_PT, print_font_pt
+
+    narrow = format_frame(pd.DataFrame({"interaction": ["hand_wave"], "mean_diff": [0.5]}))
+    wide = format_frame(pd.DataFrame({f"metric_number_{i}": [-13.9612 * i] for i in range(24)}
+                                     | {"controller": ["hard_coded"]}))
+    assert print_font_pt(narrow) == PRINT_FONT_PT[0]
+    assert PRINT_FONT_PT[1] <= print_font_pt(wide) < print_font_pt(narrow)
+    html = to_html([Table("cap", wide, "tables/w.csv")], tmp_path, "title")
+    assert f'<table style="--print-font:{print_font_pt(wide):g}pt">' in html
+    assert "<th>metric_<wbr>number_<wbr>3</th>" in html
+    assert "<td>-41.88</td>" in html  # numbers carry no break opportunity
+    assert '<td class="text">hard_<wbr>coded</td>' in html
+    assert "table{font-size:var(--print-font" in html
+
+
+def test_alert_paragraphs_stand_out_in_both_formats(tmp_path):
+    blocks = [Paragraph("**Uncommitted changes:** run a", alert=True), Paragraph("plain")]
+    assert to_markdown(blocks) == "> **Uncommitted changes:** run a\n\nplain\n"
+    html = to_html(blocks, tmp_path, "title")
+    assert '<p class="alert"><strong>Uncommitted changes:</strong> run a</p><p>' not in html
+    assert '<p class="alert"><strong>Uncommitted changes:</strong> run a</p>' in html
+    assert "<p>plain</p>" in html
 
 
 def test_colours_are_shared_and_validated():

@@ -172,8 +172,10 @@ def test_markdown_numbers_equal_the_csv_tables(built):
     assert len(linked) >= 15
     for link, cells in linked:
         csv = pd.read_csv(out / link, keep_default_na=True)
-        assert list(cells.columns) == list(csv.columns), link
+        # the caption's constant columns come back (after the shown ones) in the parse
+        assert sorted(cells.columns) == sorted(csv.columns), link
         assert len(cells) == len(csv), link
+        cells = cells[list(csv.columns)]
         for column in csv.columns:
             for shown, value in zip(cells[column], csv[column], strict=True):
                 assert _cells_equal(shown, value), (link, column, shown, value)
@@ -200,7 +202,7 @@ def test_accuracy_in_markdown_equals_the_runs_results(built):
         assert float(row.overall) == pytest.approx(value, rel=5e-4, abs=1e-9)
     # the reference's percentages sit beside the majority-vote rows only
     majority = shown[shown["classifier"] == "majority_vote"]
-    assert majority["paper_overall"].tolist()[:2] == ["49.3", "71.1"]
+    assert majority["paper_overall"].astype(float).tolist()[:2] == [49.3, 71.1]
     assert set(shown.loc[shown["classifier"] != "majority_vote", "paper_overall"]) == {
         MISSING_CELL}
 
@@ -271,7 +273,7 @@ def test_html_is_self_contained(built):
     assert n_figures >= 15
     assert html.count('src="data:image/png;base64,') == n_figures
     assert 'src="figures/' not in html
-    assert html.count("<table>") == len(parse_markdown_tables(markdown))
+    assert html.count("<table ") == len(parse_markdown_tables(markdown))
 
 
 @pytest.mark.slow
