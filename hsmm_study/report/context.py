@@ -88,7 +88,7 @@ class Context:
         """Write ``frame`` as ``tables/name.csv`` (full precision, every column) and
         ``.md`` (formatted; columns with one value in every row named in the caption)."""
         csv = atomic_write_csv(frame, self.out_dir / TABLES / f"{name}.csv")
-        shown, constants = split_constant_columns(format_frame(frame))
+        shown, constants = split_constant_columns(frame, format_frame(frame))
         block = Table(caption, shown, self._record(csv), constants)
         md = atomic_write_text(self.out_dir / TABLES / f"{name}.md",
                                f"{block.full_caption}\n\n{markdown_table(shown)}\n")

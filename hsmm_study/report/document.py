@@ -133,17 +133,19 @@ def format_frame(frame: pd.DataFrame, digits: int = DIGITS) -> pd.DataFrame:
     return frame.apply(lambda col: format_column(col, digits)).astype(str)
 
 
-def split_constant_columns(shown: pd.DataFrame) -> tuple[pd.DataFrame, tuple[tuple[str, str],
-                                                                            ...]]:
-    """``shown`` without its columns that show one value in every row, and those columns
-    as ``(name, value)`` pairs (for the caption). Tables of one row, and a table whose
-    every column is constant, are returned whole."""
+def split_constant_columns(frame: pd.DataFrame, shown: pd.DataFrame,
+                           digits: int = DIGITS) -> tuple[pd.DataFrame,
+                                                          tuple[tuple[str, str], ...]]:
+    """``shown`` (``frame`` formatted) without the columns that show one value in every
+    row, and those columns as ``(name, value)`` pairs for the caption (the value through
+    :func:`format_number`: no column to keep its digits consistent with). Tables of one
+    row, and a table whose every column is constant, are returned whole."""
     if len(shown) < 2:
         return shown, ()
     constant = [c for c in shown.columns if shown[c].nunique(dropna=False) == 1]
     if len(constant) == len(shown.columns):
         return shown, ()
-    pairs = tuple((str(c), str(shown[c].iloc[0])) for c in constant)
+    pairs = tuple((str(c), format_number(frame[c].iloc[0], digits)) for c in constant)
     return shown.drop(columns=constant), pairs
 
 
@@ -213,22 +215,25 @@ line-height:1.45;color:#222}table{border-collapse:collapse;margin:.5rem 0 1.5rem
 font-variant-numeric:tabular-nums}th,td{border:1px solid #ccc;padding:.2rem .5rem;text-align:right;
 vertical-align:top}td{white-space:nowrap}th{background:#f3f3f3}th.text,td.text{text-align:left;
 white-space:normal}img{max-width:100%;height:auto}figure{margin:1rem 0 2rem}
-figcaption,caption{font-style:italic;font-size:.9rem;text-align:left}code{background:#f3f3f3;
+figcaption{font-style:italic;font-size:.9rem;text-align:left}figure.table{margin:.5rem 0 1.5rem}
+figure.table table{margin:.2rem 0 0}code{background:#f3f3f3;
 padding:0 .2rem}pre{background:#f6f6f6;padding:.6rem;overflow-x:auto;font-size:.8rem}
 .table-wrap{max-width:100%;overflow-x:auto}.alert{border-left:4px solid #c0392b;background:#fdf0ee;
 padding:.4rem .7rem}
 @page{size:A4 landscape;margin:10mm}
 @media print{body{max-width:none;margin:0;padding:0;font-size:9pt}.table-wrap{overflow:visible}
-table{font-size:var(--print-font,7pt);max-width:100%}caption{font-size:8pt}
-th,td{padding:1px 2px}th,td.text{overflow-wrap:anywhere}
-figure,tr{break-inside:avoid}img{max-width:100%;max-height:17cm;object-fit:contain}
+table{font-size:var(--print-font,7pt);max-width:100%}figure.table figcaption{font-size:8pt;
+break-after:avoid}
+th,td{padding:1px 2px}th{overflow-wrap:anywhere}
+figure:not(.table),tr{break-inside:avoid}img{max-width:100%;max-height:17cm;object-fit:contain}
 pre{white-space:pre-wrap;overflow-wrap:anywhere}}"""
 
 #: Printable width of an A4 landscape page with 10 mm margins, in points (277 mm).
 PRINT_WIDTH_PT = 277 / 25.4 * 72
 #: Largest and smallest font size of a printed table, in points.
 PRINT_FONT_PT = (7.5, 4.5)
-#: Below this size a printed table breaks its headers (at ``_``) and text cells instead.
+#: Below this size a printed table breaks its headers (at ``_``) and text cells (at spaces)
+#: instead of getting smaller.
 PRINT_FONT_PREFERRED_PT = 5.5
 #: Width of one character in em (DejaVu Sans digits are 0.64 em; a margin over that), and
 #: of a cell's padding and border in points.
@@ -257,7 +262,7 @@ def print_font_pt(frame: pd.DataFrame) -> float:
     """The font size (pt) at which a formatted table fits the printed page's width: the
     largest up to :data:`PRINT_FONT_PT`'s maximum at which it fits unbroken; when that is
     below :data:`PRINT_FONT_PREFERRED_PT`, the size at which it fits with its headers
-    broken at ``_`` and its text cells at any character (numbers never break), down to
+    broken at ``_`` and its text cells at spaces (numbers and words never break), down to
     :data:`PRINT_FONT_PT`'s minimum."""
     texts = text_columns(frame)
     natural = shortest = 0.0
@@ -266,7 +271,8 @@ def print_font_pt(frame: pd.DataFrame) -> float:
         header = _plain(column)
         widest = max([len(header), *map(len, cells)])
         parts = [len(p) + 1 for p in header.split("_")]
-        unbreakable = max([*parts, *(() if is_text else map(len, cells)), 1])
+        words = [len(w) for cell in cells for w in (cell.split() if is_text else [cell])]
+        unbreakable = max([*parts, *words, 1])
         natural += widest * CHAR_EM
         shortest += unbreakable * CHAR_EM
     room = PRINT_WIDTH_PT - CELL_PAD_PT * len(frame.columns)
@@ -285,21 +291,22 @@ def _breakable(html_text: str) -> str:
 
 
 def _table_html(block: Table) -> str:
-    """A table in a horizontal-scroll container: text columns left-aligned, numbers right
-    (never broken), headers and text breakable after ``_``, backticks rendered as code,
-    its print font size (:func:`print_font_pt`) as ``--print-font``."""
+    """A table under its caption, in a horizontal-scroll container (the caption stays in
+    the text column): text columns left-aligned, numbers right (never broken), headers
+    breakable after ``_``, backticks rendered as code, its print font size
+    (:func:`print_font_pt`) as ``--print-font``."""
     texts = text_columns(block.frame)
     kinds = [' class="text"' if is_text else "" for is_text in texts]
     head = "".join(f"<th{k}>{_breakable(_inline_html(str(c)))}</th>"
                    for c, k in zip(block.frame.columns, kinds, strict=True))
-    rows = "".join("<tr>" + "".join(
-        f"<td{k}>{_breakable(_inline_html(str(v))) if k else _inline_html(str(v))}</td>"
-        for v, k in zip(row, kinds, strict=True)) + "</tr>"
-        for row in block.frame.itertuples(index=False))
+    rows = "".join("<tr>" + "".join(f"<td{k}>{_inline_html(str(v))}</td>"
+                                    for v, k in zip(row, kinds, strict=True)) + "</tr>"
+                   for row in block.frame.itertuples(index=False))
     font = print_font_pt(block.frame)
-    return (f'<div class="table-wrap"><table style="--print-font:{font:g}pt"><caption>'
-            f"{_inline_html(block.full_caption)} (<code>{html.escape(block.csv)}</code>)"
-            f"</caption><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table></div>")
+    return (f'<figure class="table"><figcaption>{_inline_html(block.full_caption)} (<code>'
+            f'{html.escape(block.csv)}</code>)</figcaption><div class="table-wrap">'
+            f'<table style="--print-font:{font:g}pt"><thead><tr>{head}</tr></thead>'
+            f"<tbody>{rows}</tbody></table></div></figure>")
 
 
 def to_html(blocks: list[Block], folder: Path, title: str) -> str:

@@ -86,10 +86,11 @@ def dirty_warning(entries: list[dict]) -> Paragraph | None:
     dirty = [e["folder"] for e in entries if e["git_dirty"]]
     if not dirty:
         return None
-    return Paragraph(
-        f"**Uncommitted changes:** {len(dirty)} of {len(entries)} run(s) were made from a "
-        "checkout with uncommitted changes, so their recorded commit does not pin the code "
-        f"that made them: {', '.join(f'`{d}`' for d in dirty)}.", alert=True)
+    which = (f"all {len(entries)} runs were" if len(dirty) == len(entries) else
+             f"{len(dirty)} of {len(entries)} runs ({', '.join(f'`{d}`' for d in dirty)}) were")
+    return Paragraph(f"**Uncommitted changes:** {which} made from a checkout with uncommitted "
+                     "changes, so their recorded commit does not pin the code that made them.",
+                     alert=True)
 
 
 def _duration(seconds: float) -> str:

@@ -79,10 +79,10 @@ def test_constant_columns_move_into_the_caption_and_read_back(tmp_path):
     ctx = Context(runs={}, out_dir=tmp_path)
     block = ctx.table(frame, "t", "Trial metrics")
     assert list(block.frame.columns) == ["interaction", "mean"]
-    assert block.constants == (("height_offset", "-0.4500"), ("self_transition", "0"),
+    assert block.constants == (("height_offset", "-0.45"), ("self_transition", "0"),
                                ("note", MISSING_CELL))
     text = to_markdown([block])
-    assert "*Trial metrics. Same in every row: `height_offset` = -0.4500; `self_transition` " \
+    assert "*Trial metrics. Same in every row: `height_offset` = -0.45; `self_transition` " \
            "= 0; `note` = –* (full precision" in text
     assert (tmp_path / "tables" / "t.md").read_text(encoding="utf-8").startswith(
         block.full_caption + "\n")
@@ -90,10 +90,10 @@ def test_constant_columns_move_into_the_caption_and_read_back(tmp_path):
     [(link, cells)] = parse_markdown_tables(text)
     assert link == "tables/t.csv"
     assert cells.to_dict("list") == {"interaction": ["a", "b"], "mean": ["0.5000", "0.2500"],
-                                     "height_offset": ["-0.4500"] * 2,
+                                     "height_offset": ["-0.45"] * 2,
                                      "self_transition": ["0"] * 2, "note": [MISSING_CELL] * 2}
     html = to_html([block], tmp_path, "title")
-    assert "Same in every row: <code>height_offset</code> = -0.4500;" in html
+    assert "Same in every row: <code>height_offset</code> = -0.45;" in html
     assert "<th>height_<wbr>offset</th>" not in html
     # one row, or every column constant: nothing to move
     assert ctx.table(frame.iloc[:1], "one", "c").constants == ()
@@ -137,7 +137,7 @@ def test_wide_tables_print_in_smaller_type_and_break_headers_not_numbers(tmp_pat
     assert f'<table style="--print-font:{print_font_pt(wide):g}pt">' in html
     assert "<th>metric_<wbr>number_<wbr>3</th>" in html
     assert "<td>-41.88</td>" in html  # numbers carry no break opportunity
-    assert '<td class="text">hard_<wbr>coded</td>' in html
+    assert '<td class="text">hard_coded</td>' in html  # breaks only where printing needs
     assert "table{font-size:var(--print-font" in html
 
 

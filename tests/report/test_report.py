@@ -18,16 +18,11 @@ from hsmm_study.report.build import REPORT_HTML, REPORT_MD, artefact_main, build
 from hsmm_study.report.document import MISSING_CELL, format_number
 from hsmm_study.report.runs import find_runs
 from hsmm_study.report.sections import artefacts
-from hsmm_study.reproduction import REPO_ROOT, plan, run_plan
+from hsmm_study.reproduction import REPO_ROOT, plan
 from hsmm_study.results import RESULTS_FILE, atomic_write_csv
 from tests.report.markdown import parse_markdown_tables
-from tests.runs import compose_configs, run_step_inprocess
+from tests.runs import compose_configs
 
-#: Tiny settings: 2 repeats, 5 EM iterations, 6 synthetic demos per interaction, one short
-#: Pepper trial per interaction at the natural height.
-TINY = ("model.n_iter=5", "dataset.n_demos_per_interaction=6", "sim.max_test_demos=1",
-        "sim.max_seconds=3.0", "sim.height_offsets=[0.0]", "sim.control_rate_hz=30.0",
-        "sim.physics_rate_hz=120.0")
 SECTION_TITLES = ("Key results", "Limitations", "Method and data", "Hyperparameters",
                   "Regularisation", "Trained models",
                   "Model comparison", "Classifier accuracy", "HSMM vs HMM on noise",
@@ -67,33 +62,6 @@ EXPECTED_FILES = {
                    "figures/study_would_repeat.png"],
     "Reproducibility": ["tables/runs.csv", "tables/versions.csv"],
 }
-
-
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """Run every available experiment tiny on synthetic data, then build the report."""
-    root = tmp_path_factory.mktemp("report")
-    results, out = root / "results", root / "reports"
-    record = run_plan(results, "quick", extra=TINY, repeats=2, runner=run_step_inprocess)
-    build_report(results, out)
-    return results, out, record
-
-
-#: The cheapest step of the plan: the fast tests build the report from it alone.
-SMALL_STEPS = ("model_inspection_handshake",)
-
-
-@pytest.fixture(scope="module")
-def built_small(tmp_path_factory):
-    """The cheapest step of the quick plan run tiny in process, then the report of it."""
-    root = tmp_path_factory.mktemp("report_small")
-    results, out = root / "results", root / "reports"
-    steps = [s for s in plan("quick", extra=TINY, repeats=1) if s.name in SMALL_STEPS]
-    assert [s.name for s in steps] == list(SMALL_STEPS)
-    for step in steps:
-        assert run_step_inprocess(step, results / step.name) == 0
-    build_report(results, out)
-    return results, out
 
 
 def _check_section_files(markdown: str, out: Path, files_by_section: dict) -> None:
