@@ -253,11 +253,13 @@ def run_table(runs: list[Run], filename: str) -> pd.DataFrame:
                        len(runs), runs[-1].experiment, runs[-1].folder)
     path = runs[-1].folder / filename
     if not path.is_file():
-        raise MissingTable(f"{path} is missing (rerun {runs[-1].experiment} with this "
-                           "version to write it)")
+        command = runs[-1].command(REPO_ROOT)
+        how = f": `{command}` from the repository root" if command else ""
+        raise MissingTable(f"{shown_path(path, REPO_ROOT)} is missing (rerun "
+                           f"{runs[-1].experiment} with this version to write it{how})")
     table = pd.read_csv(path)
     try:
-        check_current_columns(table.columns, str(path))
+        check_current_columns(table.columns, shown_path(path, REPO_ROOT))
     except ValueError as exc:
         raise MissingTable(str(exc)) from None
     return table

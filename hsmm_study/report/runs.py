@@ -123,7 +123,8 @@ def find_runs(results_dir: Path) -> dict[str, list[Run]]:
     results_dir = Path(results_dir)
     if not results_dir.is_dir():
         raise ValueError(f"results_dir must be a folder of collected runs; {results_dir} is "
-                         "not a folder")
+                         "not a folder (run the experiments first: `hsmm-study reproduce "
+                         "--results FOLDER`, or pass the folder your runs are in)")
     candidates = sorted({p.parent for p in results_dir.rglob(RESULTS_FILE)}
                         | {p.parent for p in results_dir.rglob(MANIFEST_FILE)})
     runs: dict[str, list[Run]] = {}
