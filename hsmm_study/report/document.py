@@ -15,6 +15,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 #: Significant digits of every number shown in the report.
@@ -96,7 +97,7 @@ def format_number(value, digits: int = DIGITS) -> str:
     """``value`` with ``digits`` significant digits; integers as integers; NaN as ``–``."""
     if value is None or isinstance(value, str):
         return MISSING_CELL if value is None else value
-    if isinstance(value, bool):
+    if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
     number = float(value)
     if math.isnan(number):
@@ -133,19 +134,25 @@ def format_frame(frame: pd.DataFrame, digits: int = DIGITS) -> pd.DataFrame:
     return frame.apply(lambda col: format_column(col, digits)).astype(str)
 
 
+def _constant_cell(value, digits: int) -> str:
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        return str(int(value))
+    return format_number(value, digits)
+
+
 def split_constant_columns(frame: pd.DataFrame, shown: pd.DataFrame,
                            digits: int = DIGITS) -> tuple[pd.DataFrame,
                                                           tuple[tuple[str, str], ...]]:
     """``shown`` (``frame`` formatted) without the columns that show one value in every
-    row, and those columns as ``(name, value)`` pairs for the caption (the value through
-    :func:`format_number`: no column to keep its digits consistent with). Tables of one
+    row, and those columns as ``(name, value)`` pairs for the caption (an integer exactly,
+    else through :func:`format_number`: no column to keep its digits consistent with). Tables of one
     row, and a table whose every column is constant, are returned whole."""
     if len(shown) < 2:
         return shown, ()
     constant = [c for c in shown.columns if shown[c].nunique(dropna=False) == 1]
     if len(constant) == len(shown.columns):
         return shown, ()
-    pairs = tuple((str(c), format_number(frame[c].iloc[0], digits)) for c in constant)
+    pairs = tuple((str(c), _constant_cell(frame[c].iloc[0], digits)) for c in constant)
     return shown.drop(columns=constant), pairs
 
 

@@ -130,7 +130,7 @@ def _environment_table(ctx: Context, entries: list[dict]) -> list[Block]:
     if not records:
         return []
     return [ctx.table(pd.DataFrame(records), "versions", "Python, platform and package "
-                      "versions recorded by the runs (several values: the runs differ)")]
+                      "versions recorded by the runs (a cell lists several when they differ)")]
 
 
 def _inputs_table(ctx: Context, entries: list[dict]) -> list[Block]:

@@ -36,7 +36,7 @@ def test_format_number_keeps_four_significant_digits(value):
 def test_format_number_special_values():
     assert format_number(float("nan")) == MISSING_CELL
     assert format_number(None) == MISSING_CELL
-    assert format_number(True) == "yes"
+    assert format_number(True) == "yes" and format_number(np.False_) == "no"
     assert format_number(7) == "7"
     assert format_number(float("inf")) == "inf"
 
@@ -70,12 +70,20 @@ def test_columns_show_the_same_significant_digits_in_every_cell():
                 assert len(digits) == 4 or text.startswith("0.") and len(digits) <= 4, text
 
 
+def ctx_constants(frame, folder):
+    from hsmm_study.report.context import Context
+
+    return Context(runs={}, out_dir=folder).table(frame, "c", "caption").constants
+
+
 def test_constant_columns_move_into_the_caption_and_read_back(tmp_path):
     from hsmm_study.report.context import Context
 
     frame = pd.DataFrame({"height_offset": [-0.45, -0.45], "interaction": ["a", "b"],
                           "self_transition": [0.0, 0.0], "note": [float("nan")] * 2,
                           "mean": [0.5, 0.25]})
+    extra = pd.DataFrame({"flag": [True, True], "size": [25273499, 25273499], "k": [1, 2]})
+    assert ctx_constants(extra, tmp_path) == (("flag", "yes"), ("size", "25273499"))
     ctx = Context(runs={}, out_dir=tmp_path)
     block = ctx.table(frame, "t", "Trial metrics")
     assert list(block.frame.columns) == ["interaction", "mean"]
