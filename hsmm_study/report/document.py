@@ -231,7 +231,7 @@ padding:.4rem .7rem}
 @media print{body{max-width:none;margin:0;padding:0;font-size:9pt}.table-wrap{overflow:visible}
 table{font-size:var(--print-font,7pt);max-width:100%}figure.table figcaption{font-size:8pt;
 break-after:avoid}
-th,td{padding:1px 2px}th{overflow-wrap:anywhere}
+th,td{padding:1px 2px}
 figure:not(.table),tr{break-inside:avoid}img{max-width:100%;max-height:17cm;object-fit:contain}
 pre{white-space:pre-wrap;overflow-wrap:anywhere}}"""
 
@@ -245,6 +245,8 @@ PRINT_FONT_PREFERRED_PT = 5.5
 #: Width of one character in em (DejaVu Sans digits are 0.64 em; a margin over that), and
 #: of a cell's padding and border in points.
 CHAR_EM, CELL_PAD_PT = 0.66, 5.5
+#: Characters per line of a printed text cell of several words (it wraps at spaces).
+TEXT_WRAP_CHARS = 40
 
 
 def _is_number(text: str) -> bool:
@@ -276,10 +278,13 @@ def print_font_pt(frame: pd.DataFrame) -> float:
     for column, is_text in zip(frame.columns, texts, strict=True):
         cells = [_plain(v) for v in frame[column]]
         header = _plain(column)
-        widest = max([len(header), *map(len, cells)])
         parts = [len(p) + 1 for p in header.split("_")]
         words = [len(w) for cell in cells for w in (cell.split() if is_text else [cell])]
         unbreakable = max([*parts, *words, 1])
+        longest = max(map(len, cells), default=0)
+        if is_text:  # prose wraps at spaces anyway: a column of TEXT_WRAP_CHARS suffices
+            longest = min(longest, max(TEXT_WRAP_CHARS, unbreakable))
+        widest = max(len(header), longest)
         natural += widest * CHAR_EM
         shortest += unbreakable * CHAR_EM
     room = PRINT_WIDTH_PT - CELL_PAD_PT * len(frame.columns)

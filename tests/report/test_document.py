@@ -140,6 +140,8 @@ def test_wide_tables_print_in_smaller_type_and_break_headers_not_numbers(tmp_pat
     wide = format_frame(pd.DataFrame({f"metric_number_{i}": [-13.9612 * i] for i in range(24)}
                                      | {"controller": ["hard_coded"]}))
     assert print_font_pt(narrow) == PRINT_FONT_PT[0]
+    prose = format_frame(pd.DataFrame({"run": ["a"], "data": [" ".join(["recorded"] * 60)]}))
+    assert print_font_pt(prose) == PRINT_FONT_PT[0]  # prose wraps at spaces: no smaller type
     assert PRINT_FONT_PT[1] <= print_font_pt(wide) < print_font_pt(narrow)
     html = to_html([Table("cap", wide, "tables/w.csv")], tmp_path, "title")
     assert f'<table style="--print-font:{print_font_pt(wide):g}pt">' in html
