@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import io
+import os
+import stat
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -58,13 +61,60 @@ def decoding_error(path: Path, error: UnicodeDecodeError, encoding: str | None,
                       f"{error.start}); {hint}")
 
 
-def read_text(path: Path, encoding: str | None = None, option: str = "encoding") -> str:
-    """The text of ``path`` in ``encoding`` (None: UTF-8, a byte-order mark allowed); an
-    undecodable file is a ``ValueError`` from :func:`decoding_error`."""
+def _kind(mode: int) -> str:
+    kinds = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+             (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+             (stat.S_ISSOCK, "a socket"))
+    return next((name for test, name in kinds if test(mode)), "not a regular file")
+
+
+def open_regular(path: Path, what: str = "input file") -> BinaryIO:
+    """``path`` opened for reading in binary mode when it is a regular file (a symlink to one
+    is followed); a missing file, a directory, FIFO, device or socket is a ``ValueError``
+    naming it and ``what`` it should be. The file is opened without blocking and checked
+    on the open descriptor, so a FIFO never hangs and ``/dev/zero`` is never read."""
+    path = Path(path)
     try:
-        return Path(path).read_text(encoding=encoding or "utf-8-sig")
-    except UnicodeDecodeError as error:
-        raise decoding_error(path, error, encoding, option) from error
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError as error:
+        raise ValueError(f"{what} not found: {path.resolve()}") from error
+    except OSError as error:
+        raise ValueError(f"cannot open {what} {path}: {error.strerror}") from error
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        raise ValueError(f"{path} is {_kind(mode)}; the {what} must be a regular file "
+                         "(FIFOs, devices and sockets are never read)")
+    return os.fdopen(fd, "rb")
+
+
+def regular_file(path: Path, what: str = "input file") -> Path:
+    """``path`` when :func:`open_regular` accepts it (the ``ValueError`` otherwise)."""
+    open_regular(path, what).close()
+    return Path(path)
+
+
+def unicode_error(path: Path, error: UnicodeError, encoding: str | None,
+                  option: str | None = "encoding") -> ValueError:
+    """The ``ValueError`` naming ``path`` for any failure to decode it: a
+    ``UnicodeDecodeError`` through :func:`decoding_error` (line and byte), another
+    ``UnicodeError`` (e.g. "UTF-16 stream does not start with BOM") with the encoding used."""
+    if isinstance(error, UnicodeDecodeError):
+        return decoding_error(path, error, encoding, option)
+    hint = f"; pass the file's encoding as {option}=..." if option else ": save it as UTF-8"
+    return ValueError(f"{path}: not valid {encoding or 'utf-8'} text ({error}){hint}")
+
+
+def read_text(path: Path, encoding: str | None = None, option: str = "encoding",
+              what: str = "input file") -> str:
+    """The text of the regular file ``path`` (:func:`open_regular`) in ``encoding`` (None:
+    UTF-8, a byte-order mark allowed); an undecodable file is a ``ValueError`` naming it
+    (:func:`unicode_error`)."""
+    try:
+        with io.TextIOWrapper(open_regular(path, what), encoding=encoding or "utf-8-sig") as text:
+            return text.read()  # universal newlines, as Path.read_text
+    except UnicodeError as error:
+        raise unicode_error(path, error, encoding, option) from error
     except LookupError as error:
         raise ValueError(f"{path}: unknown {option} {encoding!r} ({error})") from error
 

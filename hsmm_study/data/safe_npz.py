@@ -13,6 +13,7 @@ from __future__ import annotations
 import io
 import pickle
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,7 +21,7 @@ import numpy as np
 from omegaconf import MISSING
 
 from hsmm_study.config_rules import rule
-from hsmm_study.data.core import existing_path
+from hsmm_study.data.core import existing_path, open_regular
 
 _ALLOWED = {
     ("numpy", "ndarray"),
@@ -97,6 +98,10 @@ def _read_member(data: bytes, where: str) -> np.ndarray:
 TRAIN_TEST_KEYS = ("train_data", "train_labels", "test_data", "test_labels")
 #: Largest uncompressed member read by default (the published files' largest is ~5 MB).
 MAX_MEMBER_BYTES = 256 * 2**20
+#: Bytes inflated per step of the streaming member reader.
+READ_BLOCK = 1 << 20
+#: What a damaged archive raises while a member is inflated and its CRC checked.
+_CORRUPT_ZIP_ERRORS = (zlib.error, zipfile.BadZipFile, EOFError, NotImplementedError)
 
 
 def load_train_test(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -116,18 +121,42 @@ def load_train_test(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
     return out
 
 
+def _inflate(archive: zipfile.ZipFile, member: str, limit: int, path: Path) -> bytes:
+    """The uncompressed bytes of ``member``, inflated block by block and refused as soon as
+    they pass ``limit``, whatever size its header declares; a deflate or CRC error is a
+    ``ValueError`` "file F is corrupt (member M)"."""
+    blocks, total = [], 0
+    try:
+        with archive.open(member) as stream:
+            while block := stream.read(READ_BLOCK):
+                total += len(block)
+                if total > limit:
+                    raise ValueError(
+                        f"{path} member {member!r}: more than {limit} bytes uncompressed, "
+                        f"above the limit (max_member_bytes); refusing to read it")
+                blocks.append(block)
+    except _CORRUPT_ZIP_ERRORS as error:
+        raise ValueError(f"file {path} is corrupt (member {member!r}): "
+                         f"{type(error).__name__}: {error}") from error
+    return b"".join(blocks)
+
+
 def load_npz(path: str | Path, keys=None,
              max_member_bytes: int = MAX_MEMBER_BYTES) -> dict[str, np.ndarray]:
     """The members ``keys`` (None: every member) of an ``.npz`` file; object arrays go
-    through the restricted unpickler. Only the named members are read; a missing key, or a
-    member whose uncompressed size exceeds ``max_member_bytes``, is a ``ValueError`` naming
-    the file and the member (and the size) before anything is decompressed."""
+    through the restricted unpickler. Only a regular file is opened
+    (:func:`~hsmm_study.data.core.open_regular`) and only the named members are read; a
+    missing key, or a member whose uncompressed size exceeds ``max_member_bytes`` (as its
+    header declares, before anything is inflated, or as it inflates), is a ``ValueError``
+    naming the file and the member, and so is a member whose data or CRC is corrupt."""
     path = Path(path)
+    handle = open_regular(path, ".npz archive")
     try:
-        archive = zipfile.ZipFile(path)
-    except (OSError, zipfile.BadZipFile) as error:
+        archive = zipfile.ZipFile(handle)
+    except (OSError, zipfile.BadZipFile, EOFError) as error:
+        handle.close()
         raise ValueError(f"cannot open {path} as an .npz archive: {error}") from error
-    with archive:
+    with handle, archive:
         members = {(m[:-4] if m.endswith(".npy") else m): m for m in archive.namelist()}
         if keys is not None:
             missing = [key for key in keys if key not in members]
@@ -143,7 +172,8 @@ def load_npz(path: str | Path, keys=None,
                     f"{path} member {member!r}: {size} bytes uncompressed, above the limit of "
                     f"{max_member_bytes} bytes (max_member_bytes); refusing to read it"
                 )
-            out[key] = _read_member(archive.read(member), f"{path} member {member!r}")
+            data = _inflate(archive, member, max_member_bytes, path)
+            out[key] = _read_member(data, f"{path} member {member!r}")
     return out
 
 

@@ -1,0 +1,123 @@
+"""Issue 22, the data side: hostile and careless inputs to the readers (special files,
+damaged archives, short rows, odd values, bad segments) are refused with one-line
+ValueErrors naming the file and the line, column, member or key."""
+
+import io
+import os
+import struct
+import subprocess
+import sys
+import tracemalloc
+import zipfile
+
+import numpy as np
+import pytest
+
+from hsmm_study.data.safe_npz import load_npz
+
+
+def _one_line(error: pytest.ExceptionInfo) -> str:
+    message = str(error.value)
+    assert isinstance(error.value, ValueError) and "\n" not in message
+    return message
+
+
+# --------------------------------------------------------------------------- special files
+_LOAD_IN_CHILD = """
+import sys
+from hsmm_study.data.safe_npz import load_npz
+try:
+    load_npz(sys.argv[1])
+except ValueError as error:
+    print(error)
+"""
+
+
+def _load_in_child(path) -> str:
+    """The error of ``load_npz(path)`` in a child process (a hang or a memory blow-up there
+    ends with the timeout instead of taking the test run with it)."""
+    out = subprocess.run([sys.executable, "-c", _LOAD_IN_CHILD, str(path)], timeout=60,
+                         capture_output=True, text=True, check=True)
+    return out.stdout.strip()
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
+def test_npz_symlink_to_dev_zero_is_refused(tmp_path):
+    link = tmp_path / "traj_data.npz"
+    link.symlink_to("/dev/zero")
+    assert f"{link} is a character device" in _load_in_child(link)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_npz_fifo_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "traj_data.npz"
+    os.mkfifo(fifo)
+    assert f"{fifo} is a FIFO" in _load_in_child(fifo)
+
+
+# --------------------------------------------------------------------------- damaged archives
+def _npy_bytes(array: np.ndarray) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, array)
+    return buffer.getvalue()
+
+
+def _set_declared_size(path, size: int) -> None:
+    """Forge the uncompressed size of the archive's one member in its local header and its
+    central-directory entry."""
+    data = bytearray(path.read_bytes())
+    local = data.index(b"PK\x03\x04")
+    data[local + 22: local + 26] = struct.pack("<I", size)
+    central = data.index(b"PK\x01\x02")
+    data[central + 24: central + 28] = struct.pack("<I", size)
+    path.write_bytes(bytes(data))
+
+
+def test_member_with_a_forged_size_is_refused_without_inflating_it(tmp_path):
+    path = tmp_path / "forged.npz"
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("train_data.npy", _npy_bytes(np.zeros(8 * 2**20)))  # 64 MiB
+    _set_declared_size(path, 8192)
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError) as error:
+            load_npz(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert f"file {path} is corrupt (member 'train_data.npy')" in _one_line(error)
+    assert peak < 16 * 2**20  # the 64 MiB it would inflate to are never held
+
+
+def test_member_inflation_stops_at_the_limit_whatever_the_header_says(tmp_path):
+    from hsmm_study.data.safe_npz import _inflate
+
+    path = tmp_path / "big.npz"
+    np.savez_compressed(path, x=np.zeros(2**20))  # 8 MiB inflated
+    with zipfile.ZipFile(path) as archive, pytest.raises(ValueError) as error:
+        _inflate(archive, "x.npy", 2**20, path)  # the reader itself, past the header check
+    assert "member 'x.npy': more than 1048576 bytes uncompressed" in _one_line(error)
+
+
+def test_corrupt_deflate_data_names_the_file_and_member(tmp_path):
+    path = tmp_path / "bad.npz"
+    np.savez_compressed(path, train_data=np.random.default_rng(0).normal(size=5000))
+    data = bytearray(path.read_bytes())
+    start = data.index(b"PK\x03\x04") + 30 + len("train_data.npy")
+    data[start + 100: start + 400] = bytes(300)  # wipe part of the deflate stream
+    path.write_bytes(bytes(data))
+    with pytest.raises(ValueError) as error:
+        load_npz(path)
+    assert f"file {path} is corrupt (member 'train_data.npy')" in _one_line(error)
+
+
+def test_flipped_bit_in_a_stored_member_is_a_crc_error(tmp_path):
+    path = tmp_path / "flip.npz"
+    np.savez(path, train_data=np.arange(1000.0))
+    data = bytearray(path.read_bytes())
+    data[data.index(b"PK\x03\x04") + 30 + len("train_data.npy") + 500] ^= 0x10
+    path.write_bytes(bytes(data))
+    with pytest.raises(ValueError) as error:
+        load_npz(path)
+    message = _one_line(error)
+    assert f"file {path} is corrupt (member 'train_data.npy')" in message and "CRC" in message
