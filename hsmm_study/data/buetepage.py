@@ -28,6 +28,7 @@ from hsmm_study.data.core import (
     arm_columns,
     check_min_length,
     existing_path,
+    open_regular,
     paired_demo,
     read_text,
 )
@@ -136,7 +137,7 @@ def read_hh_segmentation(folder: str | Path, train_fraction: float = 0.8) -> lis
     """
     folder = Path(folder)
     expected = [f"{action}_{trial}.npy" for action in HH_ACTIONS for trial in HH_TRIALS]
-    absent = [name for name in expected if not (folder / name).is_file()]
+    absent = [name for name in expected if not (folder / name).exists()]
     if absent:
         raise ValueError(
             f"segmentation folder {folder.resolve()} lacks {absent}; expected {expected}"
@@ -147,7 +148,8 @@ def read_hh_segmentation(folder: str | Path, train_fraction: float = 0.8) -> lis
         for trial in HH_TRIALS:
             path = folder / f"{action}_{trial}.npy"
             try:
-                segments = np.load(path, allow_pickle=False)
+                with open_regular(path, "segmentation file") as handle:
+                    segments = np.load(handle, allow_pickle=False)
             except ValueError as error:  # an object array: loading it would run a pickle
                 raise ValueError(
                     f"{path}: holds pickled objects ({error}); expected an integer array "
@@ -231,9 +233,7 @@ def read_hh_csv(path: str | Path, repair_truncated: bool = True) -> HHRecording:
     file and line.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"human-human CSV not found: {path.resolve()}")
-    text = read_text(path, option=None)
+    text = read_text(path, option=None, what="human-human CSV")
     lines = text.split("\n")
     ends_with_newline = text.endswith("\n")
     if ends_with_newline:
@@ -320,7 +320,7 @@ def read_buetepage_hh(
     folder = Path(segmentation) if segmentation is not None else root / "segmentation"
     segments = read_hh_segmentation(folder, train_fraction)
     files = hh_files(root)
-    absent = [str(p) for pair in files.values() for p in pair if not p.is_file()]
+    absent = [str(p) for pair in files.values() for p in pair if not p.exists()]
     if absent:
         raise ValueError(
             f"Bütepage human-human CSVs missing under {root.resolve()}: {len(absent)} of "

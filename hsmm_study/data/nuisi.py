@@ -107,9 +107,7 @@ class NuitrackRecording:
 def read_nuitrack_raw(path: str | Path, repair_truncated: bool = True) -> NuitrackRecording:
     """Parse a raw Nuitrack text file (see the module docstring for the format and repairs)."""
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"raw Nuitrack file not found: {path.resolve()}")
-    text = read_text(path, option=None)
+    text = read_text(path, option=None, what="raw Nuitrack file")
     lines = text.split("\n")
     ends_with_newline = text.endswith("\n")
     if ends_with_newline:

@@ -16,7 +16,10 @@ so the row is read as written.
 
 from __future__ import annotations
 
+import codecs
 import csv
+import io
+import itertools
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -31,9 +34,10 @@ from hsmm_study.data.core import (
     Dataset,
     Demonstration,
     check_min_length,
-    decoding_error,
     normalise_interaction,
-    read_text,
+    open_regular,
+    regular_file,
+    unicode_error,
 )
 from hsmm_study.data.registry import DatasetEntry
 from hsmm_study.results import atomic_write_text
@@ -47,75 +51,206 @@ REQUIRED_COLUMNS = ("demo_id", "interaction", "frame")
 #: Rows per chunk of the fast CSV reader.
 CHUNK_ROWS = 1 << 16
 OPTIONAL_COLUMNS = ("split",)
+#: Largest magnitude a numeric cell may have: beyond it a value is a unit or export error.
+ABSURD = 1e12
+#: Separators suggested when the header holds one of them and not the configured one.
+_OTHER_SEPARATORS = (";", "\t", "|")
+_NO_NEWLINE = ("%s line %d: the file ends without a newline; the row was read as written, but "
+               "if the file was cut off its last value may be incomplete")
 
 
-def _read_csv_strict(path: Path, encoding: str | None = None) -> tuple[pd.DataFrame, np.ndarray]:
-    import pandas as pd
+@dataclass(frozen=True)
+class _Csv:
+    """How to read one CSV: its path, text encoding, separator and decimal mark."""
 
-    text = read_text(path, encoding, "dataset.encoding")  # Excel writes a BOM: allowed
-    rows = list(csv.reader(text.splitlines()))
-    if not rows:
-        raise ValueError(f"{path}: empty file; expected a header with {REQUIRED_COLUMNS}")
-    header = [name.strip() for name in rows[0]]
-    body, lines = [], []
-    for number, row in enumerate(rows[1:], start=2):
-        if not row:
-            raise ValueError(f"{path} line {number}: empty line")
-        if len(row) != len(header):
-            last = number == len(rows) and not text.endswith("\n")
-            hint = " (truncated last line: the file ends without a newline)" if last else ""
-            raise ValueError(
-                f"{path} line {number}: {len(row)} fields; the header has {len(header)}{hint}"
-            )
-        body.append(row)
-        lines.append(number)
-    if body and not text.endswith("\n"):
-        logger.warning(
-            "%s line %d: the file ends without a newline; the row was read as written, but "
-            "if the file was cut off its last value may be incomplete", path, lines[-1]
-        )
+    path: Path
+    encoding: str | None
+    sep: str
+    decimal: str
+
+    def text(self) -> io.TextIOWrapper:
+        """The file as text (csv-module newlines), opened only if it is a regular file."""
+        handle = open_regular(self.path, "tidy file")
+        return io.TextIOWrapper(handle, encoding=self.encoding or "utf-8-sig", newline="")
+
+    def decode_error(self, error: UnicodeError) -> ValueError:
+        return unicode_error(self.path, error, self.encoding, "dataset.encoding")
+
+    def separator_hint(self, header: Sequence[str]) -> str:
+        """A hint to ``dataset.sep``/``dataset.decimal`` when the one-column header holds
+        another separator (a semicolon file exported with decimal commas), else ''."""
+        if len(header) != 1:
+            return ""
+        found = next((other for other in _OTHER_SEPARATORS if other in header[0]), None)
+        if found is None:
+            return ""
+        return (f"; the header is one column holding {found!r}: the file seems separated by "
+                f"{found!r}; pass dataset.sep={found!r} (and dataset.decimal=',' if its numbers "
+                "have decimal commas)")
+
+
+def _header(csv_file: _Csv) -> list[str]:
+    try:
+        with csv_file.text() as text:
+            first = text.readline()
+    except UnicodeError as error:
+        raise csv_file.decode_error(error) from error
+    except LookupError as error:
+        raise ValueError(f"{csv_file.path}: unknown dataset.encoding {csv_file.encoding!r} "
+                         f"({error})") from error
+    header = [name.strip() for name in next(csv.reader([first], delimiter=csv_file.sep), [])]
+    if not header:
+        raise ValueError(f"{csv_file.path}: empty file; expected a header with "
+                         f"{REQUIRED_COLUMNS}")
     duplicated = {name for name in header if header.count(name) > 1}
     if duplicated:
-        raise ValueError(f"{path} line 1: duplicate column names {sorted(duplicated)}")
-    return pd.DataFrame(body, columns=header, dtype=object), np.array(lines)
+        raise ValueError(f"{csv_file.path} line 1: duplicate column names {sorted(duplicated)}")
+    return header
 
 
-def _csv_header(path: Path, encoding: str | None) -> list[str]:
+def _value_problem(text: str, decimal: str) -> str | None:
+    """What is wrong with one numeric cell as written (None: nothing)."""
+    text = text.strip()
+    if not text:
+        return "missing value"
     try:
-        with path.open(newline="", encoding=encoding or "utf-8-sig") as handle:
-            first = handle.readline()
-    except UnicodeDecodeError as error:
-        raise decoding_error(path, error, encoding, "dataset.encoding") from error
-    except LookupError as error:
-        raise ValueError(f"{path}: unknown dataset.encoding {encoding!r} ({error})") from error
-    return next(csv.reader([first]), [])
+        value = float(text.replace(decimal, ".") if decimal != "." else text)
+    except ValueError:
+        return f"non-numeric value {text!r}"
+    if not np.isfinite(value):
+        return f"non-finite value {text!r}"
+    if abs(value) > ABSURD:
+        return f"absurd value {text!r} (|x| > {ABSURD:g}; check the units)"
+    return None
 
 
-def _read_csv_fast(path: Path, encoding: str | None, numeric: Sequence[str],
-                   labels: Sequence[str]) -> tuple[pd.DataFrame, np.ndarray] | None:
-    """The file through pandas' C parser (numeric columns as float64, labels as text),
-    or None when anything is unusual (a parse error, a missing or non-finite value): the
-    strict reader then finds the problem and names its line."""
+def _scan(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str],
+          first_row: int | None, one_row_per_line: bool) -> np.ndarray | None:
+    """The bad-line search: raise the first row-level problem of the file (a wrong field
+    count anywhere; a missing, non-numeric, non-finite or absurd value in ``numeric`` in
+    the data rows from ``first_row`` on, None: none checked), naming its line and column.
+
+    With ``one_row_per_line`` (no quotes, every line has the header's field count) the rows
+    before ``first_row`` are skipped unparsed. Returns the line number of each data row
+    when every row is well-formed and that was not known, else None."""
+    checked = [(j, name) for j, name in enumerate(header) if name in numeric]
+    path, n_fields = csv_file.path, len(header)
+    skip = first_row if one_row_per_line and first_row is not None else 0
+    lines = None if one_row_per_line else []
+    try:
+        with csv_file.text() as text:
+            for _ in itertools.islice(text, skip + 1):
+                pass  # the header and the rows the fast reader has checked
+            reader = csv.reader(text, delimiter=csv_file.sep)
+            row_index, line = skip, skip + 1
+            for row in reader:
+                line = skip + 1 + reader.line_num
+                if not row:
+                    raise ValueError(f"{path} line {line}: empty line")
+                if len(row) != n_fields:
+                    cut = _ends_without_newline(path) and next(reader, None) is None
+                    hint = (" (truncated last line: the file ends without a newline)"
+                            if cut else "")
+                    raise ValueError(f"{path} line {line}: {len(row)} fields; the header has "
+                                     f"{n_fields}{hint}")
+                if first_row is not None and row_index >= first_row:
+                    for j, name in checked:
+                        problem = _value_problem(row[j], csv_file.decimal)
+                        if problem is not None:
+                            raise ValueError(f"{path} line {line}: {problem} in column "
+                                             f"{name!r}")
+                if lines is not None:
+                    lines.append(line)
+                row_index += 1
+    except UnicodeError as error:
+        raise csv_file.decode_error(error) from error
+    return None if lines is None else np.array(lines)
+
+
+def _ends_without_newline(path: Path) -> bool:
+    with open_regular(path, "tidy file") as handle:
+        size = handle.seek(0, 2)
+        if not size:
+            return False
+        handle.seek(-1, 2)
+        return handle.read(1) not in (b"\n", b"\r")
+
+
+def _one_row_per_line(csv_file: _Csv, n_fields: int) -> bool:
+    """Whether each line of the file is one row with ``n_fields`` fields, as far as counting
+    its bytes tells (at memchr speed): no quote character, and exactly ``n_fields - 1``
+    separators per line in total (the C parser refuses a row with too many, so then none
+    has too few). False for an encoding in which those bytes may stand for other
+    characters (e.g. UTF-16)."""
+    name = codecs.lookup(csv_file.encoding or "utf-8").name
+    if not name.startswith(("utf-8", "ascii", "iso8859", "latin", "cp125", "mac-")):
+        return False
+    separator, separators, newlines, last = csv_file.sep.encode("ascii"), 0, 0, b"\n"
+    with open_regular(csv_file.path, "tidy file") as handle:
+        while block := handle.read(1 << 24):
+            if b'"' in block:
+                return False
+            separators += block.count(separator)
+            newlines += block.count(b"\n")
+            last = block[-1:]
+    return separators == (n_fields - 1) * (newlines + (last != b"\n"))
+
+
+def _read_csv_strict(csv_file: _Csv, header: Sequence[str],
+                     numeric: Sequence[str]) -> tuple[pd.DataFrame, np.ndarray]:
+    """Every row as text, each checked (:func:`_scan`); the reader of last resort."""
     import pandas as pd
 
-    raw = _csv_header(path, encoding)
-    names = [name.strip() for name in raw]
-    if not names or len(set(names)) != len(names) or not set(numeric) | set(labels) <= set(names):
-        return None  # the strict reader names the problem (empty, duplicates, missing)
-    dtype = {r: "float64" for r, n in zip(raw, names, strict=True) if n in numeric}
-    dtype |= {r: str for r, n in zip(raw, names, strict=True) if n in labels}
-    label_raw = [r for r, n in zip(raw, names, strict=True) if n in labels]
-    categories: dict[str, dict[str, int]] = {r: {} for r in label_raw}
-    chunks: dict[str, list[np.ndarray]] = {r: [] for r in raw}
-    n_rows = 0
+    _scan(csv_file, header, numeric, first_row=0, one_row_per_line=False)
     try:
-        reader = pd.read_csv(path, encoding=encoding or "utf-8-sig", dtype=dtype, header=0,
-                             keep_default_na=False, skip_blank_lines=False, engine="c",
-                             chunksize=CHUNK_ROWS)
-        with reader:
+        with csv_file.text() as text:
+            reader = csv.reader(text, delimiter=csv_file.sep)
+            next(reader)
+            body, lines = [], []
+            for row in reader:
+                body.append(row)
+                lines.append(reader.line_num)
+    except UnicodeError as error:
+        raise csv_file.decode_error(error) from error
+    if body and _ends_without_newline(csv_file.path):
+        logger.warning(_NO_NEWLINE, csv_file.path, lines[-1])
+    table = pd.DataFrame(body, columns=list(header), dtype=object)
+    if csv_file.decimal != ".":
+        for column in numeric:
+            table[column] = table[column].str.replace(csv_file.decimal, ".", regex=False)
+    return table, np.array(lines)
+
+
+def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str],
+                   labels: Sequence[str]) -> tuple[pd.DataFrame, np.ndarray] | None:
+    """The file through pandas' C parser (numeric columns as float64, every other column
+    as text), with its field counts checked from the count of separators. A row that is
+    unusual (a short or long row, a missing, non-finite or absurd value, a parse error)
+    starts the bad-line search (:func:`_scan`) from that row's chunk, which names the line;
+    None when the search finds nothing (the strict reader then decides)."""
+    import pandas as pd
+
+    aligned = _one_row_per_line(csv_file, len(header))
+    raw = _raw_header(csv_file)
+    dtype = {r: ("float64" if n in numeric else str) for r, n in zip(raw, header, strict=True)}
+    categories: dict[str, dict[str, int]] = {
+        r: {} for r, n in zip(raw, header, strict=True) if n in labels}
+    chunks: dict[str, list[np.ndarray]] = {r: [] for r in raw}
+    n_rows, suspect = 0, None
+    try:
+        with csv_file.text() as text, pd.read_csv(
+                text, sep=csv_file.sep, decimal=csv_file.decimal, dtype=dtype, header=0,
+                keep_default_na=False, skip_blank_lines=False, engine="c",
+                chunksize=CHUNK_ROWS) as reader:
             for chunk in reader:  # labels become codes chunk by chunk: no 2 M strings held
-                if list(chunk.columns) != raw or chunk.isna().to_numpy().any():
-                    return None  # a short row (missing fields are NaN) or an empty number
+                if list(chunk.columns) != raw:
+                    suspect = n_rows
+                    break
+                bad = _bad_rows(chunk, [r for r, n in zip(raw, header, strict=True)
+                                        if n in numeric])
+                if bad is not None:
+                    suspect = n_rows + bad
+                    break
                 for r in raw:
                     if r in categories:
                         codes, uniques = pd.factorize(chunk[r].to_numpy(object))
@@ -123,34 +258,47 @@ def _read_csv_fast(path: Path, encoding: str | None, numeric: Sequence[str],
                         ids = np.array([known.setdefault(u, len(known)) for u in uniques],
                                        dtype=np.int64)
                         chunks[r].append(ids[codes])
-                    else:  # a copy: a view would keep the chunk's whole 2-D block alive
+                    elif header[raw.index(r)] in numeric:  # a copy: no view of the chunk
                         chunks[r].append(chunk[r].to_numpy().copy())
                 n_rows += len(chunk)
-    except UnicodeDecodeError as error:
-        raise decoding_error(path, error, encoding, "dataset.encoding") from error
-    except (ValueError, pd.errors.ParserError):
+    except UnicodeError as error:
+        raise csv_file.decode_error(error) from error
+    except pd.errors.ParserError:  # e.g. a row with too many fields: the counts find it
+        _scan(csv_file, header, numeric, None, one_row_per_line=False)
         return None
+    except ValueError:  # a value the C parser cannot convert, in the chunk from n_rows
+        suspect = n_rows
+    if suspect is not None:
+        _scan(csv_file, header, numeric, suspect, one_row_per_line=aligned)
+        return None
+    lines = None if aligned else _scan(csv_file, header, numeric, None, one_row_per_line=False)
     columns = {}
-    for r, n in zip(raw, names, strict=True):
+    for r, n in zip(raw, header, strict=True):
         parts = chunks.pop(r)
-        values = (np.concatenate(parts) if parts
-                  else np.empty(0, dtype=np.int64 if r in categories else float))
         if r in categories:
-            values = pd.Categorical.from_codes(values, list(categories[r]))
-        elif n in numeric and not np.isfinite(values).all():
-            return None
-        columns[n] = values
+            codes = np.concatenate(parts) if parts else np.empty(0, dtype=np.int64)
+            columns[n] = pd.Categorical.from_codes(codes, list(categories[r]))
+        elif n in numeric:
+            columns[n] = np.concatenate(parts) if parts else np.empty(0)
     frame = pd.DataFrame(columns, copy=False)
-    with path.open("rb") as handle:
-        handle.seek(0, 2)
-        if handle.tell():
-            handle.seek(-1, 2)
-            if handle.read(1) != b"\n" and len(frame):
-                logger.warning(
-                    "%s line %d: the file ends without a newline; the row was read as "
-                    "written, but if the file was cut off its last value may be incomplete",
-                    path, len(frame) + 1)
-    return frame, np.arange(2, len(frame) + 2)
+    if len(frame) and _ends_without_newline(csv_file.path):
+        logger.warning(_NO_NEWLINE, csv_file.path, len(frame) + 1 if lines is None
+                       else int(lines[-1]))
+    return frame, np.arange(2, len(frame) + 2) if lines is None else lines
+
+
+def _raw_header(csv_file: _Csv) -> list[str]:
+    """The header's names as pandas sees them (unstripped)."""
+    with csv_file.text() as text:
+        return next(csv.reader([text.readline()], delimiter=csv_file.sep), [])
+
+
+def _bad_rows(chunk: pd.DataFrame, numeric: Sequence[str]) -> int | None:
+    """The position in ``chunk`` of its first row with a missing, non-finite or absurd
+    numeric value, or None."""
+    values = chunk[list(numeric)].to_numpy(dtype=float)
+    bad = ~(np.abs(values) <= ABSURD).all(axis=1)  # NaN fails the comparison too
+    return int(np.flatnonzero(bad)[0]) if bad.any() else None
 
 
 def _read_parquet(path: Path) -> tuple[pd.DataFrame, np.ndarray]:
@@ -182,65 +330,55 @@ def read_tidy(
     min_length: int = 2,
     ignore: Sequence[str] = (),
     encoding: str | None = None,
+    sep: str = ",",
+    decimal: str = ".",
 ) -> Dataset:
     """Read a tidy CSV or Parquet file into a :class:`Dataset` (see the module docstring).
 
     Every column must be required, optional, leader, follower or named in ``ignore``
-    (e.g. the follower columns when classifying from the leader alone); any other column
-    is an error, so a misspelt name never passes silently. ``encoding`` is the CSV's text
-    encoding (None: UTF-8, with or without a byte-order mark); a file in another encoding is
-    an error naming the file, the line and the option to pass.
+    (e.g. the follower columns when classifying from the leader alone, or ``split`` to
+    disregard the file's split); any other column is an error, so a misspelt name never
+    passes silently. ``encoding`` is the CSV's text encoding (None: UTF-8, with or without
+    a byte-order mark), ``sep`` its field separator and ``decimal`` its decimal mark; a file
+    in another encoding is an error naming the file, the line and the option to pass.
 
-    A well-formed CSV goes through pandas' C parser and one sort (2 M rows in seconds); any
-    irregularity sends it through the strict line-by-line reader, which names the line.
+    A well-formed CSV goes through pandas' C parser and one sort (2 M rows in seconds); an
+    irregular row starts the bad-line search from its chunk, which names the line.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(
-            f"tidy file not found: {path.resolve()}; expected a CSV or Parquet file with "
-            f"columns {REQUIRED_COLUMNS} + numeric columns"
-        )
-    leader, follower = list(leader), list(follower)
+    try:
+        regular_file(path, "tidy file")
+    except ValueError as error:
+        raise ValueError(f"{error}; expected a CSV or Parquet file with columns "
+                         f"{REQUIRED_COLUMNS} + numeric columns") from error
+    leader, follower, ignore = list(leader), list(follower), list(ignore)
     if not leader:
         raise ValueError("tidy dataset: leader must name at least one column, found []")
     overlap = set(leader) & set(follower)
     if overlap:
         raise ValueError(f"tidy dataset: columns {sorted(overlap)} are both leader and follower")
+    _check_format(sep, decimal)
     parquet = path.suffix.lower() in (".parquet", ".pq")
     numeric_columns = list(dict.fromkeys([*leader, *follower, "frame"]))
-    label_columns = ["demo_id", "interaction", "split"]
-    fast = None if parquet else _read_csv_fast(path, encoding, numeric_columns, label_columns)
-    if fast is None:
-        fast = _read_parquet(path) if parquet else _read_csv_strict(path, encoding)
-    table, lines = fast
-    del fast  # ``table`` is the one reference to the parsed columns (freed below)
+    label_columns = ["demo_id", "interaction"] + ([] if "split" in ignore else ["split"])
+    if parquet:
+        table, lines = _read_parquet(path)
+        _check_columns(path, list(table.columns), leader, follower, ignore)
+    else:
+        csv_file = _Csv(path, encoding, sep, decimal)
+        header = _header(csv_file)
+        _check_columns(path, header, leader, follower, ignore, csv_file.separator_hint(header))
+        fast = _read_csv_fast(csv_file, header, numeric_columns, label_columns)
+        if fast is None:
+            fast = _read_csv_strict(csv_file, header, numeric_columns)
+        table, lines = fast
+        del fast  # ``table`` is the one reference to the parsed columns (freed below)
     unit = "row" if parquet else "line"
 
     def at(index: int) -> str:
         return f"{path} {unit} {int(lines[index])}"
 
     columns = list(table.columns)
-    missing = [c for c in (*REQUIRED_COLUMNS, *leader, *follower) if c not in columns]
-    if missing:
-        raise ValueError(f"{path}: missing required columns {missing}; found {columns}")
-    ignore = list(ignore)
-    absent = [c for c in ignore if c not in columns]
-    if absent:
-        raise ValueError(f"{path}: ignore names columns {absent} that the file lacks; "
-                         f"found {columns}")
-    used = [c for c in ignore if c in (*REQUIRED_COLUMNS, *leader, *follower)]
-    if used:
-        raise ValueError(f"{path}: ignore names columns {used} that are required, leader "
-                         "or follower columns")
-    known = (set(REQUIRED_COLUMNS) | set(OPTIONAL_COLUMNS) | set(leader) | set(follower)
-             | set(ignore))
-    unknown = [c for c in columns if c not in known]
-    if unknown:
-        raise ValueError(
-            f"{path}: unknown columns {unknown}; expected {REQUIRED_COLUMNS}, optional "
-            f"{OPTIONAL_COLUMNS}, leader {leader} and follower {follower} (list columns to "
-            "skip in dataset.ignore)"
-        )
     if not len(table):
         raise ValueError(f"{path}: no rows after the header")
     numeric = {column: _numeric(table[column], column, at) for column in numeric_columns}
@@ -290,7 +428,7 @@ def read_tidy(
             demo = int(np.flatnonzero(demo_interactions == code)[0])
             problems.append((demo, 2, f"{at(int(first_rows[demo]))}: demo "
                                       f"{demo_names[demo]!r}: {error}"))
-    has_split = "split" in columns
+    has_split = "split" in columns and "split" not in ignore
     if has_split:
         split_codes, splits = _labels(table["split"])
         problems += _inconstant(split_codes[order], splits, sorted_codes, starts, order,
@@ -333,6 +471,42 @@ def read_tidy(
     return Dataset(name, tuple(demos), rate_hz, {"path": str(path)})
 
 
+def _check_format(sep: str, decimal: str) -> None:
+    """``dataset.sep`` and ``dataset.decimal`` are one character each, and differ."""
+    for key, value in (("dataset.sep", sep), ("dataset.decimal", decimal)):
+        if not isinstance(value, str) or len(value) != 1 or value in "\"\r\n":
+            raise ValueError(f"{key} must be one character other than a quote or newline, "
+                             f"found {value!r}")
+    if sep == decimal:
+        raise ValueError(f"dataset.sep and dataset.decimal are both {sep!r}; they must differ")
+
+
+def _check_columns(path: Path, columns: Sequence[str], leader: Sequence[str],
+                   follower: Sequence[str], ignore: Sequence[str], hint: str = "") -> None:
+    """Every column of the file has a role and every configured column is in the file."""
+    columns = list(columns)
+    missing = [c for c in (*REQUIRED_COLUMNS, *leader, *follower) if c not in columns]
+    if missing:
+        raise ValueError(f"{path}: missing required columns {missing}; found {columns}{hint}")
+    absent = [c for c in ignore if c not in columns]
+    if absent:
+        raise ValueError(f"{path}: ignore names columns {absent} that the file lacks; "
+                         f"found {columns}")
+    used = [c for c in ignore if c in (*REQUIRED_COLUMNS, *leader, *follower)]
+    if used:
+        raise ValueError(f"{path}: ignore names columns {used} that are required, leader "
+                         "or follower columns")
+    known = (set(REQUIRED_COLUMNS) | set(OPTIONAL_COLUMNS) | set(leader) | set(follower)
+             | set(ignore))
+    unknown = [c for c in columns if c not in known]
+    if unknown:
+        raise ValueError(
+            f"{path}: unknown columns {unknown}; expected {REQUIRED_COLUMNS}, optional "
+            f"{OPTIONAL_COLUMNS}, leader {leader} and follower {follower} (list columns to "
+            "skip in dataset.ignore)"
+        )
+
+
 def _grouped(numeric: dict[str, np.ndarray], columns: Sequence[str],
              order: np.ndarray) -> np.ndarray:
     """The ``columns`` (removed from ``numeric`` one by one, so each parsed column is freed
@@ -344,23 +518,27 @@ def _grouped(numeric: dict[str, np.ndarray], columns: Sequence[str],
 
 
 def _numeric(raw: pd.Series, column: str, at) -> np.ndarray:
-    """``raw`` as float64; the first missing, non-numeric or non-finite value is an error."""
+    """``raw`` as float64; the first missing, non-numeric, non-finite or absurd (|x| >
+    ``ABSURD``) value is an error naming its line (``at``) and column."""
     import pandas as pd
 
     if pd.api.types.is_float_dtype(raw.dtype):  # the fast reader's already checked column
         return raw.to_numpy(dtype=float)
     empty = raw.isna() | (raw.astype(str).str.strip() == "")
     if empty.any():
-        raise ValueError(f"{at(int(np.flatnonzero(empty)[0]))}: missing value in {column!r}")
+        i = int(np.flatnonzero(empty)[0])
+        raise ValueError(f"{at(i)}: missing value in column {column!r}")
     values = pd.to_numeric(raw, errors="coerce")
     bad = values.isna().to_numpy()
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ValueError(f"{at(i)}: non-numeric value {raw.iloc[i]!r} in column {column!r}")
     values = values.to_numpy(dtype=float)
-    if not np.isfinite(values).all():
-        i = int(np.flatnonzero(~np.isfinite(values))[0])
-        raise ValueError(f"{at(i)}: non-finite value {raw.iloc[i]!r} in column {column!r}")
+    bad = ~(np.abs(values) <= ABSURD)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{at(i)}: {_value_problem(str(raw.iloc[i]), '.')} in column "
+                         f"{column!r}")
     return values
 
 
@@ -450,6 +628,9 @@ class TidyDatasetConfig:
     min_length: int = rule(2, at_least=1)
     # Text encoding of a CSV; null: UTF-8 (a byte-order mark allowed), e.g. latin-1, utf-16.
     encoding: str | None = None
+    # Field separator and decimal mark of a CSV (e.g. ";" and "," from a German Excel).
+    sep: str = ","
+    decimal: str = "."
     # Unit of the follower's columns (m for positions, rad for joint angles).
     units: str = "m"
 
@@ -462,7 +643,8 @@ def _load(cfg: TidyDatasetConfig) -> Dataset:
     from hsmm_study.data.loading import split_unlabelled  # features (numba): when used
 
     dataset = read_tidy(cfg.path, cfg.leader, cfg.follower, cfg.rate_hz,
-                        min_length=cfg.min_length, ignore=cfg.ignore, encoding=cfg.encoding)
+                        min_length=cfg.min_length, ignore=cfg.ignore, encoding=cfg.encoding,
+                        sep=cfg.sep, decimal=cfg.decimal)
     return split_unlabelled(dataset, cfg.train_fraction) if cfg.split_unlabelled else dataset
 
 

@@ -134,7 +134,7 @@ def test_non_numeric_and_nan_values_name_the_line(tmp_path):
     _error(tmp_path, table, r"bad\.csv line 7: non-numeric value 'abc' in column 'leader_right_wri")
     table = _small_table()
     table.loc[2, FOLLOWER[0]] = np.nan
-    _error(tmp_path, table, r"line 4: missing value in 'follower_right_wrist_x'")
+    _error(tmp_path, table, r"line 4: missing value in column 'follower_right_wrist_x'")
     table = _small_table().astype({LEADER[0]: object})
     table.loc[3, LEADER[0]] = "inf"
     _error(tmp_path, table, r"line 5: non-finite value")
