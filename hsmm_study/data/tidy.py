@@ -108,19 +108,20 @@ def _header(csv_file: _Csv) -> list[str]:
     return header
 
 
-def _value_problem(text: str, decimal: str) -> str | None:
-    """What is wrong with one numeric cell as written (None: nothing)."""
+def _value_problem(text: str, decimal: str, column: str) -> str | None:
+    """What is wrong with one cell of the numeric ``column`` as written (None: nothing)."""
     text = text.strip()
     if not text:
-        return "missing value"
+        return f"missing value in column {column!r}"
     try:
         value = float(text.replace(decimal, ".") if decimal != "." else text)
     except ValueError:
-        return f"non-numeric value {text!r}"
+        return f"non-numeric value {text!r} in column {column!r}"
     if not np.isfinite(value):
-        return f"non-finite value {text!r}"
+        return f"non-finite value {text!r} in column {column!r}"
     if abs(value) > ABSURD:
-        return f"absurd value {text!r} (|x| > {ABSURD:g}; check the units)"
+        return (f"absurd value {text!r} in column {column!r} (its magnitude is above "
+                f"{ABSURD:.0e}: check the units and the export)")
     return None
 
 
@@ -155,10 +156,9 @@ def _scan(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str],
                                      f"{n_fields}{hint}")
                 if first_row is not None and row_index >= first_row:
                     for j, name in checked:
-                        problem = _value_problem(row[j], csv_file.decimal)
+                        problem = _value_problem(row[j], csv_file.decimal, name)
                         if problem is not None:
-                            raise ValueError(f"{path} line {line}: {problem} in column "
-                                             f"{name!r}")
+                            raise ValueError(f"{path} line {line}: {problem}")
                 if lines is not None:
                     lines.append(line)
                 row_index += 1
@@ -537,8 +537,7 @@ def _numeric(raw: pd.Series, column: str, at) -> np.ndarray:
     bad = ~(np.abs(values) <= ABSURD)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{at(i)}: {_value_problem(str(raw.iloc[i]), '.')} in column "
-                         f"{column!r}")
+        raise ValueError(f"{at(i)}: {_value_problem(str(raw.iloc[i]), '.', column)}")
     return values
 
 

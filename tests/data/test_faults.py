@@ -121,3 +121,99 @@ def test_flipped_bit_in_a_stored_member_is_a_crc_error(tmp_path):
         load_npz(path)
     message = _one_line(error)
     assert f"file {path} is corrupt (member 'train_data.npy')" in message and "CRC" in message
+
+
+# --------------------------------------------------------------------------- tidy rows
+TIDY_HEADER = "demo_id,interaction,split,frame,leader_x,follower_x,note,extra\n"
+
+
+def _tidy_rows(n_frames: int = 4) -> list[str]:
+    return [f"a,wave,train,{f},{0.1 * f:.1f},{0.2 * f:.1f},n,e" for f in range(n_frames)]
+
+
+def _tidy_error(tmp_path, body: str, header: str = TIDY_HEADER, **kwargs) -> str:
+    from hsmm_study.data.tidy import read_tidy
+
+    path = tmp_path / "t.csv"
+    path.write_text(header + body)
+    with pytest.raises(ValueError) as error:
+        read_tidy(path, ["leader_x"], ["follower_x"], ignore=["note", "extra"], **kwargs)
+    return _one_line(error)
+
+
+def test_cut_last_line_missing_ignored_columns_is_an_error(tmp_path):
+    rows = _tidy_rows()
+    rows[-1] = rows[-1][: rows[-1].rindex(",n,e")]  # 6 of 8 fields, no newline: a cut write
+    message = _tidy_error(tmp_path, "\n".join(rows))
+    assert message.endswith("t.csv line 5: 6 fields; the header has 8 (truncated last line: "
+                            "the file ends without a newline)")
+
+
+def test_short_row_in_the_middle_is_an_error(tmp_path):
+    rows = _tidy_rows()
+    rows[1] = rows[1][: rows[1].rindex(",e")]  # only the last ignored column missing
+    assert _tidy_error(tmp_path, "\n".join(rows) + "\n").endswith(
+        "t.csv line 3: 7 fields; the header has 8")
+
+
+def test_split_in_ignore_is_honoured(tmp_path):
+    from hsmm_study.data.tidy import read_tidy
+
+    path = tmp_path / "t.csv"
+    path.write_text(TIDY_HEADER + "\n".join(_tidy_rows()) + "\n")
+    kept = read_tidy(path, ["leader_x"], ["follower_x"], ignore=["note", "extra"])
+    ignored = read_tidy(path, ["leader_x"], ["follower_x"], ignore=["note", "extra", "split"])
+    assert [d.split for d in kept] == ["train"] and [d.split for d in ignored] == [None]
+
+
+@pytest.mark.parametrize("value, problem", [
+    ("1e300", "absurd value '1e300'"), ("-2e12", "absurd value '-2e12'"),
+    ("inf", "non-finite value 'inf'"), ("nan", "non-finite value 'nan'"),
+    ("", "missing value"), ("abc", "non-numeric value 'abc'"),
+])  # fmt: skip
+def test_odd_values_name_file_line_and_column(tmp_path, value, problem):
+    rows = _tidy_rows()
+    rows[2] = rows[2].replace(",0.4,", f",{value},")  # follower_x of frame 2
+    message = _tidy_error(tmp_path, "\n".join(rows) + "\n")
+    assert f"t.csv line 4: {problem} in column 'follower_x'" in message
+
+
+def test_semicolon_file_gets_a_hint_and_reads_with_sep_and_decimal(tmp_path):
+    from hsmm_study.data.tidy import read_tidy
+
+    header = TIDY_HEADER.replace(",", ";")
+    body = "".join(row.replace(",", ";").replace(".", ",") + "\n" for row in _tidy_rows())
+    message = _tidy_error(tmp_path, body, header=header)
+    assert "missing required columns" in message
+    assert "pass dataset.sep=';' (and dataset.decimal=','" in message
+    dataset = read_tidy(tmp_path / "t.csv", ["leader_x"], ["follower_x"],
+                        ignore=["note", "extra"], sep=";", decimal=",")
+    np.testing.assert_allclose(dataset[0].follower[:, 0], [0.0, 0.2, 0.4, 0.6])
+    rows = body.splitlines()
+    rows[1] = rows[1].replace(";0,2;", ";0,2,5;")
+    message = _tidy_error(tmp_path, "\n".join(rows) + "\n", header=header, sep=";",
+                          decimal=",")
+    assert message.endswith("t.csv line 3: non-numeric value '0,2,5' in column 'follower_x'")
+
+
+def test_sep_and_decimal_are_checked(tmp_path):
+    for kwargs, key in (({"sep": ";;"}, "dataset.sep"), ({"decimal": ""}, "dataset.decimal"),
+                        ({"sep": ",", "decimal": ","}, "dataset.sep and dataset.decimal")):
+        assert key in _tidy_error(tmp_path, "\n".join(_tidy_rows()) + "\n", **kwargs)
+
+
+def test_wrong_encoding_without_a_byte_order_mark_names_the_file(tmp_path):
+    message = _tidy_error(tmp_path, "\n".join(_tidy_rows()) + "\n", encoding="utf-16")
+    assert message.startswith(f"{tmp_path / 't.csv'}: not valid utf-16 text")
+    assert "dataset.encoding" in message
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_tidy_fifo_is_refused(tmp_path):
+    from hsmm_study.data.tidy import read_tidy
+
+    fifo = tmp_path / "t.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError) as error:
+        read_tidy(fifo, ["leader_x"])
+    assert f"{fifo} is a FIFO" in _one_line(error)
