@@ -5,7 +5,10 @@ Each size is a CSV of demonstrations of 250 frames (800 demos per 200 k rows) in
 layout ``write_tidy`` produces: ``demo_id, interaction, split, frame`` plus 9 leader and
 9 follower columns with six decimals. The file is written once into a temporary folder;
 each read runs in a fresh child process, whose CPU time and peak resident memory
-(``ru_maxrss``, the interpreter and pandas included) are printed. It prints figures; it
+(``ru_maxrss``, the interpreter and pandas included) are printed. Then the same file
+with one bad cell on its last line (``abc`` in its last leader column) is read: the
+fast read fails on that line's chunk and the bad-line search names it; the ratio of its
+CPU time to the valid file's is printed (issue 22: at most 2). It prints figures; it
 asserts nothing.
 """
 
@@ -29,10 +32,14 @@ _CHILD = """
 import resource, sys, time
 from hsmm_study.data.tidy import read_tidy
 start = time.process_time()
-dataset = read_tidy(sys.argv[1], sys.argv[2].split(","), sys.argv[3].split(","), 30.0)
+try:
+    demos = len(read_tidy(sys.argv[1], sys.argv[2].split(","), sys.argv[3].split(","), 30.0))
+except ValueError as error:
+    demos = 0
+    print(error, file=sys.stderr)
 cpu = time.process_time() - start
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(len(dataset), cpu, peak)
+print(demos, cpu, peak)
 """
 
 
@@ -54,14 +61,24 @@ def write_file(path: Path, n_rows: int, seed: int = 0) -> Path:
     return path
 
 
-def read_in_child(path: Path) -> tuple[int, float, float, float]:
-    """(demos, CPU seconds, wall seconds, peak RSS in MiB) of one read in a fresh process."""
+def spoil_last_line(path: Path) -> None:
+    """Replace the last leader value of the file's last line by ``abc``."""
+    data = path.read_bytes()
+    start = data.rindex(b"\n", 0, len(data) - 1) + 1
+    fields = data[start:].rstrip(b"\n").split(b",")
+    fields[3 + len(LEADER)] = b"abc"
+    path.write_bytes(data[:start] + b",".join(fields) + b"\n")
+
+
+def read_in_child(path: Path) -> tuple[int, float, float, float, str]:
+    """(demos, CPU seconds, wall seconds, peak RSS in MiB, error) of one read in a fresh
+    process (0 demos and the error's text when the read fails)."""
     start = time.perf_counter()
     out = subprocess.run([sys.executable, "-c", _CHILD, str(path), ",".join(LEADER),
                           ",".join(FOLLOWER)], capture_output=True, text=True, check=True)
     wall = time.perf_counter() - start
     demos, cpu, peak = out.stdout.split()
-    return int(demos), float(cpu), wall, float(peak)
+    return int(demos), float(cpu), wall, float(peak), out.stderr.strip()
 
 
 def main(argv=None) -> None:
@@ -70,14 +87,22 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     print(f"{'rows':>10} {'demos':>6} {'file MB':>8} {'CPU s':>7} {'wall s':>7} "
           f"{'rows/s':>10} {'peak MiB':>9}")
+    bad = []
     with tempfile.TemporaryDirectory() as folder:
         for n_rows in args.rows:
             path = write_file(Path(folder) / f"tidy_{n_rows}.csv", n_rows)
-            demos, cpu, wall, peak = read_in_child(path)
+            demos, cpu, wall, peak, _ = read_in_child(path)
             rows = demos * FRAMES_PER_DEMO
             print(f"{rows:>10} {demos:>6} {path.stat().st_size / 1e6:>8.1f} {cpu:>7.2f} "
                   f"{wall:>7.2f} {rows / cpu:>10.0f} {peak:>9.0f}")
+            spoil_last_line(path)
+            bad.append((rows, cpu, *read_in_child(path)[1:]))
             path.unlink()
+    print("\none bad cell on the last line (the fast read fails, the bad-line search names it)")
+    print(f"{'rows':>10} {'CPU s':>7} {'wall s':>7} {'peak MiB':>9} {'CPU / valid':>11}  error")
+    for rows, valid_cpu, cpu, wall, peak, error in bad:
+        print(f"{rows:>10} {cpu:>7.2f} {wall:>7.2f} {peak:>9.0f} {cpu / valid_cpu:>11.2f}  "
+              f"{error[-70:]}")
 
 
 if __name__ == "__main__":

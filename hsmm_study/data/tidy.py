@@ -238,10 +238,10 @@ def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str]
     chunks: dict[str, list[np.ndarray]] = {r: [] for r in raw}
     n_rows, suspect = 0, None
     try:
-        with csv_file.text() as text, pd.read_csv(
-                text, sep=csv_file.sep, decimal=csv_file.decimal, dtype=dtype, header=0,
-                keep_default_na=False, skip_blank_lines=False, engine="c",
-                chunksize=CHUNK_ROWS) as reader:
+        with open_regular(csv_file.path, "tidy file") as handle, pd.read_csv(
+                handle, encoding=csv_file.encoding or "utf-8-sig", sep=csv_file.sep,
+                decimal=csv_file.decimal, dtype=dtype, header=0, keep_default_na=False,
+                skip_blank_lines=False, engine="c", chunksize=CHUNK_ROWS) as reader:
             for chunk in reader:  # labels become codes chunk by chunk: no 2 M strings held
                 if list(chunk.columns) != raw:
                     suspect = n_rows
@@ -264,11 +264,13 @@ def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str]
     except UnicodeError as error:
         raise csv_file.decode_error(error) from error
     except pd.errors.ParserError:  # e.g. a row with too many fields: the counts find it
+        chunks.clear()
         _scan(csv_file, header, numeric, None, one_row_per_line=False)
         return None
     except ValueError:  # a value the C parser cannot convert, in the chunk from n_rows
         suspect = n_rows
     if suspect is not None:
+        chunks.clear()  # the columns read so far are not needed to name the bad line
         _scan(csv_file, header, numeric, suspect, one_row_per_line=aligned)
         return None
     lines = None if aligned else _scan(csv_file, header, numeric, None, one_row_per_line=False)
