@@ -87,7 +87,8 @@ def read_nuisi_npz(
 class NuitrackRecording:
     """One raw Nuitrack file: per line the frame index, time, and 25 joints x 8 values.
 
-    ``joints`` is NaN on frames without a skeleton (``has_skeleton`` False); ``lines``
+    ``joints`` is NaN on frames without a skeleton (``has_skeleton`` False: joint count 0,
+    or every joint at real xyz (0, 0, 0)); ``lines``
     holds each frame's 1-based line number in ``path``.
     """
 
@@ -159,8 +160,9 @@ def read_nuitrack_raw(path: str | Path, repair_truncated: bool = True) -> Nuitra
                     f"{path} line {number}: joint slot {bad} has joint type {types[bad]:g}; "
                     f"expected the 25 Nuitrack joints in order 0..24"
                 )
-            joints.append(block)
-            skeleton.append(True)
+            tracked = bool(block[:, 5:8].any())  # all real xyz 0: Nuitrack lost the person
+            joints.append(block if tracked else np.full_like(block, np.nan))
+            skeleton.append(tracked)
         else:
             joints.append(np.full((N_JOINTS, VALUES_PER_JOINT), np.nan))
             skeleton.append(False)
@@ -208,6 +210,27 @@ def body_frame_arm(positions: np.ndarray) -> np.ndarray:
     return ((arm - first[JOINT["right_collar"]]) @ rotation).reshape(len(positions), 9)
 
 
+def check_segments(segments) -> None:
+    """Each of ``segments`` (``dataset.segments``) is a [start, stop) pair of frames with
+    start < stop, and none repeats another; else a ValueError naming the segment."""
+    seen: dict[tuple[int, int], int] = {}
+    for i, segment in enumerate(segments):
+        where = f"dataset.segments[{i}] {list(segment)}"
+        if len(segment) != 2:
+            raise ValueError(f"{where}: expected [start, stop) frames, two numbers")
+        start, stop = (int(v) for v in segment)
+        if start == stop:
+            raise ValueError(f"{where} is empty: start equals stop; a segment is the frames "
+                             "[start, stop) with start < stop")
+        if start > stop:
+            raise ValueError(f"{where} is reversed: start {start} is after stop {stop}; a "
+                             "segment is the frames [start, stop) with start < stop")
+        if (start, stop) in seen:
+            raise ValueError(f"{where} repeats dataset.segments[{seen[start, stop]}]: each "
+                             "segment would be loaded twice")
+        seen[start, stop] = i
+
+
 def rebuild_segments(
     leader: NuitrackRecording,
     follower: NuitrackRecording,
@@ -241,6 +264,7 @@ def rebuild_segments(
             f"{leader.path} and {follower.path} are not synchronous: {len(leader.time_ms)} and "
             f"{len(follower.time_ms)} frames with different timestamps"
         )
+    check_segments(segments)
     n_train = int(np.floor(train_fraction * len(segments) + 1e-9))
     columns = arm_columns()
     demos = []
@@ -257,8 +281,8 @@ def rebuild_segments(
                 frame = start + int(np.flatnonzero(missing)[0])
                 raise ValueError(
                     f"{recording.path} line {recording.lines[frame]}: segment {i} [{start}, "
-                    f"{stop}) has {int(missing.sum())} frames without a skeleton, first frame "
-                    f"{frame}"
+                    f"{stop}) has {int(missing.sum())} frames without a skeleton (joint count 0 "
+                    f"or every joint at 0, 0, 0), first frame {frame}"
                 )
             arms.append(body_frame_arm(recording.real_positions_m(start, stop)))
         demos.append(

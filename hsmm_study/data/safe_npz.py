@@ -178,16 +178,24 @@ def load_npz(path: str | Path, keys=None,
 
 
 def numeric_array(values, where: str) -> np.ndarray:
-    """``values`` as a float array; ``ValueError`` naming ``where`` (file and member) and the
-    type found when they are not numbers (e.g. a member holding strings)."""
+    """``values`` as a float array of finite numbers; ``ValueError`` naming ``where`` (file
+    and member) and the type found when they are not numbers (e.g. a member holding
+    strings), or the first row (and column) holding a NaN or infinity."""
     array = np.asarray(values)
     if array.dtype.kind in "USV":
         raise ValueError(f"{where}: expected numbers, found {array.dtype} values")
     try:
-        return np.asarray(array, dtype=float)
+        array = np.asarray(array, dtype=float)
     except (ValueError, TypeError) as error:
         raise ValueError(f"{where}: expected numbers, found {array.dtype} values "
                          f"({error})") from error
+    bad = ~np.isfinite(array)
+    if bad.any():
+        at = np.argwhere(bad)[0].tolist()
+        place = (f" row {at[0]}" + (f" column {at[1]}" if len(at) > 1 else "")) if at else ""
+        raise ValueError(f"{where}{place}: non-finite value {float(array[tuple(at)])} "
+                         f"({int(bad.sum())} in all); expected finite numbers")
+    return array
 
 
 @dataclass

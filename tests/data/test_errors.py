@@ -6,6 +6,7 @@ or value.
 """
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -108,13 +109,13 @@ def test_buetepage_hr_malformed(tmp_path, kwargs, match):
         read_buetepage_hr(path)
 
 
-def test_buetepage_hr_nan_frame_names_the_demo_and_row(tmp_path):
+def test_buetepage_hr_nan_frame_names_the_file_trajectory_and_row(tmp_path):
     path = _hr_npz(tmp_path / "hr.npz")
     arrays = dict(np.load(path, allow_pickle=True))  # the test's own file
     arrays["test_data"][0][2, 11] = np.nan
     np.savez(path, **arrays)
-    with pytest.raises(ValueError, match=r"demo 'buetepage_hr-test-000': follower has "
-                                         r"non-finite values in 1 frames, first at row 2"):
+    with pytest.raises(ValueError, match=re.escape(
+            f"{path} member test_data[0] row 2 column 11: non-finite value nan (1 in all)")):
         read_buetepage_hr(path)
 
 

@@ -217,3 +217,63 @@ def test_tidy_fifo_is_refused(tmp_path):
     with pytest.raises(ValueError) as error:
         read_tidy(fifo, ["leader_x"])
     assert f"{fifo} is a FIFO" in _one_line(error)
+
+
+# --------------------------------------------------------------------------- published files
+def test_nan_inside_an_npz_trajectory_names_the_file(tmp_path):
+    from hsmm_study.data.nuisi import read_nuisi_npz
+
+    data = np.empty(2, dtype=object)
+    data[0], data[1] = np.zeros((5, 18)), np.ones((6, 18))
+    data[1][3, 4] = np.nan
+    path = tmp_path / "traj_data.npz"
+    np.savez(path, train_data=data, train_labels=np.array([0.0, 1.0]),
+             test_data=data[:1], test_labels=np.array([2.0]))
+    with pytest.raises(ValueError) as error:
+        read_nuisi_npz(path)
+    assert _one_line(error).startswith(
+        f"{path} member train_data[1] row 3 column 4: non-finite value nan")
+
+
+# --------------------------------------------------------------------------- raw NuiSI
+def _nuitrack_line(frame: int, zero: bool = False) -> str:
+    joints = []
+    for j in range(25):
+        xyz = (0.0, 0.0, 0.0) if zero else (100.0 + 7 * j + frame, 50.0 * (j % 3), 2000.0 - j)
+        joints += [j, 0.9, 0.5, 0.5, 1.0, *xyz]
+    return ",".join(str(v) for v in [frame, 1000 + 33 * frame, 25, *joints])
+
+
+def _raw_pair(tmp_path, n_frames=40, zero_frame=None):
+    for name in ("p1.txt", "p2.txt"):
+        lines = [_nuitrack_line(f, zero=(f == zero_frame and name == "p2.txt"))
+                 for f in range(n_frames)]
+        (tmp_path / name).write_text("\n".join(lines) + "\n")
+    return {"name": "nuisi_raw", "root": str(tmp_path), "leader_file": "p1.txt",
+            "follower_file": "p2.txt"}
+
+
+@pytest.mark.parametrize("segments, problem", [
+    ([[10, 10]], "dataset.segments[0] [10, 10] is empty: start equals stop"),
+    ([[30, 11]], "dataset.segments[0] [30, 11] is reversed: start 30 is after stop 11"),
+    ([[0, 10], [12, 20], [0, 10]], "dataset.segments[2] [0, 10] repeats dataset.segments[0]"),
+])  # fmt: skip
+def test_empty_reversed_and_repeated_segments_are_refused(tmp_path, segments, problem):
+    from hsmm_study.data import load_dataset
+
+    cfg = _raw_pair(tmp_path) | {"segments": segments}
+    with pytest.raises(ValueError) as error:
+        load_dataset(cfg)
+    assert _one_line(error).startswith(problem)
+
+
+def test_all_zero_skeleton_frame_names_the_file_and_line(tmp_path):
+    from hsmm_study.data import load_dataset
+
+    cfg = _raw_pair(tmp_path, zero_frame=15) | {"segments": [[0, 10], [12, 20]]}
+    with pytest.raises(ValueError) as error:
+        load_dataset(cfg)
+    assert _one_line(error).startswith(
+        f"{tmp_path / 'p2.txt'} line 16: segment 1 [12, 20) has 1 frames without a skeleton "
+        "(joint count 0 or every joint at 0, 0, 0)")
+    assert len(load_dataset(cfg | {"segments": [[0, 10], [20, 30]]})) == 2

@@ -189,7 +189,8 @@ def test_npz_with_wrong_labels_or_shapes(tmp_path):
     nan[0][3, 4] = np.nan
     np.savez(tmp_path / "nan.npz", train_data=nan, train_labels=np.array([0.0]),
              test_data=data, test_labels=np.array([0.0, 1.0]))  # fmt: skip
-    with pytest.raises(ValueError, match=r"demo 'nuisi-train-000'.*row 3"):
+    with pytest.raises(ValueError, match=r"nan\.npz member train_data\[0\] row 3 column 4: "
+                                         r"non-finite value nan"):  # the file named, issue 22
         read_nuisi_npz(tmp_path / "nan.npz")
 
 
