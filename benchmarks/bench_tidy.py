@@ -62,12 +62,29 @@ def write_file(path: Path, n_rows: int, seed: int = 0) -> Path:
 
 
 def spoil_last_line(path: Path) -> None:
-    """Replace the last leader value of the file's last line by ``abc``."""
-    data = path.read_bytes()
-    start = data.rindex(b"\n", 0, len(data) - 1) + 1
-    fields = data[start:].rstrip(b"\n").split(b",")
-    fields[3 + len(LEADER)] = b"abc"
-    path.write_bytes(data[:start] + b",".join(fields) + b"\n")
+    """Replace the last leader value of the file's last line by ``abc``, in place (reading
+    the file's tail only: a child inherits its parent's peak memory through exec)."""
+    with path.open("r+b") as handle:
+        size = handle.seek(0, 2)
+        handle.seek(max(0, size - 4096))
+        tail = handle.read()
+        start = size - len(tail) + tail.rindex(b"\n", 0, len(tail) - 1) + 1
+        fields = tail[start - size + len(tail):].rstrip(b"\n").split(b",")
+        fields[3 + len(LEADER)] = b"abc"
+        handle.seek(start)
+        handle.truncate()
+        handle.write(b",".join(fields) + b"\n")
+
+
+def write_in_child(path: Path, n_rows: int) -> Path:
+    """:func:`write_file` in a child process, so that this one stays small (a child
+    inherits its parent's peak resident memory through exec, which would inflate the
+    readers' figures)."""
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+            f"from bench_tidy import write_file; from pathlib import Path; "
+            f"write_file(Path({str(path)!r}), {n_rows})")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    return path
 
 
 def read_in_child(path: Path) -> tuple[int, float, float, float, str]:
@@ -90,7 +107,7 @@ def main(argv=None) -> None:
     bad = []
     with tempfile.TemporaryDirectory() as folder:
         for n_rows in args.rows:
-            path = write_file(Path(folder) / f"tidy_{n_rows}.csv", n_rows)
+            path = write_in_child(Path(folder) / f"tidy_{n_rows}.csv", n_rows)
             demos, cpu, wall, peak, _ = read_in_child(path)
             rows = demos * FRAMES_PER_DEMO
             print(f"{rows:>10} {demos:>6} {path.stat().st_size / 1e6:>8.1f} {cpu:>7.2f} "

@@ -51,6 +51,10 @@ REQUIRED_COLUMNS = ("demo_id", "interaction", "frame")
 #: Rows per chunk of the fast CSV reader.
 CHUNK_ROWS = 1 << 16
 OPTIONAL_COLUMNS = ("split",)
+#: Bytes per read of the separator count. Small: freeing a larger block raises glibc's
+#: mmap threshold, and the parsed columns then come from the heap and are not returned when
+#: freed (16 MiB blocks cost 150 MiB more peak memory on 2 M rows).
+COUNT_BLOCK = 1 << 20
 #: Largest magnitude a numeric cell may have: beyond it a value is a unit or export error.
 ABSURD = 1e12
 #: Separators suggested when the header holds one of them and not the configured one.
@@ -187,7 +191,7 @@ def _one_row_per_line(csv_file: _Csv, n_fields: int) -> bool:
         return False
     separator, separators, newlines, last = csv_file.sep.encode("ascii"), 0, 0, b"\n"
     with open_regular(csv_file.path, "tidy file") as handle:
-        while block := handle.read(1 << 24):
+        while block := handle.read(COUNT_BLOCK):
             if b'"' in block:
                 return False
             separators += block.count(separator)
@@ -236,6 +240,7 @@ def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str]
     categories: dict[str, dict[str, int]] = {
         r: {} for r, n in zip(raw, header, strict=True) if n in labels}
     chunks: dict[str, list[np.ndarray]] = {r: [] for r in raw}
+    floats = {r for r, n in zip(raw, header, strict=True) if n in numeric}
     n_rows, suspect = 0, None
     try:
         with open_regular(csv_file.path, "tidy file") as handle, pd.read_csv(
@@ -246,11 +251,6 @@ def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str]
                 if list(chunk.columns) != raw:
                     suspect = n_rows
                     break
-                bad = _bad_rows(chunk, [r for r, n in zip(raw, header, strict=True)
-                                        if n in numeric])
-                if bad is not None:
-                    suspect = n_rows + bad
-                    break
                 for r in raw:
                     if r in categories:
                         codes, uniques = pd.factorize(chunk[r].to_numpy(object))
@@ -258,8 +258,15 @@ def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str]
                         ids = np.array([known.setdefault(u, len(known)) for u in uniques],
                                        dtype=np.int64)
                         chunks[r].append(ids[codes])
-                    elif header[raw.index(r)] in numeric:  # a copy: no view of the chunk
-                        chunks[r].append(chunk[r].to_numpy().copy())
+                    elif r in floats:  # a copy: a view would keep the chunk's block alive
+                        values = chunk[r].to_numpy().copy()
+                        bad = _first_bad(values)
+                        if bad is not None:
+                            row = n_rows + bad
+                            suspect = row if suspect is None else min(suspect, row)
+                        chunks[r].append(values)
+                if suspect is not None:
+                    break
                 n_rows += len(chunk)
     except UnicodeError as error:
         raise csv_file.decode_error(error) from error
@@ -295,12 +302,10 @@ def _raw_header(csv_file: _Csv) -> list[str]:
         return next(csv.reader([text.readline()], delimiter=csv_file.sep), [])
 
 
-def _bad_rows(chunk: pd.DataFrame, numeric: Sequence[str]) -> int | None:
-    """The position in ``chunk`` of its first row with a missing, non-finite or absurd
-    numeric value, or None."""
-    values = chunk[list(numeric)].to_numpy(dtype=float)
-    bad = ~(np.abs(values) <= ABSURD).all(axis=1)  # NaN fails the comparison too
-    return int(np.flatnonzero(bad)[0]) if bad.any() else None
+def _first_bad(values: np.ndarray) -> int | None:
+    """The index of the first missing (NaN), non-finite or absurd value, or None."""
+    ok = np.abs(values) <= ABSURD  # NaN fails the comparison too
+    return None if ok.all() else int(np.argmin(ok))
 
 
 def _read_parquet(path: Path) -> tuple[pd.DataFrame, np.ndarray]:
