@@ -89,8 +89,8 @@ class _Csv:
         if found is None:
             return ""
         return (f"; the header is one column holding {found!r}: the file seems separated by "
-                f"{found!r}; pass dataset.sep={found!r} (and dataset.decimal=',' if its numbers "
-                "have decimal commas)")
+                f"{found!r}; pass \"dataset.sep={found!r}\" (and \"dataset.decimal=','\" if its "
+                "numbers have decimal commas)")
 
 
 def _header(csv_file: _Csv) -> list[str]:

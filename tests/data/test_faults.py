@@ -185,7 +185,7 @@ def test_semicolon_file_gets_a_hint_and_reads_with_sep_and_decimal(tmp_path):
     body = "".join(row.replace(",", ";").replace(".", ",") + "\n" for row in _tidy_rows())
     message = _tidy_error(tmp_path, body, header=header)
     assert "missing required columns" in message
-    assert "pass dataset.sep=';' (and dataset.decimal=','" in message
+    assert """pass "dataset.sep=';'" (and "dataset.decimal=','" if""" in message  # shell-safe
     dataset = read_tidy(tmp_path / "t.csv", ["leader_x"], ["follower_x"],
                         ignore=["note", "extra"], sep=";", decimal=",")
     np.testing.assert_allclose(dataset[0].follower[:, 0], [0.0, 0.2, 0.4, 0.6])
@@ -277,3 +277,61 @@ def test_all_zero_skeleton_frame_names_the_file_and_line(tmp_path):
         f"{tmp_path / 'p2.txt'} line 16: segment 1 [12, 20) has 1 frames without a skeleton "
         "(joint count 0 or every joint at 0, 0, 0)")
     assert len(load_dataset(cfg | {"segments": [[0, 10], [20, 30]]})) == 2
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_text_and_segmentation_readers_refuse_fifos(tmp_path):
+    from hsmm_study.data.buetepage import read_hh_csv, read_hh_segmentation
+    from hsmm_study.data.nuisi import read_nuitrack_raw
+
+    fifo = tmp_path / "p.txt"
+    os.mkfifo(fifo)
+    for read in (read_nuitrack_raw, read_hh_csv):
+        with pytest.raises(ValueError) as error:
+            read(fifo)
+        assert f"{fifo} is a FIFO" in _one_line(error)
+    folder = tmp_path / "segmentation"
+    folder.mkdir()
+    for action in ("hand_wave", "hand_shake", "rocket", "parachute"):
+        for trial in (1, 2):
+            np.save(folder / f"{action}_{trial}.npy", np.array([[0, 5]]))
+    (folder / "rocket_2.npy").unlink()
+    os.mkfifo(folder / "rocket_2.npy")
+    with pytest.raises(ValueError) as error:
+        read_hh_segmentation(folder)
+    assert f"{folder / 'rocket_2.npy'} is a FIFO" in _one_line(error)
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
+def test_tidy_symlink_to_a_device_is_refused(tmp_path):
+    from hsmm_study.data.tidy import read_tidy
+
+    link = tmp_path / "t.csv"
+    link.symlink_to("/dev/zero")
+    with pytest.raises(ValueError) as error:
+        read_tidy(link, ["leader_x"])
+    assert f"{link} is a character device" in _one_line(error)
+
+
+def test_quoted_fields_are_counted_row_by_row(tmp_path):
+    """A quote character can hide separators and newlines from the byte count: such a file
+    is checked row by row, and lines are still named right."""
+    from hsmm_study.data.tidy import read_tidy
+
+    rows = _tidy_rows()
+    rows[0] = rows[0].replace(",n,e", ',"a note, with a comma\nand a newline",e')
+    path = tmp_path / "t.csv"
+    path.write_text(TIDY_HEADER + "\n".join(rows) + "\n")
+    dataset = read_tidy(path, ["leader_x"], ["follower_x"], ignore=["note", "extra"])
+    np.testing.assert_allclose(dataset[0].follower[:, 0], [0.0, 0.2, 0.4, 0.6])
+    rows[2] = rows[2][: rows[2].rindex(",e")]  # a short row after the quoted newline
+    assert _tidy_error(tmp_path, "\n".join(rows) + "\n").endswith(
+        "t.csv line 5: 7 fields; the header has 8")
+    rows = _tidy_rows()
+    rows[0] = rows[0].replace(",n,e", ',"a note, with a comma\nand a newline",e')
+    rows[3] = rows[3].replace(",0.6,", ",abc,")
+    assert _tidy_error(tmp_path, "\n".join(rows) + "\n").endswith(
+        "t.csv line 6: non-numeric value 'abc' in column 'follower_x'")
+    rows[3] = rows[3].replace(",0.3,abc,", ",0.3,0.6,").replace(",3,", ",4,")
+    assert "t.csv line 6: demo 'a' frames are not contiguous" in _tidy_error(
+        tmp_path, "\n".join(rows) + "\n")
