@@ -5,13 +5,15 @@ empty); then numeric columns, of which the dataset config names the leader's and
 follower's (no follower columns: leader-only data). Within a demonstration the frames are
 the integers 0..T-1 (any row order), the interaction and split are constant. A ``leader_``
 or ``follower_`` prefix is removed from the column names the demonstrations carry (so
-``leader_right_wrist_x`` becomes ``right_wrist_x``). Every violation is a ValueError naming
-the file and its line (CSV, the header being line 1) or row (Parquet): unknown or missing
-columns, a wrong field count (e.g. a truncated last line), non-numeric or missing values,
-duplicate (demo_id, frame) rows, non-contiguous frames, conflicting labels, unknown
-interaction names. Nothing is repaired or dropped. A file that ends without a newline
-gets a warning naming its last line: a cut inside the last number keeps the field count,
-so the row is read as written.
+``leader_right_wrist_x`` becomes ``right_wrist_x``). Every violation is a one-line
+ValueError naming the file and its line (CSV, the header being line 1) or row (Parquet)
+and the column: unknown or missing columns (a semicolon file gets a hint to ``dataset.sep``
+and ``dataset.decimal``), a row whose field count differs from the header's, ignored
+columns included (e.g. a truncated last line), missing, non-numeric, non-finite or absurd
+(|x| > ``ABSURD``) values, duplicate (demo_id, frame) rows, non-contiguous frames,
+conflicting labels, unknown interaction names. Nothing is repaired or dropped. A file that
+ends without a newline gets a warning naming its last line: a cut inside the last number
+keeps the field count, so the row is read as written. Only a regular file is opened.
 """
 
 from __future__ import annotations
@@ -94,6 +96,8 @@ class _Csv:
 
 
 def _header(csv_file: _Csv) -> list[str]:
+    """The column names of the first line as written (unstripped, as pandas sees them);
+    an empty file or a repeated name is an error."""
     try:
         with csv_file.text() as text:
             first = text.readline()
@@ -102,14 +106,15 @@ def _header(csv_file: _Csv) -> list[str]:
     except LookupError as error:
         raise ValueError(f"{csv_file.path}: unknown dataset.encoding {csv_file.encoding!r} "
                          f"({error})") from error
-    header = [name.strip() for name in next(csv.reader([first], delimiter=csv_file.sep), [])]
-    if not header:
+    raw = next(csv.reader([first], delimiter=csv_file.sep), [])
+    if not raw:
         raise ValueError(f"{csv_file.path}: empty file; expected a header with "
                          f"{REQUIRED_COLUMNS}")
-    duplicated = {name for name in header if header.count(name) > 1}
+    names = [name.strip() for name in raw]
+    duplicated = {name for name in names if names.count(name) > 1}
     if duplicated:
         raise ValueError(f"{csv_file.path} line 1: duplicate column names {sorted(duplicated)}")
-    return header
+    return raw
 
 
 def _value_problem(text: str, decimal: str, column: str) -> str | None:
@@ -187,7 +192,8 @@ def _one_row_per_line(csv_file: _Csv, n_fields: int) -> bool:
     has too few). False for an encoding in which those bytes may stand for other
     characters (e.g. UTF-16)."""
     name = codecs.lookup(csv_file.encoding or "utf-8").name
-    if not name.startswith(("utf-8", "ascii", "iso8859", "latin", "cp125", "mac-")):
+    if not (csv_file.sep.isascii()
+            and name.startswith(("utf-8", "ascii", "iso8859", "latin", "cp125", "mac-"))):
         return False
     separator, separators, newlines, last = csv_file.sep.encode("ascii"), 0, 0, b"\n"
     with open_regular(csv_file.path, "tidy file") as handle:
@@ -225,7 +231,7 @@ def _read_csv_strict(csv_file: _Csv, header: Sequence[str],
     return table, np.array(lines)
 
 
-def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str],
+def _read_csv_fast(csv_file: _Csv, raw: Sequence[str], numeric: Sequence[str],
                    labels: Sequence[str]) -> tuple[pd.DataFrame, np.ndarray] | None:
     """The file through pandas' C parser (numeric columns as float64, every other column
     as text), with its field counts checked from the count of separators. A row that is
@@ -234,8 +240,8 @@ def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str]
     None when the search finds nothing (the strict reader then decides)."""
     import pandas as pd
 
+    raw, header = list(raw), [name.strip() for name in raw]
     aligned = _one_row_per_line(csv_file, len(header))
-    raw = _raw_header(csv_file)
     dtype = {r: ("float64" if n in numeric else str) for r, n in zip(raw, header, strict=True)}
     categories: dict[str, dict[str, int]] = {
         r: {} for r, n in zip(raw, header, strict=True) if n in labels}
@@ -294,12 +300,6 @@ def _read_csv_fast(csv_file: _Csv, header: Sequence[str], numeric: Sequence[str]
         logger.warning(_NO_NEWLINE, csv_file.path, len(frame) + 1 if lines is None
                        else int(lines[-1]))
     return frame, np.arange(2, len(frame) + 2) if lines is None else lines
-
-
-def _raw_header(csv_file: _Csv) -> list[str]:
-    """The header's names as pandas sees them (unstripped)."""
-    with csv_file.text() as text:
-        return next(csv.reader([text.readline()], delimiter=csv_file.sep), [])
 
 
 def _first_bad(values: np.ndarray) -> int | None:
@@ -373,9 +373,10 @@ def read_tidy(
         _check_columns(path, list(table.columns), leader, follower, ignore)
     else:
         csv_file = _Csv(path, encoding, sep, decimal)
-        header = _header(csv_file)
+        raw = _header(csv_file)
+        header = [name.strip() for name in raw]
         _check_columns(path, header, leader, follower, ignore, csv_file.separator_hint(header))
-        fast = _read_csv_fast(csv_file, header, numeric_columns, label_columns)
+        fast = _read_csv_fast(csv_file, raw, numeric_columns, label_columns)
         if fast is None:
             fast = _read_csv_strict(csv_file, header, numeric_columns)
         table, lines = fast
