@@ -1,7 +1,10 @@
 """Figures of the experiments: every function is ``plot_*(data, ..., ax=None) -> Axes``.
 
-They draw only; the experiments and the report decide where figures go. Colours come from
-:mod:`hsmm_study.plotting.style`, one per approach/model in every figure.
+They draw only; the experiments and the report decide where figures go. Colours, markers,
+line styles and hatches come from :mod:`hsmm_study.plotting.style` (one per interaction,
+approach, model and classifier in every figure; states from its sequential map); legends
+sit outside the data. A significant difference is marked with its direction and size
+(:func:`direction_label`), never by a bare asterisk.
 """
 
 from __future__ import annotations
@@ -9,15 +12,27 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from hsmm_study.plotting.style import colour, cycle_colour
+from hsmm_study.plotting import style
+from hsmm_study.plotting.style import colour, legend_outside, series_style, state_colours
 
 
-def _axes(ax):
+def _axes(ax, figsize=(style.MAX_FIGURE_WIDTH, 4.0)):
     if ax is None:
-        from matplotlib.figure import Figure
-
-        ax = Figure(figsize=(8, 4), layout="constrained").subplots()
+        ax = style.new_figure(figsize=figsize)[1][0, 0]
     return ax
+
+
+def direction_label(approach: str, better: str, relative_diff: float,
+                    significant: bool) -> str:
+    """The mark of one approach's paired test against the reference: its relative difference
+    and whether it is significantly ``better`` or ``worse`` (``"-12 % better"``); ``""``
+    when the difference is not significant."""
+    if not bool(significant) or str(better) in ("", "none", "nan"):
+        return ""
+    word = "better" if str(better) == str(approach) else "worse"
+    if not np.isfinite(float(relative_diff)):
+        return word
+    return f"{100.0 * float(relative_diff):+.0f} % {word}".replace("-", "−")
 
 
 def _tick(name: str) -> str:
@@ -42,8 +57,9 @@ def _rows_with(table: pd.DataFrame, column: str, value) -> pd.DataFrame:
 
 def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
                       ylabel: str | None = None):
-    """Bars of ``mean`` ± ``sd`` per interaction and ``group`` level, min-max as thin lines,
-    and an asterisk above bars whose ``significant`` is true."""
+    """Bars of ``mean`` ± ``sd`` per interaction and ``group`` level, min-max as thin lines;
+    above a bar whose ``significant`` is true its :func:`direction_label` (from ``better``
+    and ``relative_diff`` when the table has them, else ``"significant"``)."""
     _check_columns(table, ("interaction", group, "metric", "mean", "sd", "min", "max",
                            "significant"), "plot_grouped_bars")
     ax = _axes(ax)
@@ -55,32 +71,51 @@ def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
         rows = data[data[group] == level].set_index("interaction").reindex(interactions)
         x = np.arange(len(interactions)) + (j - (len(levels) - 1) / 2) * width
         ax.bar(x, rows["mean"], width=width * 0.95, yerr=rows["sd"], capsize=2,
-               color=colour(level, j), label=level)
+               color=colour(level, j), hatch=style.hatch(level), edgecolor="white",
+               linewidth=0.0, label=str(level))
         ax.vlines(x, rows["min"], rows["max"], colors="black", linewidth=0.6)
-        for xi, top, sig in zip(x, rows["max"], rows["significant"], strict=True):
-            if bool(sig):
-                ax.text(xi, top, "*", ha="center", va="bottom", fontsize=12)
+        better = rows["better"] if "better" in rows else pd.Series("", index=rows.index)
+        relative = (rows["relative_diff"] if "relative_diff" in rows
+                    else pd.Series(np.nan, index=rows.index))
+        for xi, top, sig, wins, rel in zip(x, rows["max"], rows["significant"], better,
+                                           relative, strict=True):
+            mark = (direction_label(level, wins, rel, sig) if "better" in rows
+                    else ("significant" if bool(sig) else ""))
+            if mark:
+                ax.text(xi, top, " " + mark, ha="center", va="bottom", rotation=90,
+                        fontsize=style.MIN_FONT_PT)
     ax.set_xticks(np.arange(len(interactions)), [_tick(i) for i in interactions])
-    ax.set_ylabel(ylabel or metric)
-    ax.legend(fontsize=8, ncols=min(len(levels), 5), loc="upper left")
-    ax.margins(y=0.15)
+    ax.set_ylabel(ylabel or style.label(metric))
+    legend_outside(ax)
+    ax.margins(y=0.35)
     return ax
 
 
-def plot_model_comparison(statistics: pd.DataFrame, metric: str = "mse_position", ax=None):
-    """Model comparison: mean ± SD (min-max) MSE per approach and interaction; * p < 0.05."""
-    ax = plot_grouped_bars(statistics, "approach", metric, ax=ax,
-                           ylabel=f"{metric.replace('_', ' ')} (m² for positions)")
-    ax.set_title("Follower prediction error per approach (* p < 0.05 vs hsmm, corrected "
-                 "resampled t)")
+def mse_label(metric: str, unit: str) -> str:
+    """The axis label of an MSE metric: ``mse_position`` in ``unit``² (the follower's unit),
+    ``mse_all`` over dims of mixed units."""
+    if metric == "mse_position":
+        return "follower position MSE" + style.unit_suffix(unit, 2)
+    if metric == "mse_all":
+        return "follower MSE, all dims (mixed units)"
+    return style.label(metric)
+
+
+def plot_model_comparison(statistics: pd.DataFrame, metric: str = "mse_position", ax=None,
+                          unit: str = "m"):
+    """Model comparison: mean ± SD (min-max) MSE per approach and interaction, marked where
+    an approach is significantly better or worse than the HSMM (``unit``: the follower's)."""
+    ax = plot_grouped_bars(statistics, "approach", metric, ax=ax, ylabel=mse_label(metric, unit))
+    ax.set_title("Follower prediction error per approach (vs hsmm, corrected resampled t)")
     return ax
 
 
-def plot_noise_test(statistics: pd.DataFrame, metric: str = "mse_position", ax=None):
-    """HSMM vs HMM with the leader replaced by noise: mean ± SD MSE; * p < 0.05."""
-    ax = plot_grouped_bars(statistics, "approach", metric, ax=ax,
-                           ylabel=f"{metric.replace('_', ' ')} (m² for positions)")
-    ax.set_title("Leader replaced by noise: HSMM vs HMM (* p < 0.05, corrected resampled t)")
+def plot_noise_test(statistics: pd.DataFrame, metric: str = "mse_position", ax=None,
+                    unit: str = "m"):
+    """HSMM vs HMM with the leader replaced by noise: mean ± SD MSE, marked where the HMM
+    is significantly better or worse than the HSMM."""
+    ax = plot_grouped_bars(statistics, "approach", metric, ax=ax, ylabel=mse_label(metric, unit))
+    ax.set_title("Leader replaced by noise: HMM vs HSMM (corrected resampled t)")
     return ax
 
 
@@ -94,16 +129,16 @@ def plot_classifier_accuracy(accuracy: pd.DataFrame, interaction: str = "overall
         raise ValueError(f"no accuracy rows for interaction {interaction!r}")
     for j, (name, block) in enumerate(data.groupby("classifier", sort=False)):
         curve = block.groupby("fraction")["value"].mean()
-        ax.plot(curve.index * 100, curve.to_numpy() * 100, marker="o", label=name,
-                color=cycle_colour(j))
+        ax.plot(curve.index * 100, curve.to_numpy() * 100, **series_style(name, j))
     ax.set_xlabel("observed part of the leader's motion (%)")
-    ax.set_ylabel(f"correctly classified, {interaction} (%)")
+    ax.set_ylabel(f"correctly classified, {style.label(interaction)} (%)")
     ax.set_ylim(0, 102)
-    ax.legend()
+    legend_outside(ax)
     return ax
 
 
-def plot_accuracy_with_ci(table: pd.DataFrame, interaction: str = "overall", ax=None):
+def plot_accuracy_with_ci(table: pd.DataFrame, interaction: str = "overall", ax=None,
+                          legend: bool = True):
     """Accuracy (%) against the observed fraction, one line per classifier (``mean``), with
     its 95 % CI (``ci_low`` .. ``ci_high``) as a band; ``table`` is ``accuracy.csv``."""
     _check_columns(table, ("interaction", "classifier", "fraction", "mean", "ci_low",
@@ -113,14 +148,15 @@ def plot_accuracy_with_ci(table: pd.DataFrame, interaction: str = "overall", ax=
     for j, (name, block) in enumerate(data.groupby("classifier", sort=False)):
         block = block.sort_values("fraction")
         x = block["fraction"].to_numpy() * 100
-        line_colour = colour(name, j)
-        ax.plot(x, block["mean"].to_numpy() * 100, marker="o", label=name, color=line_colour)
+        line = series_style(name, j)
+        ax.plot(x, block["mean"].to_numpy() * 100, **line)
         ax.fill_between(x, block["ci_low"].to_numpy() * 100, block["ci_high"].to_numpy() * 100,
-                        color=line_colour, alpha=0.2, linewidth=0)
+                        color=line["color"], alpha=0.2, linewidth=0)
     ax.set_xlabel("observed part of the leader's motion (%)")
-    ax.set_ylabel(f"correctly classified, {_tick(interaction).replace(chr(10), ' ')} (%)")
+    ax.set_ylabel(f"correctly classified, {style.label(interaction)} (%)")
     ax.set_ylim(0, 102)
-    ax.legend(fontsize=8)
+    if legend:
+        legend_outside(ax)
     return ax
 
 
@@ -144,35 +180,49 @@ def plot_confusion_matrix(confusion: pd.DataFrame, classifier: str, observed_per
                               aggfunc="sum").reindex(index=labels, columns=labels).fillna(0)
     ax.imshow(shares.to_numpy(), vmin=0.0, vmax=1.0, cmap="Blues")
     ticks = np.arange(len(labels))
-    ax.set_xticks(ticks, [_tick(n) for n in labels], fontsize=7)
-    ax.set_yticks(ticks, [_tick(n) for n in labels], fontsize=7)
+    ax.set_xticks(ticks, [_tick(n) for n in labels])
+    ax.set_yticks(ticks, [_tick(n) for n in labels])
     ax.set_xlabel("predicted")
     ax.set_ylabel("true")
     ax.grid(False)
     for (i, j), share in np.ndenumerate(shares.to_numpy()):
-        ax.text(j, i, str(int(counts.iat[i, j])), ha="center", va="center", fontsize=7,
-                color="white" if share > 0.5 else "black")
-    ax.set_title(f"{classifier}, {observed_percent:g} % observed", fontsize=9)
+        ax.text(j, i, str(int(counts.iat[i, j])), ha="center", va="center",
+                fontsize=style.MIN_FONT_PT, color="white" if share > 0.5 else "black")
+    ax.set_title(f"{style.label(classifier)}, {observed_percent:g} % observed",
+                 fontsize=style.MIN_FONT_PT)
     return ax
 
 
+#: Line widths that tell the follower dims of one prediction plot apart (with their names).
+DIM_WIDTHS = (1.8, 1.2, 0.7)
+
+
 def plot_prediction(truth: np.ndarray, predictions: dict[str, np.ndarray], dim=0,
-                    rate_hz: float | None = None, ax=None, ylabel: str = "position (m)"):
-    """Follower dim(s) ``dim`` (an index or a list) over time: ground truth (dashed) against
-    each named prediction."""
+                    rate_hz: float | None = None, ax=None, ylabel: str = "position (m)",
+                    dim_names=None):
+    """Follower dim(s) ``dim`` (an index or a list) over time: ground truth (black, dashed)
+    against each named prediction (its colour); each dim is named at its line's end
+    (``dim_names``, default ``dim 0``, ...) and drawn with its own width."""
     ax = _axes(ax)
     truth = np.asarray(truth)
     dims = [int(dim)] if np.ndim(dim) == 0 else [int(d) for d in dim]
+    names = list(dim_names) if dim_names is not None else [f"dim {d}" for d in dims]
+    if len(names) != len(dims):
+        raise ValueError(f"{len(names)} dim_names for {len(dims)} dims {dims}")
     t = np.arange(len(truth)) / (rate_hz or 1.0)
     for i, d in enumerate(dims):
-        ax.plot(t, truth[:, d], color=colour("truth"), linestyle="--",
+        width = DIM_WIDTHS[i % len(DIM_WIDTHS)]
+        ax.plot(t, truth[:, d], color=colour("truth"), linestyle="--", linewidth=width,
                 label="ground truth" if i == 0 else "_nolegend_")
         for j, (name, pred) in enumerate(predictions.items()):
-            ax.plot(t, np.asarray(pred)[:, d], color=colour(name, j),
-                    label=name if i == 0 else "_nolegend_")
+            ax.plot(t, np.asarray(pred)[:, d], color=colour(name, j), linewidth=width,
+                    label=str(name) if i == 0 else "_nolegend_")
+        ax.annotate(names[i], (t[-1], truth[-1, d]), xytext=(4, 0),
+                    textcoords="offset points", va="center", fontsize=style.MIN_FONT_PT)
     ax.set_xlabel("time (s)" if rate_hz else "step")
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=8)
+    ax.margins(x=0.08)
+    legend_outside(ax)
     return ax
 
 
@@ -183,10 +233,11 @@ def plot_gaussians(trajectories, means: np.ndarray, covariances: np.ndarray, ord
 
     ax = _axes(ax)
     dims = list(dims)
+    order = list(range(len(means))) if order is None else list(order)
+    colours = state_colours(len(order))
     for seq in trajectories:
         ax.plot(np.asarray(seq)[:, dims[0]], np.asarray(seq)[:, dims[1]], color="#bbbbbb",
                 linewidth=0.8)
-    order = list(range(len(means))) if order is None else list(order)
     for rank, state in enumerate(order, start=1):
         mean = means[state][dims]
         cov = covariances[state][np.ix_(dims, dims)]
@@ -194,7 +245,7 @@ def plot_gaussians(trajectories, means: np.ndarray, covariances: np.ndarray, ord
         angle = np.degrees(np.arctan2(vectors[1, -1], vectors[0, -1]))
         width, height = 4.0 * np.sqrt(np.maximum(values[::-1], 0.0))
         ax.add_patch(Ellipse(mean, width, height, angle=angle, fill=False, linewidth=1.5,
-                             color=cycle_colour(rank)))
+                             color=colours[rank - 1]))
         ax.text(mean[0], mean[1], str(rank), ha="center", va="center", fontsize=10,
                 fontweight="bold")
     ax.set_xlabel(labels[0])
@@ -216,8 +267,9 @@ def plot_transition_matrix(matrix: np.ndarray, order=None, ax=None):
     ax.set_xlabel("to state")
     ax.set_ylabel("from state")
     for (i, j), value in np.ndenumerate(shown):
-        ax.text(j, i, f"{value:.2f}", ha="center", va="center", fontsize=7,
-                color="white" if value < 0.5 else "black")
+        if value >= 0.005:  # an empty cell stays blank
+            ax.text(j, i, f"{value:.2f}".removeprefix("0"), ha="center", va="center",
+                    fontsize=style.MIN_FONT_PT, color="white" if value < 0.5 else "black")
     ax.figure.colorbar(image, ax=ax, fraction=0.046, label="probability")
     return ax
 
@@ -228,11 +280,12 @@ def plot_durations(duration_pmf: np.ndarray, order=None, rate_hz: float | None =
     pmf = np.asarray(duration_pmf)
     order = list(range(len(pmf))) if order is None else list(order)
     d = np.arange(1, pmf.shape[1] + 1) / (rate_hz or 1.0)
+    colours = state_colours(len(order))
     for rank, state in enumerate(order, start=1):
-        ax.plot(d, pmf[state], label=f"state {rank}", color=cycle_colour(rank))
+        ax.plot(d, pmf[state], label=f"state {rank}", color=colours[rank - 1])
     ax.set_xlabel("duration (s)" if rate_hz else "duration (frames)")
     ax.set_ylabel("probability")
-    ax.legend(fontsize=8)
+    legend_outside(ax, ncols=2 if len(order) > 6 else 1)
     return ax
 
 
@@ -243,9 +296,14 @@ def plot_selection_scores(scores: pd.DataFrame, metric: str = "bic", ax=None):
     data = _rows_with(scores, "metric", metric)
     for j, (name, block) in enumerate(data.groupby("interaction", sort=False)):
         block = block.sort_values("n_states")
-        ax.plot(block["n_states"], block["value"], marker="o", label=name,
-                color=cycle_colour(j))
+        ax.plot(block["n_states"], block["value"], **series_style(name, j))
     ax.set_xlabel("number of states")
-    ax.set_ylabel(metric.replace("_", " "))
-    ax.legend(fontsize=8)
+    ax.set_ylabel(SCORE_LABELS.get(metric, style.label(metric)))
+    legend_outside(ax)
     return ax
+
+
+#: Axis labels of the model-selection scores (log-likelihoods are in nats).
+SCORE_LABELS = {"bic": "BIC (lower is better)",
+                "heldout_log_likelihood": "held-out log-likelihood (nats)",
+                "log_likelihood": "training log-likelihood (nats)"}

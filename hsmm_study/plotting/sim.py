@@ -7,13 +7,14 @@ import matplotlib.patches
 import numpy as np
 import pandas as pd
 
-from hsmm_study.plotting.style import colour, new_figure
+from hsmm_study.plotting import style
+from hsmm_study.plotting.style import legend_outside, new_figure, series_style
 
 
 def _axes(ax):
     if ax is not None:
         return ax
-    return new_figure(figsize=(8, 3))[1][0, 0]
+    return new_figure(figsize=(style.MAX_FIGURE_WIDTH, 3))[1][0, 0]
 
 
 def plot_frame_strip(images, times=None, ax=None, title: str | None = None, gap: int = 4):
@@ -47,7 +48,7 @@ def plot_frame_strip(images, times=None, ax=None, title: str | None = None, gap:
                 f"t = {t:.1f} s",
                 ha="center",
                 va="bottom",
-                fontsize=8,
+                fontsize=style.MIN_FONT_PT,
                 bbox={"facecolor": "white", "alpha": 0.7, "linewidth": 0},
             )
     if title:
@@ -61,6 +62,7 @@ def plot_hand_distance(
     contact_span=None,
     contact_distance: float | None = None,
     title: str | None = None,
+    legend: bool = True,
 ):
     """Hand-to-hand distance over time, one line per controller.
 
@@ -79,25 +81,34 @@ def plot_hand_distance(
     if contact_span is not None:
         ax.axvspan(*contact_span, color="0.9", label="human contact phase")
     for k, (controller, part) in enumerate(data.groupby("controller", sort=False)):
-        ax.plot(
-            part["time"], part["distance"], label=str(controller), color=colour(str(controller), k)
-        )
+        line = {**series_style(str(controller), k), "marker": ""}
+        ax.plot(part["time"], part["distance"], **line)
     if contact_distance is not None:
-        ax.axhline(contact_distance, color="0.4", linestyle=":", label="contact threshold")
+        ax.axhline(contact_distance, color="0.4", linestyle=(0, (1, 3)),
+                   label="contact threshold")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("hand-to-hand distance (m)")
     ax.set_ylim(bottom=0.0)
-    ax.legend(fontsize=8)
+    if legend:
+        legend_outside(ax)
     if title:
         ax.set_title(title)
     return ax
 
 
+def metric_label(metric: str, unit: str = "") -> str:
+    """The axis label of a trial metric with its unit (``"1"``: a share or unitless)."""
+    name = style.label(metric)
+    if unit == "1":
+        return f"{name} (unitless)"
+    return name + style.unit_suffix(unit)
+
+
 def plot_metric_by_placement(results: pd.DataFrame, metric: str, ax=None,
-                             title: str | None = None):
+                             title: str | None = None, legend: bool = True, unit: str = ""):
     """Mean (± standard error over test demonstrations) of ``metric`` against the human's
     height offset, one line per controller, from tidy trial results (``height_offset``,
-    ``controller``, ``demo``, ``metric``, ``value``)."""
+    ``controller``, ``demo``, ``metric``, ``value``); ``unit`` labels the y axis."""
     missing = {"height_offset", "controller", "metric", "value"} - set(results.columns)
     if missing:
         raise ValueError(f"plot_metric_by_placement needs columns {sorted(missing)}")
@@ -108,13 +119,14 @@ def plot_metric_by_placement(results: pd.DataFrame, metric: str, ax=None,
     for k, (controller, rows) in enumerate(part.groupby("controller", sort=False)):
         stats = rows.groupby("height_offset")["value"].agg(["mean", "std", "count"])
         se = stats["std"].fillna(0.0) / np.sqrt(stats["count"])
-        ax.errorbar(stats.index, stats["mean"], yerr=se, marker="o", capsize=3,
-                    label=str(controller).replace("_", " "), color=colour(str(controller), k))
+        ax.errorbar(stats.index, stats["mean"], yerr=se, capsize=3,
+                    **series_style(str(controller), k))
     ax.set_xlabel("human height offset (m; 0: natural)")
-    ax.set_ylabel(metric.replace("_", " "))
+    ax.set_ylabel(metric_label(metric, unit))
     if title:
         ax.set_title(title)
-    ax.legend(fontsize="small")
+    if legend:
+        legend_outside(ax)
     return ax
 
 
@@ -136,7 +148,8 @@ def plot_reach_feasibility(table: pd.DataFrame, ax=None, title: str | None = Non
         for j in range(grid.shape[1]):
             value = grid.iat[i, j]
             if np.isfinite(value):
-                ax.text(j, i, f"{100 * value:.0f} %", ha="center", va="center", fontsize=8,
+                ax.text(j, i, f"{100 * value:.0f} %", ha="center", va="center",
+                        fontsize=style.MIN_FONT_PT,
                         color="white" if value < 0.6 else "black")
     if "main" in table:
         for _, row in table[table["main"].astype(bool)].iterrows():

@@ -1,50 +1,112 @@
-"""Shared figure style: one colour per approach, model, controller, classifier and condition.
+"""The one figure style: palette, markers, fonts, sizes, legends and the SIMULATED label.
 
-Every figure of the package takes its colours from :data:`COLOURS` through :func:`colour`,
-so the same approach has the same colour in every figure of the package. :func:`new_figure`
-makes a figure in the one style (fonts, grid) and :func:`save_figure` writes it as PNG and
-PDF, both atomically; :func:`png_as_pdf` wraps a raster image in a PDF page.
+Every figure of the package takes its colours from :data:`COLOURS` through :func:`colour`
+and its second channel (marker, line style, hatch) from :func:`marker`, :func:`linestyle`
+and :func:`hatch`, so an interaction, a controller, a model or an approach looks the same in
+every figure. The colours are the Okabe-Ito set (colour-blind safe); states are coloured
+from one sequential map (:func:`state_colours`, no repeats). Figures are drawn for the
+width they are shown at: at most :data:`MAX_FIGURE_WIDTH` inches with text of at least
+:data:`MIN_FONT_PT`, which :func:`smallest_shown_text` checks against the report's text
+column. :func:`new_figure` makes a figure in this style and :func:`save_figure` writes it as
+PNG and PDF, both atomically; :func:`png_as_pdf` wraps a raster image in a PDF page.
 """
 
 from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import NamedTuple
 
 from hsmm_study.results import atomic_write_bytes
 
-#: Name -> colour. HSMM-based methods are green, HMMs orange, the mean-trajectory baseline
-#: and the hard-coded controller grey/brown.
-COLOURS = {
-    # model-comparison approaches and model kinds
-    "hsmm": "#1b9e77",
-    "position_only": "#7570b3",
-    "single_model": "#e7298a",
-    "hmm": "#d95f02",
-    "mean_trajectory": "#999999",
-    # Pepper controllers and user-study conditions
-    "hsmm_ik": "#e6ab02",
-    "hard_coded": "#a6761d",
-    # classifiers
-    "majority_vote": "#1f78b4",
-    "log_likelihood": "#e31a1c",
-    # interactions (lines per interaction)
-    "hand_wave": "#4477aa",
-    "handshake": "#ee6677",
-    "rocket_fist_bump": "#228833",
-    "parachute_fist_bump": "#aa3377",
-    # ground truth and the paper's own numbers
-    "truth": "#000000",
-    "paper": "#000000",
+#: The Okabe-Ito colours (Okabe & Ito 2008), safe for the common colour-vision deficiencies.
+OKABE_ITO = {
+    "black": "#000000",
+    "orange": "#e69f00",
+    "sky_blue": "#56b4e9",
+    "bluish_green": "#009e73",
+    "yellow": "#f0e442",
+    "blue": "#0072b2",
+    "vermillion": "#d55e00",
+    "reddish_purple": "#cc79a7",
 }
-#: Colours for names not in :data:`COLOURS`, cycled by index.
-FALLBACK_COLOURS = ("#66ccee", "#ccbb44", "#bbbbbb", "#666666", "#b15928", "#6a3d9a")
+GREY = "#999999"
+_C = OKABE_ITO
+
+#: Interaction -> colour (fixed in every figure).
+INTERACTION_COLOURS = {
+    "hand_wave": _C["sky_blue"],
+    "handshake": _C["orange"],
+    "rocket_fist_bump": _C["reddish_purple"],
+    "parachute_fist_bump": _C["blue"],
+}
+#: Follower-prediction approach / model kind -> colour (the HSMM green, the HMM vermillion).
+APPROACH_COLOURS = {
+    "hsmm": _C["bluish_green"],
+    "position_only": _C["blue"],
+    "single_model": _C["reddish_purple"],
+    "hmm": _C["vermillion"],
+    "mean_trajectory": GREY,
+}
+#: Pepper controller and user-study condition -> colour (``hsmm`` as the approach).
+CONTROLLER_COLOURS = {
+    "hsmm": APPROACH_COLOURS["hsmm"],
+    "hsmm_ik": _C["blue"],
+    "hard_coded": _C["orange"],
+}
+#: Classifier -> colour.
+CLASSIFIER_COLOURS = {
+    "majority_vote": _C["blue"],
+    "log_likelihood": _C["vermillion"],
+}
+#: Reference lines: the recorded ground truth and the paper's own numbers.
+REFERENCE_COLOURS = {"truth": _C["black"], "paper": _C["black"]}
+
+#: Name -> colour, every family in one map (a name has one colour in every figure).
+COLOURS = {**INTERACTION_COLOURS, **APPROACH_COLOURS, **CONTROLLER_COLOURS,
+           **CLASSIFIER_COLOURS, **REFERENCE_COLOURS}
+#: Colours for names not in :data:`COLOURS`, cycled by index (Okabe-Ito without black).
+FALLBACK_COLOURS = tuple(v for k, v in OKABE_ITO.items() if k != "black")
+
+#: Name -> marker (the second channel of lines and points).
+MARKERS = {
+    "hand_wave": "o", "handshake": "s", "rocket_fist_bump": "^", "parachute_fist_bump": "D",
+    "hsmm": "o", "position_only": "s", "single_model": "^", "hmm": "D",
+    "mean_trajectory": "v", "hsmm_ik": "s", "hard_coded": "^",
+    "majority_vote": "o", "log_likelihood": "s", "paper": "x", "truth": "",
+}
+FALLBACK_MARKERS = ("o", "s", "^", "D", "v", "P", "X")
+#: Name -> line style (solid for the package's own lines).
+LINESTYLES = {"hsmm_ik": "--", "hard_coded": ":", "hmm": "--", "position_only": "-.",
+              "single_model": (0, (3, 1, 1, 1)), "mean_trajectory": ":", "truth": "--",
+              "paper": "--", "log_likelihood": "--"}
+#: Name -> bar hatch (the second channel of bars).
+HATCHES = {"hsmm": "", "position_only": "//", "single_model": "..", "hmm": "\\\\",
+           "mean_trajectory": "xx", "hsmm_ik": "//", "hard_coded": ".."}
+#: The sequential map states are coloured from (one colour per state, no repeats).
+STATE_COLORMAP = "viridis"
+
+#: Smallest font (pt) at a figure's own size; every font of the style is at least this.
+MIN_FONT_PT = 9.0
+#: Widest figure (inches): a figure this wide with :data:`MIN_FONT_PT` text still shows that
+#: text at 9 pt in a 768 px column (the report's text column at an 800 px window).
+MAX_FIGURE_WIDTH = 8.0
+#: The report's HTML text column (CSS px) at a 1280 px window; an image narrower than it
+#: is shown at its pixel size, a wider one scaled down to it.
+COLUMN_PX = 992
+#: CSS pixels per inch (and points per inch) of a browser.
+CSS_PX_PER_INCH = 96.0
+POINTS_PER_INCH = 72.0
 #: Font sizes and grid used by every report figure.
 RC_PARAMS = {
-    "font.size": 9,
+    "font.size": MIN_FONT_PT,
     "axes.titlesize": 10,
-    "axes.labelsize": 9,
-    "legend.fontsize": 8,
+    "axes.labelsize": MIN_FONT_PT,
+    "xtick.labelsize": MIN_FONT_PT,
+    "ytick.labelsize": MIN_FONT_PT,
+    "legend.fontsize": MIN_FONT_PT,
+    "legend.title_fontsize": MIN_FONT_PT,
+    "figure.titlesize": 10,
     "axes.grid": True,
     "grid.alpha": 0.3,
     "axes.spines.top": False,
@@ -52,21 +114,54 @@ RC_PARAMS = {
 }
 FIGURE_FORMATS = ("png", "pdf")
 DPI = 130
+#: The label of every figure drawn from simulated data (Pepper trials, the example study).
+SIMULATED_LABEL = "SIMULATED"
 
 
 def cycle_colour(index: int) -> str:
-    """The ``index``-th colour of :data:`FALLBACK_COLOURS` (states, unnamed series)."""
+    """The ``index``-th colour of :data:`FALLBACK_COLOURS` (unnamed series)."""
     return FALLBACK_COLOURS[index % len(FALLBACK_COLOURS)]
 
 
 def colour(name: str, index: int = 0) -> str:
-    """The colour of ``name`` (approach, model, controller, classifier, condition).
-
-    Names not in :data:`COLOURS` get ``FALLBACK_COLOURS[index % 6]``.
-    """
+    """The colour of ``name`` (interaction, approach, model, controller, classifier,
+    condition); a name not in :data:`COLOURS` gets ``cycle_colour(index)``."""
     if not isinstance(name, str):
         raise TypeError(f"colour expects a name (str), found {type(name).__name__}")
     return COLOURS.get(name, cycle_colour(index))
+
+
+def marker(name: str, index: int = 0) -> str:
+    """The marker of ``name`` (:data:`MARKERS`, else cycled by ``index``)."""
+    return MARKERS.get(str(name), FALLBACK_MARKERS[index % len(FALLBACK_MARKERS)])
+
+
+def linestyle(name: str):
+    """The line style of ``name`` (:data:`LINESTYLES`, else solid)."""
+    return LINESTYLES.get(str(name), "-")
+
+
+def hatch(name: str) -> str:
+    """The bar hatch of ``name`` (:data:`HATCHES`, else none)."""
+    return HATCHES.get(str(name), "")
+
+
+def series_style(name: str, index: int = 0) -> dict:
+    """Keyword arguments of ``Axes.plot`` / ``errorbar`` for the series ``name``: its
+    colour, marker and line style, and its name as the label (as the tables spell it)."""
+    return {"color": colour(str(name), index), "marker": marker(name, index),
+            "linestyle": linestyle(name), "label": str(name)}
+
+
+def state_colours(n_states: int) -> list[tuple[float, float, float, float]]:
+    """``n_states`` distinct colours from :data:`STATE_COLORMAP`, state 1 first."""
+    import matplotlib
+    import numpy as np
+
+    if n_states < 1:
+        raise ValueError(f"state_colours needs at least one state, found {n_states}")
+    cmap = matplotlib.colormaps[STATE_COLORMAP]
+    return [tuple(c) for c in cmap(np.linspace(0.0, 0.9, n_states))]
 
 
 def label(name: str) -> str:
@@ -74,11 +169,99 @@ def label(name: str) -> str:
     return str(name).replace("_", " ")
 
 
+def unit_suffix(unit: str, power: int = 1) -> str:
+    """``" (m²)"`` for ``unit="m"``, ``power=2``; ``""`` when the unit is unknown."""
+    if not unit:
+        return ""
+    return f" ({unit}{'²' if power == 2 else ''})"
+
+
+def legend_outside(ax, **kwargs):
+    """A legend right of ``ax``, outside its data (constrained layout makes room for it);
+    None when nothing is labelled."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    options = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0,
+               "fontsize": MIN_FONT_PT, "frameon": False}
+    return ax.legend(handles, labels, **{**options, **kwargs})
+
+
+def mark_simulated(fig, text: str = SIMULATED_LABEL):
+    """Write ``SIMULATED`` in the figure's top right corner (figures of simulated data)."""
+    return fig.text(0.995, 0.995, text, ha="right", va="top", fontsize=10,
+                    fontweight="bold", color=OKABE_ITO["vermillion"], gid="simulated-label")
+
+
+def is_simulated(fig) -> bool:
+    """Whether :func:`mark_simulated` labelled ``fig``."""
+    return any(t.get_gid() == "simulated-label" for t in fig.texts)
+
+
+class ShownText(NamedTuple):
+    """The smallest text of a figure where the report shows it."""
+
+    points: float  # its size (pt) as a reader sees it
+    font_points: float  # its size (pt) in the figure
+    text: str
+    scale: float  # shown width / the figure's own width
+
+
+def shown_scale(fig, column_px: float = COLUMN_PX, dpi: float = DPI) -> float:
+    """How much larger than its own size a figure saved at ``dpi`` is shown in a column of
+    ``column_px`` CSS pixels: its pixel width, capped at the column, over its width."""
+    width_in = float(fig.get_figwidth())
+    shown_px = min(width_in * dpi, float(column_px))
+    return shown_px / (width_in * CSS_PX_PER_INCH)
+
+
+def figure_texts(fig):
+    """Every visible, non-empty text of ``fig`` after a layout pass (tick labels included)."""
+    from matplotlib.text import Text
+
+    fig.draw_without_rendering()
+    return [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()
+            and not (t.axes is not None and not t.axes.get_visible())]
+
+
+def smallest_shown_text(fig, column_px: float = COLUMN_PX, dpi: float = DPI) -> ShownText:
+    """The smallest text of ``fig`` at the size a reader sees it in a ``column_px`` column
+    (:func:`shown_scale`); ValueError for a figure without text."""
+    texts = figure_texts(fig)
+    if not texts:
+        raise ValueError("the figure has no text to measure")
+    smallest = min(texts, key=lambda t: t.get_fontsize())
+    scale = shown_scale(fig, column_px, dpi)
+    size = float(smallest.get_fontsize())
+    return ShownText(size * scale, size, smallest.get_text(), scale)
+
+
+def legends_over_data(fig) -> list[str]:
+    """The legends of ``fig`` (their first label) whose box overlaps an axes' data area."""
+    fig.draw_without_rendering()
+    renderer = fig.canvas.get_renderer() if hasattr(fig.canvas, "get_renderer") else None
+    found = []
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        if legend is None or not legend.get_visible():
+            continue
+        box = legend.get_window_extent(renderer)
+        area = ax.get_window_extent(renderer)
+        if box.overlaps(area):
+            texts = legend.get_texts()
+            found.append(texts[0].get_text() if texts else "(legend)")
+    return found
+
+
 def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7.0, 4.0), **kwargs):
-    """A pyplot-free Figure in the report style and its axes array (always 2-D)."""
+    """A pyplot-free Figure in the report style and its axes array (always 2-D); a figure
+    wider than :data:`MAX_FIGURE_WIDTH` is a ValueError (split it into rows)."""
     import matplotlib
     from matplotlib.figure import Figure
 
+    if figsize[0] > MAX_FIGURE_WIDTH + 1e-9:
+        raise ValueError(f"figure width {figsize[0]:g} in exceeds MAX_FIGURE_WIDTH "
+                         f"{MAX_FIGURE_WIDTH:g} in: put its panels in rows")
     with matplotlib.rc_context(RC_PARAMS):
         fig = Figure(figsize=figsize, layout="constrained")
         axes = fig.subplots(nrows, ncols, squeeze=False, **kwargs)

@@ -20,15 +20,18 @@ def _stats():
         for model, mean, sig in (("hsmm", 1.0, False), ("hmm", 2.0, True)):
             rows.append({"interaction": interaction, "approach": model, "metric": "mse_position",
                          "mean": mean, "sd": 0.1, "min": mean - 0.2, "max": mean + 0.2,
-                         "significant": sig})
+                         "significant": sig, "better": "hsmm" if sig else "none",
+                         "relative_diff": (mean - 1.0) / 1.0})
     return pd.DataFrame(rows)
 
 
-def test_model_comparison_bars_heights_colours_and_asterisks():
+def test_model_comparison_bars_heights_colours_and_direction_marks():
     ax = PE.plot_model_comparison(_stats(), ax=_ax())
     bars = [p for p in ax.patches if isinstance(p, Rectangle)]
     assert sorted(b.get_height() for b in bars) == [1.0, 1.0, 2.0, 2.0]
-    assert [t.get_text() for t in ax.texts].count("*") == 2  # hmm in both groups
+    # hmm is significantly worse than hsmm (twice its MSE) in both groups: said so, with size
+    assert [t.get_text().strip() for t in ax.texts] == ["+100 % worse"] * 2
+    assert "*" not in "".join(t.get_text() for t in ax.texts)
     hmm_bar = next(b for b in bars if b.get_height() == 2.0)
     assert np.allclose(hmm_bar.get_facecolor()[:3],
                        tuple(int(COLOURS["hmm"][i:i + 2], 16) / 255
