@@ -167,31 +167,45 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 
 
 def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_dir: Path):
-    fig, axes = style.new_figure(figsize=(6.0, 4.0))
+    fig, axes = style.new_figure(figsize=(7.0, 4.0))
     plot_accuracy_with_ci(table, "overall", ax=axes[0, 0])
     axes[0, 0].set_title("mean over repeats; band: 95 % CI over test demonstrations",
-                         fontsize=8)
+                         fontsize=style.MIN_FONT_PT)
     style.save_figure(fig, output_dir / ACCURACY_FIGURE)
 
     panels = [*interactions, "overall"]
-    ncols = min(3, len(panels))
+    ncols = min(2, len(panels))
     nrows = -(-len(panels) // ncols)
-    fig, axes = style.new_figure(nrows, ncols, figsize=(4.2 * ncols, 3.4 * nrows))
+    fig, axes = style.new_figure(nrows, ncols, figsize=(style.MAX_FIGURE_WIDTH, 3.2 * nrows + 0.6),
+                                 sharex=True, sharey=True)
     for ax, name in zip(axes.flat, panels, strict=False):
-        plot_accuracy_with_ci(table, name, ax=ax)
+        plot_accuracy_with_ci(table, name, ax=ax, legend=False)
         ax.set_title(style.label(name))
+        ax.set_ylabel("correct (%)")
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), frameon=False)
     style.save_figure(fig, output_dir / PER_INTERACTION_FIGURE)
 
     classifiers = list(dict.fromkeys(confusion["classifier"]))
     percents = list(dict.fromkeys(confusion["observed_percent"]))
-    side = 1.0 + 0.55 * len(interactions)
-    fig, axes = style.new_figure(len(classifiers), len(percents),
-                                 figsize=(side * len(percents), side * len(classifiers)))
-    for i, classifier in enumerate(classifiers):
-        for j, percent in enumerate(percents):
-            plot_confusion_matrix(confusion, classifier, percent, ax=axes[i, j])
+    # three panels per row, tick labels on the outer panels only: as wide as the text column
+    panels = [(c, p) for c in classifiers for p in percents]
+    ncols = min(3, len(panels))
+    nrows = -(-len(panels) // ncols)
+    side = style.MAX_FIGURE_WIDTH / ncols
+    fig, axes = style.new_figure(nrows, ncols, figsize=(style.MAX_FIGURE_WIDTH, side * nrows))
+    for k, (ax, (classifier, percent)) in enumerate(zip(axes.flat, panels, strict=False)):
+        plot_confusion_matrix(confusion, classifier, percent, ax=ax)
+        if k % ncols:
+            ax.set_yticklabels([])
+            ax.set_ylabel("")
+        if k < len(panels) - ncols:
+            ax.set_xticklabels([])
+            ax.set_xlabel("")
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
     style.save_figure(fig, output_dir / CONFUSION_FIGURE)
 
 

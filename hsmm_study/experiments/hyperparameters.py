@@ -93,9 +93,10 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
                      output_dir / FEATURE_VARIANCE_TABLE)
 
     scored = results.dropna(subset=["n_states"])
-    fig, axes = style.new_figure(1, 2, figsize=(11.0, 4.0))
+    fig, axes = style.new_figure(2, 1, figsize=(style.MAX_FIGURE_WIDTH, 6.5), sharex=True)
     plot_selection_scores(scored, "bic", ax=axes[0, 0])
-    plot_selection_scores(scored, "heldout_log_likelihood", ax=axes[0, 1])
+    plot_selection_scores(scored, "heldout_log_likelihood", ax=axes[1, 0])
+    axes[0, 0].set_xlabel("")
     style.save_figure(fig, output_dir / FIGURE)
     return results
 

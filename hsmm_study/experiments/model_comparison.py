@@ -168,14 +168,16 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     table = statistics(results, float(exp.alpha), demo_table, seed=int(cfg.seed))
     atomic_write_csv(table, output_dir / STATISTICS_TABLE)
     atomic_write_csv(demo_table, output_dir / DEMO_ERRORS_TABLE)
-    _figure(table, output_dir)
+    _figure(table, output_dir, cfg)
     return results
 
 
-def _figure(table: pd.DataFrame, output_dir: Path) -> None:
+def _figure(table: pd.DataFrame, output_dir: Path, cfg) -> None:
+    from hsmm_study.data.loading import dataset_units
 
-    fig, axes = style.new_figure(figsize=(9.0, 4.0))
-    plot_model_comparison(table, metric="mse_position", ax=axes[0, 0])
+    fig, axes = style.new_figure(figsize=(style.MAX_FIGURE_WIDTH, 4.2))
+    plot_model_comparison(table, metric="mse_position", ax=axes[0, 0],
+                          unit=dataset_units(cfg.dataset))
     style.save_figure(fig, output_dir / FIGURE)
 
 

@@ -114,16 +114,24 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     atomic_write_csv(durations, output_dir / DURATIONS_TABLE)
 
 
-    fig, axes = style.new_figure(1, 3, figsize=(15.0, 4.5))
+    from hsmm_study.data.loading import dataset_units
+
+    unit = style.unit_suffix(dataset_units(cfg.dataset))
+    # one panel per row: each is as wide as the report's text column allows
+    fig, axes = style.new_figure(3, 1, figsize=(style.MAX_FIGURE_WIDTH, 13.0),
+                                 gridspec_kw={"height_ratios": [1.3, 1.3, 0.8]})
     follower = [s[:, obs.follower_dims] for s in train]
     fdims = obs.follower_dims
     columns = obs.follower_columns
     plot_gaussians(follower, params.means[:, fdims], params.covariances[np.ix_(
         range(n_states), fdims, fdims)], order=order, dims=plot_dims,
-        labels=tuple(f"{columns[d]} (m)" for d in plot_dims), ax=axes[0, 0])
-    axes[0, 0].set_title(f"{interaction}: follower training trajectories and states")
-    plot_transition_matrix(params.transition_matrix, order=order, ax=axes[0, 1])
-    plot_durations(pmf, order=order, rate_hz=dataset.rate_hz, ax=axes[0, 2])
+        labels=tuple(f"follower {columns[d]}{unit}" for d in plot_dims), ax=axes[0, 0])
+    axes[0, 0].set_title(f"{style.label(interaction)}: follower training trajectories and "
+                         "states (2 SD)")
+    plot_transition_matrix(params.transition_matrix, order=order, ax=axes[1, 0])
+    axes[1, 0].set_title("transition probabilities (states in temporal order)")
+    plot_durations(pmf, order=order, rate_hz=dataset.rate_hz, ax=axes[2, 0])
+    axes[2, 0].set_title("state durations")
     style.save_figure(fig, output_dir / FIGURE)
     return results
 

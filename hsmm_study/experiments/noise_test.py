@@ -117,14 +117,18 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     atomic_write_csv(table, output_dir / STATISTICS_TABLE)
     atomic_write_csv(demo_table, output_dir / DEMO_ERRORS_TABLE)
 
+    from hsmm_study.data.loading import dataset_units
+
+    unit = dataset_units(cfg.dataset)
     example = outputs[0][2]
-    fig, axes = style.new_figure(1, 2, figsize=(12.0, 4.0))
-    plot_noise_test(table, ax=axes[0, 0])
+    fig, axes = style.new_figure(2, 1, figsize=(style.MAX_FIGURE_WIDTH, 7.5))
+    plot_noise_test(table, ax=axes[0, 0], unit=unit)
     dim = int(obs.follower_position_dims[0])
     plot_prediction(example["truth"], {k: example[k] for k in MODELS}, dim=dim,
-                    rate_hz=dataset.rate_hz, ax=axes[0, 1],
-                    ylabel=f"{obs.follower_columns[dim]} (m)")
-    axes[0, 1].set_title(f"{example['interaction']}: first test demo, repeat 0")
+                    rate_hz=dataset.rate_hz, ax=axes[1, 0],
+                    ylabel=f"follower {obs.follower_columns[dim]}{style.unit_suffix(unit)}",
+                    dim_names=[obs.follower_columns[dim]])
+    axes[1, 0].set_title(f"{style.label(example['interaction'])}: first test demo, repeat 0")
     style.save_figure(fig, output_dir / FIGURE)
     return results
 

@@ -367,12 +367,15 @@ def _reach_table(sim: PepperTrialsConfig, sweep, tests, main) -> pd.DataFrame:
 
 
 def _reach_figure(reach: pd.DataFrame, output_dir: Path) -> None:
+    from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
     pooled = reach[reach["demo"] == POOLED_DEMOS]
     if pooled.empty:
         return
-    fig, axes = new_figure(figsize=(1.2 * pooled["human_distance"].nunique() + 2.5,
-                                    0.6 * pooled["height_offset"].nunique() + 1.6))
+    fig, axes = new_figure(figsize=(min(1.2 * pooled["human_distance"].nunique() + 3.0,
+                                        MAX_FIGURE_WIDTH),
+                                    0.6 * pooled["height_offset"].nunique() + 1.8))
     plot_reach_feasibility(pooled, ax=axes[0, 0])
+    mark_simulated(fig)
     save_figure(fig, output_dir / REACH_FIGURE)
 
 
@@ -381,6 +384,9 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
     the contact interactions' test demonstrations (the scope of the pooled placement tests,
     for every metric, smoothness included) against the height offset, one line per
     controller, one panel per human distance (the report shows these files)."""
+    from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
+    from hsmm_study.sim.metrics import METRIC_UNITS
+
     if "human_distance" not in results:
         return
     results = results[results["interaction"].isin(CONTACT_INTERACTIONS)]
@@ -389,23 +395,42 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
         part = results[results["metric"] == metric]
         if part.empty:
             continue
-        fig, axes = new_figure(1, len(distances), figsize=(3.8 * len(distances), 3.3),
+        # one panel per human distance, side by side up to three, one legend below
+        fig, axes = new_figure(1, len(distances), figsize=(MAX_FIGURE_WIDTH, 3.6),
                                sharey=True)
         for ax, distance in zip(axes[0], distances, strict=True):
             plot_metric_by_placement(part[part["human_distance"] == distance], metric, ax=ax,
-                                     title=f"human at {distance:g} m (contact interactions)")
+                                     title=f"human at {distance:g} m", legend=False,
+                                     unit=METRIC_UNITS.get(metric, ""))
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=len(labels),
+                   frameon=False)
+        fig.suptitle(f"{metric}: contact interactions", fontsize=10)
+        mark_simulated(fig)
         save_figure(fig, output_dir / PLACEMENT_FIGURE.format(metric=metric))
 
 
 def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
+    from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
+    from hsmm_study.plotting.style import label as style_label
+
     for name, (result, demo) in strip.items():
-        fig, axes = new_figure(figsize=(2.2 * len(result.images), 2.2))
-        plot_frame_strip(
-            result.images,
-            result.image_times,
-            ax=axes[0, 0],
-            title=f"{name}: {demo.source_id} ({demo.interaction})",
-        )
+        # rows of at most three frames, each frame a third of the text column wide
+        per_row = 3
+        rows = [slice(i, i + per_row) for i in range(0, len(result.images), per_row)]
+        fig, axes = new_figure(len(rows), 1, figsize=(MAX_FIGURE_WIDTH,
+                                                      MAX_FIGURE_WIDTH / per_row * len(rows)
+                                                      + 0.4))
+        times = result.image_times
+        for ax, part in zip(axes[:, 0], rows, strict=True):
+            images = list(result.images[part])
+            images += [np.full_like(images[0], 255)] * (per_row - len(images))
+            shown = None if times is None else [*times[part], *[np.nan] * (per_row - len(
+                result.images[part]))]
+            plot_frame_strip(images, shown, ax=ax)
+        fig.suptitle(f"{name}: {demo.source_id} ({style_label(demo.interaction)})",
+                     fontsize=10)
+        mark_simulated(fig)
         save_figure(fig, output_dir / FRAME_STRIP_FIGURE.format(controller=name))
     parts = [
         pd.DataFrame(
@@ -420,14 +445,15 @@ def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
     result, demo = next(iter(strip.values()))
     phase = np.flatnonzero(contact_phase(demo.leader[:, WRIST], sim.extension_fraction))
     span = (phase[0] / demo.rate_hz, (phase[-1] + 1) / demo.rate_hz)
-    fig, axes = new_figure(figsize=(7, 3.2))
+    fig, axes = new_figure(figsize=(7.5, 3.4))
     plot_hand_distance(
         pd.concat(parts, ignore_index=True),
         ax=axes[0, 0],
         contact_span=span,
         contact_distance=sim.contact_distance,
-        title=f"{demo.source_id} ({demo.interaction})",
+        title=f"{demo.source_id} ({style_label(demo.interaction)})",
     )
+    mark_simulated(fig)
     save_figure(fig, output_dir / HAND_DISTANCE_FIGURE)
 
 

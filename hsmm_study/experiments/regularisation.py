@@ -97,13 +97,19 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     jag = (results[(results["metric"] == "jaggedness")
                    & (results["interaction"] == exp.plot_interaction)]
            .groupby("reg")["value"].mean())
-    pos = obs.follower_position_dims
-    fig, axes = style.new_figure(len(regs), 1, figsize=(8.0, 2.6 * len(regs)), sharex=True)
+    from hsmm_study.data.loading import dataset_units
 
+    unit = dataset_units(cfg.dataset)
+    pos = obs.follower_position_dims
+    fig, axes = style.new_figure(len(regs), 1, figsize=(style.MAX_FIGURE_WIDTH, 2.8 * len(regs)),
+                                 sharex=True)
+    names = [obs.follower_columns[d] for d in pos]
     for ax, reg, (label, prediction) in zip(axes[:, 0], regs, example.items(), strict=True):
         plot_prediction(truth, {label: prediction}, dim=pos.tolist(), rate_hz=dataset.rate_hz,
-                        ax=ax, ylabel="follower position (m)")
-        ax.set_title(f"{exp.plot_interaction}, {label}: jaggedness {jag.loc[reg]:.3g} m/step²")
+                        ax=ax, ylabel="follower position" + style.unit_suffix(unit),
+                        dim_names=names)
+        ax.set_title(f"{style.label(exp.plot_interaction)}, {label}: jaggedness "
+                     f"{jag.loc[reg]:.3g}{' ' + unit if unit else ''}/step²")
     style.save_figure(fig, output_dir / FIGURE)
     return results
 

@@ -42,6 +42,8 @@ def plot_frame_strip(images, times=None, ax=None, title: str | None = None, gap:
     ax.set_yticks([])
     if times is not None:
         for i, t in enumerate(times):
+            if not np.isfinite(t):
+                continue  # a blank frame filling the row
             ax.text(
                 i * (width + gap) + width / 2,
                 height - 6,

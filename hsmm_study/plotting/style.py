@@ -268,14 +268,84 @@ def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7.0, 4.0), **kwargs):
     return fig, axes
 
 
-def figure_metadata(fmt: str) -> dict | None:
+#: Keys of the facts :func:`save_figure` writes into every PNG (tEXt chunks), read back by
+#: :func:`png_figure_facts`: the smallest font (pt, at the figure's own size) and its text,
+#: the axis labels, whether it is labelled SIMULATED and its legends that cover data.
+FACT_KEYS = {"min_font_pt": "hsmm_study:min_font_pt", "min_font_text": "hsmm_study:min_font_text",
+             "axis_labels": "hsmm_study:axis_labels", "simulated": "hsmm_study:simulated",
+             "legends_over_data": "hsmm_study:legends_over_data"}
+
+
+def axis_labels(fig) -> list[str]:
+    """Every non-empty x/y label of the figure's visible axes (colour bars included)."""
+    return [text for ax in fig.axes if ax.get_visible()
+            for text in (ax.get_xlabel(), ax.get_ylabel()) if text.strip()]
+
+
+def figure_facts(fig) -> dict[str, str]:
+    """The PNG text chunks of ``fig`` (:data:`FACT_KEYS`)."""
+    smallest = smallest_shown_text(fig) if figure_texts(fig) else None
+    facts = {
+        "min_font_pt": f"{smallest.font_points:g}" if smallest else "",
+        "min_font_text": smallest.text if smallest else "",
+        "axis_labels": "\n".join(axis_labels(fig)),
+        "simulated": "yes" if is_simulated(fig) else "no",
+        "legends_over_data": "\n".join(legends_over_data(fig)),
+    }
+    return {FACT_KEYS[k]: v for k, v in facts.items()}
+
+
+def figure_metadata(fmt: str, fig=None) -> dict | None:
     """Metadata for ``savefig`` that keeps a figure file byte-identical between runs (a
-    PDF otherwise records its creation time)."""
-    return {"CreationDate": None} if fmt == "pdf" else None
+    PDF otherwise records its creation time); a PNG of ``fig`` also gets its
+    :func:`figure_facts`."""
+    if fmt == "pdf":
+        return {"CreationDate": None}
+    return figure_facts(fig) if fmt == "png" and fig is not None else None
+
+
+class FigureFacts(NamedTuple):
+    """What :func:`png_figure_facts` reads back from a PNG the package wrote."""
+
+    width_px: int
+    dpi: float
+    min_font_pt: float
+    min_font_text: str
+    axis_labels: tuple[str, ...]
+    simulated: bool
+    legends_over_data: tuple[str, ...]
+
+    def shown_points(self, column_px: float = COLUMN_PX) -> float:
+        """The smallest font (pt) as a reader sees it in a ``column_px`` column: an image
+        is shown at its pixel width, at most the column's (see :func:`shown_scale`)."""
+        width_in = self.width_px / self.dpi
+        return self.min_font_pt * min(self.width_px, column_px) / (width_in * CSS_PX_PER_INCH)
+
+
+def png_figure_facts(path: Path) -> FigureFacts:
+    """The facts :func:`save_figure` wrote into the PNG ``path``; ValueError naming the file
+    when it has none (not written by :func:`save_figure`)."""
+    from PIL import Image
+
+    with Image.open(path) as image:
+        info, width = dict(image.info), image.size[0]
+    if FACT_KEYS["min_font_pt"] not in info:
+        raise ValueError(f"{path}: no figure facts ({FACT_KEYS['min_font_pt']}); not written "
+                         "by hsmm_study.plotting.style.save_figure")
+    dpi = float(info.get("dpi", (DPI, DPI))[0])
+
+    def lines(key: str) -> tuple[str, ...]:
+        return tuple(x for x in str(info.get(FACT_KEYS[key], "")).split("\n") if x)
+
+    size = str(info[FACT_KEYS["min_font_pt"]])
+    return FigureFacts(width, round(dpi, 1), float(size) if size else float("inf"),
+                       str(info.get(FACT_KEYS["min_font_text"], "")), lines("axis_labels"),
+                       info.get(FACT_KEYS["simulated"]) == "yes", lines("legends_over_data"))
 
 
 def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
-    """Write ``fig`` to ``stem.png`` and ``stem.pdf`` (atomically); returns the paths."""
+    """Write ``fig`` to ``stem.png`` (with its :func:`figure_facts`) and ``stem.pdf``
+    (atomically); returns the paths."""
     import matplotlib
 
     stem = Path(stem)
@@ -283,7 +353,7 @@ def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
     with matplotlib.rc_context(RC_PARAMS):
         for fmt in formats:
             buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=figure_metadata(fmt))
+            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=figure_metadata(fmt, fig))
             written.append(atomic_write_bytes(stem.with_suffix(f".{fmt}"), buffer.getvalue()))
     return written
 

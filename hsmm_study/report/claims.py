@@ -88,6 +88,34 @@ def comparison_sentence(row: pd.Series, quantity: str, unit: str = "") -> str:
             f"{evidence}.")
 
 
+#: The ``verdict`` of a table row that is the reference itself, and of one that does not
+#: differ significantly from it.
+REFERENCE_VERDICT = "reference"
+NO_DIFFERENCE_VERDICT = "no significant difference"
+
+
+def verdict(row: pd.Series) -> str:
+    """One paired row's result in words, with its direction and effect size: ``"−12 %
+    better"`` / ``"+30 % worse"`` (relative to ``against``, :func:`direction_label`),
+    :data:`NO_DIFFERENCE_VERDICT`, or :data:`REFERENCE_VERDICT` for ``against`` itself."""
+    from hsmm_study.plotting.experiments import direction_label
+
+    if str(row["approach"]) == str(row["against"]):
+        return REFERENCE_VERDICT
+    text = direction_label(str(row["approach"]), str(row["better"]), row["relative_diff"],
+                           bool(row["significant"]))
+    return text or NO_DIFFERENCE_VERDICT
+
+
+def with_verdict(stats: pd.DataFrame) -> pd.DataFrame:
+    """``stats`` (a paired statistics table) with a ``verdict`` column (:func:`verdict`)."""
+    require_columns(stats, ("approach", "against", "better", "relative_diff", "significant"),
+                    "the statistics table")
+    out = stats.copy()
+    out["verdict"] = [verdict(row) for _, row in stats.iterrows()] if len(stats) else []
+    return out
+
+
 def paired_claims(stats: pd.DataFrame, quantity: str, unit: str = "",
                   metric: str = "mse_position") -> list[str]:
     """Key-result sentences of one statistics table: per compared approach, the average over

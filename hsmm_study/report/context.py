@@ -239,14 +239,17 @@ TEST_CAPTION = (
     "batch), with its 95 % CI (`ci_low`, `ci_high`) and `relative_diff` = mean_diff / "
     "the mean of {against}; `t`, `df`, `p`: the corrected resampled t-test (Nadeau & Bengio 2003: "
     "the repeats share their demonstrations, so the variance is inflated by 1/J + "
-    "n_test/n_train), significant when p < {alpha:g}, `better` the better approach then; "
+    "n_test/n_train), significant when p < {alpha:g}, `better` the better approach then, "
+    "`verdict` the difference relative to {against} and whether it is significantly better "
+    "or worse; "
     "`t_welch`, `p_welch`: the paper's protocol (Welch over repeats as if independent; "
     "it grows with the number of repeats and is shown for comparison only)")
 
 
 def statistics_table(stats: pd.DataFrame, group: str) -> pd.DataFrame:
     columns = ["interaction", group, "n", "mean", "sd", "mean_diff", "ci_low", "ci_high",
-               "relative_diff", "better", "t", "df", "p", "significant", "t_welch", "p_welch"]
+               "relative_diff", "better", "verdict", "t", "df", "p", "significant", "t_welch",
+               "p_welch"]
     return stats[[c for c in columns if c in stats.columns]].reset_index(drop=True)
 
 
@@ -257,7 +260,7 @@ def constant_repeats_note(stats: pd.DataFrame) -> list[Block]:
     return [Paragraph("**Note:** no value varied over the repeats (SD 0 for every approach "
                       "and interaction), e.g. because every repeat trained on all training "
                       "demonstrations when there are fewer than the batch size; t-tests "
-                      "between constants carry no information, so ignore the asterisks and "
+                      "between constants carry no information, so ignore the verdicts and "
                       "p-values of this table.")]
 
 

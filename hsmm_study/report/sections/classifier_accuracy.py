@@ -63,14 +63,14 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
                                 "(`n_demos`; the repeats reuse the same demonstrations, so "
                                 "they do not narrow it), per classifier, observed part and "
                                 "interaction"))
-    fig, axes = figure_grid(figsize=(6.5, 4.0))
+    fig, axes = figure_grid(figsize=(style.MAX_FIGURE_WIDTH, 4.0))
     ax = axes[0, 0]
     overall = acc[acc["interaction"] == "overall"]
     has_ci = {"ci_low", "ci_high"} <= set(acc.columns)
     for method, block in overall.groupby("classifier", sort=False):
         x, y = block["fraction"] * 100, block["mean"] * 100
-        ax.plot(x, y, marker="o", label=f"{style.label(method)} (this package)",
-                color=style.colour(method))
+        ax.plot(x, y, **{**style.series_style(method),
+                         "label": f"{method} (this package)"})
         if has_ci:
             ax.fill_between(x, block["ci_low"] * 100, block["ci_high"] * 100, alpha=0.2,
                             color=style.colour(method), linewidth=0)
@@ -85,19 +85,22 @@ def classifier_accuracy_table(ctx: Context) -> list[Block]:
     ax.set_xlabel("observed part of the leader's motion (%)")
     ax.set_ylabel("correctly classified, overall (%)")
     ax.set_ylim(0, 102)
-    ax.legend(loc="lower right")
+    style.legend_outside(ax)
     band = ("bands: 95 % Wilson interval over the test demonstrations" if has_ci
             else "no CI in this run (an older version)")
     blocks.append(ctx.figure(fig, "classifier_accuracy", "Overall classification accuracy "
                              f"against the observed part of the motion ({setting}; {band}) "
-                             "beside the paper's"))
+                             "beside the paper's (dashed): how early each classifier leaves "
+                             "chance (dotted) behind"))
     for filename, name, caption in (
             (PER_INTERACTION_FIGURE, "classifier_accuracy_per_interaction",
              "Accuracy per interaction against the observed part, with 95 % Wilson bands "
-             "over the test demonstrations: which interaction the errors come from"),
+             "over the test demonstrations: look for the interaction whose line stays low, "
+             "that is where the errors come from"),
             (CONFUSION_FIGURE, "classifier_confusion", "Confusion matrices per classifier and "
-             "observed part: rows the true interaction, columns the decision (share of the "
-             "row's decisions; counts in the cells; drawn by the run)")):
+             "observed part: rows the true interaction, columns the decision (shade: share "
+             "of the row's decisions; counts in the cells). Off-diagonal counts are the "
+             "confusions: look for the pair of interactions they fall on")):
         copied = ctx.copy_figure(runs[-1], filename, name, caption)
         if copied is not None:
             blocks.append(copied)

@@ -81,12 +81,17 @@ def selection_scores(ctx: Context) -> list[Block]:
                                      "per interaction and number of states (BIC: lower is "
                                      "better; log-likelihoods: higher is better)")]
     metrics = list(dict.fromkeys(scores["metric"]))
-    fig, axes = figure_grid(1, len(metrics), figsize=(4.2 * len(metrics), 3.6))
-    for ax, metric in zip(axes[0], metrics, strict=True):
+    fig, axes = figure_grid(len(metrics), 1, figsize=(style.MAX_FIGURE_WIDTH,
+                                                      2.9 * len(metrics) + 0.4), sharex=True)
+    for ax, metric in zip(axes[:, 0], metrics, strict=True):
         plot_selection_scores(scores, metric=metric, ax=ax)
         ax.set_title(style.label(metric))
+        ax.set_xlabel("")
+    axes[-1, 0].set_xlabel("number of states")
     blocks.append(ctx.figure(fig, "model_selection", "Model-selection scores against the "
-                             "number of states; the paper used 4 / 4 / 8 / 3 states"))
+                             "number of states, one line per interaction: look for the "
+                             "lowest BIC and the highest held-out log-likelihood of each "
+                             f"interaction; the paper used {paper.STATES_TEXT} states"))
     return blocks
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import pandas as pd
 
-from hsmm_study.data.registry import dataset_entries
 from hsmm_study.experiments.classifier_accuracy import ACCURACY_TABLE
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE as COMPARISON_TABLE
 from hsmm_study.experiments.noise_test import STATISTICS_TABLE as NOISE_TABLE
@@ -13,7 +12,6 @@ from hsmm_study.report.context import (
     Context,
     by_reg_setting,
     concat_results,
-    config_value,
     main_runs,
     reg_label,
     reg_value,
@@ -30,28 +28,10 @@ from hsmm_study.report.sections.pepper_trials import (
     pooled_reach,
     pooled_tests,
 )
+from hsmm_study.report.sections.units import mse_unit
 
-#: The unit of a position MSE per dataset (the follower's positions in metres; YuMi's and
-#: Pepper's followers are joint angles); a dataset not listed (``tidy``) has no known unit.
 #: Observed fractions of the classifier quoted in the key results (the paper's extremes).
 KEY_FRACTIONS = (0.1, 0.6)
-
-
-def _follower_unit(run: Run) -> str:
-    """The unit of the run's follower columns: its config's ``dataset.units`` (a tidy CSV
-    says it), else its dataset entry's; ``""`` when neither is known."""
-    configured = config_value(run, "dataset", "units")
-    if configured:
-        return str(configured)
-    entry = {e.name: e for e in dataset_entries()}.get(run.dataset)
-    return entry.units if entry is not None else ""
-
-
-def mse_unit(runs: list[Run]) -> str:
-    """The unit of the runs' follower MSE (their follower unit squared) when all runs share
-    one, else ``""``."""
-    units = {f"{u}²" if u else "" for u in map(_follower_unit, runs)}
-    return units.pop() if len(units) == 1 else ""
 
 
 def _setting_note(setting: str, runs: list[Run]) -> str:

@@ -8,41 +8,46 @@ import pandas as pd
 from hsmm_study.experiments.model_comparison import STATISTICS_TABLE
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_model_comparison
-from hsmm_study.report import paper
+from hsmm_study.report import claims, paper
 from hsmm_study.report.context import Context, figure_grid, interaction_order, run_statistics
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
+from hsmm_study.report.sections.units import in_unit, mse_unit, position_unit, velocity_unit
 
 
 def model_comparison_figures(ctx: Context) -> list[Block]:
-    """Figures and table: MSE per approach per interaction and averaged, * p < 0.05."""
+    """Figures and table: MSE per approach per interaction and averaged, each approach marked
+    where it is significantly better or worse than the HSMM (with the relative difference)."""
     all_runs, runs, setting = ctx.main_runs("model_comparison", "the model comparison")
     alpha, stats = run_statistics(runs, STATISTICS_TABLE)
+    unit = position_unit(runs)
     blocks: list[Block] = []
-    for metric, unit in (("mse_position", "m²"), ("mse_all", "mixed units")):
+    for metric, shown in (("mse_position", mse_unit(runs) or "unit of the data²"),
+                          ("mse_all", "mixed units")):
         part = stats[stats["metric"] == metric]
         if part.empty:
             continue
-        blocks.extend(ctx.paired_table(part, f"model_comparison_{metric}",
-                                   f"Model comparison, {style.label(metric)} ({unit}), "
+        blocks.extend(ctx.paired_table(claims.with_verdict(part), f"model_comparison_{metric}",
+                                   f"Model comparison, {style.label(metric)} ({shown}), "
                                    f"{setting}: mean and SD over {int(part['n'].max())} repeats",
                                    "`hsmm`", alpha))
     position = stats[stats["metric"] == "mse_position"]
     per = position[position["interaction"] != "average"]
     avg = position[position["interaction"] == "average"]
-    fig, axes = figure_grid(1, 2, figsize=(12.0, 4.2), gridspec_kw={"width_ratios": [4, 1.3]})
-    plot_model_comparison(per, metric="mse_position", ax=axes[0, 0])
+    # two rows (per interaction, then the average) at the text column's width
+    fig, axes = figure_grid(2, 1, figsize=(style.MAX_FIGURE_WIDTH, 8.0),
+                            gridspec_kw={"height_ratios": [1.3, 1.0]})
+    plot_model_comparison(per, metric="mse_position", ax=axes[0, 0], unit=unit)
     axes[0, 0].set_title("per interaction")
-    plot_model_comparison(avg, metric="mse_position", ax=axes[0, 1])
-    axes[0, 1].set_title("average over interactions")
-    axes[0, 1].legend().remove()
-    for ax in axes[0]:
-        ax.set_ylabel("follower position MSE (m²)")
-    blocks.append(ctx.figure(fig, "model_comparison", "Follower position MSE per approach: "
-                             "bars mean ± SD, thin lines min-max, * p < 0.05 against the "
-                             "`hsmm` approach (one HSMM per interaction on positions and "
-                             "velocities)"))
+    plot_model_comparison(avg, metric="mse_position", ax=axes[1, 0], unit=unit)
+    axes[1, 0].set_title("average over interactions")
+    blocks.append(ctx.figure(fig, "model_comparison", "Follower position MSE per approach "
+                             "(lower is better): bars mean ± SD over repeats, thin lines "
+                             "min-max. Look for the labels above the bars: an approach "
+                             f"significantly better or worse than `hsmm` (p < {alpha:g}, "
+                             "corrected resampled t) with its difference relative to it; "
+                             "no label: no significant difference"))
     blocks.extend(_model_comparison_ablation(ctx, all_runs))
     return blocks
 
@@ -60,12 +65,22 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
         return frame.rename_axis("interaction").reset_index()
 
     return ctx.reg_ablation(runs, hsmm_mse, shape, "model_comparison_regularisation",
-                            "Regularisation ablation: follower position MSE (m²) of the `hsmm` "
+                            "Regularisation ablation: follower position MSE"
+                            f"{in_unit(mse_unit(runs))} of the `hsmm` "
                             "approach, mean over repeats, per setting of the covariance "
                             "regularisation (reg = {reg}): relative to each dimension's training "
-                            "variance (the default), absolute (in m² and (m/frame)²), and the "
+                            "variance (the default), absolute (in "
+                            f"{_absolute_units(runs)}), and the "
                             "reference implementation's schedule (absolute reg at k-bins, reg² "
                             "per M-step)")
+
+
+def _absolute_units(runs: list[Run]) -> str:
+    """The units of an absolute reg: the position unit² and the velocity unit²."""
+    position, velocity = mse_unit(runs), velocity_unit(runs)
+    if not position:
+        return "the data's units squared"
+    return f"{position} and ({velocity})²" if velocity else position
 
 
 INTRO = (

@@ -3,13 +3,10 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from hsmm_study.experiments.model_inspection import FIGURE
 from hsmm_study.plotting import style
-from hsmm_study.plotting.experiments import plot_transition_matrix
 from hsmm_study.report import paper
-from hsmm_study.report.context import Context, config_value, figure_grid, interaction_order
+from hsmm_study.report.context import Context, config_value, interaction_order
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section
 
@@ -32,25 +29,14 @@ def model_inspection_figures(ctx: Context) -> list[Block]:
                                 f"{style.label(name)}: states in temporal order, mean duration "
                                 "and self-transition probability"))
         figure = ctx.copy_figure(run, FIGURE, f"model_{name}",
-                                 f"{style.label(name)}: follower training trajectories with "
-                                 "the numbered Gaussians (2 SD), transition matrix and duration "
-                                 "distributions (drawn by the run)")
+                                 f"{style.label(name)}: top, the follower's training "
+                                 "trajectories (grey) with each state's Gaussian (2 SD), "
+                                 "numbered in temporal order: do the states tile the path in "
+                                 "order? Middle, the transition matrix: a left-to-right model "
+                                 "has its mass just right of the diagonal. Bottom, each state's "
+                                 "duration distribution: how long the model expects it to last")
         if figure is not None:
             blocks.append(figure)
-        trans = results[results["metric"] == "transition_probability"]
-        if not trans.empty and "to_state" in trans.columns:
-            n = int(trans["state"].max()) + 1
-            matrix = np.zeros((n, n))
-            matrix[trans["state"].astype(int), trans["to_state"].astype(int)] = trans["value"]
-            rank = (results[results["metric"] == "temporal_rank"]
-                    .set_index("state")["value"].astype(int))
-            order = [int(s) for s in rank.sort_values().index]
-            fig, axes = figure_grid(figsize=(4.6, 4.0))
-            plot_transition_matrix(matrix, order=order, ax=axes[0, 0])
-            axes[0, 0].set_title(f"{style.label(name)}: transition matrix")
-            blocks.append(ctx.figure(fig, f"transitions_{name}", f"{style.label(name)}: "
-                                     "transition probabilities between states numbered in "
-                                     "temporal order"))
     names = {str(r.results["interaction"].iloc[0]) for r in runs}
     for wanted in ("handshake", "rocket_fist_bump"):
         if wanted not in names:

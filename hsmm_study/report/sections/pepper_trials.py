@@ -9,6 +9,8 @@ import pandas as pd
 from hsmm_study.experiments.pepper_trials import (
     CLIPPING_TABLE,
     DERIVATION_TABLE,
+    FRAME_STRIP_FIGURE,
+    HAND_DISTANCE_FIGURE,
     HAND_DISTANCE_TABLE,
     PLACEMENT_FIGURE,
     PLACEMENT_TESTS_TABLE,
@@ -137,8 +139,11 @@ def _reach_table(ctx: Context, runs: list[Run]) -> list[Block]:
     if drawn is not None:
         figure = ctx.copy_figure(drawn, REACH_FIGURE,
                                  "pepper_placement_reach_feasibility",
-                                 "Reach feasibility per placement (outlined: the main "
-                                 "condition; drawn by the run)")
+                                 "SIMULATED. Reach feasibility per placement: the share of "
+                                 "contact-phase frames Pepper's palm can reach (shade and "
+                                 "number), human height offset by distance; the main "
+                                 "condition is outlined. Look for where the share drops: "
+                                 "there no controller can touch the hand")
         if figure is not None:
             blocks.append(figure)
     return blocks
@@ -279,19 +284,27 @@ def simulation_figures(ctx: Context) -> list[Block]:
         if run is not None:
             blocks.append(ctx.copy_figure(
                 run, PLACEMENT_FIGURE.format(metric=metric), f"pepper_placement_{metric}",
-                f"{metric} against the human's height offset per controller and human "
-                f"distance (mean ± SE over the test demonstrations of {scope}; drawn by the "
-                "run)"))
+                f"SIMULATED. `{metric}` against the human's height offset, one line per "
+                f"controller, one panel per human distance (mean ± SE over the test "
+                f"demonstrations of {scope}): look for the placements where the lines "
+                "part; the placement tests above say which gap is significant"))
     distance = _hand_distance_figure(ctx, runs, main)
     if distance is not None:
         blocks.append(distance)
+    strip_prefix = FRAME_STRIP_FIGURE.split("{")[0]
     for run in runs:
         for png in sorted(run.folder.glob("*.png")):
-            if png.stem.startswith("placement_"):
-                continue  # shown above (the reach figure beside its table)
-            copied = ctx.copy_figure(run, png.name, f"sim_{png.stem}",
-                                     f"Simulation ({run.dataset}): {style.label(png.stem)} "
-                                     "(drawn by the run)")
+            if png.stem.startswith("placement_") or png.name == HAND_DISTANCE_FIGURE:
+                continue  # shown above: the reach figure beside its table, the distances
+            if png.name.startswith(strip_prefix):
+                controller = png.stem.removeprefix(strip_prefix)
+                caption = (f"SIMULATED. Rendered frames of the `{controller}` controller "
+                           f"({run.dataset}, first test demonstration; time under each "
+                           "frame): watch Pepper's right hand move towards the human's "
+                           "hand during the contact phase")
+            else:
+                caption = f"SIMULATED. {style.label(png.stem)} ({run.dataset})"
+            copied = ctx.copy_figure(run, png.name, f"sim_{png.stem}", caption)
             if copied is not None:
                 blocks.append(copied)
     blocks.extend(_human_ablation(ctx, ablation, main, where))
@@ -318,19 +331,26 @@ def _hand_distance_figure(ctx: Context, runs: list[Run], main: dict | None = Non
     interactions = [i for i in interaction_order(data["interaction"]) if i != "hand_wave"]
     if not interactions:
         return None
-    fig, axes = figure_grid(1, len(interactions), figsize=(4.6 * len(interactions), 3.4),
-                             sharey=True)
-    for ax, name in zip(axes[0], interactions, strict=True):
+    # one interaction per row at the text column's width, one legend below them
+    fig, axes = figure_grid(len(interactions), 1, figsize=(style.MAX_FIGURE_WIDTH,
+                                                           2.6 * len(interactions) + 0.6),
+                            sharey=True)
+    for ax, name in zip(axes[:, 0], interactions, strict=True):
         part = data[data["interaction"] == name]
         demo = part["demo"].iloc[0]
-        plot_hand_distance(part[part["demo"] == demo], ax=ax, title=f"{demo}")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("hand-to-hand distance (m)")
+        plot_hand_distance(part[part["demo"] == demo], ax=ax,
+                           title=f"{style.label(name)} (test demonstration {demo})",
+                           legend=False)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), frameon=False)
+    style.mark_simulated(fig)
     distance = main.get("human_distance")
     at = f", human at {distance:g} m" if distance is not None else ""
-    return ctx.figure(fig, "pepper_hand_distance", "Hand-to-hand distance over time for each "
-                      f"controller, first test demonstration per interaction (human height "
-                      f"offset {offset:g} m{at}: the main condition)")
+    return ctx.figure(fig, "pepper_hand_distance", "SIMULATED. Palm-to-palm distance over "
+                      "time for each controller, first test demonstration per contact "
+                      f"interaction (human height offset {offset:g} m{at}: the main "
+                      "condition). Look at how close each controller's line comes to zero "
+                      "and how early it gets there")
 
 
 SECTION = Section("Simulated Pepper trials", order=100,

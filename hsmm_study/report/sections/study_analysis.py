@@ -16,12 +16,13 @@ from hsmm_study.experiments.study_analysis import (
     WOULD_REPEAT_TESTS_TABLE,
 )
 from hsmm_study.plotting import study as plot_study
+from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
 from hsmm_study.report import paper
 from hsmm_study.report.context import Context, config_value, figure_grid
 from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.runs import Run
 from hsmm_study.report.sections import Section
-from hsmm_study.report.sections.data import study_source
+from hsmm_study.report.sections.data import SIMULATED_SOURCE, study_source
 
 
 def _study_csv(run: Run, filename: str) -> pd.DataFrame | None:
@@ -33,7 +34,16 @@ def user_study_tables(ctx: Context) -> list[Block]:
     """Tables and figures of the user study, labelled with their data source."""
     runs = ctx.required_runs("study_analysis", "the user-study analysis")
     run = runs[-1]
-    blocks: list[Block] = [Paragraph(f"Data: {study_source(run)}.")]
+    source = study_source(run)
+    simulated = source.startswith(SIMULATED_SOURCE)
+    tag = "SIMULATED. " if simulated else ""
+
+    def label(fig):
+        if simulated:
+            mark_simulated(fig)
+        return fig
+
+    blocks: list[Block] = [Paragraph(f"Data: {source}.")]
     descriptives = _study_csv(run, DESCRIPTIVES_TABLE)
     pairwise = _study_csv(run, PAIRWISE_TABLE)
     alpha = float(config_value(run, "study", "alpha", default=0.05))
@@ -42,19 +52,28 @@ def user_study_tables(ctx: Context) -> list[Block]:
     if descriptives is not None:
         blocks.append(ctx.table(descriptives, "study_descriptives", "User study: rating per "
                                 "item and condition (participant means over their trials)"))
-        fig, axes = figure_grid(figsize=(8.0, 4.2))
+        fig, axes = figure_grid(figsize=(MAX_FIGURE_WIDTH, 4.6))
         plot_study.plot_item_means(descriptives, pairwise, alpha=alpha, scale=scale,
                                    ax=axes[0, 0])
         axes[0, 0].set_ylabel(f"mean rating ± SD ({scale[0]}–{scale[1]} scale)")
-        blocks.append(ctx.figure(fig, "study_item_means", "Item means ± SD per condition; "
-                                 f"* Holm-corrected paired t-test p < {alpha:g}"))
+        blocks.append(ctx.figure(label(fig), "study_item_means", f"{tag}Item means ± SD "
+                                 "per condition (higher is better). A bracket marks an item "
+                                 "where the conditions differ (Holm-corrected paired t-test "
+                                 f"p < {alpha:g}; * / ** / ***: p below {alpha:g}, "
+                                 f"{alpha / 5:g}, {alpha / 50:g}) and names the condition "
+                                 "rated higher with Cohen's d_z"))
     for filename, name, caption in (
             (ANOVA_TABLE, "anova", "Repeated-measures ANOVA per item (pingouin columns)"),
             (PAIRWISE_TABLE, "pairwise", "Paired t-tests per item (Holm-corrected `p_corr`, "
-                                         "Cohen's d_z)"),
+                                         "Cohen's d_z; `verdict`: the condition rated "
+                                         "higher where p_corr < alpha)"),
             (NONPARAMETRIC_TABLE, "nonparametric",
              "Wilcoxon signed-rank and Friedman tests per item")):
         frame = _study_csv(run, filename)
+        if frame is not None and filename == PAIRWISE_TABLE and "p_corr" in frame:
+            frame = frame.assign(verdict=[plot_study.pair_mark(row, alpha=alpha)
+                                          or "no significant difference"
+                                          for row in frame.itertuples(index=False)])
         if frame is not None:
             blocks.append(ctx.table(frame, f"study_{name}", f"User study: {caption}"))
     repeat = _study_csv(run, WOULD_REPEAT_TABLE)
@@ -65,10 +84,12 @@ def user_study_tables(ctx: Context) -> list[Block]:
                                 "interaction again: answers per condition beside the "
                                 "paper's (16 of 28 yes for the HSMM algorithm, slightly "
                                 "fewer than for the hard-coded one)"))
-        fig, axes = figure_grid(figsize=(4.5, 4.0))
+        fig, axes = figure_grid(figsize=(5.0, 4.0))
         plot_study.plot_would_repeat(repeat, ax=axes[0, 0])
-        blocks.append(ctx.figure(fig, "study_would_repeat", "Would-repeat answers per "
-                                 "condition (yes / all answers)"))
+        blocks.append(ctx.figure(label(fig), "study_would_repeat", f"{tag}Would-repeat "
+                                 "answers per condition (yes / all answers in the bar): "
+                                 "compare the green parts; the tests below say whether the "
+                                 "gap is more than chance"))
         tests = _study_csv(run, WOULD_REPEAT_TESTS_TABLE)
         if tests is not None:
             blocks.append(ctx.table(tests, "study_would_repeat_tests", "Would-repeat "
