@@ -270,10 +270,42 @@ def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7.0, 4.0), **kwargs):
 
 #: Keys of the facts :func:`save_figure` writes into every PNG (tEXt chunks), read back by
 #: :func:`png_figure_facts`: the smallest font (pt, at the figure's own size) and its text,
-#: the axis labels, whether it is labelled SIMULATED and its legends that cover data.
+#: the axis labels, whether it is labelled SIMULATED, its legends that cover data and the
+#: colour of each legend entry.
 FACT_KEYS = {"min_font_pt": "hsmm_study:min_font_pt", "min_font_text": "hsmm_study:min_font_text",
              "axis_labels": "hsmm_study:axis_labels", "simulated": "hsmm_study:simulated",
-             "legends_over_data": "hsmm_study:legends_over_data"}
+             "legends_over_data": "hsmm_study:legends_over_data",
+             "legend_colours": "hsmm_study:legend_colours"}
+
+
+def _handle_colour(handle) -> str | None:
+    """The colour a legend handle shows: a line's, else a patch's or collection's face."""
+    import numpy as np
+    from matplotlib.colors import to_hex
+
+    if hasattr(handle, "get_color") and hasattr(handle, "get_linestyle") \
+            and not hasattr(handle, "get_facecolor"):
+        return to_hex(handle.get_color())
+    for getter in ("get_facecolor", "get_edgecolor", "get_color"):  # an error bar: its edge
+        if hasattr(handle, getter):
+            rgba = np.asarray(getattr(handle, getter)(), dtype=float).reshape(-1, 4)
+            if rgba.size and rgba[0, 3] > 0:
+                return to_hex(rgba[0])
+    return None
+
+
+def legend_colours(fig) -> dict[str, str]:
+    """Legend label -> the colour its handle shows, over every legend of ``fig``."""
+    legends = [ax.get_legend() for ax in fig.axes] + list(fig.legends)
+    out = {}
+    for legend in legends:
+        if legend is None:
+            continue
+        for handle, text in zip(legend.legend_handles, legend.get_texts(), strict=False):
+            colour_ = _handle_colour(handle)
+            if colour_ is not None:
+                out[text.get_text()] = colour_
+    return out
 
 
 def axis_labels(fig) -> list[str]:
@@ -291,6 +323,7 @@ def figure_facts(fig) -> dict[str, str]:
         "axis_labels": "\n".join(axis_labels(fig)),
         "simulated": "yes" if is_simulated(fig) else "no",
         "legends_over_data": "\n".join(legends_over_data(fig)),
+        "legend_colours": "\n".join(f"{k}={v}" for k, v in legend_colours(fig).items()),
     }
     return {FACT_KEYS[k]: v for k, v in facts.items()}
 
@@ -314,6 +347,7 @@ class FigureFacts(NamedTuple):
     axis_labels: tuple[str, ...]
     simulated: bool
     legends_over_data: tuple[str, ...]
+    legend_colours: dict[str, str]
 
     def shown_points(self, column_px: float = COLUMN_PX) -> float:
         """The smallest font (pt) as a reader sees it in a ``column_px`` column: an image
@@ -340,7 +374,8 @@ def png_figure_facts(path: Path) -> FigureFacts:
     size = str(info[FACT_KEYS["min_font_pt"]])
     return FigureFacts(width, round(dpi, 1), float(size) if size else float("inf"),
                        str(info.get(FACT_KEYS["min_font_text"], "")), lines("axis_labels"),
-                       info.get(FACT_KEYS["simulated"]) == "yes", lines("legends_over_data"))
+                       info.get(FACT_KEYS["simulated"]) == "yes", lines("legends_over_data"),
+                       dict(line.rsplit("=", 1) for line in lines("legend_colours")))
 
 
 def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
