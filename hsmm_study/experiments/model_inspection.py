@@ -125,7 +125,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     columns = obs.follower_columns
     plot_gaussians(follower, params.means[:, fdims], params.covariances[np.ix_(
         range(n_states), fdims, fdims)], order=order, dims=plot_dims,
-        labels=tuple(f"follower {columns[d]}{unit}" for d in plot_dims), ax=axes[0, 0])
+        labels=tuple(f"{columns[d]}{unit}" for d in plot_dims), ax=axes[0, 0])
     axes[0, 0].set_title(f"{style.label(interaction)}: follower training trajectories and "
                          "states (2 SD)")
     plot_transition_matrix(params.transition_matrix, order=order, ax=axes[1, 0])

@@ -126,7 +126,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     dim = int(obs.follower_position_dims[0])
     plot_prediction(example["truth"], {k: example[k] for k in MODELS}, dim=dim,
                     rate_hz=dataset.rate_hz, ax=axes[1, 0],
-                    ylabel=f"follower {obs.follower_columns[dim]}{style.unit_suffix(unit)}",
+                    ylabel=f"{obs.follower_columns[dim]}{style.unit_suffix(unit)}",
                     dim_names=[obs.follower_columns[dim]])
     axes[1, 0].set_title(f"{style.label(example['interaction'])}: first test demo, repeat 0")
     style.save_figure(fig, output_dir / FIGURE)

@@ -384,7 +384,7 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
     the contact interactions' test demonstrations (the scope of the pooled placement tests,
     for every metric, smoothness included) against the height offset, one line per
     controller, one panel per human distance (the report shows these files)."""
-    from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
+    from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, MIN_FONT_PT, mark_simulated
     from hsmm_study.sim.metrics import METRIC_UNITS
 
     if "human_distance" not in results:
@@ -395,13 +395,21 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
         part = results[results["metric"] == metric]
         if part.empty:
             continue
-        # one panel per human distance, side by side up to three, one legend below
-        fig, axes = new_figure(1, len(distances), figsize=(MAX_FIGURE_WIDTH, 3.6),
+        # one panel per human distance, up to three per row, one legend below them all
+        ncols = min(3, len(distances))
+        nrows = -(-len(distances) // ncols)
+        fig, axes = new_figure(nrows, ncols, figsize=(MAX_FIGURE_WIDTH, 3.0 * nrows + 0.8),
                                sharey=True)
-        for ax, distance in zip(axes[0], distances, strict=True):
+        for k, (ax, distance) in enumerate(zip(axes.flat, distances, strict=False)):
             plot_metric_by_placement(part[part["human_distance"] == distance], metric, ax=ax,
                                      title=f"human at {distance:g} m", legend=False,
                                      unit=METRIC_UNITS.get(metric, ""))
+            ax.set_xlabel("")
+            if k % ncols:
+                ax.set_ylabel("")
+        for ax in list(axes.flat)[len(distances):]:
+            ax.set_visible(False)
+        fig.supxlabel("human height offset (m; 0: natural)", fontsize=MIN_FONT_PT)
         handles, labels = axes[0, 0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncols=len(labels),
                    frameon=False)
@@ -418,9 +426,10 @@ def _figures(strip: dict, sim: PepperTrialsConfig, output_dir: Path) -> None:
         # rows of at most three frames, each frame a third of the text column wide
         per_row = 3
         rows = [slice(i, i + per_row) for i in range(0, len(result.images), per_row)]
+        height, width = np.asarray(result.images[0]).shape[:2]
+        row_height = MAX_FIGURE_WIDTH / per_row * height / width
         fig, axes = new_figure(len(rows), 1, figsize=(MAX_FIGURE_WIDTH,
-                                                      MAX_FIGURE_WIDTH / per_row * len(rows)
-                                                      + 0.4))
+                                                      row_height * len(rows) + 0.5))
         times = result.image_times
         for ax, part in zip(axes[:, 0], rows, strict=True):
             images = list(result.images[part])

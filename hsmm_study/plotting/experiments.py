@@ -77,7 +77,8 @@ def plot_grouped_bars(table: pd.DataFrame, group: str, metric: str, ax=None,
         better = rows["better"] if "better" in rows else pd.Series("", index=rows.index)
         relative = (rows["relative_diff"] if "relative_diff" in rows
                     else pd.Series(np.nan, index=rows.index))
-        for xi, top, sig, wins, rel in zip(x, rows["max"], rows["significant"], better,
+        tops = np.fmax(rows["max"].to_numpy(float), (rows["mean"] + rows["sd"]).to_numpy(float))
+        for xi, top, sig, wins, rel in zip(x, tops, rows["significant"], better,
                                            relative, strict=True):
             mark = (direction_label(level, wins, rel, sig) if "better" in rows
                     else ("significant" if bool(sig) else ""))
@@ -261,6 +262,7 @@ def plot_transition_matrix(matrix: np.ndarray, order=None, ax=None):
     order = list(range(len(matrix))) if order is None else list(order)
     shown = matrix[np.ix_(order, order)]
     image = ax.imshow(shown, vmin=0.0, vmax=1.0, cmap="viridis")
+    ax.grid(False)
     ticks = np.arange(len(order))
     ax.set_xticks(ticks, [str(i + 1) for i in ticks])
     ax.set_yticks(ticks, [str(i + 1) for i in ticks])

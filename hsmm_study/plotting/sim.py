@@ -38,8 +38,7 @@ def plot_frame_strip(images, times=None, ax=None, title: str | None = None, gap:
             pieces.append(spacer)
     ax = _axes(ax)
     ax.imshow(np.hstack(pieces))
-    ax.set_xticks([])
-    ax.set_yticks([])
+    ax.set_axis_off()
     if times is not None:
         for i, t in enumerate(times):
             if not np.isfinite(t):

@@ -26,7 +26,7 @@ from pathlib import Path
 import pandas as pd
 
 from hsmm_study.plotting import study as plot_study
-from hsmm_study.plotting.style import new_figure, save_figure
+from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, new_figure, save_figure
 from hsmm_study.results import atomic_write_csv
 from hsmm_study.study import statistics as stats
 from hsmm_study.study.config import AUTO
@@ -102,7 +102,7 @@ def write_figures(study: StudyData, results: StudyResults, output_dir: Path, *,
 
     written = []
     n_items = len(study.items)
-    fig, axes = new_figure(figsize=(max(6.0, 1.2 * n_items), 4.5))
+    fig, axes = new_figure(figsize=(min(max(6.0, 1.2 * n_items), MAX_FIGURE_WIDTH), 4.5))
     plot_study.plot_item_means(results.descriptives, results.pairwise,
                                conditions=study.conditions, alpha=alpha,
                                scale=(study.scale_min, study.scale_max), ax=axes[0, 0])

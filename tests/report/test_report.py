@@ -39,9 +39,7 @@ EXPECTED_FILES = {
     "Regularisation": ["tables/regularisation.csv", "figures/regularisation_metrics.png",
                        "figures/regularisation_predictions.png"],
     "Trained models": ["tables/model_handshake.csv", "tables/model_rocket_fist_bump.csv",
-                       "figures/model_handshake.png", "figures/transitions_handshake.png",
-                       "figures/model_rocket_fist_bump.png",
-                       "figures/transitions_rocket_fist_bump.png"],
+                       "figures/model_handshake.png", "figures/model_rocket_fist_bump.png"],
     "Model comparison": ["tables/model_comparison_mse_position.csv",
                          "figures/model_comparison.png",
                          "tables/model_comparison_regularisation.csv"],
@@ -262,6 +260,42 @@ def test_key_results_state_every_average_comparison_as_its_table(built):
             assert "do not differ significantly" in sentence
 
 
+#: Figures the report no longer shows because another figure has the same panel.
+DUPLICATE_FIGURES = ("transitions_handshake.png", "transitions_rocket_fist_bump.png",
+                     "sim_hand_distance.png")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("column_px", [992, 768])  # the text column at 1280 and 800 px
+def test_every_figure_reads_at_its_shown_size_in_one_palette(built, column_px):
+    """Every figure of the report: its smallest text >= 9 pt where the report shows it,
+    legends outside the data, every palette name in its legend in the palette's colour,
+    figures of simulated data labelled SIMULATED, no panel shown twice."""
+    from hsmm_study.plotting import style
+
+    _, out, _ = built
+    pngs = sorted((out / "figures").glob("*.png"))
+    assert len(pngs) >= 15
+    colours: dict[str, set[str]] = {}
+    for png in pngs:
+        facts = style.png_figure_facts(png)
+        shown = facts.shown_points(column_px)
+        assert shown >= style.MIN_FONT_PT - 1e-6, (png.name, shown, facts.min_font_text)
+        assert facts.legends_over_data == (), png.name
+        for label, colour in facts.legend_colours.items():
+            name = label.split(" (")[0]  # "majority_vote (this package)"
+            if name in style.COLOURS:
+                colours.setdefault(name, set()).add(colour)
+        simulated = png.stem.startswith(("pepper_", "sim_", "study_"))  # the example study
+        assert facts.simulated == simulated, png.name
+    assert {name: seen for name, seen in colours.items()} == \
+        {name: {style.colour(name)} for name in colours}
+    assert {"hsmm", "hmm", "hard_coded", "hsmm_ik"} <= set(colours)
+    assert not [name for name in DUPLICATE_FIGURES if (out / "figures" / name).exists()]
+    markdown = (out / REPORT_MD).read_text(encoding="utf-8")
+    assert "* p < 0.05" not in markdown  # significance is said with its direction
+
+
 @pytest.mark.slow
 def test_html_is_self_contained(built):
     _, out, _ = built
@@ -368,8 +402,7 @@ def test_report_of_one_run_shows_it_and_names_every_missing_run(built_small):
     markdown = (out / REPORT_MD).read_text(encoding="utf-8")
     for title in SECTION_TITLES:
         assert f"\n## {title}\n" in markdown, title
-    shown = {"Trained models": ["tables/model_handshake.csv", "figures/model_handshake.png",
-                                "figures/transitions_handshake.png"],
+    shown = {"Trained models": ["tables/model_handshake.csv", "figures/model_handshake.png"],
              "Reproducibility": EXPECTED_FILES["Reproducibility"]}
     _check_section_files(markdown, out, shown)
     assert not (out / "tables" / "model_rocket_fist_bump.csv").exists()
