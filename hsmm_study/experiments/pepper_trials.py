@@ -384,7 +384,7 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
     the contact interactions' test demonstrations (the scope of the pooled placement tests,
     for every metric, smoothness included) against the height offset, one line per
     controller, one panel per human distance (the report shows these files)."""
-    from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, MIN_FONT_PT, mark_simulated
+    from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
     from hsmm_study.sim.metrics import METRIC_UNITS
 
     if "human_distance" not in results:
@@ -404,12 +404,12 @@ def _placement_figures(results: pd.DataFrame, output_dir: Path) -> None:
             plot_metric_by_placement(part[part["human_distance"] == distance], metric, ax=ax,
                                      title=f"human at {distance:g} m", legend=False,
                                      unit=METRIC_UNITS.get(metric, ""))
-            ax.set_xlabel("")
+            if k + ncols < len(distances):
+                ax.set_xlabel("")  # the panel below says it
             if k % ncols:
                 ax.set_ylabel("")
         for ax in list(axes.flat)[len(distances):]:
             ax.set_visible(False)
-        fig.supxlabel("human height offset (m; 0: natural)", fontsize=MIN_FONT_PT)
         handles, labels = axes[0, 0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncols=len(labels),
                    frameon=False)

@@ -29,17 +29,22 @@ def significance_mark(p: float, alpha: float = 0.05) -> str:
     return "***" if p < alpha / 50 else "**" if p < alpha / 5 else "*"
 
 
-def pair_mark(row, p_column: str = "p_corr", alpha: float = 0.05) -> str:
-    """The bracket label of one significant pair: its asterisks, which condition rated
-    higher and Cohen's d_z (``"* hsmm higher, d=0.8"``); ``""`` when not significant."""
+def pair_mark(row, p_column: str = "p_corr", alpha: float = 0.05, sep: str = ", ") -> str:
+    """The label of one significant pair: its asterisks, which condition rated higher and
+    Cohen's d_z (``"*, hsmm higher, d=0.80"``; ``sep`` between the parts); ``""`` when not
+    significant."""
     mark = significance_mark(getattr(row, p_column), alpha)
     if not mark:
         return ""
     diff = float(getattr(row, "mean_diff", np.nan))
     higher = row.A if diff > 0 else row.B
     d = getattr(row, "cohen_dz", np.nan)
-    size = f", d={abs(float(d)):.2g}" if d is not None and np.isfinite(float(d)) else ""
-    return f"{mark} {style.label(higher)} higher{size}" if np.isfinite(diff) else mark
+    if not np.isfinite(diff):
+        return mark
+    parts = [mark, f"{higher} higher"]
+    if d is not None and np.isfinite(float(d)):
+        parts.append(f"d={abs(float(d)):.2f}")
+    return sep.join(parts)
 
 
 def plot_item_means(descriptives: pd.DataFrame, pairwise: pd.DataFrame | None = None, *,
@@ -70,7 +75,7 @@ def plot_item_means(descriptives: pd.DataFrame, pairwise: pd.DataFrame | None = 
     step = 0.06 * (scale[1] - scale[0]) if scale else 0.3
     if pairwise is not None:
         for row in pairwise.itertuples(index=False):
-            mark = pair_mark(row, p_column, alpha)
+            mark = pair_mark(row, p_column, alpha, sep="\n")
             if not mark or row.item not in items:
                 continue
             i = items.index(row.item)
@@ -79,8 +84,8 @@ def plot_item_means(descriptives: pd.DataFrame, pairwise: pd.DataFrame | None = 
             y = tops[i] + step / 2
             ax.plot([xa, xa, xb, xb], [y, y + step / 3, y + step / 3, y], color="black", lw=1)
             ax.text((xa + xb) / 2, y + step / 3, mark, ha="center", va="bottom",
-                    fontsize=style.MIN_FONT_PT, rotation=90 if len(mark) > 3 else 0)
-            tops[i] = y + (step * 5 if len(mark) > 3 else step)
+                    fontsize=style.MIN_FONT_PT, linespacing=1.0)
+            tops[i] = y + step * (1 + 1.6 * mark.count("\n"))
     ax.set_xticks(x, items, rotation=30, ha="right")
     ax.set_ylabel("mean rating (± SD)")
     if scale is not None:

@@ -188,14 +188,19 @@ def legend_outside(ax, **kwargs):
 
 
 def mark_simulated(fig, text: str = SIMULATED_LABEL):
-    """Write ``SIMULATED`` in the figure's top right corner (figures of simulated data)."""
-    return fig.text(0.995, 0.995, text, ha="right", va="top", fontsize=10,
-                    fontweight="bold", color=OKABE_ITO["vermillion"], gid="simulated-label")
+    """Put ``SIMULATED`` at the start of the figure's title (figures of simulated data; the
+    layout keeps room for it, above the panels and their legends). Call it after
+    ``fig.suptitle``, whose text it keeps."""
+    title = fig.get_suptitle()
+    label = f"{text}: {title}" if title else text
+    return fig.suptitle(label, fontsize=10, fontweight="bold",
+                        color=OKABE_ITO["vermillion"], gid="simulated-label")
 
 
 def is_simulated(fig) -> bool:
     """Whether :func:`mark_simulated` labelled ``fig``."""
-    return any(t.get_gid() == "simulated-label" for t in fig.texts)
+    return fig.get_suptitle().startswith(SIMULATED_LABEL) and any(
+        t.get_gid() == "simulated-label" for t in fig.texts)
 
 
 class ShownText(NamedTuple):

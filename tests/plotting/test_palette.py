@@ -130,4 +130,4 @@ def test_significance_says_its_direction_and_size():
     assert marks == {"+100 % worse", "+200 % worse", "+300 % worse", "+400 % worse"}
     desc, pairwise = _study()
     assert PU.pair_mark(next(pairwise.itertuples(index=False))) == \
-        "* hard coded higher, d=0.8"
+        "*, hard_coded higher, d=0.80"

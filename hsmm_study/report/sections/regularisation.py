@@ -38,7 +38,7 @@ def regularisation_figures(ctx: Context) -> list[Block]:
             block = table[(table["interaction"] == name) & (table["metric"] == metric)]
             block = block.sort_values("reg")
             ax.errorbar(block["reg"], block["mean"], yerr=block["sd"], capsize=2,
-                        **{**style.series_style(name, j), "label": style.label(name)})
+                        **style.series_style(name, j))
             if metric == "jaggedness":
                 truth = table[(table["interaction"] == name)
                               & (table["metric"] == "jaggedness_truth")]["mean"]
