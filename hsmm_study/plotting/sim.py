@@ -157,7 +157,8 @@ def plot_reach_feasibility(table: pd.DataFrame, ax=None, title: str | None = Non
             i = list(grid.index).index(row["height_offset"])
             j = list(grid.columns).index(row["human_distance"])
             ax.add_patch(matplotlib.patches.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False,
-                                                      edgecolor="red", linewidth=2))
+                                                      edgecolor=style.OKABE_ITO["vermillion"],
+                                                      linewidth=2))
     ax.set_xticks(range(grid.shape[1]), [f"{d:g}" for d in grid.columns])
     ax.set_yticks(range(grid.shape[0]), [f"{h:+g}" for h in grid.index])
     ax.set_xlabel("human distance (m)")

@@ -123,7 +123,7 @@ def plot_likert_stacked(ratings: pd.DataFrame, scale_min: int, scale_max: int, *
     points = np.arange(scale_min, scale_max + 1)
     shares = np.array([[np.mean(ratings.loc[(ratings["item"] == i) & (ratings["condition"] == c),
                                             "rating"] == v) for v in points] for i, c in rows])
-    colours = matplotlib.colormaps["RdYlGn"](np.linspace(0.05, 0.95, len(points)))
+    colours = matplotlib.colormaps[style.RATING_COLORMAP](np.linspace(0.05, 0.95, len(points)))
     left = np.zeros(len(rows))
     y = np.arange(len(rows))
     for k, value in enumerate(points):

@@ -85,6 +85,8 @@ HATCHES = {"hsmm": "", "position_only": "//", "single_model": "..", "hmm": "\\\\
            "mean_trajectory": "xx", "hsmm_ik": "//", "hard_coded": ".."}
 #: The sequential map states are coloured from (one colour per state, no repeats).
 STATE_COLORMAP = "viridis"
+#: The diverging map of rating scales (low to high; purple-orange, colour-blind safe).
+RATING_COLORMAP = "PuOr"
 
 #: Smallest font (pt) at a figure's own size; every font of the style is at least this.
 MIN_FONT_PT = 9.0
