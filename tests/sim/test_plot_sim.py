@@ -3,9 +3,10 @@
 import numpy as np
 import pandas as pd
 import pytest
-from matplotlib.colors import to_hex
+from matplotlib.colors import to_hex, to_rgb
 from matplotlib.figure import Figure
 
+from hsmm_study.plotting import style
 from hsmm_study.plotting.sim import plot_frame_strip, plot_hand_distance, plot_reach_feasibility
 from hsmm_study.plotting.style import colour
 
@@ -64,7 +65,8 @@ def test_reach_feasibility_grid_labels_every_placement_and_outlines_the_main():
     ax = plot_reach_feasibility(table)
     labels = sorted(t.get_text() for t in ax.texts)
     assert labels == ["0 %", "0 %", "55 %", "96 %"]
-    outlined = [p for p in ax.patches if p.get_edgecolor()[:3] == (1.0, 0.0, 0.0)]
+    vermillion = to_rgb(style.OKABE_ITO["vermillion"])  # the palette's, not a pure red
+    outlined = [p for p in ax.patches if np.allclose(p.get_edgecolor()[:3], vermillion)]
     assert len(outlined) == 1
     # rows from the highest offset down: the main (-0.45 m, 0.75 m) is row 1, column 0
     assert outlined[0].get_xy() == (-0.5, 0.5)
