@@ -14,25 +14,35 @@ report (``conf/reproduce/plan.yaml``, :mod:`hsmm_study.reproduction`) and ``stud
 --out DIR`` is the short form of the user-study analysis. ``hsmm-study --help`` is one
 screen built from ``conf/`` (:func:`help_text`).
 
-Hydra reads ``sys.argv`` itself (:func:`main` never rewrites it). A bad override or value
-is one ``error:`` line and exit code 2 (:func:`error_lines`): :func:`main` sets Hydra's
-public switch ``HYDRA_FULL_ERROR=1`` for the call, so Hydra raises instead of printing;
-set by the user, Hydra's full traceback is kept.
+Hydra reads ``sys.argv`` itself (:func:`main` never rewrites it). A bad override or value,
+bad input, a file that cannot be written (read-only folder, full disk), a run folder
+locked by another run and an error inside a launcher's job are each one ``error:`` line
+(plus at most one ``hint:`` line) and exit code 2 (:func:`error_lines`): :func:`main` sets
+Hydra's public switch ``HYDRA_FULL_ERROR=1`` for the call, so Hydra raises instead of
+printing; set by the user, Hydra's full traceback is kept. Ctrl-C is one line and exit
+code 130.
 """
 
 from __future__ import annotations
 
 import argparse
 import difflib
+import errno
 import logging
 import os
+import re
 import sys
 import textwrap
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from hydra.errors import ConfigCompositionException, HydraException, MissingConfigException
+from hydra.errors import (
+    ConfigCompositionException,
+    HydraException,
+    MissingConfigException,
+    OverrideParseException,
+)
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
@@ -91,6 +101,9 @@ CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 #: The environment switch of full tracebacks (Hydra's own, public and documented).
 FULL_ERROR_ENV = "HYDRA_FULL_ERROR"
 TRACEBACK_HINT = f"hint: {FULL_ERROR_ENV}=1 hsmm-study ... shows the full traceback"
+#: Exit code of a run stopped with Ctrl-C (128 + SIGINT, as a shell reports it).
+INTERRUPTED = 130
+INTERRUPTED_LINE = "error: interrupted (Ctrl-C); nothing unfinished is marked complete"
 
 #: True while :func:`main` turns errors into one line (the user did not set HYDRA_FULL_ERROR).
 _one_line_errors = False
@@ -100,15 +113,36 @@ def _one_line(text: str) -> str:
     return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
+def os_error_line(exc: OSError) -> str:
+    """``error: cannot write PATH: REASON`` for a file-system error (read-only folder, full
+    disk, ...), naming the path and the reason without Python's ``[Errno N]``."""
+    reason = exc.strerror or errno.errorcode.get(exc.errno or 0, type(exc).__name__)
+    path = exc.filename if exc.filename is not None else "a file"
+    verb = ("write" if exc.errno in (errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EACCES,
+                                     errno.EPERM, errno.EFBIG) else "use")
+    return f"error: cannot {verb} {path}: {reason}"
+
+
+def _problem_line(exc: BaseException) -> str:
+    """``error: ...`` for bad input: a list of problems as its summary, first problem and file."""
+    from hsmm_study.results import ProblemList  # lazily: results imports yaml
+
+    if isinstance(exc, ProblemList):
+        return f"error: {_one_line(exc.one_line())}"
+    return f"error: {_one_line(exc)}"
+
+
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def _hydra_entry(cfg: DictConfig) -> None:
     try:
         _run_configured(cfg)
-    except (ValueError, TypeError) as exc:  # bad input: one line, exit code 2
+    except (ValueError, TypeError, OSError) as exc:  # bad input, a full disk: one line
         if not _one_line_errors:
             raise
         # here, not in main(): Hydra would first print "Error executing job with overrides"
-        print(f"error: {_one_line(exc)}\n{TRACEBACK_HINT}", file=sys.stderr)
+        lines = [os_error_line(exc)] if isinstance(exc, OSError) else [
+            _problem_line(exc), TRACEBACK_HINT]
+        print("\n".join(lines), file=sys.stderr)
         sys.exit(2)
 
 
@@ -189,6 +223,17 @@ def error_lines(exc: BaseException) -> list[str]:
     outside its field's type or words
     (:func:`hsmm_study.config_rules.describe_validation_error`)."""
     cause = exc.__cause__
+    if isinstance(exc, OverrideParseException):
+        return [f"error: override {exc.override!r} cannot be parsed: "
+                f"{_one_line(exc.message).split('; See ')[0]}",
+                "hint: quote it for the shell, e.g. 'model.reg=1e-3' or "
+                "'experiment.regs=[1e-2,1e-3]' (https://hydra.cc/docs/advanced/"
+                "override_grammar/basic)"]
+    if isinstance(exc, OSError):
+        return [os_error_line(exc)]
+    job_error = _launcher_job_error(exc)
+    if job_error is not None:
+        return job_error
     if isinstance(exc, MissingConfigException) and exc.missing_cfg_file:
         return [f"error: {_missing_option(exc)}"]
     if isinstance(exc, ConfigCompositionException) and isinstance(cause, OmegaConfBaseException) \
@@ -198,6 +243,29 @@ def error_lines(exc: BaseException) -> list[str]:
         return [f"error: {describe_validation_error(exc)}"]
     text = _one_line(exc) + (f": {_one_line(cause)}" if cause is not None else "")
     return [f"error: {text}", TRACEBACK_HINT]
+
+
+#: The last line of a job's traceback or its own ``error:`` line, in a launcher's error.
+_JOB_ERROR = re.compile(r"^(?:error: (?P<line>.+)|(?:\w+\.)*(?:ValueError|TypeError|"
+                        r"\w*OSError|\w+Error\w*): (?P<exc>.+))$")
+
+
+def _launcher_job_error(exc: BaseException) -> list[str] | None:
+    """The ``error:`` line of a job that failed inside a launcher's worker (submitit's
+    ``UncompletedJobError``/``FailedJobError`` carry the job's stderr or traceback as text):
+    the job's own ``error:`` line, else the last exception line of its traceback; None
+    for another exception."""
+    if not any(c.__name__ == "UncompletedJobError" for c in type(exc).__mro__):
+        return None
+    lines = [line.strip() for line in str(exc).splitlines()]
+    found = [m for m in map(_JOB_ERROR.match, lines) if m]
+    logs = [line.removeprefix("- ") for line in lines if line.startswith("- ")]
+    hint = [f"hint: the job's logs: {' and '.join(logs)}"] if logs else []
+    if not found:
+        return [f"error: a launcher job failed: {lines[0] if lines else type(exc).__name__}",
+                *hint]
+    own = [m for m in found if m["line"]]
+    return [f"error: {(own or found)[-1]['line'] or (own or found)[-1]['exc']}", *hint]
 
 
 def collect_main(argv: list[str]) -> int:
@@ -221,6 +289,14 @@ def collect_main(argv: list[str]) -> int:
     return 0
 
 
+def _comma_list(text: str) -> list[str]:
+    """``a,b`` -> ``["a", "b"]`` (``--only``'s value)."""
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected STEP[,STEP...], found {text!r}")
+    return names
+
+
 def reproduce_main(argv: list[str]) -> int:
     """``hsmm-study reproduce``: run the report's plan (``conf/reproduce/plan.yaml``), then
     rebuild the report from its runs."""
@@ -237,24 +313,39 @@ def reproduce_main(argv: list[str]) -> int:
     parser.add_argument("--profile", choices=reproduction.profiles(), default="full")
     parser.add_argument("--fresh", action="store_true",
                         help="delete the steps' folders first (recompute everything)")
-    parser.add_argument("--only", nargs="+", default=None, help="run only these steps")
+    parser.add_argument("--only", type=_comma_list, action="extend", default=None,
+                        metavar="STEP[,STEP...]",
+                        help="run only these steps (a comma-separated list)")
     parser.add_argument("--repeats", type=int, default=None,
                         help="repeats of the repeated experiments (default: the plan's)")
+    parser.add_argument("--verbose", action="store_true",
+                        help="log the steps on stderr too (always in RESULTS/reproduce.log)")
     parser.add_argument("overrides", nargs="*", help="extra overrides for every step")
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
+    words = [o for o in args.overrides if "=" not in o and not o.startswith("~")]
+    if words:  # ``--only a b``: b is not an override
+        print(f"error: {words[0]!r} is not an override (KEY=VALUE); several steps go after "
+              f"--only as one comma-separated list: --only {','.join([*(args.only or []), *words])}",
+              file=sys.stderr)
+        return 2
     # as given on the command line: relative to where the user is, not to the checkout
     results = (reproduction.DEFAULT_RESULTS_DIR if args.results is None
                else Path.cwd() / args.results)
+    absolute = results if results.is_absolute() else reproduction.REPO_ROOT / results
+    from hsmm_study.results import log_to_file
+
     try:
+        log_to_file(absolute / "reproduce.log", args.verbose)
         record = reproduction.run_plan(results, args.profile, extra=args.overrides,
                                        fresh=args.fresh, only=args.only, repeats=args.repeats)
     except ValueError as exc:  # a bad option or input: one line, as the other commands
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(os_error_line(exc), file=sys.stderr)
         return 2
     from hsmm_study.report.build import build_report  # lazily: matplotlib, pandas
 
-    absolute = results if results.is_absolute() else reproduction.REPO_ROOT / results
     build_report(absolute, args.out)
     failed = [s["name"] for s in record["steps"] if s["status"] == "failed"]
     if failed:
@@ -346,8 +437,14 @@ def _run_hydra() -> int:
     _one_line_errors = True
     try:
         _hydra_entry()
-    except (HydraException, OmegaConfBaseException, ValueError, TypeError) as exc:
+    except (HydraException, OmegaConfBaseException, ValueError, TypeError, OSError) as exc:
         print("\n".join(error_lines(exc)), file=sys.stderr)
+        return 2
+    except RuntimeError as exc:  # a launcher's failed job (submitit), else a bug: re-raised
+        lines = _launcher_job_error(exc)
+        if lines is None:
+            raise
+        print("\n".join(lines), file=sys.stderr)
         return 2
     except SystemExit as stop:  # a job's one-line error, argparse's usage error
         if isinstance(stop.code, int):
@@ -365,7 +462,14 @@ def main(argv: list[str] | None = None) -> int:
     Hydra reads ``sys.argv`` itself, so an ``argv`` other than ``sys.argv[1:]`` may only
     name a subcommand or ``--help`` (``ValueError`` otherwise).
     """
-    args = sys.argv[1:] if argv is None else list(argv)
+    try:
+        return _main(sys.argv[1:] if argv is None else list(argv))
+    except KeyboardInterrupt:
+        print(INTERRUPTED_LINE, file=sys.stderr)
+        return INTERRUPTED
+
+
+def _main(args: list[str]) -> int:
     if args and args[0] in COMMANDS:
         return COMMANDS[args[0]][2](args[1:])
     if not (CONF_DIR / "config.yaml").is_file():

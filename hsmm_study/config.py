@@ -29,7 +29,7 @@ from hsmm_study.config_rules import (
     probability,
     rule,
 )
-from hsmm_study.data.core import VELOCITY_UNITS
+from hsmm_study.data.core import INTERACTIONS, VELOCITY_UNITS
 from hsmm_study.data.registry import dataset_entries, register_dataset_schemas
 from hsmm_study.interaction import CLASSIFIERS, MODEL_KINDS
 from hsmm_study.models import DURATION_MODEL_NAMES, REG_SCALES, REG_SCHEDULES
@@ -44,6 +44,29 @@ CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 #: Number of states per interaction in the paper (the thesis reproduced here).
 PAPER_STATES = {"hand_wave": 4, "handshake": 4, "rocket_fist_bump": 8, "parachute_fist_bump": 3}
 APPROACHES = ("hsmm", "position_only", "single_model", "hmm", "mean_trajectory")
+
+
+def _known_interactions(table, node, prefix) -> str | None:
+    """A ``states_per_interaction`` key that names no interaction (it would be ignored)."""
+    unknown = [key for key in table if key not in INTERACTIONS]
+    if unknown:
+        return (f"names no interaction: {', '.join(unknown)}; the interactions are "
+                f"{', '.join(INTERACTIONS)}")
+    return None
+
+
+def _includes_hsmm(approaches, node, prefix) -> str | None:
+    """The model comparison compares every approach with the HSMM."""
+    if approaches and "hsmm" not in approaches:
+        return (f"must include hsmm (every approach is compared with it), found "
+                f"[{', '.join(map(str, approaches))}]")
+    return None
+
+
+def _two_dims(dims, node, prefix) -> str | None:
+    if dims is not None and len(dims) != 2:
+        return f"must list 2 follower dims (the ellipse plot's axes), found {dims}"
+    return None
 
 
 def words(name: str, values, doc: str) -> type[StrEnum]:
@@ -73,7 +96,7 @@ class ModelConfig:
     # One number of states for every interaction; None uses states_per_interaction.
     n_states: int | None = rule(None, at_least=1)
     states_per_interaction: dict[str, int] = rule(
-        default_factory=lambda: dict(PAPER_STATES), at_least=1)
+        default_factory=lambda: dict(PAPER_STATES), at_least=1, check=_known_interactions)
     # Covariance regularisation: reg x each dimension's training variance ("data", unit-free)
     # or reg in the data's units ("absolute"); "constant": a fixed prior on the covariances
     # (MAP, EM monotone); "init_then_squared" adds reg at k-bins and reg**2 per M-step (the
@@ -101,7 +124,7 @@ class FeaturesConfig:
     every column the dataset provides. ``follower_joints: []`` gives leader-only observations.
     """
 
-    leader_joints: list[str] | None = None
+    leader_joints: list[str] | None = rule(None, min_items=1, unique=True, what="joint")
     follower_joints: list[str] | None = None
     # Resample every demonstration to n_steps (250 in the paper); None keeps lengths.
     n_steps: int | None = rule(None, at_least=2)
@@ -114,20 +137,24 @@ class FeaturesConfig:
 class ModelComparisonConfig:
     name: str = "model_comparison"
     batch_size: int = rule(15, at_least=1)
-    approaches: list[Approach] = field(default_factory=lambda: list(Approach))
+    approaches: list[Approach] = rule(default_factory=lambda: list(Approach), min_items=1,
+                                      unique=True, what="approach", check=_includes_hsmm)
     # States of the one model over all interactions; None: the sum over interactions.
     single_model_n_states: int | None = rule(None, at_least=1)
     alpha: float = probability(0.05)
-    interactions: list[str] | None = None  # None: every interaction of the dataset
+    # None: every interaction of the dataset
+    interactions: list[str] | None = rule(None, min_items=1, unique=True, what="interaction")
 
 
 @dataclass
 class ClassifierAccuracyConfig:
     name: str = "classifier_accuracy"
-    fractions: list[float] = fraction(default_factory=lambda: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
-    classifiers: list[Classifier] = field(default_factory=lambda: list(Classifier))
+    fractions: list[float] = fraction(default_factory=lambda: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
+                                      min_items=1, unique=True, what="fraction")
+    classifiers: list[Classifier] = rule(default_factory=lambda: list(Classifier), min_items=1,
+                                         unique=True, what="classifier")
     batch_size: int = rule(15, at_least=1)
-    interactions: list[str] | None = None
+    interactions: list[str] | None = rule(None, min_items=1, unique=True, what="interaction")
 
 
 @dataclass
@@ -137,16 +164,17 @@ class NoiseTestConfig:
     # SD of the noise that replaces each leader dim, in units of that dim's SD.
     noise_scale: float = rule(1.0, above=0)
     alpha: float = probability(0.05)
-    interactions: list[str] | None = None
+    interactions: list[str] | None = rule(None, min_items=1, unique=True, what="interaction")
 
 
 @dataclass
 class RegularisationConfig:
     name: str = "regularisation"
-    regs: list[float] = rule(default_factory=lambda: [1e-2, 1e-3, 1e-6], above=0)
+    regs: list[float] = rule(default_factory=lambda: [1e-2, 1e-3, 1e-6], above=0, min_items=1,
+                             unique=True, what="reg")
     batch_size: int = rule(15, at_least=1)
     plot_interaction: str = "handshake"
-    interactions: list[str] | None = None
+    interactions: list[str] | None = rule(None, min_items=1, unique=True, what="interaction")
 
 
 @dataclass
@@ -154,22 +182,23 @@ class ModelInspectionConfig:
     name: str = "model_inspection"
     interaction: str = "handshake"
     # Two follower position dims (indices into the follower columns) for the ellipse plot.
-    plot_dims: list[int] = field(default_factory=lambda: [0, 2])
+    plot_dims: list[int] = rule(default_factory=lambda: [0, 2], at_least=0, check=_two_dims)
 
 
 @dataclass
 class HyperparametersConfig:
     name: str = "hyperparameters"
-    n_states_grid: list[int] = rule(default_factory=lambda: [2, 3, 4, 5, 6, 8], at_least=1)
-    interactions: list[str] | None = None
+    n_states_grid: list[int] = rule(default_factory=lambda: [2, 3, 4, 5, 6, 8], at_least=1,
+                                    min_items=1, unique=True, what="number of states")
+    interactions: list[str] | None = rule(None, min_items=1, unique=True, what="interaction")
 
 
 @dataclass
 class HeadlineConfig:
     name: str = "headline"
-    experiments: list[str] = field(
-        default_factory=lambda: ["model_comparison", "classifier_accuracy", "noise_test"]
-    )
+    experiments: list[str] = rule(
+        default_factory=lambda: ["model_comparison", "classifier_accuracy", "noise_test"],
+        min_items=1, unique=True, what="experiment")
 
 
 #: Experiment name -> schema of its ``experiment`` node, stored in Hydra's ConfigStore as

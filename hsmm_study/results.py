@@ -8,6 +8,11 @@ overrides and a fingerprint (size, SHA-256) of every input data file: :func:`col
 labels results with the overrides of the manifest written with them (never with Hydra's
 ``.hydra/overrides.yaml``, which a later run into the same folder rewrites), and
 :func:`changed_inputs` tells resume that the data changed since.
+
+A folder has one writer at a time (:func:`run_lock`, an ``O_EXCL`` lock file naming its
+holder), and a run writes its files into a staging folder first: :func:`publish_run` moves
+them into place and writes the manifest last, listing every file with its SHA-256, so a
+folder is complete only with all of its files from one run.
 """
 
 from __future__ import annotations
@@ -18,10 +23,13 @@ import json
 import logging
 import os
 import platform
+import shutil
+import socket
 import subprocess
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -44,6 +52,12 @@ RENAMED_COLUMNS = {
     "baseline": "'against' (the level a paired test compares with)",
 }
 MANIFEST_FILE = "manifest.json"
+#: The lock file of a folder being written (:func:`run_lock`).
+LOCK_FILE = ".hsmm-study.lock"
+#: Prefix of a run's staging folder inside its output folder (:func:`staging_folder`).
+STAGING_PREFIX = ".staging-"
+#: The full list of a validation's problems, written into the output folder.
+PROBLEMS_FILE = "problems.txt"
 #: Distributions whose versions go into every manifest.
 TRACKED_DISTRIBUTIONS = (
     "hsmm-study",
@@ -148,16 +162,33 @@ def _sha256(path: Path) -> str:
 
 
 def fingerprint(path: Path) -> dict:
-    """``{"path", "size", "sha256"}`` of an input file (size and hash None when absent)."""
+    """``{"path", "size", "mtime_ns", "sha256"}`` of an input file (all but the path None
+    when absent)."""
     path = Path(path)
     if not path.is_file():
-        return {"path": str(path), "size": None, "sha256": None}
-    return {"path": str(path), "size": path.stat().st_size, "sha256": _sha256(path)}
+        return {"path": str(path), "size": None, "mtime_ns": None, "sha256": None}
+    stat = path.stat()
+    return {"path": str(path), "size": stat.st_size, "mtime_ns": stat.st_mtime_ns,
+            "sha256": _sha256(path)}
+
+
+def _difference(before: Mapping, now: Mapping, keys=("size", "sha256")) -> str | None:
+    """How the fingerprint ``now`` of a file differs from ``before`` in ``keys`` (None: not)."""
+    path = now["path"]
+    if now["sha256"] is None:
+        return f"{path} no longer exists"
+    if all(before.get(k) == now[k] for k in keys):
+        return None
+    mtime = ("mtime_ns" in keys and before.get("mtime_ns") != now["mtime_ns"])
+    return (f"{path} changed (size {before.get('size')} -> {now['size']} bytes, "
+            f"{'modified again, ' if mtime else ''}"
+            f"sha256 {str(before.get('sha256'))[:12]} -> {now['sha256'][:12]})")
 
 
 def changed_inputs(manifest: Mapping, inputs) -> list[str]:
-    """How the input files ``inputs`` differ from the fingerprints in ``manifest``: one
-    phrase per changed, added, removed or missing file; ``[]`` when all are unchanged.
+    """How the input files ``inputs`` differ from the fingerprints in ``manifest`` (size and
+    SHA-256): one phrase per changed, added, removed or missing file; ``[]`` when all are
+    unchanged.
 
     A manifest without fingerprints (written before they were recorded) counts as
     changed when there are inputs: nothing vouches that they are the ones it used.
@@ -169,17 +200,31 @@ def changed_inputs(manifest: Mapping, inputs) -> list[str]:
     old = {entry["path"]: entry for entry in recorded}
     changes = []
     for path in paths:
-        now = fingerprint(Path(path))
         before = old.pop(path, None)
         if before is None:
             changes.append(f"{path} is a new input")
-        elif now["sha256"] is None:
-            changes.append(f"{path} no longer exists")
-        elif (now["size"], now["sha256"]) != (before.get("size"), before.get("sha256")):
-            changes.append(f"{path} changed (size {before.get('size')} -> {now['size']} bytes, "
-                           f"sha256 {str(before.get('sha256'))[:12]} -> {now['sha256'][:12]})")
+            continue
+        change = _difference(before, fingerprint(Path(path)))
+        if change:
+            changes.append(change)
     changes.extend(f"{path} is no longer an input" for path in old)
     return changes
+
+
+class InputChangedError(ValueError):
+    """An input file changed while a run read it."""
+
+
+def check_inputs_unchanged(before) -> None:
+    """``InputChangedError`` when a file of the fingerprints ``before`` (taken before the
+    run read it) differs now in size, modification time or SHA-256."""
+    changes = [c for c in (_difference(b, fingerprint(Path(b["path"])),
+                                       ("size", "mtime_ns", "sha256")) for b in before) if c]
+    if changes:
+        raise InputChangedError(
+            f"input changed during the run: {'; '.join(changes)}; the results may mix the "
+            "old and the new data, so nothing is marked complete: run again once the file "
+            "is no longer being written")
 
 
 def git_commit(start: Path | None = None) -> tuple[str, str]:
@@ -187,6 +232,13 @@ def git_commit(start: Path | None = None) -> tuple[str, str]:
 
     Returns ``("unknown", reason)`` outside a git checkout or without git.
     """
+    commit, note, _ = git_state(start)
+    return commit, note
+
+
+def git_state(start: Path | None = None) -> tuple[str, str, bool | None]:
+    """:func:`git_commit` and whether tracked files have uncommitted changes (None: unknown,
+    outside a checkout)."""
     folder = Path(start) if start is not None else Path(__file__).resolve().parent
     try:
         out = subprocess.run(
@@ -198,9 +250,9 @@ def git_commit(start: Path | None = None) -> tuple[str, str]:
             check=False,
         )
     except (OSError, subprocess.SubprocessError) as exc:
-        return "unknown", f"git could not be run: {exc}"
+        return "unknown", f"git could not be run: {exc}", None
     if out.returncode != 0:
-        return "unknown", "the package is not inside a git checkout"
+        return "unknown", "the package is not inside a git checkout", None
     commit = out.stdout.strip()
     status = subprocess.run(
         ["git", "status", "--porcelain", "--untracked-files=no"],
@@ -210,8 +262,10 @@ def git_commit(start: Path | None = None) -> tuple[str, str]:
         timeout=10,
         check=False,
     )
-    dirty = status.returncode == 0 and bool(status.stdout.strip())
-    return commit, "uncommitted changes present" if dirty else "clean checkout"
+    if status.returncode != 0:
+        return commit, "git status failed: the checkout's state is unknown", None
+    dirty = bool(status.stdout.strip())
+    return commit, "uncommitted changes present" if dirty else "clean checkout", dirty
 
 
 def dependency_versions(names=TRACKED_DISTRIBUTIONS) -> dict[str, str]:
@@ -236,13 +290,16 @@ def _plain_config(cfg) -> dict:
 
 
 def write_manifest(output_dir: Path, cfg, seed: int, wall_time: float, *,
-                   inputs=(), overrides=None) -> Path:
+                   inputs=(), overrides=None, files=()) -> Path:
     """Write ``manifest.json`` (the job's completion marker) after ``results.csv``.
 
     It records the resolved config, the seed, package and dependency versions, the git
-    commit ("unknown" outside a checkout, with the reason), the wall time in seconds, the
-    SHA-256 of ``results.csv``, the command-line ``overrides`` of the job (None when not
-    run from the command line) and the :func:`fingerprint` of every file in ``inputs``.
+    commit ("unknown" outside a checkout, with the reason; ``git_dirty`` true when tracked
+    files had uncommitted changes, null when unknown), the wall time in seconds, the
+    SHA-256 of ``results.csv`` and of every other file in ``files`` (paths relative to
+    ``output_dir``; :func:`is_complete` checks them all), the command-line ``overrides`` of
+    the job (None when not run from the command line) and the :func:`fingerprint` of every
+    input: a path, or a fingerprint taken before the run read the file.
     """
     output_dir = Path(output_dir)
     results_path = output_dir / RESULTS_FILE
@@ -250,7 +307,7 @@ def write_manifest(output_dir: Path, cfg, seed: int, wall_time: float, *,
         raise ValueError(
             f"write_manifest needs {results_path} (write_results first); no such file"
         )
-    commit, commit_note = git_commit()
+    commit, commit_note, dirty = git_state()
     manifest = {
         "complete": True,
         "seed": int(seed),
@@ -258,13 +315,16 @@ def write_manifest(output_dir: Path, cfg, seed: int, wall_time: float, *,
         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "git_commit": commit,
         "git_note": commit_note,
+        "git_dirty": dirty,
         "python": platform.python_version(),
         "platform": platform.platform(),
         "versions": dependency_versions(),
         "results_file": RESULTS_FILE,
         "results_sha256": _sha256(results_path),
         "overrides": None if overrides is None else [str(o) for o in overrides],
-        "inputs": [fingerprint(Path(p)) for p in inputs],
+        "inputs": [dict(p) if isinstance(p, Mapping) else fingerprint(Path(p)) for p in inputs],
+        "files": {Path(f).as_posix(): _sha256(output_dir / f) for f in files
+                  if Path(f).as_posix() not in (RESULTS_FILE, MANIFEST_FILE)},
         "config": _plain_config(cfg),
     }
     text = json.dumps(manifest, indent=2, sort_keys=False, default=str)
@@ -290,7 +350,11 @@ def is_complete(output_dir: Path) -> bool:
     results_path = output_dir / RESULTS_FILE
     if manifest is None or not manifest.get("complete") or not results_path.is_file():
         return False
-    return manifest.get("results_sha256") == _sha256(results_path)
+    if manifest.get("results_sha256") != _sha256(results_path):
+        return False
+    files = manifest.get("files") or {}  # older manifests vouch for results.csv only
+    return all((output_dir / name).is_file() and _sha256(output_dir / name) == digest
+               for name, digest in files.items())
 
 
 def job_overrides(job_dir: Path, manifest: Mapping | None = None) -> list[str] | None:
@@ -332,6 +396,9 @@ def collect(multirun_dir: Path) -> pd.DataFrame:
     job_dirs = {p.parent for name in (RESULTS_FILE, MANIFEST_FILE)
                 for p in multirun_dir.rglob(name)}
     job_dirs |= {p.parent.parent for p in multirun_dir.rglob(".hydra/overrides.yaml")}
+    # a run's staging folder is part of its job, not a job
+    job_dirs = {d for d in job_dirs if not any(part.startswith(STAGING_PREFIX)
+                                               for part in d.relative_to(multirun_dir).parts)}
     tables, incomplete = [], []
     for job_dir in sorted(job_dirs):
         if not is_complete(job_dir):
@@ -358,3 +425,144 @@ def collect(multirun_dir: Path) -> pd.DataFrame:
             f"and {MANIFEST_FILE}, found {len(incomplete)} incomplete"
         )
     return pd.concat(tables, ignore_index=True, sort=False)
+
+
+class RunFolderLocked(ValueError):
+    """Another run holds the folder's lock (or a killed run left it behind)."""
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def lock_holder(lock: Path) -> dict | None:
+    """The ``{"pid", "host", "since"}`` a lock file records (None: unreadable or empty)."""
+    try:
+        holder = json.loads(Path(lock).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return holder if isinstance(holder, dict) else None
+
+
+def _locked_message(folder: Path, lock: Path) -> str:
+    holder = lock_holder(lock)
+    clear = f"delete it (rm '{lock}') and run again"
+    if holder is None:
+        return (f"run folder {folder} is locked by {lock}, which names no holder (a run "
+                f"is starting, or one was killed while starting); if no run writes into "
+                f"{folder}, {clear}")
+    who = f"pid {holder.get('pid')} on host {holder.get('host')} since {holder.get('since')}"
+    if holder.get("host") == socket.gethostname() and isinstance(holder.get("pid"), int) \
+            and not _pid_alive(holder["pid"]):
+        return (f"run folder {folder} has a stale lock {lock}: its holder ({who}) is no "
+                f"longer running (killed, nothing of it is marked complete); {clear}")
+    return (f"run folder {folder} is being written by another run ({who}; lock {lock}); "
+            "wait for it to finish or run into another folder (hydra.run.dir=...)")
+
+
+@contextmanager
+def run_lock(folder: Path) -> Iterator[Path]:
+    """Hold ``folder``'s lock (:data:`LOCK_FILE`, created with ``O_EXCL`` and holding this
+    process's pid, host and start time) while the block runs; removed after it, also on
+    an error or Ctrl-C. :class:`RunFolderLocked` naming the folder and the holder when
+    another run holds it; a lock whose holder is a dead process on this host is reported
+    as stale, with how to clear it (it is never taken over silently)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lock = folder / LOCK_FILE
+    try:
+        fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, _file_mode())
+    except FileExistsError:
+        raise RunFolderLocked(_locked_message(folder, lock)) from None
+    holder = {"pid": os.getpid(), "host": socket.gethostname(),
+              "since": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(json.dumps(holder) + "\n")
+        yield lock
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def staging_folder(output_dir: Path) -> Path:
+    """A new, empty staging folder of this process inside ``output_dir``; the staging
+    folders of earlier runs (killed ones: the caller holds the lock) are removed."""
+    output_dir = Path(output_dir)
+    for old in output_dir.glob(f"{STAGING_PREFIX}*"):
+        shutil.rmtree(old, ignore_errors=True)
+    staging = output_dir / f"{STAGING_PREFIX}{os.getpid()}"
+    staging.mkdir(parents=True)
+    return staging
+
+
+def publish_run(staging: Path, output_dir: Path, cfg, seed: int, wall_time: float, *,
+                inputs=(), overrides=None) -> Path:
+    """Move every file of ``staging`` (results, tables, figures) into ``output_dir``, then
+    write the manifest listing them (:func:`write_manifest`); returns its path.
+
+    The old manifest goes first, so the folder is incomplete until the new one exists; a
+    run that stops in between leaves a folder that is not complete, and a complete one
+    holds only files whose SHA-256 its manifest recorded (all from this run)."""
+    staging, output_dir = Path(staging), Path(output_dir)
+    (output_dir / MANIFEST_FILE).unlink(missing_ok=True)
+    moved = []
+    for path in sorted(p for p in staging.rglob("*") if p.is_file()):
+        relative = path.relative_to(staging)
+        target = output_dir / relative
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(path, target)
+        moved.append(relative)
+    return write_manifest(output_dir, cfg, seed, wall_time, inputs=inputs,
+                          overrides=overrides, files=moved)
+
+
+class ProblemList(ValueError):
+    """A validation that found several problems: ``summary`` (one line) and ``problems``
+    (one line each); ``str()`` is the summary and the whole list. :meth:`write` puts the
+    list into a folder's :data:`PROBLEMS_FILE`, whose path is then ``file``."""
+
+    def __init__(self, summary: str, problems) -> None:
+        self.summary, self.problems = summary, [str(p) for p in problems]
+        self.file: Path | None = None
+        super().__init__(f"{summary}:\n  " + "\n  ".join(self.problems))
+
+    def write(self, folder: Path) -> Path:
+        """Write the list to ``folder/problems.txt`` (one problem a line)."""
+        self.file = atomic_write_text(Path(folder) / PROBLEMS_FILE,
+                                      "\n".join(self.problems) + "\n")
+        return self.file
+
+    def one_line(self) -> str:
+        """The summary, the first problem and where the full list is."""
+        if len(self.problems) == 1:
+            return f"{self.summary}: {self.problems[0]}"
+        where = (f"; all {len(self.problems)} in {self.file}" if self.file is not None
+                 else f" (and {len(self.problems) - 1} more)")
+        return f"{self.summary}; the first: {self.problems[0]}{where}"
+
+
+def log_to_file(path: Path, verbose: bool = False) -> None:
+    """Send INFO logging to the file ``path``; stderr gets warnings and errors only, or
+    INFO too when ``verbose`` (the commands' ``--verbose``)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    file = logging.FileHandler(path, encoding="utf-8")
+    file.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    console = logging.StreamHandler()  # stderr
+    console.setLevel(logging.INFO if verbose else logging.WARNING)
+    console.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
+    root = logging.getLogger()
+    for handler in list(root.handlers):  # a second call (tests) replaces the first
+        if getattr(handler, "_hsmm_study", False):
+            root.removeHandler(handler)
+            handler.close()
+    for handler in (file, console):
+        handler._hsmm_study = True
+        root.addHandler(handler)
+    root.setLevel(logging.INFO)

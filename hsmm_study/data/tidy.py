@@ -206,6 +206,12 @@ def read_tidy(
     overlap = set(leader) & set(follower)
     if overlap:
         raise ValueError(f"tidy dataset: columns {sorted(overlap)} are both leader and follower")
+    for role, columns in (("leader", leader), ("follower", follower)):
+        reserved = [c for c in columns if c in (*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS)]
+        if reserved:
+            raise ValueError(f"tidy dataset: dataset.{role} names {reserved}, a column the "
+                             f"format reserves ({', '.join(REQUIRED_COLUMNS + OPTIONAL_COLUMNS)}"
+                             f"); list the numeric data columns only")
     parquet = path.suffix.lower() in (".parquet", ".pq")
     numeric_columns = list(dict.fromkeys([*leader, *follower, "frame"]))
     label_columns = ["demo_id", "interaction", "split"]

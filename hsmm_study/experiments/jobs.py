@@ -5,12 +5,16 @@ through the console script: it validates the config, refuses a folder that holds
 complete run of another config, skips one that holds this config's complete results
 (resume; changed input files run it again), runs the registered experiment's ``run``
 (:func:`hsmm_study.experiments.registry.experiment`) and writes ``results.csv`` then
-``manifest.json`` (:mod:`hsmm_study.results`).
+``manifest.json`` (:mod:`hsmm_study.results`). The whole job holds the folder's lock
+(:func:`hsmm_study.results.run_lock`); the experiment writes into a staging folder whose
+files move into place only when the run succeeded and its inputs did not change while it
+read them (fingerprints taken before and compared after).
 """
 
 from __future__ import annotations
 
 import logging
+import shutil
 import time
 from pathlib import Path
 
@@ -22,10 +26,15 @@ from hsmm_study.data.loading import dataset_files
 from hsmm_study.experiments.registry import Experiment, experiment
 from hsmm_study.results import (
     MANIFEST_FILE,
+    ProblemList,
     changed_inputs,
+    check_inputs_unchanged,
+    fingerprint,
     is_complete,
+    publish_run,
     read_manifest,
-    write_manifest,
+    run_lock,
+    staging_folder,
     write_results,
 )
 
@@ -80,35 +89,49 @@ def run_job(cfg: DictConfig, output_dir: Path,
     """Run one configured job into ``output_dir``; None when it was already complete.
 
     ``ValueError`` when ``output_dir`` holds a complete run of another config (its results
-    are kept; choose another folder). ``overrides`` (the command line) go into the manifest.
+    are kept; choose another folder), when another run holds its lock
+    (:class:`hsmm_study.results.RunFolderLocked`) or when an input changed during the run
+    (:class:`hsmm_study.results.InputChangedError`). ``overrides`` (the command line) go
+    into the manifest. A :class:`hsmm_study.results.ProblemList` leaves its full list in
+    ``output_dir``.
     """
     output_dir = Path(output_dir)
     resolved = OmegaConf.to_container(cfg, resolve=True)
     validate_config(cfg)
     entry = experiment(cfg.experiment.name)
     inputs = input_files(cfg, entry)
-    if is_complete(output_dir):
-        manifest = read_manifest(output_dir) or {}
-        differences = config_differences(manifest.get("config", {}), resolved)
-        if differences:
-            raise ValueError(
-                f"{output_dir} holds a complete run of another configuration "
-                f"({'; '.join(differences)}); its results are kept: run into another folder "
-                "(hydra.run.dir=... or hydra.sweep.dir=...) or delete that one first"
-            )
-        changes = changed_inputs(manifest, inputs)
-        if not changes:
-            logger.info("skipping %s: complete results for this config exist", output_dir)
-            return None
-        logger.warning("re-running %s: its input data changed since the complete run: %s",
-                       output_dir, "; ".join(changes))
-        (output_dir / MANIFEST_FILE).unlink()  # the old results no longer count as complete
-    start = time.perf_counter()
-    results = entry.run(cfg, output_dir)
-    wall_time = time.perf_counter() - start
-    write_results(results, output_dir)
-    write_manifest(output_dir, cfg, seed=cfg.seed, wall_time=wall_time, inputs=inputs,
-                   overrides=overrides)
+    with run_lock(output_dir):
+        if is_complete(output_dir):
+            manifest = read_manifest(output_dir) or {}
+            differences = config_differences(manifest.get("config", {}), resolved)
+            if differences:
+                raise ValueError(
+                    f"{output_dir} holds a complete run of another configuration "
+                    f"({'; '.join(differences)}); its results are kept: run into another "
+                    "folder (hydra.run.dir=... or hydra.sweep.dir=...) or delete that one first"
+                )
+            changes = changed_inputs(manifest, inputs)
+            if not changes:
+                logger.info("skipping %s: complete results for this config exist", output_dir)
+                return None
+            logger.warning("re-running %s: its input data changed since the complete run: %s",
+                           output_dir, "; ".join(changes))
+            (output_dir / MANIFEST_FILE).unlink()  # the old results no longer count
+        before = [fingerprint(p) for p in inputs]
+        staging = staging_folder(output_dir)
+        try:
+            start = time.perf_counter()
+            results = entry.run(cfg, staging)
+            wall_time = time.perf_counter() - start
+            write_results(results, staging)
+            check_inputs_unchanged(before)
+            publish_run(staging, output_dir, cfg, seed=cfg.seed, wall_time=wall_time,
+                        inputs=before, overrides=overrides)
+        except ProblemList as problems:
+            problems.write(output_dir)
+            raise
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
     logger.info("%s finished in %.1f s: %d result rows", cfg.experiment.name, wall_time,
                 len(results))
     return results

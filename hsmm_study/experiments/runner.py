@@ -68,19 +68,40 @@ def progress_bar(total: int, label: str):
 _WARMED = False
 
 
+class _AsDebug(logging.Filter):
+    """Demote a logger's records to DEBUG (dropped unless DEBUG is enabled)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        record.levelno, record.levelname = logging.DEBUG, "DEBUG"
+        return logging.getLogger(record.name).isEnabledFor(logging.DEBUG)
+
+
+#: The loggers of the fits, whose records the warm-up fits demote to DEBUG.
+_FIT_LOGGERS = ("hsmm_study.models.em", "hsmm_study.models.hsmm", "hsmm_study.models.hmm")
+
+
 def warm_numba_cache() -> None:
     """Compile (or load from numba's on-disk cache) the fitting and prediction kernels once
     in this process, so parallel workers start from a warm cache instead of each compiling
-    them at the same time."""
+    them at the same time. The warm-up fits (one EM iteration on noise) log at DEBUG: their
+    "converged=False" is expected, not a failed fit."""
     global _WARMED
     if _WARMED:
         return
     rng = np.random.default_rng(0)
     X = np.cumsum(rng.normal(size=(24, 4)), axis=0)
-    for model in (GaussianHSMM(n_states=2, n_iter=1, random_state=0),
-                  GaussianHMM(n_states=2, n_iter=1, random_state=0)):
-        params = model.fit(X, [12, 12]).params_
-        predict_follower(params, X[:, :2], np.arange(2), np.arange(2, 4))
+    demote = _AsDebug()
+    loggers = [logging.getLogger(name) for name in _FIT_LOGGERS]
+    for fit_logger in loggers:
+        fit_logger.addFilter(demote)
+    try:
+        for model in (GaussianHSMM(n_states=2, n_iter=1, random_state=0),
+                      GaussianHMM(n_states=2, n_iter=1, random_state=0)):
+            params = model.fit(X, [12, 12]).params_
+            predict_follower(params, X[:, :2], np.arange(2), np.arange(2, 4))
+    finally:
+        for fit_logger in loggers:
+            fit_logger.removeFilter(demote)
     _WARMED = True
 
 

@@ -27,13 +27,15 @@ import pandas as pd
 
 from hsmm_study.plotting import study as plot_study
 from hsmm_study.plotting.style import new_figure, save_figure
-from hsmm_study.results import atomic_write_csv
+from hsmm_study.results import ProblemList, atomic_write_csv, log_to_file
 from hsmm_study.study import statistics as stats
 from hsmm_study.study.config import AUTO
 from hsmm_study.study.schema import StudyData
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
+#: The log of ``hsmm-study study`` in its output folder.
+LOG_FILE = "study.log"
 
 
 @dataclass
@@ -211,20 +213,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--scale", nargs="*", default=[], metavar="NAME=ITEM,ITEM",
                         help="item groups for Cronbach's alpha")
     parser.add_argument("--no-likert", action="store_true", help="skip likert.png")
+    parser.add_argument("--verbose", action="store_true",
+                        help=f"log on stderr too (always in OUT/{LOG_FILE})")
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    ratings = Path(args.ratings)
-    companions = {
-        key: companion_file(None if value == "none" else value, ratings, f"{key}.csv")
-        for key, value in (("repeat", args.repeat), ("participants", args.participants))
-    }
+    ratings, out = Path(args.ratings), Path(args.out)
     try:
-        results = analyse_files(ratings, args.out, **companions, scale_min=args.scale_min,
+        log_to_file(out / LOG_FILE, args.verbose)
+        companions = {
+            key: companion_file(None if value == "none" else value, ratings, f"{key}.csv")
+            for key, value in (("repeat", args.repeat), ("participants", args.participants))
+        }
+        results = analyse_files(ratings, out, **companions, scale_min=args.scale_min,
                                 scale_max=args.scale_max, scales=_parse_scales(args.scale),
                                 mixed_between=args.mixed_between,
                                 anova_ss_type=args.anova_ss_type, likert=not args.no_likert)
+    except ProblemList as problems:  # the full list in a file, one line here
+        try:
+            problems.write(out)
+        except OSError as error:
+            logger.warning("the list of problems could not be written: %s", error)
+        sys.stderr.write(f"error: {problems.one_line()}\n")
+        return 2
     except ValueError as error:
-        sys.stderr.write(f"error: {error}\n")
+        sys.stderr.write("error: " + "; ".join(str(error).split("\n")) + "\n")
+        return 2
+    except OSError as error:
+        sys.stderr.write(f"error: cannot write {error.filename or out}: "
+                         f"{error.strerror or error}\n")
         return 2
     sys.stdout.write(results.anova.to_string(index=False) + "\n")
     return 0

@@ -54,12 +54,25 @@ def _is_constant(values: np.ndarray) -> bool:
     return values.size == 0 or float(np.ptp(values)) <= CONSTANT_RTOL * scale
 
 
+#: The fewest participants a within-subject test compares (one has no error term).
+MIN_PARTICIPANTS = 2
+
+
+def too_few_participants(n: int) -> str:
+    """``"undefined: needs at least 2 participants, found n"`` when ``n`` is too few, else ``""``."""
+    if n < MIN_PARTICIPANTS:
+        return f"undefined: needs at least {MIN_PARTICIPANTS} participants, found {n}"
+    return ""
+
+
 def degenerate_item(wide: pd.DataFrame) -> str:
     """Why a repeated-measures test of one item (participants x conditions) is undefined, or
-    ``""``: every rating equal (zero variance), or every participant's ratings differing
-    between conditions by the same amounts (zero variance of the differences: the ANOVA's
-    error term is zero, so F would be rounding noise)."""
+    ``""``: fewer than 2 participants, every rating equal (zero variance), or every
+    participant's ratings differing between conditions by the same amounts (zero variance
+    of the differences: the ANOVA's error term is zero, so F would be rounding noise)."""
     values = wide.to_numpy(float)
+    if too_few_participants(values.shape[0]):
+        return too_few_participants(values.shape[0])
     if _is_constant(values):
         return f"undefined: every rating is {values.flat[0]:g} (zero variance)"
     residual = (values - values.mean(axis=1, keepdims=True) - values.mean(axis=0, keepdims=True)
@@ -75,6 +88,8 @@ def degenerate_pair(x: np.ndarray, y: np.ndarray) -> str:
     """Why a paired test of ``x`` against ``y`` is undefined (see ``degenerate_item``), or
     ``""``."""
     diff = np.asarray(x, float) - np.asarray(y, float)
+    if too_few_participants(len(diff)):
+        return too_few_participants(len(diff))
     if _is_constant(np.concatenate([np.asarray(x, float), np.asarray(y, float)])):
         return f"undefined: every rating is {float(np.asarray(x).flat[0]):g} (zero variance)"
     if _is_constant(diff):
@@ -276,6 +291,8 @@ def wilcoxon_method(diff: np.ndarray) -> str:
 def _rank_note_pair(x: np.ndarray, y: np.ndarray, diff: np.ndarray) -> str:
     """Why the Wilcoxon test of ``x`` against ``y`` is undefined (every difference zero), or
     ``""``; a constant non-zero difference is fine for a rank test."""
+    if too_few_participants(len(diff)):
+        return too_few_participants(len(diff))
     if _is_constant(np.concatenate([x, y])):
         return f"undefined: every rating is {float(x.flat[0]):g} (zero variance)"
     if np.all(diff == 0):

@@ -16,6 +16,8 @@ from pathlib import Path
 import pandas as pd
 
 from hsmm_study.data.core import decoding_error
+from hsmm_study.results import ProblemList
+from hsmm_study.study.statistics import MIN_PARTICIPANTS
 from hsmm_study.study.schema import (
     PARTICIPANTS_COLUMNS,
     RATINGS_COLUMNS,
@@ -45,8 +47,8 @@ class _Problems:
 
     def raise_if_any(self) -> None:
         if self.messages:
-            listing = "\n  ".join(self.messages)
-            raise ValueError(f"{len(self.messages)} problem(s) in the study files:\n  {listing}")
+            raise ProblemList(f"{len(self.messages)} problem(s) in the study files",
+                              self.messages)
 
 
 #: Demographic answers read as missing (case-insensitive), besides an empty field.
@@ -312,6 +314,9 @@ def validate_study(
         problems.add(src_ratings, f"needs at least two conditions; found {list(design_conditions)}")
     if not ids:
         problems.add(src_ratings, "no ratings of included participants")
+    elif len(ids) < MIN_PARTICIPANTS:
+        problems.add(src_ratings, f"needs at least {MIN_PARTICIPANTS} participants, found "
+                                  f"{len(ids)} ({', '.join(ids)})")
     typed = ratings.assign(trial=trial_values.astype("Int64"), rating=rating_values.astype("Int64"))
     _check_grid(typed, ids, {"condition": design_conditions, "trial": design_trials,
                              "item": design_items}, src_ratings, "rating", problems)
