@@ -137,7 +137,7 @@ def _hydra_entry(cfg: DictConfig) -> None:
     try:
         _run_configured(cfg)
     except (ValueError, TypeError, OSError) as exc:  # bad input, a full disk: one line
-        if not _one_line_errors:
+        if not _one_line_errors or isinstance(exc, HydraException):
             raise
         # here, not in main(): Hydra would first print "Error executing job with overrides"
         lines = [os_error_line(exc)] if isinstance(exc, OSError) else [
@@ -229,7 +229,7 @@ def error_lines(exc: BaseException) -> list[str]:
                 "hint: quote it for the shell, e.g. 'model.reg=1e-3' or "
                 "'experiment.regs=[1e-2,1e-3]' (https://hydra.cc/docs/advanced/"
                 "override_grammar/basic)"]
-    if isinstance(exc, OSError):
+    if isinstance(exc, OSError) and not isinstance(exc, HydraException):  # not a missing option
         return [os_error_line(exc)]
     job_error = _launcher_job_error(exc)
     if job_error is not None:

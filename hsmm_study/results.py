@@ -181,7 +181,7 @@ def _difference(before: Mapping, now: Mapping, keys=("size", "sha256")) -> str |
         return None
     mtime = ("mtime_ns" in keys and before.get("mtime_ns") != now["mtime_ns"])
     return (f"{path} changed (size {before.get('size')} -> {now['size']} bytes, "
-            f"{'modified again, ' if mtime else ''}"
+            f"{'mtime changed, ' if mtime else ''}"
             f"sha256 {str(before.get('sha256'))[:12]} -> {now['sha256'][:12]})")
 
 
@@ -532,6 +532,9 @@ class ProblemList(ValueError):
         self.file: Path | None = None
         super().__init__(f"{summary}:\n  " + "\n  ".join(self.problems))
 
+    def __reduce__(self):  # picklable (a launcher's worker sends it back to the sweep)
+        return (type(self), (self.summary, self.problems), {"file": self.file})
+
     def write(self, folder: Path) -> Path:
         """Write the list to ``folder/problems.txt`` (one problem a line)."""
         self.file = atomic_write_text(Path(folder) / PROBLEMS_FILE,
@@ -547,6 +550,23 @@ class ProblemList(ValueError):
         return f"{self.summary}; the first: {self.problems[0]}{where}"
 
 
+class _StderrHandler(logging.StreamHandler):
+    """A handler writing to the current ``sys.stderr`` (also after it was replaced)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+
+    @property
+    def stream(self):
+        import sys
+
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:  # StreamHandler.__init__ sets it
+        pass
+
+
 def log_to_file(path: Path, verbose: bool = False) -> None:
     """Send INFO logging to the file ``path``; stderr gets warnings and errors only, or
     INFO too when ``verbose`` (the commands' ``--verbose``)."""
@@ -554,7 +574,7 @@ def log_to_file(path: Path, verbose: bool = False) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     file = logging.FileHandler(path, encoding="utf-8")
     file.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
-    console = logging.StreamHandler()  # stderr
+    console = _StderrHandler()
     console.setLevel(logging.INFO if verbose else logging.WARNING)
     console.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
     root = logging.getLogger()
