@@ -278,13 +278,16 @@ def collect_main(argv: list[str]) -> int:
     parser.add_argument("--output", type=Path, default=None,
                         help="where to write the merged CSV (default MULTIRUN_DIR/collected.csv)")
     args = parser.parse_args(argv)
+    output = args.output or args.multirun_dir / "collected.csv"
     try:
         table = collect(args.multirun_dir)
+        atomic_write_csv(table, output)
     except ValueError as exc:  # a wrong or empty folder: a message, not a traceback
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    output = args.output or args.multirun_dir / "collected.csv"
-    atomic_write_csv(table, output)
+    except OSError as exc:  # a read-only folder, a full disk
+        print(os_error_line(exc), file=sys.stderr)
+        return 2
     print(f"collected {len(table)} rows from {table['job'].nunique()} jobs into {output}")
     return 0
 

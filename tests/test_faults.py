@@ -270,46 +270,39 @@ def test_a_reserved_column_as_leader_is_a_named_error(tmp_path, monkeypatch, cap
 
 # ---- 6. file-system errors ---------------------------------------------------------------
 
-def _enospc(path) -> OSError:
-    return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+def _full_disk_run(tmp_path, monkeypatch, capsys, module, name, full) -> tuple[Path, str]:
+    """The cheap run with ``module.name`` (an atomic write) failing with ENOSPC for the
+    paths ``full(path)`` picks: (its folder, its ``error:`` line, exit code 2 checked)."""
+    write = getattr(module, name)
+
+    def write_or_fail(path, data):
+        if full(Path(path)):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        return write(path, data)
+
+    monkeypatch.setattr(module, name, write_or_fail)
+    folder = tmp_path / "run"
+    code, err = run_cli(monkeypatch, capsys, *CHEAP, f"hydra.run.dir={folder}")
+    assert code == 2
+    return folder, _one_error(err)
 
 
 def test_a_full_disk_while_writing_a_figure_is_one_line_and_nothing_complete(
         tmp_path, monkeypatch, capsys):
     from hsmm_study.plotting import style
 
-    write = style.atomic_write_bytes
-
-    def full_at_figures(path, data):
-        if Path(path).suffix == ".png":
-            raise _enospc(path)
-        return write(path, data)
-
-    monkeypatch.setattr(style, "atomic_write_bytes", full_at_figures)
-    folder = tmp_path / "run"
-    code, err = run_cli(monkeypatch, capsys, *CHEAP, f"hydra.run.dir={folder}")
-    assert code == 2
-    line = _one_error(err)
-    assert line.startswith("error: cannot write ") and "model_inspection" in line
+    folder, line = _full_disk_run(tmp_path, monkeypatch, capsys, style, "atomic_write_bytes",
+                                  lambda path: path.suffix == ".png")
+    assert line.startswith("error: cannot write ") and "model_inspection.png" in line
     assert line.endswith(": No space left on device")
     assert not R.is_complete(folder) and _files(folder) == set()
 
 
 def test_a_full_disk_while_writing_the_manifest_is_one_line_and_nothing_complete(
         tmp_path, monkeypatch, capsys):
-    write = R.atomic_write_text
-
-    def full_at_manifest(path, text):
-        if Path(path).name == R.MANIFEST_FILE:
-            raise _enospc(path)
-        return write(path, text)
-
-    monkeypatch.setattr(R, "atomic_write_text", full_at_manifest)
-    folder = tmp_path / "run"
-    code, err = run_cli(monkeypatch, capsys, *CHEAP, f"hydra.run.dir={folder}")
-    assert code == 2
-    assert _one_error(err) == (f"error: cannot write {folder / R.MANIFEST_FILE}: "
-                               "No space left on device")
+    folder, line = _full_disk_run(tmp_path, monkeypatch, capsys, R, "atomic_write_text",
+                                  lambda path: path.name == R.MANIFEST_FILE)
+    assert line == f"error: cannot write {folder / R.MANIFEST_FILE}: No space left on device"
     assert not R.is_complete(folder) and not (folder / R.MANIFEST_FILE).exists()
     assert not (folder / R.LOCK_FILE).exists()
 
@@ -483,3 +476,17 @@ def test_a_submitit_jobs_bad_input_is_one_line(tmp_path):
     assert out.returncode == 2
     assert _one_error(out.stderr.splitlines()).startswith(
         "error: config key model.tol must be >= 0, found -1")
+
+
+def test_collect_into_a_full_disk_is_one_line(tmp_path, monkeypatch, capsys):
+    sweep = tmp_path / "sweep"
+    code, _ = run_cli(monkeypatch, capsys, *CHEAP, f"hydra.run.dir={sweep / 'job'}")
+    assert code == 0
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(R, "atomic_write_text", full)
+    assert cli.main(["collect", str(sweep)]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        f"error: cannot write {sweep / 'collected.csv'}: No space left on device"]
