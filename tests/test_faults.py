@@ -126,8 +126,8 @@ def test_two_processes_into_one_folder_one_runs_the_other_exits_2_naming_the_loc
     """The issue's reproducer: two ``model_inspection`` runs, ``model.reg=1e-2`` and
     ``1e-3``, into one ``hydra.run.dir`` at once."""
     folder = tmp_path / "run"
-    # tol=0 runs every iteration: a fit of a few seconds, so the two runs overlap
-    args = [*CHEAP[:2], "model.n_iter=300", "model.tol=0", f"hydra.run.dir={folder}"]
+    # tol=0 runs every iteration: a fit of about 10 s (3000 took 2 s), so the runs overlap
+    args = [*CHEAP[:2], "model.n_iter=15000", "model.tol=0", f"hydra.run.dir={folder}"]
     runs = {reg: subprocess.Popen([sys.executable, "-m", "hsmm_study.cli", *args,
                                    f"model.reg={reg}"], cwd=tmp_path, env=_env(),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -231,6 +231,8 @@ def test_git_dirty_is_null_outside_a_checkout(tmp_path):
     (["experiment=hyperparameters", "experiment.n_states_grid=[]"],
      "error: config key experiment.n_states_grid must list at least one number of states, "
      "found []"),
+    (["features.leader_joints=[]"],
+     "error: config key features.leader_joints must list at least one joint, found []"),
     (["experiment=model_comparison", "experiment.approaches=[]"],
      "error: config key experiment.approaches must list at least one approach, found []"),
     # 8. a value as the user typed it, not [<Approach.hmm: 'hmm'>]
