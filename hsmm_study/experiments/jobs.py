@@ -128,7 +128,10 @@ def run_job(cfg: DictConfig, output_dir: Path,
             publish_run(staging, output_dir, cfg, seed=cfg.seed, wall_time=wall_time,
                         inputs=before, overrides=overrides)
         except ProblemList as problems:
-            problems.write(output_dir)
+            try:
+                problems.write(output_dir)
+            except OSError as error:  # the problems matter more than their file
+                logger.warning("the list of problems could not be written: %s", error)
             raise
         finally:
             shutil.rmtree(staging, ignore_errors=True)
