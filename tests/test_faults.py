@@ -46,11 +46,7 @@ def _tidy_file(path: Path) -> Path:
     from hsmm_study.data.synthetic import generate_synthetic
     from hsmm_study.data.tidy import write_tidy
 
-    logging.disable(logging.INFO)  # not into a handler an earlier in-process run left
-    try:
-        write_tidy(generate_synthetic(n_demos_per_interaction=3, random_state=0), path)
-    finally:
-        logging.disable(logging.NOTSET)
+    write_tidy(generate_synthetic(n_demos_per_interaction=3, random_state=0), path)
     return path
 
 
