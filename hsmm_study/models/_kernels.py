@@ -38,6 +38,8 @@ from numba import njit
 
 _MAX_EXP = 700.0
 _FAST_MIN = 1e-250
+_TINY = np.finfo(np.float64).tiny  # the smallest normal double
+_EXP_ZERO = -746.0  # exp(x) rounds to exactly 0.0 below about -745.13
 # reassociation lets numba vectorise the (state, duration) reductions; no inf/NaN flags
 _FLAGS = {"nsz", "arcp", "contract", "reassoc"}
 
@@ -168,6 +170,59 @@ def _emit(pred_mass, log_b_row, out_row):
     return log_c, m
 
 
+# -- the upper-bound arithmetic: the scaled one, with underflow raised to _TINY ----------
+
+
+@njit(inline="always")
+def _mul_up(a, b):
+    """``a * b``, or ``_TINY`` where the product of two nonzero factors falls below it: an
+    upper bound of the exact product of two upper bounds (exact zeros stay zero)."""
+    v = a * b
+    if v < _TINY and a != 0.0 and b != 0.0:
+        v = _TINY
+    return v
+
+
+@njit(inline="always")
+def _vecmat_up(X, i, M, out):
+    """:func:`_vecmat` with :func:`_mul_up` products."""
+    n = out.shape[0]
+    for k in range(n):
+        out[k] = 0.0
+    for j in range(X.shape[1]):
+        a = X[i, j]
+        if a != 0.0:
+            for k in range(n):
+                out[k] += _mul_up(a, M[j, k])
+
+
+@njit(inline="always")
+def _mass_hazard_up(q_k, hazard_k, lo_k, hi_k):
+    """:func:`_mass_hazard` with :func:`_mul_up` products."""
+    mass = 0.0
+    hm = 0.0
+    for d in range(hi_k):
+        v = q_k[d]
+        mass += v
+        hm += _mul_up(v, hazard_k[d])
+    return mass, hm
+
+
+@njit(inline="always")
+def _emit_up(pred_mass, log_b_row, out_row):
+    """:func:`_emit` with every scaled emission of a possible state raised to at least
+    ``_TINY``; the returned maximum is ``inf`` (the pass proves nothing) where ``_emit``
+    had to clip an emission."""
+    lc, m = _emit(pred_mass, log_b_row, out_row)
+    for k in range(out_row.shape[0]):
+        if log_b_row[k] > -np.inf:
+            if log_b_row[k] - lc > _MAX_EXP:
+                m = np.inf
+            if out_row[k] < _TINY:
+                out_row[k] = _TINY
+    return lc, m
+
+
 # -- the log-space arithmetic ---------------------------------------------------------
 
 
@@ -193,7 +248,9 @@ def _lse_row(values, offset, first, stop):
         return m
     acc = 0.0
     for d in range(first, stop):
-        acc += np.exp(values[d] + offset[d] - m)
+        x = values[d] + offset[d] - m
+        if x > _EXP_ZERO:  # below it exp(x) is exactly 0.0: skipped, same sum
+            acc += np.exp(x)
     return m + np.log(acc)
 
 
@@ -208,7 +265,9 @@ def _lse_plain(values, first, stop):
         return m
     acc = 0.0
     for d in range(first, stop):
-        acc += np.exp(values[d] - m)
+        x = values[d] - m
+        if x > _EXP_ZERO:
+            acc += np.exp(x)
     return m + np.log(acc)
 
 
@@ -510,6 +569,13 @@ def hmm_forward(log_b, starts, ends, pi, A):
 
 
 @njit(cache=True)
+def hmm_forward_up(log_b, starts, ends, seqs, pi, A):
+    """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
+    :func:`hsmm_forward_up`)."""
+    return _hmm_forward(_mul_up, _vecmat_up, _emit_up, 0.0, log_b, starts, ends, seqs, pi, A)
+
+
+@njit(cache=True)
 def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
     (T, K) and the log scaled emissions (T, K)."""
@@ -556,6 +622,15 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
     return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
                          np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi)
+
+
+@njit(cache=True, fastmath=_FLAGS)
+def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi):
+    """:func:`hsmm_forward` over ``seqs`` in the upper-bound arithmetic (``hazard`` and
+    ``ratio`` raised to at least ``_TINY`` where nonzero): every output times the
+    product of its normalisers bounds the exact quantity from above."""
+    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _emit_up, 0.0, log_b,
+                         starts, ends, seqs, pi, A, hazard, ratio, lo, hi)
 
 
 @njit(cache=True)

@@ -51,6 +51,15 @@ class DurationConstants:
         log_h, log_r = log_hazard(self.logpmf)
         return np.ascontiguousarray(log_h), np.ascontiguousarray(log_r)
 
+    @functools.cached_property
+    def upper_pair(self) -> tuple[np.ndarray, np.ndarray]:
+        """Hazard and continuation raised to at least the smallest normal double where
+        nonzero: upper bounds of the exact values, for the upper-bound pass."""
+        tiny = np.finfo(float).tiny
+        return tuple(np.ascontiguousarray(np.where(np.isfinite(log_x), np.maximum(x, tiny), 0.0))
+                     for x, log_x in ((self.hazard, self.log_hazard),
+                                      (self.continuation, self.log_continuation)))
+
     @property
     def log_hazard(self) -> np.ndarray:
         return self._log_pair[0]
@@ -144,23 +153,72 @@ def hsmm_log_forward(log_b, starts, ends, seqs, pi, A, dc, fwd, censor_final_seg
     return lsb, ls, le
 
 
+def upper_certifies(log_c, upper, starts, ends, seqs, final=None) -> np.ndarray:
+    """Boolean (len(seqs),): whether the upper-bound pass ``upper`` (``(probs, log_c,
+    ..., gap)`` of ``_kernels.*_forward_up``) certifies the scaled pass's ``log_c`` of
+    each sequence of ``seqs``.
+
+    The scaled pass only loses mass (underflow rounds products down), so each of its
+    quantities bounds the exact one from below; the upper pass raises every product of
+    nonzero factors that underflows to the smallest normal double, so (the recursion
+    being monotone and homogeneous) each of its quantities times its normalisers bounds
+    the exact one from above. When the two prefix likelihoods differ by at most
+    ``EXACT_RTOL`` relative at every step, so do the scaled pass's prefix likelihoods, and
+    its filtered probabilities are exact to ``2 EXACT_RTOL``. ``final``: the lower and
+    upper end masses at each sequence's last frame (complete final segment), compared
+    the same way."""
+    up_probs, up_log_c, up_gap = upper[0], upper[1], upper[-1]
+    ok = np.zeros(len(seqs), dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i, s in enumerate(seqs):
+            t0, t1 = starts[s], ends[s]
+            scales = np.cumsum(up_log_c[t0:t1] - log_c[t0:t1])
+            diff = scales + np.log(up_probs[t0:t1].sum(axis=1))
+            good = bool(np.isfinite(up_gap[s]) and np.all(diff <= EXACT_RTOL))
+            if good and final is not None:
+                low, high = final[0][s], final[1][s]
+                if low > 0.0:
+                    good = scales[-1] + math.log(high) - math.log(low) <= EXACT_RTOL
+                else:  # no end mass: exact only if none is possible
+                    good = high == 0.0
+            ok[i] = good
+    return ok
+
+
 def hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> HSMMForward:
-    """Scaled forward for every sequence, then the log-space forward for those the bound
-    does not certify (their rows of ``probs``/``log_c`` and their ``log_z`` replaced)."""
+    """Scaled forward for every sequence, then, for those the forward bound does not
+    certify, the upper-bound pass (:func:`upper_certifies`), and the log-space forward
+    for those neither certifies (their rows of ``probs``/``log_c`` and their ``log_z``
+    replaced)."""
     fwd = hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment)
-    if fwd.risky.any():
-        hsmm_log_forward(log_b, starts, ends, np.flatnonzero(fwd.risky), pi, A, dc, fwd,
+    redo = fwd.risky.copy()
+    if redo.any():
+        seqs = np.flatnonzero(redo)
+        upper = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, np.ascontiguousarray(pi),
+                                         A, *dc.upper_pair, dc.lo, dc.hi)
+        final = None
+        if not censor_final_segment:
+            final = (fwd.end[ends - 1].sum(axis=1), upper[4][ends - 1].sum(axis=1))
+        redo[seqs] = ~upper_certifies(fwd.log_c, upper, starts, ends, seqs, final)
+    if redo.any():
+        hsmm_log_forward(log_b, starts, ends, np.flatnonzero(redo), pi, A, dc, fwd,
                          censor_final_segment)
     return fwd
 
 
-def hmm_forward(log_b, starts, ends, initial_probs, A):
+def hmm_forward(log_b, starts, ends, initial_probs, A, forward_only=False):
     """Scaled HMM forward, then log space for the sequences that need it:
-    ``(probs, log_c, scaled_b, redo)``, with ``redo`` the log-space pass or None."""
-    probs, log_c, scaled_b, gap = _kernels.hmm_forward(
-        log_b, starts, ends, np.ascontiguousarray(initial_probs), A)
+    ``(probs, log_c, scaled_b, redo)``, with ``redo`` the log-space pass or None.
+    ``forward_only`` (no backward pass follows) lets the upper-bound pass
+    (:func:`upper_certifies`) certify the sequences the forward bound does not."""
+    pi = np.ascontiguousarray(initial_probs)
+    probs, log_c, scaled_b, gap = _kernels.hmm_forward(log_b, starts, ends, pi, A)
     K = A.shape[0]
     redo = needs_log_space(gap, starts, ends, 0.0, K * (K + 2))
+    if forward_only and redo.any():
+        seqs = np.flatnonzero(redo)
+        upper = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A)
+        redo[seqs] = ~upper_certifies(log_c, upper, starts, ends, seqs)
     if not redo.any():
         return probs, log_c, scaled_b, None
     seqs = np.flatnonzero(redo)

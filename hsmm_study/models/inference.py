@@ -190,7 +190,8 @@ def forward(params, log_emission, lengths=None, censor_final_segment=True) -> Fo
                                      censor_final_segment)
         probs, log_c, log_z = fwd.probs, fwd.log_c, fwd.log_z
     else:
-        probs, log_c, _, _ = exactness.hmm_forward(log_b, starts, ends, params.initial_probs, A)
+        probs, log_c, _, _ = exactness.hmm_forward(log_b, starts, ends, params.initial_probs, A,
+                                                   forward_only=True)
         log_z = 0.0
     return ForwardResult(probs, log_c, log_likelihood_per_sequence(log_c, starts) + log_z)
 

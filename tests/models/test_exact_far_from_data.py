@@ -373,3 +373,67 @@ def test_truncated_duration_support_is_skipped_exactly(censor):
         np.testing.assert_allclose(state.log_likelihood, filt.log_likelihood[-1], rtol=1e-13)
     np.testing.assert_array_equal(inf.viterbi(padded, log_b, lengths, censor).states,
                                   inf.viterbi(params, log_b, lengths, censor).states)
+
+
+def test_forward_only_calls_are_certified_by_the_upper_pass(monkeypatch):
+    # the 3000 ambiguous frames above: the forward bound does not certify score(), the
+    # upper-bound pass does (nothing that matters underflows), so no log-space forward
+    # runs, and the score equals the log-space one
+    from hsmm_study.models import _kernels
+    from tests.models.helpers import left_to_right_hsmm
+
+    params = left_to_right_hsmm()
+    X = inf.sample(params, 3000, random_state=1).X
+    X += np.random.default_rng(0).normal(size=X.shape)
+    log_b = inf.log_emission(params, X)
+    forced = inf.forward(params, log_b)  # the log-space forward runs here
+    assert exactness.needs_log_space(*_scaled_gap(params, log_b), 0.0, 1).all()
+
+    def refuse(*args):
+        raise AssertionError("the log-space forward ran")
+
+    monkeypatch.setattr(_kernels, "hsmm_forward_log", refuse)
+    fwd = inf.forward(params, log_b)
+    np.testing.assert_allclose(fwd.log_likelihood, forced.log_likelihood, rtol=1e-12)
+    np.testing.assert_allclose(fwd.state_probs, forced.state_probs, rtol=0, atol=1e-9)
+
+
+def _scaled_gap(params, log_b):
+    starts, ends = inf.sequence_bounds(None, log_b.shape[0])
+    fwd = exactness.hsmm_scaled_forward(log_b, starts, ends, params.initial_probs,
+                                        np.ascontiguousarray(params.transition_matrix),
+                                        exactness.duration_constants(params.duration_logpmf),
+                                        True)
+    return fwd.gap, starts, ends
+
+
+@pytest.mark.parametrize("seed", range(16))
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
+    # the certificate's premise: the scaled pass bounds every prefix likelihood from
+    # below, the upper-bound pass from above, on the cases where the scaled pass loses
+    # hundreds of nats
+    from hsmm_study.models import _kernels
+
+    params, X, lengths = FAMILIES[family](np.random.default_rng(seed))
+    log_b = inf.log_emission(params, X)
+    starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
+    seqs = np.arange(starts.size)
+    pi, A = params.initial_probs, np.ascontiguousarray(params.transition_matrix)
+    if isinstance(params, HSMMParams):
+        dc = exactness.duration_constants(params.duration_logpmf)
+        low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard, dc.continuation,
+                                    dc.lo, dc.hi)
+        up = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, pi, A, *dc.upper_pair,
+                                      dc.lo, dc.hi)
+    else:
+        low = _kernels.hmm_forward(log_b, starts, ends, pi, A)
+        up = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A)
+    for t0, t1 in zip(starts, ends, strict=True):
+        for t in range(t0, t1):
+            exact = (enumerate_hsmm(params, log_b[t0:t + 1]) if isinstance(params, HSMMParams)
+                     else enumerate_hmm(params, log_b[t0:t + 1]))[0]
+            lower = low[1][t0:t + 1].sum()
+            with np.errstate(divide="ignore"):
+                upper = up[1][t0:t + 1].sum() + np.log(up[0][t].sum())
+            assert lower <= exact + 1e-9 and exact <= upper + 1e-9, (t, lower, exact, upper)
