@@ -140,7 +140,7 @@ def bench_hsmm_vs_hmmlearn_scaling(repeats=3, n_states=8, max_duration=94):
             ("HSMM / hmmlearn-scaling iteration time", setting, best_hsmm / best_ref, "ratio")]
 
 
-def bench_filter_step(repeats=2, n_steps=N_STEPS):
+def bench_filter_step(repeats=20, n_steps=N_STEPS):
     """``inference.filter_step`` on the 6-dim leader marginal of an 8-state HSMM."""
     X, lengths = reference_data()
     k = 8
@@ -153,6 +153,7 @@ def bench_filter_step(repeats=2, n_steps=N_STEPS):
         for row in log_b:
             state, _, _ = inference.filter_step(leader, state, row)
 
+    run()  # warm up
     sec = _best_time(run, repeats)
     return [("inference.filter_step (HSMM, leader 6 dims)", f"K={k}",
              1e6 * sec / n_steps, "us/step")]
@@ -174,7 +175,7 @@ def bench_hsmm_memory(lengths=MEMORY_LENGTHS, n_states=8, n_iter=3):
     return rows
 
 
-def bench_streaming_step(repeats=2, n_steps=N_STEPS):
+def bench_streaming_step(repeats=20, n_steps=N_STEPS):
     """``StreamingPredictor.step`` (filter + GMR), 6-dim leader of a 12-dim joint HSMM."""
     from hsmm_study.interaction.prediction import StreamingPredictor
 
@@ -253,10 +254,116 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
     return rows
 
 
+def _nuisi_training_sets():
+    """``(interaction, sequences, n_states, estimator kwargs)`` of the NuiSI training sets
+    as the experiments fit them (the package's dataset loading, the default model config);
+    nothing without ``../shared/data``."""
+    if not NUISI.exists():
+        return []
+    from hydra import compose, initialize_config_dir
+
+    from hsmm_study.config import CONF_DIR, register_configs
+    from hsmm_study.experiments import loading
+    from hsmm_study.interaction.fitting import model_kwargs, n_states_for
+
+    register_configs()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=["experiment=model_comparison", "dataset=nuisi"])
+    _, obs = loading.load_observations(cfg, velocity=True)
+    kwargs = model_kwargs(cfg.model, feature_variance=obs.feature_variance)
+    return [(name, obs.train[name], n_states_for(cfg.model, name), kwargs)
+            for name in obs.interactions]
+
+
+def _e_step_flops(starts, ends, hi) -> float:
+    """Floating-point operations of one HSMM E-step's two kernels: per (step, state) the
+    forward's reachable cells ``min(hi_k, t - t0 + 1)`` at 5 (shift 2, mass and hazard
+    sums 3) and the backward's ``min(hi_k, T_s - t)`` at 6 (shift 1, segment terms 5)."""
+    total = 0.0
+    for t0, t1 in zip(starts, ends, strict=True):
+        n = np.arange(1, t1 - t0 + 1)[:, None]
+        total += 5.0 * np.minimum(hi[None, :], n).sum() + 6.0 * np.minimum(hi[None, :], n).sum()
+    return total
+
+
+def flop_ceiling(n=512, repeats=2000) -> float:
+    """GFLOP/s of a compiled multiply-add loop over two L1-resident arrays (one core,
+    vectorised: the practical ceiling of loops like the kernels')."""
+    from numba import njit
+
+    @njit(fastmath={"nsz", "arcp", "contract", "reassoc"})
+    def kernel(x, y, reps):
+        acc = 0.0
+        for _ in range(reps):
+            for i in range(x.shape[0]):
+                acc += x[i] * y[i]
+            x[0] += 1e-300  # keep the repetitions
+        return acc
+
+    x, y = np.random.default_rng(0).random((2, n))
+    kernel(x, y, 1)
+    best = _best_time(lambda: kernel(x, y, repeats), 5)
+    return 2.0 * n * repeats / best / 1e9
+
+
+def bench_nuisi_vs_hmmlearn(repeats=3):
+    """Per NuiSI interaction: seconds per EM iteration of the default HSMM (default states,
+    data-driven max_duration, the experiments' reg; time / E-steps run) and of hmmlearn's
+    GaussianHMM with ``implementation='scaling'`` (same states, full covariances, 40
+    iterations, tol 0), fitted alternately; their ratio (issue 19: <= 0.35), the HSMM's
+    final log-likelihood (to compare code versions), and the E-step kernels' flop rate
+    next to :func:`flop_ceiling`."""
+    from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
+
+    rows = []
+    sets = _nuisi_training_sets()
+    if not sets:
+        return rows
+    ceiling = flop_ceiling()
+    rows.append(("multiply-add ceiling (one core)", "L1-resident", ceiling, "GFLOP/s"))
+    for name, sequences, k, kwargs in sets:
+        X, lengths = np.vstack(sequences), np.array([len(s) for s in sequences])
+        hsmm = GaussianHSMM(k, **kwargs)
+
+        def fit_ref(k=k, X=X, lengths=lengths):
+            model = HmmlearnHMM(n_components=k, covariance_type="full", n_iter=N_ITER,
+                                tol=0.0, random_state=0, implementation="scaling")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                model.fit(X, lengths)
+            return model
+
+        n_ref = len(fit_ref().monitor_.history)
+        hsmm.fit(X, lengths)
+        n_hsmm = len(hsmm.monitor_.history)
+        best_hsmm, best_ref = np.inf, np.inf
+        for _ in range(repeats):
+            best_hsmm = min(best_hsmm, _best_time(lambda: hsmm.fit(X, lengths), 1) / n_hsmm)
+            best_ref = min(best_ref, _best_time(fit_ref, 1) / n_ref)
+        starts, ends = inference.sequence_bounds(lengths, X.shape[0])
+        p = hsmm.params_
+        log_b = inference.log_emission(p, X)
+        args = (log_b, starts, ends, p.initial_probs, p.transition_matrix, p.duration_logpmf)
+        inference.hsmm_posteriors_arrays(*args)
+        e_step = _best_time(lambda: inference.hsmm_posteriors_arrays(*args), 5)
+        flops = _e_step_flops(starts, ends, exactness.duration_constants(p.duration_logpmf).hi)
+        setting = f"{name} K={k} max_duration={p.max_duration} ({n_hsmm} it)"
+        rows += [("NuiSI HSMM EM iteration", setting, 1e3 * best_hsmm, "ms/iter"),
+                 ("NuiSI hmmlearn scaling iteration", f"{name} K={k}", 1e3 * best_ref,
+                  "ms/iter"),
+                 ("NuiSI HSMM / hmmlearn-scaling iteration", name, best_hsmm / best_ref,
+                  "ratio"),
+                 ("NuiSI HSMM final log-likelihood", name, hsmm.monitor_.log_likelihood[-1],
+                  "nats"),
+                 ("NuiSI HSMM E-step kernels (final params)", name, flops / e_step / 1e9,
+                  "GFLOP/s")]
+    return rows
+
+
 #: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
 BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_hsmm_vs_hmmlearn_scaling,
               bench_filter_step,
-              bench_hsmm_memory, bench_streaming_step, bench_exact_fallback]
+              bench_hsmm_memory, bench_streaming_step, bench_exact_fallback, bench_nuisi_vs_hmmlearn]
 
 
 def main(argv=None):
@@ -272,7 +379,7 @@ def main(argv=None):
     setting_width = max(len(r[1]) for r in rows)
     print(f"{'benchmark':<{width}}  {'setting':<{setting_width}}  {'value':>10}  unit")
     for name, setting, value, unit in rows:
-        print(f"{name:<{width}}  {setting:<{setting_width}}  {value:>10.3f}  {unit}")
+        print(f"{name:<{width}}  {setting:<{setting_width}}  {value:>14.10g}  {unit}")
 
 
 if __name__ == "__main__":

@@ -409,6 +409,15 @@ def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, en
 
 
 @njit(inline="always")
+def _reach(hi_k, first, elapsed):
+    """How many elapsed-duration cells of a state can hold mass ``elapsed`` steps after
+    its sequence started (``first``) or at any step of a continued one: the cells beyond
+    are exact zeros, so the shift skips them (the sums keep their bounds, so that their
+    vectorised rounding stays as it was)."""
+    return min(hi_k, elapsed + 1) if first else hi_k
+
+
+@njit(inline="always")
 def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop, first, q,
                scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi, mass,
                hm):
@@ -440,7 +449,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
                 q_k = q[k]
                 ratio_k = ratio[k]
                 # in place, from the top: one array, no aliasing, vectorises
-                for d in range(hi[k] - 1, 0, -1):
+                for d in range(_reach(hi[k], first, t - t_first) - 1, 0, -1):
                     q_k[d] = mul(mul(q_k[d - 1], c), ratio_k[d - 1])
                 q_k[0] = start[t, k]
         for k in range(K):
@@ -528,7 +537,8 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
                 b = scaled_b[t, k]
                 h_k = hi[k]
                 p_k = P[k]
-                for d in range(h_k - 1, 0, -1):
+                # products of segments running past the sequence end stay exact zeros
+                for d in range(min(h_k, n_fin) - 1, 0, -1):
                     p_k[d] = mul(p_k[d - 1], b)
                 p_k[0] = b
                 st = start[t, k]
@@ -605,16 +615,16 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     """One exact HMM filter step in log space (:func:`_hmm_rows` over one row): new log
     probs (K,), state probs (K,), log-likelihood increment."""
     K = log_probs.shape[0]
-    alpha = np.empty((2, K))  # row 0: the previous step, row 1: this one
+    buf = np.empty((7, K))  # one allocation for the scratch rows (a step is microseconds)
+    alpha = buf[0:2]  # row 0: the previous step, row 1: this one
     alpha[0] = log_probs
-    log_b = np.empty((2, K))
+    log_b = buf[2:4]
     log_b[1] = log_b_row
-    lsb = np.empty((2, K))
-    log_c = np.zeros(2)
-    _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, lsb, log_c,
-              np.zeros(1), 0, log_pi, log_A, np.empty(K))
+    small = np.zeros(3)  # log C of both rows, the (unused) bound
+    _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, buf[4:6],
+              small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
     new = alpha[1].copy()
-    return new, np.exp(new), log_c[1]
+    return new, np.exp(new), small[1]
 
 
 @njit(cache=True, fastmath=_FLAGS)
@@ -678,23 +688,23 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
     needed: its hazard range is left empty, ``lo = hi + 1``)."""
     K, D = log_probs.shape
     q = log_probs.copy()
-    lsb = np.zeros((2, K))  # row 0: log 1, row 1: this step's normalised emission
-    lend = np.empty((2, K))
+    buf = np.zeros((12, K))  # one allocation for the scratch rows (a step is microseconds)
+    lsb = buf[0:2]  # row 0: log 1, row 1: this step's normalised emission
+    lend = buf[2:4]
     if not first:
         for j in range(K):
             lend[0, j] = _lse_row(log_probs[j], log_h[j], lo[j] - 1, hi[j])
-    log_b = np.empty((2, K))
+    log_b = buf[4:6]
     log_b[1] = log_b_row
-    start = np.empty((2, K))
-    probs = np.empty((2, K))
-    log_c = np.zeros(2)
+    probs = buf[8:10]
+    small = np.zeros(3)  # log C of both rows, the (unused) bound
     _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, 1, 2,
-               first, q, lsb, start, lend, probs, log_c, np.zeros(1), 0, log_pi, log_A, log_h,
-               log_r, hi + 1, hi, np.empty(K), np.empty(K))
+               first, q, lsb, buf[6:8], lend, probs, small[0:2], small[2:3], 0, log_pi, log_A,
+               log_h, log_r, hi + 1, hi, buf[10], buf[11])
     for k in range(K):
         for d in range(hi[k]):
             q[k, d] += lsb[1, k]
-    return q, probs[1].copy(), log_c[1]
+    return q, probs[1].copy(), small[1]
 
 
 # -- Viterbi and the Gaussian log-density (one arithmetic each) ------------------------

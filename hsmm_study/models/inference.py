@@ -336,7 +336,9 @@ def filter_step(
         raise ValueError(
             f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
         )
-    if not all(v < math.inf for v in log_b.tolist()):  # False for NaN, +inf; cheap for small K
+    values = log_b.tolist()
+    # the sum is NaN or +inf for NaN, +inf (or a sum that overflows: then check each)
+    if not sum(values) < math.inf and not all(v < math.inf for v in values):
         raise ValueError("log_emission_row contains NaN or +inf")
     first = state.n_steps == 0
     if hsmm:
@@ -349,9 +351,9 @@ def filter_step(
         log_probs, state_probs, log_c = _kernels.hmm_filter_step_log(
             state.log_probs, first, log_b, state.log_initial, state.log_transition
         )
-    new_state = state._replace(log_probs=log_probs,
-                               log_likelihood=state.log_likelihood + log_c,
-                               n_steps=state.n_steps + 1)
+    # the constructor, not _replace (a third of the step's Python time)
+    new_state = FilterState(log_probs, state.log_likelihood + log_c, state.n_steps + 1,
+                            *state[3:])
     return new_state, state_probs, log_c
 
 

@@ -1,0 +1,64 @@
+"""Scoring benchmark: ``score()`` of a sequence the model fits well against one it fits
+badly (issue 19: the ratio <= 1.5).
+
+Run ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_scoring.py``. The problem: an
+8-state HSMM (default max_duration) fitted to ``bench_models``' reference data (15 x 250
+frames, 12 dims); the well-fitted sequence is its first training sequence, the badly
+fitted one the first sequence of the same generator with another seed (other
+frequencies and phases: a sequence from another source, as in wrong-class scoring).
+Times are the best of ``--repeats`` calls of each, alternately; the script also prints
+which pass certified the badly fitted score and its difference from the log-space one.
+"""
+
+import argparse
+
+import numpy as np
+from bench_models import _best_time, reference_data
+from threadpoolctl import threadpool_limits
+
+from hsmm_study.models import GaussianHSMM, _kernels, inference
+
+K, T = 8, 250
+
+
+def problem():
+    X, lengths = reference_data()
+    model = GaussianHSMM(K, random_state=0).fit(X, lengths)
+    other, _ = reference_data(seed=1)
+    return model, X[:T], other[:T]
+
+
+def run(repeats):
+    model, good, bad = problem()
+    model.score(good)
+    model.score(bad)  # compile / warm up
+    best = {"well fitted": np.inf, "badly fitted": np.inf}
+    for _ in range(repeats):
+        best["well fitted"] = min(best["well fitted"], _best_time(lambda: model.score(good), 1))
+        best["badly fitted"] = min(best["badly fitted"], _best_time(lambda: model.score(bad), 1))
+    print(f"score() K={K} D={good.shape[1]} T={T} max_duration={model.max_duration_}")
+    for name, sec in best.items():
+        print(f"  {name:<14} {1e3 * sec:8.3f} ms")
+    print(f"  ratio          {best['badly fitted'] / best['well fitted']:8.2f}")
+    log_b = inference.log_emission(model.params_, bad)
+    ran = []
+    original = _kernels.hsmm_forward_log
+    _kernels.hsmm_forward_log = lambda *a: ran.append(1) or original(*a)
+    try:
+        fast = inference.score(model.params_, log_b)
+    finally:
+        _kernels.hsmm_forward_log = original
+    print(f"  badly fitted: log-space forward {'ran' if ran else 'not needed'}, "
+          f"log-likelihood {fast:.10f}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=200)
+    args = parser.parse_args(argv)
+    with threadpool_limits(1):
+        run(args.repeats)
+
+
+if __name__ == "__main__":
+    main()
