@@ -417,6 +417,20 @@ def _reach(hi_k, first, elapsed):
     return min(hi_k, elapsed + 1) if first else hi_k
 
 
+#: a shortened sum still covers whole multiples of this many terms (the vectorised
+#: reductions' accumulators are at most 4 x 8 wide), so each nonzero term lands in the
+#: accumulator it did with the full bounds and every sum rounds as before
+_SUM_CHUNK = 64
+
+
+@njit(inline="always")
+def _sum_stop(first, stop, used):
+    """The end of a sum over ``first … stop-1`` whose terms from ``used`` on are exact
+    zeros: ``used`` rounded up to whole ``_SUM_CHUNK``s from ``first``, at most ``stop``."""
+    n = max(used - first, 0)
+    return min(stop, first + (n + _SUM_CHUNK - 1) // _SUM_CHUNK * _SUM_CHUNK)
+
+
 @njit(inline="always")
 def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop, first, q,
                scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi, mass,
@@ -453,7 +467,8 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
                     q_k[d] = mul(mul(q_k[d - 1], c), ratio_k[d - 1])
                 q_k[0] = start[t, k]
         for k in range(K):
-            mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], hi[k])
+            reach = _reach(hi[k], first, t - t_first)
+            mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], _sum_stop(0, hi[k], reach))
         lc, m = emit(mass, log_b[t], scaled_b[t])
         log_c[t] = lc
         gap[s] += m - lc
@@ -546,7 +561,8 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
                 if n_fin <= h_k:
                     fin = mul(mul(p_k[n_fin - 1], final[k, n_fin - 1]), final_scale[s])
                 bstart[t, k] = segments(p_k, pmf[k], bend[k, t : t + D], dur[k], st,
-                                        lo[k] - 1, h_k, n_fin - 1, fin, terms)
+                                        lo[k] - 1, _sum_stop(lo[k] - 1, h_k, n_fin - 1),
+                                        n_fin - 1, fin, terms)
                 if n_fin <= h_k:
                     cens[k, n_fin - 1] += count(st, fin)
         largest_bend[s] = bend_max
