@@ -182,14 +182,11 @@ class StreamingPredictor:
                 f"leader_row at step {state.n_steps} contains NaN or inf: {x.tolist()}"
             )
         log_emission = _kernels.gaussian_log_density(x[None, :], self._means, self._chol)[0]
+        # the row is the leader model's own log-densities of a finite observation
         filter_state, state_probs, increment = inference.filter_step(
-            self.leader_model, state.filter_state, log_emission
+            self.leader_model, state.filter_state, log_emission, check=False
         )
         mean, cov = _mix_row(state_probs, x, self._gain, self._offset, self._cond_cov)
-        new_state = StreamingState(
-            filter_state=filter_state,
-            state_probs=state_probs,
-            log_likelihood=state.log_likelihood + float(increment),
-            n_steps=state.n_steps + 1,
-        )
+        new_state = StreamingState(filter_state, state_probs,
+                                   state.log_likelihood + float(increment), state.n_steps + 1)
         return new_state, mean, cov

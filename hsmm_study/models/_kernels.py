@@ -39,7 +39,9 @@ from numba import njit
 _MAX_EXP = 700.0
 _FAST_MIN = 1e-250
 _TINY = np.finfo(np.float64).tiny  # the smallest normal double
-_EXP_ZERO = -746.0  # exp(x) rounds to exactly 0.0 below about -745.13
+#: log-sum-exp skips the terms more than this below its largest (each below 2e-22 of the
+#: sum: up to 10^4 of them move it by less than 2e-18 relative, within its rounding)
+_EXP_ZERO = -50.0
 # reassociation lets numba vectorise the (state, duration) reductions; no inf/NaN flags
 _FLAGS = {"nsz", "arcp", "contract", "reassoc"}
 
@@ -249,7 +251,7 @@ def _lse_row(values, offset, first, stop):
     acc = 0.0
     for d in range(first, stop):
         x = values[d] + offset[d] - m
-        if x > _EXP_ZERO:  # below it exp(x) is exactly 0.0: skipped, same sum
+        if x > _EXP_ZERO:  # a negligible term: skipped, not exponentiated
             acc += np.exp(x)
     return m + np.log(acc)
 

@@ -326,20 +326,25 @@ def filter_init(params) -> FilterState:
 
 
 def filter_step(
-    params, state: FilterState, log_emission_row
+    params, state: FilterState, log_emission_row, check: bool = True
 ) -> tuple[FilterState, np.ndarray, float]:
     """One exact (log-space) filter step: ``(new_state, p(s_t | o_1..t) (K,),
-    log p(o_t | o_1..t-1))``."""
-    hsmm = _is_hsmm(params)
-    log_b = np.asarray(log_emission_row, dtype=float)
-    if log_b.shape != (params.n_states,):
-        raise ValueError(
-            f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
-        )
-    values = log_b.tolist()
-    # the sum is NaN or +inf for NaN, +inf (or a sum that overflows: then check each)
-    if not sum(values) < math.inf and not all(v < math.inf for v in values):
-        raise ValueError("log_emission_row contains NaN or +inf")
+    log p(o_t | o_1..t-1))``. ``check=False`` skips validating ``params`` and the row
+    (for a caller that computed a float (K,) row of log-densities itself)."""
+    if check:
+        hsmm = _is_hsmm(params)
+        log_b = np.asarray(log_emission_row, dtype=float)
+        if log_b.shape != (params.n_states,):
+            raise ValueError(
+                f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
+            )
+        values = log_b.tolist()
+        # the sum is NaN or +inf for NaN, +inf (or a sum that overflows: then check each)
+        if not sum(values) < math.inf and not all(v < math.inf for v in values):
+            raise ValueError("log_emission_row contains NaN or +inf")
+    else:
+        hsmm = isinstance(params, HSMMParams)
+        log_b = log_emission_row
     first = state.n_steps == 0
     if hsmm:
         lo, hi = state.duration_support
