@@ -61,6 +61,17 @@ def _best_time(fn, repeats):
     return best
 
 
+def _best_cpu_time(fn, repeats):
+    """Like :func:`_best_time`, in CPU seconds of this process (less moved by the load of
+    other processes on a shared machine)."""
+    best = np.inf
+    for _ in range(repeats):
+        t = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t)
+    return best
+
+
 def _warm_up():
     X, lengths = reference_data(2, 30, 3)
     GaussianHMM(2, n_iter=2).fit(X, lengths)
@@ -302,12 +313,12 @@ def flop_ceiling(n=512, repeats=2000) -> float:
 
     x, y = np.random.default_rng(0).random((2, n))
     kernel(x, y, 1)
-    best = _best_time(lambda: kernel(x, y, repeats), 5)
+    best = _best_cpu_time(lambda: kernel(x, y, repeats), 5)
     return 2.0 * n * repeats / best / 1e9
 
 
-def bench_nuisi_vs_hmmlearn(repeats=3):
-    """Per NuiSI interaction: seconds per EM iteration of the default HSMM (default states,
+def bench_nuisi_vs_hmmlearn(repeats=5):
+    """Per NuiSI interaction: CPU seconds per EM iteration of the default HSMM (default states,
     data-driven max_duration, the experiments' reg; time / E-steps run) and of hmmlearn's
     GaussianHMM with ``implementation='scaling'`` (same states, full covariances, 40
     iterations, tol 0), fitted alternately; their ratio (issue 19: <= 0.35), the HSMM's
@@ -338,14 +349,14 @@ def bench_nuisi_vs_hmmlearn(repeats=3):
         n_hsmm = len(hsmm.monitor_.history)
         best_hsmm, best_ref = np.inf, np.inf
         for _ in range(repeats):
-            best_hsmm = min(best_hsmm, _best_time(lambda: hsmm.fit(X, lengths), 1) / n_hsmm)
-            best_ref = min(best_ref, _best_time(fit_ref, 1) / n_ref)
+            best_hsmm = min(best_hsmm, _best_cpu_time(lambda: hsmm.fit(X, lengths), 1) / n_hsmm)
+            best_ref = min(best_ref, _best_cpu_time(fit_ref, 1) / n_ref)
         starts, ends = inference.sequence_bounds(lengths, X.shape[0])
         p = hsmm.params_
         log_b = inference.log_emission(p, X)
         args = (log_b, starts, ends, p.initial_probs, p.transition_matrix, p.duration_logpmf)
         inference.hsmm_posteriors_arrays(*args)
-        e_step = _best_time(lambda: inference.hsmm_posteriors_arrays(*args), 5)
+        e_step = _best_cpu_time(lambda: inference.hsmm_posteriors_arrays(*args), 5)
         flops = _e_step_flops(starts, ends, exactness.duration_constants(p.duration_logpmf).hi)
         setting = f"{name} K={k} max_duration={p.max_duration} ({n_hsmm} it)"
         rows += [("NuiSI HSMM EM iteration", setting, 1e3 * best_hsmm, "ms/iter"),

@@ -16,7 +16,7 @@ import numpy as np
 from bench_models import _best_time, reference_data
 from threadpoolctl import threadpool_limits
 
-from hsmm_study.models import GaussianHSMM, _kernels, inference
+from hsmm_study.models import GaussianHSMM, _kernels, exactness, inference
 
 K, T = 8, 250
 
@@ -50,6 +50,17 @@ def run(repeats):
         _kernels.hsmm_forward_log = original
     print(f"  badly fitted: log-space forward {'ran' if ran else 'not needed'}, "
           f"log-likelihood {fast:.10f}")
+    p = model.params_
+    dc = exactness.duration_constants(p.duration_logpmf)
+    bounds = (np.array([0]), np.array([T]))
+    args = (log_b, *bounds, np.array([0]), exactness.safe_log(p.initial_probs),
+            exactness.safe_log(p.transition_matrix), dc.log_hazard, dc.log_continuation,
+            dc.lo, dc.hi)
+    scaled = (log_b, *bounds, p.initial_probs, np.ascontiguousarray(p.transition_matrix),
+              dc.hazard, dc.continuation, dc.lo, dc.hi)
+    print(f"  badly fitted kernels: log-space forward "
+          f"{1e3 * _best_time(lambda: _kernels.hsmm_forward_log(*args), repeats):.3f} ms, "
+          f"scaled {1e3 * _best_time(lambda: _kernels.hsmm_forward(*scaled), repeats):.3f} ms")
 
 
 def main(argv=None):

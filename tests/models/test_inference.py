@@ -167,6 +167,13 @@ def test_filter_step_loop_equals_filter_states(kind):
     np.testing.assert_allclose(np.array(probs), batch.state_probs, atol=1e-10)
     np.testing.assert_allclose(np.array(logliks), batch.log_likelihood, atol=1e-10, rtol=0)
     np.testing.assert_allclose(batch.log_likelihood[-1], inf.score(params, log_b), rtol=1e-12)
+    # the unchecked step (StreamingPredictor's) is the same step, bit for bit
+    state = unchecked = inf.filter_init(params)
+    for row in log_b:
+        state, p, inc = inf.filter_step(params, state, row)
+        unchecked, q, inc_q = inf.filter_step(params, unchecked, row, check=False)
+        assert np.array_equal(p, q) and inc == inc_q
+        assert np.array_equal(state.log_probs, unchecked.log_probs)
 
 
 def test_filter_is_finite_for_an_observation_far_outside_the_data():
