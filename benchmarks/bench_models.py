@@ -20,6 +20,7 @@ import math
 import time
 import tracemalloc
 import warnings
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -52,24 +53,19 @@ def max_duration_for(n_states, n_steps=N_STEPS):
     return 3 * math.ceil(n_steps / n_states)
 
 
-def _best_time(fn, repeats):
+def _best_time(fn, repeats, clock=time.perf_counter):
     best = np.inf
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         fn()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, clock() - t)
     return best
 
 
 def _best_cpu_time(fn, repeats):
-    """Like :func:`_best_time`, in CPU seconds of this process (less moved by the load of
-    other processes on a shared machine)."""
-    best = np.inf
-    for _ in range(repeats):
-        t = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t)
-    return best
+    """:func:`_best_time` in CPU seconds of this process (less moved by the load of other
+    processes on a shared machine)."""
+    return _best_time(fn, repeats, clock=time.process_time)
 
 
 def _warm_up():
@@ -122,22 +118,28 @@ def bench_hmmlearn_fit(repeats=2):
     return rows
 
 
+def fit_hmmlearn_scaling(n_states, X, lengths):
+    """hmmlearn's GaussianHMM, full covariances, ``implementation='scaling'``,
+    ``N_ITER`` iterations, tol 0, fitted to ``X, lengths``."""
+    from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
+
+    model = HmmlearnHMM(n_components=n_states, covariance_type="full", n_iter=N_ITER,
+                        tol=0.0, random_state=0, implementation="scaling")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.fit(X, lengths)
+    return model
+
+
 def bench_hsmm_vs_hmmlearn_scaling(repeats=3, n_states=8, max_duration=94):
     """One HSMM EM iteration against one hmmlearn GaussianHMM iteration with
     ``implementation='scaling'`` on the same data, fitted alternately in this process
     (best of ``repeats`` each), and their ratio (the issue's goal: <= 0.3)."""
-    from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
-
     X, lengths = reference_data()
     hsmm = GaussianHSMM(n_states, n_iter=N_ITER, tol=-np.inf, max_duration=max_duration)
 
     def fit_hmmlearn():
-        model = HmmlearnHMM(n_components=n_states, covariance_type="full", n_iter=N_ITER,
-                            tol=0.0, random_state=0, implementation="scaling")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            model.fit(X, lengths)
-        return model
+        return fit_hmmlearn_scaling(n_states, X, lengths)
 
     n_iter = len(fit_hmmlearn().monitor_.history)
     best_hsmm, best_ref = np.inf, np.inf
@@ -216,10 +218,12 @@ NUISI = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nuisi"
 
 def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
                          scales=("data", "absolute")):
-    """How often inference recomputes a sequence in log space (its scaled pass not provably
-    exact): during EM of one HSMM per NuiSI interaction, and when scoring the wrong-class
-    test demos (score, then the 9-dim leader filter). Rows: flagged / all sequence passes,
-    for the default data-relative ``reg`` and the absolute one."""
+    """How often the forward bound leaves a sequence's scaled pass uncertified: during EM of
+    one HSMM per NuiSI interaction, and when scoring the wrong-class test demos (score,
+    then the 9-dim leader filter), and how many of the flagged scoring passes the
+    upper-bound pass certifies (the rest run in log space). Rows: flagged / all sequence
+    passes, certified / flagged, for the default data-relative ``reg`` and the absolute
+    one."""
     if not NUISI.exists():
         return []
     data = np.load(NUISI, allow_pickle=True)
@@ -237,9 +241,20 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
         total[1] += flagged.size
         return flagged
 
+    certified = {}
+    original_upper = exactness.upper_certifies
+
+    def counting_upper(*args, **kwargs):
+        ok = original_upper(*args, **kwargs)
+        total = certified.setdefault(phase[0], [0, 0])
+        total[0] += int(ok.sum())
+        total[1] += ok.size
+        return ok
+
     phase = ["train"]
     rows = []
     exactness.needs_log_space = counting
+    exactness.upper_certifies = counting_upper
     try:
         for scale, reg in ((scale, reg) for scale in scales for reg in regs):
             counts.clear()
@@ -257,11 +272,17 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
             for name, key in (("EM on the training demos", "train"),
                               ("wrong-class score + leader filter", "score")):
                 flagged, total = counts.get(key, (0, 0))
-                rows.append((f"NuiSI log-space passes, {name}",
+                rows.append((f"NuiSI forward bound flags, {name}",
                              f"K={n_states} reg={reg:g} ({scale})",
                              100.0 * flagged / max(total, 1), f"% of {total}"))
+            ok, tried = certified.get("score", (0, 0))
+            rows.append(("NuiSI flagged wrong-class passes the upper pass certifies",
+                         f"K={n_states} reg={reg:g} ({scale})", 100.0 * ok / max(tried, 1),
+                         f"% of {tried}"))
+            certified.clear()
     finally:
         exactness.needs_log_space = original
+        exactness.upper_certifies = original_upper
     return rows
 
 
@@ -292,8 +313,8 @@ def _e_step_flops(starts, ends, hi) -> float:
     sums 3) and the backward's ``min(hi_k, T_s - t)`` at 6 (shift 1, segment terms 5)."""
     total = 0.0
     for t0, t1 in zip(starts, ends, strict=True):
-        n = np.arange(1, t1 - t0 + 1)[:, None]
-        total += 5.0 * np.minimum(hi[None, :], n).sum() + 6.0 * np.minimum(hi[None, :], n).sum()
+        # the forward's t - t0 + 1 and the backward's T_s - t both run over 1 … T_s
+        total += 11.0 * np.minimum(hi[None, :], np.arange(1, t1 - t0 + 1)[:, None]).sum()
     return total
 
 
@@ -324,8 +345,6 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
     iterations, tol 0), fitted alternately; their ratio (issue 19: <= 0.35), the HSMM's
     final log-likelihood (to compare code versions), and the E-step kernels' flop rate
     next to :func:`flop_ceiling`."""
-    from hmmlearn.hmm import GaussianHMM as HmmlearnHMM
-
     rows = []
     sets = _nuisi_training_sets()
     if not sets:
@@ -337,26 +356,21 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
         hsmm = GaussianHSMM(k, **kwargs)
 
         def fit_ref(k=k, X=X, lengths=lengths):
-            model = HmmlearnHMM(n_components=k, covariance_type="full", n_iter=N_ITER,
-                                tol=0.0, random_state=0, implementation="scaling")
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                model.fit(X, lengths)
-            return model
+            return fit_hmmlearn_scaling(k, X, lengths)
 
         n_ref = len(fit_ref().monitor_.history)
         hsmm.fit(X, lengths)
         n_hsmm = len(hsmm.monitor_.history)
         best_hsmm, best_ref = np.inf, np.inf
         for _ in range(repeats):
-            best_hsmm = min(best_hsmm, _best_cpu_time(lambda: hsmm.fit(X, lengths), 1) / n_hsmm)
+            best_hsmm = min(best_hsmm, _best_cpu_time(partial(hsmm.fit, X, lengths), 1) / n_hsmm)
             best_ref = min(best_ref, _best_cpu_time(fit_ref, 1) / n_ref)
         starts, ends = inference.sequence_bounds(lengths, X.shape[0])
         p = hsmm.params_
         log_b = inference.log_emission(p, X)
         args = (log_b, starts, ends, p.initial_probs, p.transition_matrix, p.duration_logpmf)
         inference.hsmm_posteriors_arrays(*args)
-        e_step = _best_cpu_time(lambda: inference.hsmm_posteriors_arrays(*args), 5)
+        e_step = _best_cpu_time(partial(inference.hsmm_posteriors_arrays, *args), 5)
         flops = _e_step_flops(starts, ends, exactness.duration_constants(p.duration_logpmf).hi)
         setting = f"{name} K={k} max_duration={p.max_duration} ({n_hsmm} it)"
         rows += [("NuiSI HSMM EM iteration", setting, 1e3 * best_hsmm, "ms/iter"),
@@ -373,8 +387,8 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
 
 #: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
 BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_hsmm_vs_hmmlearn_scaling,
-              bench_filter_step,
-              bench_hsmm_memory, bench_streaming_step, bench_exact_fallback, bench_nuisi_vs_hmmlearn]
+              bench_filter_step, bench_hsmm_memory, bench_streaming_step, bench_exact_fallback,
+              bench_nuisi_vs_hmmlearn]
 
 
 def main(argv=None):

@@ -68,8 +68,8 @@ def _dot(x, y, first, stop):
 
 
 @njit(inline="always")
-def _vecmat(X, i, M, out):
-    """``out[k] = sum_j X[i, j] M[j, k]``, skipping the zero entries of ``X[i]``."""
+def _vecmat_by(mul, X, i, M, out):
+    """``out[k] = sum_j mul(X[i, j], M[j, k])``, skipping the zero entries of ``X[i]``."""
     n = out.shape[0]
     for k in range(n):
         out[k] = 0.0
@@ -77,20 +77,30 @@ def _vecmat(X, i, M, out):
         a = X[i, j]
         if a != 0.0:
             for k in range(n):
-                out[k] += a * M[j, k]
+                out[k] += mul(a, M[j, k])
 
 
 @njit(inline="always")
-def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
-    """``(sum_d q_k[d], sum_d q_k[d] hazard_k[d])`` over ``d < hi_k`` (the hazard is 0
-    below ``lo_k``), in one pass."""
+def _vecmat(X, i, M, out):
+    _vecmat_by(_mul, X, i, M, out)
+
+
+@njit(inline="always")
+def _mass_hazard_by(mul, q_k, hazard_k, lo_k, hi_k):
+    """``(sum_d q_k[d], sum_d mul(q_k[d], hazard_k[d]))`` over ``d < hi_k`` (the hazard is
+    0 below ``lo_k``), in one pass."""
     mass = 0.0
     hm = 0.0
     for d in range(hi_k):
         v = q_k[d]
         mass += v
-        hm += v * hazard_k[d]
+        hm += mul(v, hazard_k[d])
     return mass, hm
+
+
+@njit(inline="always")
+def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
+    return _mass_hazard_by(_mul, q_k, hazard_k, lo_k, hi_k)
 
 
 @njit(inline="always")
@@ -187,27 +197,12 @@ def _mul_up(a, b):
 
 @njit(inline="always")
 def _vecmat_up(X, i, M, out):
-    """:func:`_vecmat` with :func:`_mul_up` products."""
-    n = out.shape[0]
-    for k in range(n):
-        out[k] = 0.0
-    for j in range(X.shape[1]):
-        a = X[i, j]
-        if a != 0.0:
-            for k in range(n):
-                out[k] += _mul_up(a, M[j, k])
+    _vecmat_by(_mul_up, X, i, M, out)
 
 
 @njit(inline="always")
 def _mass_hazard_up(q_k, hazard_k, lo_k, hi_k):
-    """:func:`_mass_hazard` with :func:`_mul_up` products."""
-    mass = 0.0
-    hm = 0.0
-    for d in range(hi_k):
-        v = q_k[d]
-        mass += v
-        hm += _mul_up(v, hazard_k[d])
-    return mass, hm
+    return _mass_hazard_by(_mul_up, q_k, hazard_k, lo_k, hi_k)
 
 
 @njit(inline="always")
