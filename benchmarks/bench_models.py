@@ -231,30 +231,23 @@ def bench_exact_fallback(regs=(1e-2, 1e-4, 1e-6, 1e-8), n_states=6,
                                                              data["train_labels"], strict=True)]
     test = [(np.asarray(x, float), int(y)) for x, y in zip(data["test_data"],
                                                             data["test_labels"], strict=True)]
-    counts = {}
-    original = exactness.needs_log_space
+    counts, certified = {}, {}
+    original, original_upper = exactness.needs_log_space, exactness.upper_certifies
 
-    def counting(*args, **kwargs):
-        flagged = original(*args, **kwargs)
-        total = counts.setdefault(phase[0], [0, 0])
-        total[0] += int(flagged.sum())
-        total[1] += flagged.size
-        return flagged
-
-    certified = {}
-    original_upper = exactness.upper_certifies
-
-    def counting_upper(*args, **kwargs):
-        ok = original_upper(*args, **kwargs)
-        total = certified.setdefault(phase[0], [0, 0])
-        total[0] += int(ok.sum())
-        total[1] += ok.size
-        return ok
+    def counting(fn, store):
+        """``fn`` (returning a boolean array), tallying its trues and size per phase."""
+        def wrapped(*args, **kwargs):
+            out = fn(*args, **kwargs)
+            total = store.setdefault(phase[0], [0, 0])
+            total[0] += int(out.sum())
+            total[1] += out.size
+            return out
+        return wrapped
 
     phase = ["train"]
     rows = []
-    exactness.needs_log_space = counting
-    exactness.upper_certifies = counting_upper
+    exactness.needs_log_space = counting(original, counts)
+    exactness.upper_certifies = counting(original_upper, certified)
     try:
         for scale, reg in ((scale, reg) for scale in scales for reg in regs):
             counts.clear()

@@ -12,10 +12,15 @@ wrappers:
   is shared by the forward and backward passes. Fast; the HSMM wrappers let LLVM
   vectorise the (state, duration) reductions (``_FLAGS``; the inlined arithmetic takes
   the flags of the wrapper it is compiled in).
+- upper bound (``*_forward_up``): the scaled arithmetic with every product of nonzero
+  factors that underflows raised to the smallest normal double, so that its results bound
+  the exact ones from above (``exactness.upper_certifies`` compares them with the scaled
+  pass's, which bound them from below).
 - log space (``*_log``): the logs of the same quantities, products as sums and sums as
   log-sum-exp, with the same normalisation, so their outputs are the same quantities in
   log form. Exact for any sequence, 4-34x slower (K=8, T=250:
-  ``benchmarks/bench_kernels.py``).
+  ``benchmarks/bench_kernels.py``); the log-sum-exp skips terms more than 50 below its
+  largest (``_EXP_ZERO``: negligible within its rounding).
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
 linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times

@@ -12,10 +12,12 @@ segment ends at the last frame. A sequence with ``G - log Z`` above
 ``log(EXACT_RTOL / (2.2e-308 * n * T_s))`` (about 660 nats) is not certified by this
 bound; for posteriors its scaled backward pass can still certify it (the largest backward
 message of any cell, bounded from the pass, replaces ``exp(G)``: see
-:func:`backward_certifies`). Sequences neither bound certifies are recomputed with the
-log-space kernels, which cannot underflow; all others are exact to ``EXACT_RTOL``
-relative from the scaled pass. The online filter (``inference.filter_step``) does not
-know the future, so it always runs in log space (its state carries log probabilities).
+:func:`backward_certifies`); for forward-only calls an upper-bound pass can (the
+scaled pass with underflow raised to the smallest normal: :func:`upper_certifies`).
+Sequences none of them certifies are recomputed with the log-space kernels, which cannot
+underflow; all others are exact to ``EXACT_RTOL`` relative from the scaled pass. The
+online filter (``inference.filter_step``) does not know the future, so it always runs in
+log space (its state carries log probabilities).
 
 :func:`hmm_forward`, :func:`hsmm_forward`, :func:`hmm_forward_backward` and
 :func:`hsmm_forward_backward` are the passes ``inference`` runs: each certifies the scaled
