@@ -12,10 +12,15 @@ wrappers:
   is shared by the forward and backward passes. Fast; the HSMM wrappers let LLVM
   vectorise the (state, duration) reductions (``_FLAGS``; the inlined arithmetic takes
   the flags of the wrapper it is compiled in).
+- upper bound (``*_forward_up``): the scaled arithmetic with every product of nonzero
+  factors that underflows raised to the smallest normal double, so that its results bound
+  the exact ones from above (``exactness.upper_certifies`` compares them with the scaled
+  pass's, which bound them from below).
 - log space (``*_log``): the logs of the same quantities, products as sums and sums as
   log-sum-exp, with the same normalisation, so their outputs are the same quantities in
   log form. Exact for any sequence, 4-34x slower (K=8, T=250:
-  ``benchmarks/bench_kernels.py``).
+  ``benchmarks/bench_kernels.py``); the log-sum-exp skips terms more than 50 below its
+  largest (``_EXP_ZERO``: negligible within its rounding).
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
 linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times
@@ -38,6 +43,10 @@ from numba import njit
 
 _MAX_EXP = 700.0
 _FAST_MIN = 1e-250
+_TINY = np.finfo(np.float64).tiny  # the smallest normal double
+#: log-sum-exp skips the terms more than this below its largest (each below 2e-22 of the
+#: sum: up to 10^4 of them move it by less than 2e-18 relative, within its rounding)
+_EXP_ZERO = -50.0
 # reassociation lets numba vectorise the (state, duration) reductions; no inf/NaN flags
 _FLAGS = {"nsz", "arcp", "contract", "reassoc"}
 
@@ -64,8 +73,8 @@ def _dot(x, y, first, stop):
 
 
 @njit(inline="always")
-def _vecmat(X, i, M, out):
-    """``out[k] = sum_j X[i, j] M[j, k]``, skipping the zero entries of ``X[i]``."""
+def _vecmat_by(mul, X, i, M, out):
+    """``out[k] = sum_j mul(X[i, j], M[j, k])``, skipping the zero entries of ``X[i]``."""
     n = out.shape[0]
     for k in range(n):
         out[k] = 0.0
@@ -73,20 +82,30 @@ def _vecmat(X, i, M, out):
         a = X[i, j]
         if a != 0.0:
             for k in range(n):
-                out[k] += a * M[j, k]
+                out[k] += mul(a, M[j, k])
 
 
 @njit(inline="always")
-def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
-    """``(sum_d q_k[d], sum_d q_k[d] hazard_k[d])`` over ``d < hi_k`` (the hazard is 0
-    below ``lo_k``), in one pass."""
+def _vecmat(X, i, M, out):
+    _vecmat_by(_mul, X, i, M, out)
+
+
+@njit(inline="always")
+def _mass_hazard_by(mul, q_k, hazard_k, lo_k, hi_k):
+    """``(sum_d q_k[d], sum_d mul(q_k[d], hazard_k[d]))`` over ``d < hi_k`` (the hazard is
+    0 below ``lo_k``), in one pass."""
     mass = 0.0
     hm = 0.0
     for d in range(hi_k):
         v = q_k[d]
         mass += v
-        hm += v * hazard_k[d]
+        hm += mul(v, hazard_k[d])
     return mass, hm
+
+
+@njit(inline="always")
+def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
+    return _mass_hazard_by(_mul, q_k, hazard_k, lo_k, hi_k)
 
 
 @njit(inline="always")
@@ -168,6 +187,44 @@ def _emit(pred_mass, log_b_row, out_row):
     return log_c, m
 
 
+# -- the upper-bound arithmetic: the scaled one, with underflow raised to _TINY ----------
+
+
+@njit(inline="always")
+def _mul_up(a, b):
+    """``a * b``, or ``_TINY`` where the product of two nonzero factors falls below it: an
+    upper bound of the exact product of two upper bounds (exact zeros stay zero)."""
+    v = a * b
+    if v < _TINY and a != 0.0 and b != 0.0:
+        v = _TINY
+    return v
+
+
+@njit(inline="always")
+def _vecmat_up(X, i, M, out):
+    _vecmat_by(_mul_up, X, i, M, out)
+
+
+@njit(inline="always")
+def _mass_hazard_up(q_k, hazard_k, lo_k, hi_k):
+    return _mass_hazard_by(_mul_up, q_k, hazard_k, lo_k, hi_k)
+
+
+@njit(inline="always")
+def _emit_up(pred_mass, log_b_row, out_row):
+    """:func:`_emit` with every scaled emission of a possible state raised to at least
+    ``_TINY``; the returned maximum is ``inf`` (the pass proves nothing) where ``_emit``
+    had to clip an emission."""
+    lc, m = _emit(pred_mass, log_b_row, out_row)
+    for k in range(out_row.shape[0]):
+        if log_b_row[k] > -np.inf:
+            if log_b_row[k] - lc > _MAX_EXP:
+                m = np.inf
+            if out_row[k] < _TINY:
+                out_row[k] = _TINY
+    return lc, m
+
+
 # -- the log-space arithmetic ---------------------------------------------------------
 
 
@@ -193,7 +250,9 @@ def _lse_row(values, offset, first, stop):
         return m
     acc = 0.0
     for d in range(first, stop):
-        acc += np.exp(values[d] + offset[d] - m)
+        x = values[d] + offset[d] - m
+        if x > _EXP_ZERO:  # a negligible term: skipped, not exponentiated
+            acc += np.exp(x)
     return m + np.log(acc)
 
 
@@ -208,7 +267,9 @@ def _lse_plain(values, first, stop):
         return m
     acc = 0.0
     for d in range(first, stop):
-        acc += np.exp(values[d] - m)
+        x = values[d] - m
+        if x > _EXP_ZERO:
+            acc += np.exp(x)
     return m + np.log(acc)
 
 
@@ -350,6 +411,29 @@ def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, en
 
 
 @njit(inline="always")
+def _reach(hi_k, first, elapsed):
+    """How many elapsed-duration cells of a state can hold mass ``elapsed`` steps after
+    its sequence started (``first``) or at any step of a continued one: the cells beyond
+    are exact zeros, so the shift skips them (the sums keep their bounds, so that their
+    vectorised rounding stays as it was)."""
+    return min(hi_k, elapsed + 1) if first else hi_k
+
+
+#: a shortened sum still covers whole multiples of this many terms (the vectorised
+#: reductions' accumulators are at most 4 x 8 wide), so each nonzero term lands in the
+#: accumulator it did with the full bounds and every sum rounds as before
+_SUM_CHUNK = 64
+
+
+@njit(inline="always")
+def _sum_stop(first, stop, used):
+    """The end of a sum over ``first … stop-1`` whose terms from ``used`` on are exact
+    zeros: ``used`` rounded up to whole ``_SUM_CHUNK``s from ``first``, at most ``stop``."""
+    n = max(used - first, 0)
+    return min(stop, first + (n + _SUM_CHUNK - 1) // _SUM_CHUNK * _SUM_CHUNK)
+
+
+@njit(inline="always")
 def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop, first, q,
                scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi, mass,
                hm):
@@ -381,11 +465,12 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
                 q_k = q[k]
                 ratio_k = ratio[k]
                 # in place, from the top: one array, no aliasing, vectorises
-                for d in range(hi[k] - 1, 0, -1):
+                for d in range(_reach(hi[k], first, t - t_first) - 1, 0, -1):
                     q_k[d] = mul(mul(q_k[d - 1], c), ratio_k[d - 1])
                 q_k[0] = start[t, k]
         for k in range(K):
-            mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], hi[k])
+            reach = _reach(hi[k], first, t - t_first)
+            mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], _sum_stop(0, hi[k], reach))
         lc, m = emit(mass, log_b[t], scaled_b[t])
         log_c[t] = lc
         gap[s] += m - lc
@@ -469,7 +554,8 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
                 b = scaled_b[t, k]
                 h_k = hi[k]
                 p_k = P[k]
-                for d in range(h_k - 1, 0, -1):
+                # products of segments running past the sequence end stay exact zeros
+                for d in range(min(h_k, n_fin) - 1, 0, -1):
                     p_k[d] = mul(p_k[d - 1], b)
                 p_k[0] = b
                 st = start[t, k]
@@ -477,7 +563,8 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
                 if n_fin <= h_k:
                     fin = mul(mul(p_k[n_fin - 1], final[k, n_fin - 1]), final_scale[s])
                 bstart[t, k] = segments(p_k, pmf[k], bend[k, t : t + D], dur[k], st,
-                                        lo[k] - 1, h_k, n_fin - 1, fin, terms)
+                                        lo[k] - 1, _sum_stop(lo[k] - 1, h_k, n_fin - 1),
+                                        n_fin - 1, fin, terms)
                 if n_fin <= h_k:
                     cens[k, n_fin - 1] += count(st, fin)
         largest_bend[s] = bend_max
@@ -510,6 +597,13 @@ def hmm_forward(log_b, starts, ends, pi, A):
 
 
 @njit(cache=True)
+def hmm_forward_up(log_b, starts, ends, seqs, pi, A):
+    """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
+    :func:`hsmm_forward_up`)."""
+    return _hmm_forward(_mul_up, _vecmat_up, _emit_up, 0.0, log_b, starts, ends, seqs, pi, A)
+
+
+@njit(cache=True)
 def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
     (T, K) and the log scaled emissions (T, K)."""
@@ -539,16 +633,16 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     """One exact HMM filter step in log space (:func:`_hmm_rows` over one row): new log
     probs (K,), state probs (K,), log-likelihood increment."""
     K = log_probs.shape[0]
-    alpha = np.empty((2, K))  # row 0: the previous step, row 1: this one
+    buf = np.empty((7, K))  # one allocation for the scratch rows (a step is microseconds)
+    alpha = buf[0:2]  # row 0: the previous step, row 1: this one
     alpha[0] = log_probs
-    log_b = np.empty((2, K))
+    log_b = buf[2:4]
     log_b[1] = log_b_row
-    lsb = np.empty((2, K))
-    log_c = np.zeros(2)
-    _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, lsb, log_c,
-              np.zeros(1), 0, log_pi, log_A, np.empty(K))
+    small = np.zeros(3)  # log C of both rows, the (unused) bound
+    _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, buf[4:6],
+              small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
     new = alpha[1].copy()
-    return new, np.exp(new), log_c[1]
+    return new, np.exp(new), small[1]
 
 
 @njit(cache=True, fastmath=_FLAGS)
@@ -556,6 +650,15 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
     return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
                          np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi)
+
+
+@njit(cache=True, fastmath=_FLAGS)
+def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi):
+    """:func:`hsmm_forward` over ``seqs`` in the upper-bound arithmetic (``hazard`` and
+    ``ratio`` raised to at least ``_TINY`` where nonzero): every output times the
+    product of its normalisers bounds the exact quantity from above."""
+    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _emit_up, 0.0, log_b,
+                         starts, ends, seqs, pi, A, hazard, ratio, lo, hi)
 
 
 @njit(cache=True)
@@ -603,23 +706,23 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
     needed: its hazard range is left empty, ``lo = hi + 1``)."""
     K, D = log_probs.shape
     q = log_probs.copy()
-    lsb = np.zeros((2, K))  # row 0: log 1, row 1: this step's normalised emission
-    lend = np.empty((2, K))
+    buf = np.zeros((12, K))  # one allocation for the scratch rows (a step is microseconds)
+    lsb = buf[0:2]  # row 0: log 1, row 1: this step's normalised emission
+    lend = buf[2:4]
     if not first:
         for j in range(K):
             lend[0, j] = _lse_row(log_probs[j], log_h[j], lo[j] - 1, hi[j])
-    log_b = np.empty((2, K))
+    log_b = buf[4:6]
     log_b[1] = log_b_row
-    start = np.empty((2, K))
-    probs = np.empty((2, K))
-    log_c = np.zeros(2)
+    probs = buf[8:10]
+    small = np.zeros(3)  # log C of both rows, the (unused) bound
     _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, 1, 2,
-               first, q, lsb, start, lend, probs, log_c, np.zeros(1), 0, log_pi, log_A, log_h,
-               log_r, hi + 1, hi, np.empty(K), np.empty(K))
+               first, q, lsb, buf[6:8], lend, probs, small[0:2], small[2:3], 0, log_pi, log_A,
+               log_h, log_r, hi + 1, hi, buf[10], buf[11])
     for k in range(K):
         for d in range(hi[k]):
             q[k, d] += lsb[1, k]
-    return q, probs[1].copy(), log_c[1]
+    return q, probs[1].copy(), small[1]
 
 
 # -- Viterbi and the Gaussian log-density (one arithmetic each) ------------------------

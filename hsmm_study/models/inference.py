@@ -190,7 +190,8 @@ def forward(params, log_emission, lengths=None, censor_final_segment=True) -> Fo
                                      censor_final_segment)
         probs, log_c, log_z = fwd.probs, fwd.log_c, fwd.log_z
     else:
-        probs, log_c, _, _ = exactness.hmm_forward(log_b, starts, ends, params.initial_probs, A)
+        probs, log_c, _, _ = exactness.hmm_forward(log_b, starts, ends, params.initial_probs, A,
+                                                   forward_only=True)
         log_z = 0.0
     return ForwardResult(probs, log_c, log_likelihood_per_sequence(log_c, starts) + log_z)
 
@@ -325,18 +326,25 @@ def filter_init(params) -> FilterState:
 
 
 def filter_step(
-    params, state: FilterState, log_emission_row
+    params, state: FilterState, log_emission_row, check: bool = True
 ) -> tuple[FilterState, np.ndarray, float]:
     """One exact (log-space) filter step: ``(new_state, p(s_t | o_1..t) (K,),
-    log p(o_t | o_1..t-1))``."""
-    hsmm = _is_hsmm(params)
-    log_b = np.asarray(log_emission_row, dtype=float)
-    if log_b.shape != (params.n_states,):
-        raise ValueError(
-            f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
-        )
-    if not all(v < math.inf for v in log_b.tolist()):  # False for NaN, +inf; cheap for small K
-        raise ValueError("log_emission_row contains NaN or +inf")
+    log p(o_t | o_1..t-1))``. ``check=False`` skips validating ``params`` and the row
+    (for a caller that computed a float (K,) row of log-densities itself)."""
+    if check:
+        hsmm = _is_hsmm(params)
+        log_b = np.asarray(log_emission_row, dtype=float)
+        if log_b.shape != (params.n_states,):
+            raise ValueError(
+                f"log_emission_row must have shape ({params.n_states},), found {log_b.shape}"
+            )
+        values = log_b.tolist()
+        # the sum is NaN or +inf for NaN, +inf (or a sum that overflows: then check each)
+        if not sum(values) < math.inf and not all(v < math.inf for v in values):
+            raise ValueError("log_emission_row contains NaN or +inf")
+    else:
+        hsmm = isinstance(params, HSMMParams)
+        log_b = log_emission_row
     first = state.n_steps == 0
     if hsmm:
         lo, hi = state.duration_support
@@ -348,9 +356,9 @@ def filter_step(
         log_probs, state_probs, log_c = _kernels.hmm_filter_step_log(
             state.log_probs, first, log_b, state.log_initial, state.log_transition
         )
-    new_state = state._replace(log_probs=log_probs,
-                               log_likelihood=state.log_likelihood + log_c,
-                               n_steps=state.n_steps + 1)
+    # the constructor, not _replace (a third of the step's Python time)
+    new_state = FilterState(log_probs, state.log_likelihood + log_c, state.n_steps + 1,
+                            *state[3:])
     return new_state, state_probs, log_c
 
 
