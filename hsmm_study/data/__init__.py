@@ -33,7 +33,12 @@ from hsmm_study.data.nuisi import (
     read_nuisi_npz,
     read_nuitrack_raw,
 )
-from hsmm_study.data.registry import DatasetEntry, dataset_entries, register_dataset
+from hsmm_study.data.registry import (
+    DatasetEntry,
+    DatasetSchema,
+    dataset_entries,
+    register_dataset,
+)
 from hsmm_study.data.synthetic import SyntheticDatasetConfig, generate_synthetic
 from hsmm_study.data.tidy import TidyDatasetConfig, read_tidy, write_tidy
 from hsmm_study.lazy import lazy_exports
@@ -59,6 +64,7 @@ __all__ = [
     "BuetepageHRDatasetConfig",
     "Dataset",
     "DatasetEntry",
+    "DatasetSchema",
     "Demonstration",
     "FeatureSequences",
     "FeatureSpec",

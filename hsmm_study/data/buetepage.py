@@ -30,9 +30,9 @@ from hsmm_study.data.core import (
     existing_path,
     open_regular,
     paired_demo,
-    read_text,
+    read_lines,
 )
-from hsmm_study.data.registry import DatasetEntry
+from hsmm_study.data.registry import DatasetEntry, DatasetSchema
 from hsmm_study.data.safe_npz import TrajDataConfig, load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
@@ -233,11 +233,7 @@ def read_hh_csv(path: str | Path, repair_truncated: bool = True) -> HHRecording:
     file and line.
     """
     path = Path(path)
-    text = read_text(path, option=None, what="human-human CSV")
-    lines = text.split("\n")
-    ends_with_newline = text.endswith("\n")
-    if ends_with_newline:
-        lines = lines[:-1]
+    lines, ends_with_newline = read_lines(path, "human-human CSV")
     if not lines or not lines[0].strip():
         raise ValueError(f"{path}: empty file; expected a header row")
     position = _parse_header(lines[0], path)
@@ -373,7 +369,7 @@ def read_buetepage_hh(
 
 # --------------------------------------------------------------------------- the datasets
 @dataclass
-class BuetepageHHDatasetConfig:
+class BuetepageHHDatasetConfig(DatasetSchema):
     """Bütepage human-human CSVs under ``root`` (p1/, p2/) with their segmentation files."""
 
     name: str = "buetepage_hh"
@@ -384,7 +380,6 @@ class BuetepageHHDatasetConfig:
     train_fraction: float = fraction(0.8)
     relative: bool = True
     repair_truncated: bool = True
-    min_length: int = rule(2, at_least=1)
 
 
 @dataclass
@@ -395,7 +390,6 @@ class BuetepageHRDatasetConfig(TrajDataConfig):
     root: str = "../shared/data/buetepage_hr"
     rate_hz: float = rule(HR_RATE_HZ, above=0)
     trim_inactive: bool = False
-    min_length: int = rule(2, at_least=1)
 
 
 def _hh_inputs(cfg: BuetepageHHDatasetConfig) -> list[Path]:

@@ -119,6 +119,15 @@ def read_text(path: Path, encoding: str | None = None, option: str = "encoding",
         raise ValueError(f"{path}: unknown {option} {encoding!r} ({error})") from error
 
 
+def read_lines(path: Path, what: str) -> tuple[list[str], bool]:
+    """The lines of the UTF-8 text file ``path`` (:func:`read_text`) without their newlines,
+    and whether the last one ended with a newline (a file cut mid-write does not)."""
+    text = read_text(path, option=None, what=what)
+    lines = text.split("\n")
+    ends_with_newline = text.endswith("\n")
+    return (lines[:-1] if ends_with_newline else lines), ends_with_newline
+
+
 def normalise_interaction(label: Any) -> str:
     """Map a label of any source (name, alias or index 0-3, also as text) to its canonical name.
 

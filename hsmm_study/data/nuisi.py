@@ -30,9 +30,9 @@ from hsmm_study.data.core import (
     existing_path,
     normalise_interaction,
     paired_demo,
-    read_text,
+    read_lines,
 )
-from hsmm_study.data.registry import DatasetEntry
+from hsmm_study.data.registry import DatasetEntry, DatasetSchema, GlitchFilterKeys
 from hsmm_study.data.safe_npz import TrajDataConfig, load_train_test, numeric_array
 
 logger = logging.getLogger(__name__)
@@ -108,11 +108,7 @@ class NuitrackRecording:
 def read_nuitrack_raw(path: str | Path, repair_truncated: bool = True) -> NuitrackRecording:
     """Parse a raw Nuitrack text file (see the module docstring for the format and repairs)."""
     path = Path(path)
-    text = read_text(path, option=None, what="raw Nuitrack file")
-    lines = text.split("\n")
-    ends_with_newline = text.endswith("\n")
-    if ends_with_newline:
-        lines = lines[:-1]
+    lines, ends_with_newline = read_lines(path, "raw Nuitrack file")
     full = 3 + N_JOINTS * VALUES_PER_JOINT
     frames, times, joints, skeleton, line_numbers = [], [], [], [], []
     for number, line in enumerate(lines, start=1):
@@ -302,20 +298,16 @@ def rebuild_segments(
 
 # --------------------------------------------------------------------------- the datasets
 @dataclass
-class NuisiDatasetConfig(TrajDataConfig):
+class NuisiDatasetConfig(GlitchFilterKeys, TrajDataConfig):
     """The preprocessed NuiSI file ``root/file``."""
 
     name: str = "nuisi"
     root: str = "../shared/data/nuisi"
     rate_hz: float = rule(NUISI_RATE_HZ, above=0)
-    # glitch filter (hsmm_study.data.features.filter_glitches): wrist jumps over max_jump m
-    filter_glitches: bool = False
-    max_jump: float = rule(0.2, above=0)
-    min_length: int = rule(2, at_least=1)
 
 
 @dataclass
-class NuisiRawDatasetConfig:
+class NuisiRawDatasetConfig(GlitchFilterKeys, DatasetSchema):
     """One raw NuiSI session: two synchronous Nuitrack files and its segments."""
 
     name: str = "nuisi_raw"
@@ -327,9 +319,6 @@ class NuisiRawDatasetConfig:
     train_fraction: float = fraction(0.8)
     rate_hz: float = rule(NUISI_RATE_HZ, above=0)
     repair_truncated: bool = True
-    filter_glitches: bool = False
-    max_jump: float = rule(0.2, above=0)
-    min_length: int = rule(2, at_least=1)
 
 
 def _glitch_filtered(dataset: Dataset, cfg) -> Dataset:

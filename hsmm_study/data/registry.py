@@ -25,6 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from omegaconf import MISSING
+
+from hsmm_study.config_rules import rule
 from hsmm_study.registry import Registry, check_named_entry
 
 #: The ConfigStore group of the dataset schemas (hidden from ``dataset=`` choices).
@@ -34,6 +37,26 @@ SCHEMA_GROUP = "schema/dataset"
 def no_files(cfg: Any) -> list[Path]:
     """The input files of a dataset that reads none (generated data)."""
     return []
+
+
+@dataclass
+class DatasetSchema:
+    """The keys every dataset's schema has, first: its ``name`` and ``min_length``, the
+    fewest frames a demonstration may have (a shorter one is an error naming it). A
+    dataset's schema derives from it and sets its own ``name`` (a field set again keeps
+    its place)."""
+
+    name: str = MISSING
+    min_length: int = rule(2, at_least=1)
+
+
+@dataclass
+class GlitchFilterKeys:
+    """The glitch filter's keys (:func:`hsmm_study.data.features.filter_glitches`): drop
+    wrist jumps over ``max_jump`` metres between frames when ``filter_glitches``."""
+
+    filter_glitches: bool = False
+    max_jump: float = rule(0.2, above=0)
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from omegaconf import MISSING
 
 from hsmm_study.config_rules import rule
 from hsmm_study.data.core import existing_path, open_regular
+from hsmm_study.data.registry import DatasetSchema
 
 _ALLOWED = {
     ("numpy", "ndarray"),
@@ -199,12 +200,11 @@ def numeric_array(values, where: str) -> np.ndarray:
 
 
 @dataclass
-class TrajDataConfig:
+class TrajDataConfig(DatasetSchema):
     """The keys every reader of a published ``traj_data.npz`` has, first: its name, the
     file ``root/file`` and the frame rate. A dataset's schema derives from it and sets
     its own defaults (a field set again keeps its place)."""
 
-    name: str = MISSING
     root: str = MISSING
     file: str = "traj_data.npz"
     rate_hz: float = rule(MISSING, above=0)

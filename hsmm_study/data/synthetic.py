@@ -30,7 +30,7 @@ from hsmm_study.data.core import (
     check_min_length,
     normalise_interaction,
 )
-from hsmm_study.data.registry import DatasetEntry
+from hsmm_study.data.registry import DatasetEntry, DatasetSchema
 
 logger = logging.getLogger(__name__)
 
@@ -228,7 +228,7 @@ def generate_synthetic(
 
 # --------------------------------------------------------------------------- the dataset
 @dataclass
-class SyntheticDatasetConfig:
+class SyntheticDatasetConfig(DatasetSchema):
     """The built-in synthetic interactions (:func:`generate_synthetic`)."""
 
     name: str = "synthetic"
@@ -239,7 +239,6 @@ class SyntheticDatasetConfig:
     max_lag_frames: int = rule(5, at_least=0)
     train_fraction: float = fraction(0.8)
     seed: int = rule(0, at_least=0)
-    min_length: int = rule(2, at_least=1)
     # seconds at rest before the motion starts (NuiSI's segments start at its onset)
     rest_seconds: float = 0.1
 

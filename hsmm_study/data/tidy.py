@@ -41,7 +41,7 @@ from hsmm_study.data.core import (
     regular_file,
     unicode_error,
 )
-from hsmm_study.data.registry import DatasetEntry
+from hsmm_study.data.registry import DatasetEntry, DatasetSchema
 from hsmm_study.results import atomic_write_text
 
 if TYPE_CHECKING:  # pandas loads where a file is read or written, not with the schema
@@ -622,7 +622,7 @@ def write_tidy(dataset: Dataset, path: str | Path, float_format: str = "%.6f") -
 
 # --------------------------------------------------------------------------- the dataset
 @dataclass
-class TidyDatasetConfig:
+class TidyDatasetConfig(DatasetSchema):
     """A tidy CSV/Parquet file (``docs/data.md``); ``follower: []`` for leader-only data.
 
     Demonstrations without a ``split`` get the per-interaction first-``train_fraction``
@@ -638,7 +638,6 @@ class TidyDatasetConfig:
     rate_hz: float = rule(MISSING, above=0)
     split_unlabelled: bool = True
     train_fraction: float = fraction(0.8)
-    min_length: int = rule(2, at_least=1)
     # Text encoding of a CSV; null: UTF-8 (a byte-order mark allowed), e.g. latin-1, utf-16.
     encoding: str | None = None
     # Field separator and decimal mark of a CSV (e.g. ";" and "," from a German Excel).

@@ -21,18 +21,20 @@ from hsmm_study.config_rules import rule
 from hsmm_study.data import (
     Dataset,
     DatasetEntry,
+    DatasetSchema,
     Demonstration,
     NuisiDatasetConfig,
     load_dataset,
     register_dataset,
 )
+from hsmm_study.data.core import check_min_length
 from hsmm_study.data.loading import dataset_files, dataset_units
 
 WRIST = ("right_wrist_x", "right_wrist_y", "right_wrist_z")
 
 
 @dataclass
-class ToyDatasetConfig:
+class ToyDatasetConfig(DatasetSchema):
     """Handshakes in one ``.npy`` file (n_demos, T, 6): leader wrist xyz, follower wrist xyz."""
 
     name: str = "toy"
@@ -48,6 +50,7 @@ def read_toy(cfg: ToyDatasetConfig) -> Dataset:
                       split="train" if i < cfg.n_train else "test", rate_hz=cfg.rate_hz,
                       source_id=f"toy-{i}", leader_columns=WRIST, follower_columns=WRIST)
         for i, f in enumerate(frames))
+    check_min_length(demos, cfg.min_length, cfg.path)
     return Dataset("toy", demos, cfg.rate_hz, {"path": cfg.path})
 
 
@@ -104,7 +107,8 @@ def compose_toy(extra: Path, *overrides: str):
 def test_toy_dataset_composes_and_loads_by_name(toy):
     path, extra = toy
     cfg = compose_toy(extra, f"dataset.path={path}")
-    assert dict(cfg.dataset) == {"name": "toy", "path": str(path), "rate_hz": 20.0, "n_train": 4}
+    assert dict(cfg.dataset) == {"name": "toy", "min_length": 2, "path": str(path),
+                                 "rate_hz": 20.0, "n_train": 4}
     dataset = load_dataset(cfg.dataset)
     frames = np.load(path)
     assert [d.source_id for d in dataset] == [f"toy-{i}" for i in range(len(frames))]
@@ -125,6 +129,10 @@ def test_toy_dataset_misspelt_or_missing_key(toy):
         load_dataset(compose_toy(extra, f"dataset.path={path}", "dataset.n_train=0").dataset)
     with pytest.raises(ValueError, match=r"dataset config 'toy' needs values for \['path'\]"):
         load_dataset(compose_toy(extra).dataset)
+    # min_length comes with DatasetSchema: the toy's demos have fewer frames than 10**6
+    with pytest.raises(ValueError, match=r"toy-0.*min_length=1000000"):
+        load_dataset(compose_toy(extra, f"dataset.path={path}", "dataset.min_length=1000000")
+                     .dataset)
 
 
 def test_registering_another_entry_under_a_known_name_fails():
