@@ -327,9 +327,9 @@ def reproduce_main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     words = [o for o in args.overrides if "=" not in o and not o.startswith("~")]
     if words:  # ``--only a b``: b is not an override
+        steps = ",".join([*(args.only or []), *words])
         print(f"error: {words[0]!r} is not an override (KEY=VALUE); several steps go after "
-              f"--only as one comma-separated list: --only {','.join([*(args.only or []), *words])}",
-              file=sys.stderr)
+              f"--only as one comma-separated list: --only {steps}", file=sys.stderr)
         return 2
     # as given on the command line: relative to where the user is, not to the checkout
     results = (reproduction.DEFAULT_RESULTS_DIR if args.results is None

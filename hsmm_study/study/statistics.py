@@ -59,7 +59,8 @@ MIN_PARTICIPANTS = 2
 
 
 def too_few_participants(n: int) -> str:
-    """``"undefined: needs at least 2 participants, found n"`` when ``n`` is too few, else ``""``."""
+    """``"undefined: needs at least 2 participants, found n"`` when ``n`` is too few, else
+    ``""``."""
     if n < MIN_PARTICIPANTS:
         return f"undefined: needs at least {MIN_PARTICIPANTS} participants, found {n}"
     return ""

@@ -17,7 +17,6 @@ import pandas as pd
 
 from hsmm_study.data.core import decoding_error
 from hsmm_study.results import ProblemList
-from hsmm_study.study.statistics import MIN_PARTICIPANTS
 from hsmm_study.study.schema import (
     PARTICIPANTS_COLUMNS,
     RATINGS_COLUMNS,
@@ -25,6 +24,7 @@ from hsmm_study.study.schema import (
     YES_NO,
     StudyData,
 )
+from hsmm_study.study.statistics import MIN_PARTICIPANTS
 
 logger = logging.getLogger(__name__)
 

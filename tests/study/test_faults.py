@@ -4,7 +4,6 @@ INFO logging in its log file."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
