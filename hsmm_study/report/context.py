@@ -265,10 +265,18 @@ def run_table(runs: list[Run], filename: str) -> pd.DataFrame:
     return table
 
 
+#: Rows that summarise the interactions: listed after them.
+SUMMARY_ROWS = ("average", "overall")
+
+
 def interaction_order(values) -> list[str]:
+    """The distinct ``values``: the paper's interactions in its order, then any others as
+    found, then the summary rows (:data:`SUMMARY_ROWS`)."""
     known = list(paper.STATES)
     found = list(dict.fromkeys(values))
-    return [n for n in known if n in found] + [n for n in found if n not in known]
+    others = [n for n in found if n not in known and n not in SUMMARY_ROWS]
+    return ([n for n in known if n in found] + others
+            + [n for n in SUMMARY_ROWS if n in found])
 
 
 

@@ -59,12 +59,9 @@ def _model_comparison_ablation(ctx: Context, runs: list[Run]) -> list[Block]:
         part = stats[(stats["metric"] == "mse_position") & (stats["approach"] == "hsmm")]
         return part.set_index("interaction")["mean"]
 
-    def shape(frame: pd.DataFrame) -> pd.DataFrame:
-        frame = frame.loc[[*interaction_order([i for i in frame.index if i != "average"]),
-                           *(["average"] if "average" in frame.index else [])]]
-        return frame.rename_axis("interaction").reset_index()
-
-    return ctx.reg_ablation(runs, hsmm_mse, shape, "model_comparison_regularisation",
+    return ctx.reg_ablation(runs, hsmm_mse, lambda frame: frame.loc[interaction_order(
+                                frame.index)].rename_axis("interaction").reset_index(),
+                            "model_comparison_regularisation",
                             "Regularisation ablation: follower position MSE"
                             f"{in_unit(mse_unit(runs))} of the `hsmm` "
                             "approach, mean over repeats, per setting of the covariance "
