@@ -1,18 +1,31 @@
-"""Benchmark of the model-comparison experiment on NuiSI (``../shared/data/nuisi``).
+"""Benchmarks of the experiments on NuiSI (``../shared/data/nuisi``).
 
-Times one full repeat (every approach, all interactions, training and evaluation) on one
-core, each approach on its own, and the R-repeat experiment on ``--n-jobs`` processes:
-extrapolated from the one-core repeat, and measured with ``--measure R``. Prints a table.
+Default: times one full model-comparison repeat (every approach, all interactions,
+training and evaluation) on one core, each approach on its own, and the R-repeat
+experiment on ``--n-jobs`` processes: extrapolated from the one-core repeat, and measured
+with ``--measure R`` (wall time of the model comparison and of the classifier experiment,
+each through ``run``, with statistics and figures). Prints a table.
+
+``--overhead``: the fixed overhead of each repeated experiment, everything but its repeats
+(interpreter start, imports, config composition, data, statistics, tables, figures,
+manifest): ``hsmm-study experiment=report/<name> repeats=2 n_jobs=1`` in a fresh process,
+its CPU time minus the CPU time spent inside the repeats (numba's cache warm).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py [--measure 100]
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py --overhead
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
+import os
+import resource
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -22,10 +35,13 @@ from threadpoolctl import threadpool_limits
 
 from hsmm_study.config import APPROACHES, CONF_DIR
 from hsmm_study.data.observations import build_observations, feature_spec
-from hsmm_study.experiments import loading, model_comparison
+from hsmm_study.experiments import classifier_accuracy, loading, model_comparison
 
 REPO = Path(__file__).resolve().parents[1]
 NUISI = REPO.parent / "shared" / "data" / "nuisi"
+#: The experiments with repeats whose fixed overhead ``--overhead`` measures.
+OVERHEAD_EXPERIMENTS = ("model_comparison", "classifier_accuracy", "noise_test",
+                        "regularisation")
 
 
 def config(approaches, repeats: int = 1, n_jobs: int = 1):
@@ -34,6 +50,70 @@ def config(approaches, repeats: int = 1, n_jobs: int = 1):
             "experiment=model_comparison", "dataset=nuisi", f"dataset.root={NUISI}",
             f"experiment.approaches=[{','.join(approaches)}]", f"repeats={repeats}",
             f"n_jobs={n_jobs}"])
+
+
+def report_config(name: str, repeats: int, n_jobs: int):
+    """The report's config of experiment ``name`` with ``repeats`` and ``n_jobs``."""
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose(config_name="config", overrides=[
+            f"experiment=report/{name}", f"dataset.root={NUISI}", f"repeats={repeats}",
+            f"n_jobs={n_jobs}"])
+
+
+def _cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def overhead_child(name: str, out: str) -> None:
+    """Run ``hsmm-study`` in this process, counting the CPU time inside the repeats; print
+    the total and the repeats' CPU seconds as JSON (the parent's ``--overhead``)."""
+    from hsmm_study import cli
+    from hsmm_study.experiments import runner
+
+    inside = [0.0]
+    one_repeat = runner._one_repeat
+
+    def counted(*args, **kwargs):
+        start = time.process_time()
+        try:
+            return one_repeat(*args, **kwargs)
+        finally:
+            inside[0] += time.process_time() - start
+
+    runner._one_repeat = counted
+    sys.argv = ["hsmm-study", f"experiment=report/{name}", f"dataset.root={NUISI}",
+                "repeats=2", "n_jobs=1", f"hydra.run.dir={out}"]
+    with open(os.devnull, "w") as quiet:
+        stdout, sys.stdout = sys.stdout, quiet
+        try:
+            code = cli.main()
+        finally:
+            sys.stdout = stdout
+    if code:
+        raise SystemExit(f"hsmm-study {' '.join(sys.argv[1:])} exited with {code}")
+    print(json.dumps({"total": _cpu_seconds(), "repeats": inside[0]}))
+
+
+def overhead_rows(names) -> list[tuple[str, float]]:
+    """Per experiment: a fresh process's CPU seconds outside its repeats."""
+    rows = []
+    for name in names:
+        with tempfile.TemporaryDirectory() as out:
+            done = subprocess.run([sys.executable, __file__, "--overhead-child", name, out],
+                                  capture_output=True, text=True, check=True)
+        cpu = json.loads(done.stdout.strip().splitlines()[-1])
+        rows.append((f"{name}: fixed overhead (CPU, 2 repeats took {cpu['repeats']:.2f} s)",
+                     cpu["total"] - cpu["repeats"]))
+    return rows
+
+
+def print_rows(title: str, rows) -> None:
+    width = max(len(name) for name, _ in rows)
+    print(title)
+    print(f"{'what':<{width}}  seconds")
+    for name, seconds in rows:
+        print(f"{name:<{width}}  {seconds:7.2f}")
 
 
 def time_repeat(cfg, obs_pv, obs_p, approaches, n_runs: int) -> list[float]:
@@ -53,12 +133,24 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=100, help="R of the full experiment")
     parser.add_argument("--n-jobs", type=int, default=2, help="processes for the R repeats")
     parser.add_argument("--measure", type=int, default=0,
-                        help="also run this many repeats through model_comparison.run")
+                        help="also run this many repeats of the model comparison and of the "
+                             "classifier experiment through their run")
+    parser.add_argument("--overhead", action="store_true",
+                        help="only the fixed overhead (CPU outside the repeats) per experiment")
+    parser.add_argument("--overhead-child", nargs=2, metavar=("NAME", "OUT"),
+                        help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     if not (NUISI / "traj_data.npz").is_file():
         print(f"NuiSI data not found at {NUISI}", file=sys.stderr)
         return 1
+    if args.overhead_child:
+        overhead_child(*args.overhead_child)
+        return 0
+    if args.overhead:
+        print_rows("fixed overhead of each experiment in a fresh process (report config, "
+                   "2 repeats, 1 process)", overhead_rows(OVERHEAD_EXPERIMENTS))
+        return 0
     approaches = list(APPROACHES)
     cfg = config(approaches)
     dataset, obs_pv = loading.load_observations(cfg, velocity=True)
@@ -74,21 +166,19 @@ def main(argv=None) -> int:
     rows.append((f"{args.repeats} repeats on {args.n_jobs} cores (extrapolated)",
                  full * args.repeats / args.n_jobs))
     if args.measure:
-        import tempfile
-
-        run_cfg = config(approaches, repeats=args.measure, n_jobs=args.n_jobs)
-        with tempfile.TemporaryDirectory() as out:
-            start = time.perf_counter()
-            model_comparison.run(run_cfg, Path(out))
-            rows.append((f"{args.measure} repeats on {args.n_jobs} cores (measured, with "
-                         "statistics and figure)", time.perf_counter() - start))
-    width = max(len(name) for name, _ in rows)
-    print(f"model comparison on NuiSI ({len(obs_pv.interactions)} interactions, "
-          f"{sum(map(len, obs_pv.train.values()))} train / "
-          f"{sum(map(len, obs_pv.test.values()))} test demos), median of {args.runs} runs")
-    print(f"{'what':<{width}}  seconds")
-    for name, seconds in rows:
-        print(f"{name:<{width}}  {seconds:7.2f}")
+        for module in (model_comparison, classifier_accuracy):
+            name = module.EXPERIMENT.name
+            run_cfg = report_config(name, args.measure, args.n_jobs)
+            with tempfile.TemporaryDirectory() as out:
+                start = time.perf_counter()
+                module.run(run_cfg, Path(out))
+                rows.append((f"{name}: {args.measure} repeats on {args.n_jobs} cores "
+                             "(measured wall, with statistics and figures)",
+                             time.perf_counter() - start))
+    print_rows(f"model comparison on NuiSI ({len(obs_pv.interactions)} interactions, "
+               f"{sum(map(len, obs_pv.train.values()))} train / "
+               f"{sum(map(len, obs_pv.test.values()))} test demos), median of {args.runs} runs",
+               rows)
     return 0
 
 

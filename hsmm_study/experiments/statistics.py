@@ -23,7 +23,6 @@ every demonstration once per repeat).
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 
@@ -40,10 +39,13 @@ STAT_COLUMNS = ("n", "mean", "sd", "min", "max", "against", "mean_diff", "ci_low
                 "n_test", "t_welch", "p_welch")
 
 
-def _scipy_stats():
-    from scipy import stats  # lazily: scipy.stats costs ~0.5 s of every worker's start-up
+def _special():
+    # scipy.special, not scipy.stats (0.03 s against 0.35 s of import): the same functions
+    # scipy.stats.t and .norm evaluate (t.sf(x, df) = stdtr(df, -x), t.ppf(q, df) =
+    # stdtrit(df, q), norm.ppf(q) = ndtri(q))
+    from scipy import special
 
-    return stats
+    return special
 
 
 class PairedTest(NamedTuple):
@@ -89,10 +91,10 @@ def corrected_resampled_t(differences: Sequence[float], n_train: float, n_test: 
     J = d.size
     se = math.sqrt((1.0 / J + float(n_test) / float(n_train)) * float(d.var(ddof=1)))
     df = J - 1
-    stats = _scipy_stats()
+    special = _special()
     t = mean / se
-    p = float(2.0 * stats.t.sf(abs(t), df))
-    half = float(stats.t.ppf(0.5 + confidence / 2.0, df)) * se
+    p = float(2.0 * special.stdtr(df, -abs(t)))
+    half = float(special.stdtrit(df, 0.5 + confidence / 2.0)) * se
     return PairedTest(mean, mean - half, mean + half, float(t), float(df), p)
 
 
@@ -106,12 +108,10 @@ def welch_t_test(sample: Sequence[float], other: Sequence[float]) -> tuple[float
     a, b = np.asarray(sample, float), np.asarray(other, float)
     if a.size < 2 or b.size < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
         return float("nan"), float("nan")
-    with warnings.catch_warnings():
-        # scipy warns of precision loss when one sample is (nearly) constant; the
-        # statistic is still the Welch statistic of the values given.
-        warnings.simplefilter("ignore", RuntimeWarning)
-        result = _scipy_stats().ttest_ind(a, b, equal_var=False)
-    return float(result.statistic), float(result.pvalue)
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))  # Welch-Satterthwaite
+    t = (a.mean() - b.mean()) / math.sqrt(va + vb)
+    return float(t), float(2.0 * _special().stdtr(df, -abs(t)))
 
 
 def better_of(level, against, mean_diff: float, significant: bool,
@@ -350,7 +350,7 @@ def wilson_interval(proportion, n, confidence: float = CONFIDENCE) -> tuple[floa
         raise ValueError(f"n must be >= 0, found {n}")
     if n == 0:
         return math.nan, math.nan
-    z = float(_scipy_stats().norm.ppf(0.5 + confidence / 2.0))
+    z = float(_special().ndtri(0.5 + confidence / 2.0))
     denominator = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denominator
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator

@@ -219,3 +219,33 @@ def test_demo_tests_average_over_repeats_per_demo_and_pool_interactions():
     assert table.loc["average", "p_demos"] == pytest.approx(
         stats.sign_flip_test([1.5, 2.5, 3.5, 2.5, 4.5, 6.5]))
     assert set(table["test_demos"]) == {stats.DEMO_TEST}
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss:RuntimeWarning")  # scipy, constant sample
+def test_tests_and_intervals_equal_scipy_stats_without_importing_it(monkeypatch):
+    """The statistics evaluate scipy.special (0.03 s of import, not scipy.stats' 0.35 s of
+    every experiment's start-up); their values are scipy.stats' to rounding."""
+    import scipy
+    import sys
+
+    rng = np.random.default_rng(7)
+    samples = [(rng.normal(1.0, 1.0, 12), rng.normal(0.4, 2.0, 7)),
+               (rng.normal(0.0, 0.1, 40), np.full(5, 0.02)),  # one constant sample
+               (rng.normal(3.0, 1.0, 3), rng.normal(3.0, 1.0, 3))]
+    expected = [scipy_stats.ttest_ind(a, b, equal_var=False) for a, b in samples]
+    d = rng.normal(0.3, 1.0, 9)
+    se = math.sqrt((1 / 9 + 4 / 12) * d.var(ddof=1))
+    quantiles = {c: (scipy_stats.t.ppf(0.5 + c / 2, 8), scipy_stats.norm.ppf(0.5 + c / 2))
+                 for c in (0.9, 0.95, 0.99)}
+    monkeypatch.delattr(scipy, "stats")
+    monkeypatch.setitem(sys.modules, "scipy.stats", None)  # importing it now fails
+    for (a, b), ref in zip(samples, expected, strict=True):
+        assert stats.welch_t_test(a, b) == pytest.approx((ref.statistic, ref.pvalue),
+                                                         rel=1e-12)
+    for confidence, (t_quantile, z) in quantiles.items():
+        result = stats.corrected_resampled_t(d, n_train=12, n_test=4, confidence=confidence)
+        assert result.ci_high - result.mean_diff == pytest.approx(t_quantile * se, rel=1e-12)
+        centre = (0.6 + z**2 / 22) / (1 + z**2 / 11)
+        half = z / (1 + z**2 / 11) * math.sqrt(0.6 * 0.4 / 11 + z**2 / (4 * 11**2))
+        assert stats.wilson_interval(0.6, 11, confidence) == pytest.approx(
+            (centre - half, centre + half), rel=1e-12)
