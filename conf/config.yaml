@@ -14,7 +14,9 @@ defaults:
 
 seed: 0        # every random draw of a run derives from this (np.random.SeedSequence)
 repeats: 3     # repeats on random training batches (100 in the paper)
-n_jobs: 1      # processes for the repeats inside one run (-1: all cores)
+# processes for the repeats inside one run (-1: every CPU this process may use); in a
+# Slurm job (hydra/launcher=slurm) the CPUs allocated to it (cpus_per_task), else 1
+n_jobs: ${oc.decode:${oc.env:SLURM_CPUS_PER_TASK,1}}
 
 hydra:
   callbacks:

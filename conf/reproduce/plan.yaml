@@ -38,8 +38,12 @@ steps:
   - {name: study_analysis, config: report/study_analysis}
 
 # Overrides a profile adds to every step. full: the reported reproduction (the settings
-# above). quick: every step on the built-in synthetic data with 3 repeats in one process,
-# to check the pipeline in a few minutes.
+# above). quick: to check the pipeline in a few minutes (under 3 on the idle 2-core VM):
+# every step on the built-in synthetic data with 10 demonstrations per interaction (not
+# 24: 8 train, 2 test) and 3 repeats in one process, the Pepper trials at the natural
+# height and the configured distance beside the derived main condition (2 x 2 placements,
+# not the full 4 x 4 sweep) with one test demonstration per interaction.
 profiles:
   full: []
-  quick: [dataset=synthetic, repeats=3, n_jobs=1]
+  quick: [dataset=synthetic, dataset.n_demos_per_interaction=10, repeats=3, n_jobs=1,
+          "sim.height_offsets=[0.0]", "sim.distances=[0.85]", sim.max_test_demos=1]

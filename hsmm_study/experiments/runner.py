@@ -65,6 +65,14 @@ def progress_bar(total: int, label: str):
                 disable=not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
 
 
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity: a Slurm job's allocation, not the
+    node's count), what ``n_jobs=-1`` means."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 _WARMED = False
 
 
@@ -89,8 +97,8 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
     """``[fn(repeat, rng, *args) for each repeat]`` over ``n_jobs`` processes.
 
     Each repeat gets its own generator from ``SeedSequence(seed).spawn``, so the results do
-    not depend on ``n_jobs`` (-1: all cores, -2: all but one, as in joblib; never more
-    processes than repeats); BLAS runs one thread per process (one thread limit for the
+    not depend on ``n_jobs`` (-1: every usable CPU (:func:`usable_cpus`), -2: all but one,
+    as in joblib; never more processes than repeats); BLAS runs one thread per process (one thread limit for the
     whole run in this process, one per repeat in a worker). Progress is logged per repeat
     and shown as a progress bar on stderr when it is a terminal (:func:`progress_bar`);
     before workers start, the numba kernels are compiled once (:func:`warm_numba_cache`).
@@ -100,7 +108,7 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
         raise ValueError("n_jobs must be a positive number of processes or -1 (all cores), "
                          "found 0")
     jobs = (delayed(_one_repeat)(fn, r, s, args) for r, s in enumerate(seeds))
-    n_workers = min(n_repeats, n_jobs if n_jobs > 0 else max(1, (os.cpu_count() or 1) + 1 + n_jobs))
+    n_workers = min(n_repeats, n_jobs if n_jobs > 0 else max(1, usable_cpus() + 1 + n_jobs))
     outputs = []
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:

@@ -125,6 +125,22 @@ def test_launcher_configs_compose_to_their_plugins(launcher, target):
         assert cfg.hydra.launcher.cpus_per_task == 2 and cfg.hydra.launcher.partition is None
 
 
+def test_a_slurm_job_runs_its_repeats_on_the_cpus_allocated_to_it(monkeypatch):
+    """Issue 19: a job's n_jobs is its Slurm allocation (SLURM_CPUS_PER_TASK, which Slurm
+    sets from the launcher's cpus_per_task), else 1; an experiment's own n_jobs and the
+    command line still win; validated as an int."""
+    from hsmm_study.config_rules import validate_config
+
+    cpus = compose_config(["hydra/launcher=slurm"], with_hydra=True).hydra.launcher.cpus_per_task
+    assert compose_config(["experiment=noise_test"]).n_jobs == 1
+    monkeypatch.setenv("SLURM_CPUS_PER_TASK", str(cpus))
+    cfg = compose_config(["experiment=noise_test", "hydra/launcher=slurm"])
+    assert cfg.n_jobs == cpus and isinstance(cfg.n_jobs, int)
+    validate_config(cfg)
+    assert compose_config(["experiment=noise_test", "n_jobs=1"]).n_jobs == 1
+    assert compose_config(["experiment=headline"]).n_jobs == -1
+
+
 def test_enum_fields_compose_override_and_convert_like_their_strings():
     import json
 

@@ -52,6 +52,23 @@ def test_repeats_are_seeded_and_independent_of_n_jobs():
         runner.run_repeats(_draw, 2, seed=1, n_jobs=0)
 
 
+def _pid(repeat, rng):
+    import os
+
+    return os.getpid()
+
+
+def test_all_cores_means_the_cpus_this_process_may_use(monkeypatch):
+    """n_jobs=-1 counts the CPUs of the process's affinity (a Slurm job's allocation), not
+    the node's: with one usable CPU of 64 the repeats run in this process."""
+    import os
+
+    monkeypatch.setattr(runner.os, "sched_getaffinity", lambda pid: {3}, raising=False)
+    monkeypatch.setattr(runner.os, "cpu_count", lambda: 64)
+    assert runner.usable_cpus() == 1
+    assert runner.run_repeats(_pid, 3, seed=0, n_jobs=-1) == [os.getpid()] * 3
+
+
 def test_n_states_per_interaction_or_one_for_all():
     cfg = OmegaConf.structured(ModelConfig)
     assert fitting.n_states_for(cfg, "rocket_fist_bump") == 8

@@ -1,5 +1,6 @@
 # Local parallel jobs with joblib (processes). Use with -m hydra/launcher=local_parallel.
-# Set n_jobs=1 for the runs (the default) so jobs x repeats does not oversubscribe cores.
+# Each job is allocated one CPU: keep the runs' n_jobs=1 (the default) so jobs x repeats
+# does not oversubscribe cores.
 defaults:
   - joblib
 

@@ -1,5 +1,6 @@
 # submitit's local executor: the Slurm code path (pickled jobs, submitit folders) run on
-# this machine, for trying a cluster sweep before submitting it.
+# this machine, for trying a cluster sweep before submitting it. Its jobs get no
+# SLURM_CPUS_PER_TASK, so their n_jobs stays 1, the cpus_per_task below.
 defaults:
   - submitit_local
 

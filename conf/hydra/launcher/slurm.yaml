@@ -1,5 +1,7 @@
 # A Slurm cluster through submitit: -m hydra/launcher=slurm hydra.launcher.partition=NAME.
-# One job per sweep point; each job parallelises its repeats over cpus_per_task (n_jobs).
+# One job per sweep point; each job runs its repeats on the cpus_per_task CPUs Slurm
+# allocates it: n_jobs defaults to SLURM_CPUS_PER_TASK in the job (conf/config.yaml; an
+# experiment config's own n_jobs, e.g. the report's 2, and n_jobs=N on the command line win).
 defaults:
   - submitit_slurm
 
