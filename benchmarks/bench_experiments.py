@@ -127,6 +127,19 @@ def time_repeat(cfg, obs_pv, obs_p, approaches, n_runs: int) -> list[float]:
     return times
 
 
+def time_classifier_repeat(n_runs: int) -> list[float]:
+    """Seconds of one repeat of the report's classifier experiment, on one core."""
+    cfg = report_config("classifier_accuracy", 1, 1)
+    _, obs = loading.load_observations(cfg, velocity=True)
+    times = []
+    with threadpool_limits(limits=1):
+        for run in range(n_runs + 1):  # the first loads the kernels for this feature set
+            start = time.perf_counter()
+            classifier_accuracy._one_repeat(run, np.random.default_rng(run), cfg, obs)
+            times.append(time.perf_counter() - start)
+    return times[1:]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3, help="timed runs per row (median)")
@@ -165,6 +178,10 @@ def main(argv=None) -> int:
     rows.append((f"one repeat, all {len(approaches)} approaches (1 core)", full))
     rows.append((f"{args.repeats} repeats on {args.n_jobs} cores (extrapolated)",
                  full * args.repeats / args.n_jobs))
+    classifier = statistics.median(time_classifier_repeat(args.runs))
+    rows.append(("classifier_accuracy: one repeat (1 core)", classifier))
+    rows.append((f"classifier_accuracy: {args.repeats} repeats on {args.n_jobs} cores "
+                 "(extrapolated)", classifier * args.repeats / args.n_jobs))
     if args.measure:
         for module in (model_comparison, classifier_accuracy):
             name = module.EXPERIMENT.name
@@ -175,7 +192,7 @@ def main(argv=None) -> int:
                 rows.append((f"{name}: {args.measure} repeats on {args.n_jobs} cores "
                              "(measured wall, with statistics and figures)",
                              time.perf_counter() - start))
-    print_rows(f"model comparison on NuiSI ({len(obs_pv.interactions)} interactions, "
+    print_rows(f"experiments on NuiSI (model comparison: {len(obs_pv.interactions)} interactions, "
                f"{sum(map(len, obs_pv.train.values()))} train / "
                f"{sum(map(len, obs_pv.test.values()))} test demos), median of {args.runs} runs",
                rows)

@@ -98,10 +98,11 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
 
     Each repeat gets its own generator from ``SeedSequence(seed).spawn``, so the results do
     not depend on ``n_jobs`` (-1: every usable CPU (:func:`usable_cpus`), -2: all but one,
-    as in joblib; never more processes than repeats); BLAS runs one thread per process (one thread limit for the
-    whole run in this process, one per repeat in a worker). Progress is logged per repeat
-    and shown as a progress bar on stderr when it is a terminal (:func:`progress_bar`);
-    before workers start, the numba kernels are compiled once (:func:`warm_numba_cache`).
+    as in joblib; never more processes than repeats); BLAS runs one thread per process (one
+    thread limit for the whole run in this process, one per repeat in a worker). Progress
+    is logged per repeat and shown as a progress bar on stderr when it is a terminal
+    (:func:`progress_bar`); before workers start, the numba kernels are compiled once
+    (:func:`warm_numba_cache`).
     """
     seeds = repeat_seeds(seed, n_repeats)
     if n_jobs == 0:

@@ -225,8 +225,9 @@ def test_demo_tests_average_over_repeats_per_demo_and_pool_interactions():
 def test_tests_and_intervals_equal_scipy_stats_without_importing_it(monkeypatch):
     """The statistics evaluate scipy.special (0.03 s of import, not scipy.stats' 0.35 s of
     every experiment's start-up); their values are scipy.stats' to rounding."""
-    import scipy
     import sys
+
+    import scipy
 
     rng = np.random.default_rng(7)
     samples = [(rng.normal(1.0, 1.0, 12), rng.normal(0.4, 2.0, 7)),
