@@ -1,6 +1,13 @@
-"""Shared test fixtures: headless plotting, one BLAS thread, and the shared real data."""
+"""Shared test fixtures: headless plotting, one BLAS thread, a bytecode cache, and the
+shared real data."""
 
 import os
+import sys
+
+# Write bytecode even where PYTHONDONTWRITEBYTECODE=1 is set (as on the project's VMs): the
+# CLI tests' subprocesses then read the package's compiled modules instead of compiling
+# them again, and the next run collects faster. __pycache__/ is ignored by git.
+sys.dont_write_bytecode = False
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
