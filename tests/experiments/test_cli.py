@@ -13,6 +13,7 @@ from hydra.errors import ConfigCompositionException
 
 from hsmm_study.experiments.jobs import run_job
 from hsmm_study.results import MANIFEST_FILE, RESULTS_FILE, collect, is_complete
+from tests.cli_runs import run_cli
 from tests.experiments.conftest import compose_config
 
 REPO = Path(__file__).resolve().parents[2]
@@ -57,14 +58,15 @@ def test_single_run_writes_results_manifest_and_figure_from_any_folder(tmp_path)
     assert (run_dir / MANIFEST_FILE).read_bytes() == before
 
 
-@pytest.mark.slow
-def test_misspelt_override_fails_before_running_and_lists_valid_keys(tmp_path):
-    out = hsmm_study("experiment=model_inspection", "experiment.interactoin=rocket",
-                     f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path, full_error=False)
-    assert out.returncode == 2
-    assert out.stderr == ("error: config key experiment.interactoin is not in the config (did "
-                          "you mean experiment.interaction?); valid keys under experiment: "
-                          "interaction, name, plot_dims\n")
+def test_misspelt_override_fails_before_running_and_lists_valid_keys(tmp_path, monkeypatch,
+                                                                      capsys):
+    # in process (tests/cli_runs.py): the console script's main on the same sys.argv
+    code, err = run_cli(monkeypatch, capsys, "experiment=model_inspection",
+                        "experiment.interactoin=rocket", f"hydra.run.dir={tmp_path / 'run'}")
+    assert code == 2
+    assert err == ["error: config key experiment.interactoin is not in the config (did "
+                   "you mean experiment.interaction?); valid keys under experiment: "
+                   "interaction, name, plot_dims"]
     assert not (tmp_path / "run").exists()
 
 
@@ -218,27 +220,29 @@ def test_bad_config_values_name_the_key(override, message, tmp_path):
      "config key experiment.classifiers[1] must be one of ['majority_vote', 'log_likelihood'], "
      "found 'vote'"),
 ])
-def test_a_word_outside_an_enum_fails_at_composition(overrides, message, tmp_path):
+def test_a_word_outside_an_enum_fails_at_composition(overrides, message, tmp_path,
+                                                     monkeypatch, capsys):
     """Closed sets are Enum field types: composition rejects a wrong word, and
-    ``hsmm-study`` (also for a sweep, before any job) names the key and the allowed words."""
+    ``hsmm-study`` (also for a sweep, before any job) names the key and the allowed words
+    (in process: the console script's main on the same sys.argv)."""
     single = [o.replace("hsmm,", "") for o in overrides]
     with pytest.raises(ConfigCompositionException):
         compose_config(single)
     sweep = ["-m", f"hydra.sweep.dir={tmp_path / 'sweep'}"] if single != overrides else []
-    out = hsmm_study(*sweep, *overrides, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path,
-                     full_error=False)
-    assert out.returncode == 2
-    assert out.stderr == f"error: {message}\n"
+    code, err = run_cli(monkeypatch, capsys, *sweep, *overrides,
+                        f"hydra.run.dir={tmp_path / 'run'}")
+    assert code == 2
+    assert err == [f"error: {message}"]
     assert not (tmp_path / "run").exists() and not list(tmp_path.glob("sweep/*/.hydra"))
 
 
-@pytest.mark.slow
-def test_a_bad_enum_value_is_one_line_on_stderr_with_exit_code_2(tmp_path):
-    out = hsmm_study("model.reg_scale=relatve", f"hydra.run.dir={tmp_path / 'run'}",
-                     cwd=tmp_path, full_error=False)
-    assert out.returncode == 2
-    assert out.stderr == ("error: config key model.reg_scale must be one of ['data', "
-                          "'absolute'], found 'relatve'\n")
+def test_a_bad_enum_value_is_one_line_on_stderr_with_exit_code_2(tmp_path, monkeypatch,
+                                                                  capsys):
+    code, err = run_cli(monkeypatch, capsys, "model.reg_scale=relatve",
+                        f"hydra.run.dir={tmp_path / 'run'}")
+    assert code == 2
+    assert err == ["error: config key model.reg_scale must be one of ['data', "
+                   "'absolute'], found 'relatve'"]
     assert not (tmp_path / "run").exists()
 
 
