@@ -20,8 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -60,39 +58,36 @@ def report_config(name: str, repeats: int, n_jobs: int):
             f"n_jobs={n_jobs}"])
 
 
-def _cpu_seconds() -> float:
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
-
-
-def overhead_child(name: str, out: str) -> None:
-    """Run ``hsmm-study`` in this process, counting the CPU time inside the repeats; print
-    the total and the repeats' CPU seconds as JSON (the parent's ``--overhead``)."""
-    from hsmm_study import cli
-    from hsmm_study.experiments import runner
-
-    inside = [0.0]
-    one_repeat = runner._one_repeat
-
-    def counted(*args, **kwargs):
-        start = time.process_time()
-        try:
-            return one_repeat(*args, **kwargs)
-        finally:
-            inside[0] += time.process_time() - start
-
-    runner._one_repeat = counted
-    sys.argv = ["hsmm-study", f"experiment=report/{name}", f"dataset.root={NUISI}",
-                "repeats=2", "n_jobs=1", f"hydra.run.dir={out}"]
-    with open(os.devnull, "w") as quiet:
-        stdout, sys.stdout = sys.stdout, quiet
-        try:
-            code = cli.main()
-        finally:
-            sys.stdout = stdout
-    if code:
-        raise SystemExit(f"hsmm-study {' '.join(sys.argv[1:])} exited with {code}")
-    print(json.dumps({"total": _cpu_seconds(), "repeats": inside[0]}))
+#: The child of ``--overhead``: ``hsmm-study`` in a clean process (none of this script's
+#: imports), counting the CPU time inside the repeats; prints the total and the repeats' CPU
+#: seconds as JSON. argv: experiment name, NuiSI folder, output folder.
+OVERHEAD_CHILD = """
+import json, os, resource, sys, time
+name, nuisi, out = sys.argv[1:4]
+from hsmm_study import cli
+from hsmm_study.experiments import runner
+inside = [0.0]
+one_repeat = runner._one_repeat
+def counted(*args, **kwargs):
+    start = time.process_time()
+    try:
+        return one_repeat(*args, **kwargs)
+    finally:
+        inside[0] += time.process_time() - start
+runner._one_repeat = counted
+sys.argv = ["hsmm-study", f"experiment=report/{name}", f"dataset.root={nuisi}", "repeats=2",
+            "n_jobs=1", f"hydra.run.dir={out}"]
+with open(os.devnull, "w") as quiet:
+    stdout, sys.stdout = sys.stdout, quiet
+    try:
+        code = cli.main()
+    finally:
+        sys.stdout = stdout
+if code:
+    raise SystemExit(f"hsmm-study {' '.join(sys.argv[1:])} exited with {code}")
+usage = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"total": usage.ru_utime + usage.ru_stime, "repeats": inside[0]}))
+"""
 
 
 def overhead_rows(names) -> list[tuple[str, float]]:
@@ -100,7 +95,7 @@ def overhead_rows(names) -> list[tuple[str, float]]:
     rows = []
     for name in names:
         with tempfile.TemporaryDirectory() as out:
-            done = subprocess.run([sys.executable, __file__, "--overhead-child", name, out],
+            done = subprocess.run([sys.executable, "-c", OVERHEAD_CHILD, name, str(NUISI), out],
                                   capture_output=True, text=True, check=True)
         cpu = json.loads(done.stdout.strip().splitlines()[-1])
         rows.append((f"{name}: fixed overhead (CPU, 2 repeats took {cpu['repeats']:.2f} s)",
@@ -150,16 +145,11 @@ def main(argv=None) -> int:
                              "classifier experiment through their run")
     parser.add_argument("--overhead", action="store_true",
                         help="only the fixed overhead (CPU outside the repeats) per experiment")
-    parser.add_argument("--overhead-child", nargs=2, metavar=("NAME", "OUT"),
-                        help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     if not (NUISI / "traj_data.npz").is_file():
         print(f"NuiSI data not found at {NUISI}", file=sys.stderr)
         return 1
-    if args.overhead_child:
-        overhead_child(*args.overhead_child)
-        return 0
     if args.overhead:
         print_rows("fixed overhead of each experiment in a fresh process (report config, "
                    "2 repeats, 1 process)", overhead_rows(OVERHEAD_EXPERIMENTS))
