@@ -114,11 +114,6 @@ def plan(profile: str = "full", extra: Sequence[str] = (), repeats: int | None =
     return steps
 
 
-def commands_for(experiment: str, results_dir: Path, profile: str = "full") -> list[str]:
-    """The commands of the steps of ``profile`` that produce ``experiment``'s runs."""
-    return [s.command(results_dir) for s in plan(profile) if s.experiment == experiment]
-
-
 def run_step_subprocess(step: Step, folder: Path) -> int:
     """Run ``step`` with the console script in a child process; returns its exit code."""
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",

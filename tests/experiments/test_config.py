@@ -141,6 +141,17 @@ def test_a_slurm_job_runs_its_repeats_on_the_cpus_allocated_to_it(monkeypatch):
     assert compose_config(["experiment=headline"]).n_jobs == -1
 
 
+@pytest.mark.parametrize("name", ["classifier_accuracy", "model_comparison", "noise_test",
+                                  "regularisation"])
+def test_the_report_runs_use_two_cpus_here_and_their_allocation_under_slurm(name, monkeypatch):
+    """The report's repeated runs set n_jobs 2 for this 2-core machine, but a Slurm job
+    (SLURM_CPUS_PER_TASK) gets its allocation, not 2."""
+    monkeypatch.delenv("SLURM_CPUS_PER_TASK", raising=False)
+    assert compose_config([f"experiment=report/{name}"]).n_jobs == 2
+    monkeypatch.setenv("SLURM_CPUS_PER_TASK", "6")
+    assert compose_config([f"experiment=report/{name}"]).n_jobs == 6
+
+
 def test_enum_fields_compose_override_and_convert_like_their_strings():
     import json
 

@@ -8,7 +8,7 @@ defaults:
   - override /dataset: nuisi
 
 repeats: 100
-n_jobs: 2
+n_jobs: ${oc.decode:${oc.env:SLURM_CPUS_PER_TASK,2}}  # 2 here, the allocated CPUs in a Slurm job
 experiment:
   batch_size: 6
 features:

@@ -1,7 +1,7 @@
 # A Slurm cluster through submitit: -m hydra/launcher=slurm hydra.launcher.partition=NAME.
 # One job per sweep point; each job runs its repeats on the cpus_per_task CPUs Slurm
-# allocates it: n_jobs defaults to SLURM_CPUS_PER_TASK in the job (conf/config.yaml; an
-# experiment config's own n_jobs, e.g. the report's 2, and n_jobs=N on the command line win).
+# allocates it: n_jobs is SLURM_CPUS_PER_TASK in the job (conf/config.yaml and the report's
+# run configs, which use 2 outside Slurm; n_jobs=N on the command line wins).
 defaults:
   - submitit_slurm
 
