@@ -29,7 +29,7 @@ from hsmm_study.experiments import runner
 from hsmm_study.experiments.registry import Experiment
 from hsmm_study.results import RESULT_COLUMNS
 from hsmm_study.study.config import StudyConfig
-from hsmm_study.study.pipeline import StudyResults, analyse, companion_file
+from hsmm_study.study.pipeline import FIGURES, TABLES, StudyResults, analyse, companion_file
 from hsmm_study.study.validation import load_study
 
 logger = logging.getLogger(__name__)
@@ -155,25 +155,6 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
     return table[columns].rename_axis(columns=None).reset_index()
 
 
-#: The tables :func:`hsmm_study.study.pipeline.analyse` writes (see its docstring).
-DESCRIPTIVES_TABLE = "descriptives.csv"
-ANOVA_TABLE = "anova.csv"
-PAIRWISE_TABLE = "pairwise.csv"
-NONPARAMETRIC_TABLE = "nonparametric.csv"
-WOULD_REPEAT_TABLE = "would_repeat.csv"
-WOULD_REPEAT_TESTS_TABLE = "would_repeat_tests.csv"
-DEMOGRAPHICS_TABLE = "demographics.csv"
-EXCLUSIONS_TABLE = "exclusions.csv"
-MIXED_ANOVA_TABLE = "mixed_anova.csv"
-CRONBACH_TABLE = "cronbach_alpha.csv"
-ITEM_MEANS_FIGURE = "item_means.png"
-WOULD_REPEAT_FIGURE = "would_repeat.png"
-LIKERT_FIGURE = "likert.png"
-
 EXPERIMENT = Experiment(
     name="study_analysis", schema=StudyConfig, group="study", run=run, summary=summary,
-    input_files=input_files,
-    tables=(DESCRIPTIVES_TABLE, ANOVA_TABLE, PAIRWISE_TABLE, NONPARAMETRIC_TABLE,
-            WOULD_REPEAT_TABLE, WOULD_REPEAT_TESTS_TABLE, DEMOGRAPHICS_TABLE, EXCLUSIONS_TABLE,
-            MIXED_ANOVA_TABLE, CRONBACH_TABLE),
-    figures=(ITEM_MEANS_FIGURE, WOULD_REPEAT_FIGURE, LIKERT_FIGURE))
+    input_files=input_files, tables=TABLES, figures=FIGURES)

@@ -38,6 +38,29 @@ logger = logging.getLogger(__name__)
 LOG_FILE = "study.log"
 
 
+#: The tables :func:`analyse` writes, each from the :class:`StudyResults` field of its
+#: stem (a table that was not computed is not written).
+DESCRIPTIVES_TABLE = "descriptives.csv"
+ANOVA_TABLE = "anova.csv"
+PAIRWISE_TABLE = "pairwise.csv"
+NONPARAMETRIC_TABLE = "nonparametric.csv"
+WOULD_REPEAT_TABLE = "would_repeat.csv"
+WOULD_REPEAT_TESTS_TABLE = "would_repeat_tests.csv"
+DEMOGRAPHICS_TABLE = "demographics.csv"
+EXCLUSIONS_TABLE = "exclusions.csv"
+MIXED_ANOVA_TABLE = "mixed_anova.csv"
+CRONBACH_TABLE = "cronbach_alpha.csv"
+TABLES = (DESCRIPTIVES_TABLE, ANOVA_TABLE, PAIRWISE_TABLE, NONPARAMETRIC_TABLE,
+          WOULD_REPEAT_TABLE, WOULD_REPEAT_TESTS_TABLE, DEMOGRAPHICS_TABLE, EXCLUSIONS_TABLE,
+          MIXED_ANOVA_TABLE, CRONBACH_TABLE)
+#: The figures :func:`write_figures` draws (the would-repeat one only with its answers,
+#: the Likert one unless switched off).
+ITEM_MEANS_FIGURE = "item_means.png"
+WOULD_REPEAT_FIGURE = "would_repeat.png"
+LIKERT_FIGURE = "likert.png"
+FIGURES = (ITEM_MEANS_FIGURE, WOULD_REPEAT_FIGURE, LIKERT_FIGURE)
+
+
 @dataclass
 class StudyResults:
     """Every table of one analysis (None where the input or the option was absent)."""
@@ -55,11 +78,9 @@ class StudyResults:
     files: list[Path] = field(default_factory=list)
 
     def tables(self) -> dict[str, pd.DataFrame]:
-        """File stem -> table, for the tables that were computed."""
-        names = ("descriptives", "anova", "pairwise", "nonparametric", "would_repeat",
-                 "would_repeat_tests", "demographics", "exclusions", "mixed_anova",
-                 "cronbach_alpha")
-        return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
+        """File name (:data:`TABLES`) -> table, for the tables that were computed."""
+        computed = {name: getattr(self, Path(name).stem) for name in TABLES}
+        return {name: table for name, table in computed.items() if table is not None}
 
 
 def compute(study: StudyData, *, scales: Mapping[str, Sequence[str]] | None = None,
@@ -108,16 +129,16 @@ def write_figures(study: StudyData, results: StudyResults, output_dir: Path, *,
     plot_study.plot_item_means(results.descriptives, results.pairwise,
                                conditions=study.conditions, alpha=alpha,
                                scale=(study.scale_min, study.scale_max), ax=axes[0, 0])
-    written += save_figure(fig, output_dir / "item_means", formats=("png",))
+    written += save_figure(fig, output_dir / Path(ITEM_MEANS_FIGURE).stem, formats=("png",))
     if results.would_repeat is not None:
         fig, axes = new_figure(figsize=(4.0, 4.0))
         plot_study.plot_would_repeat(results.would_repeat, ax=axes[0, 0])
-        written += save_figure(fig, output_dir / "would_repeat", formats=("png",))
+        written += save_figure(fig, output_dir / Path(WOULD_REPEAT_FIGURE).stem, formats=("png",))
     if likert:
         fig, axes = new_figure(figsize=(7.0, 0.35 * n_items * len(study.conditions) + 1.5))
         plot_study.plot_likert_stacked(study.ratings, study.scale_min, study.scale_max,
                                        conditions=study.conditions, ax=axes[0, 0])
-        written += save_figure(fig, output_dir / "likert", formats=("png",))
+        written += save_figure(fig, output_dir / Path(LIKERT_FIGURE).stem, formats=("png",))
     return written
 
 
@@ -133,11 +154,11 @@ def analyse(study: StudyData, output_dir: str | Path, *,
     results = compute(study, scales=scales, mixed_between=mixed_between,
                       anova_ss_type=anova_ss_type)
     for name, table in results.tables().items():
-        results.files.append(atomic_write_csv(table, output_dir / f"{name}.csv"))
+        results.files.append(atomic_write_csv(table, output_dir / name))
     if study.repeat is None:
-        logger.info("no would-repeat answers: would_repeat.csv not written")
+        logger.info("no would-repeat answers: %s not written", WOULD_REPEAT_TABLE)
     if study.participants is None:
-        logger.info("no participants.csv: demographics.csv not written")
+        logger.info("no participants.csv: %s not written", DEMOGRAPHICS_TABLE)
     results.files.extend(write_figures(study, results, output_dir, alpha=alpha, likert=likert))
     logger.info("repeated-measures ANOVA per item (n=%d participants):\n%s",
                 len(study.participant_ids), results.anova.to_string(index=False))

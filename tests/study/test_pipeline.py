@@ -64,6 +64,19 @@ def test_analyse_writes_every_table_and_figure(study_dir, tmp_path):
     assert (pd.read_csv(out / "descriptives.csv")["n"] == 8).all()
 
 
+def test_the_study_file_names_are_the_result_tables_and_the_experiments_entry():
+    """One list of the study's tables: one file per StudyResults table, and the experiment
+    entry (and so the report) names the same files."""
+    import dataclasses
+
+    from hsmm_study.study import pipeline
+
+    tables = [f.name for f in dataclasses.fields(pipeline.StudyResults) if f.name != "files"]
+    assert sorted(Path(name).stem for name in pipeline.TABLES) == sorted(tables)
+    assert study_analysis.EXPERIMENT.tables == pipeline.TABLES
+    assert study_analysis.EXPERIMENT.figures == pipeline.FIGURES
+
+
 def test_without_participants_file_an_excluded_participant_is_an_error(study_dir, tmp_path):
     with pytest.raises(ValueError, match="participant 'P09' has no rating for"):
         analyse_files(study_dir / "ratings.csv", tmp_path)

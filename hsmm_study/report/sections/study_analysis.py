@@ -5,7 +5,15 @@ from __future__ import annotations
 
 import pandas as pd
 
-from hsmm_study.experiments.study_analysis import (
+from hsmm_study.plotting import study as plot_study
+from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
+from hsmm_study.report import paper
+from hsmm_study.report.context import Context, config_value, figure_grid
+from hsmm_study.report.document import Block, Paragraph
+from hsmm_study.report.runs import Run
+from hsmm_study.report.sections import Section
+from hsmm_study.report.sections.data import SIMULATED_SOURCE, study_source
+from hsmm_study.study.pipeline import (
     ANOVA_TABLE,
     DEMOGRAPHICS_TABLE,
     DESCRIPTIVES_TABLE,
@@ -15,14 +23,6 @@ from hsmm_study.experiments.study_analysis import (
     WOULD_REPEAT_TABLE,
     WOULD_REPEAT_TESTS_TABLE,
 )
-from hsmm_study.plotting import study as plot_study
-from hsmm_study.plotting.style import MAX_FIGURE_WIDTH, mark_simulated
-from hsmm_study.report import paper
-from hsmm_study.report.context import Context, config_value, figure_grid
-from hsmm_study.report.document import Block, Paragraph
-from hsmm_study.report.runs import Run
-from hsmm_study.report.sections import Section
-from hsmm_study.report.sections.data import SIMULATED_SOURCE, study_source
 
 
 def _study_csv(run: Run, filename: str) -> pd.DataFrame | None:
