@@ -150,6 +150,7 @@ def _run_configured(cfg: DictConfig) -> None:
     # lazily: the experiments load pandas and the models; ``hsmm-study --help`` starts fast
     import pandas as pd
 
+    from hsmm_study.data.loading import dataset_units
     from hsmm_study.experiments.jobs import experiment, run_job, summary_table
     from hsmm_study.results import MANIFEST_FILE, RESULTS_FILE
 
@@ -161,7 +162,9 @@ def _run_configured(cfg: DictConfig) -> None:
         return
     with pd.option_context("display.width", 120, "display.max_rows", 60,
                            "display.float_format", "{:.4g}".format):
-        print(summary_table(experiment(cfg.experiment.name), results).to_string(index=False))
+        unit = dataset_units(cfg.dataset) if cfg.get("dataset") is not None else ""
+        table = summary_table(experiment(cfg.experiment.name), results, unit)
+        print(table.to_string(index=False))
     print(f"\n{cfg.experiment.name}: results in {output_dir / RESULTS_FILE}, "
           f"manifest in {output_dir / MANIFEST_FILE}")
 

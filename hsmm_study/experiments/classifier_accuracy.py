@@ -209,7 +209,7 @@ def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_
     style.save_figure(fig, output_dir / CONFUSION_FIGURE)
 
 
-def summary(results: pd.DataFrame) -> pd.DataFrame:
+def summary(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
     """Overall accuracy (%) per classifier (rows) and observed fraction (columns)."""
     acc = results[(results["metric"] == "accuracy") & (results["interaction"] == "overall")]
     table = acc.pivot_table(index="classifier", columns="fraction", values="value",
@@ -217,7 +217,7 @@ def summary(results: pd.DataFrame) -> pd.DataFrame:
     return table.reset_index()
 
 
-def headline(results: pd.DataFrame) -> list[dict]:
+def headline(results: pd.DataFrame, unit: str = "") -> list[dict]:
     """Overall accuracy (%) per classifier and observed fraction."""
     acc = results[(results["metric"] == "accuracy") & (results["interaction"] == "overall")]
     return [{"experiment": "classifier_accuracy",

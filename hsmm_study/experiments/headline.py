@@ -57,11 +57,11 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     return pd.concat(tables, ignore_index=True, sort=False)
 
 
-def summary(results: pd.DataFrame) -> pd.DataFrame:
-    """One line per experiment's headline number."""
+def summary(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
+    """One line per experiment's headline number (``unit``: the dataset's)."""
     rows = []
     for name, block in results.groupby("experiment", sort=False):
-        rows.extend(_part(name).headline(block))
+        rows.extend(_part(name).headline(block, unit))
     return pd.DataFrame(rows)
 
 

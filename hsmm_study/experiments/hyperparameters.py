@@ -101,7 +101,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     return results
 
 
-def summary(results: pd.DataFrame) -> pd.DataFrame:
+def summary(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
     """Configured and data-selected states per interaction."""
     keep = ["n_states", "reg", "best_n_states_bic", "best_n_states_heldout"]
     table = results[results["metric"].isin(keep) & results["n_states"].isna()]

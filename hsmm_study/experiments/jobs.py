@@ -47,10 +47,11 @@ def _comparable(config: dict) -> dict:
     return {k: v for k, v in config.items() if k not in SPEED_ONLY_KEYS}
 
 
-def summary_table(entry: Experiment, results: pd.DataFrame) -> pd.DataFrame:
-    """The experiment's own ``summary(results)`` or the mean/SD/count per metric."""
+def summary_table(entry: Experiment, results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
+    """The experiment's own ``summary(results, unit)`` (``unit``: the dataset's, for its
+    labels) or the mean/SD/count per metric."""
     if entry.summary is not None:
-        return entry.summary(results)
+        return entry.summary(results, unit)
     return (
         results.groupby("metric", sort=False)["value"]
         .agg(["mean", "std", "count"])

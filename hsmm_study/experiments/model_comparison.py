@@ -181,16 +181,17 @@ def _figure(table: pd.DataFrame, output_dir: Path, cfg) -> None:
     style.save_figure(fig, output_dir / FIGURE)
 
 
-def headline(results: pd.DataFrame) -> list[dict]:
+def headline(results: pd.DataFrame, unit: str = "") -> list[dict]:
     """Mean position MSE per approach over interactions and repeats, and per approach its
     mean difference from ``hsmm`` (average over interactions) with the 95 % CI and the
-    corrected resampled t-test's p."""
+    corrected resampled t-test's p; ``unit`` is the dataset's (the MSE's is its square)."""
     table = results[results["metric"] == "mse_position"]
-    rows = [{"experiment": "model_comparison", "quantity": f"{approach}: position MSE (m²)",
+    quantity = f"position MSE{style.unit_suffix(unit, 2)}"
+    rows = [{"experiment": "model_comparison", "quantity": f"{approach}: {quantity}",
              "value": float(block["value"].mean())}
             for approach, block in table.groupby("approach", sort=False)]
     return rows + stats.headline_differences(statistics(table, alpha=0.05),
-                                             "model_comparison", "position MSE (m²)")
+                                             "model_comparison", quantity)
 
 
 #: The printed summary: mean position MSE per approach and interaction.

@@ -136,7 +136,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     return results
 
 
-def summary(results: pd.DataFrame) -> pd.DataFrame:
+def summary(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
     """Per state (temporal order): mean duration and self-transition."""
     table = results[results["metric"].isin(["mean_duration_frames", "self_transition"])]
     return table.pivot_table(index="rank", columns="metric", values="value").reset_index()

@@ -133,14 +133,15 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     return results
 
 
-def headline(results: pd.DataFrame) -> list[dict]:
+def headline(results: pd.DataFrame, unit: str = "") -> list[dict]:
     """Position MSE of HSMM and HMM (average over interactions), the HMM's mean difference
     from the HSMM with its 95 % CI, the corrected resampled t-test's p and Welch's p."""
     table = statistics(results, alpha=0.05)
     avg = table[(table["interaction"] == "average") & (table["metric"] == "mse_position")]
-    rows = [{"experiment": "noise_test", "quantity": f"{r.approach}: position MSE (m²)",
+    quantity = f"position MSE{style.unit_suffix(unit, 2)}"
+    rows = [{"experiment": "noise_test", "quantity": f"{r.approach}: {quantity}",
              "value": float(r.mean)} for r in avg.itertuples()]
-    return rows + stats.headline_differences(table, "noise_test", "position MSE (m²)")
+    return rows + stats.headline_differences(table, "noise_test", quantity)
 
 
 #: The printed summary: mean position MSE per approach (model kind) and interaction.

@@ -27,12 +27,14 @@ class Experiment:
     ``schema`` is the dataclass of its ``experiment`` node or, when ``group`` is set, of the
     config group ``group`` that holds its settings (its ``experiment`` node then holds only
     the name). ``run(cfg, output_dir) -> DataFrame`` writes its tables and figures into
-    ``output_dir`` and returns the tidy results; ``summary(results) -> DataFrame`` is what the
-    CLI prints (default: mean/SD/count per model and metric); ``headline(results) ->
-    list[dict]`` its rows in the headline job; ``input_files(cfg) -> list[Path]`` the files it
-    reads besides the dataset's (fingerprinted in the manifest). ``tables``/``figures``: the
-    file names it writes into its folder (a figure also as PDF; ``{...}`` in a name stands for
-    a part it fills in, e.g. ``placement_{metric}.png``); ``repeated``: its ``repeats`` draw
+    ``output_dir`` and returns the tidy results; ``summary(results, unit) -> DataFrame`` is
+    what the CLI prints (default: mean/SD/count per model and metric); ``headline(results,
+    unit) -> list[dict]`` its rows in the headline job (``unit``: the dataset's,
+    :func:`~hsmm_study.data.loading.dataset_units`, for labels); ``input_files(cfg) ->
+    list[Path]`` the files it reads besides the dataset's (fingerprinted in the manifest).
+    ``tables``/``figures``: the file names it writes into its folder (a figure also as PDF;
+    ``{...}`` in a name stands for a part it fills in, e.g. ``placement_{metric}.png``);
+    ``repeated``: its ``repeats`` draw
     random training batches.
     """
 

@@ -136,7 +136,7 @@ def statistics(results: pd.DataFrame, against: float | None = None,
                                   keys=("interaction", "model_kind", "metric"))
 
 
-def summary(results: pd.DataFrame) -> pd.DataFrame:
+def summary(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
     """Mean MSE and jaggedness per reg over interactions and repeats."""
     keep = results[results["metric"].isin(["mse_position", "jaggedness", "jaggedness_truth"])]
     return keep.pivot_table(index="reg", columns="metric", values="value",

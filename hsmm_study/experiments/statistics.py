@@ -357,7 +357,7 @@ def wilson_interval(proportion, n, confidence: float = CONFIDENCE) -> tuple[floa
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def mean_mse_per_approach(results: pd.DataFrame) -> pd.DataFrame:
+def mean_mse_per_approach(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
     """Mean position MSE per approach (rows) and interaction (columns): the printed summary."""
     table = results[results["metric"] == "mse_position"]
     return table.pivot_table(index="approach", columns="interaction", values="value",

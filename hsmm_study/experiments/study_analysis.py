@@ -146,7 +146,7 @@ def run(cfg, output_dir: Path) -> pd.DataFrame:
     return tidy_results(results, _run_id(cfg), int(cfg.get("seed", 0) or 0))
 
 
-def summary(results: pd.DataFrame) -> pd.DataFrame:
+def summary(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
     """The ANOVA table (one row per item) from the tidy results, for the CLI to print."""
     anova = results[results["analysis"] == "rm_anova"]
     table = anova.pivot_table(index="item", columns="metric", values="value", sort=False)

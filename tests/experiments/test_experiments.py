@@ -275,8 +275,12 @@ def test_headline_runs_its_experiments_into_sub_folders(tiny_config, tmp_path):
     results = headline.run(cfg, tmp_path)
     assert set(results["experiment"]) == {"classifier_accuracy", "noise_test"}
     assert (tmp_path / "noise_test" / "statistics.csv").is_file()
-    lines = headline.summary(results)
+    lines = headline.summary(results, "m")
     assert {"experiment", "quantity", "value"} <= set(lines.columns)
+    # the labels follow the dataset's unit: a tidy file in millimetres reads mm²
+    in_mm = headline.summary(results, "mm")["quantity"]
+    assert in_mm.str.contains("mm²").sum() == lines["quantity"].str.contains("m²").sum() > 0
+    assert not in_mm.str.contains(r"\(m²\)").any()
     hsmm = lines[lines["quantity"] == "hsmm: position MSE (m²)"]["value"].iloc[0]
     expected = results[(results["experiment"] == "noise_test") & (results["approach"] == "hsmm")
                        & (results["metric"] == "mse_position")]["value"].mean()

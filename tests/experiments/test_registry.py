@@ -115,5 +115,5 @@ def test_summary_table_uses_the_entry_summary_or_the_mean_per_metric():
     plain = Experiment(name="plain", schema=_Settings, run=lambda cfg, out: results)
     table = jobs.summary_table(plain, results)
     assert table["mean"].tolist() == [2.0, 5.0] and table["count"].tolist() == [2, 1]
-    own = Experiment(name="own", schema=_Settings, run=plain.run, summary=lambda r: r.head(1))
+    own = Experiment(name="own", schema=_Settings, run=plain.run, summary=lambda r, unit: r.head(1))
     assert jobs.summary_table(own, results).equals(results.head(1))
