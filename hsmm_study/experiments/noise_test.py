@@ -9,8 +9,8 @@ steps). The paired comparison of the HMM with the HSMM (same batch and noise per
 corrected resampled t-test with the mean difference and its 95 % CI, Welch's t beside it;
 :mod:`hsmm_study.experiments.statistics`; and the sign-flip test over test demos from
 ``demo_errors.csv``, each test demo's own MSE) per interaction and averaged goes to
-``statistics.csv`` whichever way it comes out; ``noise_test.png`` shows the bars and an
-example prediction of both models against the ground truth.
+``statistics.csv`` whichever way it comes out; ``noise_test.png`` shows the bars,
+``noise_test_example.png`` an example prediction of both models against the ground truth.
 """
 
 from __future__ import annotations
@@ -43,6 +43,8 @@ STATISTICS_TABLE = "statistics.csv"
 DEMO_ERRORS_TABLE = "demo_errors.csv"
 #: The bars and an example prediction.
 FIGURE = "noise_test.png"
+#: One test demonstration's follower predicted by both models against the recorded one.
+EXAMPLE_FIGURE = "noise_test_example.png"
 
 MODELS = ("hsmm", "hmm")
 
@@ -121,15 +123,17 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 
     unit = dataset_units(cfg.dataset)
     example = outputs[0][2]
-    fig, axes = style.new_figure(2, 1, figsize=(style.MAX_FIGURE_WIDTH, 7.5))
+    fig, axes = style.new_figure(figsize=(style.MAX_FIGURE_WIDTH, 4.2))
     plot_noise_test(table, ax=axes[0, 0], unit=unit)
+    style.save_figure(fig, output_dir / FIGURE)
+    fig, axes = style.new_figure(figsize=(style.MAX_FIGURE_WIDTH, 3.8))
     dim = int(obs.follower_position_dims[0])
     plot_prediction(example["truth"], {k: example[k] for k in MODELS}, dim=dim,
-                    rate_hz=dataset.rate_hz, ax=axes[1, 0],
+                    rate_hz=dataset.rate_hz, ax=axes[0, 0],
                     ylabel=f"{obs.follower_columns[dim]}{style.unit_suffix(unit)}",
                     dim_names=[obs.follower_columns[dim]])
-    axes[1, 0].set_title(f"{style.label(example['interaction'])}: first test demo, repeat 0")
-    style.save_figure(fig, output_dir / FIGURE)
+    axes[0, 0].set_title(f"{style.label(example['interaction'])}: first test demo, repeat 0")
+    style.save_figure(fig, output_dir / EXAMPLE_FIGURE)
     return results
 
 
@@ -150,4 +154,5 @@ summary = stats.mean_mse_per_approach
 
 EXPERIMENT = Experiment(
     name="noise_test", schema=NoiseTestConfig, run=run, summary=summary, headline=headline,
-    tables=(STATISTICS_TABLE, DEMO_ERRORS_TABLE), figures=(FIGURE,), repeated=True)
+    tables=(STATISTICS_TABLE, DEMO_ERRORS_TABLE), figures=(FIGURE, EXAMPLE_FIGURE),
+    repeated=True)

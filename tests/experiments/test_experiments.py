@@ -200,6 +200,7 @@ def test_noise_test_compares_hsmm_and_hmm_with_a_t_test(tiny_config, tmp_path):
     np.testing.assert_allclose([row["t_welch"], row["p_welch"]],
                                [expected.statistic, expected.pvalue], rtol=1e-10)
     assert (tmp_path / "noise_test.png").stat().st_size > 0
+    assert (tmp_path / "noise_test_example.png").stat().st_size > 0
 
 
 def test_replace_leader_keeps_the_follower_and_draws_noise_with_the_given_moments():

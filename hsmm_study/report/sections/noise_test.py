@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from hsmm_study.experiments.noise_test import FIGURE, STATISTICS_TABLE
+from hsmm_study.experiments.noise_test import EXAMPLE_FIGURE, STATISTICS_TABLE
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_noise_test
 from hsmm_study.report import claims, paper
@@ -48,11 +48,11 @@ def noise_test_figures(ctx: Context) -> list[Block]:
                              "says where the HMM is significantly better or worse than the "
                              f"HSMM (p < {alpha:g}) and by how much; with only timing to go "
                              "on, the paper expects the HSMM lower"))
-    copied = ctx.copy_figure(runs[0], FIGURE, "noise_test_example",
-                             "Noise test as drawn by the run, with an example below the bars: "
-                             "one test demonstration's follower position predicted by both "
-                             "models (colours) against the recorded one (black, dashed); "
-                             "look at which model follows the recorded timing")
+    copied = ctx.copy_figure(runs[0], EXAMPLE_FIGURE, "noise_test_example",
+                             "Noise test, an example drawn by the run: one test "
+                             "demonstration's follower position predicted by both models "
+                             "(colours) against the recorded one (black, dashed); look at "
+                             "which model follows the recorded timing")
     if copied is not None:
         blocks.append(copied)
     blocks.extend(_noise_test_ablation(ctx, all_runs))
