@@ -222,19 +222,22 @@ def shown_scale(fig, column_px: float = COLUMN_PX, dpi: float = DPI) -> float:
     return shown_px / (width_in * CSS_PX_PER_INCH)
 
 
-def figure_texts(fig):
-    """Every visible, non-empty text of ``fig`` after a layout pass (tick labels included)."""
+def figure_texts(fig, laid_out: bool = False):
+    """Every visible, non-empty text of ``fig`` after a layout pass (tick labels included;
+    ``laid_out``: the figure was just drawn, no second pass)."""
     from matplotlib.text import Text
 
-    fig.draw_without_rendering()
+    if not laid_out:
+        fig.draw_without_rendering()
     return [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()
             and not (t.axes is not None and not t.axes.get_visible())]
 
 
-def smallest_shown_text(fig, column_px: float = COLUMN_PX, dpi: float = DPI) -> ShownText:
+def smallest_shown_text(fig, column_px: float = COLUMN_PX, dpi: float = DPI,
+                        laid_out: bool = False) -> ShownText:
     """The smallest text of ``fig`` at the size a reader sees it in a ``column_px`` column
     (:func:`shown_scale`); ValueError for a figure without text."""
-    texts = figure_texts(fig)
+    texts = figure_texts(fig, laid_out)
     if not texts:
         raise ValueError("the figure has no text to measure")
     smallest = min(texts, key=lambda t: t.get_fontsize())
@@ -243,9 +246,11 @@ def smallest_shown_text(fig, column_px: float = COLUMN_PX, dpi: float = DPI) -> 
     return ShownText(size * scale, size, smallest.get_text(), scale)
 
 
-def legends_over_data(fig) -> list[str]:
-    """The legends of ``fig`` (their first label) whose box overlaps an axes' data area."""
-    fig.draw_without_rendering()
+def legends_over_data(fig, laid_out: bool = False) -> list[str]:
+    """The legends of ``fig`` (their first label) whose box overlaps an axes' data area
+    (``laid_out``: the figure was just drawn, no layout pass)."""
+    if not laid_out:
+        fig.draw_without_rendering()
     renderer = fig.canvas.get_renderer() if hasattr(fig.canvas, "get_renderer") else None
     found = []
     for ax in fig.axes:
@@ -321,27 +326,47 @@ def axis_labels(fig) -> list[str]:
             for text in (ax.get_xlabel(), ax.get_ylabel()) if text.strip()]
 
 
-def figure_facts(fig) -> dict[str, str]:
-    """The PNG text chunks of ``fig`` (:data:`FACT_KEYS`)."""
-    smallest = smallest_shown_text(fig) if figure_texts(fig) else None
+def figure_facts(fig, laid_out: bool = False) -> dict[str, str]:
+    """The PNG text chunks of ``fig`` (:data:`FACT_KEYS`); ``laid_out``: the figure was just
+    drawn (by ``savefig``), so its layout is reused instead of computed again."""
+    if not laid_out:
+        fig.draw_without_rendering()
+    smallest = (smallest_shown_text(fig, laid_out=True)
+                if figure_texts(fig, laid_out=True) else None)
     facts = {
         "min_font_pt": f"{smallest.font_points:g}" if smallest else "",
         "min_font_text": smallest.text if smallest else "",
         "axis_labels": "\n".join(axis_labels(fig)),
         "simulated": "yes" if is_simulated(fig) else "no",
-        "legends_over_data": "\n".join(legends_over_data(fig)),
+        "legends_over_data": "\n".join(legends_over_data(fig, laid_out=True)),
         "legend_colours": "\n".join(f"{k}={v}" for k, v in legend_colours(fig).items()),
     }
     return {FACT_KEYS[k]: v for k, v in facts.items()}
 
 
-def figure_metadata(fmt: str, fig=None) -> dict | None:
+def figure_metadata(fmt: str) -> dict | None:
     """Metadata for ``savefig`` that keeps a figure file byte-identical between runs (a
-    PDF otherwise records its creation time); a PNG of ``fig`` also gets its
-    :func:`figure_facts`."""
-    if fmt == "pdf":
-        return {"CreationDate": None}
-    return figure_facts(fig) if fmt == "png" and fig is not None else None
+    PDF otherwise records its creation time)."""
+    return {"CreationDate": None} if fmt == "pdf" else None
+
+
+def png_with_text(png: bytes, chunks: dict[str, str]) -> bytes:
+    """``png`` with a text chunk per ``chunks`` item before its image data (``tEXt`` when
+    the text is Latin-1, else UTF-8 ``iTXt``), where readers find them without decoding the
+    image; the image data are untouched."""
+    import struct
+    import zlib
+
+    end = png.index(b"IDAT") - 4  # the first IDAT chunk's length field
+    added = []
+    for key, value in chunks.items():
+        try:
+            kind, data = b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1")
+        except UnicodeEncodeError:
+            kind, data = b"iTXt", key.encode("latin-1") + b"\0\0\0\0\0" + value.encode()
+        added.append(struct.pack(">I", len(data)) + kind + data
+                     + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    return png[:end] + b"".join(added) + png[end:]
 
 
 class FigureFacts(NamedTuple):
@@ -386,8 +411,8 @@ def png_figure_facts(path: Path) -> FigureFacts:
 
 
 def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
-    """Write ``fig`` to ``stem.png`` (with its :func:`figure_facts`) and ``stem.pdf``
-    (atomically); returns the paths."""
+    """Write ``fig`` to ``stem.png`` (with its :func:`figure_facts`, taken from the layout
+    of that one draw) and ``stem.pdf`` (atomically); returns the paths."""
     import matplotlib
 
     stem = Path(stem)
@@ -395,8 +420,11 @@ def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
     with matplotlib.rc_context(RC_PARAMS):
         for fmt in formats:
             buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=figure_metadata(fmt, fig))
-            written.append(atomic_write_bytes(stem.with_suffix(f".{fmt}"), buffer.getvalue()))
+            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=figure_metadata(fmt))
+            data = buffer.getvalue()
+            if fmt == "png":
+                data = png_with_text(data, figure_facts(fig, laid_out=True))
+            written.append(atomic_write_bytes(stem.with_suffix(f".{fmt}"), data))
     return written
 
 

@@ -99,6 +99,32 @@ def test_saved_png_carries_its_facts_and_they_read_back(tmp_path):
     assert again.read_bytes() == png.read_bytes()
 
 
+def test_facts_from_the_saving_draw_equal_a_fresh_layout_and_leave_the_pixels(tmp_path):
+    """save_figure takes the facts from the layout of its own PNG draw (no extra pass):
+    they must equal those of a fresh layout pass, Unicode (iTXt) included, and the image
+    must be savefig's pixel for pixel."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    fig, axes = style.new_figure(figsize=(6.0, 3.0))
+    axes[0, 0].plot([0, 1], [0, 1], label="hsmm −12 % better")  # U+2212: not Latin-1
+    axes[0, 0].legend(loc="upper left")  # over the data
+    axes[0, 0].set_xlabel("time (s)")
+    png, _pdf = style.save_figure(fig, tmp_path / "f")
+    facts = style.png_figure_facts(png)
+    fresh = style.figure_facts(fig)
+    assert facts.legends_over_data == ("hsmm −12 % better",)
+    assert fresh[style.FACT_KEYS["legends_over_data"]] == "hsmm −12 % better"
+    assert fresh[style.FACT_KEYS["min_font_pt"]] == f"{facts.min_font_pt:g}"
+    assert fresh[style.FACT_KEYS["axis_labels"]].split("\n") == list(facts.axis_labels)
+    plain = io.BytesIO()
+    fig.savefig(plain, format="png", dpi=style.DPI)
+    with Image.open(png) as saved, Image.open(plain) as reference:
+        np.testing.assert_array_equal(np.asarray(saved), np.asarray(reference))
+
+
 def test_a_png_without_facts_is_named(tmp_path):
     from PIL import Image
 
