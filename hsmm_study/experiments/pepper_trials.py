@@ -486,8 +486,16 @@ PLACEMENT_FIGURE = "placement_{metric}.png"
 FRAME_STRIP_FIGURE = "frame_strip_{controller}.png"
 HAND_DISTANCE_FIGURE = "hand_distance.png"
 
+def printed_summary(results: pd.DataFrame, unit: str = "") -> pd.DataFrame:
+    """What the CLI prints: the key metrics' means per placement x interaction x
+    controller (:func:`hsmm_study.sim.statistics.summary`; the metrics carry their own
+    units)."""
+    return summary(results)
+
+
 EXPERIMENT = Experiment(
-    name="pepper_trials", schema=PepperTrialsConfig, group="sim", run=run, summary=summary,
+    name="pepper_trials", schema=PepperTrialsConfig, group="sim", run=run,
+    summary=printed_summary,
     tables=(DERIVATION_TABLE, CANDIDATES_TABLE, REACH_TABLE, SUMMARY_TABLE,
             PLACEMENT_TESTS_TABLE, CLIPPING_TABLE, HAND_DISTANCE_TABLE),
     figures=(REACH_FIGURE, HAND_DISTANCE_FIGURE, PLACEMENT_FIGURE, FRAME_STRIP_FIGURE))

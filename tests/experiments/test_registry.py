@@ -117,3 +117,19 @@ def test_summary_table_uses_the_entry_summary_or_the_mean_per_metric():
     assert table["mean"].tolist() == [2.0, 5.0] and table["count"].tolist() == [2, 1]
     own = Experiment(name="own", schema=_Settings, run=plain.run, summary=lambda r, unit: r.head(1))
     assert jobs.summary_table(own, results).equals(results.head(1))
+
+
+def test_every_summary_and_headline_takes_the_unit_second():
+    """The CLI calls summary(results, unit) and the headline job headline(results, unit):
+    every registered experiment's callables name ``unit`` as their second parameter (a
+    reused function with another second parameter would get the unit there)."""
+    import inspect
+
+    from hsmm_study.experiments.registry import experiments
+
+    for name, entry in experiments().items():
+        for what in ("summary", "headline"):
+            fn = getattr(entry, what)
+            if fn is not None:
+                params = list(inspect.signature(fn).parameters)
+                assert params[1:2] == ["unit"], (name, what, params)

@@ -61,6 +61,18 @@ def test_every_controller_runs_on_every_test_demo_at_both_heights(outcome):
 
 
 @pytest.mark.slow
+def test_the_cli_summary_of_a_run_is_its_key_metrics(outcome):
+    """The CLI prints summary_table(entry, results, unit): the entry's summary takes the
+    dataset's unit as its second argument (a summary taking metrics there failed)."""
+    from hsmm_study.experiments.jobs import summary_table
+
+    results, _ = outcome
+    table = summary_table(pepper_trials.EXPERIMENT, results, "m")
+    assert len(table) == results.groupby(["height_offset", "interaction", "controller"]).ngroups
+    assert {"controller", "interaction", "n_demos"} <= set(table.columns)
+
+
+@pytest.mark.slow
 def test_tables_and_figures_are_written(outcome):
     results, out = outcome
     summary = pd.read_csv(out / "summary.csv")
