@@ -7,7 +7,8 @@ frames, 12 dims); the well-fitted sequence is its first training sequence, the b
 fitted one the first sequence of the same generator with another seed (other
 frequencies and phases: a sequence from another source, as in wrong-class scoring).
 Times are the best of ``--repeats`` calls of each, alternately; the script also prints
-which pass certified the badly fitted score and its difference from the log-space one.
+whether the badly fitted score needed the log-space forward, and the badly fitted
+sequence's log-space, upper-bound and scaled forward kernels alone.
 """
 
 import argparse
@@ -56,10 +57,15 @@ def run(repeats):
     args = (log_b, *bounds, np.array([0]), exactness.safe_log(p.initial_probs),
             exactness.safe_log(p.transition_matrix), dc.log_hazard, dc.log_continuation,
             dc.lo, dc.hi)
-    scaled = (log_b, *bounds, p.initial_probs, np.ascontiguousarray(p.transition_matrix),
-              dc.hazard, dc.continuation, dc.lo, dc.hi)
+    A = np.ascontiguousarray(p.transition_matrix)
+    scaled = (log_b, *bounds, p.initial_probs, A, dc.hazard, dc.continuation, dc.lo, dc.hi)
+    lower_log_c = _kernels.hsmm_forward(*scaled)[1]
+    upper = (log_b, *bounds, np.array([0]), p.initial_probs, A, *dc.upper_pair, dc.lo, dc.hi,
+             lower_log_c, exactness.EXACT_RTOL)  # as inference runs it (it stops early)
     print(f"  badly fitted kernels: log-space forward "
           f"{1e3 * _best_time(lambda: _kernels.hsmm_forward_log(*args), repeats):.3f} ms, "
+          f"upper-bound pass "
+          f"{1e3 * _best_time(lambda: _kernels.hsmm_forward_up(*upper), repeats):.3f} ms, "
           f"scaled {1e3 * _best_time(lambda: _kernels.hsmm_forward(*scaled), repeats):.3f} ms")
 
 

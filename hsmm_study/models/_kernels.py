@@ -193,11 +193,12 @@ def _emit(pred_mass, log_b_row, out_row):
 @njit(inline="always")
 def _mul_up(a, b):
     """``a * b``, or ``_TINY`` where the product of two nonzero factors falls below it: an
-    upper bound of the exact product of two upper bounds (exact zeros stay zero)."""
+    upper bound of the exact product of two upper bounds (exact zeros stay zero, NaN
+    stays NaN). Without branches (the factors are never negative), so that the loops
+    vectorise."""
     v = a * b
-    if v < _TINY and a != 0.0 and b != 0.0:
-        v = _TINY
-    return v
+    lift = _TINY if (a > 0.0) & (b > 0.0) else 0.0
+    return lift if v < lift else v
 
 
 @njit(inline="always")
@@ -419,6 +420,9 @@ def _reach(hi_k, first, elapsed):
     return min(hi_k, elapsed + 1) if first else hi_k
 
 
+#: rows between the upper-bound pass's checks against the scaled pass (_hsmm_forward)
+_CHECK_ROWS = 16
+
 #: a shortened sum still covers whole multiples of this many terms (the vectorised
 #: reductions' accumulators are at most 4 x 8 wide), so each nonzero term lands in the
 #: accumulator it did with the full bounds and every sum rounds as before
@@ -482,10 +486,17 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
 
 @njit(inline="always")
 def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends, seqs, pi,
-                  A, hazard, ratio, lo, hi):
+                  A, hazard, ratio, lo, hi, lower_log_c, tol):
     """Explicit-duration forward over ``seqs`` (:func:`_hsmm_rows`): filtered state probs
     (T, K), log C (T,), scaled emissions (T, K), segment start and end masses (T, K), all
-    scaled by the forward normalisers, and per sequence the bound."""
+    scaled by the forward normalisers, and per sequence the bound.
+
+    With a finite ``tol`` (the upper-bound pass), a sequence runs ``_CHECK_ROWS`` rows at a
+    time and stops at the first row whose prefix log-likelihood (its normalisers plus the
+    log of its filtered mass) exceeds ``lower_log_c``'s by more than ``2 tol``: it cannot be
+    certified any more (``exactness.upper_certifies`` asks for ``tol`` at every row; the
+    margin keeps the two decisions the same whatever their rounding), so its bound is set
+    to ``inf`` and its later rows stay zero."""
     T, K = log_b.shape
     D = hazard.shape[1]
     probs = np.zeros((T, K))
@@ -499,9 +510,29 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
-        _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts[s], ends[s], True,
-                   q, scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi,
-                   mass, hm)
+        if not tol < np.inf:
+            _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts[s], ends[s],
+                       True, q, scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard,
+                       ratio, lo, hi, mass, hm)
+            continue
+        excess = 0.0
+        for t in range(starts[s], ends[s], _CHECK_ROWS):
+            stop = min(t + _CHECK_ROWS, ends[s])
+            _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
+                       t == starts[s], q, scaled_b, start, end, probs, log_c, gap, s, pi, A,
+                       hazard, ratio, lo, hi, mass, hm)
+            lost = False
+            for u in range(t, stop):
+                excess += log_c[u] - lower_log_c[u]
+                total = 0.0
+                for k in range(K):
+                    total += probs[u, k]
+                if not excess + np.log(total) <= 2.0 * tol:
+                    lost = True
+                    break
+            if lost:
+                gap[s] = np.inf
+                break
     return probs, log_c, scaled_b, start, end, gap
 
 
@@ -649,16 +680,20 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
     return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
-                         np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi)
+                         np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
+                         np.empty(0), np.inf)
 
 
 @njit(cache=True, fastmath=_FLAGS)
-def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi):
+def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c,
+                    tol):
     """:func:`hsmm_forward` over ``seqs`` in the upper-bound arithmetic (``hazard`` and
     ``ratio`` raised to at least ``_TINY`` where nonzero): every output times the
-    product of its normalisers bounds the exact quantity from above."""
+    product of its normalisers bounds the exact quantity from above. A sequence stops
+    (its bound ``inf``) once its prefix likelihood exceeds that of ``lower_log_c`` (the
+    scaled pass's normalisers) by more than ``2 tol`` (``tol = inf``: never)."""
     return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _emit_up, 0.0, log_b,
-                         starts, ends, seqs, pi, A, hazard, ratio, lo, hi)
+                         starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
 
 
 @njit(cache=True)
@@ -668,7 +703,7 @@ def hsmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A, log_h, log_r, lo,
     (T, K) of :func:`hsmm_forward`."""
     probs, log_c, lsb, ls, le, _ = _hsmm_forward(
         _log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, starts,
-        ends, seqs, log_pi, log_A, log_h, log_r, lo, hi)
+        ends, seqs, log_pi, log_A, log_h, log_r, lo, hi, np.empty(0), np.inf)
     return probs, log_c, lsb, ls, le
 
 

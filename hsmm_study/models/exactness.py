@@ -197,7 +197,8 @@ def hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> HSMMFo
     if redo.any():
         seqs = np.flatnonzero(redo)
         upper = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, np.ascontiguousarray(pi),
-                                         A, *dc.upper_pair, dc.lo, dc.hi)
+                                         A, *dc.upper_pair, dc.lo, dc.hi, fwd.log_c,
+                                         EXACT_RTOL)
         final = None
         if not censor_final_segment:
             final = (fwd.end[ends - 1].sum(axis=1), upper[4][ends - 1].sum(axis=1))

@@ -425,7 +425,7 @@ def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
         low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard, dc.continuation,
                                     dc.lo, dc.hi)
         up = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, pi, A, *dc.upper_pair,
-                                      dc.lo, dc.hi)
+                                      dc.lo, dc.hi, low[1], np.inf)
     else:
         low = _kernels.hmm_forward(log_b, starts, ends, pi, A)
         up = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A)
@@ -437,3 +437,35 @@ def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
             with np.errstate(divide="ignore"):
                 upper = up[1][t0:t + 1].sum() + np.log(up[0][t].sum())
             assert lower <= exact + 1e-9 and exact <= upper + 1e-9, (t, lower, exact, upper)
+
+
+def test_the_upper_pass_stops_early_with_the_same_decisions():
+    # the upper-bound pass stops a sequence at its first row that exceeds the scaled
+    # pass's prefix likelihood by more than 2 EXACT_RTOL; certification (which asks for
+    # EXACT_RTOL at every row of the full pass) decides the same, and a stopped sequence
+    # keeps zero rows after its stop
+    from hsmm_study.models import _kernels
+    from tests.models.test_exact_extremes import CASES
+
+    problems = [FAMILIES["cycle_hsmm"](np.random.default_rng(seed)) for seed in range(16)]
+    problems += [(*CASES[name](np.random.default_rng(0)), None) for name in sorted(CASES)]
+    stopped = 0
+    for params, X, lengths in problems:
+        log_b = inf.log_emission(params, X)
+        starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
+        seqs = np.arange(starts.size)
+        pi, A = params.initial_probs, np.ascontiguousarray(params.transition_matrix)
+        dc = exactness.duration_constants(params.duration_logpmf)
+        low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard, dc.continuation,
+                                    dc.lo, dc.hi)[1]
+        args = (log_b, starts, ends, seqs, pi, A, *dc.upper_pair, dc.lo, dc.hi, low)
+        full = _kernels.hsmm_forward_up(*args, np.inf)
+        early = _kernels.hsmm_forward_up(*args, exactness.EXACT_RTOL)
+        np.testing.assert_array_equal(exactness.upper_certifies(low, early, starts, ends, seqs),
+                                      exactness.upper_certifies(low, full, starts, ends, seqs))
+        for s in np.flatnonzero(early[-1] == np.inf):
+            rows = np.flatnonzero(early[1][starts[s]:ends[s]] == 0.0)
+            if np.isfinite(full[-1][s]) and rows.size:
+                stopped += 1
+                assert np.all(early[0][starts[s] + rows[0]:ends[s]] == 0.0)
+    assert stopped >= 3
