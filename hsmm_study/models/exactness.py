@@ -26,6 +26,7 @@ kernels' result per sequence and recomputes the uncertified sequences in log spa
 
 import functools
 import math
+import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -40,7 +41,8 @@ _LOG_DBL_MIN = math.log(np.finfo(float).tiny)
 
 class DurationConstants:
     """A log-pmf's hazard and continuation (linear, for the scaled kernels; in log space
-    on first use, for the exact kernels) and its support ``lo``/``hi``."""
+    on first use, for the exact kernels) and its support ``lo``/``hi``. Shared by the calls
+    that reuse them (:func:`params_duration_constants`): nothing writes to them."""
 
     def __init__(self, logpmf: np.ndarray):
         self.logpmf = logpmf
@@ -74,6 +76,19 @@ class DurationConstants:
 def duration_constants(duration_logpmf) -> DurationConstants:
     """:class:`DurationConstants` of a (K, max_duration) log-pmf."""
     return DurationConstants(np.ascontiguousarray(duration_logpmf, dtype=float))
+
+
+_PARAMS_CONSTANTS = weakref.WeakKeyDictionary()
+
+
+def params_duration_constants(params) -> DurationConstants:
+    """:func:`duration_constants` of an ``HSMMParams``, computed once per params object (its
+    arrays are read-only), so that repeated scores and filters of one model reuse its
+    hazards, their logs and the upper-bound pair."""
+    dc = _PARAMS_CONSTANTS.get(params)
+    if dc is None:
+        dc = _PARAMS_CONSTANTS[params] = duration_constants(params.duration_logpmf)
+    return dc
 
 
 def log_likelihood_per_sequence(log_c: np.ndarray, starts: np.ndarray) -> np.ndarray:

@@ -27,7 +27,11 @@ import numpy as np
 
 from hsmm_study.models import _kernels, exactness
 from hsmm_study.models.durations import duration_support, log_survival
-from hsmm_study.models.exactness import duration_constants, log_likelihood_per_sequence, safe_log
+from hsmm_study.models.exactness import (
+    log_likelihood_per_sequence,
+    params_duration_constants,
+    safe_log,
+)
 from hsmm_study.models.gaussian import cholesky, log_density
 from hsmm_study.models.params import HSMMParams, check_params
 
@@ -186,7 +190,7 @@ def forward(params, log_emission, lengths=None, censor_final_segment=True) -> Fo
     A = np.ascontiguousarray(params.transition_matrix)
     if hsmm:
         fwd = exactness.hsmm_forward(log_b, starts, ends, params.initial_probs, A,
-                                     duration_constants(params.duration_logpmf),
+                                     params_duration_constants(params),
                                      censor_final_segment)
         probs, log_c, log_z = fwd.probs, fwd.log_c, fwd.log_z
     else:
@@ -318,7 +322,7 @@ def filter_init(params) -> FilterState:
     k = params.n_states
     log_pi, log_A = safe_log(params.initial_probs), safe_log(params.transition_matrix)
     if hsmm:
-        dc = duration_constants(params.duration_logpmf)
+        dc = params_duration_constants(params)
         return FilterState(np.full((k, params.max_duration), -np.inf), 0.0, 0,
                            dc.log_hazard, dc.log_continuation, (dc.lo, dc.hi), log_pi, log_A)
     empty = np.zeros((0, 0))

@@ -316,3 +316,21 @@ def test_underflow_fallback_when_the_closest_state_is_unreachable(kind):
     state = inf.filter_init(params)
     state, probs, increment = inf.filter_step(params, state, log_b[0])
     np.testing.assert_allclose(increment, log_b[0, 0], rtol=1e-12)
+
+
+def test_duration_constants_are_computed_once_per_params_object():
+    # score() and the filters reuse one model's hazards (and, once computed, their logs
+    # and the upper-bound pair) instead of recomputing them per call
+    from hsmm_study.models import exactness
+    from tests.models.helpers import left_to_right_hsmm
+
+    params = left_to_right_hsmm()
+    dc = exactness.params_duration_constants(params)
+    assert exactness.params_duration_constants(params) is dc
+    other = params.marginal([0])  # another params object: its own constants
+    assert exactness.params_duration_constants(other) is not dc
+    fresh = exactness.duration_constants(params.duration_logpmf)
+    for name in ("hazard", "continuation", "lo", "hi", "log_hazard", "log_continuation"):
+        np.testing.assert_array_equal(getattr(dc, name), getattr(fresh, name))
+    state = inf.filter_init(params)
+    assert state.log_hazard is dc.log_hazard
