@@ -345,11 +345,32 @@ def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b,
             alpha[t, k] = mul(pred[k], scaled_b[t, k])
 
 
+#: rows between the upper-bound passes' checks against the scaled pass (:func:`_exceeds`)
+_CHECK_ROWS = 16
+
+
 @njit(inline="always")
-def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A):
+def _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol):
+    """The upper-bound pass's check over rows ``t … stop-1``: ``(excess, lost)``, the running
+    sum of ``log_c - lower_log_c`` and whether some row's prefix log-likelihood (that sum
+    plus the log of its filtered mass ``probs``) exceeds the lower one by more than
+    ``2 tol`` (``exactness.upper_certifies`` asks for ``tol`` at every row; the margin keeps
+    the two decisions the same whatever their rounding)."""
+    for u in range(t, stop):
+        excess += log_c[u] - lower_log_c[u]
+        total = 0.0
+        for k in range(probs.shape[1]):
+            total += probs[u, k]
+        if not excess + np.log(total) <= 2.0 * tol:
+            return excess, True
+    return excess, False
+
+
+@njit(inline="always")
+def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
     """HMM forward over ``seqs``: forward variable (T, K), log C (T,), scaled emissions
     (T, K), per sequence the bound of :func:`_hmm_rows`; rows of the other sequences are
-    ``zero``."""
+    ``zero``. A finite ``tol`` stops a sequence as in :func:`_hsmm_forward`."""
     T, K = log_b.shape
     alpha = np.full((T, K), zero)
     log_c = np.zeros(T)
@@ -358,8 +379,19 @@ def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A):
     gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
-        _hmm_rows(mul, vecmat, emit, log_b, starts[s], ends[s], True, alpha, scaled_b, log_c,
-                  gap, s, pi, A, pred)
+        if not tol < np.inf:
+            _hmm_rows(mul, vecmat, emit, log_b, starts[s], ends[s], True, alpha, scaled_b,
+                      log_c, gap, s, pi, A, pred)
+            continue
+        excess = 0.0
+        for t in range(starts[s], ends[s], _CHECK_ROWS):
+            stop = min(t + _CHECK_ROWS, ends[s])
+            _hmm_rows(mul, vecmat, emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
+                      log_c, gap, s, pi, A, pred)
+            excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
+            if lost:
+                gap[s] = np.inf
+                break
     return alpha, log_c, scaled_b, gap
 
 
@@ -419,9 +451,6 @@ def _reach(hi_k, first, elapsed):
     vectorised rounding stays as it was)."""
     return min(hi_k, elapsed + 1) if first else hi_k
 
-
-#: rows between the upper-bound pass's checks against the scaled pass (_hsmm_forward)
-_CHECK_ROWS = 16
 
 #: a shortened sum still covers whole multiples of this many terms (the vectorised
 #: reductions' accumulators are at most 4 x 8 wide), so each nonzero term lands in the
@@ -492,11 +521,9 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     scaled by the forward normalisers, and per sequence the bound.
 
     With a finite ``tol`` (the upper-bound pass), a sequence runs ``_CHECK_ROWS`` rows at a
-    time and stops at the first row whose prefix log-likelihood (its normalisers plus the
-    log of its filtered mass) exceeds ``lower_log_c``'s by more than ``2 tol``: it cannot be
-    certified any more (``exactness.upper_certifies`` asks for ``tol`` at every row; the
-    margin keeps the two decisions the same whatever their rounding), so its bound is set
-    to ``inf`` and its later rows stay zero."""
+    time and stops at the first row whose prefix log-likelihood exceeds ``lower_log_c``'s
+    by more than ``2 tol`` (:func:`_exceeds`): it cannot be certified any more, so its
+    bound is set to ``inf`` and its later rows stay zero."""
     T, K = log_b.shape
     D = hazard.shape[1]
     probs = np.zeros((T, K))
@@ -521,15 +548,7 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
             _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
                        t == starts[s], q, scaled_b, start, end, probs, log_c, gap, s, pi, A,
                        hazard, ratio, lo, hi, mass, hm)
-            lost = False
-            for u in range(t, stop):
-                excess += log_c[u] - lower_log_c[u]
-                total = 0.0
-                for k in range(K):
-                    total += probs[u, k]
-                if not excess + np.log(total) <= 2.0 * tol:
-                    lost = True
-                    break
+            excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
             if lost:
                 gap[s] = np.inf
                 break
@@ -624,14 +643,15 @@ def hmm_forward(log_b, starts, ends, pi, A):
     """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
     sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
     return _hmm_forward(_mul, _vecmat, _emit, 0.0, log_b, starts, ends,
-                        np.arange(starts.shape[0]), pi, A)
+                        np.arange(starts.shape[0]), pi, A, np.empty(0), np.inf)
 
 
 @njit(cache=True)
-def hmm_forward_up(log_b, starts, ends, seqs, pi, A):
+def hmm_forward_up(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
     """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
-    :func:`hsmm_forward_up`)."""
-    return _hmm_forward(_mul_up, _vecmat_up, _emit_up, 0.0, log_b, starts, ends, seqs, pi, A)
+    :func:`hsmm_forward_up`, also for the early stop)."""
+    return _hmm_forward(_mul_up, _vecmat_up, _emit_up, 0.0, log_b, starts, ends, seqs, pi, A,
+                        lower_log_c, tol)
 
 
 @njit(cache=True)
@@ -639,7 +659,7 @@ def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
     (T, K) and the log scaled emissions (T, K)."""
     la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _log_emit, -np.inf, log_b,
-                                     starts, ends, seqs, log_pi, log_A)
+                                     starts, ends, seqs, log_pi, log_A, np.empty(0), np.inf)
     return np.exp(la), log_c, la, lsb
 
 

@@ -235,7 +235,7 @@ def hmm_forward(log_b, starts, ends, initial_probs, A, forward_only=False):
     redo = needs_log_space(gap, starts, ends, 0.0, K * (K + 2))
     if forward_only and redo.any():
         seqs = np.flatnonzero(redo)
-        upper = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A)
+        upper = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A, log_c, EXACT_RTOL)
         redo[seqs] = ~upper_certifies(log_c, upper, starts, ends, seqs)
     if not redo.any():
         return probs, log_c, scaled_b, None

@@ -428,7 +428,7 @@ def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
                                       dc.lo, dc.hi, low[1], np.inf)
     else:
         low = _kernels.hmm_forward(log_b, starts, ends, pi, A)
-        up = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A)
+        up = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A, low[1], np.inf)
     for t0, t1 in zip(starts, ends, strict=True):
         for t in range(t0, t1):
             exact = (enumerate_hsmm(params, log_b[t0:t + 1]) if isinstance(params, HSMMParams)
