@@ -447,25 +447,38 @@ def test_the_upper_pass_stops_early_with_the_same_decisions():
     from hsmm_study.models import _kernels
     from tests.models.test_exact_extremes import CASES
 
-    problems = [FAMILIES["cycle_hsmm"](np.random.default_rng(seed)) for seed in range(16)]
+    problems = [FAMILIES[name](np.random.default_rng(seed)) for seed in range(16)
+                for name in ("cycle_hsmm", "reveal_hmm")]
     problems += [(*CASES[name](np.random.default_rng(0)), None) for name in sorted(CASES)]
-    stopped = 0
+    for seed in range(4):  # the HMM's reveal at frame 5 of 60, then its last state
+        params = FAMILIES["reveal_hmm"](np.random.default_rng(seed))[0]
+        problems.append((params, np.r_[np.zeros(5), np.full(55, params.means[2, 0])][:, None],
+                         [60]))
+    stopped = {HSMMParams: 0, HMMParams: 0}
     for params, X, lengths in problems:
         log_b = inf.log_emission(params, X)
         starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
         seqs = np.arange(starts.size)
         pi, A = params.initial_probs, np.ascontiguousarray(params.transition_matrix)
-        dc = exactness.duration_constants(params.duration_logpmf)
-        low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard, dc.continuation,
-                                    dc.lo, dc.hi)[1]
-        args = (log_b, starts, ends, seqs, pi, A, *dc.upper_pair, dc.lo, dc.hi, low)
-        full = _kernels.hsmm_forward_up(*args, np.inf)
-        early = _kernels.hsmm_forward_up(*args, exactness.EXACT_RTOL)
+        if isinstance(params, HSMMParams):
+            dc = exactness.duration_constants(params.duration_logpmf)
+            low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard,
+                                        dc.continuation, dc.lo, dc.hi)[1]
+            args = (log_b, starts, ends, seqs, pi, A, *dc.upper_pair, dc.lo, dc.hi, low)
+            upper = _kernels.hsmm_forward_up
+        else:
+            low = _kernels.hmm_forward(log_b, starts, ends, pi, A)[1]
+            args = (log_b, starts, ends, seqs, pi, A, low)
+            upper = _kernels.hmm_forward_up
+        full = upper(*args, np.inf)
+        early = upper(*args, exactness.EXACT_RTOL)
         np.testing.assert_array_equal(exactness.upper_certifies(low, early, starts, ends, seqs),
                                       exactness.upper_certifies(low, full, starts, ends, seqs))
         for s in np.flatnonzero(early[-1] == np.inf):
-            rows = np.flatnonzero(early[1][starts[s]:ends[s]] == 0.0)
-            if np.isfinite(full[-1][s]) and rows.size:
-                stopped += 1
-                assert np.all(early[0][starts[s] + rows[0]:ends[s]] == 0.0)
-    assert stopped >= 3
+            t0, t1 = starts[s], ends[s]
+            cut = np.flatnonzero((early[1][t0:t1] == 0.0) & (full[1][t0:t1] != 0.0))
+            if cut.size:  # stopped before its end: nothing computed after the stop
+                stopped[type(params)] += 1
+                assert np.all(early[0][t0 + cut[0]:t1] == 0.0)
+                assert np.all(early[1][t0 + cut[0]:t1] == 0.0)
+    assert stopped[HSMMParams] >= 3 and stopped[HMMParams] >= 1, stopped
