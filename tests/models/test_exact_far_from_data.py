@@ -407,28 +407,34 @@ def _scaled_gap(params, log_b):
     return fwd.gap, starts, ends
 
 
-@pytest.mark.parametrize("seed", range(16))
-@pytest.mark.parametrize("family", sorted(FAMILIES))
-def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
-    # the certificate's premise: the scaled pass bounds every prefix likelihood from
-    # below, the upper-bound pass from above, on the cases where the scaled pass loses
-    # hundreds of nats
+def _scaled_and_upper(params, log_b, starts, ends, tols):
+    """The scaled forward's outputs and the upper-bound pass's for each early-stop ``tol``."""
     from hsmm_study.models import _kernels
 
-    params, X, lengths = FAMILIES[family](np.random.default_rng(seed))
-    log_b = inf.log_emission(params, X)
-    starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
     seqs = np.arange(starts.size)
     pi, A = params.initial_probs, np.ascontiguousarray(params.transition_matrix)
     if isinstance(params, HSMMParams):
         dc = exactness.duration_constants(params.duration_logpmf)
         low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard, dc.continuation,
                                     dc.lo, dc.hi)
-        up = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, pi, A, *dc.upper_pair,
-                                      dc.lo, dc.hi, low[1], np.inf)
-    else:
-        low = _kernels.hmm_forward(log_b, starts, ends, pi, A)
-        up = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A, low[1], np.inf)
+        return low, [_kernels.hsmm_forward_up(log_b, starts, ends, seqs, pi, A,
+                                              *dc.upper_pair, dc.lo, dc.hi, low[1], tol)
+                     for tol in tols]
+    low = _kernels.hmm_forward(log_b, starts, ends, pi, A)
+    return low, [_kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A, low[1], tol)
+                 for tol in tols]
+
+
+@pytest.mark.parametrize("seed", range(16))
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
+    # the certificate's premise: the scaled pass bounds every prefix likelihood from
+    # below, the upper-bound pass from above, on the cases where the scaled pass loses
+    # hundreds of nats
+    params, X, lengths = FAMILIES[family](np.random.default_rng(seed))
+    log_b = inf.log_emission(params, X)
+    starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
+    low, (up,) = _scaled_and_upper(params, log_b, starts, ends, (np.inf,))
     for t0, t1 in zip(starts, ends, strict=True):
         for t in range(t0, t1):
             exact = (enumerate_hsmm(params, log_b[t0:t + 1]) if isinstance(params, HSMMParams)
@@ -444,7 +450,6 @@ def test_the_upper_pass_stops_early_with_the_same_decisions():
     # pass's prefix likelihood by more than 2 EXACT_RTOL; certification (which asks for
     # EXACT_RTOL at every row of the full pass) decides the same, and a stopped sequence
     # keeps zero rows after its stop
-    from hsmm_study.models import _kernels
     from tests.models.test_exact_extremes import CASES
 
     problems = [FAMILIES[name](np.random.default_rng(seed)) for seed in range(16)
@@ -459,19 +464,9 @@ def test_the_upper_pass_stops_early_with_the_same_decisions():
         log_b = inf.log_emission(params, X)
         starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
         seqs = np.arange(starts.size)
-        pi, A = params.initial_probs, np.ascontiguousarray(params.transition_matrix)
-        if isinstance(params, HSMMParams):
-            dc = exactness.duration_constants(params.duration_logpmf)
-            low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard,
-                                        dc.continuation, dc.lo, dc.hi)[1]
-            args = (log_b, starts, ends, seqs, pi, A, *dc.upper_pair, dc.lo, dc.hi, low)
-            upper = _kernels.hsmm_forward_up
-        else:
-            low = _kernels.hmm_forward(log_b, starts, ends, pi, A)[1]
-            args = (log_b, starts, ends, seqs, pi, A, low)
-            upper = _kernels.hmm_forward_up
-        full = upper(*args, np.inf)
-        early = upper(*args, exactness.EXACT_RTOL)
+        scaled, (full, early) = _scaled_and_upper(params, log_b, starts, ends,
+                                                  (np.inf, exactness.EXACT_RTOL))
+        low = scaled[1]
         np.testing.assert_array_equal(exactness.upper_certifies(low, early, starts, ends, seqs),
                                       exactness.upper_certifies(low, full, starts, ends, seqs))
         for s in np.flatnonzero(early[-1] == np.inf):
