@@ -407,28 +407,34 @@ def _scaled_gap(params, log_b):
     return fwd.gap, starts, ends
 
 
-@pytest.mark.parametrize("seed", range(16))
-@pytest.mark.parametrize("family", sorted(FAMILIES))
-def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
-    # the certificate's premise: the scaled pass bounds every prefix likelihood from
-    # below, the upper-bound pass from above, on the cases where the scaled pass loses
-    # hundreds of nats
+def _scaled_and_upper(params, log_b, starts, ends, tols):
+    """The scaled forward's outputs and the upper-bound pass's for each early-stop ``tol``."""
     from hsmm_study.models import _kernels
 
-    params, X, lengths = FAMILIES[family](np.random.default_rng(seed))
-    log_b = inf.log_emission(params, X)
-    starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
     seqs = np.arange(starts.size)
     pi, A = params.initial_probs, np.ascontiguousarray(params.transition_matrix)
     if isinstance(params, HSMMParams):
         dc = exactness.duration_constants(params.duration_logpmf)
         low = _kernels.hsmm_forward(log_b, starts, ends, pi, A, dc.hazard, dc.continuation,
                                     dc.lo, dc.hi)
-        up = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, pi, A, *dc.upper_pair,
-                                      dc.lo, dc.hi)
-    else:
-        low = _kernels.hmm_forward(log_b, starts, ends, pi, A)
-        up = _kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A)
+        return low, [_kernels.hsmm_forward_up(log_b, starts, ends, seqs, pi, A,
+                                              *dc.upper_pair, dc.lo, dc.hi, low[1], tol)
+                     for tol in tols]
+    low = _kernels.hmm_forward(log_b, starts, ends, pi, A)
+    return low, [_kernels.hmm_forward_up(log_b, starts, ends, seqs, pi, A, low[1], tol)
+                 for tol in tols]
+
+
+@pytest.mark.parametrize("seed", range(16))
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
+    # the certificate's premise: the scaled pass bounds every prefix likelihood from
+    # below, the upper-bound pass from above, on the cases where the scaled pass loses
+    # hundreds of nats
+    params, X, lengths = FAMILIES[family](np.random.default_rng(seed))
+    log_b = inf.log_emission(params, X)
+    starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
+    low, (up,) = _scaled_and_upper(params, log_b, starts, ends, (np.inf,))
     for t0, t1 in zip(starts, ends, strict=True):
         for t in range(t0, t1):
             exact = (enumerate_hsmm(params, log_b[t0:t + 1]) if isinstance(params, HSMMParams)
@@ -437,3 +443,37 @@ def test_upper_and_scaled_passes_bracket_the_exact_likelihood(family, seed):
             with np.errstate(divide="ignore"):
                 upper = up[1][t0:t + 1].sum() + np.log(up[0][t].sum())
             assert lower <= exact + 1e-9 and exact <= upper + 1e-9, (t, lower, exact, upper)
+
+
+def test_the_upper_pass_stops_early_with_the_same_decisions():
+    # the upper-bound pass stops a sequence at its first row that exceeds the scaled
+    # pass's prefix likelihood by more than 2 EXACT_RTOL; certification (which asks for
+    # EXACT_RTOL at every row of the full pass) decides the same, and a stopped sequence
+    # keeps zero rows after its stop
+    from tests.models.test_exact_extremes import CASES
+
+    problems = [FAMILIES[name](np.random.default_rng(seed)) for seed in range(16)
+                for name in ("cycle_hsmm", "reveal_hmm")]
+    problems += [(*CASES[name](np.random.default_rng(0)), None) for name in sorted(CASES)]
+    for seed in range(4):  # the HMM's reveal at frame 5 of 60, then its last state
+        params = FAMILIES["reveal_hmm"](np.random.default_rng(seed))[0]
+        problems.append((params, np.r_[np.zeros(5), np.full(55, params.means[2, 0])][:, None],
+                         [60]))
+    stopped = {HSMMParams: 0, HMMParams: 0}
+    for params, X, lengths in problems:
+        log_b = inf.log_emission(params, X)
+        starts, ends = inf.sequence_bounds(lengths, log_b.shape[0])
+        seqs = np.arange(starts.size)
+        scaled, (full, early) = _scaled_and_upper(params, log_b, starts, ends,
+                                                  (np.inf, exactness.EXACT_RTOL))
+        low = scaled[1]
+        np.testing.assert_array_equal(exactness.upper_certifies(low, early, starts, ends, seqs),
+                                      exactness.upper_certifies(low, full, starts, ends, seqs))
+        for s in np.flatnonzero(early[-1] == np.inf):
+            t0, t1 = starts[s], ends[s]
+            cut = np.flatnonzero((early[1][t0:t1] == 0.0) & (full[1][t0:t1] != 0.0))
+            if cut.size:  # stopped before its end: nothing computed after the stop
+                stopped[type(params)] += 1
+                assert np.all(early[0][t0 + cut[0]:t1] == 0.0)
+                assert np.all(early[1][t0 + cut[0]:t1] == 0.0)
+    assert stopped[HSMMParams] >= 3 and stopped[HMMParams] >= 1, stopped
