@@ -75,7 +75,7 @@ class DurationConstants:
 
 def duration_constants(duration_logpmf) -> DurationConstants:
     """:class:`DurationConstants` of a (K, max_duration) log-pmf."""
-    return DurationConstants(np.ascontiguousarray(duration_logpmf, dtype=float))
+    return DurationConstants(read_only(duration_logpmf))
 
 
 _PARAMS_CONSTANTS = weakref.WeakKeyDictionary()
@@ -126,6 +126,15 @@ def _lse_rows(x: np.ndarray) -> np.ndarray:
 
 
 
+def read_only(a) -> np.ndarray:
+    """``a`` as a read-only C-contiguous float64 array (a view where it already is one): the
+    parameters a kernel gets then have one numba type whether they come from EM (writable
+    arrays) or a fitted model (frozen), so each kernel compiles one signature, not two."""
+    view = np.ascontiguousarray(a, dtype=np.float64).view()
+    view.flags.writeable = False
+    return view
+
+
 class HSMMForward(NamedTuple):
     """The scaled HSMM forward pass of every sequence (rows of uncertified sequences
     replaced by the log-space pass's in :func:`hsmm_forward`)."""
@@ -144,7 +153,7 @@ def hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) ->
     """The scaled HSMM forward of every sequence and which ones its bound leaves
     uncertified (``risky``)."""
     probs, log_c, scaled_b, start, end, gap = _kernels.hsmm_forward(
-        log_b, starts, ends, np.ascontiguousarray(pi), A, dc.hazard, dc.continuation,
+        log_b, starts, ends, read_only(pi), read_only(A), dc.hazard, dc.continuation,
         dc.lo, dc.hi)
     if censor_final_segment:
         log_z = np.zeros(ends.size)
@@ -211,9 +220,9 @@ def hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> HSMMFo
     redo = fwd.risky.copy()
     if redo.any():
         seqs = np.flatnonzero(redo)
-        upper = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, np.ascontiguousarray(pi),
-                                         A, *dc.upper_pair, dc.lo, dc.hi, fwd.log_c,
-                                         EXACT_RTOL)
+        upper = _kernels.hsmm_forward_up(log_b, starts, ends, seqs, read_only(pi),
+                                         read_only(A), *dc.upper_pair, dc.lo, dc.hi,
+                                         fwd.log_c, EXACT_RTOL)
         final = None
         if not censor_final_segment:
             final = (fwd.end[ends - 1].sum(axis=1), upper[4][ends - 1].sum(axis=1))
@@ -229,7 +238,7 @@ def hmm_forward(log_b, starts, ends, initial_probs, A, forward_only=False):
     ``(probs, log_c, scaled_b, redo)``, with ``redo`` the log-space pass or None.
     ``forward_only`` (no backward pass follows) lets the upper-bound pass
     (:func:`upper_certifies`) certify the sequences the forward bound does not."""
-    pi = np.ascontiguousarray(initial_probs)
+    pi, A = read_only(initial_probs), read_only(A)
     probs, log_c, scaled_b, gap = _kernels.hmm_forward(log_b, starts, ends, pi, A)
     K = A.shape[0]
     redo = needs_log_space(gap, starts, ends, 0.0, K * (K + 2))
@@ -251,7 +260,7 @@ def hmm_forward(log_b, starts, ends, initial_probs, A, forward_only=False):
 
 def hmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix):
     """``(gamma, transition counts, scaled backward messages, log_c)``, exact."""
-    A = np.ascontiguousarray(transition_matrix)
+    A = read_only(transition_matrix)
     alpha, log_c, scaled_b, redo = hmm_forward(log_b, starts, ends, initial_probs, A)
     fast = np.arange(starts.size) if redo is None else np.flatnonzero(~redo[0])
     gamma, trans, beta = _kernels.hmm_backward(alpha, scaled_b, starts, ends, fast, A)
@@ -293,7 +302,7 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
     (first order; the backward's own underflows only enter multiplied by the forward's).
     Only the sequences neither bound certifies run in log space.
     """
-    A = np.ascontiguousarray(transition_matrix)
+    A = read_only(transition_matrix)
     dc = duration_constants(duration_logpmf)
     fwd = hsmm_scaled_forward(log_b, starts, ends, initial_probs, A, dc,
                               censor_final_segment)
