@@ -18,6 +18,7 @@ import numba
 import numpy as np
 
 from hsmm_study.models import _kernels, gaussian, inference
+from hsmm_study.models.exactness import read_only
 from hsmm_study.models.gaussian import check_dims
 from hsmm_study.models.params import check_params
 
@@ -152,7 +153,7 @@ class StreamingPredictor:
         self.leader_dims = leader_idx
         self.follower_dims = follower_idx
         self.leader_model = params.marginal(leader_idx)
-        self._means = np.ascontiguousarray(self.leader_model.means)
+        self._means = read_only(self.leader_model.means)  # EM's kernel signature
         self._chol = np.ascontiguousarray(gaussian.cholesky(self.leader_model.covariances))
         cond = gaussian.condition(params.means, params.covariances, leader_idx, follower_idx)
         self._gain = np.ascontiguousarray(cond.gain)
@@ -172,7 +173,7 @@ class StreamingPredictor:
         self, state: StreamingState, leader_row
     ) -> tuple[StreamingState, np.ndarray, np.ndarray]:
         """One leader observation (d_l,) in: ``(new_state, mean (d_f,), cov (d_f, d_f))``."""
-        x = np.asarray(leader_row, dtype=float)
+        x = np.ascontiguousarray(leader_row, dtype=float)  # one kernel signature
         if x.shape != (self.leader_dims.size,):
             raise ValueError(
                 f"leader_row must have shape ({self.leader_dims.size},), found {x.shape}"

@@ -18,6 +18,7 @@ from threadpoolctl import threadpool_limits
 
 from hsmm_study.models import REG_SCALES, REG_SCHEDULES, _kernels, inference
 from hsmm_study.models.estimator import EstimatorMixin
+from hsmm_study.models.exactness import read_only
 from hsmm_study.models.gaussian import cholesky
 
 logger = logging.getLogger(__name__)
@@ -331,7 +332,9 @@ class GaussianEMModel(EstimatorMixin, ABC):
             iteration = 0
             while iteration < budget:
                 chol = cholesky(covariances)
-                log_b = _kernels.gaussian_log_density(X, means, np.ascontiguousarray(chol))
+                # the parameters' types as a fitted model's (one compiled signature)
+                log_b = _kernels.gaussian_log_density(X, read_only(means),
+                                                      np.ascontiguousarray(chol))
                 post = self._e_step(log_b, starts, ends, state)
                 ll = float(post.log_likelihood.sum())
                 if not np.isfinite(ll):

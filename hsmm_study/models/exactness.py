@@ -337,7 +337,7 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
         log_scale = np.where(np.isfinite(fwd.log_z), -fwd.log_z, -np.inf)
         lgamma, lstart, lbstart, ldur, lcens, ltrans = _kernels.hsmm_backward_log(
             lsb, ls, le, starts, ends, seqs, safe_log(A), dc.logpmf,
-            np.ascontiguousarray(log_final), log_scale, dc.lo, dc.hi)
+            read_only(log_final), log_scale, dc.lo, dc.hi)
         rows = _rows(starts, ends, seqs, log_b.shape[0])
         gamma[rows] = lgamma[rows]
         start_probs[rows] = lstart[rows]

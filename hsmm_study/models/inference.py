@@ -30,6 +30,7 @@ from hsmm_study.models.durations import duration_support, log_survival
 from hsmm_study.models.exactness import (
     log_likelihood_per_sequence,
     params_duration_constants,
+    read_only,
     safe_log,
 )
 from hsmm_study.models.gaussian import cholesky, log_density
@@ -291,8 +292,8 @@ def viterbi(params, log_emission, lengths=None, censor_final_segment=True) -> Vi
         logpmf = params.duration_logpmf
         final = log_survival(logpmf) if censor_final_segment else logpmf
         path, best = _kernels.hsmm_viterbi(
-            log_b, starts, ends, log_pi, log_A, np.ascontiguousarray(logpmf),
-            np.ascontiguousarray(final), duration_support(logpmf)[1],
+            log_b, starts, ends, log_pi, log_A, read_only(logpmf), read_only(final),
+            duration_support(logpmf)[1],
         )
     else:
         path, best = _kernels.hmm_viterbi(log_b, starts, ends, log_pi, log_A)
