@@ -98,6 +98,7 @@ def test_a_run_into_a_folder_another_process_writes_exits_2_naming_folder_and_ho
     assert not (folder / R.LOCK_FILE).exists()  # the holder released it
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_a_stale_lock_is_reported_with_how_to_clear_it(tmp_path, monkeypatch, capsys):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
@@ -143,6 +144,7 @@ def test_two_processes_into_one_folder_one_runs_the_other_exits_2_naming_the_loc
     assert not (folder / R.LOCK_FILE).exists()
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_a_complete_folder_vouches_for_every_file_of_its_run(tmp_path, monkeypatch, capsys):
     folder = tmp_path / "run"
     code, _ = run_cli(monkeypatch, capsys, *CHEAP, f"hydra.run.dir={folder}")
@@ -156,6 +158,7 @@ def test_a_complete_folder_vouches_for_every_file_of_its_run(tmp_path, monkeypat
     assert not R.is_complete(folder)
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_a_failing_run_moves_nothing_into_the_folder(tmp_path, monkeypatch, capsys):
     entry = jobs.experiment("model_inspection")
 
@@ -173,6 +176,7 @@ def test_a_failing_run_moves_nothing_into_the_folder(tmp_path, monkeypatch, caps
 
 # ---- 2. inputs changed during the run ----------------------------------------------------
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_an_input_edited_during_the_run_fails_it_and_nothing_is_complete(
         tmp_path, monkeypatch, capsys):
     csv = _tidy_file(tmp_path / "demos.csv")
@@ -195,6 +199,7 @@ def test_an_input_edited_during_the_run_fails_it_and_nothing_is_complete(
     assert not R.is_complete(folder) and not (folder / R.RESULTS_FILE).exists()
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_the_manifest_fingerprints_inputs_before_reading_and_says_git_dirty(
         tmp_path, monkeypatch, capsys):
     csv = _tidy_file(tmp_path / "demos.csv")
@@ -256,6 +261,7 @@ def test_an_override_that_does_not_parse_is_one_error_naming_it(monkeypatch, cap
     assert err[1].startswith("hint: quote it for the shell")
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_a_reserved_column_as_leader_is_a_named_error(tmp_path, monkeypatch, capsys):
     csv = _tidy_file(tmp_path / "demos.csv")
     leader = "[frame," + ",".join(f"leader_right_wrist_{a}" for a in "xyz") + "]"
@@ -285,6 +291,7 @@ def _full_disk_run(tmp_path, monkeypatch, capsys, module, name, full) -> tuple[P
     return folder, _one_error(err)
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_a_full_disk_while_writing_a_figure_is_one_line_and_nothing_complete(
         tmp_path, monkeypatch, capsys):
     from hsmm_study.plotting import style
@@ -296,6 +303,7 @@ def test_a_full_disk_while_writing_a_figure_is_one_line_and_nothing_complete(
     assert not R.is_complete(folder) and _files(folder) == set()
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_a_full_disk_while_writing_the_manifest_is_one_line_and_nothing_complete(
         tmp_path, monkeypatch, capsys):
     folder, line = _full_disk_run(tmp_path, monkeypatch, capsys, R, "atomic_write_text",
@@ -476,6 +484,7 @@ def test_a_submitit_jobs_bad_input_is_one_line(tmp_path):
         "error: config key model.tol must be >= 0, found -1")
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_collect_into_a_full_disk_is_one_line(tmp_path, monkeypatch, capsys):
     sweep = tmp_path / "sweep"
     code, _ = run_cli(monkeypatch, capsys, *CHEAP, f"hydra.run.dir={sweep / 'job'}")

@@ -87,6 +87,7 @@ def test_build_observations_without_resampling_or_velocity(dataset):
         np.testing.assert_array_equal(x, np.hstack([demo.leader[:, 6:9], demo.follower[:, 6:9]]))
 
 
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_build_observations_pepper_angles_and_leader_only(dataset):
     obs = feature_sequences(dataset, FeatureSpec(follower_joints="pepper_angles"))
     assert obs.columns[6:10] == tuple(f"follower_{j}" for j in pepper.RIGHT_ARM_JOINTS)

@@ -30,6 +30,7 @@ def nuisi():
 
 
 @pytest.mark.shared_data
+@pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_nuisi_classification_from_the_leader(nuisi):
     models, _, test, labels = nuisi
     correct = {"majority_vote": 0, "log_likelihood": 0}

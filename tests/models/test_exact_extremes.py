@@ -55,10 +55,14 @@ def _long_durations(rng):
 
 
 CASES = {"apart": _apart, "unreachable": _unreachable, "long_durations": _long_durations}
+#: The long-duration case's oracle costs seconds: in the full suite only (the fast set stays
+#: under 60 s CPU in a fresh clone, issue 19).
+CASE_PARAMS = [pytest.param(name, marks=pytest.mark.slow) if name == "long_durations" else name
+               for name in sorted(CASES)]
 
 
 @pytest.mark.parametrize("censor", [True, False])
-@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("case", CASE_PARAMS)
 def test_extremes_match_the_log_space_oracle(case, censor):
     params, X = CASES[case](np.random.default_rng(0))
     log_b = inf.log_emission(params, X)
@@ -87,7 +91,7 @@ def test_extremes_match_the_log_space_oracle(case, censor):
         np.testing.assert_allclose(state.log_likelihood, filt.log_likelihood[-1], rtol=1e-12)
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("case", CASE_PARAMS)
 def test_the_extremes_defeat_the_scaled_pass_alone(case):
     # the premise: the scaled forward alone is not exact on these cases (its
     # log-likelihood is below the oracle's), so the test above checks the exact paths
