@@ -236,36 +236,35 @@ def git_commit(start: Path | None = None) -> tuple[str, str]:
     return commit, note
 
 
-def git_state(start: Path | None = None) -> tuple[str, str, bool | None]:
+#: The ``git_note`` of a run made from a checkout with uncommitted changes.
+DIRTY_NOTE = "uncommitted changes present"
+
+
+def git_state(start: Path | None = None,
+              exclude: Path | None = None) -> tuple[str, str, bool | None]:
     """:func:`git_commit` and whether tracked files have uncommitted changes (None: unknown,
-    outside a checkout)."""
+    outside a checkout); changes under ``exclude`` (e.g. a report's own folder, which
+    building it rewrites) do not count."""
     folder = Path(start) if start is not None else Path(__file__).resolve().parent
     try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=folder,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=False,
-        )
+        out = subprocess.run(["git", "rev-parse", "HEAD", "--show-toplevel"], cwd=folder,
+                             capture_output=True, text=True, timeout=10, check=False)
     except (OSError, subprocess.SubprocessError) as exc:
         return "unknown", f"git could not be run: {exc}", None
     if out.returncode != 0:
         return "unknown", "the package is not inside a git checkout", None
-    commit = out.stdout.strip()
-    status = subprocess.run(
-        ["git", "status", "--porcelain", "--untracked-files=no"],
-        cwd=folder,
-        capture_output=True,
-        text=True,
-        timeout=10,
-        check=False,
-    )
+    commit, top = out.stdout.split("\n")[:2]
+    args = ["git", "status", "--porcelain", "--untracked-files=no", "--", "."]
+    if exclude is not None:
+        base, skipped = Path(top).resolve(), Path(exclude).resolve()
+        if skipped.is_relative_to(base) and skipped != base:
+            args.append(f":(exclude){skipped.relative_to(base).as_posix()}")
+    status = subprocess.run(args, cwd=top, capture_output=True, text=True, timeout=10,
+                            check=False)
     if status.returncode != 0:
         return commit, "git status failed: the checkout's state is unknown", None
     dirty = bool(status.stdout.strip())
-    return commit, "uncommitted changes present" if dirty else "clean checkout", dirty
+    return commit, DIRTY_NOTE if dirty else "clean checkout", dirty
 
 
 def dependency_versions(names=TRACKED_DISTRIBUTIONS) -> dict[str, str]:

@@ -4,7 +4,6 @@ repository root, that rebuild its runs and the report itself."""
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 import pandas as pd
@@ -14,10 +13,9 @@ from hsmm_study.report.document import Block, Code, Paragraph, format_number
 from hsmm_study.report.runs import Run, shown_path
 from hsmm_study.report.sections.data import data_source
 from hsmm_study.reproduction import REPO_ROOT
-from hsmm_study.results import git_commit
+from hsmm_study.results import DIRTY_NOTE, git_state
 
 #: The ``git_note`` of a manifest written from a checkout with uncommitted changes.
-DIRTY_NOTE = "uncommitted changes present"
 
 
 def run_dirty(manifest: dict) -> bool:
@@ -59,26 +57,9 @@ def plan_commands(results_dir: Path) -> dict[str, str]:
 def checkout_state(root: Path, exclude: Path | None = None) -> dict:
     """``{"commit", "note", "dirty"}`` of the checkout holding ``root``: changes to tracked
     files under ``exclude`` (the report's own folder, which building rewrites) do not
-    count. ``dirty`` is None outside a checkout."""
-    commit, note = git_commit(root)
-    if commit == "unknown":
-        return {"commit": commit, "note": note, "dirty": None}
-    top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=root,
-                         capture_output=True, text=True, timeout=10, check=False)
-    args = ["git", "status", "--porcelain", "--untracked-files=no", "--", "."]
-    if exclude is not None and top.returncode == 0:
-        base = Path(top.stdout.strip()).resolve()
-        folder = Path(exclude).resolve()
-        if folder.is_relative_to(base) and folder != base:
-            args.append(f":(exclude){folder.relative_to(base).as_posix()}")
-    status = subprocess.run(args, cwd=top.stdout.strip() or root, capture_output=True,
-                            text=True, timeout=10, check=False)
-    if status.returncode != 0:
-        return {"commit": commit, "note": f"git status failed: {status.stderr.strip()}",
-                "dirty": None}
-    dirty = bool(status.stdout.strip())
-    return {"commit": commit, "note": DIRTY_NOTE if dirty else "clean checkout",
-            "dirty": dirty}
+    count. ``dirty`` is None outside a checkout (:func:`hsmm_study.results.git_state`)."""
+    commit, note, dirty = git_state(root, exclude)
+    return {"commit": commit, "note": note, "dirty": dirty}
 
 
 def dirty_warning(entries: list[dict]) -> Paragraph | None:
