@@ -89,20 +89,45 @@ def duration_support(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 #: pmf entries below this fraction of their row's maximum are set to zero (GaussianDurations)
 NEGLIGIBLE_PMF = 1e-12
+#: a cut may drop durations whose expected M-step counts total at most this, per state
+#: (what the cut can cost: see :func:`truncate_negligible`)
+NEGLIGIBLE_COUNT = 1e-12
+
+
+def _negligible_tails(candidate: np.ndarray, counts: np.ndarray, budget: float) -> np.ndarray:
+    """The outer runs of ``candidate`` at each end of every row whose ``counts`` total at most
+    ``budget / 2`` per end (suffixes and prefixes: a cut shrinks the support)."""
+    half = 0.5 * budget
+    right = (np.cumsum(~candidate[:, ::-1], axis=1) == 0) & (
+        np.cumsum(counts[:, ::-1], axis=1) <= half)
+    left = (np.cumsum(~candidate, axis=1) == 0) & (np.cumsum(counts, axis=1) <= half)
+    return right[:, ::-1] | left
 
 
 def truncate_negligible(duration_logpmf: np.ndarray, rtol: float = NEGLIGIBLE_PMF,
-                        counts: np.ndarray | None = None) -> np.ndarray:
+                        counts: np.ndarray | None = None,
+                        count_budget: float | None = None) -> np.ndarray:
     """The log-pmf with every entry below ``rtol`` times its row's maximum set to ``-inf``,
-    renormalised (each row keeps at least its maximum). Entries where ``counts`` (the
-    expected duration counts of the M-step, same shape) are positive are never cut: the
-    M-step's objective ``sum_d c_d log p(d)`` would be ``-inf``, and cutting entries
-    without counts and renormalising can only raise it."""
+    renormalised (each row keeps at least its maximum).
+
+    With ``counts`` (the expected duration counts of the M-step, same shape) such an entry
+    is cut only where its count is zero, or where it lies in a tail of the row (every
+    entry from it to the row's end a candidate) whose counts total at most
+    ``count_budget / 2`` (default :data:`NEGLIGIBLE_COUNT`), so each row's cut counts total
+    at most ``count_budget``. What that costs: with ``c`` the total cut count over all
+    rows, the parameters whose posterior gave the counts lose at most ``-log(1 - c)``
+    (about ``c``) nats of log-likelihood by the cut (the posterior probability of the
+    paths with a cut duration is at most their expected number of such segments, and
+    renormalising only raises the others). ``count_budget=0`` never cuts an entry with a
+    positive count (EM's supports then never shrink: an E-step gives positive, if
+    astronomically small, counts everywhere in the previous support)."""
     logpmf = np.array(duration_logpmf, dtype=float)
     peak = logpmf.max(axis=1, keepdims=True)
     cut = logpmf < peak + np.log(rtol)
     if counts is not None:
-        cut &= ~(np.asarray(counts) > 0)
+        counts = np.asarray(counts, dtype=float)
+        budget = NEGLIGIBLE_COUNT if count_budget is None else float(count_budget)
+        cut &= ~(counts > 0) | _negligible_tails(cut, counts, budget)
     logpmf[cut] = -np.inf
     return logpmf - _logsumexp(logpmf, axis=1, keepdims=True)
 
