@@ -15,6 +15,7 @@ support is a property of the fitted pmf: it moves with every M-step.
 
 import logging
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -31,31 +32,120 @@ def _logsumexp(x: np.ndarray, axis=None, keepdims: bool = False) -> np.ndarray:
     return out if keepdims else np.squeeze(out, axis=axis)
 
 
+class _Tables(NamedTuple):
+    pmf: np.ndarray
+    survival: np.ndarray
+    log_survival: np.ndarray
+    hazard: np.ndarray
+    continuation: np.ndarray
+
+
+@njit(cache=True)
+def _logaddexp(x, y):
+    """numpy's ``logaddexp`` (same branches, so the same rounding)."""
+    if x == y:
+        return x + np.log(2.0)
+    tmp = x - y
+    if tmp > 0:
+        return x + np.log1p(np.exp(-tmp))
+    if tmp <= 0:
+        return y + np.log1p(np.exp(tmp))
+    return tmp
+
+
+#: a row with a finite log-pmf entry below this takes the log-space recurrence for its
+#: survival (its linear tail sums would lose entries to underflow)
+_LINEAR_FLOOR = -700.0
+
+
+@njit(cache=True)
+def _tables_kernel(logpmf):
+    """The pmf, survival, log survival, hazard and continuation of a (K, D) log-pmf in one
+    pass over each row's support (beyond ``hi`` the values of a dead state: S = 0, h = 1,
+    r = 0). Survival as tail sums of the pmf, hazard and continuation as their ratios;
+    a row with an entry below ``exp(_LINEAR_FLOOR)`` gets its log survival from the
+    ``logaddexp`` recurrence and the ratios from their logs (exact where linear values
+    underflow)."""
+    K, D = logpmf.shape
+    pmf = np.zeros((K, D))
+    surv = np.zeros((K, D))
+    log_s = np.full((K, D), -np.inf)
+    h = np.ones((K, D))
+    r = np.zeros((K, D))
+    for k in range(K):
+        top = -1
+        linear = True
+        for d in range(D - 1, -1, -1):
+            v = logpmf[k, d]
+            if v > -np.inf:
+                if top < 0:
+                    top = d
+                if v < _LINEAR_FLOOR:
+                    linear = False
+        if linear:
+            acc = 0.0
+            for d in range(top, -1, -1):
+                p = np.exp(logpmf[k, d])
+                pmf[k, d] = p
+                acc += p
+                surv[k, d] = acc
+                log_s[k, d] = np.log(acc)
+            for d in range(top + 1):
+                h[k, d] = min(pmf[k, d] / surv[k, d], 1.0)
+                if d < top:
+                    r[k, d] = min(surv[k, d + 1] / surv[k, d], 1.0)
+            continue
+        acc = -np.inf
+        for d in range(top, -1, -1):
+            acc = _logaddexp(acc, logpmf[k, d])
+            log_s[k, d] = acc
+        for d in range(top + 1):
+            pmf[k, d] = np.exp(logpmf[k, d])
+            surv[k, d] = np.exp(log_s[k, d])
+            h[k, d] = min(np.exp(logpmf[k, d] - log_s[k, d]), 1.0)
+            if d < top:
+                r[k, d] = min(np.exp(log_s[k, d + 1] - log_s[k, d]), 1.0)
+    return pmf, surv, log_s, h, r
+
+
+_TABLES_CACHE: list = [None]  # (the log-pmf, its _Tables): the last one asked for
+
+
+def _tables(duration_logpmf) -> _Tables:
+    """:func:`_tables_kernel` of a log-pmf, remembered for the last log-pmf (compared by
+    value): one EM iteration asks for the tables of one pmf several times (the E-step's
+    hazards and survival, the censored spreading and the M-step). Callers get the
+    remembered arrays: they must not write to them (the public functions return copies)."""
+    logpmf = np.asarray(duration_logpmf, dtype=float)
+    cached = _TABLES_CACHE[0]
+    if (cached is not None and cached[0].shape == logpmf.shape
+            and np.array_equal(cached[0], logpmf)):
+        return cached[1]
+    key = np.array(logpmf, dtype=float, order="C")  # writable, contiguous: one signature
+    if key.ndim != 2:
+        raise ValueError(f"duration_logpmf must be 2-d (K, max_duration), found shape "
+                         f"{key.shape}")
+    tables = _Tables(*_tables_kernel(key))
+    _TABLES_CACHE[0] = (key, tables)
+    return tables
+
+
 def log_survival(duration_logpmf: np.ndarray) -> np.ndarray:
     """``log S_k(d) = log sum_{d' >= d} p_k(d')`` (K, max_duration)."""
-    logpmf = np.asarray(duration_logpmf, dtype=float)
-    with np.errstate(divide="ignore"):
-        return np.logaddexp.accumulate(logpmf[:, ::-1], axis=1)[:, ::-1]
+    return _tables(duration_logpmf).log_survival.copy()
 
 
 def survival(duration_logpmf: np.ndarray) -> np.ndarray:
     """``S_k(d)``, the probability that a segment of state k lasts at least d steps."""
-    return np.exp(log_survival(duration_logpmf))
+    return _tables(duration_logpmf).survival.copy()
 
 
 def hazard(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(h, r)`` with ``h_k(d) = p_k(d) / S_k(d)`` (end now, given d steps so far) and
     ``r_k(d) = S_k(d + 1) / S_k(d)`` (continue); both (K, max_duration), 1 and 0 where
     ``S_k(d) = 0``."""
-    logpmf = np.asarray(duration_logpmf, dtype=float)
-    log_s = log_survival(logpmf)
-    alive = np.isfinite(log_s)
-    h = np.ones_like(logpmf)
-    h[alive] = np.exp(logpmf[alive] - log_s[alive])
-    log_next = np.concatenate([log_s[:, 1:], np.full((logpmf.shape[0], 1), -np.inf)], axis=1)
-    r = np.zeros_like(logpmf)
-    r[alive] = np.exp(log_next[alive] - log_s[alive])
-    return np.minimum(h, 1.0), np.minimum(r, 1.0)
+    tables = _tables(duration_logpmf)
+    return tables.hazard.copy(), tables.continuation.copy()
 
 
 def log_hazard(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -141,10 +231,10 @@ def spread_censored(
     steps at the end of a sequence (still running); their full duration d' >= d is spread
     in proportion to ``p_k(d')``: ``p_k(d') * sum_{d <= d'} c_k(d) / S_k(d)``.
     """
-    logpmf = np.asarray(duration_logpmf, dtype=float)
-    s = survival(logpmf)
+    tables = _tables(duration_logpmf)
+    s = tables.survival
     ratio = np.divide(censored_counts, s, out=np.zeros_like(s), where=s > 0)
-    return np.exp(logpmf) * np.cumsum(ratio, axis=1)
+    return tables.pmf * np.cumsum(ratio, axis=1)
 
 
 def gaussian_logpmf(mean: np.ndarray, std: np.ndarray, max_duration: int) -> np.ndarray:

@@ -126,19 +126,28 @@ def test_complete_final_segments_never_grow_beyond_the_longest_demo():
     assert model.max_duration_ <= max(lengths)
 
 
-def test_truncation_keeps_entries_with_positive_counts():
+def test_truncation_keeps_entries_with_non_negligible_counts():
+    """An entry below 1e-12 of the peak is kept where its count is not negligible (the
+    M-step's objective stays finite there); a tail whose counts total at most
+    NEGLIGIBLE_COUNT is cut; ``count_budget=0`` keeps every positive count."""
     logpmf = dm.gaussian_logpmf([5.0], [1.0], 30)
     counts = np.zeros((1, 30))
-    counts[0, [4, 24]] = [10.0, 1e-30]  # d = 25 is far below 1e-12 of the peak
+    counts[0, [4, 20, 24]] = [10.0, 1e-6, 1e-30]  # d = 21 and 25: far below 1e-12 of the peak
     plain = dm.truncate_negligible(logpmf)
     kept = dm.truncate_negligible(logpmf, counts=counts)
-    assert plain[0, 24] == -np.inf and np.isfinite(kept[0, 24])
-    np.testing.assert_array_equal(np.isfinite(kept), np.isfinite(plain) | (counts > 0))
+    assert plain[0, 20] == -np.inf and np.isfinite(kept[0, 20])
+    assert kept[0, 24] == -np.inf  # in the tail beyond d = 21, whose counts are negligible
+    np.testing.assert_array_equal(np.isfinite(kept[0, :21]),
+                                  np.isfinite(plain[0, :21]) | (counts[0, :21] > 0))
+    assert not np.isfinite(kept[0, 21:]).any()
     np.testing.assert_allclose(np.exp(kept).sum(), 1.0, rtol=1e-12)
+    every = dm.truncate_negligible(logpmf, counts=counts, count_budget=0.0)
+    np.testing.assert_array_equal(np.isfinite(every), np.isfinite(plain) | (counts > 0))
     # the M-step's objective stays finite, and the Gaussian M-step keeps such entries
-    assert np.isfinite(np.sum(counts * np.where(counts > 0, kept, 0.0)))
+    big = counts >= dm.NEGLIGIBLE_COUNT
+    assert np.isfinite(np.sum(counts * np.where(big, kept, 0.0)))
     fitted = dm.GaussianDurations().m_step(counts, logpmf)
-    assert np.all(np.isfinite(fitted[counts > 0]))
+    assert np.all(np.isfinite(fitted[big]))
 
 
 def test_map_m_step_equals_hmmlearn_with_covars_prior():
