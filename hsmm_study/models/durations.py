@@ -297,96 +297,261 @@ def _fit_discretised_normal(counts, start_mean, start_std, min_std, max_duration
         float(min_std), int(max_duration), int(max_iter))
 
 
+#: terms of the normaliser more than this below its largest are skipped (each below 2e-22
+#: of the sum: a row of 10^4 of them moves it by less than 2e-18, within its rounding)
+_EXP_ZERO = -50.0
+
+
 @njit(cache=True)
-def _row_objective(n, t0, t1, a, b, f0, f1):
-    """``n * (t . eta - log sum_d exp(eta . f(d)))`` and the log normaliser."""
+def _features(max_duration):
+    """``u = (d - centre) / scale`` and ``u^2`` for d = 1 … max_duration, and the box
+    ``(b_lo, b_hi)`` of the std range as a function of ``min_std`` (scale^2 / 2 factors)."""
+    centre = 0.5 * (max_duration + 1)
+    scale = max(float(max_duration), 1.0)
+    f0 = np.empty(max_duration)
+    f1 = np.empty(max_duration)
+    for d in range(max_duration):
+        f0[d] = (d + 1 - centre) / scale
+        f1[d] = f0[d] * f0[d]
+    return centre, scale, f0, f1
+
+
+@njit(cache=True)
+def _window(a, b, f0, f1):
+    """``(first, stop, m)``: the range of durations whose ``a u + b u^2`` is within
+    ``-_EXP_ZERO`` of the largest ``m`` over the grid (``b < 0``: the values fall away from
+    the vertex, so the others are negligible terms of the normaliser)."""
+    D = f0.shape[0]
     m = -np.inf
-    for d in range(f0.shape[0]):
+    step = f0[1] - f0[0] if D > 1 else 1.0
+    vertex = -a / (2.0 * b)
+    near = int(min(max(np.floor((vertex - f0[0]) / step), 0.0), D - 1.0))
+    for d in range(max(near - 1, 0), min(near + 3, D)):
         v = a * f0[d] + b * f1[d]
         if v > m:
             m = v
+    first, stop = 0, D
+    width = np.sqrt((-a * a / (4.0 * b) - m - _EXP_ZERO) / -b) / step
+    if np.isfinite(width) and np.isfinite(m):
+        centre = (vertex - f0[0]) / step
+        first = int(min(max(np.floor(centre - width) - 1.0, 0.0), D))
+        stop = int(min(max(np.ceil(centre + width) + 2.0, 0.0), D))
+    else:  # not a proper quadratic: every term
+        for d in range(D):
+            v = a * f0[d] + b * f1[d]
+            if v > m:
+                m = v
+    return first, stop, m
+
+
+@njit(cache=True)
+def _row_objective(n, t0, t1, a, b, f0, f1, moments):
+    """``n * (t . eta - log sum_d exp(eta . f(d)))`` and the log normaliser; ``moments``
+    (5,) gets the family's ``E[u], E[u^2], E[u^2], E[u^3], E[u^4]`` at ``(a, b)`` (the
+    Newton step's mean and covariance of the sufficient statistics) from the same terms."""
+    first, stop, m = _window(a, b, f0, f1)
     acc = 0.0
-    for d in range(f0.shape[0]):
-        acc += np.exp(a * f0[d] + b * f1[d] - m)
+    s0 = 0.0
+    s1 = 0.0
+    s01 = 0.0
+    s11 = 0.0
+    for d in range(first, stop):
+        e = np.exp(a * f0[d] + b * f1[d] - m)
+        acc += e
+        s0 += e * f0[d]
+        s1 += e * f1[d]
+        s01 += e * f0[d] * f1[d]
+        s11 += e * f1[d] * f1[d]
     lse = m + np.log(acc)
+    moments[0] = s0 / acc
+    moments[1] = s1 / acc
+    moments[2] = s1 / acc  # E[u u] = E[u^2]
+    moments[3] = s01 / acc
+    moments[4] = s11 / acc
     return n * (t0 * a + t1 * b - lse), lse
+
+
+@njit(cache=True)
+def _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter):
+    """Projected Newton with backtracking on one row (:func:`_fit_discretised_normal`):
+    the final ``(a, b, lse)``."""
+    moments = np.empty(5)
+    trial_moments = np.empty(5)
+    value, lse = _row_objective(n, t0, t1, a, b, f0, f1, moments)
+    for _ in range(max_iter):
+        m0, m1 = moments[0], moments[1]
+        c00 = moments[2] - m0 * m0 + 1e-12
+        c01 = moments[3] - m0 * m1
+        c11 = moments[4] - m1 * m1 + 1e-12
+        g0 = t0 - m0
+        g1 = t1 - m1
+        det = c00 * c11 - c01 * c01
+        if not det > 0.0:
+            break
+        step0 = (c11 * g0 - c01 * g1) / det
+        step1 = (c00 * g1 - c01 * g0) / det
+        if not (np.isfinite(step0) and np.isfinite(step1)):
+            break
+        if (b <= b_lo * (1 - 1e-12) and step1 < 0) or (b >= b_hi * (1 + 1e-12)
+                                                      and step1 > 0):
+            step0 = g0 / max(c00, 1e-300)
+            step1 = 0.0
+        # Newton decrement: the objective can gain about n * grad.step / 2 at most
+        if not n * (g0 * step0 + g1 * step1) > 1e-15 * max(abs(value), 1.0):
+            break
+        improved = False
+        for _ in range(30):
+            trial_a = a + step0
+            trial_b = min(max(b + step1, b_lo), b_hi)
+            trial_value, trial_lse = _row_objective(n, t0, t1, trial_a, trial_b, f0, f1,
+                                                    trial_moments)
+            if trial_value >= value:
+                improved = trial_value > value
+                a, b, value, lse = trial_a, trial_b, trial_value, trial_lse
+                moments[:] = trial_moments
+                break
+            step0 *= 0.5
+            step1 *= 0.5
+        if not (improved and max(abs(step0), abs(step1)) >= 1e-10):
+            break
+    return a, b, lse
+
+
+@njit(cache=True)
+def _start(counts_k, f0, f1, n):
+    t0 = 0.0
+    t1 = 0.0
+    for d in range(f0.shape[0]):
+        t0 += counts_k[d] * f0[d]
+        t1 += counts_k[d] * f1[d]
+    return t0 / n, t1 / n
+
+
+@njit(cache=True)
+def _natural(mean, std, centre, scale, b_lo, b_hi):
+    """``(a, b)`` of the normal ``(mean, std)``, ``b`` projected into the box."""
+    b0 = -(scale ** 2) / (2.0 * std ** 2)
+    return -2.0 * b0 * (mean - centre) / scale, min(max(b0, b_lo), b_hi)
 
 
 @njit(cache=True)
 def _newton_discretised_normal(counts, start_mean, start_std, min_std, max_duration,
                                max_iter):
     K, D = counts.shape
-    centre = 0.5 * (max_duration + 1)
-    scale = max(float(max_duration), 1.0)
-    f0 = np.empty(D)
-    f1 = np.empty(D)
-    for d in range(D):
-        f0[d] = (d + 1 - centre) / scale
-        f1[d] = f0[d] * f0[d]
+    centre, scale, f0, f1 = _features(D)
     b_lo = -(scale ** 2) / (2.0 * min_std ** 2)
     b_hi = -(scale ** 2) / (2.0 * (100.0 * max_duration) ** 2)
     out = np.empty((K, D))
     for k in range(K):
-        n = 0.0
-        t0 = 0.0
-        t1 = 0.0
-        for d in range(D):
-            n += counts[k, d]
-            t0 += counts[k, d] * f0[d]
-            t1 += counts[k, d] * f1[d]
-        t0 /= n
-        t1 /= n
-        b0 = -(scale ** 2) / (2.0 * start_std[k] ** 2)
-        a = -2.0 * b0 * (start_mean[k] - centre) / scale
-        b = min(max(b0, b_lo), b_hi)
-        value, lse = _row_objective(n, t0, t1, a, b, f0, f1)
-        for _ in range(max_iter):
-            m0 = 0.0
-            m1 = 0.0
-            s00 = 0.0
-            s01 = 0.0
-            s11 = 0.0
-            for d in range(D):
-                p = np.exp(a * f0[d] + b * f1[d] - lse)
-                m0 += p * f0[d]
-                m1 += p * f1[d]
-                s00 += p * f0[d] * f0[d]
-                s01 += p * f0[d] * f1[d]
-                s11 += p * f1[d] * f1[d]
-            c00 = s00 - m0 * m0 + 1e-12
-            c01 = s01 - m0 * m1
-            c11 = s11 - m1 * m1 + 1e-12
-            g0 = t0 - m0
-            g1 = t1 - m1
-            det = c00 * c11 - c01 * c01
-            if not det > 0.0:
-                break
-            step0 = (c11 * g0 - c01 * g1) / det
-            step1 = (c00 * g1 - c01 * g0) / det
-            if not (np.isfinite(step0) and np.isfinite(step1)):
-                break
-            if (b <= b_lo * (1 - 1e-12) and step1 < 0) or (b >= b_hi * (1 + 1e-12)
-                                                          and step1 > 0):
-                step0 = g0 / max(c00, 1e-300)
-                step1 = 0.0
-            # Newton decrement: the objective can gain about n * grad.step / 2 at most
-            if not n * (g0 * step0 + g1 * step1) > 1e-15 * max(abs(value), 1.0):
-                break
-            improved = False
-            for _ in range(30):
-                trial_a = a + step0
-                trial_b = min(max(b + step1, b_lo), b_hi)
-                trial_value, trial_lse = _row_objective(n, t0, t1, trial_a, trial_b, f0, f1)
-                if trial_value >= value:
-                    improved = trial_value > value
-                    a, b, value, lse = trial_a, trial_b, trial_value, trial_lse
-                    break
-                step0 *= 0.5
-                step1 *= 0.5
-            if not (improved and max(abs(step0), abs(step1)) >= 1e-10):
-                break
+        n = counts[k].sum()
+        t0, t1 = _start(counts[k], f0, f1, n)
+        a, b = _natural(start_mean[k], start_std[k], centre, scale, b_lo, b_hi)
+        a, b, lse = _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter)
         for d in range(D):
             out[k, d] = a * f0[d] + b * f1[d] - lse
+    return out
+
+
+@njit(cache=True)
+def _row_ell(counts_k, logpmf_k):
+    """``sum_d c_d log p(d)`` over the entries with counts (:func:`_expected_log_likelihood`)."""
+    total = 0.0
+    for d in range(counts_k.shape[0]):
+        if counts_k[d] > 0:
+            total += counts_k[d] * logpmf_k[d]
+    return total
+
+
+@njit(cache=True)
+def _cut_row(fitted, counts_k, log_rtol, half_budget, out_k):
+    """:func:`truncate_negligible` of one row with counts, into ``out_k``."""
+    D = fitted.shape[0]
+    peak = -np.inf
+    for d in range(D):
+        if fitted[d] > peak:
+            peak = fitted[d]
+    limit = peak + log_rtol
+    cut = np.empty(D, dtype=np.bool_)
+    for d in range(D):
+        cut[d] = fitted[d] < limit and not counts_k[d] > 0
+    acc = 0.0
+    for d in range(D - 1, -1, -1):  # the tail from the right …
+        acc += counts_k[d]
+        if not (fitted[d] < limit and acc <= half_budget):
+            break
+        cut[d] = True
+    acc = 0.0
+    for d in range(D):  # … and from the left
+        acc += counts_k[d]
+        if not (fitted[d] < limit and acc <= half_budget):
+            break
+        cut[d] = True
+    total = 0.0
+    for d in range(D):
+        if not cut[d]:
+            total += np.exp(fitted[d] - peak)
+    lse = peak + np.log(total)
+    for d in range(D):
+        out_k[d] = -np.inf if cut[d] else fitted[d] - lse
+
+
+@njit(cache=True)
+def _gaussian_mle_rows(counts, previous, min_std, max_iter, log_rtol, budget, never_worse):
+    """The ``mle`` M-step of :class:`GaussianDurations` for rows with counts: per row the
+    moment estimate and the previous pmf's moments, the Newton fit from the one whose pmf
+    explains the counts better, kept where it is at least as good as the previous pmf
+    (``never_worse``), cut by :func:`truncate_negligible`'s rule. One compiled pass per
+    row: the moment pmf's normaliser and the Newton sums skip terms below ``_EXP_ZERO``."""
+    K, D = counts.shape
+    centre, scale, f0, f1 = _features(D)
+    b_lo = -(scale ** 2) / (2.0 * min_std ** 2)
+    b_hi = -(scale ** 2) / (2.0 * (100.0 * D) ** 2)
+    out = previous.copy()
+    fitted = np.empty(D)
+    for k in range(K):
+        c = counts[k]
+        n = c.sum()
+        mean = 0.0
+        for d in range(D):
+            mean += c[d] / n * (d + 1)
+        var = 0.0
+        for d in range(D):
+            var += c[d] / n * (d + 1 - mean) ** 2
+        std = max(np.sqrt(var), min_std)
+        prev_mean = 0.0
+        for d in range(D):
+            if previous[k, d] > -np.inf:
+                prev_mean += np.exp(previous[k, d]) * (d + 1)
+        prev_var = 0.0
+        for d in range(D):
+            if previous[k, d] > -np.inf:
+                prev_var += np.exp(previous[k, d]) * (d + 1 - prev_mean) ** 2
+        prev_std = max(np.sqrt(prev_var), min_std)
+        # the moment estimate's log-pmf (gaussian_logpmf): logits minus their normaliser
+        for d in range(D):
+            fitted[d] = -0.5 * ((d + 1 - mean) / std) ** 2
+        m = fitted.max()
+        acc = 0.0
+        for d in range(D):
+            if fitted[d] - m >= _EXP_ZERO:
+                acc += np.exp(fitted[d] - m)
+        lse = m + np.log(acc)
+        ell_moment = 0.0
+        for d in range(D):
+            if c[d] > 0:
+                ell_moment += c[d] * (fitted[d] - lse)
+        ell_previous = _row_ell(c, previous[k])
+        if ell_previous > ell_moment:
+            a, b = _natural(prev_mean, prev_std, centre, scale, b_lo, b_hi)
+        else:
+            a, b = _natural(mean, std, centre, scale, b_lo, b_hi)
+        t0, t1 = _start(c, f0, f1, n)
+        a, b, lse = _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter)
+        for d in range(D):
+            fitted[d] = a * f0[d] + b * f1[d] - lse
+        if never_worse and not _row_ell(c, fitted) >= ell_previous:
+            continue
+        _cut_row(fitted, c, log_rtol, 0.5 * budget, out[k])
     return out
 
 
@@ -431,32 +596,20 @@ class GaussianDurations:
         counts, total, out, has = _start_m_step(counts, previous_logpmf)
         if not np.any(has):
             return out
-        max_duration = counts.shape[1]
-        d = np.arange(1, max_duration + 1, dtype=float)
-        c, previous = counts[has], out[has]
-        w = c / total[has, None]
-        mean = w @ d
-        std = np.maximum(np.sqrt((w * (d - mean[:, None]) ** 2).sum(axis=1)), self.min_std)
-        moment_logpmf = gaussian_logpmf(mean, std, max_duration)
+        c = counts[has]
         if self.method == "moments":
-            out[has] = truncate_negligible(moment_logpmf, counts=c)
+            max_duration = counts.shape[1]
+            d = np.arange(1, max_duration + 1, dtype=float)
+            w = c / total[has, None]
+            mean = w @ d
+            std = np.maximum(np.sqrt((w * (d - mean[:, None]) ** 2).sum(axis=1)),
+                             self.min_std)
+            out[has] = truncate_negligible(gaussian_logpmf(mean, std, max_duration),
+                                           counts=c)
             return out
-        # start from the better of the moment estimate and the previous pmf
-        p = np.exp(previous)
-        prev_mean = p @ d
-        prev_std = np.maximum(np.sqrt((p * (d - prev_mean[:, None]) ** 2).sum(axis=1)),
-                              self.min_std)
-        from_previous = (_expected_log_likelihood(c, previous)
-                         > _expected_log_likelihood(c, moment_logpmf))
-        fitted = _fit_discretised_normal(
-            c, np.where(from_previous, prev_mean, mean), np.where(from_previous, prev_std, std),
-            self.min_std, max_duration,
-        )
-        better = _expected_log_likelihood(c, fitted) >= _expected_log_likelihood(c, previous)
-        if not never_worse:
-            better[:] = True
-        out[np.flatnonzero(has)[better]] = truncate_negligible(fitted[better],
-                                                               counts=c[better])
+        out[has] = _gaussian_mle_rows(
+            np.ascontiguousarray(c), np.ascontiguousarray(out[has]), float(self.min_std), 50,
+            float(np.log(NEGLIGIBLE_PMF)), float(NEGLIGIBLE_COUNT), bool(never_worse))
         return out
 
 
