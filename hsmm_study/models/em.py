@@ -7,13 +7,13 @@ M-step; the emission M-step (with ``reg``) lives here, once.
 """
 
 import contextlib
+import functools
 import logging
 import numbers
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_triangular
 from threadpoolctl import threadpool_limits
 
 from hsmm_study.models import REG_SCALES, REG_SCHEDULES, _kernels, inference
@@ -102,14 +102,12 @@ def covariance_prior(reg_diag: np.ndarray, n_frames: int, n_states: int) -> np.n
 def covariance_log_prior(chol: np.ndarray, psi: np.ndarray) -> float:
     """``-1/2 sum_k tr(diag(psi) Sigma_k^-1)`` from the Cholesky factors (K, D, D) of the
     covariances: the log of the (improper) inverse-Wishart prior ``IW(diag(psi), nu=-(D+1))``
-    of each state, without its normaliser (docs/models.md, "EM objective"). Triangular
-    solves, no inverse."""
-    root = np.diag(np.sqrt(np.asarray(psi, dtype=float)))
-    total = 0.0
-    for factor in chol:
-        solved = solve_triangular(factor, root, lower=True, check_finite=False)
-        total += float(np.einsum("ij,ij->", solved, solved))
-    return -0.5 * total
+    of each state, without its normaliser (docs/models.md, "EM objective"). One batched
+    solve ``L_k^-1 diag(sqrt(psi))`` for all states, no inverse."""
+    chol = np.asarray(chol, dtype=float)
+    root = np.broadcast_to(np.diag(np.sqrt(np.asarray(psi, dtype=float))), chol.shape)
+    solved = np.linalg.solve(chol, root)
+    return -0.5 * float(np.einsum("kij,kij->", solved, solved))
 
 
 def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
@@ -138,28 +136,38 @@ def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
     return float(reg) * np.where(constant, 1.0, variance)
 
 
-def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(centre, X - centre, products (T, D(D+1)/2))``: the data part of the emission
-    M-step, computed once per fit. The products are those of each pair of dims ``i <= j``
-    (``np.triu_indices`` order): covariances are symmetric, and the M-step's one matrix
-    product then costs about half of the full ``(T, D*D)`` one."""
+def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(centre, stacked)``: the data part of the emission M-step, computed once per fit.
+    ``stacked`` (T, 1 + D + D(D+1)/2) holds a column of ones, ``X - centre`` and the
+    products of each pair of centred dims ``i <= j`` (``np.triu_indices`` order), so one
+    matrix product gives every state's mass, first and second moments (covariances are
+    symmetric: the upper triangle costs about half of the full ``(T, D*D)`` product)."""
     centre = X.mean(axis=0)
-    Xc = X - centre
     n_dims = X.shape[1]
-    products = np.empty((X.shape[0], n_dims * (n_dims + 1) // 2))
-    at = 0
+    stacked = np.empty((X.shape[0], 1 + n_dims + n_dims * (n_dims + 1) // 2))
+    stacked[:, 0] = 1.0
+    Xc = stacked[:, 1 : 1 + n_dims]
+    np.subtract(X, centre, out=Xc)
+    at = 1 + n_dims
     for i in range(n_dims):  # row i of the upper triangle; no (T, D*D) temporary
-        np.multiply(Xc[:, i : i + 1], Xc[:, i:], out=products[:, at : at + n_dims - i])
+        np.multiply(Xc[:, i : i + 1], Xc[:, i:], out=stacked[:, at : at + n_dims - i])
         at += n_dims - i
-    return centre, Xc, products
+    return centre, stacked
+
+
+@functools.lru_cache(maxsize=16)
+def _upper_positions(n_dims: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat positions in a (D, D) matrix of the upper triangle's entries and their mirrors."""
+    rows, cols = np.triu_indices(n_dims)
+    return rows * n_dims + cols, cols * n_dims + rows
 
 
 def _symmetric_from_upper(upper: np.ndarray, n_dims: int) -> np.ndarray:
     """(K, D, D) symmetric matrices from their upper triangles (K, D(D+1)/2)."""
-    rows, cols = np.triu_indices(n_dims)
+    upper_at, lower_at = _upper_positions(n_dims)
     full = np.empty((upper.shape[0], n_dims * n_dims))
-    full[:, rows * n_dims + cols] = upper
-    full[:, cols * n_dims + rows] = upper
+    full[:, upper_at] = upper
+    full[:, lower_at] = upper
     return full.reshape(-1, n_dims, n_dims)
 
 
@@ -169,22 +177,23 @@ def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariance
 
     ``prior`` (D,), the diagonal ``psi`` of :func:`covariance_prior`: the MAP covariance
     ``(S_k + diag(psi)) / N_k`` (``reg`` is then ignored); ``None``: the weighted covariance
-    plus ``reg`` (the reference's schedule). Second moments about the data mean, all
+    plus ``reg`` (the reference's schedule). Masses and moments about the data mean, all
     states in one matrix product; ``moments`` (from :func:`centred_outer`) reuses them
     across iterations. A state whose total weight is below ``MIN_STATE_MASS`` keeps its
     previous parameters.
     """
-    centre, Xc, outer = centred_outer(X) if moments is None else moments
-    mass = weights.sum(axis=0)
+    centre, stacked = centred_outer(X) if moments is None else moments
     n_dims = X.shape[1]
+    sums = (stacked.T @ weights).T
+    mass = sums[:, 0]
     empty = mass < MIN_STATE_MASS
     if np.any(empty) and previous_means is None:
         raise ValueError(f"states {np.flatnonzero(empty).tolist()} have no data to initialise")
-    safe = np.where(empty, 1.0, mass)
-    m = weights.T @ Xc / safe[:, None]
-    second = _symmetric_from_upper(weights.T @ outer / safe[:, None], n_dims)
+    safe = np.where(empty, 1.0, mass)[:, None]
+    m = sums[:, 1 : 1 + n_dims] / safe
+    second = _symmetric_from_upper(sums[:, 1 + n_dims :] / safe, n_dims)
     if prior is not None:
-        reg = np.asarray(prior, dtype=float)[None, :] / safe[:, None]
+        reg = np.asarray(prior, dtype=float)[None, :] / safe
     covariances = regularised_covariances(second - m[:, :, None] * m[:, None, :], reg)
     means = m + centre
     if np.any(empty):
