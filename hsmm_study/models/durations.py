@@ -508,6 +508,7 @@ def _gaussian_mle_rows(counts, previous, min_std, max_iter, log_rtol, budget, ne
     b_hi = -(scale ** 2) / (2.0 * (100.0 * D) ** 2)
     out = previous.copy()
     fitted = np.empty(D)
+    pmf = np.empty(D)
     for k in range(K):
         c = counts[k]
         n = c.sum()
@@ -520,12 +521,12 @@ def _gaussian_mle_rows(counts, previous, min_std, max_iter, log_rtol, budget, ne
         std = max(np.sqrt(var), min_std)
         prev_mean = 0.0
         for d in range(D):
-            if previous[k, d] > -np.inf:
-                prev_mean += np.exp(previous[k, d]) * (d + 1)
+            p = np.exp(previous[k, d])
+            pmf[d] = p
+            prev_mean += p * (d + 1)
         prev_var = 0.0
         for d in range(D):
-            if previous[k, d] > -np.inf:
-                prev_var += np.exp(previous[k, d]) * (d + 1 - prev_mean) ** 2
+            prev_var += pmf[d] * (d + 1 - prev_mean) ** 2
         prev_std = max(np.sqrt(prev_var), min_std)
         # the moment estimate's log-pmf (gaussian_logpmf): logits minus their normaliser
         for d in range(D):
