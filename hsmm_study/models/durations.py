@@ -322,26 +322,28 @@ def _window(a, b, f0, f1):
     ``-_EXP_ZERO`` of the largest ``m`` over the grid (``b < 0``: the values fall away from
     the vertex, so the others are negligible terms of the normaliser)."""
     D = f0.shape[0]
-    m = -np.inf
     step = f0[1] - f0[0] if D > 1 else 1.0
-    vertex = -a / (2.0 * b)
-    near = int(min(max(np.floor((vertex - f0[0]) / step), 0.0), D - 1.0))
-    for d in range(max(near - 1, 0), min(near + 3, D)):
-        v = a * f0[d] + b * f1[d]
-        if v > m:
-            m = v
-    first, stop = 0, D
-    width = np.sqrt((-a * a / (4.0 * b) - m - _EXP_ZERO) / -b) / step
-    if np.isfinite(width) and np.isfinite(m):
-        centre = (vertex - f0[0]) / step
-        first = int(min(max(np.floor(centre - width) - 1.0, 0.0), D))
-        stop = int(min(max(np.ceil(centre + width) + 2.0, 0.0), D))
-    else:  # not a proper quadratic: every term
-        for d in range(D):
+    vertex = (-a / (2.0 * b) - f0[0]) / step  # in index units
+    width = np.sqrt((-a * a / (4.0 * b) + 1.0 - _EXP_ZERO) / -b) / step
+    if b < 0.0 and np.isfinite(vertex) and np.isfinite(width):
+        near = int(min(max(np.floor(vertex), 0.0), D - 1.0))
+        m = -np.inf
+        for d in range(max(near - 1, 0), min(near + 3, D)):
             v = a * f0[d] + b * f1[d]
             if v > m:
                 m = v
-    return first, stop, m
+        # the values within -_EXP_ZERO of m lie within `width` of the vertex
+        width = np.sqrt((-a * a / (4.0 * b) - m - _EXP_ZERO) / -b) / step
+        first = int(min(max(np.floor(vertex - width) - 1.0, 0.0), D))
+        stop = int(min(max(np.ceil(vertex + width) + 2.0, 0.0), D))
+        if np.isfinite(m) and np.isfinite(width) and first < stop:
+            return first, stop, m
+    m = -np.inf  # not a proper quadratic: every term
+    for d in range(D):
+        v = a * f0[d] + b * f1[d]
+        if v > m:
+            m = v
+    return 0, D, m
 
 
 @njit(cache=True)
