@@ -67,12 +67,18 @@ def _tables_kernel(logpmf):
     ``logaddexp`` recurrence and the ratios from their logs (exact where linear values
     underflow)."""
     K, D = logpmf.shape
-    pmf = np.zeros((K, D))
-    surv = np.zeros((K, D))
-    log_s = np.full((K, D), -np.inf)
-    h = np.ones((K, D))
-    r = np.zeros((K, D))
+    pmf = np.empty((K, D))
+    surv = np.empty((K, D))
+    log_s = np.empty((K, D))
+    h = np.empty((K, D))
+    r = np.empty((K, D))
     for k in range(K):
+        for d in range(D):  # a dead state's values (overwritten on the support)
+            pmf[k, d] = 0.0
+            surv[k, d] = 0.0
+            log_s[k, d] = -np.inf
+            h[k, d] = 1.0
+            r[k, d] = 0.0
         top = -1
         linear = True
         for d in range(D - 1, -1, -1):
@@ -277,26 +283,6 @@ def _expected_log_likelihood(counts: np.ndarray, logpmf: np.ndarray) -> np.ndarr
         return np.where(counts > 0, counts * logpmf, 0.0).sum(axis=-1)
 
 
-def _fit_discretised_normal(counts, start_mean, start_std, min_std, max_duration,
-                            max_iter=50):
-    """Maximise ``sum_d c_d log p(d)`` over the discretised, truncated normal family, for
-    every row of ``counts`` (K, D); returns the fitted log-pmfs (K, D).
-
-    The family is exponential in ``(u, u^2)`` with ``u = (d - centre) / scale``, so the
-    objective is concave in its natural parameters ``(a, b)``; projected Newton steps with
-    backtracking from ``(start_mean, start_std)`` never decrease it. ``min_std <= std <=
-    100 * max_duration`` is the box ``b_lo <= b <= b_hi`` with ``b = -scale^2 / (2 std^2)``.
-    A row stops when its Newton decrement is below 1e-15 relative, or its step no longer
-    improves the objective or is below 1e-10. Compiled (rows are independent): the EM
-    iteration calls it once.
-    """
-    counts = np.ascontiguousarray(counts, dtype=float)
-    return _newton_discretised_normal(
-        counts, np.ascontiguousarray(np.broadcast_to(start_mean, counts.shape[:1]), float),
-        np.ascontiguousarray(np.broadcast_to(start_std, counts.shape[:1]), float),
-        float(min_std), int(max_duration), int(max_iter))
-
-
 #: terms of the normaliser more than this below its largest are skipped (each below 2e-22
 #: of the sum: a row of 10^4 of them moves it by less than 2e-18, within its rounding)
 _EXP_ZERO = -50.0
@@ -375,8 +361,15 @@ def _row_objective(n, t0, t1, a, b, f0, f1, moments):
 
 @njit(cache=True)
 def _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter):
-    """Projected Newton with backtracking on one row (:func:`_fit_discretised_normal`):
-    the final ``(a, b, lse)``."""
+    """Maximise ``sum_d c_d log p(d)`` over the discretised, truncated normal family for one
+    row (``n`` its total count, ``t0, t1`` its mean statistics); the final ``(a, b, lse)``.
+
+    The family is exponential in ``(u, u^2)`` with ``u = (d - centre) / scale``, so the
+    objective is concave in its natural parameters ``(a, b)``; projected Newton steps with
+    backtracking never decrease it. ``min_std <= std <= 100 * max_duration`` is the box
+    ``b_lo <= b <= b_hi`` with ``b = -scale^2 / (2 std^2)``. Stops when the Newton
+    decrement is below 1e-15 relative, or the step no longer improves the objective or is
+    below 1e-10."""
     moments = np.empty(5)
     trial_moments = np.empty(5)
     value, lse = _row_objective(n, t0, t1, a, b, f0, f1, moments)
@@ -410,7 +403,8 @@ def _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter):
             if trial_value >= value:
                 improved = trial_value > value
                 a, b, value, lse = trial_a, trial_b, trial_value, trial_lse
-                moments[:] = trial_moments
+                for i in range(5):
+                    moments[i] = trial_moments[i]
                 break
             step0 *= 0.5
             step1 *= 0.5
@@ -437,24 +431,6 @@ def _natural(mean, std, centre, scale, b_lo, b_hi):
 
 
 @njit(cache=True)
-def _newton_discretised_normal(counts, start_mean, start_std, min_std, max_duration,
-                               max_iter):
-    K, D = counts.shape
-    centre, scale, f0, f1 = _features(D)
-    b_lo = -(scale ** 2) / (2.0 * min_std ** 2)
-    b_hi = -(scale ** 2) / (2.0 * (100.0 * max_duration) ** 2)
-    out = np.empty((K, D))
-    for k in range(K):
-        n = counts[k].sum()
-        t0, t1 = _start(counts[k], f0, f1, n)
-        a, b = _natural(start_mean[k], start_std[k], centre, scale, b_lo, b_hi)
-        a, b, lse = _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter)
-        for d in range(D):
-            out[k, d] = a * f0[d] + b * f1[d] - lse
-    return out
-
-
-@njit(cache=True)
 def _row_ell(counts_k, logpmf_k):
     """``sum_d c_d log p(d)`` over the entries with counts (:func:`_expected_log_likelihood`)."""
     total = 0.0
@@ -473,28 +449,28 @@ def _cut_row(fitted, counts_k, log_rtol, half_budget, out_k):
         if fitted[d] > peak:
             peak = fitted[d]
     limit = peak + log_rtol
-    cut = np.empty(D, dtype=np.bool_)
+    cut = np.empty(D)  # 1.0: cut
     for d in range(D):
-        cut[d] = fitted[d] < limit and not counts_k[d] > 0
+        cut[d] = 1.0 if fitted[d] < limit and not counts_k[d] > 0 else 0.0
     acc = 0.0
     for d in range(D - 1, -1, -1):  # the tail from the right …
         acc += counts_k[d]
         if not (fitted[d] < limit and acc <= half_budget):
             break
-        cut[d] = True
+        cut[d] = 1.0
     acc = 0.0
     for d in range(D):  # … and from the left
         acc += counts_k[d]
         if not (fitted[d] < limit and acc <= half_budget):
             break
-        cut[d] = True
+        cut[d] = 1.0
     total = 0.0
     for d in range(D):
-        if not cut[d]:
+        if cut[d] == 0.0:
             total += np.exp(fitted[d] - peak)
     lse = peak + np.log(total)
     for d in range(D):
-        out_k[d] = -np.inf if cut[d] else fitted[d] - lse
+        out_k[d] = -np.inf if cut[d] != 0.0 else fitted[d] - lse
 
 
 @njit(cache=True)
@@ -508,12 +484,17 @@ def _gaussian_mle_rows(counts, previous, min_std, max_iter, log_rtol, budget, ne
     centre, scale, f0, f1 = _features(D)
     b_lo = -(scale ** 2) / (2.0 * min_std ** 2)
     b_hi = -(scale ** 2) / (2.0 * (100.0 * D) ** 2)
-    out = previous.copy()
+    out = np.empty((K, D))
+    for k in range(K):
+        for d in range(D):
+            out[k, d] = previous[k, d]
     fitted = np.empty(D)
     pmf = np.empty(D)
     for k in range(K):
         c = counts[k]
-        n = c.sum()
+        n = 0.0
+        for d in range(D):
+            n += c[d]
         mean = 0.0
         for d in range(D):
             mean += c[d] / n * (d + 1)
@@ -533,7 +514,9 @@ def _gaussian_mle_rows(counts, previous, min_std, max_iter, log_rtol, budget, ne
         # the moment estimate's log-pmf (gaussian_logpmf): logits minus their normaliser
         for d in range(D):
             fitted[d] = -0.5 * ((d + 1 - mean) / std) ** 2
-        m = fitted.max()
+        m = -np.inf
+        for d in range(D):
+            m = max(m, fitted[d])
         acc = 0.0
         for d in range(D):
             if fitted[d] - m >= _EXP_ZERO:
