@@ -336,8 +336,9 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
     data-driven max_duration, the experiments' reg; time / E-steps run) and of hmmlearn's
     GaussianHMM with ``implementation='scaling'`` (same states, full covariances, 40
     iterations, tol 0), fitted alternately; their ratio (issue 19: <= 0.35), the HSMM's
-    final log-likelihood (to compare code versions), and the E-step kernels' flop rate
-    next to :func:`flop_ceiling`."""
+    final log-likelihood (to compare code versions), the E-step alone at the fitted
+    parameters against the same hmmlearn iteration (the part of the ratio that the
+    kernels set), and the E-step kernels' flop rate next to :func:`flop_ceiling`."""
     rows = []
     sets = _nuisi_training_sets()
     if not sets:
@@ -373,6 +374,8 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
                   "ratio"),
                  ("NuiSI HSMM final log-likelihood", name, hsmm.monitor_.log_likelihood[-1],
                   "nats"),
+                 ("NuiSI HSMM E-step (final params) / hmmlearn-scaling iteration", name,
+                  e_step / best_ref, "ratio"),
                  ("NuiSI HSMM E-step kernels (final params)", name, flops / e_step / 1e9,
                   "GFLOP/s")]
     return rows
