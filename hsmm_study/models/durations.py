@@ -53,8 +53,8 @@ def _logaddexp(x, y):
     return tmp
 
 
-#: a row with a finite log-pmf entry below this takes the log-space recurrence for its
-#: survival (its linear tail sums would lose entries to underflow)
+#: a row with a finite log-pmf entry below this (or above its negative: not a pmf) takes
+#: the log-space recurrence for its survival (linear tail sums would under- or overflow)
 _LINEAR_FLOOR = -700.0
 
 
@@ -63,9 +63,9 @@ def _tables_kernel(logpmf):
     """The pmf, survival, log survival, hazard and continuation of a (K, D) log-pmf in one
     pass over each row's support (beyond ``hi`` the values of a dead state: S = 0, h = 1,
     r = 0). Survival as tail sums of the pmf, hazard and continuation as their ratios;
-    a row with an entry below ``exp(_LINEAR_FLOOR)`` gets its log survival from the
-    ``logaddexp`` recurrence and the ratios from their logs (exact where linear values
-    underflow)."""
+    a row with an entry below ``exp(_LINEAR_FLOOR)`` (or above its inverse) gets its log
+    survival from the ``logaddexp`` recurrence and the ratios from their logs (exact where
+    linear values underflow)."""
     K, D = logpmf.shape
     pmf = np.empty((K, D))
     surv = np.empty((K, D))
@@ -86,7 +86,7 @@ def _tables_kernel(logpmf):
             if v > -np.inf:
                 if top < 0:
                     top = d
-                if v < _LINEAR_FLOOR:
+                if v < _LINEAR_FLOOR or v > -_LINEAR_FLOOR:
                     linear = False
         if linear:
             acc = 0.0

@@ -30,6 +30,7 @@ def _pmfs():
     holes[0, [0, 4, 5, 11]] = -np.inf  # zeros inside and at both ends of the support
     holes[1, 7:] = -np.inf
     yield holes - np.logaddexp.reduce(holes, axis=1, keepdims=True)
+    yield np.array([[700.5, 699.0, -np.inf, 690.0]])  # not normalised: beyond the linear range
 
 
 @pytest.mark.parametrize("logpmf", list(_pmfs()))
