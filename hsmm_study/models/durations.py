@@ -4,13 +4,16 @@ Entry ``[k, d - 1]`` is ``log p_k(d)``. Each model builds an initial pmf from ob
 segment lengths and re-estimates the pmf from expected duration counts (K, max_duration)
 in the M-step of EM. :func:`survival`, :func:`hazard`, :func:`log_hazard`,
 :func:`duration_support` and :func:`spread_censored` are the helpers that the inference and
-EM code share.
+EM code share; the first ones come from one compiled pass over each row's support,
+remembered for the last pmf asked for (:func:`_tables`).
 
 Negligible tails are cut: :class:`GaussianDurations` sets every entry whose pmf is below
 :data:`NEGLIGIBLE_PMF` (1e-12) times its row's maximum to exactly zero (``-inf`` in log) and
-renormalises (:func:`truncate_negligible`), so each state's pmf has a support
-``[lo_k, hi_k]`` that the inference kernels loop over instead of 1 … max_duration. The
-support is a property of the fitted pmf: it moves with every M-step.
+renormalises (:func:`truncate_negligible`), except where the M-step's counts are not
+negligible (:data:`NEGLIGIBLE_COUNT`, which bounds what a cut costs), so each state's pmf
+has a support ``[lo_k, hi_k]`` that the inference kernels loop over instead of
+1 … max_duration. The support is a property of the fitted pmf: it moves with every M-step.
+The Gaussian maximum-likelihood M-step is compiled (:func:`_gaussian_mle_rows`).
 """
 
 import logging
