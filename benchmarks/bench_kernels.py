@@ -66,6 +66,21 @@ def problem(max_duration, seed=0):
         )
 
 
+def _log_forward(kern, p):
+    """A zero-argument call of the exact HSMM forward (``hsmm_forward_log``): the
+    per-state-reference kernel, or a baseline's older log-space one (other arguments)."""
+    s, e, q = p["starts"], p["ends"], p["seqs"]
+    try:
+        kern.hsmm_forward_log(p["log_b"], s, e, q, p["pi"], p["A"], p["log_A"], p["h"],
+                              p["r"], p["log_h"], p["log_r"], p["lo"], p["hi"])
+    except TypeError:  # a baseline from before (log-space recursion, log arguments only)
+        return lambda: kern.hsmm_forward_log(p["log_b"], s, e, q, p["log_pi"], p["log_A"],
+                                             p["log_h"], p["log_r"], p["lo"], p["hi"])
+    return lambda: kern.hsmm_forward_log(p["log_b"], s, e, q, p["pi"], p["A"], p["log_A"],
+                                         p["h"], p["r"], p["log_h"], p["log_r"], p["lo"],
+                                         p["hi"])
+
+
 def calls(kern, p):
     """name -> zero-argument call of one kernel on problem ``p`` (the inputs of the
     backward passes and the filter step come from the matching forward pass)."""
@@ -75,9 +90,8 @@ def calls(kern, p):
     hf = kern.hmm_forward(p["log_b"], s, e, p["pi"], p["A"])
     fwd = kern.hsmm_forward(p["log_b"], s, e, p["pi"], p["A"], p["h"], p["r"], p["lo"], p["hi"])
     _, _, sb, start, end, _ = fwd
-    lfwd = kern.hsmm_forward_log(p["log_b"], s, e, q, p["log_pi"], p["log_A"], p["log_h"],
-                                 p["log_r"], p["lo"], p["hi"])
-    _, _, lsb, ls, le = lfwd
+    log_forward = _log_forward(kern, p)
+    _, _, lsb, ls, le = log_forward()[:5]
     final = np.ascontiguousarray(np.exp(p["log_final"]))
     hlf = kern.hmm_forward_log(p["log_b"], s, e, q, p["log_pi"], p["log_A"])
     D = p["logpmf"].shape[1]
@@ -100,9 +114,7 @@ def calls(kern, p):
     return {
         "hsmm forward scaled": lambda: kern.hsmm_forward(
             p["log_b"], s, e, p["pi"], p["A"], p["h"], p["r"], p["lo"], p["hi"]),
-        "hsmm forward log": lambda: kern.hsmm_forward_log(
-            p["log_b"], s, e, q, p["log_pi"], p["log_A"], p["log_h"], p["log_r"], p["lo"],
-            p["hi"]),
+        "hsmm forward log": log_forward,
         "hsmm backward scaled": lambda: kern.hsmm_backward(
             sb, start, end, s, e, q, p["A"], p["pmf"], final, np.ones(1), p["lo"], p["hi"]),
         "hsmm backward log": lambda: kern.hsmm_backward_log(

@@ -54,10 +54,10 @@ def run(repeats):
     p = model.params_
     dc = exactness.duration_constants(p.duration_logpmf)
     bounds = (np.array([0]), np.array([T]))
-    args = (log_b, *bounds, np.array([0]), exactness.safe_log(p.initial_probs),
-            exactness.safe_log(p.transition_matrix), dc.log_hazard, dc.log_continuation,
-            dc.lo, dc.hi)
-    A = np.ascontiguousarray(p.transition_matrix)
+    A = exactness.read_only(p.transition_matrix)
+    args = (log_b, *bounds, np.array([0]), exactness.read_only(p.initial_probs), A,
+            exactness.safe_log(A), dc.hazard, dc.continuation, dc.log_hazard,
+            dc.log_continuation, dc.lo, dc.hi)
     scaled = (log_b, *bounds, p.initial_probs, A, dc.hazard, dc.continuation, dc.lo, dc.hi)
     lower_log_c = _kernels.hsmm_forward(*scaled)[1]
     upper = (log_b, *bounds, np.array([0]), p.initial_probs, A, *dc.upper_pair, dc.lo, dc.hi,

@@ -39,7 +39,9 @@ compiled kernel behind.
 """
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 _MAX_EXP = 700.0
 _FAST_MIN = 1e-250
@@ -317,6 +319,90 @@ def _log_segments(lp, lpmf, lbend, dur, st, first, stop, last, final, terms):
 @njit(inline="always")
 def _log_count(a, b):
     return np.exp(a + b) if a > -np.inf and b > -np.inf else 0.0
+
+
+# -- exp and log as plain arithmetic (vectorisable: numba calls libm per element) ------
+
+
+@intrinsic
+def _as_float(typingctx, bits):
+    """The double whose bits are the int64 ``bits``."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+@intrinsic
+def _as_int(typingctx, x):
+    """The bits of the double ``x`` as an int64."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+_INV_LN2 = 1.4426950408889634
+_LN2 = 0.6931471805599453
+_LN2_HI = 0.6931471803691238  # ln 2 to 32 bits: its product with an exponent is exact
+_LN2_LO = 1.9082149292705877e-10  # ln 2 - _LN2_HI
+#: :func:`_vexp` is 0 below this (its results there would be below 4.3 smallest normals)
+_VEXP_MIN = -707.0
+
+
+@njit(inline="always")
+def _vexp(x):
+    """``exp(x)`` within 2.1 ulp for ``-707 < x <= 709``, 0 below (and for -inf): range
+    reduction by ``n = rint(x / ln 2)``, the degree-13 Taylor polynomial on ``|r| <= 0.35``
+    (remainder below 1e-17), and ``2^n`` added to the exponent bits. The low part of
+    ``n ln 2`` enters as a factor, not as a second subtraction, so that reassociation
+    (``_FLAGS``) cannot merge it into a rounded ``n ln 2``."""
+    n = np.rint(x * _INV_LN2)
+    r = x - n * _LN2_HI
+    p = 1.0 / 6227020800.0
+    p = p * r + 1.0 / 479001600.0
+    p = p * r + 1.0 / 39916800.0
+    p = p * r + 1.0 / 3628800.0
+    p = p * r + 1.0 / 362880.0
+    p = p * r + 1.0 / 40320.0
+    p = p * r + 1.0 / 5040.0
+    p = p * r + 1.0 / 720.0
+    p = p * r + 1.0 / 120.0
+    p = p * r + 1.0 / 24.0
+    p = p * r + 1.0 / 6.0
+    p = p * r + 0.5
+    p = p * r + 1.0
+    p = p * r + 1.0
+    c = n * _LN2_LO
+    p = p * (1.0 - c + 0.5 * c * c)
+    v = _as_float(_as_int(p) + (_as_int(n + 6755399441055744.0) << 52))
+    return v if x > _VEXP_MIN else 0.0
+
+
+@njit(inline="always")
+def _vlog(x):
+    """``log(x)`` within 2 ulp for normal ``x > 0``, ``-inf`` for 0: ``x = 2^e m`` with
+    ``m`` in ``[sqrt(1/2), sqrt(2))`` and ``log m = 2 atanh((m - 1) / (m + 1))`` (series
+    to ``s^23``, remainder below 1e-17). Needs ``error_model="numpy"`` to vectorise (the
+    division)."""
+    bits = _as_int(x)
+    e = _as_float((bits >> 52) | 0x4330000000000000) - 4503599627370496.0 - 1023.0
+    m = _as_float((bits & 0xFFFFFFFFFFFFF) | 0x3FF0000000000000)
+    big = np.float64(m > 1.4142135623730951)
+    m = m * (1.0 - 0.5 * big)
+    s = (m - 1.0) / (m + 1.0)
+    z = s * s
+    p = 1.0 / 23.0
+    p = p * z + 1.0 / 21.0
+    p = p * z + 1.0 / 19.0
+    p = p * z + 1.0 / 17.0
+    p = p * z + 1.0 / 15.0
+    p = p * z + 1.0 / 13.0
+    p = p * z + 1.0 / 11.0
+    p = p * z + 1.0 / 9.0
+    p = p * z + 1.0 / 7.0
+    p = p * z + 1.0 / 5.0
+    p = p * z + 1.0 / 3.0
+    v = (e + big) * _LN2 + (2.0 * s + 2.0 * s * z * p)
+    return v if x > 0.0 else -np.inf
 
 
 # -- the recursions, each written once ------------------------------------------------
@@ -635,6 +721,208 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
     return gamma, bstart, dur, cens, trans, largest_bend
 
 
+# -- the exact HSMM forward: linear cells on a log reference per state -----------------
+
+#: a state's sum below this (its cells relative to its reference) is recomputed from the
+#: cells' logs (the state is rebased, or its end mass taken in log space)
+_REF_LOW = np.exp(-600.0)
+#: a segment starting more than this many nats above its state's reference raises it
+_REF_HIGH = 50.0
+
+
+@njit(inline="always")
+def _lse_rel(rel, log_h, k, first, stop):
+    """``log sum_d exp(rel[k, d] + log_h[k, d])`` over ``first <= d < stop`` (terms more
+    than 707 below the largest are 0). Rows by 2-d indexing, here and below: a row view
+    per state and step would cost more than the loops."""
+    m = -np.inf
+    for d in range(first, stop):
+        v = rel[k, d] + log_h[k, d]
+        if v > m:
+            m = v
+    if m == -np.inf:
+        return m
+    acc = 0.0
+    for d in range(first, stop):
+        acc += _vexp(rel[k, d] + log_h[k, d] - m)
+    return m + np.log(acc)
+
+
+@njit(inline="always")
+def _rebase(w, rel, k, stop):
+    """Recompute state k's linear cells ``d < stop`` from their logs relative to the
+    largest: returns the largest (added to the reference), ``-inf`` when the state holds
+    no mass."""
+    m = -np.inf
+    for d in range(stop):
+        if rel[k, d] > m:
+            m = rel[k, d]
+    if m == -np.inf:
+        return m
+    for d in range(stop):
+        v = rel[k, d] - m
+        rel[k, d] = v
+        w[k, d] = _vexp(v)
+    return m
+
+
+@njit(inline="always")
+def _raise(w, rel, k, stop, grow):
+    """Lower state k's cells ``1 <= d < stop`` by ``grow`` nats (its reference rises by
+    that much)."""
+    f = _vexp(-grow)
+    for d in range(1, stop):
+        v = w[k, d] * f
+        w[k, d] = v if v >= _TINY else 0.0
+    for d in range(1, stop):
+        rel[k, d] -= grow
+
+
+@njit(inline="always")
+def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, log_A, hazard, ratio, log_h, log_r,
+                      lo, hi, low, high):
+    """The explicit-duration forward of :func:`_hsmm_rows` (the same quantities, filtered
+    and normalised per step), exact far from the data without a log per cell.
+
+    Each state k keeps a log reference ``ref[k]`` and its cells twice: linear, relative to
+    the reference (``w``, the arithmetic of the scaled pass: a product by the continuation
+    per step, sums with the hazard), and as their logs relative to it (``rel``: a sum per
+    step, never underflows). The step's emission goes into ``ref`` only. A linear cell is
+    lost (below ``4.3 * 2.2e-308`` of the reference) only by underflow, and a lost cell
+    only shrinks relative to the reference, so every linear sum is exact to
+    ``n * 4.3 * 2.2e-308 * exp(high)`` over its value; a sum below ``low`` is not used:
+    the state is rebased from ``rel`` (the largest cell becomes 1) or its end mass is
+    taken from ``rel`` in log space. A new segment more than ``high`` above the reference
+    raises it. The states combine in log space (the normaliser, the segment starts) with
+    :func:`_vexp` and :func:`_vlog`. Returns filtered state probs (T, K), log C (T,), the
+    logs of the scaled emissions, segment start and end masses (T, K), and the numbers of
+    rebases, log-space end masses and raises."""
+    T, K = log_b.shape
+    D = hazard.shape[1]
+    probs = np.zeros((T, K))
+    log_c = np.zeros(T)
+    lsb = np.full((T, K), -np.inf)
+    ls = np.full((T, K), -np.inf)
+    le = np.full((T, K), -np.inf)
+    w = np.zeros((K, D))
+    rel = np.full((K, D), -np.inf)
+    ref = np.empty(K)
+    sw = np.empty(K)
+    hm = np.empty(K)
+    hoff = np.empty(K)
+    e = np.empty(K)
+    col = np.empty(K)
+    grow = np.empty(K)
+    w0 = np.empty(K)
+    events = np.zeros(3, dtype=np.int64)
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        t0 = starts[s]
+        t1 = ends[s]
+        for t in range(t0, t1):
+            if t == t0:
+                for k in range(K):
+                    for d in range(D):
+                        w[k, d] = 0.0
+                        rel[k, d] = -np.inf
+                    ref[k] = np.log(pi[k]) if pi[k] > 0.0 else -np.inf
+                    ls[t, k] = ref[k]
+                    if pi[k] > 0.0:
+                        w[k, 0] = 1.0
+                        rel[k, 0] = 0.0
+            else:
+                for k in range(K):
+                    g = ls[t, k] - ref[k] if ls[t, k] > -np.inf else -np.inf
+                    grow[k] = g
+                    w0[k] = _vexp(min(g, high))
+                for k in range(K):  # 2-d indexing: a row view per state and step costs more
+                    n = _reach(hi[k], True, t - t0)
+                    for d in range(n - 1, 0, -1):  # lost cells flushed: no subnormals
+                        v = w[k, d - 1] * ratio[k, d - 1]
+                        w[k, d] = v if v >= _TINY else 0.0
+                    for d in range(n - 1, 0, -1):
+                        rel[k, d] = rel[k, d - 1] + log_r[k, d - 1]
+                    if grow[k] > high:  # also a state that held nothing (ref -inf)
+                        events[2] += 1
+                        if ref[k] > -np.inf:
+                            _raise(w, rel, k, n, grow[k])
+                        else:
+                            for d in range(1, n):
+                                w[k, d] = 0.0
+                                rel[k, d] = -np.inf
+                        ref[k] = ls[t, k]
+                        w[k, 0] = 1.0
+                        rel[k, 0] = 0.0
+                    else:
+                        w[k, 0] = w0[k]
+                        rel[k, 0] = grow[k]
+            for k in range(K):
+                sw[k] = 0.0
+                hm[k] = 0.0
+                hoff[k] = 0.0
+                if ref[k] == -np.inf:
+                    continue
+                n = _reach(hi[k], True, t - t0)
+                a = 0.0
+                b = 0.0
+                for d in range(n):
+                    a += w[k, d]
+                    b += w[k, d] * hazard[k, d]
+                if not a >= low:
+                    events[0] += 1
+                    m = _rebase(w, rel, k, n)
+                    ref[k] += m
+                    if m == -np.inf:
+                        continue
+                    a = 0.0
+                    b = 0.0
+                    for d in range(n):
+                        a += w[k, d]
+                        b += w[k, d] * hazard[k, d]
+                sw[k] = a
+                if b >= low:
+                    hm[k] = b
+                else:
+                    events[1] += 1
+                    lh = _lse_rel(rel, log_h, k, lo[k] - 1, n)
+                    if lh > -np.inf:
+                        hm[k] = 1.0
+                        hoff[k] = lh
+            top = -np.inf
+            for k in range(K):
+                if sw[k] > 0.0 and ref[k] + log_b[t, k] > top:
+                    top = ref[k] + log_b[t, k]
+            c = 0.0
+            for k in range(K):
+                e[k] = sw[k] * _vexp(ref[k] + log_b[t, k] - top)
+                c += e[k]
+            lc = top + np.log(c)
+            log_c[t] = lc
+            inv = 1.0 / c
+            for k in range(K):
+                probs[t, k] = e[k] * inv
+                lsb[t, k] = log_b[t, k] - lc
+                ref[k] += lsb[t, k]
+                le[t, k] = ref[k] + hoff[k] + _vlog(hm[k])
+            if t + 1 < t1:
+                for k in range(K):
+                    col[k] = -np.inf
+                for j in range(K):
+                    for k in range(K):
+                        v = le[t, j] + log_A[j, k]
+                        col[k] = v if v > col[k] else col[k]
+                for k in range(K):
+                    e[k] = 0.0
+                    if col[k] == -np.inf:
+                        col[k] = 0.0  # no start: every term below is exp(-inf) = 0
+                for j in range(K):
+                    for k in range(K):
+                        e[k] += _vexp(le[t, j] + log_A[j, k] - col[k])
+                for k in range(K):
+                    ls[t + 1, k] = col[k] + _vlog(e[k])
+    return probs, log_c, lsb, ls, le, events
+
+
 # -- the compiled kernels: each recursion in each arithmetic --------------------------
 
 
@@ -716,15 +1004,15 @@ def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, low
                          starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
 
 
-@njit(cache=True)
-def hsmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A, log_h, log_r, lo, hi):
-    """Log-space explicit-duration forward over ``seqs``: filtered state probs (T, K),
-    log C (T,), and the logs of the scaled emissions, segment start and end masses
-    (T, K) of :func:`hsmm_forward`."""
-    probs, log_c, lsb, ls, le, _ = _hsmm_forward(
-        _log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, starts,
-        ends, seqs, log_pi, log_A, log_h, log_r, lo, hi, np.empty(0), np.inf)
-    return probs, log_c, lsb, ls, le
+@njit(cache=True, fastmath=_FLAGS, error_model="numpy")
+def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, log_A, hazard, ratio, log_h, log_r, lo,
+                     hi):
+    """Exact explicit-duration forward over ``seqs`` (:func:`_hsmm_forward_ref`): filtered
+    state probs (T, K), log C (T,), the logs of the scaled emissions, segment start and
+    end masses (T, K) of :func:`hsmm_forward`, and the numbers of rebases, log-space end
+    masses and raises (3,)."""
+    return _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, log_A, hazard, ratio, log_h,
+                             log_r, lo, hi, _REF_LOW, _REF_HIGH)
 
 
 @njit(cache=True, fastmath=_FLAGS)

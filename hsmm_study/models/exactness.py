@@ -166,11 +166,13 @@ def hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) ->
 
 
 def hsmm_log_forward(log_b, starts, ends, seqs, pi, A, dc, fwd, censor_final_segment):
-    """The log-space forward over ``seqs``, written into ``fwd``'s ``probs``, ``log_c``
-    and ``log_z``; returns its ``(lsb, ls, le)`` for the log-space backward."""
-    lprobs, llog_c, lsb, ls, le = _kernels.hsmm_forward_log(
-        log_b, starts, ends, seqs, safe_log(pi), safe_log(A), dc.log_hazard,
-        dc.log_continuation, dc.lo, dc.hi)
+    """The exact forward (``_kernels.hsmm_forward_log``) over ``seqs``, written into
+    ``fwd``'s ``probs``, ``log_c`` and ``log_z``; returns its ``(lsb, ls, le)`` for the
+    log-space backward."""
+    A = read_only(A)
+    lprobs, llog_c, lsb, ls, le, _ = _kernels.hsmm_forward_log(
+        log_b, starts, ends, seqs, read_only(pi), A, safe_log(A), dc.hazard,
+        dc.continuation, dc.log_hazard, dc.log_continuation, dc.lo, dc.hi)
     rows = _rows(starts, ends, seqs, log_b.shape[0])
     fwd.probs[rows] = lprobs[rows]
     fwd.log_c[rows] = llog_c[rows]
