@@ -352,25 +352,25 @@ _VEXP_MIN = -707.0
 def _vexp(x):
     """``exp(x)`` within 2.1 ulp for ``-707 < x <= 709``, 0 below (and for -inf): range
     reduction by ``n = rint(x / ln 2)``, the degree-13 Taylor polynomial on ``|r| <= 0.35``
-    (remainder below 1e-17), and ``2^n`` added to the exponent bits. The low part of
+    (remainder below 1e-17; Estrin's scheme), and ``2^n`` added to the exponent bits. The low part of
     ``n ln 2`` enters as a factor, not as a second subtraction, so that reassociation
     (``_FLAGS``) cannot merge it into a rounded ``n ln 2``."""
     n = np.rint(x * _INV_LN2)
     r = x - n * _LN2_HI
-    p = 1.0 / 6227020800.0
-    p = p * r + 1.0 / 479001600.0
-    p = p * r + 1.0 / 39916800.0
-    p = p * r + 1.0 / 3628800.0
-    p = p * r + 1.0 / 362880.0
-    p = p * r + 1.0 / 40320.0
-    p = p * r + 1.0 / 5040.0
-    p = p * r + 1.0 / 720.0
-    p = p * r + 1.0 / 120.0
-    p = p * r + 1.0 / 24.0
-    p = p * r + 1.0 / 6.0
-    p = p * r + 0.5
-    p = p * r + 1.0
-    p = p * r + 1.0
+    r2 = r * r
+    r4 = r2 * r2
+    # Estrin's scheme: a shorter dependency chain than Horner's (each step waits for this)
+    p01 = 1.0 + r
+    p23 = 0.5 + r * (1.0 / 6.0)
+    p45 = 1.0 / 24.0 + r * (1.0 / 120.0)
+    p67 = 1.0 / 720.0 + r * (1.0 / 5040.0)
+    p89 = 1.0 / 40320.0 + r * (1.0 / 362880.0)
+    p1011 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0)
+    p1213 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0)
+    p03 = p01 + r2 * p23
+    p47 = p45 + r2 * p67
+    p811 = p89 + r2 * p1011
+    p = (p03 + r4 * p47) + (r4 * r4) * (p811 + r4 * p1213)
     c = n * _LN2_LO
     p = p * (1.0 - c + 0.5 * c * c)
     v = _as_float(_as_int(p) + (_as_int(n + 6755399441055744.0) << 52))
@@ -390,17 +390,14 @@ def _vlog(x):
     m = m * (1.0 - 0.5 * big)
     s = (m - 1.0) / (m + 1.0)
     z = s * s
-    p = 1.0 / 23.0
-    p = p * z + 1.0 / 21.0
-    p = p * z + 1.0 / 19.0
-    p = p * z + 1.0 / 17.0
-    p = p * z + 1.0 / 15.0
-    p = p * z + 1.0 / 13.0
-    p = p * z + 1.0 / 11.0
-    p = p * z + 1.0 / 9.0
-    p = p * z + 1.0 / 7.0
-    p = p * z + 1.0 / 5.0
-    p = p * z + 1.0 / 3.0
+    z2 = z * z
+    z4 = z2 * z2
+    q01 = 1.0 / 3.0 + z * (1.0 / 5.0)
+    q23 = 1.0 / 7.0 + z * (1.0 / 9.0)
+    q45 = 1.0 / 11.0 + z * (1.0 / 13.0)
+    q67 = 1.0 / 15.0 + z * (1.0 / 17.0)
+    q89 = 1.0 / 19.0 + z * (1.0 / 21.0)
+    p = (q01 + z2 * q23) + z4 * ((q45 + z2 * q67) + z4 * (q89 + z2 * (1.0 / 23.0)))
     v = (e + big) * _LN2 + (2.0 * s + 2.0 * s * z * p)
     return v if x > 0.0 else -np.inf
 
@@ -779,8 +776,8 @@ def _raise(w, rel, k, stop, grow):
 
 
 @njit(inline="always")
-def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, log_A, hazard, ratio, log_h, log_r,
-                      lo, hi, low, high):
+def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, log_r, lo, hi,
+                      low, high):
     """The explicit-duration forward of :func:`_hsmm_rows` (the same quantities, filtered
     and normalised per step), exact far from the data without a log per cell.
 
@@ -799,6 +796,10 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, log_A, hazard, ratio, lo
     rebases, log-space end masses and raises."""
     T, K = log_b.shape
     D = hazard.shape[1]
+    log_A = np.empty((K, K))
+    for j in range(K):
+        for k in range(K):
+            log_A[j, k] = np.log(A[j, k])
     probs = np.zeros((T, K))
     log_c = np.zeros(T)
     lsb = np.full((T, K), -np.inf)
@@ -1005,14 +1006,13 @@ def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, low
 
 
 @njit(cache=True, fastmath=_FLAGS, error_model="numpy")
-def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, log_A, hazard, ratio, log_h, log_r, lo,
-                     hi):
+def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, log_r, lo, hi):
     """Exact explicit-duration forward over ``seqs`` (:func:`_hsmm_forward_ref`): filtered
     state probs (T, K), log C (T,), the logs of the scaled emissions, segment start and
     end masses (T, K) of :func:`hsmm_forward`, and the numbers of rebases, log-space end
     masses and raises (3,)."""
-    return _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, log_A, hazard, ratio, log_h,
-                             log_r, lo, hi, _REF_LOW, _REF_HIGH)
+    return _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, log_r, lo,
+                             hi, _REF_LOW, _REF_HIGH)
 
 
 @njit(cache=True, fastmath=_FLAGS)

@@ -169,13 +169,13 @@ def hsmm_log_forward(log_b, starts, ends, seqs, pi, A, dc, fwd, censor_final_seg
     """The exact forward (``_kernels.hsmm_forward_log``) over ``seqs``, written into
     ``fwd``'s ``probs``, ``log_c`` and ``log_z``; returns its ``(lsb, ls, le)`` for the
     log-space backward."""
-    A = read_only(A)
     lprobs, llog_c, lsb, ls, le, _ = _kernels.hsmm_forward_log(
-        log_b, starts, ends, seqs, read_only(pi), A, safe_log(A), dc.hazard,
-        dc.continuation, dc.log_hazard, dc.log_continuation, dc.lo, dc.hi)
-    rows = _rows(starts, ends, seqs, log_b.shape[0])
-    fwd.probs[rows] = lprobs[rows]
-    fwd.log_c[rows] = llog_c[rows]
+        log_b, starts, ends, seqs, read_only(pi), read_only(A), dc.hazard, dc.continuation,
+        dc.log_hazard, dc.log_continuation, dc.lo, dc.hi)
+    for s in seqs:
+        rows = slice(starts[s], ends[s])
+        fwd.probs[rows] = lprobs[rows]
+        fwd.log_c[rows] = llog_c[rows]
     if not censor_final_segment:
         fwd.log_z[seqs] = _lse_rows(le[ends[seqs] - 1])
     return lsb, ls, le
@@ -199,10 +199,12 @@ def upper_certifies(log_c, upper, starts, ends, seqs, final=None) -> np.ndarray:
     ok = np.zeros(len(seqs), dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore"):
         for i, s in enumerate(seqs):
+            if not np.isfinite(up_gap[s]):  # the upper pass stopped: not certified
+                continue
             t0, t1 = starts[s], ends[s]
             scales = np.cumsum(up_log_c[t0:t1] - log_c[t0:t1])
             diff = scales + np.log(up_probs[t0:t1].sum(axis=1))
-            good = bool(np.isfinite(up_gap[s]) and np.all(diff <= EXACT_RTOL))
+            good = bool(np.all(diff <= EXACT_RTOL))
             if good and final is not None:
                 low, high = final[0][s], final[1][s]
                 if low > 0.0:
