@@ -72,12 +72,13 @@ def _log_forward(kern, p):
     s, e, q = p["starts"], p["ends"], p["seqs"]
     try:
         kern.hsmm_forward_log(p["log_b"], s, e, q, p["pi"], p["A"], p["h"], p["r"],
-                              p["log_h"], p["log_r"], p["lo"], p["hi"])
+                              p["log_final"], p["logpmf"], p["lo"], p["hi"])
     except TypeError:  # a baseline from before (log-space recursion, log arguments only)
         return lambda: kern.hsmm_forward_log(p["log_b"], s, e, q, p["log_pi"], p["log_A"],
                                              p["log_h"], p["log_r"], p["lo"], p["hi"])
     return lambda: kern.hsmm_forward_log(p["log_b"], s, e, q, p["pi"], p["A"], p["h"],
-                                         p["r"], p["log_h"], p["log_r"], p["lo"], p["hi"])
+                                         p["r"], p["log_final"], p["logpmf"], p["lo"],
+                                         p["hi"])
 
 
 def calls(kern, p):

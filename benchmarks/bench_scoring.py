@@ -56,7 +56,7 @@ def run(repeats):
     bounds = (np.array([0]), np.array([T]))
     A = exactness.read_only(p.transition_matrix)
     args = (log_b, *bounds, np.array([0]), exactness.read_only(p.initial_probs), A,
-            dc.hazard, dc.continuation, dc.log_hazard, dc.log_continuation, dc.lo, dc.hi)
+            dc.hazard, dc.continuation, dc.log_survival, dc.logpmf, dc.lo, dc.hi)
     scaled = (log_b, *bounds, p.initial_probs, A, dc.hazard, dc.continuation, dc.lo, dc.hi)
     lower_log_c = _kernels.hsmm_forward(*scaled)[1]
     upper = (log_b, *bounds, np.array([0]), p.initial_probs, A, *dc.upper_pair, dc.lo, dc.hi,

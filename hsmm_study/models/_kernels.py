@@ -728,72 +728,40 @@ _REF_HIGH = 50.0
 
 
 @njit(inline="always")
-def _lse_rel(rel, log_h, k, first, stop):
-    """``log sum_d exp(rel[k, d] + log_h[k, d])`` over ``first <= d < stop`` (terms more
-    than 707 below the largest are 0). Rows by 2-d indexing, here and below: a row view
-    per state and step would cost more than the loops."""
+def _log_cells_max(B, log_x, k, t, first, stop):
+    """``max_d B[k, t - d] + log_x[k, d]`` over ``first <= d < stop``: the largest log cell
+    of state k (``log_x``: the log survival) or segment end (the log-pmf), relative to
+    the state's reference plus its raises. Rows by 2-d indexing, here and below: a row
+    view per state and step would cost more than the loops."""
     m = -np.inf
     for d in range(first, stop):
-        v = rel[k, d] + log_h[k, d]
+        v = B[k, t - d] + log_x[k, d]
         if v > m:
             m = v
-    if m == -np.inf:
-        return m
-    acc = 0.0
-    for d in range(first, stop):
-        acc += _vexp(rel[k, d] + log_h[k, d] - m)
-    return m + np.log(acc)
-
-
-@njit(inline="always")
-def _rebase(w, rel, k, stop):
-    """Recompute state k's linear cells ``d < stop`` from their logs relative to the
-    largest: returns the largest (added to the reference), ``-inf`` when the state holds
-    no mass."""
-    m = -np.inf
-    for d in range(stop):
-        if rel[k, d] > m:
-            m = rel[k, d]
-    if m == -np.inf:
-        return m
-    for d in range(stop):
-        v = rel[k, d] - m
-        rel[k, d] = v
-        w[k, d] = _vexp(v)
     return m
 
 
 @njit(inline="always")
-def _raise(w, rel, k, stop, grow):
-    """Lower state k's cells ``1 <= d < stop`` by ``grow`` nats (its reference rises by
-    that much)."""
-    f = _vexp(-grow)
-    for d in range(1, stop):
-        v = w[k, d] * f
-        w[k, d] = v if v >= _TINY else 0.0
-    for d in range(1, stop):
-        rel[k, d] -= grow
-
-
-@njit(inline="always")
-def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, log_r, lo, hi,
-                      low, high):
+def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, logpmf, lo,
+                      hi, low, high):
     """The explicit-duration forward of :func:`_hsmm_rows` (the same quantities, filtered
     and normalised per step), exact far from the data without a log per cell.
 
-    Each state k keeps a log reference ``ref[k]`` and its cells twice: linear, relative to
-    the reference (``w``, the arithmetic of the scaled pass: a product by the continuation
-    per step, sums with the hazard), and as their logs relative to it (``rel``: a sum per
-    step, never underflows). The step's emission goes into ``ref`` only. A linear cell is
-    lost (below ``4.3 * 2.2e-308`` of the reference) only by underflow, and a lost cell
-    only shrinks relative to the reference, so every linear sum is exact to
-    ``n * 4.3 * 2.2e-308 * exp(high)`` over its value; a sum below ``low`` is not used:
-    the state is rebased from ``rel`` (the largest cell becomes 1) or its end mass is
-    taken from ``rel`` in log space. A new segment more than ``high`` above the reference
-    raises it. The states combine in log space (the normaliser, the segment starts) with
-    :func:`_vexp` and :func:`_vlog`. Returns filtered state probs (T, K), log C (T,), the
-    logs of the scaled emissions, segment start and end masses (T, K), and the numbers of
-    rebases, log-space end masses and raises."""
+    Each state k has a log reference ``ref[k]`` and keeps its (state, elapsed) cells
+    linear relative to it (``w``: the scaled pass's arithmetic, a product by the
+    continuation per step and sums with the hazard; the step's emission goes into
+    ``ref``). A cell below ``4.3 * 2.2e-308`` of the reference is lost (flushed to 0), and
+    a lost cell only shrinks relative to the reference, so every linear sum is exact to
+    ``n * 4.3 * 2.2e-308 * exp(high)`` over its value while it is at least ``low``. The
+    logs of the cells are kept without a pass per step: a segment's log start relative to
+    the reference at its start (``B[k, t]``, plus the raises ``R[k]`` since) and the log
+    survival give every cell, and the log-pmf every segment end. A state whose sum falls
+    below ``low`` is rebased from them (its largest cell becomes 1); an end mass below
+    ``low`` is taken from them in log space; a new segment more than ``high`` above the
+    reference raises it (``R``). States combine in log space (the normaliser, the
+    segment starts) with :func:`_vexp` and :func:`_vlog`. Returns filtered state probs
+    (T, K), log C (T,), the logs of the scaled emissions, segment start and end masses
+    (T, K), and the numbers of rebases, log-space end masses and raises."""
     T, K = log_b.shape
     D = hazard.shape[1]
     log_A = np.empty((K, K))
@@ -806,7 +774,9 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, lo
     ls = np.full((T, K), -np.inf)
     le = np.full((T, K), -np.inf)
     w = np.zeros((K, D))
-    rel = np.full((K, D), -np.inf)
+    B = np.full((K, T), -np.inf)
+    R = np.zeros(K)
+    born = np.zeros(K, dtype=np.int64)  # cells of segments started before are zero
     ref = np.empty(K)
     sw = np.empty(K)
     hm = np.empty(K)
@@ -823,72 +793,77 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, lo
         for t in range(t0, t1):
             if t == t0:
                 for k in range(K):
-                    for d in range(D):
-                        w[k, d] = 0.0
-                        rel[k, d] = -np.inf
                     ref[k] = np.log(pi[k]) if pi[k] > 0.0 else -np.inf
                     ls[t, k] = ref[k]
-                    if pi[k] > 0.0:
-                        w[k, 0] = 1.0
-                        rel[k, 0] = 0.0
+                    B[k, t] = 0.0 if pi[k] > 0.0 else -np.inf
+                    R[k] = 0.0
+                    born[k] = t
+                    w0[k] = 1.0
+                    grow[k] = 0.0
             else:
                 for k in range(K):
                     g = ls[t, k] - ref[k] if ls[t, k] > -np.inf else -np.inf
                     grow[k] = g
                     w0[k] = _vexp(min(g, high))
-                for k in range(K):  # 2-d indexing: a row view per state and step costs more
-                    n = _reach(hi[k], True, t - t0)
-                    for d in range(n - 1, 0, -1):  # lost cells flushed: no subnormals
-                        v = w[k, d - 1] * ratio[k, d - 1]
-                        w[k, d] = v if v >= _TINY else 0.0
-                    for d in range(n - 1, 0, -1):
-                        rel[k, d] = rel[k, d - 1] + log_r[k, d - 1]
-                    if grow[k] > high:  # also a state that held nothing (ref -inf)
-                        events[2] += 1
-                        if ref[k] > -np.inf:
-                            _raise(w, rel, k, n, grow[k])
-                        else:
-                            for d in range(1, n):
-                                w[k, d] = 0.0
-                                rel[k, d] = -np.inf
-                        ref[k] = ls[t, k]
-                        w[k, 0] = 1.0
-                        rel[k, 0] = 0.0
-                    else:
-                        w[k, 0] = w0[k]
-                        rel[k, 0] = grow[k]
             for k in range(K):
                 sw[k] = 0.0
                 hm[k] = 0.0
                 hoff[k] = 0.0
-                if ref[k] == -np.inf:
+                g = grow[k]
+                scale = 1.0
+                if g > high:  # also a state that held nothing (ref -inf)
+                    events[2] += 1
+                    if ref[k] > -np.inf:
+                        scale = _vexp(-g)
+                        R[k] += g
+                    else:
+                        born[k] = t
+                    ref[k] = ls[t, k]
+                    w0[k] = 1.0
+                    g = 0.0
+                elif ref[k] == -np.inf:
                     continue
-                n = _reach(hi[k], True, t - t0)
+                B[k, t] = g + R[k]
+                n = min(hi[k], t - born[k] + 1)
                 a = 0.0
                 b = 0.0
-                for d in range(n):
-                    a += w[k, d]
-                    b += w[k, d] * hazard[k, d]
+                for d in range(n - 1, 0, -1):  # the shift and both sums, in one pass
+                    v = w[k, d - 1] * ratio[k, d - 1] * scale
+                    v = v if v >= _TINY else 0.0  # lost cells flushed: no subnormals
+                    w[k, d] = v
+                    a += v
+                    b += v * hazard[k, d]
+                w[k, 0] = w0[k]
+                a += w0[k]
+                b += w0[k] * hazard[k, 0]
                 if not a >= low:
                     events[0] += 1
-                    m = _rebase(w, rel, k, n)
+                    m = _log_cells_max(B, log_surv, k, t, 0, n) - R[k]
                     ref[k] += m
                     if m == -np.inf:
                         continue
+                    R[k] += m
                     a = 0.0
                     b = 0.0
-                    for d in range(n):
-                        a += w[k, d]
-                        b += w[k, d] * hazard[k, d]
+                    for d in range(n):  # B relative to the new reference: R back to 0
+                        B[k, t - d] -= R[k]
+                        v = _vexp(B[k, t - d] + log_surv[k, d])
+                        w[k, d] = v
+                        a += v
+                        b += v * hazard[k, d]
+                    R[k] = 0.0
                 sw[k] = a
                 if b >= low:
                     hm[k] = b
                 else:
                     events[1] += 1
-                    lh = _lse_rel(rel, log_h, k, lo[k] - 1, n)
-                    if lh > -np.inf:
+                    m = _log_cells_max(B, logpmf, k, t, lo[k] - 1, n)
+                    if m > -np.inf:
+                        acc = 0.0
+                        for d in range(lo[k] - 1, n):
+                            acc += _vexp(B[k, t - d] + logpmf[k, d] - m)
                         hm[k] = 1.0
-                        hoff[k] = lh
+                        hoff[k] = m + np.log(acc) - R[k]
             top = -np.inf
             for k in range(K):
                 if sw[k] > 0.0 and ref[k] + log_b[t, k] > top:
@@ -1006,13 +981,14 @@ def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, low
 
 
 @njit(cache=True, fastmath=_FLAGS, error_model="numpy")
-def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, log_r, lo, hi):
+def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, logpmf, lo,
+                     hi):
     """Exact explicit-duration forward over ``seqs`` (:func:`_hsmm_forward_ref`): filtered
     state probs (T, K), log C (T,), the logs of the scaled emissions, segment start and
     end masses (T, K) of :func:`hsmm_forward`, and the numbers of rebases, log-space end
     masses and raises (3,)."""
-    return _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_h, log_r, lo,
-                             hi, _REF_LOW, _REF_HIGH)
+    return _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
+                             logpmf, lo, hi, _REF_LOW, _REF_HIGH)
 
 
 @njit(cache=True, fastmath=_FLAGS)

@@ -64,6 +64,12 @@ class DurationConstants:
                      for x, log_x in ((self.hazard, self.log_hazard),
                                       (self.continuation, self.log_continuation)))
 
+    @functools.cached_property
+    def log_survival(self) -> np.ndarray:
+        """``log S_k(d)`` (K, max_duration), for the exact forward and the censored final
+        segment."""
+        return read_only(log_survival(self.logpmf))
+
     @property
     def log_hazard(self) -> np.ndarray:
         return self._log_pair[0]
@@ -171,7 +177,7 @@ def hsmm_log_forward(log_b, starts, ends, seqs, pi, A, dc, fwd, censor_final_seg
     log-space backward."""
     lprobs, llog_c, lsb, ls, le, _ = _kernels.hsmm_forward_log(
         log_b, starts, ends, seqs, read_only(pi), read_only(A), dc.hazard, dc.continuation,
-        dc.log_hazard, dc.log_continuation, dc.lo, dc.hi)
+        dc.log_survival, dc.logpmf, dc.lo, dc.hi)
     for s in seqs:
         rows = slice(starts[s], ends[s])
         fwd.probs[rows] = lprobs[rows]
@@ -311,7 +317,7 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
     fwd = hsmm_scaled_forward(log_b, starts, ends, initial_probs, A, dc,
                               censor_final_segment)
     if censor_final_segment:
-        log_final = log_survival(dc.logpmf)
+        log_final = dc.log_survival
     else:
         log_final = dc.logpmf
     final = np.ascontiguousarray(np.exp(log_final))
