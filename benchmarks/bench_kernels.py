@@ -136,7 +136,8 @@ def _max_difference(a, b):
     a = a if isinstance(a, tuple) else (a,)
     b = b if isinstance(b, tuple) else (b,)
     worst = 0.0
-    for x, y in zip(a, b, strict=True):
+    n = min(len(a), len(b))  # the exact forward now also returns its event counts
+    for x, y in zip(a[:n], b[:n], strict=True):
         x, y = np.asarray(x, float), np.asarray(y, float)
         same = (x == y) | (np.isnan(x) & np.isnan(y))
         if not np.array_equal(np.isfinite(x), np.isfinite(y)):

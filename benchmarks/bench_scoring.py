@@ -7,8 +7,9 @@ frames, 12 dims); the well-fitted sequence is its first training sequence, the b
 fitted one the first sequence of the same generator with another seed (other
 frequencies and phases: a sequence from another source, as in wrong-class scoring).
 Times are the best of ``--repeats`` calls of each, alternately; the script also prints
-whether the badly fitted score needed the log-space forward, and the badly fitted
-sequence's log-space, upper-bound and scaled forward kernels alone.
+whether the badly fitted score needed the exact forward (and how many of its state-steps
+left the linear arithmetic), and the badly fitted sequence's exact, upper-bound and scaled
+forward kernels alone.
 """
 
 import argparse
@@ -44,13 +45,14 @@ def run(repeats):
     log_b = inference.log_emission(model.params_, bad)
     ran = []
     original = _kernels.hsmm_forward_log
-    _kernels.hsmm_forward_log = lambda *a: ran.append(1) or original(*a)
+    _kernels.hsmm_forward_log = lambda *a: ran.append(original(*a)[-1]) or original(*a)
     try:
         fast = inference.score(model.params_, log_b)
     finally:
         _kernels.hsmm_forward_log = original
-    print(f"  badly fitted: log-space forward {'ran' if ran else 'not needed'}, "
-          f"log-likelihood {fast:.10f}")
+    events = (f"ran ({ran[0][0]} rebases, {ran[0][1]} end masses in log space, "
+              f"{ran[0][2]} raises of {K * T} state-steps)" if ran else "not needed")
+    print(f"  badly fitted: exact forward {events}, log-likelihood {fast:.10f}")
     p = model.params_
     dc = exactness.duration_constants(p.duration_logpmf)
     bounds = (np.array([0]), np.array([T]))
@@ -61,7 +63,7 @@ def run(repeats):
     lower_log_c = _kernels.hsmm_forward(*scaled)[1]
     upper = (log_b, *bounds, np.array([0]), p.initial_probs, A, *dc.upper_pair, dc.lo, dc.hi,
              lower_log_c, exactness.EXACT_RTOL)  # as inference runs it (it stops early)
-    print(f"  badly fitted kernels: log-space forward "
+    print(f"  badly fitted kernels: exact forward "
           f"{1e3 * _best_time(lambda: _kernels.hsmm_forward_log(*args), repeats):.3f} ms, "
           f"upper-bound pass "
           f"{1e3 * _best_time(lambda: _kernels.hsmm_forward_up(*upper), repeats):.3f} ms, "
