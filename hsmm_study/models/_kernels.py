@@ -18,9 +18,14 @@ wrappers:
   pass's, which bound them from below).
 - log space (``*_log``): the logs of the same quantities, products as sums and sums as
   log-sum-exp, with the same normalisation, so their outputs are the same quantities in
-  log form. Exact for any sequence, 4-34x slower (K=8, T=250:
+  log form. Exact for any sequence, 4-22x slower (K=8, T=250:
   ``benchmarks/bench_kernels.py``); the log-sum-exp skips terms more than 50 below its
-  largest (``_EXP_ZERO``: negligible within its rounding).
+  largest (``_EXP_ZERO``: negligible within its rounding). The HSMM forward is the
+  exception: ``hsmm_forward_log`` is its own recursion (:func:`_hsmm_forward_ref`), the
+  scaled arithmetic on a log reference per state, rebased from the cells' logs where a
+  linear sum could lose mass, with an exp and a log written as arithmetic that LLVM
+  vectorises (:func:`_vexp`, :func:`_vlog`); 1.4-1.8x the scaled forward's time, its
+  outputs the log-space ones to rounding.
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
 linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times

@@ -14,8 +14,11 @@ bound; for posteriors its scaled backward pass can still certify it (the largest
 message of any cell, bounded from the pass, replaces ``exp(G)``: see
 :func:`backward_certifies`); for forward-only calls an upper-bound pass can (the
 scaled pass with underflow raised to the smallest normal: :func:`upper_certifies`).
-Sequences none of them certifies are recomputed with the log-space kernels, which cannot
-underflow; all others are exact to ``EXACT_RTOL`` relative from the scaled pass. The
+Sequences none of them certifies are recomputed with the exact kernels, which cannot
+lose a path (the HSMM forward keeps its cells linear on a log reference per state and
+rebases a state from its cells' logs where a linear sum could lose mass:
+``_kernels.hsmm_forward_log``; the others run in log space); all others are exact to
+``EXACT_RTOL`` relative from the scaled pass. The
 online filter (``inference.filter_step``) does not know the future, so it always runs in
 log space (its state carries log probabilities).
 
