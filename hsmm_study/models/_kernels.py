@@ -807,9 +807,10 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
                     grow[k] = 0.0
             else:
                 for k in range(K):
-                    g = ls[t, k] - ref[k] if ls[t, k] > -np.inf else -np.inf
-                    grow[k] = g
-                    w0[k] = _vexp(min(g, high))
+                    grow[k] = ls[t, k] - ref[k] if ls[t, k] > -np.inf else -np.inf
+                    # exp(grow) from the last step's sum and largest term (col, e): one
+                    # exp instead of a log and an exp on the path from step to step
+                    w0[k] = e[k] * _vexp(min(col[k] - ref[k], high))
             for k in range(K):
                 sw[k] = 0.0
                 hm[k] = 0.0
