@@ -1,4 +1,4 @@
-"""When the fast (scaled) inference passes can be trusted, and the log-space fallback.
+"""When the fast (scaled) inference passes can be trusted, and the exact fallback.
 
 The fast kernels are scaled recursions (one normaliser ``C_t`` per step, every scaled
 quantity at most 1); the only way they lose a reachable
@@ -24,7 +24,7 @@ log space (its state carries log probabilities).
 
 :func:`hmm_forward`, :func:`hsmm_forward`, :func:`hmm_forward_backward` and
 :func:`hsmm_forward_backward` are the passes ``inference`` runs: each certifies the scaled
-kernels' result per sequence and recomputes the uncertified sequences in log space.
+kernels' result per sequence and recomputes the uncertified sequences exactly.
 """
 
 import functools
@@ -146,7 +146,7 @@ def read_only(a) -> np.ndarray:
 
 class HSMMForward(NamedTuple):
     """The scaled HSMM forward pass of every sequence (rows of uncertified sequences
-    replaced by the log-space pass's in :func:`hsmm_forward`)."""
+    replaced by the exact pass's in :func:`hsmm_forward`)."""
 
     probs: np.ndarray
     log_c: np.ndarray
@@ -226,7 +226,7 @@ def upper_certifies(log_c, upper, starts, ends, seqs, final=None) -> np.ndarray:
 
 def hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> HSMMForward:
     """Scaled forward for every sequence, then, for those the forward bound does not
-    certify, the upper-bound pass (:func:`upper_certifies`), and the log-space forward
+    certify, the upper-bound pass (:func:`upper_certifies`), and the exact forward
     for those neither certifies (their rows of ``probs``/``log_c`` and their ``log_z``
     replaced)."""
     fwd = hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment)
@@ -313,7 +313,7 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
     chance from its backward pass: the largest scaled backward message ``B`` of any
     (state, elapsed) cell bounds the effect of every underflow by ``n * T_s * 2.2e-308 * B``
     (first order; the backward's own underflows only enter multiplied by the forward's).
-    Only the sequences neither bound certifies run in log space.
+    Only the sequences neither bound certifies run the exact kernels.
     """
     A = read_only(transition_matrix)
     dc = duration_constants(duration_logpmf)

@@ -15,9 +15,9 @@ with constant work per step: O(K * max_duration + K^2) for an HSMM, O(K^2) for a
 
 Exact far from the data: the scaled kernels' results are accepted only where a bound
 proves them exact to ``exactness.EXACT_RTOL`` relative, and the other sequences are
-recomputed in log space (:mod:`~hsmm_study.models.exactness`). The online filter
-(:func:`filter_step`) does not know the future, so it always runs in log space (its state
-carries log probabilities).
+recomputed by kernels that cannot lose a path (:mod:`~hsmm_study.models.exactness`). The
+online filter (:func:`filter_step`) does not know the future, so it always runs in log
+space (its state carries log probabilities).
 """
 
 import math
