@@ -355,11 +355,11 @@ _VEXP_MIN = -707.0
 
 @njit(inline="always")
 def _vexp(x):
-    """``exp(x)`` within 2.1 ulp for ``-707 < x <= 709``, 0 below (and for -inf): range
+    """``exp(x)`` within 2.4 ulp for ``-707 < x <= 709``, 0 below (and for -inf): range
     reduction by ``n = rint(x / ln 2)``, the degree-13 Taylor polynomial on ``|r| <= 0.35``
-    (remainder below 1e-17; Estrin's scheme), and ``2^n`` added to the exponent bits. The low part of
-    ``n ln 2`` enters as a factor, not as a second subtraction, so that reassociation
-    (``_FLAGS``) cannot merge it into a rounded ``n ln 2``."""
+    (remainder below 1e-17; Estrin's scheme), and ``2^n`` added to the exponent bits. The
+    low part of ``n ln 2`` enters as a factor, not as a second subtraction, so that
+    reassociation (``_FLAGS``) cannot merge it into a rounded ``n ln 2``."""
     n = np.rint(x * _INV_LN2)
     r = x - n * _LN2_HI
     r2 = r * r
