@@ -733,17 +733,24 @@ _REF_HIGH = 50.0
 
 
 @njit(inline="always")
+def _order_key(x):
+    """An int64 whose signed order is the double ``x``'s (``-inf`` included; its own
+    inverse on the bits): an integer maximum vectorises, a floating one does not."""
+    bits = _as_int(x)
+    return bits ^ ((bits >> 63) & 0x7FFFFFFFFFFFFFFF)
+
+
+@njit(inline="always")
 def _log_cells_max(B, log_x, k, t, first, stop):
-    """``max_d B[k, t - d] + log_x[k, d]`` over ``first <= d < stop``: the largest log cell
-    of state k (``log_x``: the log survival) or segment end (the log-pmf), relative to
-    the state's reference plus its raises. Rows by 2-d indexing, here and below: a row
-    view per state and step would cost more than the loops."""
-    m = -np.inf
+    """``max_d B[k, t - d] + log_x[k, d]`` over ``first <= d < stop`` (``-inf`` if empty):
+    the largest log cell of state k (``log_x``: the log survival) or segment end (the
+    log-pmf), relative to the state's reference plus its raises. Rows by 2-d indexing,
+    here and below: a row view per state and step would cost more than the loops."""
+    m = _order_key(-np.inf)
     for d in range(first, stop):
-        v = B[k, t - d] + log_x[k, d]
-        if v > m:
-            m = v
-    return m
+        key = _order_key(B[k, t - d] + log_x[k, d])
+        m = key if key > m else m
+    return _as_float(m ^ ((m >> 63) & 0x7FFFFFFFFFFFFFFF))
 
 
 @njit(inline="always")
