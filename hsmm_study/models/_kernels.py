@@ -18,9 +18,14 @@ wrappers:
   pass's, which bound them from below).
 - log space (``*_log``): the logs of the same quantities, products as sums and sums as
   log-sum-exp, with the same normalisation, so their outputs are the same quantities in
-  log form. Exact for any sequence, 4-34x slower (K=8, T=250:
+  log form. Exact for any sequence, 4-22x slower (K=8, T=250:
   ``benchmarks/bench_kernels.py``); the log-sum-exp skips terms more than 50 below its
-  largest (``_EXP_ZERO``: negligible within its rounding).
+  largest (``_EXP_ZERO``: negligible within its rounding). The HSMM forward is the
+  exception: ``hsmm_forward_log`` is its own recursion (:func:`_hsmm_forward_ref`), the
+  scaled arithmetic on a log reference per state, rebased from the cells' logs where a
+  linear sum could lose mass, with an exp and a log written as arithmetic that LLVM
+  vectorises (:func:`_vexp`, :func:`_vlog`); 1.4-1.8x the scaled forward's time, its
+  outputs the log-space ones to rounding.
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
 linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times
@@ -39,7 +44,9 @@ compiled kernel behind.
 """
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 _MAX_EXP = 700.0
 _FAST_MIN = 1e-250
@@ -317,6 +324,87 @@ def _log_segments(lp, lpmf, lbend, dur, st, first, stop, last, final, terms):
 @njit(inline="always")
 def _log_count(a, b):
     return np.exp(a + b) if a > -np.inf and b > -np.inf else 0.0
+
+
+# -- exp and log as plain arithmetic (vectorisable: numba calls libm per element) ------
+
+
+@intrinsic
+def _as_float(typingctx, bits):
+    """The double whose bits are the int64 ``bits``."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+@intrinsic
+def _as_int(typingctx, x):
+    """The bits of the double ``x`` as an int64."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+_INV_LN2 = 1.4426950408889634
+_LN2 = 0.6931471805599453
+_LN2_HI = 0.6931471803691238  # ln 2 to 32 bits: its product with an exponent is exact
+_LN2_LO = 1.9082149292705877e-10  # ln 2 - _LN2_HI
+#: :func:`_vexp` is 0 below this (its results there would be below 4.3 smallest normals)
+_VEXP_MIN = -707.0
+
+
+@njit(inline="always")
+def _vexp(x):
+    """``exp(x)`` within 2.4 ulp for ``-707 < x <= 709``, 0 below (and for -inf): range
+    reduction by ``n = rint(x / ln 2)``, the degree-13 Taylor polynomial on ``|r| <= 0.35``
+    (remainder below 1e-17; Estrin's scheme), and ``2^n`` added to the exponent bits. The
+    low part of ``n ln 2`` enters as a factor, not as a second subtraction, so that
+    reassociation (``_FLAGS``) cannot merge it into a rounded ``n ln 2``."""
+    n = np.rint(x * _INV_LN2)
+    r = x - n * _LN2_HI
+    r2 = r * r
+    r4 = r2 * r2
+    # Estrin's scheme: a shorter dependency chain than Horner's (each step waits for this)
+    p01 = 1.0 + r
+    p23 = 0.5 + r * (1.0 / 6.0)
+    p45 = 1.0 / 24.0 + r * (1.0 / 120.0)
+    p67 = 1.0 / 720.0 + r * (1.0 / 5040.0)
+    p89 = 1.0 / 40320.0 + r * (1.0 / 362880.0)
+    p1011 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0)
+    p1213 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0)
+    p03 = p01 + r2 * p23
+    p47 = p45 + r2 * p67
+    p811 = p89 + r2 * p1011
+    p = (p03 + r4 * p47) + (r4 * r4) * (p811 + r4 * p1213)
+    c = n * _LN2_LO
+    p = p * (1.0 - c + 0.5 * c * c)
+    v = _as_float(_as_int(p) + (_as_int(n + 6755399441055744.0) << 52))
+    return v if x > _VEXP_MIN else 0.0
+
+
+@njit(inline="always")
+def _vlog(x):
+    """``log(x)`` within 2 ulp for normal ``x > 0``, ``-inf`` for 0: ``x = 2^e m`` with
+    ``m`` in ``[sqrt(1/2), sqrt(2))`` and ``log m = 2 atanh((m - 1) / (m + 1))`` (series
+    to ``s^23``, remainder below 1e-17). Needs ``error_model="numpy"`` to vectorise (the
+    division)."""
+    bits = _as_int(x)
+    e = _as_float((bits >> 52) | 0x4330000000000000) - 4503599627370496.0 - 1023.0
+    m = _as_float((bits & 0xFFFFFFFFFFFFF) | 0x3FF0000000000000)
+    big = np.float64(m > 1.4142135623730951)
+    m = m * (1.0 - 0.5 * big)
+    s = (m - 1.0) / (m + 1.0)
+    z = s * s
+    z2 = z * z
+    z4 = z2 * z2
+    q01 = 1.0 / 3.0 + z * (1.0 / 5.0)
+    q23 = 1.0 / 7.0 + z * (1.0 / 9.0)
+    q45 = 1.0 / 11.0 + z * (1.0 / 13.0)
+    q67 = 1.0 / 15.0 + z * (1.0 / 17.0)
+    q89 = 1.0 / 19.0 + z * (1.0 / 21.0)
+    p = (q01 + z2 * q23) + z4 * ((q45 + z2 * q67) + z4 * (q89 + z2 * (1.0 / 23.0)))
+    v = (e + big) * _LN2 + (2.0 * s + 2.0 * s * z * p)
+    return v if x > 0.0 else -np.inf
 
 
 # -- the recursions, each written once ------------------------------------------------
@@ -635,6 +723,195 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
     return gamma, bstart, dur, cens, trans, largest_bend
 
 
+# -- the exact HSMM forward: linear cells on a log reference per state -----------------
+
+#: a state's sum below this (its cells relative to its reference) is recomputed from the
+#: cells' logs (the state is rebased, or its end mass taken in log space)
+_REF_LOW = np.exp(-600.0)
+#: a segment starting more than this many nats above its state's reference raises it
+_REF_HIGH = 50.0
+
+
+@njit(inline="always")
+def _order_key(x):
+    """An int64 whose signed order is the double ``x``'s (``-inf`` included; its own
+    inverse on the bits): an integer maximum vectorises, a floating one does not."""
+    bits = _as_int(x)
+    return bits ^ ((bits >> 63) & 0x7FFFFFFFFFFFFFFF)
+
+
+@njit(inline="always")
+def _log_cells_max(B, log_x, k, t, first, stop):
+    """``max_d B[k, t - d] + log_x[k, d]`` over ``first <= d < stop`` (``-inf`` if empty):
+    the largest log cell of state k (``log_x``: the log survival) or segment end (the
+    log-pmf), relative to the state's reference plus its raises. Rows by 2-d indexing,
+    here and below: a row view per state and step would cost more than the loops."""
+    m = _order_key(-np.inf)
+    for d in range(first, stop):
+        key = _order_key(B[k, t - d] + log_x[k, d])
+        m = key if key > m else m
+    return _as_float(m ^ ((m >> 63) & 0x7FFFFFFFFFFFFFFF))
+
+
+@njit(inline="always")
+def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, logpmf, lo,
+                      hi, low, high):
+    """The explicit-duration forward of :func:`_hsmm_rows` (the same quantities, filtered
+    and normalised per step), exact far from the data without a log per cell.
+
+    Each state k has a log reference ``ref[k]`` and keeps its (state, elapsed) cells
+    linear relative to it (``w``: the scaled pass's arithmetic, a product by the
+    continuation per step and sums with the hazard; the step's emission goes into
+    ``ref``). A cell below ``4.3 * 2.2e-308`` of the reference is lost (flushed to 0), and
+    a lost cell only shrinks relative to the reference, so every linear sum is exact to
+    ``n * 4.3 * 2.2e-308 * exp(high)`` over its value while it is at least ``low``. The
+    logs of the cells are kept without a pass per step: a segment's log start relative to
+    the reference at its start (``B[k, t]``, plus the raises ``R[k]`` since) and the log
+    survival give every cell, and the log-pmf every segment end. A state whose sum falls
+    below ``low`` is rebased from them (its largest cell becomes 1); an end mass below
+    ``low`` is taken from them in log space; a new segment more than ``high`` above the
+    reference raises it (``R``). States combine in log space (the normaliser, the
+    segment starts) with :func:`_vexp` and :func:`_vlog`. Returns filtered state probs
+    (T, K), log C (T,), the logs of the scaled emissions, segment start and end masses
+    (T, K), and the numbers of rebases, log-space end masses and raises."""
+    T, K = log_b.shape
+    D = hazard.shape[1]
+    log_A = np.empty((K, K))
+    for j in range(K):
+        for k in range(K):
+            log_A[j, k] = np.log(A[j, k])
+    probs = np.zeros((T, K))
+    log_c = np.zeros(T)
+    lsb = np.full((T, K), -np.inf)
+    ls = np.full((T, K), -np.inf)
+    le = np.full((T, K), -np.inf)
+    w = np.zeros((K, D))
+    B = np.full((K, T), -np.inf)
+    R = np.zeros(K)
+    born = np.zeros(K, dtype=np.int64)  # cells of segments started before are zero
+    ref = np.empty(K)
+    sw = np.empty(K)
+    hm = np.empty(K)
+    hoff = np.empty(K)
+    e = np.empty(K)
+    col = np.empty(K)
+    grow = np.empty(K)
+    w0 = np.empty(K)
+    events = np.zeros(3, dtype=np.int64)
+    for si in range(seqs.shape[0]):
+        s = seqs[si]
+        t0 = starts[s]
+        t1 = ends[s]
+        for t in range(t0, t1):
+            if t == t0:
+                for k in range(K):
+                    ref[k] = np.log(pi[k]) if pi[k] > 0.0 else -np.inf
+                    ls[t, k] = ref[k]
+                    B[k, t] = 0.0 if pi[k] > 0.0 else -np.inf
+                    R[k] = 0.0
+                    born[k] = t
+                    w0[k] = 1.0
+                    grow[k] = 0.0
+            else:
+                for k in range(K):
+                    grow[k] = ls[t, k] - ref[k] if ls[t, k] > -np.inf else -np.inf
+                    # exp(grow) from the last step's sum and largest term (col, e): one
+                    # exp instead of a log and an exp on the path from step to step
+                    w0[k] = e[k] * _vexp(min(col[k] - ref[k], high))
+            for k in range(K):
+                sw[k] = 0.0
+                hm[k] = 0.0
+                hoff[k] = 0.0
+                g = grow[k]
+                scale = 1.0
+                if g > high:  # also a state that held nothing (ref -inf)
+                    events[2] += 1
+                    if ref[k] > -np.inf:
+                        scale = _vexp(-g)
+                        R[k] += g
+                    else:
+                        born[k] = t
+                    ref[k] = ls[t, k]
+                    w0[k] = 1.0
+                    g = 0.0
+                elif ref[k] == -np.inf:
+                    continue
+                B[k, t] = g + R[k]
+                n = min(hi[k], t - born[k] + 1)
+                a = 0.0
+                b = 0.0
+                for d in range(n - 1, 0, -1):  # the shift and both sums, in one pass
+                    v = w[k, d - 1] * ratio[k, d - 1] * scale
+                    v = v if v >= _TINY else 0.0  # lost cells flushed: no subnormals
+                    w[k, d] = v
+                    a += v
+                    b += v * hazard[k, d]
+                w[k, 0] = w0[k]
+                a += w0[k]
+                b += w0[k] * hazard[k, 0]
+                if not a >= low:
+                    events[0] += 1
+                    m = _log_cells_max(B, log_surv, k, t, 0, n) - R[k]
+                    ref[k] += m
+                    if m == -np.inf:
+                        continue
+                    R[k] += m
+                    a = 0.0
+                    b = 0.0
+                    for d in range(n):  # B relative to the new reference: R back to 0
+                        B[k, t - d] -= R[k]
+                        v = _vexp(B[k, t - d] + log_surv[k, d])
+                        w[k, d] = v
+                        a += v
+                        b += v * hazard[k, d]
+                    R[k] = 0.0
+                sw[k] = a
+                if b >= low:
+                    hm[k] = b
+                else:
+                    events[1] += 1
+                    m = _log_cells_max(B, logpmf, k, t, lo[k] - 1, n)
+                    if m > -np.inf:
+                        acc = 0.0
+                        for d in range(lo[k] - 1, n):
+                            acc += _vexp(B[k, t - d] + logpmf[k, d] - m)
+                        hm[k] = 1.0
+                        hoff[k] = m + np.log(acc) - R[k]
+            top = -np.inf
+            for k in range(K):
+                if sw[k] > 0.0 and ref[k] + log_b[t, k] > top:
+                    top = ref[k] + log_b[t, k]
+            c = 0.0
+            for k in range(K):
+                e[k] = sw[k] * _vexp(ref[k] + log_b[t, k] - top)
+                c += e[k]
+            lc = top + np.log(c)
+            log_c[t] = lc
+            inv = 1.0 / c
+            for k in range(K):
+                probs[t, k] = e[k] * inv
+                lsb[t, k] = log_b[t, k] - lc
+                ref[k] += lsb[t, k]
+                le[t, k] = ref[k] + hoff[k] + _vlog(hm[k])
+            if t + 1 < t1:
+                for k in range(K):
+                    col[k] = -np.inf
+                for j in range(K):
+                    for k in range(K):
+                        v = le[t, j] + log_A[j, k]
+                        col[k] = v if v > col[k] else col[k]
+                for k in range(K):
+                    e[k] = 0.0
+                    if col[k] == -np.inf:
+                        col[k] = 0.0  # no start: every term below is exp(-inf) = 0
+                for j in range(K):
+                    for k in range(K):
+                        e[k] += _vexp(le[t, j] + log_A[j, k] - col[k])
+                for k in range(K):
+                    ls[t + 1, k] = col[k] + _vlog(e[k])
+    return probs, log_c, lsb, ls, le, events
+
+
 # -- the compiled kernels: each recursion in each arithmetic --------------------------
 
 
@@ -716,15 +993,15 @@ def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, low
                          starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
 
 
-@njit(cache=True)
-def hsmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A, log_h, log_r, lo, hi):
-    """Log-space explicit-duration forward over ``seqs``: filtered state probs (T, K),
-    log C (T,), and the logs of the scaled emissions, segment start and end masses
-    (T, K) of :func:`hsmm_forward`."""
-    probs, log_c, lsb, ls, le, _ = _hsmm_forward(
-        _log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, starts,
-        ends, seqs, log_pi, log_A, log_h, log_r, lo, hi, np.empty(0), np.inf)
-    return probs, log_c, lsb, ls, le
+@njit(cache=True, fastmath=_FLAGS, error_model="numpy")
+def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, logpmf, lo,
+                     hi):
+    """Exact explicit-duration forward over ``seqs`` (:func:`_hsmm_forward_ref`): filtered
+    state probs (T, K), log C (T,), the logs of the scaled emissions, segment start and
+    end masses (T, K) of :func:`hsmm_forward`, and the numbers of rebases, log-space end
+    masses and raises (3,)."""
+    return _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
+                             logpmf, lo, hi, _REF_LOW, _REF_HIGH)
 
 
 @njit(cache=True, fastmath=_FLAGS)

@@ -1,4 +1,4 @@
-"""When the fast (scaled) inference passes can be trusted, and the log-space fallback.
+"""When the fast (scaled) inference passes can be trusted, and the exact fallback.
 
 The fast kernels are scaled recursions (one normaliser ``C_t`` per step, every scaled
 quantity at most 1); the only way they lose a reachable
@@ -14,14 +14,17 @@ bound; for posteriors its scaled backward pass can still certify it (the largest
 message of any cell, bounded from the pass, replaces ``exp(G)``: see
 :func:`backward_certifies`); for forward-only calls an upper-bound pass can (the
 scaled pass with underflow raised to the smallest normal: :func:`upper_certifies`).
-Sequences none of them certifies are recomputed with the log-space kernels, which cannot
-underflow; all others are exact to ``EXACT_RTOL`` relative from the scaled pass. The
+Sequences none of them certifies are recomputed with the exact kernels, which cannot
+lose a path (the HSMM forward keeps its cells linear on a log reference per state and
+rebases a state from its cells' logs where a linear sum could lose mass:
+``_kernels.hsmm_forward_log``; the others run in log space); all others are exact to
+``EXACT_RTOL`` relative from the scaled pass. The
 online filter (``inference.filter_step``) does not know the future, so it always runs in
 log space (its state carries log probabilities).
 
 :func:`hmm_forward`, :func:`hsmm_forward`, :func:`hmm_forward_backward` and
 :func:`hsmm_forward_backward` are the passes ``inference`` runs: each certifies the scaled
-kernels' result per sequence and recomputes the uncertified sequences in log space.
+kernels' result per sequence and recomputes the uncertified sequences exactly.
 """
 
 import functools
@@ -63,6 +66,12 @@ class DurationConstants:
         return tuple(np.ascontiguousarray(np.where(np.isfinite(log_x), np.maximum(x, tiny), 0.0))
                      for x, log_x in ((self.hazard, self.log_hazard),
                                       (self.continuation, self.log_continuation)))
+
+    @functools.cached_property
+    def log_survival(self) -> np.ndarray:
+        """``log S_k(d)`` (K, max_duration), for the exact forward and the censored final
+        segment."""
+        return read_only(log_survival(self.logpmf))
 
     @property
     def log_hazard(self) -> np.ndarray:
@@ -137,7 +146,7 @@ def read_only(a) -> np.ndarray:
 
 class HSMMForward(NamedTuple):
     """The scaled HSMM forward pass of every sequence (rows of uncertified sequences
-    replaced by the log-space pass's in :func:`hsmm_forward`)."""
+    replaced by the exact pass's in :func:`hsmm_forward`)."""
 
     probs: np.ndarray
     log_c: np.ndarray
@@ -166,14 +175,16 @@ def hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) ->
 
 
 def hsmm_log_forward(log_b, starts, ends, seqs, pi, A, dc, fwd, censor_final_segment):
-    """The log-space forward over ``seqs``, written into ``fwd``'s ``probs``, ``log_c``
-    and ``log_z``; returns its ``(lsb, ls, le)`` for the log-space backward."""
-    lprobs, llog_c, lsb, ls, le = _kernels.hsmm_forward_log(
-        log_b, starts, ends, seqs, safe_log(pi), safe_log(A), dc.log_hazard,
-        dc.log_continuation, dc.lo, dc.hi)
-    rows = _rows(starts, ends, seqs, log_b.shape[0])
-    fwd.probs[rows] = lprobs[rows]
-    fwd.log_c[rows] = llog_c[rows]
+    """The exact forward (``_kernels.hsmm_forward_log``) over ``seqs``, written into
+    ``fwd``'s ``probs``, ``log_c`` and ``log_z``; returns its ``(lsb, ls, le)`` for the
+    log-space backward."""
+    lprobs, llog_c, lsb, ls, le, _ = _kernels.hsmm_forward_log(
+        log_b, starts, ends, seqs, read_only(pi), read_only(A), dc.hazard, dc.continuation,
+        dc.log_survival, dc.logpmf, dc.lo, dc.hi)
+    for s in seqs:
+        rows = slice(starts[s], ends[s])
+        fwd.probs[rows] = lprobs[rows]
+        fwd.log_c[rows] = llog_c[rows]
     if not censor_final_segment:
         fwd.log_z[seqs] = _lse_rows(le[ends[seqs] - 1])
     return lsb, ls, le
@@ -197,10 +208,12 @@ def upper_certifies(log_c, upper, starts, ends, seqs, final=None) -> np.ndarray:
     ok = np.zeros(len(seqs), dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore"):
         for i, s in enumerate(seqs):
+            if not np.isfinite(up_gap[s]):  # the upper pass stopped: not certified
+                continue
             t0, t1 = starts[s], ends[s]
             scales = np.cumsum(up_log_c[t0:t1] - log_c[t0:t1])
             diff = scales + np.log(up_probs[t0:t1].sum(axis=1))
-            good = bool(np.isfinite(up_gap[s]) and np.all(diff <= EXACT_RTOL))
+            good = bool(np.all(diff <= EXACT_RTOL))
             if good and final is not None:
                 low, high = final[0][s], final[1][s]
                 if low > 0.0:
@@ -213,7 +226,7 @@ def upper_certifies(log_c, upper, starts, ends, seqs, final=None) -> np.ndarray:
 
 def hsmm_forward(log_b, starts, ends, pi, A, dc, censor_final_segment) -> HSMMForward:
     """Scaled forward for every sequence, then, for those the forward bound does not
-    certify, the upper-bound pass (:func:`upper_certifies`), and the log-space forward
+    certify, the upper-bound pass (:func:`upper_certifies`), and the exact forward
     for those neither certifies (their rows of ``probs``/``log_c`` and their ``log_z``
     replaced)."""
     fwd = hsmm_scaled_forward(log_b, starts, ends, pi, A, dc, censor_final_segment)
@@ -300,14 +313,14 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
     chance from its backward pass: the largest scaled backward message ``B`` of any
     (state, elapsed) cell bounds the effect of every underflow by ``n * T_s * 2.2e-308 * B``
     (first order; the backward's own underflows only enter multiplied by the forward's).
-    Only the sequences neither bound certifies run in log space.
+    Only the sequences neither bound certifies run the exact kernels.
     """
     A = read_only(transition_matrix)
     dc = duration_constants(duration_logpmf)
     fwd = hsmm_scaled_forward(log_b, starts, ends, initial_probs, A, dc,
                               censor_final_segment)
     if censor_final_segment:
-        log_final = log_survival(dc.logpmf)
+        log_final = dc.log_survival
     else:
         log_final = dc.logpmf
     final = np.ascontiguousarray(np.exp(log_final))
