@@ -306,11 +306,11 @@ def _cholesky_solve(system, rhs):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _clip4(q, lower, upper):  # pragma: no cover - compiled
-    """``q`` (4,) clipped to [lower, upper], as a new array."""
+def _clip4(q, lower, upper, step):  # pragma: no cover - compiled
+    """``q + step`` (4,) clipped to [lower, upper], as a new array."""
     out = np.empty(4)
     for i in range(4):
-        out[i] = min(max(q[i], lower[i]), upper[i])
+        out[i] = min(max(q[i] + step[i], lower[i]), upper[i])
     return out
 
 
@@ -332,7 +332,9 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
     ``smoothing_weight^2 |q - reference|^2``: angles (4,), cost, palm error (m) and the
     number of iterations."""
     smooth = smoothing_weight * smoothing_weight
-    q = _clip4(q0, lower, upper)
+    q = np.empty(4)
+    for i in range(4):
+        q[i] = min(max(q0[i], lower[i]), upper[i])
     r, jac = np.empty(6), np.empty((6, 4))
     r_new, jac_new = np.empty(6), np.empty((6, 4))
     _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac)
@@ -351,13 +353,16 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
                 for j in range(4):
                     system[i, j] += jac[k, i] * jac[k, j]
             gradient[i] += smooth * (q[i] - reference[i])
-        rhs = -gradient
+        rhs = np.empty(4)
+        for i in range(4):
+            rhs[i] = -gradient[i]
         for i in range(4):
             pinned = ((q[i] <= lower[i] and gradient[i] > 0.0)
                       or (q[i] >= upper[i] and gradient[i] < 0.0))
             if pinned:  # the descent direction leaves the box: hold the joint at its limit
-                system[i, :] = 0.0
-                system[:, i] = 0.0
+                for j in range(4):
+                    system[i, j] = 0.0
+                    system[j, i] = 0.0
                 system[i, i] = 1.0
                 rhs[i] = 0.0
             else:
@@ -365,8 +370,10 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
         step = _cholesky_solve(system, rhs)
         largest = max(abs(step[0]), abs(step[1]), abs(step[2]), abs(step[3]))
         if largest > 0.5:  # at most 0.5 rad per iteration
-            step *= 0.5 / largest
-        q_new = _clip4(q + step, lower, upper)
+            scale = 0.5 / largest
+            for i in range(4):
+                step[i] *= scale
+        q_new = _clip4(q, lower, upper, step)
         moved = max(abs(q_new[0] - q[0]), abs(q_new[1] - q[1]), abs(q_new[2] - q[2]),
                     abs(q_new[3] - q[3]))
         if moved < 1e-13:
@@ -378,8 +385,10 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
         cost_new = _cost(r_new, q_new, reference, smooth)
         if cost_new < cost:
             q = q_new
-            r[:] = r_new
-            jac[:, :] = jac_new
+            for k in range(6):
+                r[k] = r_new[k]
+                for i in range(4):
+                    jac[k, i] = jac_new[k, i]
             improved = cost - cost_new
             cost = cost_new
             damping = max(damping * 0.1, 1e-15)
@@ -428,7 +437,8 @@ def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight
                     better = cost < best_cost
                 if better:
                     best_q, best_cost, best_error = q, cost, error
-        angles[t] = best_q
+        for i in range(4):
+            angles[t, i] = best_q[i]
         errors[t] = best_error
         previous = best_q
     return angles, errors

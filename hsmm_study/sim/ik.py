@@ -15,8 +15,11 @@ step (an active set), so the others still move.
 
 from typing import NamedTuple
 
+import llvmlite.binding
 import numba
 import numpy as np
+from numba import types
+from numba.extending import get_cython_function_address
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
 from hsmm_study.sim.kinematics import (
@@ -27,28 +30,70 @@ from hsmm_study.sim.kinematics import (
     _hand_and_jacobian,
 )
 
+# LAPACK's dgesv (LU with partial pivoting), the routine numba's np.linalg.solve calls, called
+# directly: the same numbers for the 4 x 4 step, without compiling np.linalg.solve's general
+# machinery (about 2 s of the first call). Named by symbol, so the kernel stays cacheable.
+_DGESV = "hsmm_study_sim_ik_dgesv"
+llvmlite.binding.add_symbol(
+    _DGESV, get_cython_function_address("scipy.linalg.cython_lapack", "dgesv"))
+_int_p, _float_p = types.CPointer(types.int32), types.CPointer(types.float64)
+_dgesv = types.ExternalFunction(
+    _DGESV, types.void(_int_p, _int_p, _float_p, _int_p, _int_p, _float_p, _int_p, _int_p))
+
+
+@numba.njit(cache=True)
+def _solve_4x4(a, b, sizes, pivots):  # pragma: no cover - compiled
+    """Overwrite ``b`` (4,) with the solution of ``a x = b`` for ``a`` (4, 4) given in
+    column-major order (overwritten); ``sizes`` and ``pivots`` are int32 scratch (4,)."""
+    for i in range(4):
+        for j in range(4):
+            if not np.isfinite(a[i, j]):
+                raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+        if not np.isfinite(b[i]):
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+    sizes[0] = 4  # n = lda = ldb
+    sizes[1] = 1  # nrhs
+    _dgesv(sizes[0:].ctypes, sizes[1:].ctypes, a.ctypes, sizes[0:].ctypes, pivots.ctypes,
+           b.ctypes, sizes[0:].ctypes, sizes[2:].ctypes)
+    if sizes[2] != 0:
+        raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
+
 
 @numba.njit(cache=True)
 def _solve(
-    target, q_ref, q, lower, upper, weight, damping_sq, n_iter, tol, max_step
+    target, q_ref, q, lower, upper, weight, damping_sq, n_iter, tol, max_step, shoulder, elbow,
+    reach, elbow_pitch
 ):  # pragma: no cover
+    # scalar loops instead of array expressions: each of those would compile its own kernel
+    diff = np.empty(3)
+    rhs = np.empty(4)
+    free = np.empty(4, dtype=np.bool_)
+    system = np.empty((4, 4))  # column-major: system[j, i] is row i, column j
+    step = np.empty(4)
+    sizes = np.empty(4, dtype=np.int32)
+    pivots = np.empty(4, dtype=np.int32)
     iteration = 0
     for iteration in range(1, n_iter + 1):  # noqa: B007 - the count is returned
-        hand, jac = _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _PALM_REACH, ELBOW_PITCH)
-        normal = jac.T @ jac + (weight + damping_sq) * np.eye(4)
-        rhs = jac.T @ (target - hand) - weight * (q - q_ref)
-        free = np.ones(4, dtype=np.bool_)
-        step = np.zeros(4)
+        hand, jac = _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch)
+        normal = jac.T @ jac
+        diagonal = weight + damping_sq
+        for i in range(4):
+            for j in range(4):
+                normal[i, j] += diagonal * (1.0 if i == j else 0.0)
+        for k in range(3):
+            diff[k] = target[k] - hand[k]
+        gradient = jac.T @ diff
+        for i in range(4):
+            rhs[i] = gradient[i] - weight * (q[i] - q_ref[i])
+            free[i] = True
+            step[i] = 0.0
         for _ in range(4):  # active set: freeze joints at a limit that the step pushes outwards
-            a = normal.copy()
-            b = rhs.copy()
             for i in range(4):
-                if not free[i]:
-                    a[i, :] = 0.0
-                    a[:, i] = 0.0
-                    a[i, i] = 1.0
-                    b[i] = 0.0
-            step = np.linalg.solve(a, b)
+                for j in range(4):
+                    held = not (free[i] and free[j])
+                    system[j, i] = (1.0 if i == j else 0.0) if held else normal[i, j]
+                step[i] = rhs[i] if free[i] else 0.0
+            _solve_4x4(system, step, sizes, pivots)
             changed = False
             for i in range(4):
                 if free[i] and (
@@ -58,16 +103,26 @@ def _solve(
                     changed = True
             if not changed:
                 break
-        largest = np.max(np.abs(step))
+        largest = abs(step[0])
+        for i in range(1, 4):
+            largest = max(largest, abs(step[i]))
         if largest > max_step:
-            step = step * (max_step / largest)
-        q_new = np.minimum(np.maximum(q + step, lower), upper)
-        moved = np.max(np.abs(q_new - q))
+            scale = max_step / largest
+            for i in range(4):
+                step[i] = step[i] * scale
+        q_new = np.empty(4)
+        moved = 0.0
+        for i in range(4):
+            q_new[i] = min(max(q[i] + step[i], lower[i]), upper[i])
+            moved = max(moved, abs(q_new[i] - q[i]))
         q = q_new
         if moved < tol:
             break
-    hand, _ = _hand_and_jacobian(q, _SHOULDER_WORLD, ELBOW_OFFSET, _PALM_REACH, ELBOW_PITCH)
-    return q, np.sqrt(np.sum((target - hand) ** 2)), iteration
+    hand, _ = _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch)
+    total = 0.0
+    for k in range(3):
+        total += (target[k] - hand[k]) ** 2
+    return q, np.sqrt(total), iteration
 
 
 class IKResult(NamedTuple):
@@ -122,5 +177,9 @@ def solve_ik(
         int(n_iter),
         float(tol),
         float(max_step),
+        _SHOULDER_WORLD,
+        ELBOW_OFFSET,
+        _PALM_REACH,
+        ELBOW_PITCH,
     )
     return IKResult(q, float(error), int(iterations))

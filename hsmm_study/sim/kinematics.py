@@ -151,6 +151,8 @@ def hand_jacobian(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no cover - compiled
+    # The products go through BLAS (``@``), as numpy's do, and the rest is written as
+    # scalar loops: array expressions and array assignments would each compile a kernel.
     c0, s0 = np.cos(q[0]), np.sin(q[0])
     c1, s1 = np.cos(q[1]), np.sin(q[1])
     c2, s2 = np.cos(q[2]), np.sin(q[2])
@@ -161,17 +163,23 @@ def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no co
     r2e = r2 @ np.array([[ce, 0.0, se], [0.0, 1.0, 0.0], [-se, 0.0, ce]])
     r3 = r2e @ np.array([[1.0, 0.0, 0.0], [0.0, c2, -s2], [0.0, s2, c2]])
     r4 = r3 @ np.array([[c3, -s3, 0.0], [s3, c3, 0.0], [0.0, 0.0, 1.0]])
-    p0 = shoulder
-    p2 = p0 + r2 @ elbow
-    hand = p2 + r4 @ reach
+    to_elbow = r2 @ elbow
+    to_hand = r4 @ reach
+    p2 = np.empty(3)
+    hand = np.empty(3)
     axes = np.empty((4, 3))
-    axes[0] = np.array([0.0, 1.0, 0.0])
-    axes[1] = r1[:, 2]
-    axes[2] = r2e[:, 0]
-    axes[3] = r3[:, 2]
+    for k in range(3):
+        p2[k] = shoulder[k] + to_elbow[k]
+        hand[k] = p2[k] + to_hand[k]
+        axes[0, k] = 1.0 if k == 1 else 0.0
+        axes[1, k] = r1[k, 2]
+        axes[2, k] = r2e[k, 0]
+        axes[3, k] = r3[k, 2]
     jac = np.empty((3, 4))
+    lever = np.empty(3)
     for i in range(4):
-        lever = hand - (p0 if i < 2 else p2)
+        for k in range(3):
+            lever[k] = hand[k] - (shoulder[k] if i < 2 else p2[k])
         a = axes[i]
         jac[0, i] = a[1] * lever[2] - a[2] * lever[1]
         jac[1, i] = a[2] * lever[0] - a[0] * lever[2]
