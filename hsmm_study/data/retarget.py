@@ -200,28 +200,36 @@ def _excess(angles: np.ndarray, limits: np.ndarray) -> np.ndarray:
     return np.sum(np.maximum(limits[:, 0] - angles, 0) + np.maximum(angles - limits[:, 1], 0), 1)
 
 
-@numba.njit(cache=True)
-def _set_rotation(out, axis, angle):  # pragma: no cover - compiled
-    """Write the rotation (3, 3) by ``angle`` about axis ``axis`` (0=x, 1=y, 2=z) to ``out``."""
-    c, s = np.cos(angle), np.sin(angle)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = 1.0 if i == j else 0.0
-    i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
-    out[i, i] = c
-    out[j, j] = c
-    out[i, j] = -s
-    out[j, i] = s
+#: The axes (0=x, 1=y, 2=z) of the chain's rotations: Ry(q0), Rz(q1), Ry(elbow pitch),
+#: Rx(q2), Rz(q3).
+_CHAIN_AXES = np.array([1, 2, 1, 0, 2])
 
 
 @numba.njit(cache=True)
-def _matmul3(a, b):  # pragma: no cover - compiled
-    """The product (3, 3) of two 3 x 3 matrices, by loops (quick to compile)."""
-    out = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                out[i, j] += a[i, k] * b[k, j]
+def _chain_frames(q, elbow_pitch):  # pragma: no cover - compiled
+    """The frames (5, 3, 3) after each of the chain's rotations (:data:`_CHAIN_AXES`) for
+    angles ``q`` (4,): Ry(q0), Ry(q0) Rz(q1), ..., the products by loops (quick to compile)."""
+    rot = np.empty((3, 3))
+    out = np.zeros((5, 3, 3))
+    for n in range(5):
+        angle = q[0] if n == 0 else (q[1] if n == 1 else (elbow_pitch if n == 2 else q[n - 1]))
+        c, s = np.cos(angle), np.sin(angle)
+        axis = _CHAIN_AXES[n]
+        for i in range(3):
+            for j in range(3):
+                rot[i, j] = 1.0 if i == j else 0.0
+        i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
+        rot[i, i] = c
+        rot[j, j] = c
+        rot[i, j] = -s
+        rot[j, i] = s
+        for i in range(3):
+            for j in range(3):
+                if n == 0:
+                    out[0, i, j] = rot[i, j]
+                else:
+                    for k in range(3):
+                        out[n, i, j] += out[n - 1, i, k] * rot[k, j]
     return out
 
 
@@ -233,17 +241,8 @@ def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pra
     eo = chain[0:3]
     ep = chain[3]
     reach = chain[4]
-    rot = np.empty((5, 3, 3))  # Ry(q0), Rz(q1), Ry(elbow pitch), Rx(q2), Rz(q3)
-    _set_rotation(rot[0], 1, q[0])
-    _set_rotation(rot[1], 2, q[1])
-    _set_rotation(rot[2], 1, ep)
-    _set_rotation(rot[3], 0, q[2])
-    _set_rotation(rot[4], 2, q[3])
-    r1 = rot[0]
-    r2 = _matmul3(r1, rot[1])
-    r2e = _matmul3(r2, rot[2])
-    r3 = _matmul3(r2e, rot[3])
-    r4 = _matmul3(r3, rot[4])
+    frames = _chain_frames(q, ep)
+    r1, r2, r2e, r3, r4 = frames[0], frames[1], frames[2], frames[3], frames[4]
     norm = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
     elbow = np.empty(3)
     palm = np.empty(3)
@@ -321,7 +320,8 @@ def _cost(r, q, reference, smooth):  # pragma: no cover - compiled
     for k in range(r.shape[0]):
         total += r[k] * r[k]
     for i in range(4):
-        total += smooth * (q[i] - reference[i]) ** 2
+        change = q[i] - reference[i]
+        total += smooth * (change * change)
     return total
 
 

@@ -121,7 +121,8 @@ def _solve(
     hand, _ = _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch)
     total = 0.0
     for k in range(3):
-        total += (target[k] - hand[k]) ** 2
+        miss = target[k] - hand[k]
+        total += miss * miss
     return q, np.sqrt(total), iteration
 
 
