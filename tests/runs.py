@@ -4,27 +4,37 @@ does, then :func:`hsmm_study.experiments.jobs.run_job` (results, manifest, figur
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from hsmm_study.config import CONF_DIR, register_configs
+from hsmm_study.config import CONF_DIR
 from hsmm_study.experiments.jobs import run_job
 from hsmm_study.reproduction import REPO_ROOT, Step
 
 
-def compose_configs(override_lists, with_hydra: bool = False) -> list:
-    """The composed config (as the CLI builds it) of each list of overrides, composed in one
-    Hydra context (fast for many)."""
-    register_configs()
+@contextmanager
+def hydra_context() -> Iterator[None]:
+    """Hydra's compose API on the package's ``conf`` folder, cleared on both sides. The
+    schemas are in the ConfigStore already: ``hsmm_study.config`` stores them on import
+    (about 16 ms each time; nothing removes them)."""
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            return [compose(config_name="config", overrides=list(overrides),
-                            return_hydra_config=with_hydra) for overrides in override_lists]
+            yield
     finally:
         GlobalHydra.instance().clear()
+
+
+def compose_configs(override_lists, with_hydra: bool = False) -> list:
+    """The composed config (as the CLI builds it) of each list of overrides, composed in one
+    Hydra context."""
+    with hydra_context():
+        return [compose(config_name="config", overrides=list(overrides),
+                        return_hydra_config=with_hydra) for overrides in override_lists]
 
 
 def compose_config(overrides, with_hydra: bool = False):

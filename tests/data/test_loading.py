@@ -2,11 +2,10 @@ import dataclasses
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
+from hydra import compose
 from omegaconf import OmegaConf
 
-from hsmm_study.config import CONF_DIR, register_configs
+from hsmm_study.config import CONF_DIR
 from hsmm_study.data import (
     NuisiDatasetConfig,
     SyntheticDatasetConfig,
@@ -18,6 +17,7 @@ from hsmm_study.data.registry import dataset_entries, dataset_entry
 from hsmm_study.data.synthetic import generate_synthetic
 from hsmm_study.data.tidy import write_tidy
 from tests.conftest import shared_path
+from tests.runs import hydra_context
 
 CONF = CONF_DIR / "dataset"
 YAMLS = sorted(p.stem for p in CONF.glob("*.yaml"))
@@ -25,13 +25,8 @@ YAMLS = sorted(p.stem for p in CONF.glob("*.yaml"))
 
 def composed_datasets(names) -> dict:
     """``cfg.dataset`` of ``hsmm-study dataset=<name>`` for each name (Hydra's public API)."""
-    register_configs()
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            return {n: compose("config", overrides=[f"dataset={n}"]).dataset for n in names}
-    finally:
-        GlobalHydra.instance().clear()
+    with hydra_context():
+        return {n: compose("config", overrides=[f"dataset={n}"]).dataset for n in names}
 
 
 def test_every_package_dataset_has_its_yaml():
@@ -72,16 +67,11 @@ def test_docs_list_the_tidy_keys_and_defaults_of_the_schema():
 def test_misspelt_dataset_key_fails_at_composition():
     from hydra.errors import ConfigCompositionException
 
-    register_configs()
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            with pytest.raises(ConfigCompositionException, match="dataset.rott"):
-                compose("config", overrides=["dataset=nuisi", "dataset.rott=1"])
-            with pytest.raises(ConfigCompositionException, match="dataset.max_jump"):
-                compose("config", overrides=["dataset=nuisi", "dataset.max_jump=far"])
-    finally:
-        GlobalHydra.instance().clear()
+    with hydra_context():
+        with pytest.raises(ConfigCompositionException, match="dataset.rott"):
+            compose("config", overrides=["dataset=nuisi", "dataset.rott=1"])
+        with pytest.raises(ConfigCompositionException, match="dataset.max_jump"):
+            compose("config", overrides=["dataset=nuisi", "dataset.max_jump=far"])
 
 
 def test_synthetic_from_dataclass_dictconfig_and_mapping():

@@ -11,12 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
+from hydra import compose
 from hydra.errors import ConfigCompositionException
 from omegaconf import MISSING
 
-from hsmm_study.config import CONF_DIR, register_configs
 from hsmm_study.config_rules import rule
 from hsmm_study.data import (
     Dataset,
@@ -29,6 +27,7 @@ from hsmm_study.data import (
 )
 from hsmm_study.data.core import check_min_length
 from hsmm_study.data.loading import dataset_files, dataset_units
+from tests.runs import hydra_context
 
 WRIST = ("right_wrist_x", "right_wrist_y", "right_wrist_z")
 
@@ -94,14 +93,9 @@ def toy(tmp_path):
 
 
 def compose_toy(extra: Path, *overrides: str):
-    register_configs()
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            return compose("config", overrides=[f"hydra.searchpath=[file://{extra}]",
-                                                "dataset=toy", *overrides])
-    finally:
-        GlobalHydra.instance().clear()
+    with hydra_context():
+        return compose("config", overrides=[f"hydra.searchpath=[file://{extra}]",
+                                            "dataset=toy", *overrides])
 
 
 def test_toy_dataset_composes_and_loads_by_name(toy):

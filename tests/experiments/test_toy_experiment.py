@@ -13,10 +13,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
+from hydra import compose
 
-from hsmm_study.config import CONF_DIR
 from hsmm_study.config_rules import rule
 from hsmm_study.experiments.jobs import run_job
 from hsmm_study.experiments.registry import (
@@ -31,6 +29,7 @@ from hsmm_study.report.document import Block, Paragraph
 from hsmm_study.report.sections import Section, register_section, unregister_section
 from hsmm_study.results import RESULT_COLUMNS, RESULTS_FILE, atomic_write_csv
 from tests.report.markdown import parse_markdown_tables
+from tests.runs import hydra_context
 
 # -- the experiment module -----------------------------------------------------------------
 
@@ -98,13 +97,9 @@ def toy(tmp_path):
 
 
 def _compose(searchpath: Path, overrides: list[str]):
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            return compose(config_name="config", overrides=[
-                *overrides, f"hydra.searchpath=[file://{searchpath.as_posix()}]"])
-    finally:
-        GlobalHydra.instance().clear()
+    with hydra_context():
+        return compose(config_name="config", overrides=[
+            *overrides, f"hydra.searchpath=[file://{searchpath.as_posix()}]"])
 
 
 def test_the_toy_runs_and_its_section_shows_its_table(toy, tmp_path):

@@ -227,14 +227,11 @@ def test_an_untyped_sim_node_is_a_type_error(tmp_path):
 
 
 def test_hydra_composes_the_experiment_and_rejects_a_misspelt_key():
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
+    from hydra import compose
 
-    from hsmm_study.config import CONF_DIR, register_configs
+    from tests.runs import hydra_context
 
-    register_configs()
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    with hydra_context():
         cfg = compose(
             config_name="config", overrides=["experiment=pepper_trials", "sim.height_offsets=[0.0]"]
         )
@@ -249,4 +246,3 @@ def test_hydra_composes_the_experiment_and_rejects_a_misspelt_key():
                 config_name="config",
                 overrides=["experiment=pepper_trials", "sim.contrl_rate_hz=30"],
             )
-    GlobalHydra.instance().clear()

@@ -149,12 +149,11 @@ def test_run_reports_validation_problems(tmp_path):
 
 @pytest.mark.slow
 def test_hydra_composes_the_study_group():
-    from hydra import compose, initialize_config_dir
+    from hydra import compose
 
-    from hsmm_study.config import CONF_DIR, register_configs
+    from tests.runs import hydra_context
 
-    register_configs()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    with hydra_context():
         # the dataset group belongs to another layer; the study needs none
         cfg = compose(config_name="config", overrides=[
             "~dataset", "experiment=study_analysis", "study.scale_max=5",
