@@ -192,6 +192,9 @@ _REACH = WRIST_OFFSET + HAND_OFFSET
 #: The palm centre in the forearm frame (the IK's target point).
 _PALM_REACH = WRIST_OFFSET + np.array([PALM_OFFSET, 0.0, 0.0])
 _POINTS = {"hand": _REACH, "palm": _PALM_REACH}
+for _a in (_SHOULDER_WORLD, _REACH, _PALM_REACH):
+    # read-only as the chain's other constants: one array type, so one compiled product
+    _a.setflags(write=False)
 
 
 def hand_and_jacobian(angles, point: str = "hand") -> tuple[np.ndarray, np.ndarray]:
