@@ -165,3 +165,36 @@ def test_ik_rejects_bad_input():
         solve_ik([0.0, 0.0], REST_POSE)
     with pytest.raises(ValueError, match="damping"):
         solve_ik([0.2, -0.1, 0.8], REST_POSE, damping=0.0, posture_weight=0.0)
+
+
+def test_ik_step_solve_is_lapacks_dgesv(rng):
+    """The IK's compiled 4 x 4 solve calls LAPACK's dgesv (as np.linalg.solve does) through
+    its symbol: the same bits as scipy's dgesv, on the IK's symmetric systems, on ones with
+    a frozen joint (its row and column of the identity) and on unsymmetric ones (the matrix
+    goes in column-major order); a non-finite or singular system is refused."""
+    from scipy.linalg.lapack import dgesv
+
+    from hsmm_study.sim.ik import _solve_4x4
+
+    sizes, pivots = np.empty(4, dtype=np.int32), np.empty(4, dtype=np.int32)
+    for frozen in (None, 0, 2, 3, "unsymmetric"):
+        for _ in range(50):
+            jac = rng.normal(size=(3, 4))
+            system = jac.T @ jac + 1e-3 * np.eye(4)
+            if frozen == "unsymmetric":
+                system = rng.normal(size=(4, 4)) + 4.0 * np.eye(4)
+            rhs = rng.normal(size=4)
+            if isinstance(frozen, int):
+                system[frozen, :] = system[:, frozen] = 0.0
+                system[frozen, frozen] = 1.0
+                rhs[frozen] = 0.0
+            column_major, step = np.ascontiguousarray(system.T), rhs.copy()
+            _solve_4x4(column_major, step, sizes, pivots)
+            _, _, expected, info = dgesv(system, rhs)
+            assert info == 0
+            assert step.tobytes() == expected.tobytes()
+            np.testing.assert_allclose(system @ step, rhs, atol=1e-10)
+    with pytest.raises(np.linalg.LinAlgError, match="infs or NaNs"):
+        _solve_4x4(np.full((4, 4), np.nan), np.ones(4), sizes, pivots)
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        _solve_4x4(np.zeros((4, 4)), np.ones(4), sizes, pivots)
