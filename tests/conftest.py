@@ -33,6 +33,15 @@ def shared_path(*parts: str) -> Path:
     return path
 
 
+def pytest_configure(config):
+    """``HSMM_COMPILE_REPORT=1``: list the numba compilation of the session at its end
+    (``tests/compile_report.py``)."""
+    if os.environ.get("HSMM_COMPILE_REPORT"):
+        from tests.compile_report import CompileReport
+
+        config.pluginmanager.register(CompileReport(), "hsmm-compile-report")
+
+
 @pytest.fixture
 def shared_data() -> Path:
     """The ``../shared/data`` folder, or a skip naming where it was looked for."""
