@@ -200,28 +200,36 @@ def _excess(angles: np.ndarray, limits: np.ndarray) -> np.ndarray:
     return np.sum(np.maximum(limits[:, 0] - angles, 0) + np.maximum(angles - limits[:, 1], 0), 1)
 
 
-@numba.njit(cache=True)
-def _set_rotation(out, axis, angle):  # pragma: no cover - compiled
-    """Write the rotation (3, 3) by ``angle`` about axis ``axis`` (0=x, 1=y, 2=z) to ``out``."""
-    c, s = np.cos(angle), np.sin(angle)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = 1.0 if i == j else 0.0
-    i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
-    out[i, i] = c
-    out[j, j] = c
-    out[i, j] = -s
-    out[j, i] = s
+#: The axes (0=x, 1=y, 2=z) of the chain's rotations: Ry(q0), Rz(q1), Ry(elbow pitch),
+#: Rx(q2), Rz(q3).
+_CHAIN_AXES = np.array([1, 2, 1, 0, 2])
 
 
 @numba.njit(cache=True)
-def _matmul3(a, b):  # pragma: no cover - compiled
-    """The product (3, 3) of two 3 x 3 matrices, by loops (quick to compile)."""
-    out = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                out[i, j] += a[i, k] * b[k, j]
+def _chain_frames(q, elbow_pitch):  # pragma: no cover - compiled
+    """The frames (5, 3, 3) after each of the chain's rotations (:data:`_CHAIN_AXES`) for
+    angles ``q`` (4,): Ry(q0), Ry(q0) Rz(q1), ..., the products by loops (quick to compile)."""
+    rot = np.empty((3, 3))
+    out = np.zeros((5, 3, 3))
+    for n in range(5):
+        angle = q[0] if n == 0 else (q[1] if n == 1 else (elbow_pitch if n == 2 else q[n - 1]))
+        c, s = np.cos(angle), np.sin(angle)
+        axis = _CHAIN_AXES[n]
+        for i in range(3):
+            for j in range(3):
+                rot[i, j] = 1.0 if i == j else 0.0
+        i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
+        rot[i, i] = c
+        rot[j, j] = c
+        rot[i, j] = -s
+        rot[j, i] = s
+        for i in range(3):
+            for j in range(3):
+                if n == 0:
+                    out[0, i, j] = rot[i, j]
+                else:
+                    for k in range(3):
+                        out[n, i, j] += out[n - 1, i, k] * rot[k, j]
     return out
 
 
@@ -233,17 +241,8 @@ def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pra
     eo = chain[0:3]
     ep = chain[3]
     reach = chain[4]
-    rot = np.empty((5, 3, 3))  # Ry(q0), Rz(q1), Ry(elbow pitch), Rx(q2), Rz(q3)
-    _set_rotation(rot[0], 1, q[0])
-    _set_rotation(rot[1], 2, q[1])
-    _set_rotation(rot[2], 1, ep)
-    _set_rotation(rot[3], 0, q[2])
-    _set_rotation(rot[4], 2, q[3])
-    r1 = rot[0]
-    r2 = _matmul3(r1, rot[1])
-    r2e = _matmul3(r2, rot[2])
-    r3 = _matmul3(r2e, rot[3])
-    r4 = _matmul3(r3, rot[4])
+    frames = _chain_frames(q, ep)
+    r1, r2, r2e, r3, r4 = frames[0], frames[1], frames[2], frames[3], frames[4]
     norm = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
     elbow = np.empty(3)
     palm = np.empty(3)
@@ -306,11 +305,11 @@ def _cholesky_solve(system, rhs):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _clip4(q, lower, upper):  # pragma: no cover - compiled
-    """``q`` (4,) clipped to [lower, upper], as a new array."""
+def _clip4(q, lower, upper, step):  # pragma: no cover - compiled
+    """``q + step`` (4,) clipped to [lower, upper], as a new array."""
     out = np.empty(4)
     for i in range(4):
-        out[i] = min(max(q[i], lower[i]), upper[i])
+        out[i] = min(max(q[i] + step[i], lower[i]), upper[i])
     return out
 
 
@@ -321,7 +320,8 @@ def _cost(r, q, reference, smooth):  # pragma: no cover - compiled
     for k in range(r.shape[0]):
         total += r[k] * r[k]
     for i in range(4):
-        total += smooth * (q[i] - reference[i]) ** 2
+        change = q[i] - reference[i]
+        total += smooth * (change * change)
     return total
 
 
@@ -332,7 +332,9 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
     ``smoothing_weight^2 |q - reference|^2``: angles (4,), cost, palm error (m) and the
     number of iterations."""
     smooth = smoothing_weight * smoothing_weight
-    q = _clip4(q0, lower, upper)
+    q = np.empty(4)
+    for i in range(4):
+        q[i] = min(max(q0[i], lower[i]), upper[i])
     r, jac = np.empty(6), np.empty((6, 4))
     r_new, jac_new = np.empty(6), np.empty((6, 4))
     _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac)
@@ -351,13 +353,16 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
                 for j in range(4):
                     system[i, j] += jac[k, i] * jac[k, j]
             gradient[i] += smooth * (q[i] - reference[i])
-        rhs = -gradient
+        rhs = np.empty(4)
+        for i in range(4):
+            rhs[i] = -gradient[i]
         for i in range(4):
             pinned = ((q[i] <= lower[i] and gradient[i] > 0.0)
                       or (q[i] >= upper[i] and gradient[i] < 0.0))
             if pinned:  # the descent direction leaves the box: hold the joint at its limit
-                system[i, :] = 0.0
-                system[:, i] = 0.0
+                for j in range(4):
+                    system[i, j] = 0.0
+                    system[j, i] = 0.0
                 system[i, i] = 1.0
                 rhs[i] = 0.0
             else:
@@ -365,8 +370,10 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
         step = _cholesky_solve(system, rhs)
         largest = max(abs(step[0]), abs(step[1]), abs(step[2]), abs(step[3]))
         if largest > 0.5:  # at most 0.5 rad per iteration
-            step *= 0.5 / largest
-        q_new = _clip4(q + step, lower, upper)
+            scale = 0.5 / largest
+            for i in range(4):
+                step[i] *= scale
+        q_new = _clip4(q, lower, upper, step)
         moved = max(abs(q_new[0] - q[0]), abs(q_new[1] - q[1]), abs(q_new[2] - q[2]),
                     abs(q_new[3] - q[3]))
         if moved < 1e-13:
@@ -378,8 +385,10 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
         cost_new = _cost(r_new, q_new, reference, smooth)
         if cost_new < cost:
             q = q_new
-            r[:] = r_new
-            jac[:, :] = jac_new
+            for k in range(6):
+                r[k] = r_new[k]
+                for i in range(4):
+                    jac[k, i] = jac_new[k, i]
             improved = cost - cost_new
             cost = cost_new
             damping = max(damping * 0.1, 1e-15)
@@ -428,7 +437,8 @@ def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight
                     better = cost < best_cost
                 if better:
                     best_q, best_cost, best_error = q, cost, error
-        angles[t] = best_q
+        for i in range(4):
+            angles[t, i] = best_q[i]
         errors[t] = best_error
         previous = best_q
     return angles, errors
