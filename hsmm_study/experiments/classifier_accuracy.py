@@ -40,7 +40,7 @@ from hsmm_study.data.observations import (
 from hsmm_study.experiments import loading, runner
 from hsmm_study.experiments import statistics as stats
 from hsmm_study.experiments.registry import Experiment
-from hsmm_study.interaction.classification import classify_prefixes
+from hsmm_study.interaction.classification import prefix_labels, step_log_likelihoods
 from hsmm_study.interaction.fitting import fit_model, n_states_for
 from hsmm_study.plotting import style
 from hsmm_study.plotting.experiments import plot_accuracy_with_ci, plot_confusion_matrix
@@ -57,39 +57,67 @@ PER_INTERACTION_FIGURE = "classifier_accuracy_per_interaction.png"
 CONFUSION_FIGURE = "confusion.png"
 
 
-def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
+def _plan(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
+    """One training batch per interaction and the repeat's tasks, one fit per batch."""
+    rng.integers(2**31)  # the fits are deterministic (a seed drawn first keeps the batches)
+    batch_size = int(cfg.experiment.batch_size)
+    batches = {name: tuple(draw_batch(obs, name, batch_size, rng)) for name in obs.interactions}
+    return batches, list(batches.items())
+
+
+def _work(key, cfg, obs: Observations):
+    """One task: the model of interaction ``name`` fitted on ``batch``, and its per-step
+    leader log-likelihood increments of every test demo, ``{truth: [(T,) per demo]}``."""
+    name, batch = key
+    params = fit_model(cfg.model, cfg.model.kind, batch_sequences(obs, name, batch),
+                       n_states_for(cfg.model, name), 0, feature_variance=obs.feature_variance)
+    return {truth: [step_log_likelihoods(params, seq[:, obs.leader_dims], obs.leader_dims)
+                    for seq in seqs] for truth, seqs in obs.test.items()}
+
+
+def _cost(key, cfg, obs: Observations) -> float:
+    name, batch = key
+    lengths = [len(s) for s in batch_sequences(obs, name, batch)]
+    return runner.fit_cost(str(cfg.model.kind), lengths, n_states_for(cfg.model, name))
+
+
+def _assemble(repeat: int, batches, results, cfg, obs: Observations):
+    """The repeat's rows and decisions: each test demo classified by the repeat's models
+    (:func:`prefix_labels` on their increments) at every fraction and classifier."""
     exp = cfg.experiment
-    model_seed = int(rng.integers(2**31))
-    models = {}
-    for name in obs.interactions:
-        batch = batch_sequences(obs, name, draw_batch(obs, name, int(exp.batch_size), rng))
-        models[name] = fit_model(cfg.model, cfg.model.kind, batch,
-                                 n_states_for(cfg.model, name), model_seed,
-                                 feature_variance=obs.feature_variance)
-    labels = []
+    names = list(obs.interactions)
+    decisions = {"classifier": [], "fraction": [], "truth": [], "demo": [], "predicted": []}
+    groups: dict[tuple, list[tuple[str, bool]]] = {}  # (classifier, fraction): (truth, correct)
     for truth, seqs in obs.test.items():
-        for demo, seq in enumerate(seqs):
-            table = classify_prefixes(models, seq[:, obs.leader_dims], list(exp.fractions),
-                                      leader_dims=obs.leader_dims,
-                                      classifiers=list(exp.classifiers))
-            table["truth"] = truth
-            table["demo"] = demo
-            labels.append(table)
-    labels = pd.concat(labels, ignore_index=True)
-    labels["correct"] = labels["label"] == labels["truth"]
+        for demo in range(len(seqs)):
+            increments = np.vstack([results[name, batches[name]][truth][demo] for name in names])
+            for row in prefix_labels(names, increments, list(exp.fractions),
+                                     list(exp.classifiers)):
+                for column, value in zip(decisions, (row["classifier"], row["fraction"], truth,
+                                                     demo, row["label"]), strict=True):
+                    decisions[column].append(value)
+                groups.setdefault((row["classifier"], row["fraction"]), []).append(
+                    (truth, row["label"] == truth))
     rows = []
-    for (classifier, fraction), block in labels.groupby(["classifier", "fraction"], sort=False):
-        groups = [(name, block[block["truth"] == name]) for name in obs.test]
-        for name, sub in [*groups, ("overall", block)]:
-            n_correct, n_test = int(sub["correct"].sum()), len(sub)
+    for (classifier, fraction), decided in groups.items():
+        for name in [*obs.test, "overall"]:
+            correct = [c for truth, c in decided if name in (truth, "overall")]
+            n_correct, n_test = sum(correct), len(correct)
             for metric, value in (("n_correct", n_correct), ("n_test", n_test),
                                   ("accuracy", n_correct / n_test)):
                 rows.append({"interaction": name, "model_kind": cfg.model.kind, "metric": metric,
                              "value": float(value), "classifier": classifier,
                              "fraction": float(fraction), "repeat": repeat})
-    decisions = labels.loc[:, ["classifier", "fraction", "truth", "demo", "label"]]
-    decisions = decisions.rename(columns={"label": "predicted"}).assign(repeat=repeat)
-    return rows, decisions
+    return rows, pd.DataFrame(decisions).assign(repeat=repeat)
+
+
+#: A repeat as tasks (:func:`runner.run_planned`): every distinct fit once per run.
+REPEAT = runner.Planned(_plan, _work, _assemble, _cost)
+
+
+def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
+    """Rows and decisions of one repeat, computed on its own."""
+    return REPEAT.one_repeat(repeat, rng, cfg, obs)
 
 
 def accuracy_table(results: pd.DataFrame) -> pd.DataFrame:
@@ -152,7 +180,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     runner.warn_full_batches(obs, int(exp.batch_size), int(cfg.repeats))
     if len(obs.interactions) < 2:
         raise ValueError(f"classification needs at least 2 interactions, found {obs.interactions}")
-    per_repeat = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
+    per_repeat = runner.run_planned(REPEAT, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                     args=(cfg, obs), label="classifier_accuracy")
     results = runner.tidy([row for rows, _ in per_repeat for row in rows], cfg, dataset.name)
     decisions = pd.concat([d for _, d in per_repeat], ignore_index=True)

@@ -92,49 +92,102 @@ def demo_errors(pairs, obs: Observations, metric_names) -> dict[str, list[float]
     return out
 
 
-def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, approaches):
-    model_cfg = cfg.model
+def _key(approach: str, name: str, batches: dict) -> tuple:
+    """The task of ``approach`` on interaction ``name``: ``(approach, name, batch)``; for
+    ``single_model`` the one fit on every interaction's batch, ``(approach, None, batches)``."""
+    if approach == "single_model":
+        return approach, None, tuple(batches.values())
+    return approach, name, batches[name]
+
+
+def _plan(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, approaches):
+    """One batch of demo indices per interaction, shared by all approaches of the repeat,
+    and the repeat's tasks (:func:`_key`). The fits are deterministic given the data, so
+    the generator draws only the batches."""
     batch_size = int(cfg.experiment.batch_size)
-    # One batch of demo indices per interaction, shared by all approaches of this repeat.
-    batches = {name: draw_batch(obs_pv, name, batch_size, rng) for name in obs_pv.interactions}
+    batches = {name: tuple(draw_batch(obs_pv, name, batch_size, rng))
+               for name in obs_pv.interactions}
+    return batches, [_key(a, name, batches) for a in approaches for name in obs_pv.interactions]
+
+
+def _single_model_states(cfg, interactions) -> int:
+    if cfg.experiment.single_model_n_states is not None:
+        return int(cfg.experiment.single_model_n_states)
+    return sum(n_states_for(cfg.model, n) for n in interactions)
+
+
+def _train(obs: Observations, name, batch) -> list[np.ndarray]:
+    """The training sequences of a task: of ``name`` at ``batch``, or (``name`` None) of
+    every interaction at its batch in ``batch``."""
+    if name is None:
+        return [obs.train[n][i] for n, indices in zip(obs.interactions, batch, strict=True)
+                for i in indices]
+    return [obs.train[name][i] for i in batch]
+
+
+def _evaluate(predictions, obs: Observations, name: str, position_only: bool):
+    """Pooled and per-demo errors of ``predictions`` of the test demos of ``name``."""
+    truths = [s[:, obs.follower_dims] for s in obs.test[name]]
+    pairs = list(zip(predictions, truths, strict=True))
+    errors = _errors(pairs, obs, position_only)
+    return errors, demo_errors(pairs, obs, errors)
+
+
+def _work(key, cfg, obs_pv, obs_p, approaches):
+    """One task of :func:`_plan`: the errors of one fit, ``{interaction: (errors, demo
+    errors)}`` (every interaction for ``single_model``, else the key's)."""
+    approach, name, batch = key
+    obs = obs_p if approach == "position_only" else obs_pv
+    train = _train(obs, name, batch)
+    if approach == BASELINE:
+        follower_train = [s[:, obs.follower_dims] for s in train]
+        predictions = [mean_trajectory(follower_train, len(t)) for t in obs.test[name]]
+        return {name: _evaluate(predictions, obs, name, False)}
+    kind = "hmm" if approach == "hmm" else "hsmm"
+    n_states = (_single_model_states(cfg, obs.interactions) if name is None
+                else n_states_for(cfg.model, name))
+    params = fit_model(cfg.model, kind, train, n_states, 0,
+                       feature_variance=obs.feature_variance)
+    return {n: _evaluate([metrics.predict(params, s, obs) for s in obs.test[n]], obs, n,
+                         approach == "position_only")
+            for n in (obs.interactions if name is None else [name])}
+
+
+def _cost(key, cfg, obs_pv, obs_p, approaches) -> float:
+    """A task's rough cost (:func:`runner.fit_cost`; the baseline's: its frames)."""
+    approach, name, batch = key
+    lengths = [len(s) for s in _train(obs_pv, name, batch)]
+    if approach == BASELINE:
+        return float(sum(lengths))
+    n_states = (_single_model_states(cfg, obs_pv.interactions) if name is None
+                else n_states_for(cfg.model, name))
+    return runner.fit_cost("hmm" if approach == "hmm" else "hsmm", lengths, n_states)
+
+
+def _assemble(repeat: int, batches, results, cfg, obs_pv, obs_p, approaches):
+    """The repeat's rows and per-demo rows from its tasks' errors."""
     rows, demo_rows = [], []
-
-    def add(approach, interaction, errors):
-        design = {"n_train": len(batches[interaction]), "n_test": len(obs_pv.test[interaction])}
-        for metric, value in errors.items():
-            rows.append({"interaction": interaction, "approach": approach, "metric": metric,
-                         "value": value, "repeat": repeat, **design})
-
-    model_seed = int(rng.integers(2**31))
     for approach in approaches:
-        obs = obs_p if approach == "position_only" else obs_pv
-        follower_test = {n: [s[:, obs.follower_dims] for s in seqs] for n, seqs in obs.test.items()}
-        if approach == "single_model":
-            train = [obs.train[n][i] for n in obs.interactions for i in batches[n]]
-            n_states = (int(cfg.experiment.single_model_n_states)
-                        if cfg.experiment.single_model_n_states is not None
-                        else sum(n_states_for(model_cfg, n) for n in obs.interactions))
-            params = fit_model(model_cfg, "hsmm", train, n_states, model_seed,
-                               feature_variance=obs.feature_variance)
-        for name in obs.interactions:
-            train = [obs.train[name][i] for i in batches[name]]
-            if approach == BASELINE:
-                follower_train = [s[:, obs.follower_dims] for s in train]
-                predictions = [mean_trajectory(follower_train, len(t)) for t in follower_test[name]]
-            else:
-                if approach != "single_model":
-                    kind = "hmm" if approach == "hmm" else "hsmm"
-                    params = fit_model(model_cfg, kind, train, n_states_for(model_cfg, name),
-                                       model_seed, feature_variance=obs.feature_variance)
-                predictions = [metrics.predict(params, s, obs) for s in obs.test[name]]
-            pairs = list(zip(predictions, follower_test[name], strict=True))
-            errors = _errors(pairs, obs, approach == "position_only")
-            add(approach, name, errors)
-            for metric, values in demo_errors(pairs, obs, errors).items():
+        for name in obs_pv.interactions:
+            errors, per_demo = results[_key(approach, name, batches)][name]
+            design = {"n_train": len(batches[name]), "n_test": len(obs_pv.test[name])}
+            rows.extend({"interaction": name, "approach": approach, "metric": metric,
+                         "value": value, "repeat": repeat, **design}
+                        for metric, value in errors.items())
+            for metric, values in per_demo.items():
                 demo_rows.extend({"interaction": name, "approach": approach, "metric": metric,
                                   "demo": demo, "repeat": repeat, "value": value}
                                  for demo, value in enumerate(values))
     return rows, demo_rows
+
+
+#: A repeat as tasks (:func:`runner.run_planned`): every distinct fit once per run.
+REPEAT = runner.Planned(_plan, _work, _assemble, _cost)
+
+
+def _one_repeat(repeat: int, rng: np.random.Generator, cfg, obs_pv, obs_p, approaches):
+    """Rows and per-demo rows of one repeat, computed on its own."""
+    return REPEAT.one_repeat(repeat, rng, cfg, obs_pv, obs_p, approaches)
 
 
 def statistics(results: pd.DataFrame, alpha: float, demo_table: pd.DataFrame | None = None,
@@ -161,7 +214,7 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
     runner.warn_full_batches(obs_pv, int(exp.batch_size), int(cfg.repeats))
     obs_p = select_interactions(build_observations(
         dataset, feature_spec(cfg.features, dataset, velocity=False)), exp.interactions)
-    per_repeat = runner.run_repeats(_one_repeat, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
+    per_repeat = runner.run_planned(REPEAT, int(cfg.repeats), int(cfg.seed), int(cfg.n_jobs),
                                     args=(cfg, obs_pv, obs_p, approaches), label="model_comparison")
     results = runner.tidy([row for rows, _ in per_repeat for row in rows], cfg, dataset.name)
     demo_table = pd.DataFrame([row for _, rows in per_repeat for row in rows])

@@ -2,7 +2,9 @@
 
 :func:`run_repeats` runs ``fn(repeat, rng, *args)`` once per repeat over processes, each
 repeat with its own generator spawned from the run's one seed, so results do not depend on
-the number of processes; :func:`tidy` labels the rows with the run's id, seed and dataset.
+the number of processes. :func:`run_planned` runs repeats split into deterministic tasks
+(:class:`Planned`: a fit on one training batch), each distinct task once however many
+repeats draw it. :func:`tidy` labels the rows with the run's id, seed and dataset.
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ import logging
 import os
 import sys
 import time
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Hashable
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -113,6 +115,14 @@ def warm_numba_cache() -> None:
     _WARMED = True
 
 
+def _n_workers(n_jobs: int, n_tasks: int) -> int:
+    """Processes for ``n_tasks`` at ``n_jobs`` (-1: every usable CPU, -2: all but one)."""
+    if n_jobs == 0:
+        raise ValueError("n_jobs must be a positive number of processes or -1 (all cores), "
+                         "found 0")
+    return max(1, min(n_tasks, n_jobs if n_jobs > 0 else max(1, usable_cpus() + 1 + n_jobs)))
+
+
 def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tuple = (),
                 label: str = "repeat") -> list[Any]:
     """``[fn(repeat, rng, *args) for each repeat]`` over ``n_jobs`` processes.
@@ -126,11 +136,8 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
     (:func:`warm_numba_cache`).
     """
     seeds = repeat_seeds(seed, n_repeats)
-    if n_jobs == 0:
-        raise ValueError("n_jobs must be a positive number of processes or -1 (all cores), "
-                         "found 0")
     jobs = (delayed(_one_repeat)(fn, r, s, args) for r, s in enumerate(seeds))
-    n_workers = min(n_repeats, n_jobs if n_jobs > 0 else max(1, usable_cpus() + 1 + n_jobs))
+    n_workers = _n_workers(n_jobs, n_repeats)
     outputs = []
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:
@@ -147,6 +154,120 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
             bar.update(1)
             logger.info("%s %d/%d done in %.2f s (%.1f s elapsed)", label, done, n_repeats,
                         seconds, time.perf_counter() - start)
+    return outputs
+
+
+class Planned(NamedTuple):
+    """One repeat split into deterministic tasks, for :func:`run_planned`.
+
+    ``plan(repeat, rng, *args) -> (state, keys)`` makes the repeat's random draws (e.g. its
+    training batches) and names the tasks it needs by hashable keys; ``work(key, *args)``
+    computes one task from its key and ``args`` alone (e.g. fit on the batch the key names,
+    fits being deterministic given the data); ``assemble(repeat, state, results, *args)``
+    turns ``{key: result}`` into the repeat's output; ``cost(key, *args)`` is a rough
+    relative cost of a task (how tasks are shared out over processes), by default 1.
+    """
+
+    plan: Callable
+    work: Callable
+    assemble: Callable
+    cost: Callable | None = None
+
+    def one_repeat(self, repeat: int, rng: np.random.Generator, *args):
+        """The output of one repeat computed on its own (no task shared with another)."""
+        state, keys = self.plan(repeat, rng, *args)
+        results = {key: self.work(key, *args) for key in dict.fromkeys(keys)}
+        return self.assemble(repeat, state, results, *args)
+
+
+def fit_cost(kind: str, lengths, n_states: int) -> float:
+    """A rough relative cost of fitting and using a model of ``kind`` on demos of ``lengths``
+    (for :attr:`Planned.cost`): frames x states, a quarter of that for an HMM (within a
+    factor of 2 of the CPU time of NuiSI's fits, 3 to 19 states)."""
+    return float(sum(lengths)) * n_states * (0.25 if kind == "hmm" else 1.0)
+
+
+def _work_chunk(work: Callable, keys: list, args: tuple, limit_threads: bool = True):
+    if not limit_threads:
+        start = time.perf_counter()
+        return [(key, work(key, *args)) for key in keys], time.perf_counter() - start
+    with single_thread():
+        return _work_chunk(work, keys, args, limit_threads=False)
+
+
+#: At most this many chunks per process: each carries the run's ``args`` once.
+MAX_CHUNKS_PER_WORKER = 64
+
+
+def task_chunks(keys: list, costs: list[float], n_workers: int) -> list[list]:
+    """``keys`` in chunks for ``n_workers`` processes, costliest first and shrinking (guided
+    scheduling: each chunk about a ``2 * n_workers``-th of the cost left, at least a
+    ``MAX_CHUNKS_PER_WORKER * n_workers``-th of the total), so that the processes finish
+    together although the costs are estimates, and few chunks carry the arguments."""
+    costs = [float(c) for c in costs]
+    if any(not c >= 0 for c in costs):
+        raise ValueError(f"task costs must be >= 0, found {min(costs)}")
+    if not any(costs):
+        costs = [1.0] * len(keys)
+    order = sorted(range(len(keys)), key=lambda i: -costs[i])  # stable: ties keep their order
+    remaining = sum(costs)
+    floor = remaining / (MAX_CHUNKS_PER_WORKER * n_workers)
+    chunks, chunk, chunk_cost = [], [], 0.0
+    for i in order:
+        chunk.append(keys[i])
+        chunk_cost += costs[i]
+        if chunk_cost >= max(remaining / (2 * n_workers), floor):
+            chunks.append(chunk)
+            remaining -= chunk_cost
+            chunk, chunk_cost = [], 0.0
+    return chunks + ([chunk] if chunk else [])
+
+
+def run_planned(planned: Planned, n_repeats: int, seed: int, n_jobs: int, args: tuple = (),
+                label: str = "repeat") -> list[Any]:
+    """``[planned.one_repeat(repeat, rng, *args) for each repeat]``, each distinct task once.
+
+    The repeats are planned here in order, each with its generator from
+    ``SeedSequence(seed).spawn`` (as in :func:`run_repeats`); the distinct tasks of all of
+    them run over ``n_jobs`` processes (:func:`task_chunks`; in this process in the order
+    the repeats name them when one process is asked for) and the repeats are assembled here.
+    A task several repeats draw (the same training batch) runs once, so the outputs equal
+    those of the repeats run one by one. Progress is logged per chunk of tasks.
+    """
+    seeds = repeat_seeds(seed, n_repeats)
+    plans = [planned.plan(r, np.random.default_rng(s), *args) for r, s in enumerate(seeds)]
+    keys = list(dict.fromkeys(key for _, repeat_keys in plans for key in repeat_keys))
+    n_workers = _n_workers(n_jobs, len(keys))
+    results: dict[Hashable, Any] = {}
+    start = time.perf_counter()
+    with contextlib.ExitStack() as stack:
+        bar = stack.enter_context(progress_bar(len(keys), "task"))
+        if n_workers == 1:  # repeat by repeat, each computing the tasks no earlier one did
+            stack.enter_context(single_thread())
+            for r, (_, repeat_keys) in enumerate(plans, start=1):
+                new = [key for key in dict.fromkeys(repeat_keys) if key not in results]
+                pairs, seconds = _work_chunk(planned.work, new, args, limit_threads=False)
+                results.update(pairs)
+                bar.update(len(pairs))
+                logger.info("%s %d/%d done in %.2f s (%d new tasks, %.1f s elapsed)", label, r,
+                            n_repeats, seconds, len(pairs), time.perf_counter() - start)
+        else:
+            costs = ([planned.cost(key, *args) for key in keys] if planned.cost is not None
+                     else [1.0] * len(keys))
+            warm_numba_cache()
+            done = Parallel(n_jobs=n_workers, batch_size=1, return_as="generator_unordered")(
+                delayed(_work_chunk)(planned.work, chunk, args)
+                for chunk in task_chunks(keys, costs, n_workers))
+            for pairs, seconds in done:
+                results.update(pairs)
+                bar.update(len(pairs))
+                logger.info("%s: %d/%d tasks done (%d in %.2f s, %.1f s elapsed)", label,
+                            len(results), len(keys), len(pairs), seconds,
+                            time.perf_counter() - start)
+    outputs = [planned.assemble(r, state, {key: results[key] for key in repeat_keys}, *args)
+               for r, (state, repeat_keys) in enumerate(plans)]
+    logger.info("%s: %d repeats from %d distinct tasks in %.1f s", label, n_repeats, len(keys),
+                time.perf_counter() - start)
     return outputs
 
 

@@ -151,6 +151,12 @@ def classify_prefixes(models, leader, fractions, leader_dims=None, classifiers=C
     ``fraction, n_observed, classifier, label`` plus one ``score_<interaction>`` column per
     model.
     """
+    classifiers, fractions = _check_prefix_request(fractions, classifiers)
+    names, increments = _increments(models, leader, leader_dims)
+    return pd.DataFrame(prefix_labels(names, increments, fractions, classifiers))
+
+
+def _check_prefix_request(fractions, classifiers) -> tuple[list, list]:
     classifiers = list(classifiers)
     if not classifiers:
         raise ValueError(f"classifiers is empty; expected some of {list(CLASSIFIERS)}")
@@ -159,7 +165,19 @@ def classify_prefixes(models, leader, fractions, leader_dims=None, classifiers=C
     fractions = list(np.atleast_1d(np.asarray(fractions, dtype=float)))
     if not fractions:
         raise ValueError("fractions is empty; expected observed fractions in (0, 1]")
-    names, increments = _increments(models, leader, leader_dims)
+    return classifiers, fractions
+
+
+def prefix_labels(names, increments, fractions, classifiers=CLASSIFIERS) -> list[dict]:
+    """The rows of :func:`classify_prefixes` from the models' per-step increments
+    ``(n_models, T)`` (:func:`step_log_likelihoods` of each model in ``names`` order), for
+    callers that score one sequence under the same model more than once."""
+    classifiers, fractions = _check_prefix_request(fractions, classifiers)
+    names = list(names)
+    increments = np.asarray(increments, dtype=float)
+    if increments.ndim != 2 or increments.shape[0] != len(names):
+        raise ValueError(f"increments must have shape ({len(names)}, T) for models {names}, "
+                         f"found {increments.shape}")
     n_frames = increments.shape[1]
     rows = []
     for fraction in fractions:
@@ -174,4 +192,4 @@ def classify_prefixes(models, leader, fractions, leader_dims=None, classifiers=C
             }
             row.update({f"score_{name}": result.scores[name] for name in names})
             rows.append(row)
-    return pd.DataFrame(rows)
+    return rows
