@@ -195,10 +195,11 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 
 
 def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_dir: Path):
+    # titles at y=1 (no automatic placement: percentages have no offset text to avoid)
     fig, axes = style.new_figure(figsize=(7.0, 4.0))
     plot_accuracy_with_ci(table, "overall", ax=axes[0, 0])
     axes[0, 0].set_title("mean over repeats; band: 95 % CI over test demonstrations",
-                         fontsize=style.MIN_FONT_PT)
+                         fontsize=style.MIN_FONT_PT, y=1.0)
     style.save_figure(fig, output_dir / ACCURACY_FIGURE)
 
     panels = [*interactions, "overall"]
@@ -208,7 +209,7 @@ def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_
                                  sharex=True, sharey=True)
     for ax, name in zip(axes.flat, panels, strict=False):
         plot_accuracy_with_ci(table, name, ax=ax, legend=False)
-        ax.set_title(style.label(name))
+        ax.set_title(style.label(name), y=1.0)
         ax.set_ylabel("correct (%)")
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
@@ -218,20 +219,16 @@ def _figures(table: pd.DataFrame, confusion: pd.DataFrame, interactions, output_
 
     classifiers = list(dict.fromkeys(confusion["classifier"]))
     percents = list(dict.fromkeys(confusion["observed_percent"]))
-    # three panels per row, tick labels on the outer panels only: as wide as the text column
+    # three panels per row, ticks and labels on the outer panels only: as wide as the text
+    # column
     panels = [(c, p) for c in classifiers for p in percents]
     ncols = min(3, len(panels))
     nrows = -(-len(panels) // ncols)
     side = style.MAX_FIGURE_WIDTH / ncols
     fig, axes = style.new_figure(nrows, ncols, figsize=(style.MAX_FIGURE_WIDTH, side * nrows))
     for k, (ax, (classifier, percent)) in enumerate(zip(axes.flat, panels, strict=False)):
-        plot_confusion_matrix(confusion, classifier, percent, ax=ax)
-        if k % ncols:
-            ax.set_yticklabels([])
-            ax.set_ylabel("")
-        if k < len(panels) - ncols:
-            ax.set_xticklabels([])
-            ax.set_xlabel("")
+        plot_confusion_matrix(confusion, classifier, percent, ax=ax,
+                              x_labels=k >= len(panels) - ncols, y_labels=not k % ncols)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     style.save_figure(fig, output_dir / CONFUSION_FIGURE)

@@ -162,10 +162,11 @@ def plot_accuracy_with_ci(table: pd.DataFrame, interaction: str = "overall", ax=
 
 
 def plot_confusion_matrix(confusion: pd.DataFrame, classifier: str, observed_percent: float,
-                          ax=None):
+                          ax=None, x_labels: bool = True, y_labels: bool = True):
     """Confusion matrix of one classifier at one observed part: the share of each true
     interaction's decisions (rows) given to each predicted one (columns), counts written in
-    the cells; ``confusion`` is ``confusion.csv``."""
+    the cells; ``confusion`` is ``confusion.csv``. ``x_labels``/``y_labels`` False: that
+    axis has no ticks nor labels (an inner panel of a grid whose outer panels name them)."""
     _check_columns(confusion, ("classifier", "observed_percent", "true", "predicted", "count",
                                "fraction"), "plot_confusion_matrix")
     ax = _axes(ax)
@@ -175,22 +176,29 @@ def plot_confusion_matrix(confusion: pd.DataFrame, classifier: str, observed_per
         raise ValueError(f"no confusion rows for classifier {classifier!r} at "
                          f"{observed_percent} % observed")
     labels = list(dict.fromkeys([*data["true"], *data["predicted"]]))
-    shares = data.pivot_table(index="true", columns="predicted", values="fraction",
-                              aggfunc="sum").reindex(index=labels, columns=labels).fillna(0.0)
-    counts = data.pivot_table(index="true", columns="predicted", values="count",
-                              aggfunc="sum").reindex(index=labels, columns=labels).fillna(0)
-    ax.imshow(shares.to_numpy(), vmin=0.0, vmax=1.0, cmap="Blues")
+    position = {name: i for i, name in enumerate(labels)}
+    shares = np.zeros((len(labels), len(labels)))  # summed per cell, as in a pivot table
+    counts = np.zeros((len(labels), len(labels)), dtype=int)
+    for true, predicted, share, count in zip(data["true"], data["predicted"], data["fraction"],
+                                             data["count"], strict=True):
+        cell = position[true], position[predicted]
+        shares[cell] += 0.0 if np.isnan(share) else share
+        counts[cell] += int(count)
+    ax.imshow(shares, vmin=0.0, vmax=1.0, cmap="Blues")
     ticks = np.arange(len(labels))
-    ax.set_xticks(ticks, [_tick(n) for n in labels])
-    ax.set_yticks(ticks, [_tick(n) for n in labels])
-    ax.set_xlabel("predicted")
-    ax.set_ylabel("true")
+    names = [_tick(n) for n in labels]
+    ax.set_xticks(ticks if x_labels else [], names if x_labels else [])
+    ax.set_yticks(ticks if y_labels else [], names if y_labels else [])
+    ax.set_xlabel("predicted" if x_labels else "")
+    ax.set_ylabel("true" if y_labels else "")
     ax.grid(False)
-    for (i, j), share in np.ndenumerate(shares.to_numpy()):
-        ax.text(j, i, str(int(counts.iat[i, j])), ha="center", va="center",
+    for (i, j), share in np.ndenumerate(shares):
+        ax.text(j, i, str(counts[i, j]), ha="center", va="center",
                 fontsize=style.MIN_FONT_PT, color="white" if share > 0.5 else "black")
+    # y given: no automatic placement, which would only move the title above top ticks or
+    # an offset text (an image has neither) and costs a third of drawing the panel
     ax.set_title(f"{style.label(classifier)}, {observed_percent:g} % observed",
-                 fontsize=style.MIN_FONT_PT)
+                 fontsize=style.MIN_FONT_PT, y=1.0)
     return ax
 
 

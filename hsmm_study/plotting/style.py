@@ -412,19 +412,32 @@ def png_figure_facts(path: Path) -> FigureFacts:
 
 def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
     """Write ``fig`` to ``stem.png`` (with its :func:`figure_facts`, taken from the layout
-    of that one draw) and ``stem.pdf`` (atomically); returns the paths."""
+    of that one draw) and ``stem.pdf`` (atomically); returns the paths.
+
+    The layout is computed once, at the PNG's resolution, and every format is drawn from it
+    (``savefig`` would lay the figure out again, with a hidden draw, for each format)."""
     import matplotlib
 
     stem = Path(stem)
     written = []
+    engine, dpi = fig.get_layout_engine(), fig.dpi
     with matplotlib.rc_context(RC_PARAMS):
-        for fmt in formats:
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=DPI, metadata=figure_metadata(fmt))
-            data = buffer.getvalue()
-            if fmt == "png":
-                data = png_with_text(data, figure_facts(fig, laid_out=True))
-            written.append(atomic_write_bytes(stem.with_suffix(f".{fmt}"), data))
+        if engine is not None:
+            fig.set_dpi(DPI)
+            engine.execute(fig)
+            fig.set_layout_engine("none")
+        try:
+            for fmt in formats:
+                buffer = io.BytesIO()
+                fig.savefig(buffer, format=fmt, dpi=DPI, metadata=figure_metadata(fmt))
+                data = buffer.getvalue()
+                if fmt == "png":
+                    data = png_with_text(data, figure_facts(fig, laid_out=True))
+                written.append(atomic_write_bytes(stem.with_suffix(f".{fmt}"), data))
+        finally:
+            if engine is not None:
+                fig.set_layout_engine(engine)
+                fig.set_dpi(dpi)
     return written
 
 
