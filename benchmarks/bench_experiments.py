@@ -59,22 +59,28 @@ def report_config(name: str, repeats: int, n_jobs: int):
 
 
 #: The child of ``--overhead``: ``hsmm-study`` in a clean process (none of this script's
-#: imports), counting the CPU time inside the repeats; prints the total and the repeats' CPU
-#: seconds as JSON. argv: experiment name, NuiSI folder, output folder.
+#: imports), counting the CPU time inside the repeats (``runner._one_repeat`` of
+#: ``run_repeats``; all of ``run_planned``, which in one process does nothing but plan, run
+#: and assemble the repeats' tasks; tqdm, which both import lazily, imported first); prints
+#: the total and the repeats' CPU seconds as JSON. argv: experiment name, NuiSI folder,
+#: output folder.
 OVERHEAD_CHILD = """
 import json, os, resource, sys, time
 name, nuisi, out = sys.argv[1:4]
+import tqdm
 from hsmm_study import cli
 from hsmm_study.experiments import runner
 inside = [0.0]
-one_repeat = runner._one_repeat
-def counted(*args, **kwargs):
-    start = time.process_time()
-    try:
-        return one_repeat(*args, **kwargs)
-    finally:
-        inside[0] += time.process_time() - start
-runner._one_repeat = counted
+def counted(function):
+    def timed(*args, **kwargs):
+        start = time.process_time()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            inside[0] += time.process_time() - start
+    return timed
+runner._one_repeat = counted(runner._one_repeat)
+runner.run_planned = counted(runner.run_planned)
 sys.argv = ["hsmm-study", f"experiment=report/{name}", f"dataset.root={nuisi}", "repeats=2",
             "n_jobs=1", f"hydra.run.dir={out}"]
 with open(os.devnull, "w") as quiet:

@@ -71,3 +71,22 @@ def test_gaussians_transition_matrix_durations_and_prediction():
     labels = [line.get_label() for line in ax.get_lines()]
     assert labels.count("ground truth") == 1 and labels.count("hsmm") == 1
     np.testing.assert_allclose(ax.get_lines()[3].get_ydata(), truth[:, 1] + 1)
+
+
+def test_confusion_matrix_cells_and_an_inner_panel_without_ticks():
+    rows = [("a", "a", 3, 0.75), ("a", "b", 1, 0.25), ("b", "b", 2, 1.0), ("b", "a", 0, 0.0)]
+    confusion = pd.DataFrame(
+        [{"classifier": "vote", "observed_percent": 50.0, "true": t, "predicted": p,
+          "count": c, "fraction": f} for t, p, c, f in rows]
+        + [{"classifier": "vote", "observed_percent": 50.0, "true": "a", "predicted": "b",
+            "count": 2, "fraction": np.nan}])  # a second row of one cell adds to it
+    ax = PE.plot_confusion_matrix(confusion, "vote", 50.0, ax=_ax())
+    np.testing.assert_allclose(ax.images[0].get_array(), [[0.75, 0.25], [0.0, 1.0]])
+    assert [t.get_text() for t in ax.texts] == ["3", "3", "0", "2"]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["a", "b"]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("predicted", "true")
+    inner = PE.plot_confusion_matrix(confusion, "vote", 50.0, ax=_ax(), x_labels=False,
+                                     y_labels=False)
+    assert (list(inner.get_xticks()), list(inner.get_yticks())) == ([], [])
+    assert (inner.get_xlabel(), inner.get_ylabel()) == ("", "")
+    assert [t.get_text() for t in inner.texts] == ["3", "3", "0", "2"]

@@ -142,3 +142,24 @@ def test_legend_colours_read_lines_bars_and_error_bars():
     ax.errorbar([0, 1], [1, 2], yerr=[0.1, 0.1], label="err", color="#0072b2")
     style.legend_outside(ax)
     assert style.legend_colours(fig) == {"line": "#009e73", "bar": "#e69f00", "err": "#0072b2"}
+
+
+def test_save_figure_lays_the_figure_out_once_for_every_format(tmp_path, monkeypatch):
+    """One layout pass serves the PNG and the PDF (savefig alone lays the figure out again
+    for each format); the figure keeps its layout engine and resolution."""
+    fig, axes = style.new_figure(1, 2, figsize=(6.0, 3.0))
+    axes[0, 0].plot([0, 1], [0, 1])
+    axes[0, 1].set_title("a title")
+    engine, dpi = fig.get_layout_engine(), fig.dpi
+    passes = []
+    execute = type(engine).execute
+
+    def counted(self, figure):
+        passes.append(figure)
+        return execute(self, figure)
+
+    monkeypatch.setattr(type(engine), "execute", counted)
+    png, pdf = style.save_figure(fig, tmp_path / "f")
+    assert passes == [fig]
+    assert pdf.read_bytes().startswith(b"%PDF") and png.stat().st_size > 0
+    assert fig.get_layout_engine() is engine and fig.dpi == dpi
