@@ -1,10 +1,13 @@
 """Benchmarks of the experiments on NuiSI (``../shared/data/nuisi``).
 
-Default: times one full model-comparison repeat (every approach, all interactions,
-training and evaluation) on one core, each approach on its own, and the R-repeat
-experiment on ``--n-jobs`` processes: extrapolated from the one-core repeat, and measured
-with ``--measure R`` (wall time of the model comparison and of the classifier experiment,
-each through ``run``, with statistics and figures). Prints a table.
+Default: times one repeat of the report's model comparison (batches of 6: every approach,
+all interactions, training and evaluation) on one core, each approach on its own, and one
+repeat of the report's classifier experiment; extrapolates the R-repeat experiments on
+``--n-jobs`` processes from them: a run computes each distinct task (a fit on one batch, and
+its evaluation) once however many repeats draw it (``runner.run_planned``), so the
+extrapolation counts the distinct tasks of the run's R repeats, each at its approach's mean
+task time. ``--measure R`` also runs both experiments through their ``run`` (wall time,
+with statistics and figures). Prints a table.
 
 ``--overhead``: the fixed overhead of each repeated experiment, everything but its repeats
 (interpreter start, imports, config composition, data, statistics, tables, figures,
@@ -25,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -33,21 +37,13 @@ from threadpoolctl import threadpool_limits
 
 from hsmm_study.config import APPROACHES, CONF_DIR
 from hsmm_study.data.observations import build_observations, feature_spec
-from hsmm_study.experiments import classifier_accuracy, loading, model_comparison
+from hsmm_study.experiments import classifier_accuracy, loading, model_comparison, runner
 
 REPO = Path(__file__).resolve().parents[1]
 NUISI = REPO.parent / "shared" / "data" / "nuisi"
 #: The experiments with repeats whose fixed overhead ``--overhead`` measures.
 OVERHEAD_EXPERIMENTS = ("model_comparison", "classifier_accuracy", "noise_test",
                         "regularisation")
-
-
-def config(approaches, repeats: int = 1, n_jobs: int = 1):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose(config_name="config", overrides=[
-            "experiment=model_comparison", "dataset=nuisi", f"dataset.root={NUISI}",
-            f"experiment.approaches=[{','.join(approaches)}]", f"repeats={repeats}",
-            f"n_jobs={n_jobs}"])
 
 
 def report_config(name: str, repeats: int, n_jobs: int):
@@ -128,10 +124,8 @@ def time_repeat(cfg, obs_pv, obs_p, approaches, n_runs: int) -> list[float]:
     return times
 
 
-def time_classifier_repeat(n_runs: int) -> list[float]:
+def time_classifier_repeat(cfg, obs, n_runs: int) -> list[float]:
     """Seconds of one repeat of the report's classifier experiment, on one core."""
-    cfg = report_config("classifier_accuracy", 1, 1)
-    _, obs = loading.load_observations(cfg, velocity=True)
     times = []
     with threadpool_limits(limits=1):
         for run in range(n_runs + 1):  # the first loads the kernels for this feature set
@@ -139,6 +133,15 @@ def time_classifier_repeat(n_runs: int) -> list[float]:
             classifier_accuracy._one_repeat(run, np.random.default_rng(run), cfg, obs)
             times.append(time.perf_counter() - start)
     return times[1:]
+
+
+def distinct_tasks(planned, cfg, n_repeats: int, args: tuple) -> tuple[Counter, int]:
+    """Per first key field (the approach, or the interaction): the distinct tasks of a run of
+    ``n_repeats`` repeats, and the sum over repeats of each one's distinct tasks."""
+    keys = [dict.fromkeys(planned.plan(0, np.random.default_rng(seed), *args)[1])
+            for seed in runner.repeat_seeds(int(cfg.seed), n_repeats)]
+    distinct = dict.fromkeys(key for repeat in keys for key in repeat)
+    return Counter(key[0] for key in distinct), sum(map(len, keys))
 
 
 def main(argv=None) -> int:
@@ -161,23 +164,33 @@ def main(argv=None) -> int:
                    "2 repeats, 1 process)", overhead_rows(OVERHEAD_EXPERIMENTS))
         return 0
     approaches = list(APPROACHES)
-    cfg = config(approaches)
+    cfg = report_config("model_comparison", 1, 1)
     dataset, obs_pv = loading.load_observations(cfg, velocity=True)
     obs_p = build_observations(dataset, feature_spec(cfg.features, dataset, velocity=False))
     time_repeat(cfg, obs_pv, obs_p, ["hsmm"], 1)  # compile the kernels once
 
-    rows = []
+    rows, task_seconds = [], {}
+    n_interactions = len(obs_pv.interactions)
     for approach in approaches:
-        t = time_repeat(cfg, obs_pv, obs_p, [approach], args.runs)
-        rows.append((f"one repeat, {approach} only (1 core)", statistics.median(t)))
+        seconds = statistics.median(time_repeat(cfg, obs_pv, obs_p, [approach], args.runs))
+        rows.append((f"one repeat, {approach} only (1 core)", seconds))
+        task_seconds[approach] = seconds / (1 if approach == "single_model" else n_interactions)
     full = statistics.median(time_repeat(cfg, obs_pv, obs_p, approaches, args.runs))
     rows.append((f"one repeat, all {len(approaches)} approaches (1 core)", full))
-    rows.append((f"{args.repeats} repeats on {args.n_jobs} cores (extrapolated)",
-                 full * args.repeats / args.n_jobs))
-    classifier = statistics.median(time_classifier_repeat(args.runs))
+    counts, named = distinct_tasks(model_comparison.REPEAT, cfg, args.repeats,
+                                   (cfg, obs_pv, obs_p, approaches))
+    rows.append((f"{args.repeats} repeats on {args.n_jobs} cores (extrapolated: "
+                 f"{sum(counts.values())} distinct of {named} tasks)",
+                 sum(n * task_seconds[a] for a, n in counts.items()) / args.n_jobs))
+    classifier_cfg = report_config("classifier_accuracy", 1, 1)
+    _, obs = loading.load_observations(classifier_cfg, velocity=True)
+    classifier = statistics.median(time_classifier_repeat(classifier_cfg, obs, args.runs))
     rows.append(("classifier_accuracy: one repeat (1 core)", classifier))
+    counts, named = distinct_tasks(classifier_accuracy.REPEAT, classifier_cfg, args.repeats,
+                                   (classifier_cfg, obs))
     rows.append((f"classifier_accuracy: {args.repeats} repeats on {args.n_jobs} cores "
-                 "(extrapolated)", classifier * args.repeats / args.n_jobs))
+                 f"(extrapolated: {sum(counts.values())} distinct of {named} fits)",
+                 classifier / len(obs.interactions) * sum(counts.values()) / args.n_jobs))
     if args.measure:
         for module in (model_comparison, classifier_accuracy):
             name = module.EXPERIMENT.name
@@ -188,8 +201,8 @@ def main(argv=None) -> int:
                 rows.append((f"{name}: {args.measure} repeats on {args.n_jobs} cores "
                              "(measured wall, with statistics and figures)",
                              time.perf_counter() - start))
-    print_rows(f"experiments on NuiSI (model comparison: {len(obs_pv.interactions)} interactions, "
-               f"{sum(map(len, obs_pv.train.values()))} train / "
+    print_rows(f"experiments on NuiSI (report configs, batches of {cfg.experiment.batch_size}: "
+               f"{n_interactions} interactions, {sum(map(len, obs_pv.train.values()))} train / "
                f"{sum(map(len, obs_pv.test.values()))} test demos), median of {args.runs} runs",
                rows)
     return 0
