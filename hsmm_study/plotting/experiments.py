@@ -192,8 +192,8 @@ def plot_confusion_matrix(confusion: pd.DataFrame, classifier: str, observed_per
     ax.set_xlabel("predicted" if x_labels else "")
     ax.set_ylabel("true" if y_labels else "")
     ax.grid(False)
-    for (i, j), share in np.ndenumerate(shares):
-        ax.text(j, i, str(counts[i, j]), ha="center", va="center",
+    for (i, j), share in np.ndenumerate(shares):  # inside their cells: not for the layout
+        ax.text(j, i, str(counts[i, j]), ha="center", va="center", in_layout=False,
                 fontsize=style.MIN_FONT_PT, color="white" if share > 0.5 else "black")
     # y given: no automatic placement, which would only move the title above top ticks or
     # an offset text (an image has neither) and costs a third of drawing the panel
