@@ -59,7 +59,8 @@ CONFUSION_FIGURE = "confusion.png"
 
 def _plan(repeat: int, rng: np.random.Generator, cfg, obs: Observations):
     """One training batch per interaction and the repeat's tasks, one fit per batch."""
-    rng.integers(2**31)  # the fits are deterministic (a seed drawn first keeps the batches)
+    rng.integers(2**31)  # a model seed, drawn first as always (the batches stay the same);
+    # the fits do not use it: they are deterministic given the data
     batch_size = int(cfg.experiment.batch_size)
     batches = {name: tuple(draw_batch(obs, name, batch_size, rng)) for name in obs.interactions}
     return batches, list(batches.items())

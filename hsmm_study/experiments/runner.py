@@ -182,8 +182,8 @@ class Planned(NamedTuple):
 
 def fit_cost(kind: str, lengths, n_states: int) -> float:
     """A rough relative cost of fitting and using a model of ``kind`` on demos of ``lengths``
-    (for :attr:`Planned.cost`): frames x states, a quarter of that for an HMM (within a
-    factor of 2 of the CPU time of NuiSI's fits, 3 to 19 states)."""
+    (for :attr:`Planned.cost`): frames x states, a quarter of that for an HMM (within about a
+    factor of 2 of the CPU time of NuiSI's fits of 3 to 19 states)."""
     return float(sum(lengths)) * n_states * (0.25 if kind == "hmm" else 1.0)
 
 
@@ -232,7 +232,8 @@ def run_planned(planned: Planned, n_repeats: int, seed: int, n_jobs: int, args: 
     them run over ``n_jobs`` processes (:func:`task_chunks`; in this process in the order
     the repeats name them when one process is asked for) and the repeats are assembled here.
     A task several repeats draw (the same training batch) runs once, so the outputs equal
-    those of the repeats run one by one. Progress is logged per chunk of tasks.
+    those of the repeats run one by one. Progress is logged per repeat (one process) or per
+    chunk of tasks.
     """
     seeds = repeat_seeds(seed, n_repeats)
     plans = [planned.plan(r, np.random.default_rng(s), *args) for r, s in enumerate(seeds)]
