@@ -21,7 +21,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
 from omegaconf import DictConfig, OmegaConf
 
 from hsmm_study.data.observations import Observations
@@ -136,7 +135,6 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
     (:func:`warm_numba_cache`).
     """
     seeds = repeat_seeds(seed, n_repeats)
-    jobs = (delayed(_one_repeat)(fn, r, s, args) for r, s in enumerate(seeds))
     n_workers = _n_workers(n_jobs, n_repeats)
     outputs = []
     start = time.perf_counter()
@@ -146,8 +144,11 @@ def run_repeats(fn: Callable, n_repeats: int, seed: int, n_jobs: int, args: tupl
             results = (_one_repeat(fn, r, s, args, limit_threads=False)
                        for r, s in enumerate(seeds))
         else:
+            from joblib import Parallel, delayed  # only where processes are started
+
             warm_numba_cache()
-            results = Parallel(n_jobs=n_workers, return_as="generator")(jobs)
+            results = Parallel(n_jobs=n_workers, return_as="generator")(
+                delayed(_one_repeat)(fn, r, s, args) for r, s in enumerate(seeds))
         bar = stack.enter_context(progress_bar(n_repeats, label))
         for done, (out, seconds) in enumerate(results, start=1):
             outputs.append(out)
@@ -253,6 +254,8 @@ def run_planned(planned: Planned, n_repeats: int, seed: int, n_jobs: int, args: 
                 logger.info("%s %d/%d done in %.2f s (%d new tasks, %.1f s elapsed)", label, r,
                             n_repeats, seconds, len(pairs), time.perf_counter() - start)
         else:
+            from joblib import Parallel, delayed
+
             costs = ([planned.cost(key, *args) for key in keys] if planned.cost is not None
                      else [1.0] * len(keys))
             warm_numba_cache()

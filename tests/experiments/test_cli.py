@@ -264,7 +264,7 @@ def test_bad_input_is_one_line_on_stderr_with_exit_code_2(tmp_path):
 @pytest.mark.parametrize("module, absent", [
     ("hsmm_study.cli", ["pandas", "scipy", "matplotlib", "pybullet", "pingouin", "numba"]),
     ("hsmm_study.experiments.model_comparison", ["scipy.stats", "matplotlib", "pybullet",
-                                                 "pingouin"]),
+                                                 "pingouin", "joblib"]),
     ("hsmm_study.experiments.noise_test", ["scipy.stats", "matplotlib", "pybullet"]),
 ])
 def test_start_up_imports_only_what_it_uses(module, absent):
