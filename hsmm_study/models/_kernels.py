@@ -469,7 +469,7 @@ def _sum_stop(first, stop, used):
 @njit(inline="always")
 def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop, first, q,
                scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi, mass,
-               hm, rows):
+               hm):
     """The explicit-duration forward over rows ``t_first … t_stop-1`` (``first``: row
     ``t_first`` starts a sequence, else it continues from row ``t_first - 1``), over
     (state, elapsed duration).
@@ -478,18 +478,12 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
     place, one pass per step (the previous emission ``scaled_b[t-1]`` is folded into the
     shift); ``start[t]`` gets the segment-start mass (``pi`` or ``end[t-1] A``),
     ``scaled_b[t]`` the normalised emission, ``end[t]`` the mass of segments ending at t,
-    ``probs[t]`` the filtered state probs, ``log_c[t]`` log C_t; ``mass``/``hm`` (K,)
-    and ``rows`` (3, K) are scratch. Only ``d < hi[k]`` carries mass and only ``lo[k] <= d`` can end, so the
+    ``probs[t]`` the filtered state probs, ``log_c[t]`` log C_t; ``mass``/``hm`` are
+    scratch (K,). Only ``d < hi[k]`` carries mass and only ``lo[k] <= d`` can end, so the
     loops run over that support. Adds ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of
     ``exactness``) to ``gap[s]``. Called once per sequence, like :func:`_hmm_rows`.
     """
     K = start.shape[1]
-    # the per-step rows go through the scratch rows (3, K): a row of a (T, K) array is a
-    # view, and each costs two atomic reference-count updates (with them, those updates
-    # were a quarter of the scaled kernel's perf samples on NuiSI hand wave)
-    start_row = rows[0]
-    log_b_row = rows[1]
-    scaled_row = rows[2]
     for t in range(t_first, t_stop):
         if first and t == t_first:
             for k in range(K):
@@ -498,9 +492,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
                 for d in range(1, hi[k]):
                     q[k, d] = zero
         else:
-            vecmat(end, t - 1, A, start_row)
-            for k in range(K):
-                start[t, k] = start_row[k]
+            vecmat(end, t - 1, A, start[t])
             for k in range(K):
                 c = scaled_b[t - 1, k]
                 q_k = q[k]
@@ -512,11 +504,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
         for k in range(K):
             reach = _reach(hi[k], first, t - t_first)
             mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], _sum_stop(0, hi[k], reach))
-        for k in range(K):
-            log_b_row[k] = log_b[t, k]
-        lc, m = emit(mass, log_b_row, scaled_row)
-        for k in range(K):
-            scaled_b[t, k] = scaled_row[k]
+        lc, m = emit(mass, log_b[t], scaled_b[t])
         log_c[t] = lc
         gap[s] += m - lc
         for k in range(K):
@@ -546,21 +534,20 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     q = np.full((K, D), zero)
     mass = np.empty(K)
     hm = np.empty(K)
-    rows = np.empty((3, K))
     gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
         if not tol < np.inf:
             _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts[s], ends[s],
                        True, q, scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard,
-                       ratio, lo, hi, mass, hm, rows)
+                       ratio, lo, hi, mass, hm)
             continue
         excess = 0.0
         for t in range(starts[s], ends[s], _CHECK_ROWS):
             stop = min(t + _CHECK_ROWS, ends[s])
             _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
                        t == starts[s], q, scaled_b, start, end, probs, log_c, gap, s, pi, A,
-                       hazard, ratio, lo, hi, mass, hm, rows)
+                       hazard, ratio, lo, hi, mass, hm)
             excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
             if lost:
                 gap[s] = np.inf
@@ -774,7 +761,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
     needed: its hazard range is left empty, ``lo = hi + 1``)."""
     K, D = log_probs.shape
     q = log_probs.copy()
-    buf = np.zeros((15, K))  # one allocation for the scratch rows (a step is microseconds)
+    buf = np.zeros((12, K))  # one allocation for the scratch rows (a step is microseconds)
     lsb = buf[0:2]  # row 0: log 1, row 1: this step's normalised emission
     lend = buf[2:4]
     if not first:
@@ -786,7 +773,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
     small = np.zeros(3)  # log C of both rows, the (unused) bound
     _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, 1, 2,
                first, q, lsb, buf[6:8], lend, probs, small[0:2], small[2:3], 0, log_pi, log_A,
-               log_h, log_r, hi + 1, hi, buf[10], buf[11], buf[12:15])
+               log_h, log_r, hi + 1, hi, buf[10], buf[11])
     for k in range(K):
         for d in range(hi[k]):
             q[k, d] += lsb[1, k]
