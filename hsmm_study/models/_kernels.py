@@ -91,22 +91,21 @@ def _vecmat(X, i, M, out):
 
 
 @njit(inline="always")
-def _mass_hazard_by(mul, q, hazard, k, lo_k, hi_k):
-    """``(sum_d q[k, d], sum_d mul(q[k, d], hazard[k, d]))`` over ``d < hi_k`` (the hazard
-    is 0 below ``lo_k``), in one pass. Indexes the (K, D) arrays rather than taking their
-    rows: a row is a view, and each view costs two atomic reference-count updates."""
+def _mass_hazard_by(mul, q_k, hazard_k, lo_k, hi_k):
+    """``(sum_d q_k[d], sum_d mul(q_k[d], hazard_k[d]))`` over ``d < hi_k`` (the hazard is
+    0 below ``lo_k``), in one pass."""
     mass = 0.0
     hm = 0.0
     for d in range(hi_k):
-        v = q[k, d]
+        v = q_k[d]
         mass += v
-        hm += mul(v, hazard[k, d])
+        hm += mul(v, hazard_k[d])
     return mass, hm
 
 
 @njit(inline="always")
-def _mass_hazard(q, hazard, k, lo_k, hi_k):
-    return _mass_hazard_by(_mul, q, hazard, k, lo_k, hi_k)
+def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
+    return _mass_hazard_by(_mul, q_k, hazard_k, lo_k, hi_k)
 
 
 @njit(inline="always")
@@ -150,18 +149,16 @@ def _normaliser_log(pred_mass, log_b_row):
     return m + np.log(s)
 
 
-@njit(inline="always")
-def _emit_inline(pred_mass, log_b_row, out_row):
+@njit(cache=True, fastmath=False)
+def _emit(pred_mass, log_b_row, out_row):
     """Write ``exp(log_b - log C)`` into ``out_row``; return ``log C`` and ``max log_b``.
 
     An entry whose ``exp(log_b - max)`` would underflow is computed as
     ``exp(log_b - log C)`` directly, so a scaled emission is never lost while it is
-    representable (it matters when ``C`` is far below the largest emission). Inlined, it
-    takes the flags of the wrapper it is compiled in (the scaled HSMM forward and its
-    upper-bound pass: their K-term sum may be reassociated, no flag touches inf/NaN); a
-    call instead would pass its three arrays with atomic reference-count updates, which
-    were a sixth of that kernel's perf samples (NuiSI hand wave). The strict HMM
-    wrappers call :func:`_emit`."""
+    representable (it matters when ``C`` is far below the largest emission). Not inlined,
+    and strict in every wrapper: ``fastmath=False`` is explicit because numba otherwise
+    compiles a callee with the flags of its first caller (the fast HSMM wrappers' or the
+    strict HMM ones'), so that results depended on which kernel a process compiled first."""
     n = pred_mass.shape[0]
     m = log_b_row[0]
     for k in range(1, n):
@@ -190,15 +187,6 @@ def _emit_inline(pred_mass, log_b_row, out_row):
     return log_c, m
 
 
-@njit(cache=True, fastmath=False)
-def _emit(pred_mass, log_b_row, out_row):
-    """:func:`_emit_inline` as a strict call: ``fastmath=False`` is explicit because numba
-    otherwise compiles a callee with the flags of its first caller (the fast HSMM wrappers'
-    or the strict HMM ones'), so that results depended on which kernel a process compiled
-    first."""
-    return _emit_inline(pred_mass, log_b_row, out_row)
-
-
 # -- the upper-bound arithmetic: the scaled one, with underflow raised to _TINY ----------
 
 
@@ -219,17 +207,16 @@ def _vecmat_up(X, i, M, out):
 
 
 @njit(inline="always")
-def _mass_hazard_up(q, hazard, k, lo_k, hi_k):
-    return _mass_hazard_by(_mul_up, q, hazard, k, lo_k, hi_k)
+def _mass_hazard_up(q_k, hazard_k, lo_k, hi_k):
+    return _mass_hazard_by(_mul_up, q_k, hazard_k, lo_k, hi_k)
 
 
 @njit(inline="always")
 def _emit_up(pred_mass, log_b_row, out_row):
-    """:func:`_emit_inline` with every scaled emission of a possible state raised to at
-    least ``_TINY``; the returned maximum is ``inf`` (the pass proves nothing) where it
-    had to clip an emission. Inlined as the scaled pass's is, so that without underflow
-    both passes round alike."""
-    lc, m = _emit_inline(pred_mass, log_b_row, out_row)
+    """:func:`_emit` with every scaled emission of a possible state raised to at least
+    ``_TINY``; the returned maximum is ``inf`` (the pass proves nothing) where ``_emit``
+    had to clip an emission."""
+    lc, m = _emit(pred_mass, log_b_row, out_row)
     for k in range(out_row.shape[0]):
         if log_b_row[k] > -np.inf:
             if log_b_row[k] - lc > _MAX_EXP:
@@ -307,8 +294,8 @@ def _log_emit(log_pred, log_b_row, out_row):
 
 
 @njit(inline="always")
-def _log_mass_hazard(lq, log_h, k, lo_k, hi_k):
-    return _lse_plain(lq[k], 0, hi_k), _lse_row(lq[k], log_h[k], lo_k - 1, hi_k)
+def _log_mass_hazard(lq_k, log_h_k, lo_k, hi_k):
+    return _lse_plain(lq_k, 0, hi_k), _lse_row(lq_k, log_h_k, lo_k - 1, hi_k)
 
 
 @njit(inline="always")
@@ -508,13 +495,15 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
             vecmat(end, t - 1, A, start[t])
             for k in range(K):
                 c = scaled_b[t - 1, k]
+                q_k = q[k]
+                ratio_k = ratio[k]
                 # in place, from the top: one array, no aliasing, vectorises
                 for d in range(_reach(hi[k], first, t - t_first) - 1, 0, -1):
-                    q[k, d] = mul(mul(q[k, d - 1], c), ratio[k, d - 1])
-                q[k, 0] = start[t, k]
+                    q_k[d] = mul(mul(q_k[d - 1], c), ratio_k[d - 1])
+                q_k[0] = start[t, k]
         for k in range(K):
             reach = _reach(hi[k], first, t - t_first)
-            mass[k], hm[k] = mass_hazard(q, hazard, k, lo[k], _sum_stop(0, hi[k], reach))
+            mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], _sum_stop(0, hi[k], reach))
         lc, m = emit(mass, log_b[t], scaled_b[t])
         log_c[t] = lc
         gap[s] += m - lc
@@ -710,8 +699,8 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
 @njit(cache=True, fastmath=_FLAGS)
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
-    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit_inline, 0.0, log_b, starts,
-                         ends, np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
+    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
+                         np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
                          np.empty(0), np.inf)
 
 
