@@ -311,6 +311,28 @@ def _e_step_flops(starts, ends, hi) -> float:
     return total
 
 
+def _kernel_times(log_b, starts, ends, params, repeats=5) -> tuple[float, float, float]:
+    """CPU seconds of the scaled HSMM forward and backward kernels alone (the E-step's
+    certification and log-space passes left out) at ``params``, and the reachable
+    (state, duration) cells they visit per row (``_e_step_flops``' count over 11)."""
+    from hsmm_study.models import _kernels
+    from hsmm_study.models.durations import log_survival
+
+    dc = exactness.duration_constants(params.duration_logpmf)
+    pi = exactness.read_only(params.initial_probs)
+    A = exactness.read_only(params.transition_matrix)
+    fwd_args = (log_b, starts, ends, pi, A, dc.hazard, dc.continuation, dc.lo, dc.hi)
+    fwd = _kernels.hsmm_forward(*fwd_args)
+    final = np.ascontiguousarray(np.exp(log_survival(dc.logpmf)))
+    bwd_args = (fwd[2], fwd[3], fwd[4], starts, ends, np.arange(starts.size), A,
+                np.ascontiguousarray(np.exp(dc.logpmf)), final, np.ones(starts.size), dc.lo,
+                dc.hi)
+    _kernels.hsmm_backward(*bwd_args)
+    t_fwd = _best_cpu_time(partial(_kernels.hsmm_forward, *fwd_args), repeats)
+    t_bwd = _best_cpu_time(partial(_kernels.hsmm_backward, *bwd_args), repeats)
+    return t_fwd, t_bwd, _e_step_flops(starts, ends, dc.hi) / 11.0 / log_b.shape[0]
+
+
 def flop_ceiling(n=512, repeats=2000) -> float:
     """GFLOP/s of a compiled multiply-add loop over two L1-resident arrays (one core,
     vectorised: the practical ceiling of loops like the kernels')."""
@@ -338,7 +360,9 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
     iterations, tol 0), fitted alternately; their ratio (issue 19: <= 0.35), the HSMM's
     final log-likelihood (to compare code versions), the E-step alone at the fitted
     parameters against the same hmmlearn iteration (the part of the ratio that the
-    kernels set), and the E-step kernels' flop rate next to :func:`flop_ceiling`."""
+    kernels set), the E-step kernels' flop rate next to :func:`flop_ceiling`, and the
+    scaled forward and backward kernels' CPU per row and per reachable cell
+    (:func:`_kernel_times`)."""
     rows = []
     sets = _nuisi_training_sets()
     if not sets:
@@ -366,6 +390,8 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
         inference.hsmm_posteriors_arrays(*args)
         e_step = _best_cpu_time(partial(inference.hsmm_posteriors_arrays, *args), 5)
         flops = _e_step_flops(starts, ends, exactness.duration_constants(p.duration_logpmf).hi)
+        t_fwd, t_bwd, cells = _kernel_times(log_b, starts, ends, p)
+        n_rows = X.shape[0]
         setting = f"{name} K={k} max_duration={p.max_duration} ({n_hsmm} it)"
         rows += [("NuiSI HSMM EM iteration", setting, 1e3 * best_hsmm, "ms/iter"),
                  ("NuiSI hmmlearn scaling iteration", f"{name} K={k}", 1e3 * best_ref,
@@ -377,7 +403,14 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
                  ("NuiSI HSMM E-step (final params) / hmmlearn-scaling iteration", name,
                   e_step / best_ref, "ratio"),
                  ("NuiSI HSMM E-step kernels (final params)", name, flops / e_step / 1e9,
-                  "GFLOP/s")]
+                  "GFLOP/s"),
+                 ("NuiSI HSMM scaled forward kernel (final params)", name,
+                  1e9 * t_fwd / n_rows, "ns/row"),
+                 ("NuiSI HSMM scaled backward kernel (final params)", name,
+                  1e9 * t_bwd / n_rows, "ns/row"),
+                 ("NuiSI HSMM reachable cells (final params)", name, cells, "cells/row"),
+                 ("NuiSI HSMM forward + backward kernels per cell", name,
+                  1e9 * (t_fwd + t_bwd) / n_rows / cells, "ns/cell")]
     return rows
 
 
