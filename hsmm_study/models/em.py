@@ -10,11 +10,12 @@ import contextlib
 import functools
 import logging
 import numbers
+import sys
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from hsmm_study.models import REG_SCALES, REG_SCHEDULES, _kernels, inference
 from hsmm_study.models.estimator import EstimatorMixin
@@ -39,6 +40,16 @@ MIN_STATE_MASS = 1e-8
 
 
 _SINGLE_THREAD_DEPTH = 0  # open single_thread() blocks in this thread
+_CONTROLLER: list = [None, -1]  # the ThreadpoolController and len(sys.modules) when made
+
+
+def threadpool_limits(limits: int):
+    """``threadpoolctl.threadpool_limits(limits)`` with the thread pools found once: finding
+    them (scanning the loaded libraries) costs about 1 ms, so a controller is kept and made
+    again only after an import (a new module may have loaded a new pool)."""
+    if _CONTROLLER[1] != len(sys.modules):
+        _CONTROLLER[:] = [ThreadpoolController(), len(sys.modules)]
+    return _CONTROLLER[0].limit(limits=limits)
 
 
 @contextlib.contextmanager
