@@ -198,16 +198,17 @@ def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariance
     sums = (stacked.T @ weights).T
     mass = sums[:, 0]
     empty = mass < MIN_STATE_MASS
-    if np.any(empty) and previous_means is None:
+    any_empty = bool(empty.any())
+    if any_empty and previous_means is None:
         raise ValueError(f"states {np.flatnonzero(empty).tolist()} have no data to initialise")
-    safe = np.where(empty, 1.0, mass)[:, None]
+    safe = (np.where(empty, 1.0, mass) if any_empty else mass)[:, None]
     m = sums[:, 1 : 1 + n_dims] / safe
     second = _symmetric_from_upper(sums[:, 1 + n_dims :] / safe, n_dims)
     if prior is not None:
         reg = np.asarray(prior, dtype=float)[None, :] / safe
     covariances = regularised_covariances(second - m[:, :, None] * m[:, None, :], reg)
     means = m + centre
-    if np.any(empty):
+    if any_empty:
         logger.warning("states %s received no data; keeping their previous emissions",
                        np.flatnonzero(empty).tolist())
         means[empty] = previous_means[empty]

@@ -324,8 +324,11 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
     else:
         log_final = dc.logpmf
     final = np.ascontiguousarray(np.exp(log_final))
-    with np.errstate(over="ignore"):
-        scale = np.where(np.isfinite(fwd.log_z), np.exp(-fwd.log_z), 0.0)
+    if censor_final_segment:  # log_z = 0: no end mass to divide by
+        scale = np.ones(ends.size)
+    else:
+        with np.errstate(over="ignore"):
+            scale = np.where(np.isfinite(fwd.log_z), np.exp(-fwd.log_z), 0.0)
     pmf = np.ascontiguousarray(np.exp(dc.logpmf))
     K, D = dc.logpmf.shape
     cells = np.log((ends - starts) * K * (D + K + 3))
