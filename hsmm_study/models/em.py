@@ -148,22 +148,23 @@ def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
 
 
 def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(centre, stacked)``: the data part of the emission M-step, computed once per fit.
-    ``stacked`` (T, 1 + D + D(D+1)/2) holds a column of ones, ``X - centre`` and the
-    products of each pair of centred dims ``i <= j`` (``np.triu_indices`` order), so one
-    matrix product gives every state's mass, first and second moments (covariances are
-    symmetric: the upper triangle costs about half of the full ``(T, D*D)`` product)."""
+    """``(centre, rows)``: the data part of the emission M-step, computed once per fit.
+    ``rows`` (1 + D + D(D+1)/2, T) holds a row of ones, ``X - centre`` (one row per dim)
+    and the products of each pair of centred dims ``i <= j`` (``np.triu_indices`` order),
+    so one matrix product gives every state's mass, first and second moments (covariances
+    are symmetric: the upper triangle costs about half of the full ``(D*D, T)`` product).
+    One row per quantity, so that every product is written contiguously."""
     centre = X.mean(axis=0)
     n_dims = X.shape[1]
-    stacked = np.empty((X.shape[0], 1 + n_dims + n_dims * (n_dims + 1) // 2))
-    stacked[:, 0] = 1.0
-    Xc = stacked[:, 1 : 1 + n_dims]
-    np.subtract(X, centre, out=Xc)
+    rows = np.empty((1 + n_dims + n_dims * (n_dims + 1) // 2, X.shape[0]))
+    rows[0] = 1.0
+    Xc = rows[1 : 1 + n_dims]
+    np.subtract(X.T, centre[:, None], out=Xc)
     at = 1 + n_dims
-    for i in range(n_dims):  # row i of the upper triangle; no (T, D*D) temporary
-        np.multiply(Xc[:, i : i + 1], Xc[:, i:], out=stacked[:, at : at + n_dims - i])
+    for i in range(n_dims):  # row i of the upper triangle; no (D*D, T) temporary
+        np.multiply(Xc[i], Xc[i:], out=rows[at : at + n_dims - i])
         at += n_dims - i
-    return centre, stacked
+    return centre, rows
 
 
 @functools.lru_cache(maxsize=16)
@@ -193,9 +194,9 @@ def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariance
     across iterations. A state whose total weight is below ``MIN_STATE_MASS`` keeps its
     previous parameters.
     """
-    centre, stacked = centred_outer(X) if moments is None else moments
+    centre, rows = centred_outer(X) if moments is None else moments
     n_dims = X.shape[1]
-    sums = (stacked.T @ weights).T
+    sums = (rows @ weights).T
     mass = sums[:, 0]
     empty = mass < MIN_STATE_MASS
     any_empty = bool(empty.any())
