@@ -414,10 +414,75 @@ def bench_nuisi_vs_hmmlearn(repeats=5):
     return rows
 
 
+def _timed_sections(fit, sections) -> dict:
+    """CPU seconds spent in each ``(label, owner, attribute)`` of ``sections`` (module or
+    class attributes, wrapped for the call and restored) while ``fit()`` runs."""
+    spent = dict.fromkeys((label for label, _, _ in sections), 0.0)
+    saved = []
+
+    def timed(label, fn):
+        def call(*args, **kwargs):
+            start = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[label] += time.process_time() - start
+        return call
+
+    for label, owner, name in sections:
+        saved.append((owner, name, owner.__dict__[name]))
+        setattr(owner, name, timed(label, getattr(owner, name)))
+    try:
+        fit()
+    finally:
+        for owner, name, original in reversed(saved):
+            setattr(owner, name, original)
+    return spent
+
+
+def bench_nuisi_em_sections(repeats=3):
+    """Per NuiSI interaction (the fits of :func:`bench_nuisi_vs_hmmlearn`): CPU µs per EM
+    iteration in each part of a fit, by timing wrappers (which add about a microsecond
+    per call): the two E-step kernels, the E-step's Python around them, the emission
+    densities, the Gaussian M-step, the covariance log-prior, the other M-steps
+    (transitions, durations) and the rest (set-up, Cholesky, bookkeeping)."""
+    from hsmm_study.models import _kernels, em
+
+    rows = []
+    sections = [("E-step kernels", _kernels, "hsmm_forward"),
+                ("E-step kernels", _kernels, "hsmm_backward"),
+                ("E-step", GaussianHSMM, "_e_step"),
+                ("emission densities", _kernels, "gaussian_log_density"),
+                ("Gaussian M-step", em, "weighted_gaussians"),
+                ("covariance log-prior", em, "covariance_log_prior"),
+                ("other M-steps", GaussianHSMM, "_m_step")]
+    for name, sequences, k, kwargs in _nuisi_training_sets():
+        X, lengths = np.vstack(sequences), np.array([len(s) for s in sequences])
+        model = GaussianHSMM(k, **kwargs).fit(X, lengths)
+        n_iter = len(model.monitor_.history)
+        best = None
+        for _ in range(repeats):
+            start = time.process_time()
+            spent = _timed_sections(partial(model.fit, X, lengths), sections)
+            spent["total"] = time.process_time() - start
+            if best is None or spent["total"] < best["total"]:
+                best = spent
+        kernels = best["E-step kernels"]
+        parts = {"E-step kernels": kernels, "E-step Python": best.pop("E-step") - kernels}
+        parts.update((label, best[label]) for label in
+                     ("emission densities", "Gaussian M-step", "covariance log-prior",
+                      "other M-steps"))
+        parts["rest of the fit"] = best["total"] - sum(parts.values())
+        parts["outside the E-step kernels"] = best["total"] - kernels
+        rows += [(f"NuiSI HSMM EM iteration: {label}", name, 1e6 * value / n_iter, "us/iter")
+                 for label, value in parts.items()]
+    return rows
+
+
 #: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
 BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_hsmm_vs_hmmlearn_scaling,
               bench_filter_step, bench_hsmm_memory, bench_streaming_step, bench_exact_fallback,
-              bench_nuisi_vs_hmmlearn]
+              bench_nuisi_vs_hmmlearn, bench_nuisi_em_sections]
 
 
 def main(argv=None):
