@@ -296,6 +296,7 @@ class HSMMBackward(NamedTuple):
     duration_counts: np.ndarray
     censored_counts: np.ndarray
     transition_counts: np.ndarray
+    first_starts: np.ndarray  # (n_sequences, K): start_probs at each sequence's first frame
 
 
 #: above ``G - log Z`` of ``_SECOND_ORDER_LIMIT - 2 log(n T_s)`` nats the backward bound
@@ -305,7 +306,7 @@ _SECOND_ORDER_LIMIT = math.log(EXACT_RTOL) - 2.0 * _LOG_DBL_MIN
 
 
 def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
-                          duration_logpmf, censor_final_segment=True):
+                          duration_logpmf, censor_final_segment=True, with_start_probs=True):
     """Compiled HSMM forward then backward, exact: ``(log-likelihood per sequence,
     HSMMBackward)``.
 
@@ -314,6 +315,8 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
     (state, elapsed) cell bounds the effect of every underflow by ``n * T_s * 2.2e-308 * B``
     (first order; the backward's own underflows only enter multiplied by the forward's).
     Only the sequences neither bound certifies run the exact kernels.
+    ``with_start_probs=False`` (EM, which needs only ``first_starts``) leaves
+    ``start_probs`` ``None``.
     """
     A = read_only(transition_matrix)
     dc = duration_constants(duration_logpmf)
@@ -345,7 +348,8 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
         gamma, bstart, dur, cens, trans, _ = _kernels.hsmm_backward(
             fwd.scaled_b, fwd.start, fwd.end, starts, ends, np.flatnonzero(~redo), A, pmf,
             final, scale, dc.lo, dc.hi)
-    start_probs = fwd.start * bstart
+    start_probs = fwd.start * bstart if with_start_probs else None
+    first_starts = fwd.start[starts] * bstart[starts]
     if redo.any():
         seqs = np.flatnonzero(redo)
         lsb, ls, le = hsmm_log_forward(log_b, starts, ends, seqs, initial_probs, A, dc, fwd,
@@ -356,12 +360,15 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
             read_only(log_final), log_scale, dc.lo, dc.hi)
         rows = _rows(starts, ends, seqs, log_b.shape[0])
         gamma[rows] = lgamma[rows]
-        start_probs[rows] = lstart[rows]
+        if with_start_probs:
+            start_probs[rows] = lstart[rows]
+        first_starts[seqs] = lstart[starts[seqs]]
         with np.errstate(over="ignore"):
             bstart[rows] = np.exp(lbstart[rows])
         dur, cens, trans = dur + ldur, cens + lcens, trans + ltrans
     log_likelihood = log_likelihood_per_sequence(fwd.log_c, starts) + fwd.log_z
-    return log_likelihood, HSMMBackward(gamma, start_probs, bstart, dur, cens, trans)
+    return log_likelihood, HSMMBackward(gamma, start_probs, bstart, dur, cens, trans,
+                                        first_starts)
 
 
 def backward_certifies(log_b, log_c, t0, t1, largest_bend, dc) -> bool:

@@ -149,7 +149,7 @@ class GaussianHSMM(GaussianEMModel):
     def _e_step(self, log_b, starts, ends, state):
         return inference.hsmm_posteriors_arrays(
             log_b, starts, ends, state["initial_probs"], state["transition_matrix"],
-            state["duration_logpmf"], self.censor_final_segment,
+            state["duration_logpmf"], self.censor_final_segment, with_start_probs=False,
         )
 
     def _m_step(self, post, state, n_sequences, grow_to=None) -> dict:

@@ -224,16 +224,18 @@ def hmm_posteriors_arrays(log_b, starts, ends, initial_probs, transition_matrix)
 
 def hsmm_posteriors_arrays(
     log_b, starts, ends, initial_probs, transition_matrix, duration_logpmf,
-    censor_final_segment=True,
+    censor_final_segment=True, with_start_probs=True,
 ) -> HSMMPosteriors:
     """HSMM forward-backward on raw arrays (no validation): the EM inner loop.
 
     With ``censor_final_segment=False`` every sequence ends with a complete segment and
     ``censored_counts`` holds the expected durations of those final segments.
+    ``with_start_probs=False`` (EM) leaves ``start_probs`` ``None`` (``initial_counts``
+    is the same).
     """
     log_likelihood, out = exactness.hsmm_forward_backward(
         log_b, starts, ends, initial_probs, transition_matrix, duration_logpmf,
-        censor_final_segment,
+        censor_final_segment, with_start_probs,
     )
     return HSMMPosteriors(
         state_probs=out.gamma,
@@ -241,7 +243,7 @@ def hsmm_posteriors_arrays(
         duration_counts=out.duration_counts,
         censored_counts=out.censored_counts,
         transition_counts=out.transition_counts,
-        initial_counts=out.start_probs[starts].sum(axis=0),
+        initial_counts=out.first_starts.sum(axis=0),
         log_likelihood=log_likelihood,
     )
 
