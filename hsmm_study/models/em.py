@@ -222,6 +222,8 @@ def normalise_rows(counts: np.ndarray, previous: np.ndarray) -> np.ndarray:
     counts = np.asarray(counts, dtype=float)
     total = counts.sum(axis=-1, keepdims=True)
     ok = total[..., 0] > 1e-300
+    if ok.all():
+        return counts / total
     out = np.array(previous, dtype=float)
     out[ok] = counts[ok] / total[ok]
     return out
