@@ -1,4 +1,4 @@
-"""Kernel benchmark: scaled and log-space forward, backward and filter step, and one EM fit.
+"""Kernel benchmark: scaled, upper-bound and log-space passes, filter steps, one EM fit.
 
 Run ``.venv/bin/python benchmarks/bench_kernels.py`` (one BLAS thread). The problem: an
 8-state HSMM and HMM, one sequence of T=250 steps, max_duration 12 and 96 (the second is
@@ -114,6 +114,9 @@ def calls(kern, p):
     return {
         "hsmm forward scaled": lambda: kern.hsmm_forward(
             p["log_b"], s, e, p["pi"], p["A"], p["h"], p["r"], p["lo"], p["hi"]),
+        "hsmm forward up": lambda: kern.hsmm_forward_up(
+            p["log_b"], s, e, q, p["pi"], p["A"], p["h"], p["r"], p["lo"], p["hi"], fwd[1],
+            1e-9),
         "hsmm forward log": log_forward,
         "hsmm backward scaled": lambda: kern.hsmm_backward(
             sb, start, end, s, e, q, p["A"], p["pmf"], final, np.ones(1), p["lo"], p["hi"]),
@@ -122,6 +125,8 @@ def calls(kern, p):
             p["lo"], p["hi"]),
         "hsmm filter step log (x T)": hsmm_filter,
         "hmm forward scaled": lambda: kern.hmm_forward(p["log_b"], s, e, p["pi"], p["A"]),
+        "hmm forward up": lambda: kern.hmm_forward_up(p["log_b"], s, e, q, p["pi"], p["A"],
+                                                      hf[1], 1e-9),
         "hmm forward log": lambda: kern.hmm_forward_log(p["log_b"], s, e, q, p["log_pi"],
                                                         p["log_A"]),
         "hmm backward scaled": lambda: kern.hmm_backward(hf[0], hf[2], s, e, q, p["A"]),

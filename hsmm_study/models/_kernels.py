@@ -438,6 +438,14 @@ _CHECK_ROWS = 16
 
 
 @njit(inline="always")
+def _check_rows(first, stop, tol):
+    """Rows per call of a forward's row function: ``_CHECK_ROWS`` for an upper-bound pass
+    (finite ``tol``), else the whole sequence ``first … stop-1``. One call site, so that the
+    row function is inlined (compiled) once per kernel."""
+    return _CHECK_ROWS if tol < np.inf else max(stop - first, 1)
+
+
+@njit(inline="always")
 def _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol):
     """The upper-bound pass's check over rows ``t … stop-1``: ``(excess, lost)``, the running
     sum of ``log_c - lower_log_c`` and whether some row's prefix log-likelihood (that sum
@@ -467,19 +475,17 @@ def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lowe
     gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
-        if not tol < np.inf:
-            _hmm_rows(mul, vecmat, emit, log_b, starts[s], ends[s], True, alpha, scaled_b,
-                      log_c, gap, s, pi, A, pred)
-            continue
+        rows = _check_rows(starts[s], ends[s], tol)
         excess = 0.0
-        for t in range(starts[s], ends[s], _CHECK_ROWS):
-            stop = min(t + _CHECK_ROWS, ends[s])
+        for t in range(starts[s], ends[s], rows):
+            stop = min(t + rows, ends[s])
             _hmm_rows(mul, vecmat, emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
                       log_c, gap, s, pi, A, pred)
-            excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
-            if lost:
-                gap[s] = np.inf
-                break
+            if tol < np.inf:
+                excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
+                if lost:
+                    gap[s] = np.inf
+                    break
     return alpha, log_c, scaled_b, gap
 
 
@@ -625,21 +631,18 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
         s = seqs[si]
-        if not tol < np.inf:
-            _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts[s], ends[s],
-                       True, q, scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard,
-                       ratio, lo, hi, mass, hm)
-            continue
+        rows = _check_rows(starts[s], ends[s], tol)
         excess = 0.0
-        for t in range(starts[s], ends[s], _CHECK_ROWS):
-            stop = min(t + _CHECK_ROWS, ends[s])
+        for t in range(starts[s], ends[s], rows):
+            stop = min(t + rows, ends[s])
             _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
                        t == starts[s], q, scaled_b, start, end, probs, log_c, gap, s, pi, A,
                        hazard, ratio, lo, hi, mass, hm)
-            excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
-            if lost:
-                gap[s] = np.inf
-                break
+            if tol < np.inf:
+                excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
+                if lost:
+                    gap[s] = np.inf
+                    break
     return probs, log_c, scaled_b, start, end, gap
 
 
@@ -963,9 +966,10 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     K = log_probs.shape[0]
     buf = np.empty((7, K))  # one allocation for the scratch rows (a step is microseconds)
     alpha = buf[0:2]  # row 0: the previous step, row 1: this one
-    alpha[0] = log_probs
     log_b = buf[2:4]
-    log_b[1] = log_b_row
+    for k in range(K):  # loops, not slice assignments (their broadcast checks compile slowly)
+        alpha[0, k] = log_probs[k]
+        log_b[1, k] = log_b_row[k]
     small = np.zeros(3)  # log C of both rows, the (unused) bound
     _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, buf[4:6],
               small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
@@ -1045,12 +1049,15 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
         for j in range(K):
             lend[0, j] = _lse_row(log_probs[j], log_h[j], lo[j] - 1, hi[j])
     log_b = buf[4:6]
-    log_b[1] = log_b_row
+    no_end = np.empty(K, dtype=hi.dtype)  # an empty hazard range: lo = hi + 1
+    for k in range(K):  # loops, not array expressions (their broadcast checks compile slowly)
+        log_b[1, k] = log_b_row[k]
+        no_end[k] = hi[k] + 1
     probs = buf[8:10]
     small = np.zeros(3)  # log C of both rows, the (unused) bound
     _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, 1, 2,
                first, q, lsb, buf[6:8], lend, probs, small[0:2], small[2:3], 0, log_pi, log_A,
-               log_h, log_r, hi + 1, hi, buf[10], buf[11])
+               log_h, log_r, no_end, hi, buf[10], buf[11])
     for k in range(K):
         for d in range(hi[k]):
             q[k, d] += lsb[1, k]
