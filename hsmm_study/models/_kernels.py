@@ -353,7 +353,12 @@ _LN2_LO = 1.9082149292705877e-10  # ln 2 - _LN2_HI
 _VEXP_MIN = -707.0
 
 
-@njit(inline="always")
+# _vexp and _vlog are not numba-inlined (``inline="always"``): their call sites in
+# hsmm_forward_log cost a second of compilation as numba-level copies, and LLVM inlines
+# the calls anyway (the same time and bits: ``benchmarks/bench_kernels.py --baseline``)
+
+
+@njit
 def _vexp(x):
     """``exp(x)`` within 2.4 ulp for ``-707 < x <= 709``, 0 below (and for -inf): range
     reduction by ``n = rint(x / ln 2)``, the degree-13 Taylor polynomial on ``|r| <= 0.35``
@@ -382,7 +387,7 @@ def _vexp(x):
     return v if x > _VEXP_MIN else 0.0
 
 
-@njit(inline="always")
+@njit
 def _vlog(x):
     """``log(x)`` within 2 ulp for normal ``x > 0``, ``-inf`` for 0: ``x = 2^e m`` with
     ``m`` in ``[sqrt(1/2), sqrt(2))`` and ``log m = 2 atanh((m - 1) / (m + 1))`` (series
@@ -940,7 +945,11 @@ def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     (T, K) and the log scaled emissions (T, K)."""
     la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _log_emit, -np.inf, log_b,
                                      starts, ends, seqs, log_pi, log_A, np.empty(0), np.inf)
-    return np.exp(la), log_c, la, lsb
+    probs = np.empty(la.shape)
+    for t in range(la.shape[0]):  # a loop, not an array expression (compiles faster)
+        for k in range(la.shape[1]):
+            probs[t, k] = np.exp(la[t, k])
+    return probs, log_c, la, lsb
 
 
 @njit(cache=True)
@@ -973,8 +982,12 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     small = np.zeros(3)  # log C of both rows, the (unused) bound
     _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, buf[4:6],
               small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
-    new = alpha[1].copy()
-    return new, np.exp(new), small[1]
+    new = np.empty(K)
+    probs = np.empty(K)
+    for k in range(K):  # loops, not array expressions (they compile slowly)
+        new[k] = alpha[1, k]
+        probs[k] = np.exp(new[k])
+    return new, probs, small[1]
 
 
 @njit(cache=True, fastmath=_FLAGS)
