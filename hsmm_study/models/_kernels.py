@@ -923,12 +923,22 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
 # -- the compiled kernels: each recursion in each arithmetic --------------------------
 
 
+@njit(inline="always")
+def _every(n):
+    """``np.arange(n)`` as a loop (numba's ``arange`` costs 0.2 s of compilation per
+    kernel flags)."""
+    out = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        out[i] = i
+    return out
+
+
 @njit(cache=True)
 def hmm_forward(log_b, starts, ends, pi, A):
     """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
     sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
     return _hmm_forward(_mul, _vecmat, _emit, 0.0, log_b, starts, ends,
-                        np.arange(starts.shape[0]), pi, A, np.empty(0), np.inf)
+                        _every(starts.shape[0]), pi, A, np.empty(0), np.inf)
 
 
 @njit(cache=True)
@@ -994,7 +1004,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
     return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
-                         np.arange(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
+                         _every(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
                          np.empty(0), np.inf)
 
 
