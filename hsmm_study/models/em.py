@@ -7,7 +7,6 @@ M-step; the emission M-step (with ``reg``) lives here, once.
 """
 
 import contextlib
-import functools
 import logging
 import numbers
 import sys
@@ -15,6 +14,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from threadpoolctl import ThreadpoolController
 
 from hsmm_study.models import REG_SCALES, REG_SCHEDULES, _kernels, inference
@@ -93,11 +93,21 @@ class ConvergenceMonitor:
 def regularised_covariances(covariances: np.ndarray, reg) -> np.ndarray:
     """Symmetrised covariances with ``reg`` (a number, one value per dimension (D,), or one
     row per state (K, D)) added to every diagonal (the only place it is)."""
-    covariances = 0.5 * (covariances + np.swapaxes(covariances, 1, 2))
+    covariances = np.ascontiguousarray(covariances, dtype=float)
     diagonal = np.broadcast_to(np.asarray(reg, dtype=float), covariances.shape[:-1])
-    out = covariances.copy()
-    idx = np.arange(covariances.shape[-1])
-    out[:, idx, idx] += diagonal
+    return _symmetrised_plus_diagonal(covariances, np.ascontiguousarray(diagonal))
+
+
+@njit(cache=True)
+def _symmetrised_plus_diagonal(covariances, diagonal):
+    """``(C + C^T) / 2`` of each (D, D) matrix plus ``diagonal[k]`` on its diagonal."""
+    K, D, _ = covariances.shape
+    out = np.empty((K, D, D))
+    for k in range(K):
+        for i in range(D):
+            for j in range(D):
+                out[k, i, j] = 0.5 * (covariances[k, i, j] + covariances[k, j, i])
+            out[k, i, i] += diagonal[k, i]
     return out
 
 
@@ -167,20 +177,32 @@ def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return centre, rows
 
 
-@functools.lru_cache(maxsize=16)
-def _upper_positions(n_dims: int) -> tuple[np.ndarray, np.ndarray]:
-    """Flat positions in a (D, D) matrix of the upper triangle's entries and their mirrors."""
-    rows, cols = np.triu_indices(n_dims)
-    return rows * n_dims + cols, cols * n_dims + rows
-
-
-def _symmetric_from_upper(upper: np.ndarray, n_dims: int) -> np.ndarray:
-    """(K, D, D) symmetric matrices from their upper triangles (K, D(D+1)/2)."""
-    upper_at, lower_at = _upper_positions(n_dims)
-    full = np.empty((upper.shape[0], n_dims * n_dims))
-    full[:, upper_at] = upper
-    full[:, lower_at] = upper
-    return full.reshape(-1, n_dims, n_dims)
+@njit(cache=True)
+def _gaussians_from_sums(sums, centre, min_mass):
+    """Means (K, D), weighted covariances ``s2 / N - m m^T`` (K, D, D) with ``m = s1 / N``,
+    and the masses with 1 for the states below ``min_mass`` (K,) from the states' sums
+    (K, 1 + D + D(D+1)/2) of weight, first and second moments (:func:`centred_outer`'s rows;
+    the caller keeps the parameters of the states below ``min_mass``)."""
+    K = sums.shape[0]
+    D = centre.shape[0]
+    means = np.empty((K, D))
+    covariances = np.empty((K, D, D))
+    safe = np.empty(K)
+    m = np.empty(D)
+    for k in range(K):
+        mass = sums[k, 0]
+        safe[k] = 1.0 if mass < min_mass else mass
+        for i in range(D):
+            m[i] = sums[k, 1 + i] / safe[k]
+            means[k, i] = m[i] + centre[i]
+        at = 1 + D
+        for i in range(D):
+            for j in range(i, D):
+                c = sums[k, at] / safe[k] - m[i] * m[j]
+                covariances[k, i, j] = c
+                covariances[k, j, i] = c
+                at += 1
+    return means, covariances, safe
 
 
 def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariances=None,
@@ -195,20 +217,15 @@ def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariance
     previous parameters.
     """
     centre, rows = centred_outer(X) if moments is None else moments
-    n_dims = X.shape[1]
-    sums = (rows @ weights).T
-    mass = sums[:, 0]
-    empty = mass < MIN_STATE_MASS
+    sums = np.ascontiguousarray((rows @ weights).T)
+    means, scatter, safe = _gaussians_from_sums(sums, centre, MIN_STATE_MASS)
+    empty = sums[:, 0] < MIN_STATE_MASS
     any_empty = bool(empty.any())
     if any_empty and previous_means is None:
         raise ValueError(f"states {np.flatnonzero(empty).tolist()} have no data to initialise")
-    safe = (np.where(empty, 1.0, mass) if any_empty else mass)[:, None]
-    m = sums[:, 1 : 1 + n_dims] / safe
-    second = _symmetric_from_upper(sums[:, 1 + n_dims :] / safe, n_dims)
     if prior is not None:
-        reg = np.asarray(prior, dtype=float)[None, :] / safe
-    covariances = regularised_covariances(second - m[:, :, None] * m[:, None, :], reg)
-    means = m + centre
+        reg = np.asarray(prior, dtype=float)[None, :] / safe[:, None]
+    covariances = regularised_covariances(scatter, reg)
     if any_empty:
         logger.warning("states %s received no data; keeping their previous emissions",
                        np.flatnonzero(empty).tolist())
