@@ -188,6 +188,7 @@ def duration_support(duration_logpmf: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 #: pmf entries below this fraction of their row's maximum are set to zero (GaussianDurations)
 NEGLIGIBLE_PMF = 1e-12
+_LOG_NEGLIGIBLE_PMF = float(np.log(NEGLIGIBLE_PMF))
 #: a cut may drop durations whose expected M-step counts total at most this, per state
 #: (what the cut can cost: see :func:`truncate_negligible`)
 NEGLIGIBLE_COUNT = 1e-12
@@ -241,9 +242,25 @@ def spread_censored(
     in proportion to ``p_k(d')``: ``p_k(d') * sum_{d <= d'} c_k(d) / S_k(d)``.
     """
     tables = _tables(duration_logpmf)
-    s = tables.survival
-    ratio = np.divide(censored_counts, s, out=np.zeros_like(s), where=s > 0)
-    return tables.pmf * np.cumsum(ratio, axis=1)
+    counts = np.ascontiguousarray(censored_counts, dtype=float)
+    if counts.shape != tables.pmf.shape:
+        raise ValueError(f"censored_counts must have shape {tables.pmf.shape}, found "
+                         f"{counts.shape}")
+    return _spread_kernel(counts, tables.pmf, tables.survival)
+
+
+@njit(cache=True)
+def _spread_kernel(counts, pmf, survival):
+    """``pmf * cumsum(counts / survival)`` along each row (0 where the survival is 0)."""
+    K, D = counts.shape
+    out = np.empty((K, D))
+    for k in range(K):
+        acc = 0.0
+        for d in range(D):
+            s = survival[k, d]
+            acc += counts[k, d] / s if s > 0 else 0.0
+            out[k, d] = pmf[k, d] * acc
+    return out
 
 
 def gaussian_logpmf(mean: np.ndarray, std: np.ndarray, max_duration: int) -> np.ndarray:
@@ -258,14 +275,34 @@ def gaussian_logpmf(mean: np.ndarray, std: np.ndarray, max_duration: int) -> np.
 
 
 def _check_counts(counts: np.ndarray, previous_logpmf: np.ndarray) -> np.ndarray:
-    counts = np.asarray(counts, dtype=float)
+    counts = np.ascontiguousarray(counts, dtype=float)
     if counts.shape != np.shape(previous_logpmf):
         raise ValueError(
             f"duration counts must have shape {np.shape(previous_logpmf)}, found {counts.shape}"
         )
-    if np.any(~np.isfinite(counts)) or np.any(counts < -1e-9):
+    if counts.ndim != 2:
+        raise ValueError(f"duration counts must be 2-d (K, max_duration), found shape "
+                         f"{counts.shape}")
+    clipped, ok = _clipped_counts(counts)
+    if not ok:
         raise ValueError("duration counts must be finite and non-negative")
-    return np.maximum(counts, 0.0)
+    return clipped
+
+
+@njit(cache=True)
+def _clipped_counts(counts):
+    """``(max(counts, 0), ok)``: ``ok`` is False if an entry is not finite or below
+    ``-1e-9`` (one pass instead of numpy's several)."""
+    K, D = counts.shape
+    out = np.empty((K, D))
+    ok = True
+    for k in range(K):
+        for d in range(D):
+            v = counts[k, d]
+            if not (np.isfinite(v) and v >= -1e-9):
+                ok = False
+            out[k, d] = v if v >= 0.0 else 0.0
+    return out, ok
 
 
 def _start_m_step(counts, previous_logpmf):
@@ -596,9 +633,12 @@ class GaussianDurations:
             out[has] = truncate_negligible(gaussian_logpmf(mean, std, max_duration),
                                            counts=c)
             return out
-        out[has] = _gaussian_mle_rows(
-            np.ascontiguousarray(c), np.ascontiguousarray(out[has]), float(self.min_std), 50,
-            float(np.log(NEGLIGIBLE_PMF)), float(NEGLIGIBLE_COUNT), bool(never_worse))
+        args = (float(self.min_std), 50, _LOG_NEGLIGIBLE_PMF, float(NEGLIGIBLE_COUNT),
+                bool(never_worse))
+        if has.all():  # no row to keep: the kernel starts from a copy of the previous pmf
+            return _gaussian_mle_rows(counts, np.ascontiguousarray(out), *args)
+        out[has] = _gaussian_mle_rows(np.ascontiguousarray(c),
+                                      np.ascontiguousarray(out[has]), *args)
         return out
 
 
