@@ -123,12 +123,38 @@ def covariance_prior(reg_diag: np.ndarray, n_frames: int, n_states: int) -> np.n
 def covariance_log_prior(chol: np.ndarray, psi: np.ndarray) -> float:
     """``-1/2 sum_k tr(diag(psi) Sigma_k^-1)`` from the Cholesky factors (K, D, D) of the
     covariances: the log of the (improper) inverse-Wishart prior ``IW(diag(psi), nu=-(D+1))``
-    of each state, without its normaliser (docs/models.md, "EM objective"). One batched
-    solve ``L_k^-1 diag(sqrt(psi))`` for all states, no inverse."""
-    chol = np.asarray(chol, dtype=float)
-    root = np.broadcast_to(np.diag(np.sqrt(np.asarray(psi, dtype=float))), chol.shape)
-    solved = np.linalg.solve(chol, root)
-    return -0.5 * float(np.einsum("kij,kij->", solved, solved))
+    of each state, without its normaliser (docs/models.md, "EM objective"). By forward
+    substitution, ``L_k^-1 diag(sqrt(psi))`` column by column (:func:`_prior_trace`), no
+    inverse of a covariance."""
+    chol = np.ascontiguousarray(chol, dtype=float)
+    root = np.ascontiguousarray(np.sqrt(np.asarray(psi, dtype=float)))
+    if chol.ndim != 3 or chol.shape[1:] != (root.size, root.size):
+        raise ValueError(f"chol must have shape (K, {root.size}, {root.size}), found "
+                         f"{chol.shape}")
+    return -0.5 * _prior_trace(chol, root)
+
+
+@njit(cache=True)
+def _prior_trace(chol, root):
+    """``sum_k ||L_k^-1 diag(root)||_F^2``: column d of ``L_k^-1 diag(root)`` is zero above
+    d, ``root[d] / L_dd`` at d and below it by forward substitution."""
+    K, D, _ = chol.shape
+    y = np.empty(D)
+    total = 0.0
+    for k in range(K):
+        for d in range(D):
+            v = root[d] / chol[k, d, d]
+            y[d] = v
+            acc = v * v
+            for i in range(d + 1, D):
+                s = 0.0
+                for j in range(d, i):
+                    s += chol[k, i, j] * y[j]
+                v = -s / chol[k, i, i]
+                y[i] = v
+                acc += v * v
+            total += acc
+    return total
 
 
 def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
@@ -158,31 +184,98 @@ def reg_diagonal(X: np.ndarray, reg: float, reg_scale) -> np.ndarray:
 
 
 def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(centre, rows)``: the data part of the emission M-step, computed once per fit.
-    ``rows`` (1 + D + D(D+1)/2, T) holds a row of ones, ``X - centre`` (one row per dim)
-    and the products of each pair of centred dims ``i <= j`` (``np.triu_indices`` order),
-    so one matrix product gives every state's mass, first and second moments (covariances
-    are symmetric: the upper triangle costs about half of the full ``(D*D, T)`` product).
-    One row per quantity, so that every product is written contiguously."""
+    """``(centre, XcT)``: the data part of the emission M-step, computed once per fit: the
+    data mean (D,) and the centred data transposed, ``(X - centre).T`` (D, T) C-contiguous,
+    from which :func:`_moment_sums` forms every state's mass, first and second moments."""
     centre = X.mean(axis=0)
-    n_dims = X.shape[1]
-    rows = np.empty((1 + n_dims + n_dims * (n_dims + 1) // 2, X.shape[0]))
-    rows[0] = 1.0
-    Xc = rows[1 : 1 + n_dims]
-    np.subtract(X.T, centre[:, None], out=Xc)
-    at = 1 + n_dims
-    for i in range(n_dims):  # row i of the upper triangle; no (D*D, T) temporary
-        np.multiply(Xc[i], Xc[i:], out=rows[at : at + n_dims - i])
-        at += n_dims - i
-    return centre, rows
+    XcT = np.empty((X.shape[1], X.shape[0]))
+    np.subtract(X.T, centre[:, None], out=XcT)
+    return centre, XcT
+
+
+#: time steps per block of :func:`_moment_sums` (its scratch rows stay in L1)
+_MOMENT_BLOCK = 512
+#: reassociation lets numba vectorise the sums over time
+_SUM_FLAGS = {"nsz", "arcp", "contract", "reassoc"}
+
+
+@njit(cache=True, fastmath=_SUM_FLAGS)
+def _moment_sums(XcT, W):
+    """Per state k the sums over time of ``w_tk``, ``w_tk x_ti`` and ``w_tk x_ti x_tj``
+    (``i <= j`` in ``np.triu_indices`` order): (K, 1 + D + D(D+1)/2), from the centred data
+    ``XcT`` (D, T) and the posteriors ``W`` (T, K). Blocks of ``_MOMENT_BLOCK`` steps and
+    four states at a time: each pass over a block's ``x_j`` feeds four sums (the data stay
+    in L1; no (D(D+1)/2, T) product rows are streamed from memory)."""
+    D, T = XcT.shape
+    K = W.shape[1]
+    n_out = 1 + D + D * (D + 1) // 2
+    groups = (K + 3) // 4
+    out = np.zeros((4 * groups, n_out))
+    WT = np.zeros((4 * groups, _MOMENT_BLOCK))  # the block's posteriors, one row per state
+    Y = np.empty((4, _MOMENT_BLOCK))  # w_tk x_ti of four states
+    y0, y1, y2, y3 = Y[0], Y[1], Y[2], Y[3]
+    for t0 in range(0, T, _MOMENT_BLOCK):
+        n = min(_MOMENT_BLOCK, T - t0)
+        for u in range(n):
+            for k in range(K):
+                WT[k, u] = W[t0 + u, k]
+        for g in range(groups):
+            r = 4 * g
+            w0, w1, w2, w3 = WT[r], WT[r + 1], WT[r + 2], WT[r + 3]
+            s0 = s1 = s2 = s3 = 0.0
+            for u in range(n):
+                s0 += w0[u]
+                s1 += w1[u]
+                s2 += w2[u]
+                s3 += w3[u]
+            out[r, 0] += s0
+            out[r + 1, 0] += s1
+            out[r + 2, 0] += s2
+            out[r + 3, 0] += s3
+            at = 1 + D
+            for i in range(D):
+                xi = XcT[i, t0 : t0 + n]  # a slice: indices from 0 vectorise
+                s0 = s1 = s2 = s3 = 0.0
+                for u in range(n):
+                    x = xi[u]
+                    a0 = w0[u] * x
+                    a1 = w1[u] * x
+                    a2 = w2[u] * x
+                    a3 = w3[u] * x
+                    y0[u] = a0
+                    y1[u] = a1
+                    y2[u] = a2
+                    y3[u] = a3
+                    s0 += a0
+                    s1 += a1
+                    s2 += a2
+                    s3 += a3
+                out[r, 1 + i] += s0
+                out[r + 1, 1 + i] += s1
+                out[r + 2, 1 + i] += s2
+                out[r + 3, 1 + i] += s3
+                for j in range(i, D):
+                    xj = XcT[j, t0 : t0 + n]
+                    s0 = s1 = s2 = s3 = 0.0
+                    for u in range(n):
+                        x = xj[u]
+                        s0 += y0[u] * x
+                        s1 += y1[u] * x
+                        s2 += y2[u] * x
+                        s3 += y3[u] * x
+                    out[r, at] += s0
+                    out[r + 1, at] += s1
+                    out[r + 2, at] += s2
+                    out[r + 3, at] += s3
+                    at += 1
+    return out[:K]
 
 
 @njit(cache=True)
 def _gaussians_from_sums(sums, centre, min_mass):
     """Means (K, D), weighted covariances ``s2 / N - m m^T`` (K, D, D) with ``m = s1 / N``,
-    and the masses with 1 for the states below ``min_mass`` (K,) from the states' sums
-    (K, 1 + D + D(D+1)/2) of weight, first and second moments (:func:`centred_outer`'s rows;
-    the caller keeps the parameters of the states below ``min_mass``)."""
+    and the masses with 1 for the states below ``min_mass`` (K,) from :func:`_moment_sums`'
+    sums (the caller keeps the parameters of those states)."""
     K = sums.shape[0]
     D = centre.shape[0]
     means = np.empty((K, D))
@@ -212,12 +305,12 @@ def weighted_gaussians(X, weights, reg, previous_means=None, previous_covariance
     ``prior`` (D,), the diagonal ``psi`` of :func:`covariance_prior`: the MAP covariance
     ``(S_k + diag(psi)) / N_k`` (``reg`` is then ignored); ``None``: the weighted covariance
     plus ``reg`` (the reference's schedule). Masses and moments about the data mean, all
-    states in one matrix product; ``moments`` (from :func:`centred_outer`) reuses them
-    across iterations. A state whose total weight is below ``MIN_STATE_MASS`` keeps its
-    previous parameters.
+    states in one compiled pass (:func:`_moment_sums`); ``moments`` (from
+    :func:`centred_outer`) reuses the centred data across iterations. A state whose total
+    weight is below ``MIN_STATE_MASS`` keeps its previous parameters.
     """
-    centre, rows = centred_outer(X) if moments is None else moments
-    sums = np.ascontiguousarray((rows @ weights).T)
+    centre, XcT = centred_outer(X) if moments is None else moments
+    sums = _moment_sums(XcT, np.ascontiguousarray(weights, dtype=float))
     means, scatter, safe = _gaussians_from_sums(sums, centre, MIN_STATE_MASS)
     empty = sums[:, 0] < MIN_STATE_MASS
     any_empty = bool(empty.any())
