@@ -93,9 +93,9 @@ class ConvergenceMonitor:
 def regularised_covariances(covariances: np.ndarray, reg) -> np.ndarray:
     """Symmetrised covariances with ``reg`` (a number, one value per dimension (D,), or one
     row per state (K, D)) added to every diagonal (the only place it is)."""
-    covariances = np.ascontiguousarray(covariances, dtype=float)
+    covariances = read_only(covariances)  # read-only views: one compiled signature
     diagonal = np.broadcast_to(np.asarray(reg, dtype=float), covariances.shape[:-1])
-    return _symmetrised_plus_diagonal(covariances, np.ascontiguousarray(diagonal))
+    return _symmetrised_plus_diagonal(covariances, read_only(diagonal))
 
 
 @njit(cache=True)
