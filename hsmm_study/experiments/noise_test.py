@@ -121,20 +121,25 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
 
     from hsmm_study.data.loading import dataset_units
 
-    unit = dataset_units(cfg.dataset)
-    example = outputs[0][2]
+    dim = int(obs.follower_position_dims[0])
+    _figures(table, outputs[0][2], obs.follower_columns[dim], dim, dataset.rate_hz,
+             dataset_units(cfg.dataset), output_dir)
+    return results
+
+
+def _figures(table: pd.DataFrame, example: dict, column: str, dim: int, rate_hz, unit: str,
+             output_dir: Path) -> None:
+    """The bars of ``table`` and the ``example`` prediction of follower dim ``dim``
+    (named ``column``) of repeat 0."""
     fig, axes = style.new_figure(figsize=(style.MAX_FIGURE_WIDTH, 4.2))
     plot_noise_test(table, ax=axes[0, 0], unit=unit)
     style.save_figure(fig, output_dir / FIGURE)
     fig, axes = style.new_figure(figsize=(style.MAX_FIGURE_WIDTH, 3.8))
-    dim = int(obs.follower_position_dims[0])
     plot_prediction(example["truth"], {k: example[k] for k in MODELS}, dim=dim,
-                    rate_hz=dataset.rate_hz, ax=axes[0, 0],
-                    ylabel=f"{obs.follower_columns[dim]}{style.unit_suffix(unit)}",
-                    dim_names=[obs.follower_columns[dim]])
+                    rate_hz=rate_hz, ax=axes[0, 0],
+                    ylabel=f"{column}{style.unit_suffix(unit)}", dim_names=[column])
     axes[0, 0].set_title(f"{style.label(example['interaction'])}: first test demo, repeat 0")
     style.save_figure(fig, output_dir / EXAMPLE_FIGURE)
-    return results
 
 
 def headline(results: pd.DataFrame, unit: str = "") -> list[dict]:

@@ -99,19 +99,24 @@ def run(cfg: DictConfig, output_dir: Path) -> pd.DataFrame:
            .groupby("reg")["value"].mean())
     from hsmm_study.data.loading import dataset_units
 
-    unit = dataset_units(cfg.dataset)
     pos = obs.follower_position_dims
+    _figure(truth, example, regs, jag, pos.tolist(), [obs.follower_columns[d] for d in pos],
+            str(exp.plot_interaction), dataset.rate_hz, dataset_units(cfg.dataset), output_dir)
+    return results
+
+
+def _figure(truth, example: dict, regs, jag, dims, names, interaction: str, rate_hz,
+            unit: str, output_dir: Path) -> None:
+    """One panel per reg: ``example[label]`` (its prediction) of follower dims ``dims``
+    against ``truth``, titled with the reg's mean jaggedness ``jag.loc[reg]``."""
     fig, axes = style.new_figure(len(regs), 1, figsize=(style.MAX_FIGURE_WIDTH, 2.8 * len(regs)),
                                  sharex=True)
-    names = [obs.follower_columns[d] for d in pos]
     for ax, reg, (label, prediction) in zip(axes[:, 0], regs, example.items(), strict=True):
-        plot_prediction(truth, {label: prediction}, dim=pos.tolist(), rate_hz=dataset.rate_hz,
-                        ax=ax, ylabel="follower position" + style.unit_suffix(unit),
-                        dim_names=names)
-        ax.set_title(f"{style.label(exp.plot_interaction)}, {label}: jaggedness "
+        plot_prediction(truth, {label: prediction}, dim=dims, rate_hz=rate_hz, ax=ax,
+                        ylabel="follower position" + style.unit_suffix(unit), dim_names=names)
+        ax.set_title(f"{style.label(interaction)}, {label}: jaggedness "
                      f"{jag.loc[reg]:.3g}{' ' + unit if unit else ''}/step²")
     style.save_figure(fig, output_dir / FIGURE)
-    return results
 
 
 #: The metrics of :data:`STATISTICS_TABLE`.

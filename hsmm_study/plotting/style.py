@@ -13,7 +13,10 @@ PNG and PDF, both atomically; :func:`png_as_pdf` wraps a raster image in a PDF p
 
 from __future__ import annotations
 
+import gc
 import io
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
 
@@ -118,6 +121,25 @@ FIGURE_FORMATS = ("png", "pdf")
 DPI = 130
 #: The label of every figure drawn from simulated data (Pepper trials, the example study).
 SIMULATED_LABEL = "SIMULATED"
+
+
+@contextmanager
+def paused_gc() -> Iterator[None]:
+    """Python's cyclic garbage collector paused inside the block (as it was after it).
+
+    For work that allocates many objects and frees them by reference counting, such as
+    importing a large module or drawing a figure that stays in use: a full collection in
+    the middle of it scans every object of the process (about 0.1 s CPU each in an
+    experiment run, with numba, pandas and Hydra loaded) and finds nothing to free.
+    Garbage made inside the block is collected later, as usual.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def cycle_colour(index: int) -> str:
@@ -237,7 +259,11 @@ def smallest_shown_text(fig, column_px: float = COLUMN_PX, dpi: float = DPI,
                         laid_out: bool = False) -> ShownText:
     """The smallest text of ``fig`` at the size a reader sees it in a ``column_px`` column
     (:func:`shown_scale`); ValueError for a figure without text."""
-    texts = figure_texts(fig, laid_out)
+    return _smallest_of(figure_texts(fig, laid_out), fig, column_px, dpi)
+
+
+def _smallest_of(texts, fig, column_px: float = COLUMN_PX, dpi: float = DPI) -> ShownText:
+    """:func:`smallest_shown_text` of the texts ``texts`` of ``fig``."""
     if not texts:
         raise ValueError("the figure has no text to measure")
     smallest = min(texts, key=lambda t: t.get_fontsize())
@@ -267,16 +293,18 @@ def legends_over_data(fig, laid_out: bool = False) -> list[str]:
 
 def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7.0, 4.0), **kwargs):
     """A pyplot-free Figure in the report style and its axes array (always 2-D); a figure
-    wider than :data:`MAX_FIGURE_WIDTH` is a ValueError (split it into rows)."""
-    import matplotlib
-    from matplotlib.figure import Figure
-
+    wider than :data:`MAX_FIGURE_WIDTH` is a ValueError (split it into rows). Matplotlib is
+    imported, and the axes made, with the cyclic garbage collector paused (:func:`paused_gc`)."""
     if figsize[0] > MAX_FIGURE_WIDTH + 1e-9:
         raise ValueError(f"figure width {figsize[0]:g} in exceeds MAX_FIGURE_WIDTH "
                          f"{MAX_FIGURE_WIDTH:g} in: put its panels in rows")
-    with matplotlib.rc_context(RC_PARAMS):
-        fig = Figure(figsize=figsize, layout="constrained")
-        axes = fig.subplots(nrows, ncols, squeeze=False, **kwargs)
+    with paused_gc():
+        import matplotlib
+        from matplotlib.figure import Figure
+
+        with matplotlib.rc_context(RC_PARAMS):
+            fig = Figure(figsize=figsize, layout="constrained")
+            axes = fig.subplots(nrows, ncols, squeeze=False, **kwargs)
     return fig, axes
 
 
@@ -331,8 +359,8 @@ def figure_facts(fig, laid_out: bool = False) -> dict[str, str]:
     drawn (by ``savefig``), so its layout is reused instead of computed again."""
     if not laid_out:
         fig.draw_without_rendering()
-    smallest = (smallest_shown_text(fig, laid_out=True)
-                if figure_texts(fig, laid_out=True) else None)
+    texts = figure_texts(fig, laid_out=True)
+    smallest = _smallest_of(texts, fig) if texts else None
     facts = {
         "min_font_pt": f"{smallest.font_points:g}" if smallest else "",
         "min_font_text": smallest.text if smallest else "",
@@ -410,22 +438,29 @@ def png_figure_facts(path: Path) -> FigureFacts:
                        dict(line.rsplit("=", 1) for line in lines("legend_colours")))
 
 
+#: rcParams under which ``Figure.set_layout_engine(None)`` removes a figure's engine.
+_NO_LAYOUT = {"figure.autolayout": False, "figure.constrained_layout.use": False}
+
+
 def save_figure(fig, stem: Path, formats=FIGURE_FORMATS) -> list[Path]:
     """Write ``fig`` to ``stem.png`` (with its :func:`figure_facts`, taken from the layout
     of that one draw) and ``stem.pdf`` (atomically); returns the paths.
 
-    The layout is computed once, at the PNG's resolution, and every format is drawn from it
-    (``savefig`` would lay the figure out again, with a hidden draw, for each format)."""
+    The layout is computed once, at the PNG's resolution, and each format is drawn once
+    from it: ``savefig`` of a figure with a layout engine (also the placeholder that
+    ``set_layout_engine("none")`` leaves) lays it out or draws it hidden first, so the
+    engine is removed for the saves and put back after them. The cyclic garbage collector
+    is paused meanwhile (:func:`paused_gc`)."""
     import matplotlib
 
     stem = Path(stem)
     written = []
     engine, dpi = fig.get_layout_engine(), fig.dpi
-    with matplotlib.rc_context(RC_PARAMS):
+    with paused_gc(), matplotlib.rc_context({**RC_PARAMS, **_NO_LAYOUT}):
         if engine is not None:
             fig.set_dpi(DPI)
             engine.execute(fig)
-            fig.set_layout_engine("none")
+            fig.set_layout_engine(None)  # under _NO_LAYOUT: no engine, not a placeholder
         try:
             for fmt in formats:
                 buffer = io.BytesIO()
