@@ -12,10 +12,12 @@ with statistics and figures). Prints a table.
 ``--overhead``: the fixed overhead of each repeated experiment, everything but its repeats
 (interpreter start, imports, config composition, data, statistics, tables, figures,
 manifest): ``hsmm-study experiment=report/<name> repeats=2 n_jobs=1`` in a fresh process,
-its CPU time minus the CPU time spent inside the repeats (numba's cache warm).
+its CPU time minus the CPU time spent inside the repeats (numba's cache warm); with
+``--parts`` also where it goes (start-up, CLI and Hydra, job set-up, the run's own work,
+figures, the end; and the cyclic garbage collector's share of them).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py [--measure 100]
-    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py --overhead
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py --overhead [--parts]
 """
 
 from __future__ import annotations
@@ -57,26 +59,55 @@ def report_config(name: str, repeats: int, n_jobs: int):
 #: The child of ``--overhead``: ``hsmm-study`` in a clean process (none of this script's
 #: imports), counting the CPU time inside the repeats (``runner._one_repeat`` of
 #: ``run_repeats``; all of ``run_planned``, which in one process does nothing but plan, run
-#: and assemble the repeats' tasks; tqdm, which both import lazily, imported first); prints
-#: the total and the repeats' CPU seconds as JSON. argv: experiment name, NuiSI folder,
-#: output folder.
+#: and assemble the repeats' tasks; tqdm, which both import lazily, imported first) and
+#: where the rest goes: CPU seconds at the phase boundaries (``hsmm_study.cli`` imported,
+#: ``jobs.run_job`` entered, the experiment's ``run`` entered and left, ``run_job`` left),
+#: inside the experiment's figure function (``_figures`` or ``_figure`` of its module) and
+#: inside the cyclic garbage collector (``gc.callbacks``) outside the repeats. Prints them
+#: as JSON. argv: experiment name, NuiSI folder, output folder.
 OVERHEAD_CHILD = """
-import json, os, resource, sys, time
+import dataclasses, gc, json, os, resource, sys, time
 name, nuisi, out = sys.argv[1:4]
+cpu = time.process_time
+marks, inside, gc_cpu, state = {}, {"repeats": 0.0, "figures": 0.0}, [0.0, 0.0], {}
+def collector(phase, info):
+    if phase == "start":
+        state["gc"] = cpu()
+    else:
+        gc_cpu[0 if state.get("repeating") else 1] += cpu() - state["gc"]
+gc.callbacks.append(collector)
 import tqdm
 from hsmm_study import cli
-from hsmm_study.experiments import runner
-inside = [0.0]
-def counted(function):
+from hsmm_study.experiments import jobs, runner
+marks["cli imported"] = cpu()
+def counted(function, part):
     def timed(*args, **kwargs):
-        start = time.process_time()
+        start, state["repeating"] = cpu(), part == "repeats"
         try:
             return function(*args, **kwargs)
         finally:
-            inside[0] += time.process_time() - start
+            inside[part] += cpu() - start
+            state["repeating"] = False
     return timed
-runner._one_repeat = counted(runner._one_repeat)
-runner.run_planned = counted(runner.run_planned)
+def marked(function, before, after):
+    def timed(*args, **kwargs):
+        marks[before] = cpu()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            marks[after] = cpu()
+    return timed
+runner._one_repeat = counted(runner._one_repeat, "repeats")
+runner.run_planned = counted(runner.run_planned, "repeats")
+def experiment(entry_name):
+    entry = find(entry_name)
+    module = sys.modules[entry.run.__module__]
+    for figures in ("_figures", "_figure"):
+        if hasattr(module, figures):
+            setattr(module, figures, counted(getattr(module, figures), "figures"))
+    return dataclasses.replace(entry, run=marked(entry.run, "run entered", "run left"))
+find, jobs.experiment = jobs.experiment, experiment
+jobs.run_job = marked(jobs.run_job, "job entered", "job left")
 sys.argv = ["hsmm-study", f"experiment=report/{name}", f"dataset.root={nuisi}", "repeats=2",
             "n_jobs=1", f"hydra.run.dir={out}"]
 with open(os.devnull, "w") as quiet:
@@ -88,12 +119,34 @@ with open(os.devnull, "w") as quiet:
 if code:
     raise SystemExit(f"hsmm-study {' '.join(sys.argv[1:])} exited with {code}")
 usage = resource.getrusage(resource.RUSAGE_SELF)
-print(json.dumps({"total": usage.ru_utime + usage.ru_stime, "repeats": inside[0]}))
+print(json.dumps({"total": usage.ru_utime + usage.ru_stime, "end": cpu(), "marks": marks,
+                  "gc": {"repeats": gc_cpu[0], "outside": gc_cpu[1]}, **inside}))
 """
 
 
-def overhead_rows(names) -> list[tuple[str, float]]:
-    """Per experiment: a fresh process's CPU seconds outside its repeats."""
+def overhead_parts(cpu: dict) -> list[tuple[str, float]]:
+    """The parts of one ``OVERHEAD_CHILD`` run's fixed overhead, CPU seconds."""
+    marks = cpu["marks"]
+    in_run = marks["run left"] - marks["run entered"]
+    return [
+        ("  start-up: interpreter, importing cli, jobs and runner (Hydra, pandas, numba, "
+         "scipy.linalg)", marks["cli imported"]),
+        ("  CLI and Hydra until the job (composition, validation)",
+         marks["job entered"] - marks["cli imported"]),
+        ("  job set-up (importing the experiment, inputs, lock)",
+         marks["run entered"] - marks["job entered"]),
+        ("  the run outside repeats and figures (data, statistics, tables)",
+         in_run - cpu["repeats"] - cpu["figures"]),
+        ("  the figures (drawing, saving, importing matplotlib)", cpu["figures"]),
+        ("  after the run (results, manifest) and exit",
+         cpu["total"] - marks["run left"]),
+        ("  of all these: the cyclic garbage collector", cpu["gc"]["outside"]),
+    ]
+
+
+def overhead_rows(names, parts: bool = False) -> list[tuple[str, float]]:
+    """Per experiment: a fresh process's CPU seconds outside its repeats (and, with
+    ``parts``, where they go: :func:`overhead_parts`)."""
     rows = []
     for name in names:
         with tempfile.TemporaryDirectory() as out:
@@ -102,6 +155,8 @@ def overhead_rows(names) -> list[tuple[str, float]]:
         cpu = json.loads(done.stdout.strip().splitlines()[-1])
         rows.append((f"{name}: fixed overhead (CPU, 2 repeats took {cpu['repeats']:.2f} s)",
                      cpu["total"] - cpu["repeats"]))
+        if parts:
+            rows.extend(overhead_parts(cpu))
     return rows
 
 
@@ -154,6 +209,8 @@ def main(argv=None) -> int:
                              "classifier experiment through their run")
     parser.add_argument("--overhead", action="store_true",
                         help="only the fixed overhead (CPU outside the repeats) per experiment")
+    parser.add_argument("--parts", action="store_true",
+                        help="with --overhead: where each experiment's overhead goes")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     if not (NUISI / "traj_data.npz").is_file():
@@ -161,7 +218,7 @@ def main(argv=None) -> int:
         return 1
     if args.overhead:
         print_rows("fixed overhead of each experiment in a fresh process (report config, "
-                   "2 repeats, 1 process)", overhead_rows(OVERHEAD_EXPERIMENTS))
+                   "2 repeats, 1 process)", overhead_rows(OVERHEAD_EXPERIMENTS, args.parts))
         return 0
     approaches = list(APPROACHES)
     cfg = report_config("model_comparison", 1, 1)

@@ -42,12 +42,9 @@ STAT_COLUMNS = ("n", "mean", "sd", "min", "max", "against", "mean_diff", "ci_low
 def _special():
     # scipy.special, not scipy.stats (0.03 s against 0.35 s of import): the same functions
     # scipy.stats.t and .norm evaluate (t.sf(x, df) = stdtr(df, -x), t.ppf(q, df) =
-    # stdtrit(df, q), norm.ppf(q) = ndtri(q)); imported without the cyclic collector, whose
-    # full pass in the middle of the import is most of its cost in an experiment run
-    from hsmm_study.plotting.style import paused_gc
+    # stdtrit(df, q), norm.ppf(q) = ndtri(q))
+    from scipy import special
 
-    with paused_gc():
-        from scipy import special
     return special
 
 
