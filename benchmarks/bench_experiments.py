@@ -138,7 +138,7 @@ def overhead_parts(cpu: dict) -> list[tuple[str, float]]:
         ("  the run outside repeats and figures (data, statistics, tables)",
          in_run - cpu["repeats"] - cpu["figures"]),
         ("  the figures (drawing, saving, importing matplotlib)", cpu["figures"]),
-        ("  after the run (results, manifest) and exit",
+        ("  after the run (results, manifest)",
          cpu["total"] - marks["run left"]),
         ("  of all these: the cyclic garbage collector", cpu["gc"]["outside"]),
     ]
