@@ -8,7 +8,8 @@ from one sequential map (:func:`state_colours`, no repeats). Figures are drawn f
 width they are shown at: at most :data:`MAX_FIGURE_WIDTH` inches with text of at least
 :data:`MIN_FONT_PT`, which :func:`smallest_shown_text` checks against the report's text
 column. :func:`new_figure` makes a figure in this style and :func:`save_figure` writes it as
-PNG and PDF, both atomically; :func:`png_as_pdf` wraps a raster image in a PDF page.
+PNG and PDF, both atomically and with the cyclic garbage collector paused
+(:func:`paused_gc`); :func:`png_as_pdf` wraps a raster image in a PDF page.
 """
 
 from __future__ import annotations
