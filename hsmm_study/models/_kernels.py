@@ -46,6 +46,7 @@ compiled kernel behind.
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 _MAX_EXP = 700.0
@@ -56,6 +57,25 @@ _TINY = np.finfo(np.float64).tiny  # the smallest normal double
 _EXP_ZERO = -50.0
 # reassociation lets numba vectorise the (state, duration) reductions; no inf/NaN flags
 _FLAGS = {"nsz", "arcp", "contract", "reassoc"}
+
+
+@intrinsic
+def _borrowed(typingctx, arr):
+    """``arr`` without its reference count: the same data, shape and strides, no meminfo.
+    Passing it (or a row of it) to a function costs no atomic reference-count updates
+    (numba's run once per call and argument otherwise, and are a sixth of the scaled HSMM
+    forward's time where it passes rows per step). Valid only while ``arr`` lives: never
+    return or store it."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, value=args[0])
+        ary.meminfo = cgutils.get_null_value(ary.meminfo.type)
+        ary.parent = cgutils.get_null_value(ary.parent.type)
+        return ary._getvalue()
+
+    return arr(arr), codegen
 
 
 # -- the scaled arithmetic (inlined: it takes the flags of the wrapper it is compiled in) ---
@@ -116,21 +136,35 @@ def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _segments(p, pmf, bend, dur, st, first, stop, last, final, terms):
-    """``sum_d p[d] pmf[d] bend[d] + final`` over ``first <= d < stop``, adding
-    ``st * p[d] pmf[d] bend[d]`` to ``dur[d]``; 1-d slices let LLVM vectorise. ``bend`` is
-    zero from ``last`` on (the sequence ends there), but the loop keeps its bounds (its
-    vectorised sums round as they did); ``terms``, the log arithmetic's scratch, is unused."""
-    p_sup = p[first:stop]
+def _segments(q, b, pmf, bend, dur, st, first, stop, n_prod, last, has_fin, final, scale,
+              terms):
+    """Multiply the segment products ``q[d]`` (``d < n_prod``; a new segment's ``q[0]``
+    holds 1) by this step's emission ``b``; return ``(sum_d q[d] pmf[d] bend[d] + fin,
+    fin)`` over ``first <= d < stop``, adding ``st * q[d] pmf[d] bend[d]`` to ``dur[d]``,
+    with ``fin = q[last] final scale`` (the final segment) if ``has_fin``, else 0. The
+    product and the sum share one loop over 1-d slices (LLVM vectorises it); the cells
+    of the sum beyond ``n_prod`` run past the sequence's end, where ``q`` and ``bend`` are
+    zero, and the loop keeps its bounds (its vectorised sums round as they did);
+    ``terms``, the log arithmetic's scratch, is unused."""
+    for d in range(min(first, n_prod)):
+        q[d] *= b
+    q_sup = q[first:stop]
     pmf_sup = pmf[first:stop]
     bend_sup = bend[first:stop]
     dur_sup = dur[first:stop]
     acc = 0.0
     for d in range(stop - first):
-        v = p_sup[d] * pmf_sup[d] * bend_sup[d]
+        p = q_sup[d] * b
+        q_sup[d] = p
+        v = p * pmf_sup[d] * bend_sup[d]
         acc += v
         dur_sup[d] += st * v
-    return acc + final
+    for d in range(max(stop, first), n_prod):
+        q[d] *= b
+    fin = 0.0
+    if has_fin:
+        fin = q[last] * final * scale
+    return acc + fin, fin
 
 
 @njit(inline="always")
@@ -306,19 +340,25 @@ def _log_mass_hazard(lq_k, log_h_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _log_segments(lp, lpmf, lbend, dur, st, first, stop, last, final, terms):
-    """``log(sum_d exp(lp[d] + lpmf[d] + lbend[d]) + exp(final))`` over
-    ``first <= d < min(stop, last)`` (``lbend`` is -inf from ``last`` on), adding
-    ``exp(st + lp[d] + lpmf[d] + lbend[d])`` to ``dur[d]``; ``terms`` is scratch (at least
-    ``stop - first + 1``)."""
+def _log_segments(lq, lb, lpmf, lbend, dur, st, first, stop, n_prod, last, has_fin, final,
+                  scale, terms):
+    """:func:`_segments` in log space: ``lq[d] += lb`` (``d < n_prod``), then ``(log(sum_d
+    exp(lq[d] + lpmf[d] + lbend[d]) + exp(fin)), fin)`` over ``first <= d < min(stop,
+    last)`` (``lbend`` is -inf from ``last`` on), adding ``exp(st + lq[d] + lpmf[d] +
+    lbend[d])`` to ``dur[d]``; ``terms`` is scratch (at least ``stop - first + 1``)."""
+    for d in range(n_prod):
+        lq[d] += lb
+    fin = -np.inf
+    if has_fin:
+        fin = lq[last] + final + scale
     n = max(min(stop, last) - first, 0)
     for d in range(n):
-        terms[d] = lp[first + d] + lpmf[first + d] + lbend[first + d]
-    terms[n] = final
+        terms[d] = lq[first + d] + lpmf[first + d] + lbend[first + d]
+    terms[n] = fin
     if st > -np.inf:
         for d in range(n):
             dur[first + d] += np.exp(st + terms[d])
-    return _lse_plain(terms, 0, n + 1)
+    return _lse_plain(terms, 0, n + 1), fin
 
 
 @njit(inline="always")
@@ -583,6 +623,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
     ``exactness``) to ``gap[s]``. Called once per sequence, like :func:`_hmm_rows`.
     """
     K = start.shape[1]
+    mass_v, log_b_v, scaled_b_v = _borrowed(mass), _borrowed(log_b), _borrowed(scaled_b)
     for t in range(t_first, t_stop):
         if first and t == t_first:
             for k in range(K):
@@ -603,7 +644,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
         for k in range(K):
             reach = _reach(hi[k], first, t - t_first)
             mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], _sum_stop(0, hi[k], reach))
-        lc, m = emit(mass, log_b[t], scaled_b[t])
+        lc, m = emit(mass_v, log_b_v[t], scaled_b_v[t])
         log_c[t] = lc
         gap[s] += m - lc
         for k in range(K):
@@ -652,20 +693,21 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
 
 
 @njit(inline="always")
-def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, starts, ends,
-                   seqs, A, pmf, final, final_scale, lo, hi):
+def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, end, starts,
+                   ends, seqs, A, pmf, final, final_scale, lo, hi):
     """Explicit-duration backward with segment posteriors, over the sequences ``seqs``
     (rows of the others are zero / ``zero``).
 
-    ``P[k, d]`` is the scaled emission product of a segment of k over t … t+d, shifted
-    in place by one step per t. A sequence's final segment of observed length d weighs
-    ``final[k, d-1] * final_scale[s]``: the survival with scale 1 (right-censored), or the
-    pmf over the forward probability that a segment ends at the last frame (complete).
-    Returns state posteriors (T, K), segment-start backward messages (T, K), expected
-    counts of non-final segments (K, D), of final segments by observed length (K, D), of
-    transitions (K, K), and per sequence the largest segment-end message or final-segment
-    scale (``exactness`` bounds the backward messages with it).
-    Durations outside ``[lo[k], hi[k]]`` are skipped.
+    ``Q[k, u - t0]`` is the scaled emission product of a segment of k over t … u (held by
+    its end frame ``u``, so that a step multiplies the running products in place instead of
+    shifting them; ``one`` starts a segment at t). A sequence's final segment of observed
+    length d weighs ``final[k, d-1] * final_scale[s]``: the survival with scale 1
+    (right-censored), or the pmf over the forward probability that a segment ends at the
+    last frame (complete). Returns state posteriors (T, K), segment-start backward
+    messages (T, K), expected counts of non-final segments (K, D), of final segments by
+    observed length (K, D), of transitions (K, K), and per sequence the largest
+    segment-end message or final-segment scale (``exactness`` bounds the backward
+    messages with it). Durations outside ``[lo[k], hi[k]]`` are skipped.
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
@@ -675,16 +717,21 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
     dur = np.zeros((K, D))
     cens = np.zeros((K, D))
     trans = np.zeros((K, K))
-    P = np.full((K, D), zero)
+    longest = 0
+    for si in range(seqs.shape[0]):
+        longest = max(longest, ends[seqs[si]] - starts[seqs[si]])
+    Q = np.empty((K, longest + D))
     terms = np.empty(D + 1)
     largest_bend = np.zeros(starts.shape[0])
+    # no meminfo: the row slices passed per step cost no reference counting
+    Q_v, bend_v, pmf_v, dur_v = _borrowed(Q), _borrowed(bend), _borrowed(pmf), _borrowed(dur)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         t0 = starts[s]
         t1 = ends[s]
-        for k in range(K):
-            for d in range(D):
-                P[k, d] = zero
+        for k in range(K):  # products of segments running past the sequence end: zero
+            for u in range(t1 - t0, t1 - t0 + D):
+                Q[k, u] = zero
         bend_max = final_scale[s]
         for t in range(t1 - 1, t0 - 1, -1):
             for k in range(K):
@@ -697,21 +744,17 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
                         bend_max = acc
             n_fin = t1 - t  # duration of a segment from t to the sequence end
             for k in range(K):
-                b = scaled_b[t, k]
                 h_k = hi[k]
-                p_k = P[k]
-                # products of segments running past the sequence end stay exact zeros
-                for d in range(min(h_k, n_fin) - 1, 0, -1):
-                    p_k[d] = mul(p_k[d - 1], b)
-                p_k[0] = b
+                Q[k, t - t0] = one
+                has_fin = n_fin <= h_k
+                fin_k = final[k, n_fin - 1] if has_fin else zero
                 st = start[t, k]
-                fin = zero
-                if n_fin <= h_k:
-                    fin = mul(mul(p_k[n_fin - 1], final[k, n_fin - 1]), final_scale[s])
-                bstart[t, k] = segments(p_k, pmf[k], bend[k, t : t + D], dur[k], st,
-                                        lo[k] - 1, _sum_stop(lo[k] - 1, h_k, n_fin - 1),
-                                        n_fin - 1, fin, terms)
-                if n_fin <= h_k:
+                bstart[t, k], fin = segments(
+                    Q_v[k, t - t0 : t - t0 + D], scaled_b[t, k], pmf_v[k],
+                    bend_v[k, t : t + D], dur_v[k], st, lo[k] - 1,
+                    _sum_stop(lo[k] - 1, h_k, n_fin - 1), min(h_k, n_fin), n_fin - 1,
+                    has_fin, fin_k, final_scale[s], terms)
+                if has_fin:
                     cens[k, n_fin - 1] += count(st, fin)
         largest_bend[s] = bend_max
         # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
@@ -1035,7 +1078,7 @@ def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, 
 def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
                   lo, hi):
     """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
-    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, scaled_b, start, end,
+    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, 1.0, scaled_b, start, end,
                           starts, ends, seqs, A, pmf, final, final_scale, lo, hi)
 
 
@@ -1046,7 +1089,7 @@ def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
     :func:`hsmm_forward_log`): state posteriors (T, K), posterior segment starts (T, K),
     log segment-start messages (T, K), duration, final-segment and transition counts."""
     gamma, lbstart, dur, cens, trans, _ = _hsmm_backward(
-        _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, lsb, ls, le, starts,
+        _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, 0.0, lsb, ls, le, starts,
         ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
     start_probs = np.zeros(gamma.shape)
     for si in range(seqs.shape[0]):
