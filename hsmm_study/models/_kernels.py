@@ -136,22 +136,20 @@ def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _segments(q, b, pmf, bend, dur, st, first, stop, n_prod, last, has_fin, final, scale,
-              terms):
+def _segments(q, q_sup, b, pmf_sup, bend_sup, dur_sup, st, first, n_prod, last, has_fin,
+              final, scale, terms):
     """Multiply the segment products ``q[d]`` (``d < n_prod``; a new segment's ``q[0]``
     holds 1) by this step's emission ``b``; return ``(sum_d q[d] pmf[d] bend[d] + fin,
-    fin)`` over ``first <= d < stop``, adding ``st * q[d] pmf[d] bend[d]`` to ``dur[d]``,
-    with ``fin = q[last] final scale`` (the final segment) if ``has_fin``, else 0. The
-    product and the sum share one loop over 1-d slices (LLVM vectorises it); the cells
-    of the sum beyond ``n_prod`` run past the sequence's end, where ``q`` and ``bend`` are
-    zero, and the loop keeps its bounds (its vectorised sums round as they did);
-    ``terms``, the log arithmetic's scratch, is unused."""
+    fin)`` over the support ``first <= d < stop`` (``q_sup``, ``pmf_sup``, ``bend_sup``,
+    ``dur_sup``: those cells of ``q`` and of the rows of ``pmf``, ``bend`` and ``dur``),
+    adding ``st * q[d] pmf[d] bend[d]`` to ``dur[d]``, with ``fin = q[last] final scale``
+    (the final segment) if ``has_fin``, else 0. The product and the sum share one loop
+    (LLVM vectorises it); the cells of the sum beyond ``n_prod`` run past the sequence's
+    end, where ``q`` and ``bend`` are zero, and the loop keeps its bounds (its vectorised
+    sums round as they did); ``terms``, the log arithmetic's scratch, is unused."""
+    stop = first + q_sup.shape[0]
     for d in range(min(first, n_prod)):
         q[d] *= b
-    q_sup = q[first:stop]
-    pmf_sup = pmf[first:stop]
-    bend_sup = bend[first:stop]
-    dur_sup = dur[first:stop]
     acc = 0.0
     for d in range(stop - first):
         p = q_sup[d] * b
@@ -340,8 +338,8 @@ def _log_mass_hazard(lq_k, log_h_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _log_segments(lq, lb, lpmf, lbend, dur, st, first, stop, n_prod, last, has_fin, final,
-                  scale, terms):
+def _log_segments(lq, lq_sup, lb, lpmf_sup, lbend_sup, dur_sup, st, first, n_prod, last,
+                  has_fin, final, scale, terms):
     """:func:`_segments` in log space: ``lq[d] += lb`` (``d < n_prod``), then ``(log(sum_d
     exp(lq[d] + lpmf[d] + lbend[d]) + exp(fin)), fin)`` over ``first <= d < min(stop,
     last)`` (``lbend`` is -inf from ``last`` on), adding ``exp(st + lq[d] + lpmf[d] +
@@ -351,13 +349,13 @@ def _log_segments(lq, lb, lpmf, lbend, dur, st, first, stop, n_prod, last, has_f
     fin = -np.inf
     if has_fin:
         fin = lq[last] + final + scale
-    n = max(min(stop, last) - first, 0)
+    n = max(min(first + lq_sup.shape[0], last) - first, 0)
     for d in range(n):
-        terms[d] = lq[first + d] + lpmf[first + d] + lbend[first + d]
+        terms[d] = lq_sup[d] + lpmf_sup[d] + lbend_sup[d]
     terms[n] = fin
     if st > -np.inf:
         for d in range(n):
-            dur[first + d] += np.exp(st + terms[d])
+            dur_sup[d] += np.exp(st + terms[d])
     return _lse_plain(terms, 0, n + 1), fin
 
 
@@ -749,11 +747,14 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, e
                 has_fin = n_fin <= h_k
                 fin_k = final[k, n_fin - 1] if has_fin else zero
                 st = start[t, k]
+                u = t - t0
+                first = lo[k] - 1
+                stop = _sum_stop(first, h_k, n_fin - 1)
                 bstart[t, k], fin = segments(
-                    Q_v[k, t - t0 : t - t0 + D], scaled_b[t, k], pmf_v[k],
-                    bend_v[k, t : t + D], dur_v[k], st, lo[k] - 1,
-                    _sum_stop(lo[k] - 1, h_k, n_fin - 1), min(h_k, n_fin), n_fin - 1,
-                    has_fin, fin_k, final_scale[s], terms)
+                    Q_v[k, u : u + D], Q_v[k, u + first : u + stop], scaled_b[t, k],
+                    pmf_v[k, first:stop], bend_v[k, t + first : t + stop],
+                    dur_v[k, first:stop], st, first, min(h_k, n_fin), n_fin - 1, has_fin,
+                    fin_k, final_scale[s], terms)
                 if has_fin:
                     cens[k, n_fin - 1] += count(st, fin)
         largest_bend[s] = bend_max
