@@ -589,10 +589,12 @@ def _reach(hi_k, first, elapsed):
     return min(hi_k, elapsed + 1) if first else hi_k
 
 
-#: a shortened sum still covers whole multiples of this many terms (the vectorised
-#: reductions' accumulators are at most 4 x 8 wide), so each nonzero term lands in the
-#: accumulator it did with the full bounds and every sum rounds as before
-_SUM_CHUNK = 64
+#: a shortened sum still covers whole multiples of this many terms: a vectorised
+#: reduction's main loop adds 4 x 8 terms per iteration at most (LLVM interleaves at most 4
+#: vectors on x86, of at most 8 doubles), so the shortened loop's main part ends where the
+#: nonzero terms do or later, each nonzero term lands in the accumulator it did with the
+#: full bounds and every sum rounds as before (64 until issue 19: the same bits, more zeros)
+_SUM_CHUNK = 32
 
 
 @njit(inline="always")
