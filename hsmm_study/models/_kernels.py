@@ -589,6 +589,19 @@ def _reach(hi_k, first, elapsed):
     return min(hi_k, elapsed + 1) if first else hi_k
 
 
+#: the forward's shift runs over whole multiples of this many cells (two vectors of 8)
+_SHIFT_CHUNK = 16
+
+
+@njit(inline="always")
+def _shift_top(reach, n):
+    """The end of the forward's shift over cells ``1 … reach-1``, extended to whole
+    ``_SHIFT_CHUNK``s (at most ``n``), so that its vectorised loop has no scalar tail: the
+    extra cells stay what they were, zeros, since each is the continuation of a zero cell
+    (not reached yet) or of the support's last cell (continuation 0)."""
+    return min(n, 1 + (reach - 1 + _SHIFT_CHUNK - 1) // _SHIFT_CHUNK * _SHIFT_CHUNK)
+
+
 #: a shortened sum still covers whole multiples of this many terms: a vectorised
 #: reduction's main loop adds 4 x 8 terms per iteration at most (LLVM interleaves at most 4
 #: vectors on x86, of at most 8 doubles), so the shortened loop's main part ends where the
@@ -622,7 +635,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
     loops run over that support. Adds ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of
     ``exactness``) to ``gap[s]``. Called once per sequence, like :func:`_hmm_rows`.
     """
-    K = start.shape[1]
+    K, D = q.shape
     mass_v, log_b_v, scaled_b_v = _borrowed(mass), _borrowed(log_b), _borrowed(scaled_b)
     for t in range(t_first, t_stop):
         if first and t == t_first:
@@ -638,7 +651,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
                 q_k = q[k]
                 ratio_k = ratio[k]
                 # in place, from the top: one array, no aliasing, vectorises
-                for d in range(_reach(hi[k], first, t - t_first) - 1, 0, -1):
+                for d in range(_shift_top(_reach(hi[k], first, t - t_first), D) - 1, 0, -1):
                     q_k[d] = mul(mul(q_k[d - 1], c), ratio_k[d - 1])
                 q_k[0] = start[t, k]
         for k in range(K):
