@@ -85,7 +85,7 @@ def calls(kern, p):
     """name -> zero-argument call of one kernel on problem ``p`` (the inputs of the
     backward passes and the filter step come from the matching forward pass)."""
     s, e, q = p["starts"], p["ends"], p["seqs"]
-    # the HMM first: a baseline whose _emit does not say fastmath=False compiles it with
+    # the HMM first: a baseline whose emission step does not say fastmath=False compiles it with
     # the flags of its first caller (strict here, as the package's is)
     hf = kern.hmm_forward(p["log_b"], s, e, p["pi"], p["A"])
     fwd = kern.hsmm_forward(p["log_b"], s, e, p["pi"], p["A"], p["h"], p["r"], p["lo"], p["hi"])

@@ -188,9 +188,34 @@ def _normaliser_log(pred_mass, log_b_row):
     return m + np.log(s)
 
 
+@njit(inline="always")
+def _row_exps(log_b_row, out_row):
+    """Write ``exp(log_b - max log_b)`` into ``out_row``; return the maximum."""
+    n = log_b_row.shape[0]
+    m = log_b_row[0]
+    for k in range(1, n):
+        if log_b_row[k] > m:
+            m = log_b_row[k]
+    for k in range(n):
+        out_row[k] = np.exp(log_b_row[k] - m)
+    return m
+
+
 @njit(cache=True, fastmath=False)
-def _emit(pred_mass, log_b_row, out_row):
-    """Write ``exp(log_b - log C)`` into ``out_row``; return ``log C`` and ``max log_b``.
+def _exps_ahead(log_b, starts, ends, seqs, out, row_max):
+    """:func:`_row_exps` of every row of the sequences ``seqs``, into ``out`` and
+    ``row_max``: the exponentials of a forward's emission steps, which do not depend on the
+    recursion, taken ahead of it in one loop (strict, as :func:`_normalise` is)."""
+    for si in range(seqs.shape[0]):
+        for t in range(starts[seqs[si]], ends[seqs[si]]):
+            row_max[t] = _row_exps(log_b[t], out[t])
+
+
+@njit(cache=True, fastmath=False)
+def _normalise(pred_mass, log_b_row, out_row, m):
+    """The emission step after :func:`_row_exps` (``out_row`` holds ``exp(log_b - m)``,
+    ``m = max log_b``): write ``exp(log_b - log C)`` into ``out_row``; return ``log C`` and
+    ``m``.
 
     An entry whose ``exp(log_b - max)`` would underflow is computed as
     ``exp(log_b - log C)`` directly, so a scaled emission is never lost while it is
@@ -199,15 +224,9 @@ def _emit(pred_mass, log_b_row, out_row):
     compiles a callee with the flags of its first caller (the fast HSMM wrappers' or the
     strict HMM ones'), so that results depended on which kernel a process compiled first."""
     n = pred_mass.shape[0]
-    m = log_b_row[0]
-    for k in range(1, n):
-        if log_b_row[k] > m:
-            m = log_b_row[k]
     c = 0.0
     for k in range(n):
-        e = np.exp(log_b_row[k] - m)
-        out_row[k] = e
-        c += pred_mass[k] * e
+        c += pred_mass[k] * out_row[k]
     if c > _FAST_MIN:
         log_c = m + np.log(c)
         inv = 1.0 / c
@@ -251,11 +270,10 @@ def _mass_hazard_up(q_k, hazard_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _emit_up(pred_mass, log_b_row, out_row):
-    """:func:`_emit` with every scaled emission of a possible state raised to at least
-    ``_TINY``; the returned maximum is ``inf`` (the pass proves nothing) where ``_emit``
-    had to clip an emission."""
-    lc, m = _emit(pred_mass, log_b_row, out_row)
+def _raise_up(log_b_row, out_row, lc, m):
+    """Every scaled emission of a possible state raised to at least ``_TINY``; the
+    returned maximum is ``inf`` (the pass proves nothing) where the emission step had to
+    clip an emission."""
     for k in range(out_row.shape[0]):
         if log_b_row[k] > -np.inf:
             if log_b_row[k] - lc > _MAX_EXP:
@@ -263,6 +281,13 @@ def _emit_up(pred_mass, log_b_row, out_row):
             if out_row[k] < _TINY:
                 out_row[k] = _TINY
     return lc, m
+
+
+@njit(inline="always")
+def _normalise_up(pred_mass, log_b_row, out_row, m):
+    """:func:`_normalise` in the upper-bound arithmetic (:func:`_raise_up`)."""
+    lc, m = _normalise(pred_mass, log_b_row, out_row, m)
+    return _raise_up(log_b_row, out_row, lc, m)
 
 
 # -- the log-space arithmetic ---------------------------------------------------------
@@ -330,6 +355,19 @@ def _log_emit(log_pred, log_b_row, out_row):
     for k in range(K):
         out_row[k] = log_b_row[k] - lc if lc > -np.inf else -np.inf
     return lc, lc
+
+
+@njit(inline="always")
+def _no_exps_ahead(log_b, starts, ends, seqs, out, row_max):
+    """The log arithmetic's :func:`_exps_ahead`: nothing (its emission step takes no
+    exponentials)."""
+
+
+@njit(inline="always")
+def _log_emit_row(log_pred, log_b_row, out_row, m):
+    """:func:`_log_emit` as the forward rows call it (``m``, the linear arithmetics' row
+    maximum of :func:`_exps_ahead`, is unused)."""
+    return _log_emit(log_pred, log_b_row, out_row)
 
 
 @njit(inline="always")
@@ -454,8 +492,8 @@ def _vlog(x):
 
 
 @njit(inline="always")
-def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b, log_c, gap,
-              s, pi, A, pred):
+def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b, row_max,
+              log_c, gap, s, pi, A, pred):
     """The HMM forward over rows ``t_first … t_stop-1`` (``first``: row ``t_first`` starts
     a sequence, else it continues from row ``t_first - 1``): ``pred = pi`` or
     ``alpha[t-1] A``, the emission normalised into ``scaled_b[t]``, ``alpha[t] = pred *
@@ -463,13 +501,15 @@ def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b,
     (the bound of ``exactness``) to ``gap[s]``. Called once per sequence (per step, its
     arguments would cost more than the step)."""
     K = pred.shape[0]
+    # no meminfo: the rows passed per step cost no reference counting
+    pred_v, log_b_v, scaled_b_v = _borrowed(pred), _borrowed(log_b), _borrowed(scaled_b)
     for t in range(t_first, t_stop):
         if first and t == t_first:
             for k in range(K):
                 pred[k] = pi[k]
         else:
             vecmat(alpha, t - 1, A, pred)
-        lc, m = emit(pred, log_b[t], scaled_b[t])
+        lc, m = emit(pred_v, log_b_v[t], scaled_b_v[t], row_max[t])
         log_c[t] = lc
         gap[s] += m - lc
         for k in range(K):
@@ -506,7 +546,8 @@ def _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol):
 
 
 @njit(inline="always")
-def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
+def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c,
+                 tol):
     """HMM forward over ``seqs``: forward variable (T, K), log C (T,), scaled emissions
     (T, K), per sequence the bound of :func:`_hmm_rows`; rows of the other sequences are
     ``zero``. A finite ``tol`` stops a sequence as in :func:`_hsmm_forward`."""
@@ -514,6 +555,8 @@ def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lowe
     alpha = np.full((T, K), zero)
     log_c = np.zeros(T)
     scaled_b = np.full((T, K), zero)
+    row_max = np.empty(T)
+    ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     pred = np.empty(K)
     gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
@@ -523,7 +566,7 @@ def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lowe
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
             _hmm_rows(mul, vecmat, emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
-                      log_c, gap, s, pi, A, pred)
+                      row_max, log_c, gap, s, pi, A, pred)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
                 if lost:
@@ -620,8 +663,8 @@ def _sum_stop(first, stop, used):
 
 @njit(inline="always")
 def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop, first, q,
-               scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi, mass,
-               hm):
+               scaled_b, row_max, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo,
+               hi, mass, hm):
     """The explicit-duration forward over rows ``t_first … t_stop-1`` (``first``: row
     ``t_first`` starts a sequence, else it continues from row ``t_first - 1``), over
     (state, elapsed duration).
@@ -629,7 +672,8 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
     ``q[k, d]`` (K, D), the predicted variable before step t's emission, is updated in
     place, one pass per step (the previous emission ``scaled_b[t-1]`` is folded into the
     shift); ``start[t]`` gets the segment-start mass (``pi`` or ``end[t-1] A``),
-    ``scaled_b[t]`` the normalised emission, ``end[t]`` the mass of segments ending at t,
+    ``scaled_b[t]`` the normalised emission (linear: from its exponentials of
+    :func:`_exps_ahead` and ``row_max[t]``), ``end[t]`` the mass of segments ending at t,
     ``probs[t]`` the filtered state probs, ``log_c[t]`` log C_t; ``mass``/``hm`` are
     scratch (K,). Only ``d < hi[k]`` carries mass and only ``lo[k] <= d`` can end, so the
     loops run over that support. Adds ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of
@@ -657,7 +701,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
         for k in range(K):
             reach = _reach(hi[k], first, t - t_first)
             mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], _sum_stop(0, hi[k], reach))
-        lc, m = emit(mass_v, log_b_v[t], scaled_b_v[t])
+        lc, m = emit(mass_v, log_b_v[t], scaled_b_v[t], row_max[t])
         log_c[t] = lc
         gap[s] += m - lc
         for k in range(K):
@@ -688,6 +732,8 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     mass = np.empty(K)
     hm = np.empty(K)
     gap = np.zeros(starts.shape[0])
+    row_max = np.empty(T)
+    _exps_ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         rows = _check_rows(starts[s], ends[s], tol)
@@ -695,8 +741,8 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
             _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
-                       t == starts[s], q, scaled_b, start, end, probs, log_c, gap, s, pi, A,
-                       hazard, ratio, lo, hi, mass, hm)
+                       t == starts[s], q, scaled_b, row_max, start, end, probs, log_c, gap,
+                       s, pi, A, hazard, ratio, lo, hi, mass, hm)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
                 if lost:
@@ -996,7 +1042,7 @@ def _every(n):
 def hmm_forward(log_b, starts, ends, pi, A):
     """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
     sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
-    return _hmm_forward(_mul, _vecmat, _emit, 0.0, log_b, starts, ends,
+    return _hmm_forward(_mul, _vecmat, _exps_ahead, _normalise, 0.0, log_b, starts, ends,
                         _every(starts.shape[0]), pi, A, np.empty(0), np.inf)
 
 
@@ -1004,16 +1050,17 @@ def hmm_forward(log_b, starts, ends, pi, A):
 def hmm_forward_up(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
     """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
     :func:`hsmm_forward_up`, also for the early stop)."""
-    return _hmm_forward(_mul_up, _vecmat_up, _emit_up, 0.0, log_b, starts, ends, seqs, pi, A,
-                        lower_log_c, tol)
+    return _hmm_forward(_mul_up, _vecmat_up, _exps_ahead, _normalise_up, 0.0, log_b, starts,
+                        ends, seqs, pi, A, lower_log_c, tol)
 
 
 @njit(cache=True)
 def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
     (T, K) and the log scaled emissions (T, K)."""
-    la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _log_emit, -np.inf, log_b,
-                                     starts, ends, seqs, log_pi, log_A, np.empty(0), np.inf)
+    la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _no_exps_ahead, _log_emit_row,
+                                     -np.inf, log_b, starts, ends, seqs, log_pi, log_A,
+                                     np.empty(0), np.inf)
     probs = np.empty(la.shape)
     for t in range(la.shape[0]):  # a loop, not an array expression (compiles faster)
         for k in range(la.shape[1]):
@@ -1049,8 +1096,8 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
         alpha[0, k] = log_probs[k]
         log_b[1, k] = log_b_row[k]
     small = np.zeros(3)  # log C of both rows, the (unused) bound
-    _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, buf[4:6],
-              small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
+    _hmm_rows(_log_mul, _log_vecmat, _log_emit_row, log_b, 1, 2, first, alpha, buf[4:6],
+              small, small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
     new = np.empty(K)
     probs = np.empty(K)
     for k in range(K):  # loops, not array expressions (they compile slowly)
@@ -1062,7 +1109,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
 @njit(cache=True, fastmath=_FLAGS)
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
-    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
+    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
                          _every(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
                          np.empty(0), np.inf)
 
@@ -1075,7 +1122,7 @@ def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, low
     product of its normalisers bounds the exact quantity from above. A sequence stops
     (its bound ``inf``) once its prefix likelihood exceeds that of ``lower_log_c`` (the
     scaled pass's normalisers) by more than ``2 tol`` (``tol = inf``: never)."""
-    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _emit_up, 0.0, log_b,
+    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _normalise_up, 0.0, log_b,
                          starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
 
 
@@ -1137,9 +1184,9 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
         no_end[k] = hi[k] + 1
     probs = buf[8:10]
     small = np.zeros(3)  # log C of both rows, the (unused) bound
-    _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, 1, 2,
-               first, q, lsb, buf[6:8], lend, probs, small[0:2], small[2:3], 0, log_pi, log_A,
-               log_h, log_r, no_end, hi, buf[10], buf[11])
+    _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit_row, -np.inf, log_b,
+               1, 2, first, q, lsb, small, buf[6:8], lend, probs, small[0:2], small[2:3], 0,
+               log_pi, log_A, log_h, log_r, no_end, hi, buf[10], buf[11])
     for k in range(K):
         for d in range(hi[k]):
             q[k, d] += lsb[1, k]

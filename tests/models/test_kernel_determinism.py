@@ -2,9 +2,10 @@
 (an HMM fit on the built-in synthetic data, after compiling an HSMM kernel or not).
 
 numba compiles a callee without explicit flags with those of its first caller; the scaled
-emission step ``_kernels._emit`` is shared by the strict HMM kernels and the fastmath
-HSMM ones, so before it said ``fastmath=False`` its rounding (and every result after it)
-depended on the compile order of the process that filled numba's disk cache.
+emission step (``_kernels._normalise`` and ``_exps_ahead``, ``_emit`` before issue 19) is
+shared by the strict HMM kernels and the fastmath HSMM ones, so before it said
+``fastmath=False`` its rounding (and every result after it) depended on the compile order
+of the process that filled numba's disk cache.
 """
 
 import os
