@@ -339,15 +339,17 @@ def hsmm_forward_backward(log_b, starts, ends, initial_probs, transition_matrix,
     gamma, bstart, dur, cens, trans, largest_bend = _kernels.hsmm_backward(
         fwd.scaled_b, fwd.start, fwd.end, starts, ends, fast, A, pmf, final, scale,
         dc.lo, dc.hi)
-    redo = fwd.risky.copy()
-    risky = np.flatnonzero(fwd.risky)
-    for s in (risky[np.isin(risky, fast)] if risky.size else risky):
-        redo[s] = not backward_certifies(log_b, fwd.log_c, starts[s], ends[s],
-                                         largest_bend[s], dc)
-    if np.any(redo[fast]):  # rerun without them, so that their counts do not enter
-        gamma, bstart, dur, cens, trans, _ = _kernels.hsmm_backward(
-            fwd.scaled_b, fwd.start, fwd.end, starts, ends, np.flatnonzero(~redo), A, pmf,
-            final, scale, dc.lo, dc.hi)
+    redo = fwd.risky
+    if redo.any():  # (EM: never, on the benchmark's data and NuiSI)
+        redo = redo.copy()
+        risky = np.flatnonzero(fwd.risky)
+        for s in risky[np.isin(risky, fast)]:
+            redo[s] = not backward_certifies(log_b, fwd.log_c, starts[s], ends[s],
+                                             largest_bend[s], dc)
+        if np.any(redo[fast]):  # rerun without them, so that their counts do not enter
+            gamma, bstart, dur, cens, trans, _ = _kernels.hsmm_backward(
+                fwd.scaled_b, fwd.start, fwd.end, starts, ends, np.flatnonzero(~redo), A,
+                pmf, final, scale, dc.lo, dc.hi)
     start_probs = fwd.start * bstart if with_start_probs else None
     first_starts = fwd.start[starts] * bstart[starts]
     if redo.any():
