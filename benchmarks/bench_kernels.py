@@ -9,19 +9,24 @@ alternately with the package's kernels, so that both columns see the same machin
 it also prints the largest difference between the two kernels' outputs.
 ``--cold-start`` instead times, in two fresh processes, importing the kernels and one call
 of each (the second process should load numba's disk cache rather than compile).
+``--nuisi`` instead times the scaled HSMM forward and backward (CPU ns per row, best of
+``--repeats`` rounds of 3 calls) at the fitted parameters of the four NuiSI models of
+``bench_models.bench_nuisi_vs_hmmlearn`` (needs ``../shared/data``), alternately with
+``--baseline``'s if given, with the largest difference of their outputs.
 """
 
 import argparse
 import importlib.util
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
-from bench_models import N_ITER, _best_time, reference_data
+from bench_models import N_ITER, _best_cpu_time, _best_time, _nuisi_training_sets, reference_data
 from threadpoolctl import threadpool_limits
 
-from hsmm_study.models import GaussianHSMM, _kernels
+from hsmm_study.models import GaussianHSMM, _kernels, exactness, inference
 from hsmm_study.models.durations import (
     duration_support,
     gaussian_logpmf,
@@ -186,6 +191,56 @@ def run(repeats, baseline):
           f"final log-likelihood {model.monitor_.history[-1]:.12f}")
 
 
+def nuisi_problems():
+    """``(interaction, scaled forward arguments, backward arguments after the forward's
+    outputs)`` at the fitted parameters of the four NuiSI default HSMMs."""
+    out = []
+    for name, sequences, k, kwargs in _nuisi_training_sets():
+        X, lengths = np.vstack(sequences), np.array([len(s) for s in sequences])
+        p = GaussianHSMM(k, **kwargs).fit(X, lengths).params_
+        starts, ends = inference.sequence_bounds(lengths, X.shape[0])
+        dc = exactness.duration_constants(p.duration_logpmf)
+        A = exactness.read_only(p.transition_matrix)
+        fwd = (inference.log_emission(p, X), starts, ends, exactness.read_only(p.initial_probs),
+               A, dc.hazard, dc.continuation, dc.lo, dc.hi)
+        bwd = (starts, ends, np.arange(starts.size), A, np.ascontiguousarray(np.exp(dc.logpmf)),
+               np.ascontiguousarray(np.exp(dc.log_survival)), np.ones(starts.size), dc.lo,
+               dc.hi)
+        out.append((name, fwd, bwd))
+    return out
+
+
+def run_nuisi(repeats, baseline):
+    """CPU ns per row of the scaled HSMM forward and backward kernels on the NuiSI models,
+    the package's and ``baseline``'s alternately (the same load for both)."""
+    kernels = {"package": _kernels}
+    if baseline:
+        kernels["baseline"] = _load(baseline)
+    print(f"{'interaction':<20} " + " ".join(f"{n + ' fwd':>13} {n + ' bwd':>13}" for n in kernels)
+          + ("   fwd ratio  bwd ratio  max |diff|" if baseline else "") + "   (ns/row)")
+    for name, fwd_args, bwd_args in nuisi_problems():
+        calls, outputs = {}, {}
+        for label, kern in kernels.items():
+            fwd = kern.hsmm_forward(*fwd_args)
+            b_args = (fwd[2], fwd[3], fwd[4], *bwd_args)
+            outputs[label] = fwd + kern.hsmm_backward(*b_args)
+            calls[label] = (partial(kern.hsmm_forward, *fwd_args),
+                            partial(kern.hsmm_backward, *b_args))
+        best = {label: [np.inf, np.inf] for label in kernels}
+        for _ in range(repeats):
+            for label in kernels:
+                for i in range(2):
+                    best[label][i] = min(best[label][i], _best_cpu_time(calls[label][i], 3))
+        rows = fwd_args[0].shape[0]
+        line = f"{name:<20} " + " ".join(f"{1e9 * b[0] / rows:>13.1f} {1e9 * b[1] / rows:>13.1f}"
+                                         for b in best.values())
+        if baseline:
+            ratio = [best["package"][i] / best["baseline"][i] for i in range(2)]
+            diff = _max_difference(outputs["package"], outputs["baseline"])
+            line += f"   {ratio[0]:>9.3f}  {ratio[1]:>9.3f}  {diff:.1e}"
+        print(line, flush=True)
+
+
 _COLD = """
 import sys, time
 t = time.perf_counter()
@@ -212,12 +267,17 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--baseline", default=None, help="another _kernels.py to time beside")
     parser.add_argument("--cold-start", action="store_true")
+    parser.add_argument("--nuisi", action="store_true",
+                        help="the scaled HSMM E-step kernels on the four fitted NuiSI models")
     args = parser.parse_args(argv)
     if args.cold_start:
         cold_start()
         return
     with threadpool_limits(1):
-        run(args.repeats, args.baseline)
+        if args.nuisi:
+            run_nuisi(args.repeats, args.baseline)
+        else:
+            run(args.repeats, args.baseline)
 
 
 if __name__ == "__main__":
