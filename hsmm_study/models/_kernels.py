@@ -29,13 +29,16 @@ wrappers:
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
 linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times
-matrix), ``emit`` (normalise one step), ``mass_hazard`` (an HSMM state's predicted and
-ending mass), ``segments`` (an HSMM cell's backward message and duration counts),
+matrix), ``ahead`` and ``emit`` (a forward's emission exponentials, taken for all rows
+ahead of the recursion, and one step's normalisation), ``mass_hazard`` (an HSMM state's
+predicted and ending mass), ``segments`` (an HSMM state's segment products advanced one
+step, its backward message and duration counts),
 ``count`` (a linear count from two factors), ``backward_row`` (an HMM backward message
 and its transition counts), plus its zero. ``inference`` runs the scaled kernels and
 recomputes in log space every sequence for which it cannot prove that underflow is
 negligible (``exactness``). Duration loops run over each state's support
-``lo[k] … hi[k]``. The pure-numpy oracles they are tested against are in
+``lo[k] … hi[k]``. Rows passed per step come from :func:`_borrowed` arrays (no
+reference counting). The pure-numpy oracles they are tested against are in
 ``tests/models/oracles.py``.
 
 Everything stays in this one file: numba's disk cache of a wrapper is invalidated by a
