@@ -66,9 +66,9 @@ _FLAGS = {"nsz", "arcp", "contract", "reassoc"}
 def _borrowed(typingctx, arr):
     """``arr`` without its reference count: the same data, shape and strides, no meminfo.
     Passing it (or a row of it) to a function costs no atomic reference-count updates
-    (numba's run once per call and argument otherwise, and are a sixth of the scaled HSMM
-    forward's time where it passes rows per step). Valid only while ``arr`` lives: never
-    return or store it."""
+    (numba's run once per call and argument otherwise, and were a fifth to a quarter of the
+    scaled HSMM forward's time where it passed rows per step). Valid only while ``arr``
+    lives: never return or store it."""
     if not isinstance(arr, types.Array):
         return None
 
@@ -549,6 +549,14 @@ def _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol):
 
 
 @njit(inline="always")
+def _zero_rows(x, first, stop, zero):
+    """Rows ``first … stop-1`` of ``x`` set to ``zero``."""
+    for t in range(first, stop):
+        for k in range(x.shape[1]):
+            x[t, k] = zero
+
+
+@njit(inline="always")
 def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c,
                  tol):
     """HMM forward over ``seqs``: forward variable (T, K), log C (T,), scaled emissions
@@ -574,6 +582,7 @@ def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, 
                 excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
+                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
                     break
     return alpha, log_c, scaled_b, gap
 
@@ -750,6 +759,7 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
                 excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
+                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
                     break
     return probs, log_c, scaled_b, start, end, gap
 
