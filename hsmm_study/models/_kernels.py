@@ -29,13 +29,16 @@ wrappers:
 
 An arithmetic is a handful of small functions: ``mul`` (product), ``lin`` (a value as a
 linear count), ``dot`` (sum of products over a range), ``vecmat`` (row vector times
-matrix), ``emit`` (normalise one step), ``mass_hazard`` (an HSMM state's predicted and
-ending mass), ``segments`` (an HSMM cell's backward message and duration counts),
+matrix), ``ahead`` and ``emit`` (a forward's emission exponentials, taken for all rows
+ahead of the recursion, and one step's normalisation), ``mass_hazard`` (an HSMM state's
+predicted and ending mass), ``segments`` (an HSMM state's segment products advanced one
+step, its backward message and duration counts),
 ``count`` (a linear count from two factors), ``backward_row`` (an HMM backward message
 and its transition counts), plus its zero. ``inference`` runs the scaled kernels and
 recomputes in log space every sequence for which it cannot prove that underflow is
 negligible (``exactness``). Duration loops run over each state's support
-``lo[k] … hi[k]``. The pure-numpy oracles they are tested against are in
+``lo[k] … hi[k]``. Rows passed per step come from :func:`_borrowed` arrays (no
+reference counting). The pure-numpy oracles they are tested against are in
 ``tests/models/oracles.py``.
 
 Everything stays in this one file: numba's disk cache of a wrapper is invalidated by a
@@ -46,6 +49,7 @@ compiled kernel behind.
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 _MAX_EXP = 700.0
@@ -56,6 +60,25 @@ _TINY = np.finfo(np.float64).tiny  # the smallest normal double
 _EXP_ZERO = -50.0
 # reassociation lets numba vectorise the (state, duration) reductions; no inf/NaN flags
 _FLAGS = {"nsz", "arcp", "contract", "reassoc"}
+
+
+@intrinsic
+def _borrowed(typingctx, arr):
+    """``arr`` without its reference count: the same data, shape and strides, no meminfo.
+    Passing it (or a row of it) to a function costs no atomic reference-count updates
+    (numba's run once per call and argument otherwise, and were a fifth to a quarter of the
+    scaled HSMM forward's time where it passed rows per step). Valid only while ``arr``
+    lives: never return or store it."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, value=args[0])
+        ary.meminfo = cgutils.get_null_value(ary.meminfo.type)
+        ary.parent = cgutils.get_null_value(ary.parent.type)
+        return ary._getvalue()
+
+    return arr(arr), codegen
 
 
 # -- the scaled arithmetic (inlined: it takes the flags of the wrapper it is compiled in) ---
@@ -116,21 +139,33 @@ def _mass_hazard(q_k, hazard_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _segments(p, pmf, bend, dur, st, first, stop, last, final, terms):
-    """``sum_d p[d] pmf[d] bend[d] + final`` over ``first <= d < stop``, adding
-    ``st * p[d] pmf[d] bend[d]`` to ``dur[d]``; 1-d slices let LLVM vectorise. ``bend`` is
-    zero from ``last`` on (the sequence ends there), but the loop keeps its bounds (its
-    vectorised sums round as they did); ``terms``, the log arithmetic's scratch, is unused."""
-    p_sup = p[first:stop]
-    pmf_sup = pmf[first:stop]
-    bend_sup = bend[first:stop]
-    dur_sup = dur[first:stop]
+def _segments(q, q_sup, b, pmf_sup, bend_sup, dur_sup, st, first, n_prod, last, has_fin,
+              final, scale, terms):
+    """Multiply the segment products ``q[d]`` (``d < n_prod``; a new segment's ``q[0]``
+    holds 1) by this step's emission ``b``; return ``(sum_d q[d] pmf[d] bend[d] + fin,
+    fin)`` over the support ``first <= d < stop`` (``q_sup``, ``pmf_sup``, ``bend_sup``,
+    ``dur_sup``: those cells of ``q`` and of the rows of ``pmf``, ``bend`` and ``dur``),
+    adding ``st * q[d] pmf[d] bend[d]`` to ``dur[d]``, with ``fin = q[last] final scale``
+    (the final segment) if ``has_fin``, else 0. The product and the sum share one loop
+    (LLVM vectorises it); the cells of the sum beyond ``n_prod`` run past the sequence's
+    end, where ``q`` and ``bend`` are zero, and the loop keeps its bounds (its vectorised
+    sums round as they did); ``terms``, the log arithmetic's scratch, is unused."""
+    stop = first + q_sup.shape[0]
+    for d in range(min(first, n_prod)):
+        q[d] *= b
     acc = 0.0
     for d in range(stop - first):
-        v = p_sup[d] * pmf_sup[d] * bend_sup[d]
+        p = q_sup[d] * b
+        q_sup[d] = p
+        v = p * pmf_sup[d] * bend_sup[d]
         acc += v
         dur_sup[d] += st * v
-    return acc + final
+    for d in range(max(stop, first), n_prod):
+        q[d] *= b
+    fin = 0.0
+    if has_fin:
+        fin = q[last] * final * scale
+    return acc + fin, fin
 
 
 @njit(inline="always")
@@ -156,9 +191,34 @@ def _normaliser_log(pred_mass, log_b_row):
     return m + np.log(s)
 
 
+@njit(inline="always")
+def _row_exps(log_b_row, out_row):
+    """Write ``exp(log_b - max log_b)`` into ``out_row``; return the maximum."""
+    n = log_b_row.shape[0]
+    m = log_b_row[0]
+    for k in range(1, n):
+        if log_b_row[k] > m:
+            m = log_b_row[k]
+    for k in range(n):
+        out_row[k] = np.exp(log_b_row[k] - m)
+    return m
+
+
 @njit(cache=True, fastmath=False)
-def _emit(pred_mass, log_b_row, out_row):
-    """Write ``exp(log_b - log C)`` into ``out_row``; return ``log C`` and ``max log_b``.
+def _exps_ahead(log_b, starts, ends, seqs, out, row_max):
+    """:func:`_row_exps` of every row of the sequences ``seqs``, into ``out`` and
+    ``row_max``: the exponentials of a forward's emission steps, which do not depend on the
+    recursion, taken ahead of it in one loop (strict, as :func:`_normalise` is)."""
+    for si in range(seqs.shape[0]):
+        for t in range(starts[seqs[si]], ends[seqs[si]]):
+            row_max[t] = _row_exps(log_b[t], out[t])
+
+
+@njit(cache=True, fastmath=False)
+def _normalise(pred_mass, log_b_row, out_row, m):
+    """The emission step after :func:`_row_exps` (``out_row`` holds ``exp(log_b - m)``,
+    ``m = max log_b``): write ``exp(log_b - log C)`` into ``out_row``; return ``log C`` and
+    ``m``.
 
     An entry whose ``exp(log_b - max)`` would underflow is computed as
     ``exp(log_b - log C)`` directly, so a scaled emission is never lost while it is
@@ -167,15 +227,9 @@ def _emit(pred_mass, log_b_row, out_row):
     compiles a callee with the flags of its first caller (the fast HSMM wrappers' or the
     strict HMM ones'), so that results depended on which kernel a process compiled first."""
     n = pred_mass.shape[0]
-    m = log_b_row[0]
-    for k in range(1, n):
-        if log_b_row[k] > m:
-            m = log_b_row[k]
     c = 0.0
     for k in range(n):
-        e = np.exp(log_b_row[k] - m)
-        out_row[k] = e
-        c += pred_mass[k] * e
+        c += pred_mass[k] * out_row[k]
     if c > _FAST_MIN:
         log_c = m + np.log(c)
         inv = 1.0 / c
@@ -219,11 +273,10 @@ def _mass_hazard_up(q_k, hazard_k, lo_k, hi_k):
 
 
 @njit(inline="always")
-def _emit_up(pred_mass, log_b_row, out_row):
-    """:func:`_emit` with every scaled emission of a possible state raised to at least
-    ``_TINY``; the returned maximum is ``inf`` (the pass proves nothing) where ``_emit``
-    had to clip an emission."""
-    lc, m = _emit(pred_mass, log_b_row, out_row)
+def _raise_up(log_b_row, out_row, lc, m):
+    """Every scaled emission of a possible state raised to at least ``_TINY``; the
+    returned maximum is ``inf`` (the pass proves nothing) where the emission step had to
+    clip an emission."""
     for k in range(out_row.shape[0]):
         if log_b_row[k] > -np.inf:
             if log_b_row[k] - lc > _MAX_EXP:
@@ -231,6 +284,13 @@ def _emit_up(pred_mass, log_b_row, out_row):
             if out_row[k] < _TINY:
                 out_row[k] = _TINY
     return lc, m
+
+
+@njit(inline="always")
+def _normalise_up(pred_mass, log_b_row, out_row, m):
+    """:func:`_normalise` in the upper-bound arithmetic (:func:`_raise_up`)."""
+    lc, m = _normalise(pred_mass, log_b_row, out_row, m)
+    return _raise_up(log_b_row, out_row, lc, m)
 
 
 # -- the log-space arithmetic ---------------------------------------------------------
@@ -301,24 +361,43 @@ def _log_emit(log_pred, log_b_row, out_row):
 
 
 @njit(inline="always")
+def _no_exps_ahead(log_b, starts, ends, seqs, out, row_max):
+    """The log arithmetic's :func:`_exps_ahead`: nothing (its emission step takes no
+    exponentials)."""
+
+
+@njit(inline="always")
+def _log_emit_row(log_pred, log_b_row, out_row, m):
+    """:func:`_log_emit` as the forward rows call it (``m``, the linear arithmetics' row
+    maximum of :func:`_exps_ahead`, is unused)."""
+    return _log_emit(log_pred, log_b_row, out_row)
+
+
+@njit(inline="always")
 def _log_mass_hazard(lq_k, log_h_k, lo_k, hi_k):
     return _lse_plain(lq_k, 0, hi_k), _lse_row(lq_k, log_h_k, lo_k - 1, hi_k)
 
 
 @njit(inline="always")
-def _log_segments(lp, lpmf, lbend, dur, st, first, stop, last, final, terms):
-    """``log(sum_d exp(lp[d] + lpmf[d] + lbend[d]) + exp(final))`` over
-    ``first <= d < min(stop, last)`` (``lbend`` is -inf from ``last`` on), adding
-    ``exp(st + lp[d] + lpmf[d] + lbend[d])`` to ``dur[d]``; ``terms`` is scratch (at least
-    ``stop - first + 1``)."""
-    n = max(min(stop, last) - first, 0)
+def _log_segments(lq, lq_sup, lb, lpmf_sup, lbend_sup, dur_sup, st, first, n_prod, last,
+                  has_fin, final, scale, terms):
+    """:func:`_segments` in log space: ``lq[d] += lb`` (``d < n_prod``), then ``(log(sum_d
+    exp(lq[d] + lpmf[d] + lbend[d]) + exp(fin)), fin)`` over ``first <= d < min(stop,
+    last)`` (``lbend`` is -inf from ``last`` on), adding ``exp(st + lq[d] + lpmf[d] +
+    lbend[d])`` to ``dur[d]``; ``terms`` is scratch (at least ``stop - first + 1``)."""
+    for d in range(n_prod):
+        lq[d] += lb
+    fin = -np.inf
+    if has_fin:
+        fin = lq[last] + final + scale
+    n = max(min(first + lq_sup.shape[0], last) - first, 0)
     for d in range(n):
-        terms[d] = lp[first + d] + lpmf[first + d] + lbend[first + d]
-    terms[n] = final
+        terms[d] = lq_sup[d] + lpmf_sup[d] + lbend_sup[d]
+    terms[n] = fin
     if st > -np.inf:
         for d in range(n):
-            dur[first + d] += np.exp(st + terms[d])
-    return _lse_plain(terms, 0, n + 1)
+            dur_sup[d] += np.exp(st + terms[d])
+    return _lse_plain(terms, 0, n + 1), fin
 
 
 @njit(inline="always")
@@ -416,8 +495,8 @@ def _vlog(x):
 
 
 @njit(inline="always")
-def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b, log_c, gap,
-              s, pi, A, pred):
+def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b, row_max,
+              log_c, gap, s, pi, A, pred):
     """The HMM forward over rows ``t_first … t_stop-1`` (``first``: row ``t_first`` starts
     a sequence, else it continues from row ``t_first - 1``): ``pred = pi`` or
     ``alpha[t-1] A``, the emission normalised into ``scaled_b[t]``, ``alpha[t] = pred *
@@ -425,13 +504,15 @@ def _hmm_rows(mul, vecmat, emit, log_b, t_first, t_stop, first, alpha, scaled_b,
     (the bound of ``exactness``) to ``gap[s]``. Called once per sequence (per step, its
     arguments would cost more than the step)."""
     K = pred.shape[0]
+    # no meminfo: the rows passed per step cost no reference counting
+    pred_v, log_b_v, scaled_b_v = _borrowed(pred), _borrowed(log_b), _borrowed(scaled_b)
     for t in range(t_first, t_stop):
         if first and t == t_first:
             for k in range(K):
                 pred[k] = pi[k]
         else:
             vecmat(alpha, t - 1, A, pred)
-        lc, m = emit(pred, log_b[t], scaled_b[t])
+        lc, m = emit(pred_v, log_b_v[t], scaled_b_v[t], row_max[t])
         log_c[t] = lc
         gap[s] += m - lc
         for k in range(K):
@@ -468,7 +549,16 @@ def _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol):
 
 
 @njit(inline="always")
-def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
+def _zero_rows(x, first, stop, zero):
+    """Rows ``first … stop-1`` of ``x`` set to ``zero``."""
+    for t in range(first, stop):
+        for k in range(x.shape[1]):
+            x[t, k] = zero
+
+
+@njit(inline="always")
+def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c,
+                 tol):
     """HMM forward over ``seqs``: forward variable (T, K), log C (T,), scaled emissions
     (T, K), per sequence the bound of :func:`_hmm_rows`; rows of the other sequences are
     ``zero``. A finite ``tol`` stops a sequence as in :func:`_hsmm_forward`."""
@@ -476,6 +566,8 @@ def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lowe
     alpha = np.full((T, K), zero)
     log_c = np.zeros(T)
     scaled_b = np.full((T, K), zero)
+    row_max = np.empty(T)
+    ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     pred = np.empty(K)
     gap = np.zeros(starts.shape[0])
     for si in range(seqs.shape[0]):
@@ -485,11 +577,12 @@ def _hmm_forward(mul, vecmat, emit, zero, log_b, starts, ends, seqs, pi, A, lowe
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
             _hmm_rows(mul, vecmat, emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
-                      log_c, gap, s, pi, A, pred)
+                      row_max, log_c, gap, s, pi, A, pred)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
+                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
                     break
     return alpha, log_c, scaled_b, gap
 
@@ -551,10 +644,25 @@ def _reach(hi_k, first, elapsed):
     return min(hi_k, elapsed + 1) if first else hi_k
 
 
-#: a shortened sum still covers whole multiples of this many terms (the vectorised
-#: reductions' accumulators are at most 4 x 8 wide), so each nonzero term lands in the
-#: accumulator it did with the full bounds and every sum rounds as before
-_SUM_CHUNK = 64
+#: the forward's shift runs over whole multiples of this many cells (two vectors of 8)
+_SHIFT_CHUNK = 16
+
+
+@njit(inline="always")
+def _shift_top(reach, n):
+    """The end of the forward's shift over cells ``1 … reach-1``, extended to whole
+    ``_SHIFT_CHUNK``s (at most ``n``), so that its vectorised loop has no scalar tail: the
+    extra cells stay what they were, zeros, since each is the continuation of a zero cell
+    (not reached yet) or of the support's last cell (continuation 0)."""
+    return min(n, 1 + (reach - 1 + _SHIFT_CHUNK - 1) // _SHIFT_CHUNK * _SHIFT_CHUNK)
+
+
+#: a shortened sum still covers whole multiples of this many terms: a vectorised
+#: reduction's main loop adds 4 x 8 terms per iteration at most (LLVM interleaves at most 4
+#: vectors on x86, of at most 8 doubles), so the shortened loop's main part ends where the
+#: nonzero terms do or later, each nonzero term lands in the accumulator it did with the
+#: full bounds and every sum rounds as before (64 until issue 19: the same bits, more zeros)
+_SUM_CHUNK = 32
 
 
 @njit(inline="always")
@@ -567,8 +675,8 @@ def _sum_stop(first, stop, used):
 
 @njit(inline="always")
 def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop, first, q,
-               scaled_b, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo, hi, mass,
-               hm):
+               scaled_b, row_max, start, end, probs, log_c, gap, s, pi, A, hazard, ratio, lo,
+               hi, mass, hm):
     """The explicit-duration forward over rows ``t_first … t_stop-1`` (``first``: row
     ``t_first`` starts a sequence, else it continues from row ``t_first - 1``), over
     (state, elapsed duration).
@@ -576,13 +684,15 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
     ``q[k, d]`` (K, D), the predicted variable before step t's emission, is updated in
     place, one pass per step (the previous emission ``scaled_b[t-1]`` is folded into the
     shift); ``start[t]`` gets the segment-start mass (``pi`` or ``end[t-1] A``),
-    ``scaled_b[t]`` the normalised emission, ``end[t]`` the mass of segments ending at t,
+    ``scaled_b[t]`` the normalised emission (linear: from its exponentials of
+    :func:`_exps_ahead` and ``row_max[t]``), ``end[t]`` the mass of segments ending at t,
     ``probs[t]`` the filtered state probs, ``log_c[t]`` log C_t; ``mass``/``hm`` are
     scratch (K,). Only ``d < hi[k]`` carries mass and only ``lo[k] <= d`` can end, so the
     loops run over that support. Adds ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of
     ``exactness``) to ``gap[s]``. Called once per sequence, like :func:`_hmm_rows`.
     """
-    K = start.shape[1]
+    K, D = q.shape
+    mass_v, log_b_v, scaled_b_v = _borrowed(mass), _borrowed(log_b), _borrowed(scaled_b)
     for t in range(t_first, t_stop):
         if first and t == t_first:
             for k in range(K):
@@ -597,13 +707,13 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
                 q_k = q[k]
                 ratio_k = ratio[k]
                 # in place, from the top: one array, no aliasing, vectorises
-                for d in range(_reach(hi[k], first, t - t_first) - 1, 0, -1):
+                for d in range(_shift_top(_reach(hi[k], first, t - t_first), D) - 1, 0, -1):
                     q_k[d] = mul(mul(q_k[d - 1], c), ratio_k[d - 1])
                 q_k[0] = start[t, k]
         for k in range(K):
             reach = _reach(hi[k], first, t - t_first)
             mass[k], hm[k] = mass_hazard(q[k], hazard[k], lo[k], _sum_stop(0, hi[k], reach))
-        lc, m = emit(mass, log_b[t], scaled_b[t])
+        lc, m = emit(mass_v, log_b_v[t], scaled_b_v[t], row_max[t])
         log_c[t] = lc
         gap[s] += m - lc
         for k in range(K):
@@ -634,6 +744,8 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     mass = np.empty(K)
     hm = np.empty(K)
     gap = np.zeros(starts.shape[0])
+    row_max = np.empty(T)
+    _exps_ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         rows = _check_rows(starts[s], ends[s], tol)
@@ -641,31 +753,33 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
             _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
-                       t == starts[s], q, scaled_b, start, end, probs, log_c, gap, s, pi, A,
-                       hazard, ratio, lo, hi, mass, hm)
+                       t == starts[s], q, scaled_b, row_max, start, end, probs, log_c, gap,
+                       s, pi, A, hazard, ratio, lo, hi, mass, hm)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
+                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
                     break
     return probs, log_c, scaled_b, start, end, gap
 
 
 @njit(inline="always")
-def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, starts, ends,
-                   seqs, A, pmf, final, final_scale, lo, hi):
+def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, end, starts,
+                   ends, seqs, A, pmf, final, final_scale, lo, hi):
     """Explicit-duration backward with segment posteriors, over the sequences ``seqs``
     (rows of the others are zero / ``zero``).
 
-    ``P[k, d]`` is the scaled emission product of a segment of k over t … t+d, shifted
-    in place by one step per t. A sequence's final segment of observed length d weighs
-    ``final[k, d-1] * final_scale[s]``: the survival with scale 1 (right-censored), or the
-    pmf over the forward probability that a segment ends at the last frame (complete).
-    Returns state posteriors (T, K), segment-start backward messages (T, K), expected
-    counts of non-final segments (K, D), of final segments by observed length (K, D), of
-    transitions (K, K), and per sequence the largest segment-end message or final-segment
-    scale (``exactness`` bounds the backward messages with it).
-    Durations outside ``[lo[k], hi[k]]`` are skipped.
+    ``Q[k, u - t0]`` is the scaled emission product of a segment of k over t … u (held by
+    its end frame ``u``, so that a step multiplies the running products in place instead of
+    shifting them; ``one`` starts a segment at t). A sequence's final segment of observed
+    length d weighs ``final[k, d-1] * final_scale[s]``: the survival with scale 1
+    (right-censored), or the pmf over the forward probability that a segment ends at the
+    last frame (complete). Returns state posteriors (T, K), segment-start backward
+    messages (T, K), expected counts of non-final segments (K, D), of final segments by
+    observed length (K, D), of transitions (K, K), and per sequence the largest
+    segment-end message or final-segment scale (``exactness`` bounds the backward
+    messages with it). Durations outside ``[lo[k], hi[k]]`` are skipped.
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
@@ -675,16 +789,21 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
     dur = np.zeros((K, D))
     cens = np.zeros((K, D))
     trans = np.zeros((K, K))
-    P = np.full((K, D), zero)
+    longest = 0
+    for si in range(seqs.shape[0]):
+        longest = max(longest, ends[seqs[si]] - starts[seqs[si]])
+    Q = np.empty((K, longest + D))
     terms = np.empty(D + 1)
     largest_bend = np.zeros(starts.shape[0])
+    # no meminfo: the row slices passed per step cost no reference counting
+    Q_v, bend_v, pmf_v, dur_v = _borrowed(Q), _borrowed(bend), _borrowed(pmf), _borrowed(dur)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         t0 = starts[s]
         t1 = ends[s]
-        for k in range(K):
-            for d in range(D):
-                P[k, d] = zero
+        for k in range(K):  # products of segments running past the sequence end: zero
+            for u in range(t1 - t0, t1 - t0 + D):
+                Q[k, u] = zero
         bend_max = final_scale[s]
         for t in range(t1 - 1, t0 - 1, -1):
             for k in range(K):
@@ -697,21 +816,20 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, scaled_b, start, end, s
                         bend_max = acc
             n_fin = t1 - t  # duration of a segment from t to the sequence end
             for k in range(K):
-                b = scaled_b[t, k]
                 h_k = hi[k]
-                p_k = P[k]
-                # products of segments running past the sequence end stay exact zeros
-                for d in range(min(h_k, n_fin) - 1, 0, -1):
-                    p_k[d] = mul(p_k[d - 1], b)
-                p_k[0] = b
+                Q[k, t - t0] = one
+                has_fin = n_fin <= h_k
+                fin_k = final[k, n_fin - 1] if has_fin else zero
                 st = start[t, k]
-                fin = zero
-                if n_fin <= h_k:
-                    fin = mul(mul(p_k[n_fin - 1], final[k, n_fin - 1]), final_scale[s])
-                bstart[t, k] = segments(p_k, pmf[k], bend[k, t : t + D], dur[k], st,
-                                        lo[k] - 1, _sum_stop(lo[k] - 1, h_k, n_fin - 1),
-                                        n_fin - 1, fin, terms)
-                if n_fin <= h_k:
+                u = t - t0
+                first = lo[k] - 1
+                stop = _sum_stop(first, h_k, n_fin - 1)
+                bstart[t, k], fin = segments(
+                    Q_v[k, u : u + D], Q_v[k, u + first : u + stop], scaled_b[t, k],
+                    pmf_v[k, first:stop], bend_v[k, t + first : t + stop],
+                    dur_v[k, first:stop], st, first, min(h_k, n_fin), n_fin - 1, has_fin,
+                    fin_k, final_scale[s], terms)
+                if has_fin:
                     cens[k, n_fin - 1] += count(st, fin)
         largest_bend[s] = bend_max
         # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
@@ -937,7 +1055,7 @@ def _every(n):
 def hmm_forward(log_b, starts, ends, pi, A):
     """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
     sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
-    return _hmm_forward(_mul, _vecmat, _emit, 0.0, log_b, starts, ends,
+    return _hmm_forward(_mul, _vecmat, _exps_ahead, _normalise, 0.0, log_b, starts, ends,
                         _every(starts.shape[0]), pi, A, np.empty(0), np.inf)
 
 
@@ -945,16 +1063,17 @@ def hmm_forward(log_b, starts, ends, pi, A):
 def hmm_forward_up(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
     """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
     :func:`hsmm_forward_up`, also for the early stop)."""
-    return _hmm_forward(_mul_up, _vecmat_up, _emit_up, 0.0, log_b, starts, ends, seqs, pi, A,
-                        lower_log_c, tol)
+    return _hmm_forward(_mul_up, _vecmat_up, _exps_ahead, _normalise_up, 0.0, log_b, starts,
+                        ends, seqs, pi, A, lower_log_c, tol)
 
 
 @njit(cache=True)
 def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
     (T, K) and the log scaled emissions (T, K)."""
-    la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _log_emit, -np.inf, log_b,
-                                     starts, ends, seqs, log_pi, log_A, np.empty(0), np.inf)
+    la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _no_exps_ahead, _log_emit_row,
+                                     -np.inf, log_b, starts, ends, seqs, log_pi, log_A,
+                                     np.empty(0), np.inf)
     probs = np.empty(la.shape)
     for t in range(la.shape[0]):  # a loop, not an array expression (compiles faster)
         for k in range(la.shape[1]):
@@ -990,8 +1109,8 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
         alpha[0, k] = log_probs[k]
         log_b[1, k] = log_b_row[k]
     small = np.zeros(3)  # log C of both rows, the (unused) bound
-    _hmm_rows(_log_mul, _log_vecmat, _log_emit, log_b, 1, 2, first, alpha, buf[4:6],
-              small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
+    _hmm_rows(_log_mul, _log_vecmat, _log_emit_row, log_b, 1, 2, first, alpha, buf[4:6],
+              small, small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
     new = np.empty(K)
     probs = np.empty(K)
     for k in range(K):  # loops, not array expressions (they compile slowly)
@@ -1003,7 +1122,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
 @njit(cache=True, fastmath=_FLAGS)
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
-    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _emit, 0.0, log_b, starts, ends,
+    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
                          _every(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
                          np.empty(0), np.inf)
 
@@ -1016,7 +1135,7 @@ def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, low
     product of its normalisers bounds the exact quantity from above. A sequence stops
     (its bound ``inf``) once its prefix likelihood exceeds that of ``lower_log_c`` (the
     scaled pass's normalisers) by more than ``2 tol`` (``tol = inf``: never)."""
-    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _emit_up, 0.0, log_b,
+    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _normalise_up, 0.0, log_b,
                          starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
 
 
@@ -1035,7 +1154,7 @@ def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, 
 def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
                   lo, hi):
     """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
-    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, scaled_b, start, end,
+    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, 1.0, scaled_b, start, end,
                           starts, ends, seqs, A, pmf, final, final_scale, lo, hi)
 
 
@@ -1046,7 +1165,7 @@ def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
     :func:`hsmm_forward_log`): state posteriors (T, K), posterior segment starts (T, K),
     log segment-start messages (T, K), duration, final-segment and transition counts."""
     gamma, lbstart, dur, cens, trans, _ = _hsmm_backward(
-        _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, lsb, ls, le, starts,
+        _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, 0.0, lsb, ls, le, starts,
         ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
     start_probs = np.zeros(gamma.shape)
     for si in range(seqs.shape[0]):
@@ -1078,9 +1197,9 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
         no_end[k] = hi[k] + 1
     probs = buf[8:10]
     small = np.zeros(3)  # log C of both rows, the (unused) bound
-    _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit, -np.inf, log_b, 1, 2,
-               first, q, lsb, buf[6:8], lend, probs, small[0:2], small[2:3], 0, log_pi, log_A,
-               log_h, log_r, no_end, hi, buf[10], buf[11])
+    _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit_row, -np.inf, log_b,
+               1, 2, first, q, lsb, small, buf[6:8], lend, probs, small[0:2], small[2:3], 0,
+               log_pi, log_A, log_h, log_r, no_end, hi, buf[10], buf[11])
     for k in range(K):
         for d in range(hi[k]):
             q[k, d] += lsb[1, k]
