@@ -1,14 +1,19 @@
 """Run the ``hsmm-study`` console script in this process (test-only): Hydra reads the real
-``sys.argv``, so the arguments go there (``monkeypatch``), as they do from a shell."""
+``sys.argv``, so the arguments go there (``monkeypatch``), as they do from a shell.
+:func:`composition_error` gives the lines the script prints for overrides that do not
+compose, from one composition (a run of the script composes twice and sets up a job)."""
 
 from __future__ import annotations
 
 import logging
 import sys
 
+import pytest
 from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import HydraException
+from omegaconf.errors import OmegaConfBaseException
 
-from hsmm_study.cli import main
+from hsmm_study.cli import error_lines, main
 
 
 def run_cli(monkeypatch, capsys, *args: str) -> tuple[int, list[str]]:
@@ -25,3 +30,13 @@ def run_cli(monkeypatch, capsys, *args: str) -> tuple[int, list[str]]:
             handler.close()  # whose streams (pytest's captured ones) close after the test
         root.handlers[:], root.level = handlers, level
     return code, capsys.readouterr().err.splitlines()
+
+
+def composition_error(*overrides: str) -> list[str]:
+    """The stderr lines of ``hsmm-study OVERRIDES`` when they do not compose: the error
+    Hydra's compose API raises for them, as the script words it (``cli.error_lines``)."""
+    from tests.runs import compose_config
+
+    with pytest.raises((HydraException, OmegaConfBaseException)) as caught:
+        compose_config(list(overrides))
+    return error_lines(caught.value)

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.sources import syntax_tree
+
 PACKAGE = Path(__file__).resolve().parents[1] / "hsmm_study"
 
 #: Floor of each top-level part of the package, lowest first. A part may import parts on
@@ -46,7 +48,7 @@ def _module_name(path: Path) -> str:
 
 def _imports(path: Path) -> list[tuple[int, str]]:
     """(line, imported module) of every import in ``path``, relative ones resolved."""
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    tree = syntax_tree(path)
     package = _module_name(path).split(".")
     if path.name != "__init__.py":
         package = package[:-1]
@@ -153,7 +155,7 @@ def test_the_checker_sees_imports_inside_functions(tmp_path):
 
 def _names_imported_from_experiments(path: Path) -> list[tuple[int, str]]:
     """(line, name) of every name a module imports from ``hsmm_study.experiments``."""
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    tree = syntax_tree(path)
     found = []
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(

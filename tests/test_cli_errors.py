@@ -19,7 +19,8 @@ from hydra.errors import MissingConfigException
 from hsmm_study import cli
 from hsmm_study.config import CONF_DIR, ModelConfig
 from hsmm_study.config_rules import describe_validation_error
-from tests.cli_runs import run_cli
+from tests.cli_runs import composition_error, run_cli
+from tests.sources import syntax_tree
 
 PACKAGE = Path(cli.__file__).resolve().parent
 #: The option groups the help lists besides the experiments (conf/config.yaml's defaults).
@@ -115,15 +116,17 @@ def test_help_imports_no_numpy_pandas_or_experiments():
     (["hydra/launcher=jobib"], r"config group hydra/launcher has no option 'jobib' "
                                r"\(did you mean joblib\?\)"),
 ])
-def test_a_bad_override_is_one_error_line_with_exit_code_2(args, pattern, monkeypatch, capsys):
-    code, err = run_cli(monkeypatch, capsys, *args)
-    assert code == 2
-    (line,) = err
+def test_a_bad_override_is_one_error_line(args, pattern):
+    """The line for each kind of bad override, from one composition; the console script's
+    path from such an error to this line and exit code 2 runs in the next tests."""
+    (line,) = composition_error(*args)
     assert line.startswith("error: ") and re.search(pattern, line), line
 
 
 def test_an_unknown_key_lists_every_key_of_its_schema(monkeypatch, capsys):
-    _, (line,) = run_cli(monkeypatch, capsys, "model.regg=1")
+    code, (line,) = run_cli(monkeypatch, capsys, "model.regg=1")
+    assert code == 2
+    assert line == composition_error("model.regg=1")[0]
     listed = line.split("valid keys under model: ")[1].split(", ")
     assert listed == sorted(f.name for f in dataclasses.fields(ModelConfig))
 
@@ -186,13 +189,13 @@ def test_an_error_without_its_facts_is_still_one_line():
     assert cli.error_lines(ValueError("first\n  second"))[0] == "error: first; second"
 
 
-def _assignments_to_sys_argv(source: str) -> list[int]:
+def _assignments_to_sys_argv(tree: ast.Module) -> list[int]:
     def is_argv(node) -> bool:
         return (isinstance(node, ast.Attribute) and node.attr == "argv"
                 and isinstance(node.value, ast.Name) and node.value.id == "sys")
 
     found = []
-    for node in ast.walk(ast.parse(source)):
+    for node in ast.walk(tree):
         targets = (node.targets if isinstance(node, ast.Assign)
                    else [node.target] if isinstance(node, ast.AugAssign | ast.AnnAssign) else [])
         found += [node.lineno for t in targets if is_argv(t)]
@@ -203,13 +206,14 @@ def _assignments_to_sys_argv(source: str) -> list[int]:
 
 
 def test_the_package_uses_public_hydra_and_never_rewrites_sys_argv():
-    assert _assignments_to_sys_argv("import sys\nsys.argv = ['x']\n") == [2]  # the check bites
+    # the check bites
+    assert _assignments_to_sys_argv(ast.parse("import sys\nsys.argv = ['x']\n")) == [2]
     bad = []
     for path in sorted(PACKAGE.rglob("*.py")):
         source = path.read_text(encoding="utf-8")
         if "hydra._internal" in source or re.search(r"sys\.argv\s*=(?!=)", source):
             bad.append(str(path))
-        bad += [f"{path}:{line}" for line in _assignments_to_sys_argv(source)]
+        bad += [f"{path}:{line}" for line in _assignments_to_sys_argv(syntax_tree(path))]
     assert not bad
 
 

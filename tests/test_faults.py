@@ -221,7 +221,8 @@ def test_git_dirty_is_null_outside_a_checkout(tmp_path):
 
 # ---- 5. config values that were accepted and ignored -------------------------------------
 
-@pytest.mark.parametrize("args, expected", [
+#: Overrides whose value a job would have ignored or crashed on, and the line it prints.
+REFUSED_VALUES = [
     (["+model.states_per_interaction.high_five=3"],
      "error: config key model.states_per_interaction names no interaction: high_five; the "
      "interactions are hand_wave, handshake, rocket_fist_bump, parachute_fist_bump"),
@@ -243,14 +244,29 @@ def test_git_dirty_is_null_outside_a_checkout(tmp_path):
     (["experiment=model_inspection", "experiment.plot_dims=[0]"],
      "error: config key experiment.plot_dims must list 2 follower dims (the ellipse plot's "
      "axes), found [0]"),
-])
-def test_a_config_value_that_would_be_ignored_or_crash_is_one_named_error(
-        args, expected, tmp_path, monkeypatch, capsys):
+]
+
+
+@pytest.mark.parametrize("args, expected", REFUSED_VALUES)
+def test_a_config_value_that_would_be_ignored_or_crash_is_one_named_error(args, expected):
+    """Refused by the check every job runs first, worded as the console script prints it;
+    the script's path from there (exit code 2, one line, no results) is the next test."""
+    from hsmm_study.config_rules import validate_config
+    from tests.runs import compose_config
+
+    with pytest.raises(ValueError) as caught:
+        validate_config(compose_config(args))
+    assert cli._problem_line(caught.value) == expected
+
+
+def test_a_refused_config_value_exits_2_with_its_line_and_writes_no_results(
+        tmp_path, monkeypatch, capsys):
     folder = tmp_path / "run"
-    code, err = run_cli(monkeypatch, capsys, *args, f"hydra.run.dir={folder}")
-    assert code == 2
-    assert _one_error(err) == expected
-    assert not (folder / R.RESULTS_FILE).exists()
+    for args, expected in (REFUSED_VALUES[0], REFUSED_VALUES[-1]):
+        code, err = run_cli(monkeypatch, capsys, *args, f"hydra.run.dir={folder}")
+        assert code == 2
+        assert _one_error(err) == expected
+        assert not (folder / R.RESULTS_FILE).exists()
 
 
 def test_an_override_that_does_not_parse_is_one_error_naming_it(monkeypatch, capsys):

@@ -8,7 +8,7 @@ from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
 from hsmm_study.config import EXPERIMENT_SCHEMAS
-from tests.cli_runs import run_cli
+from tests.cli_runs import composition_error
 from tests.experiments.conftest import compose_config
 
 
@@ -42,20 +42,21 @@ def test_a_wrong_type_fails_at_composition():
     assert isinstance(info.value.__cause__, ValidationError)
 
 
-def _error(monkeypatch, capsys, *overrides) -> str:
-    """The one error line of ``hsmm-study OVERRIDES`` (exit code 2)."""
-    code, err = run_cli(monkeypatch, capsys, *overrides)
-    assert code == 2 and len(err) == 1, err
+def _error(*overrides) -> str:
+    """The one error line of ``hsmm-study OVERRIDES`` that do not compose (the console
+    script's path from it to stderr and exit code 2: tests/test_cli_errors.py)."""
+    err = composition_error(*overrides)
+    assert len(err) == 1, err
     return err[0]
 
 
-def test_a_misspelt_key_is_one_line_naming_the_valid_keys(monkeypatch, capsys):
-    message = _error(monkeypatch, capsys, "experiment=model_comparison", "experiment.batchsize=3")
+def test_a_misspelt_key_is_one_line_naming_the_valid_keys():
+    message = _error("experiment=model_comparison", "experiment.batchsize=3")
     assert "experiment.batchsize" in message
     for key in ("batch_size", "approaches", "alpha"):
         assert key in message
     assert re.search("valid keys at the top level: .*repeats",
-                     _error(monkeypatch, capsys, "repeat=5"))
+                     _error("repeat=5"))
 
 
 def test_each_group_choice_has_its_own_keys():
@@ -69,19 +70,19 @@ def test_each_group_choice_has_its_own_keys():
         compose_config(["experiment=noise_test", "experiment.regs=[0.1]"])
 
 
-def test_keys_whose_default_is_missing_can_be_set(monkeypatch, capsys):
+def test_keys_whose_default_is_missing_can_be_set():
     # dataset=tidy leaves path, leader and rate_hz MISSING (???) until the user sets them.
     cfg = compose_config(["dataset=tidy", "dataset.path=x.csv", "dataset.leader=[a,b]",
                           "dataset.follower=[]", "dataset.rate_hz=30"])
     assert (cfg.dataset.path, cfg.dataset.rate_hz) == ("x.csv", 30)
     assert re.search("valid keys under dataset: .*path",
-                     _error(monkeypatch, capsys, "dataset=tidy", "dataset.pth=x.csv"))
+                     _error("dataset=tidy", "dataset.pth=x.csv"))
 
 
-def test_a_key_under_an_empty_mapping_explains_how_to_add_it(monkeypatch, capsys):
+def test_a_key_under_an_empty_mapping_explains_how_to_add_it():
     # study.scales is an empty dict: a key under it is added with + (docs/study.md).
     assert re.search(r"empty mapping.*'\+study\.scales\.social=\.\.\.'.*'\+\+study\.scales=",
-                     _error(monkeypatch, capsys, "experiment=study_analysis",
+                     _error("experiment=study_analysis",
                             "study.scales.social=[fun]"))
     cfg = compose_config(["experiment=study_analysis", "+study.scales.social=[fun]"])
     assert dict(cfg.study.scales) == {"social": ["fun"]}
@@ -147,9 +148,10 @@ def test_the_report_runs_use_two_cpus_here_and_their_allocation_under_slurm(name
     """The report's repeated runs set n_jobs 2 for this 2-core machine, but a Slurm job
     (SLURM_CPUS_PER_TASK) gets its allocation, not 2."""
     monkeypatch.delenv("SLURM_CPUS_PER_TASK", raising=False)
-    assert compose_config([f"experiment=report/{name}"]).n_jobs == 2
-    monkeypatch.setenv("SLURM_CPUS_PER_TASK", "6")
-    assert compose_config([f"experiment=report/{name}"]).n_jobs == 6
+    cfg = compose_config([f"experiment=report/{name}"])
+    assert cfg.n_jobs == 2
+    monkeypatch.setenv("SLURM_CPUS_PER_TASK", "6")  # oc.env reads it when n_jobs is read
+    assert cfg.n_jobs == 6
 
 
 def test_enum_fields_compose_override_and_convert_like_their_strings():
