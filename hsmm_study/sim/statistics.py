@@ -94,6 +94,17 @@ def _paired(a: np.ndarray, b: np.ndarray) -> dict:
     return out
 
 
+def holm(p_values) -> np.ndarray:
+    """Holm's step-down adjustment of ``p_values`` (1-d, finite), in their order: bitwise
+    statsmodels' ``multipletests(p, method="holm")[1]``, without the ``gc.collect()`` that
+    it runs on every call."""
+    p = np.asarray(p_values, dtype=float)
+    order = np.argsort(p)
+    adjusted = np.empty_like(p)
+    adjusted[order] = np.minimum(np.maximum.accumulate(p[order] * np.arange(p.size, 0, -1)), 1)
+    return adjusted
+
+
 def placement_tests(results: pd.DataFrame, metrics=TEST_METRICS, pairs=PAIRS,
                     alpha: float = 0.05) -> pd.DataFrame:
     """Which controller wins where: per placement, scope (each interaction, and the contact
@@ -103,8 +114,6 @@ def placement_tests(results: pd.DataFrame, metrics=TEST_METRICS, pairs=PAIRS,
     scope, metric and pair. ``winner`` is the better controller (lower is better except
     for :data:`~hsmm_study.sim.metrics.HIGHER_IS_BETTER`) when the t-test's ``p_holm`` is
     below ``alpha``, else ``none``."""
-    from statsmodels.stats.multitest import multipletests  # lazily: slow to import
-
     keys = _placement_keys(results)
     rows = []
     data = results[results["metric"].isin(metrics)]
@@ -137,7 +146,7 @@ def placement_tests(results: pd.DataFrame, metrics=TEST_METRICS, pairs=PAIRS,
         p = table.loc[index, "p_val"]
         ok = p.notna()
         if ok.any():
-            table.loc[p[ok].index, "p_holm"] = multipletests(p[ok], method="holm")[1]
+            table.loc[p[ok].index, "p_holm"] = holm(p[ok].to_numpy())
     higher = table["metric"].map(lambda m: HIGHER_IS_BETTER.get(m, False))
     a_better = np.where(higher, table["mean_diff"] > 0, table["mean_diff"] < 0)
     significant = table["p_holm"] < alpha

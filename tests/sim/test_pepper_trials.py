@@ -163,6 +163,23 @@ def test_paired_tests_pick_the_winner():
     assert row["winner"] == "hsmm_ik"
 
 
+def test_holm_is_statsmodels_holm_bitwise(monkeypatch):
+    import gc
+
+    from statsmodels.stats.multitest import multipletests
+
+    monkeypatch.setattr(gc, "collect", lambda generation=2: 0)  # its Holm collects each call
+
+    rng = np.random.default_rng(3)
+    cases = [np.array([0.01]), np.array([0.04, 0.04, 0.2, 0.04]), np.array([0.3, 0.9, 0.6]),
+             *(rng.uniform(0, 1, n) ** 3 for n in (2, 5, 17, 64)),
+             rng.choice([1e-4, 0.02, 0.5], size=30)]
+    for p in cases:
+        expected = multipletests(p, method="holm")[1]
+        assert np.array_equal(sim_statistics.holm(p), expected), p
+        assert np.array_equal(sim_statistics.holm(list(p)), expected)
+
+
 def test_the_hand_wave_gets_no_contact_metrics(tmp_path):
     cfg = _cfg(figures=False, height_offsets=[0.0], controllers=["hard_coded"])
     cfg.dataset.interactions = ["hand_wave"]
