@@ -5,6 +5,8 @@ hundreds of frames. The scaled pass alone loses paths on each of them (a test ch
 that), so these results come from the certificates and the log-space fallback; they must
 match the oracle to 1e-9 (log-likelihoods to 1e-12 relative)."""
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -61,13 +63,19 @@ CASE_PARAMS = [pytest.param(name, marks=pytest.mark.slow) if name == "long_durat
                for name in sorted(CASES)]
 
 
-@pytest.mark.parametrize("censor", [True, False])
-@pytest.mark.parametrize("case", CASE_PARAMS)
-def test_extremes_match_the_log_space_oracle(case, censor):
+@functools.cache
+def _case(case: str, censor: bool):
+    """The case's params, log-emissions and oracle (computed once: the tests below share it)."""
     params, X = CASES[case](np.random.default_rng(0))
     log_b = inf.log_emission(params, X)
     starts, ends = inf.sequence_bounds(None, log_b.shape[0])
-    ll, gamma, dur, fin, trans = hsmm_oracle(params, log_b, starts, ends, censor)
+    return params, log_b, hsmm_oracle(params, log_b, starts, ends, censor)
+
+
+@pytest.mark.parametrize("censor", [True, False])
+@pytest.mark.parametrize("case", CASE_PARAMS)
+def test_extremes_match_the_log_space_oracle(case, censor):
+    params, log_b, (ll, gamma, dur, fin, trans) = _case(case, censor)
     assert np.all(np.isfinite(ll))
     np.testing.assert_allclose(inf.score(params, log_b, censor_final_segment=censor), ll[0],
                                rtol=1e-12)
@@ -81,9 +89,10 @@ def test_extremes_match_the_log_space_oracle(case, censor):
     np.testing.assert_allclose(post.transition_counts, trans, rtol=0, atol=1e-9)
     if censor:  # the filter: every prefix likelihood, and the online steps
         filt = inf.filter_states(params, log_b)
-        for t in (log_b.shape[0] // 3, log_b.shape[0] - 1):
-            prefix = hsmm_oracle(params, log_b[: t + 1], [0], [t + 1])[0][0]
-            np.testing.assert_allclose(filt.log_likelihood[t], prefix, rtol=1e-12)
+        t = log_b.shape[0] // 3
+        prefix = hsmm_oracle(params, log_b[: t + 1], [0], [t + 1])[0][0]
+        np.testing.assert_allclose(filt.log_likelihood[t], prefix, rtol=1e-12)
+        np.testing.assert_allclose(filt.log_likelihood[-1], ll[0], rtol=1e-12)  # the whole
         state = inf.filter_init(params)
         for row in log_b:
             state, probs, _ = inf.filter_step(params, state, row)
@@ -95,13 +104,12 @@ def test_extremes_match_the_log_space_oracle(case, censor):
 def test_the_extremes_defeat_the_scaled_pass_alone(case):
     # the premise: the scaled forward alone is not exact on these cases (its
     # log-likelihood is below the oracle's), so the test above checks the exact paths
-    params, X = CASES[case](np.random.default_rng(0))
-    log_b = inf.log_emission(params, X)
+    params, log_b, oracle = _case(case, True)
     starts, ends = inf.sequence_bounds(None, log_b.shape[0])
     fwd = exactness.hsmm_scaled_forward(log_b, starts, ends, params.initial_probs,
                                         np.ascontiguousarray(params.transition_matrix),
                                         exactness.duration_constants(params.duration_logpmf),
                                         True)
-    ll = hsmm_oracle(params, log_b, starts, ends)[0][0]
+    ll = oracle[0][0]
     assert fwd.risky[0]
     assert not fwd.log_c.sum() >= ll - 1e-6, (fwd.log_c.sum(), ll)

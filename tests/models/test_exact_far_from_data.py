@@ -61,8 +61,11 @@ def check_against_enumeration(params, log_b, lengths, censor_final_segment=True)
         filt = inf.filter_states(params, seg)
         state = inf.filter_init(params)
         for t in range(seg.shape[0]):
-            prefix = (enumerate_hsmm(params, seg[: t + 1]) if hsmm
-                      else enumerate_hmm(params, seg[: t + 1]))
+            if t == seg.shape[0] - 1 and (censor_final_segment or not hsmm):
+                prefix = ref  # the censored enumeration of the whole sequence, done above
+            else:
+                prefix = (enumerate_hsmm(params, seg[: t + 1]) if hsmm
+                          else enumerate_hmm(params, seg[: t + 1]))
             state, probs, _ = inf.filter_step(params, state, seg[t])
             np.testing.assert_allclose(filt.log_likelihood[t], prefix[0], rtol=0, atol=ATOL)
             np.testing.assert_allclose(filt.state_probs[t], prefix[1][-1], rtol=0, atol=ATOL)
