@@ -132,8 +132,8 @@ def test_a_slurm_job_runs_its_repeats_on_the_cpus_allocated_to_it(monkeypatch):
     command line still win; validated as an int."""
     from hsmm_study.config_rules import validate_config
 
+    # outside a Slurm job noise_test's n_jobs is 1: the first test
     cpus = compose_config(["hydra/launcher=slurm"], with_hydra=True).hydra.launcher.cpus_per_task
-    assert compose_config(["experiment=noise_test"]).n_jobs == 1
     monkeypatch.setenv("SLURM_CPUS_PER_TASK", str(cpus))
     cfg = compose_config(["experiment=noise_test", "hydra/launcher=slurm"])
     assert cfg.n_jobs == cpus and isinstance(cfg.n_jobs, int)
