@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import errno
+import gc
 import logging
 import os
 import re
@@ -468,6 +469,7 @@ def main(argv: list[str] | None = None) -> int:
     Hydra reads ``sys.argv`` itself, so an ``argv`` other than ``sys.argv[1:]`` may only
     name a subcommand or ``--help`` (``ValueError`` otherwise).
     """
+    gc.freeze()  # the start-up's objects: the cyclic collector's full passes skip them
     try:
         return _main(sys.argv[1:] if argv is None else list(argv))
     except KeyboardInterrupt:

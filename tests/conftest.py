@@ -1,6 +1,7 @@
-"""Shared test fixtures: headless plotting, one BLAS thread, a bytecode cache, and the
-shared real data."""
+"""Shared test fixtures: headless plotting, one BLAS thread, a bytecode cache, a cheaper
+cyclic garbage collector, and the shared real data."""
 
+import gc
 import os
 import sys
 
@@ -31,6 +32,22 @@ def shared_path(*parts: str) -> Path:
     if not path.exists():
         pytest.skip(f"real data not found at {path} (expected ../shared/data beside the repo)")
     return path
+
+
+#: Young-generation threshold of the test session's collector (CPython's default is 700).
+GC_YOUNG_THRESHOLD = 20_000
+
+
+def pytest_collection_finish(session):
+    """Freeze what collection imported (numba, scipy, sklearn, matplotlib, Hydra: about
+    270 000 objects) out of the cyclic collector's reach and collect the young generation
+    less often. numba's compiler makes many short-lived cycles, and every full collection
+    walked the whole heap: in a fresh clone 45 full collections took 11.7 s of the fast
+    set's 72 s CPU (`docs/DEVELOPING.md`). The tests see the same objects; only when
+    cyclic garbage is found changes."""
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(GC_YOUNG_THRESHOLD, *gc.get_threshold()[1:])
 
 
 def pytest_configure(config):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import gc
 import os
 import re
 import shutil
@@ -82,6 +83,18 @@ def test_help_reads_the_conf_folder_and_hides_schemas(monkeypatch, capsys, tmp_p
     text = _help(monkeypatch, capsys)
     assert "toy_experiment" in text and "toy_dataset" in text
     assert "schema" not in text
+
+
+def test_main_freezes_the_start_up_objects(monkeypatch, capsys):
+    """The console script moves what start-up made out of the cyclic collector's full
+    passes (``gc.freeze``; this session's conftest froze its own objects already)."""
+    gc.unfreeze()
+    try:
+        assert gc.get_freeze_count() == 0
+        _help(monkeypatch, capsys)
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.freeze()
 
 
 def test_help_imports_no_numpy_pandas_or_experiments():
