@@ -16,8 +16,14 @@ its CPU time minus the CPU time spent inside the repeats (numba's cache warm); w
 ``--parts`` also where it goes (start-up, CLI and Hydra, job set-up, the run's own work,
 figures, the end; and the cyclic garbage collector's share of them).
 
+``--single R``: the ``single_model`` fit (one HSMM with the states of all interactions) of
+each of the first R repeats of the report's model comparison: CPU seconds, iterations and
+CPU ms per iteration in each max_duration phase (``monitor_.max_durations``), and the
+share of the two E-step kernels.
+
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py [--measure 100]
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py --overhead [--parts]
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_experiments.py --single 10
 """
 
 from __future__ import annotations
@@ -199,6 +205,74 @@ def distinct_tasks(planned, cfg, n_repeats: int, args: tuple) -> tuple[Counter, 
     return Counter(key[0] for key in distinct), sum(map(len, keys))
 
 
+def single_model_phases(cfg, obs, n_repeats: int) -> list[str]:
+    """One line per distinct ``single_model`` fit of the first ``n_repeats`` repeats: its CPU
+    seconds, the share of the two E-step kernels, and per max_duration phase the
+    max_duration, iterations and CPU ms per iteration (each E-step timed with the M-step
+    before it); then the totals."""
+    from hsmm_study.interaction.fitting import model_kwargs
+    from hsmm_study.models import _kernels
+    from hsmm_study.models.hsmm import GaussianHSMM
+
+    n_states = model_comparison._single_model_states(cfg, obs.interactions)
+    kwargs = model_kwargs(cfg.model, feature_variance=obs.feature_variance)
+    lines, seen, totals = [], set(), Counter()
+    steps, kernel_cpu = [], [0.0]
+    cpu = time.process_time
+
+    def timed(function, into):
+        def call(*args, **kw):
+            start = cpu()
+            try:
+                return function(*args, **kw)
+            finally:
+                into(cpu() - start)
+        return call
+
+    saved = {name: getattr(_kernels, name) for name in ("hsmm_forward", "hsmm_backward")}
+    for name, function in saved.items():
+        setattr(_kernels, name, timed(function, lambda s: kernel_cpu.__setitem__(0, kernel_cpu[0] + s)))
+    e_step = GaussianHSMM._e_step
+    GaussianHSMM._e_step = lambda self, *a: (steps.append(cpu()), e_step(self, *a))[1]
+    try:
+        with threadpool_limits(limits=1):
+            for repeat, seed in enumerate(runner.repeat_seeds(int(cfg.seed), n_repeats)):
+                key = model_comparison._plan(repeat, np.random.default_rng(seed), cfg, obs,
+                                             obs, ["single_model"])[1][0]
+                if key in seen:
+                    continue
+                seen.add(key)
+                train = model_comparison._train(obs, None, key[2])
+                steps.clear()
+                kernel_cpu[0] = 0.0
+                start = cpu()
+                model = GaussianHSMM(n_states, max_duration=None,
+                                     duration_model=str(cfg.model.duration_model),
+                                     censor_final_segment=bool(cfg.model.censor_final_segment),
+                                     random_state=0, **kwargs)
+                model.fit(np.concatenate(train), [len(s) for s in train])
+                total = cpu() - start
+                monitor = model.monitor_
+                ticks = np.diff([start, *steps[1:], start + total])
+                bounds = (0, *monitor.growth_iterations, monitor.n_iter)
+                phases = [f"{d}: {b - a} x {1e3 * ticks[a:b].mean():.1f}"
+                          for d, a, b in zip(monitor.max_durations, bounds, bounds[1:])]
+                totals.update(fits=1, seconds=total, iterations=monitor.n_iter,
+                              first_phase=bounds[1], kernels=kernel_cpu[0])
+                lines.append(f"repeat {repeat:3d}: {total:6.2f} s, {monitor.n_iter:3d} iterations, "
+                             f"kernels {kernel_cpu[0] / total:4.0%}; max_duration: iterations x "
+                             f"ms/iteration  " + ", ".join(phases))
+    finally:
+        GaussianHSMM._e_step = e_step
+        for name, function in saved.items():
+            setattr(_kernels, name, function)
+    n = totals["fits"]
+    lines.append(f"{n} distinct fits (K={n_states}): mean {totals['seconds'] / n:.2f} s CPU, "
+                 f"{totals['iterations'] / n:.1f} iterations ({totals['first_phase'] / n:.1f} "
+                 f"in the first phase), E-step kernels {totals['kernels'] / totals['seconds']:.0%}")
+    return lines
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3, help="timed runs per row (median)")
@@ -211,6 +285,8 @@ def main(argv=None) -> int:
                         help="only the fixed overhead (CPU outside the repeats) per experiment")
     parser.add_argument("--parts", action="store_true",
                         help="with --overhead: where each experiment's overhead goes")
+    parser.add_argument("--single", type=int, default=0,
+                        help="only the single_model fits of the first R repeats, by phase")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     if not (NUISI / "traj_data.npz").is_file():
@@ -219,6 +295,11 @@ def main(argv=None) -> int:
     if args.overhead:
         print_rows("fixed overhead of each experiment in a fresh process (report config, "
                    "2 repeats, 1 process)", overhead_rows(OVERHEAD_EXPERIMENTS, args.parts))
+        return 0
+    if args.single:
+        cfg = report_config("model_comparison", args.single, 1)
+        print("\n".join(single_model_phases(cfg, loading.load_observations(cfg, velocity=True)[1],
+                                             args.single)))
         return 0
     approaches = list(APPROACHES)
     cfg = report_config("model_comparison", 1, 1)
