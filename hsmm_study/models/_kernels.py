@@ -46,6 +46,8 @@ change of the wrapper's own file only, so an inlined function elsewhere could le
 compiled kernel behind.
 """
 
+import platform
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
@@ -79,6 +81,51 @@ def _borrowed(typingctx, arr):
         return ary._getvalue()
 
     return arr(arr), codegen
+
+
+#: MXCSR's flush-to-zero (bit 15) and denormals-are-zero (bit 6) bits (x86 only)
+_FTZ_DAZ = 0x8040
+_X86 = platform.machine().lower() in ("x86_64", "amd64", "i386", "i686", "x86")
+
+
+def _mxcsr_call(builder, name, slot):
+    fnty = ir.FunctionType(ir.VoidType(), [ir.IntType(8).as_pointer()])
+    function = cgutils.get_or_insert_function(builder.module, fnty, name)
+    builder.call(function, [builder.bitcast(slot, ir.IntType(8).as_pointer())])
+
+
+@intrinsic
+def _flush_subnormals(typingctx):
+    """Set flush-to-zero and denormals-are-zero in this thread's MXCSR (x86; elsewhere a
+    no-op) and return the previous MXCSR for :func:`_restore_subnormals`. A product below
+    the smallest normal double then becomes 0, which the certificates of ``exactness``
+    already allow for (each product loses less than 2.2e-308 by underflow); subnormal
+    arithmetic costs this core tens of cycles per operation, and in the 19-state single
+    model up to a few percent of the cells are subnormal."""
+    def codegen(context, builder, signature, args):
+        if not _X86:
+            return ir.Constant(ir.IntType(32), 0)
+        slot = cgutils.alloca_once(builder, ir.IntType(32))
+        _mxcsr_call(builder, "llvm.x86.sse.stmxcsr", slot)
+        old = builder.load(slot)
+        builder.store(builder.or_(old, ir.Constant(ir.IntType(32), _FTZ_DAZ)), slot)
+        _mxcsr_call(builder, "llvm.x86.sse.ldmxcsr", slot)
+        return old
+
+    return types.uint32(), codegen
+
+
+@intrinsic
+def _restore_subnormals(typingctx, old):
+    """Load ``old`` (from :func:`_flush_subnormals`) back into MXCSR (x86; elsewhere a no-op)."""
+    def codegen(context, builder, signature, args):
+        if _X86:
+            slot = cgutils.alloca_once(builder, ir.IntType(32))
+            builder.store(args[0], slot)
+            _mxcsr_call(builder, "llvm.x86.sse.ldmxcsr", slot)
+        return context.get_dummy_value()
+
+    return types.void(types.uint32), codegen
 
 
 # -- the scaled arithmetic (inlined: it takes the flags of the wrapper it is compiled in) ---
@@ -1121,10 +1168,14 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
 
 @njit(cache=True, fastmath=_FLAGS)
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
-    """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
-    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
-                         _every(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
-                         np.empty(0), np.inf)
+    """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence), with
+    subnormal results flushed to zero (:func:`_flush_subnormals`)."""
+    mxcsr = _flush_subnormals()
+    out = _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
+                        _every(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
+                        np.empty(0), np.inf)
+    _restore_subnormals(mxcsr)
+    return out
 
 
 @njit(cache=True, fastmath=_FLAGS)
@@ -1153,9 +1204,13 @@ def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, 
 @njit(cache=True, fastmath=_FLAGS)
 def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
                   lo, hi):
-    """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
-    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, 1.0, scaled_b, start, end,
-                          starts, ends, seqs, A, pmf, final, final_scale, lo, hi)
+    """Scaled explicit-duration backward (:func:`_hsmm_backward`), with subnormal results
+    flushed to zero (:func:`_flush_subnormals`)."""
+    mxcsr = _flush_subnormals()
+    out = _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, 1.0, scaled_b, start, end,
+                         starts, ends, seqs, A, pmf, final, final_scale, lo, hi)
+    _restore_subnormals(mxcsr)
+    return out
 
 
 @njit(cache=True)
