@@ -479,10 +479,71 @@ def bench_nuisi_em_sections(repeats=3):
     return rows
 
 
+def _single_model_kernel_args(n_per_interaction=6):
+    """The model comparison's 19-state single model, fitted on the first
+    ``n_per_interaction`` training demos of each NuiSI interaction: its scaled forward's
+    arguments, the backward's after them, and ``(starts, ends, hi)``; ``None`` without
+    ``../shared/data``."""
+    sets = _nuisi_training_sets()
+    if not sets:
+        return None
+    sequences = [s for _, seqs, _, _ in sets for s in seqs[:n_per_interaction]]
+    n_states = sum(k for _, _, k, _ in sets)
+    X, lengths = np.vstack(sequences), np.array([len(s) for s in sequences])
+    p = GaussianHSMM(n_states, **sets[0][3]).fit(X, lengths).params_
+    starts, ends = inference.sequence_bounds(lengths, X.shape[0])
+    dc = exactness.duration_constants(p.duration_logpmf)
+    A = exactness.read_only(p.transition_matrix)
+    fwd = (inference.log_emission(p, X), starts, ends, exactness.read_only(p.initial_probs), A,
+           dc.hazard, dc.continuation, dc.lo, dc.hi)
+    bwd = (starts, ends, np.arange(starts.size), A, np.ascontiguousarray(np.exp(dc.logpmf)),
+           np.ascontiguousarray(np.exp(dc.log_survival)), np.ones(starts.size), dc.lo, dc.hi)
+    return fwd, bwd, (starts, ends, dc.hi)
+
+
+def bench_single_model_rows(repeats=5):
+    """The 19-state single model of the model comparison (:func:`_single_model_kernel_args`):
+    CPU ns per row of the scaled HSMM forward and backward at its fitted parameters, and
+    with every support cut to duration 1 (the same emissions, normalisers and K x K
+    transition work per row, no duration cells beyond the first), and its reachable
+    (state, duration) cells per row."""
+    from hsmm_study.models import _kernels
+
+    problem = _single_model_kernel_args()
+    if problem is None:
+        return []
+    fwd, bwd, (starts, ends, hi) = problem
+    log_b = fwd[0]
+    T, K = log_b.shape
+    D = fwd[5].shape[1]
+    first = np.zeros((K, D))
+    first[:, 0] = 1.0
+    one = np.ones(K, dtype=fwd[7].dtype)
+    cut_fwd = (*fwd[:5], exactness.read_only(first), exactness.read_only(np.zeros((K, D))),
+               one, one)
+    cut_bwd = (*bwd[:4], np.ascontiguousarray(first), np.ascontiguousarray(first), bwd[6], one,
+               one)
+    rows = []
+    for label, f_args, b_args in (("fitted supports", fwd, bwd),
+                                  ("supports cut to d = 1", cut_fwd, cut_bwd)):
+        out = _kernels.hsmm_forward(*f_args)
+        b_all = (exactness.read_only(out[2]), exactness.read_only(out[3]),
+                 exactness.read_only(out[4]), *b_args)
+        for name, call in (("forward", partial(_kernels.hsmm_forward, *f_args)),
+                           ("backward", partial(_kernels.hsmm_backward, *b_all))):
+            rows.append((f"single model (K={K}) scaled {name}, {label}", f"T={T}",
+                         1e9 * _best_cpu_time(call, repeats) / T, "ns/row"))
+    cells = sum(np.minimum(hi[None, :], np.arange(1, t1 - t0 + 1)[:, None]).sum()
+                for t0, t1 in zip(starts, ends, strict=True))
+    rows.append((f"single model (K={K}) reachable cells per row (forward)", f"T={T}",
+                 cells / T, "cells"))
+    return rows
+
+
 #: the benchmarks :func:`main` runs, in order (append a ``bench_*`` function to add rows)
 BENCHMARKS = [bench_hmm_fit, bench_hsmm_fit, bench_hmmlearn_fit, bench_hsmm_vs_hmmlearn_scaling,
               bench_filter_step, bench_hsmm_memory, bench_streaming_step, bench_exact_fallback,
-              bench_nuisi_vs_hmmlearn, bench_nuisi_em_sections]
+              bench_nuisi_vs_hmmlearn, bench_nuisi_em_sections, bench_single_model_rows]
 
 
 def main(argv=None):
