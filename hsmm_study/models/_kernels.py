@@ -101,7 +101,7 @@ def _flush_subnormals(typingctx):
     the smallest normal double then becomes 0, which the certificates of ``exactness``
     already allow for (each product loses less than 2.2e-308 by underflow); subnormal
     arithmetic costs this core tens of cycles per operation, and in the 19-state single
-    model up to a few percent of the cells are subnormal."""
+    model of the model comparison up to 1.4 % of the segment-end masses are subnormal."""
     def codegen(context, builder, signature, args):
         if not _X86:
             return ir.Constant(ir.IntType(32), 0)
