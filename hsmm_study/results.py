@@ -465,25 +465,48 @@ def _locked_message(folder: Path, lock: Path) -> str:
             "wait for it to finish or run into another folder (hydra.run.dir=...)")
 
 
+def _create_lock(lock: Path, holder: dict) -> None:
+    """Create ``lock`` holding ``holder`` in one step: the record is written to a private
+    file first and hard-linked into place (``FileExistsError`` when ``lock`` exists), so
+    a lock never exists without its holder; where the file system has no hard links, the
+    lock is created empty with ``O_EXCL`` and written next."""
+    text = json.dumps(holder) + "\n"
+    fd, tmp = tempfile.mkstemp(prefix=f"{lock.name}.", suffix=".tmp", dir=lock.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.chmod(tmp, _file_mode())
+        try:
+            os.link(tmp, lock)
+            return
+        except FileExistsError:
+            raise
+        except OSError:  # no hard links here (some network or FAT file systems)
+            pass
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+    fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, _file_mode())
+    with os.fdopen(fd, "w", encoding="utf-8") as handle:
+        handle.write(text)
+
+
 @contextmanager
 def run_lock(folder: Path) -> Iterator[Path]:
-    """Hold ``folder``'s lock (:data:`LOCK_FILE`, created with ``O_EXCL`` and holding this
-    process's pid, host and start time) while the block runs; removed after it, also on
+    """Hold ``folder``'s lock (:data:`LOCK_FILE`, created holding this process's pid, host
+    and start time, :func:`_create_lock`) while the block runs; removed after it, also on
     an error or Ctrl-C. :class:`RunFolderLocked` naming the folder and the holder when
     another run holds it; a lock whose holder is a dead process on this host is reported
     as stale, with how to clear it (it is never taken over silently)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     lock = folder / LOCK_FILE
-    try:
-        fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, _file_mode())
-    except FileExistsError:
-        raise RunFolderLocked(_locked_message(folder, lock)) from None
     holder = {"pid": os.getpid(), "host": socket.gethostname(),
               "since": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(json.dumps(holder) + "\n")
+        _create_lock(lock, holder)
+    except FileExistsError:
+        raise RunFolderLocked(_locked_message(folder, lock)) from None
+    try:
         yield lock
     finally:
         lock.unlink(missing_ok=True)

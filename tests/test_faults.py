@@ -98,6 +98,48 @@ def test_a_run_into_a_folder_another_process_writes_exits_2_naming_folder_and_ho
     assert not (folder / R.LOCK_FILE).exists()  # the holder released it
 
 
+def test_a_second_run_never_finds_the_lock_without_its_holder(tmp_path, monkeypatch):
+    """While the first run writes its holder record, a second run trying the folder is
+    either refused naming that holder or finds no lock at all, never an empty lock (two
+    runs started together into one folder got "names no holder" where the lock was
+    created first and written next)."""
+    folder = tmp_path / "run"
+    real_fdopen, seen = os.fdopen, []
+
+    class SecondRunWhileWriting:
+        def __init__(self, handle):
+            self.handle = handle
+
+        def __enter__(self):
+            self.handle.__enter__()
+            return self
+
+        def __exit__(self, *exc):
+            return self.handle.__exit__(*exc)
+
+        def write(self, text):
+            if not seen:
+                seen.append("tried")
+                try:
+                    with R.run_lock(folder):
+                        seen.append("took the free folder")
+                except R.RunFolderLocked as refused:
+                    seen.append(str(refused))
+            return self.handle.write(text)
+
+    def fdopen(fd, *args, **kwargs):
+        handle = real_fdopen(fd, *args, **kwargs)
+        return SecondRunWhileWriting(handle) if "w" in args[:1] else handle
+
+    monkeypatch.setattr(R.os, "fdopen", fdopen)
+    with R.run_lock(folder) as lock:
+        assert R.lock_holder(lock)["pid"] == os.getpid()
+    monkeypatch.undo()
+    assert len(seen) == 2 and "names no holder" not in seen[1], seen
+    assert not (folder / R.LOCK_FILE).exists()
+    assert not [p.name for p in folder.iterdir()]  # no lock, no temporary record left
+
+
 @pytest.mark.slow  # fast set under 60 s CPU cold (issue 19); runs in the full suite
 def test_a_stale_lock_is_reported_with_how_to_clear_it(tmp_path, monkeypatch, capsys):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
