@@ -231,7 +231,8 @@ def single_model_phases(cfg, obs, n_repeats: int) -> list[str]:
 
     saved = {name: getattr(_kernels, name) for name in ("hsmm_forward", "hsmm_backward")}
     for name, function in saved.items():
-        setattr(_kernels, name, timed(function, lambda s: kernel_cpu.__setitem__(0, kernel_cpu[0] + s)))
+        setattr(_kernels, name,
+                timed(function, lambda s: kernel_cpu.__setitem__(0, kernel_cpu[0] + s)))
     e_step = GaussianHSMM._e_step
     GaussianHSMM._e_step = lambda self, *a: (steps.append(cpu()), e_step(self, *a))[1]
     try:
@@ -256,7 +257,8 @@ def single_model_phases(cfg, obs, n_repeats: int) -> list[str]:
                 ticks = np.diff([start, *steps[1:], start + total])
                 bounds = (0, *monitor.growth_iterations, monitor.n_iter)
                 phases = [f"{d}: {b - a} x {1e3 * ticks[a:b].mean():.1f}"
-                          for d, a, b in zip(monitor.max_durations, bounds, bounds[1:])]
+                          for d, a, b in zip(monitor.max_durations, bounds[:-1], bounds[1:],
+                                             strict=True)]
                 totals.update(fits=1, seconds=total, iterations=monitor.n_iter,
                               first_phase=bounds[1], kernels=kernel_cpu[0])
                 lines.append(f"repeat {repeat:3d}: {total:6.2f} s, {monitor.n_iter:3d} iterations, "

@@ -10,7 +10,7 @@ wrappers:
 - scaled (``hmm_forward``, ``hsmm_backward``, ...): probabilities with per-step normaliser
   ``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
   is shared by the forward and backward passes. Fast; the HSMM wrappers let LLVM
-  vectorise the (state, duration) reductions (``_FLAGS``; the inlined arithmetic takes
+  vectorise the (state, duration) reductions (``REASSOC_FLAGS``; the inlined arithmetic takes
   the flags of the wrapper it is compiled in).
 - upper bound (``*_forward_up``): the scaled arithmetic with every product of nonzero
   factors that underflows raised to the smallest normal double, so that its results bound
@@ -58,8 +58,9 @@ _TINY = np.finfo(np.float64).tiny  # the smallest normal double
 #: log-sum-exp skips the terms more than this below its largest (each below 2e-22 of the
 #: sum: up to 10^4 of them move it by less than 2e-18 relative, within its rounding)
 _EXP_ZERO = -50.0
-# reassociation lets numba vectorise the (state, duration) reductions; no inf/NaN flags
-_FLAGS = {"nsz", "arcp", "contract", "reassoc"}
+#: fastmath flags of the kernels whose reductions numba should vectorise (reassociation; no
+#: inf/NaN flags), also used by em._moment_sums
+REASSOC_FLAGS = {"nsz", "arcp", "contract", "reassoc"}
 
 
 @intrinsic
@@ -443,7 +444,7 @@ def _vexp(x):
     reduction by ``n = rint(x / ln 2)``, the degree-13 Taylor polynomial on ``|r| <= 0.35``
     (remainder below 1e-17; Estrin's scheme), and ``2^n`` added to the exponent bits. The
     low part of ``n ln 2`` enters as a factor, not as a second subtraction, so that
-    reassociation (``_FLAGS``) cannot merge it into a rounded ``n ln 2``."""
+    reassociation (``REASSOC_FLAGS``) cannot merge it into a rounded ``n ln 2``."""
     n = np.rint(x * _INV_LN2)
     r = x - n * _LN2_HI
     r2 = r * r
@@ -1119,7 +1120,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     return new, probs, small[1]
 
 
-@njit(cache=True, fastmath=_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS)
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
     return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
@@ -1127,7 +1128,7 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
                          np.empty(0), np.inf)
 
 
-@njit(cache=True, fastmath=_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS)
 def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c,
                     tol):
     """:func:`hsmm_forward` over ``seqs`` in the upper-bound arithmetic (``hazard`` and
@@ -1139,7 +1140,7 @@ def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, low
                          starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
 
 
-@njit(cache=True, fastmath=_FLAGS, error_model="numpy")
+@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
 def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, logpmf, lo,
                      hi):
     """Exact explicit-duration forward over ``seqs`` (:func:`_hsmm_forward_ref`): filtered
@@ -1150,7 +1151,7 @@ def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, 
                              logpmf, lo, hi, _REF_LOW, _REF_HIGH)
 
 
-@njit(cache=True, fastmath=_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS)
 def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
                   lo, hi):
     """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
@@ -1314,7 +1315,7 @@ def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv, hi):
     return path, score
 
 
-@njit(cache=True, fastmath=_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS)
 def gaussian_log_density(X, means, chol):
     """Log-density (T, K) of each row of X under N(means[k], chol[k] chol[k]^T), by forward
     substitution with the lower Cholesky factors; the innermost loop runs over time so

@@ -12,7 +12,7 @@ from tests.models.oracles import hsmm_oracle
 from tests.models.test_exact_extremes import CASE_PARAMS, CASES
 
 
-@njit(fastmath=_kernels._FLAGS, error_model="numpy")
+@njit(fastmath=_kernels.REASSOC_FLAGS, error_model="numpy")
 def _exp_and_log(x, y):
     # the kernels' flags: reassociation must not cost the range reduction its accuracy
     out = np.empty((2, x.shape[0]))
@@ -79,7 +79,7 @@ def test_without_rebasing_the_linear_cells_lose_the_likelihood():
     ref = _kernels._hsmm_forward_ref
     high = _kernels._REF_HIGH
 
-    @njit(fastmath=_kernels._FLAGS, error_model="numpy")
+    @njit(fastmath=_kernels.REASSOC_FLAGS, error_model="numpy")
     def unrebased(log_b, starts, ends, seqs, pi, A, h, r, log_surv, logpmf, lo, hi):
         return ref(log_b, starts, ends, seqs, pi, A, h, r, log_surv, logpmf, lo, hi, 0.0,
                    high)
