@@ -17,6 +17,7 @@ folder is complete only with all of its files from one run.
 
 from __future__ import annotations
 
+import glob
 import hashlib
 import io
 import json
@@ -475,19 +476,27 @@ def _create_lock(lock: Path, holder: dict) -> None:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text)
-        os.chmod(tmp, _file_mode())
         try:
+            os.chmod(tmp, _file_mode())
             os.link(tmp, lock)
             return
         except FileExistsError:
             raise
-        except OSError:  # no hard links here (some network or FAT file systems)
-            pass
+        except OSError:  # no hard links here (some network or FAT file systems), or the
+            pass  # record was removed by the lock's holder (_remove_holder_records)
     finally:
         Path(tmp).unlink(missing_ok=True)
     fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, _file_mode())
     with os.fdopen(fd, "w", encoding="utf-8") as handle:
         handle.write(text)
+
+
+def _remove_holder_records(lock: Path) -> None:
+    """Remove the private holder records (:func:`_create_lock`) a killed run left beside
+    ``lock``; called by the lock's holder. A record another run is about to link loses
+    nothing: that run finds its record gone, then the lock held, and is refused."""
+    for record in lock.parent.glob(f"{glob.escape(lock.name)}.*.tmp"):
+        record.unlink(missing_ok=True)
 
 
 @contextmanager
@@ -496,7 +505,8 @@ def run_lock(folder: Path) -> Iterator[Path]:
     and start time, :func:`_create_lock`) while the block runs; removed after it, also on
     an error or Ctrl-C. :class:`RunFolderLocked` naming the folder and the holder when
     another run holds it; a lock whose holder is a dead process on this host is reported
-    as stale, with how to clear it (it is never taken over silently)."""
+    as stale, with how to clear it (it is never taken over silently). Holder records a
+    killed run left in the folder are removed once the lock is held."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     lock = folder / LOCK_FILE
@@ -507,6 +517,7 @@ def run_lock(folder: Path) -> Iterator[Path]:
     except FileExistsError:
         raise RunFolderLocked(_locked_message(folder, lock)) from None
     try:
+        _remove_holder_records(lock)
         yield lock
     finally:
         lock.unlink(missing_ok=True)
