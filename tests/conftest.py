@@ -37,17 +37,23 @@ def shared_path(*parts: str) -> Path:
 #: Young-generation threshold of the test session's collector (CPython's default is 700).
 GC_YOUNG_THRESHOLD = 20_000
 
+# No cyclic collection while the test modules are imported (collection): its full passes
+# walked the growing heap of numba, scipy, sklearn, matplotlib and Hydra several times
+# (0.6 s CPU of the warm run); the one full pass below, before the freeze, remains.
+gc.disable()
+
 
 def pytest_collection_finish(session):
-    """Freeze what collection imported (numba, scipy, sklearn, matplotlib, Hydra: about
-    270 000 objects) out of the cyclic collector's reach and collect the young generation
-    less often. numba's compiler makes many short-lived cycles, and every full collection
+    """Collect once (the collector was off since this file's import), freeze what
+    collection imported (numba, scipy, sklearn, matplotlib, Hydra: about 270 000 objects)
+    out of the cyclic collector's reach, and collect the young generation less often. numba's compiler makes many short-lived cycles, and every full collection
     walked the whole heap: in a fresh clone 45 full collections took 11.7 s of the fast
     set's 72 s CPU (`docs/DEVELOPING.md`). The tests see the same objects; only when
     cyclic garbage is found changes."""
     gc.collect()
     gc.freeze()
     gc.set_threshold(GC_YOUNG_THRESHOLD, *gc.get_threshold()[1:])
+    gc.enable()
 
 
 def pytest_configure(config):

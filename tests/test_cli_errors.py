@@ -248,6 +248,13 @@ def test_the_console_script_reports_a_swept_bad_key_before_any_job(tmp_path):
                            "config; valid keys under dataset: ")
     assert line.endswith(", ".join(sorted(f.name for f in dataclasses.fields(TidyDatasetConfig))))
     assert not list(sweep.glob("*/.hydra"))
-    shown = subprocess.run([str(script), "--help"], env=env, capture_output=True, text=True,
+
+
+@pytest.mark.slow
+def test_the_installed_script_prints_the_one_screen_help():
+    """The installed ``hsmm-study --help`` (in process: the help tests above; the fast
+    set runs the installed script in the sweep test above)."""
+    script = Path(sys.executable).with_name("hsmm-study")
+    shown = subprocess.run([str(script), "--help"], capture_output=True, text=True,
                            timeout=60, check=True)
     assert len(shown.stdout.splitlines()) <= 40 and "collect" in shown.stdout

@@ -72,17 +72,14 @@ def test_save_figure_draws_each_format_once(tmp_path, monkeypatch):
 def test_save_figure_writes_what_savefig_writes_after_the_same_layout(tmp_path):
     """Dropping the hidden draws changes no pixel of the PNG and no byte of the PDF."""
     png, pdf = style.save_figure(_figure(), tmp_path / "f")
-    expected = _savefig_after_one_layout(_figure())
+    plain = _figure()
+    expected = _savefig_after_one_layout(plain)
     assert np.array_equal(_pixels(png.read_bytes()), _pixels(expected["png"]))
     assert pdf.read_bytes() == expected["pdf"]
     # and the PNG is the same file apart from the facts save_figure adds before its data
-    facts = style.figure_facts(_laid_out(_figure()), laid_out=True)
+    # (the facts of the plainly saved figure, laid out once as save_figure lays it out)
+    facts = style.figure_facts(plain, laid_out=True)
     assert png.read_bytes() == style.png_with_text(expected["png"], facts)
-
-
-def _laid_out(fig):
-    _savefig_after_one_layout(fig)
-    return fig
 
 
 @pytest.mark.parametrize("enabled", [True, False])
