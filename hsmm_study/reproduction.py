@@ -67,7 +67,10 @@ def read_plan(path: Path = PLAN_YAML) -> dict:
 
     ``ValueError`` naming the file for a step without a name or config, or whose config
     does not end in a registered experiment's name."""
-    plan = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
+    # libyaml's parser where PyYAML has it: the same objects, about 10x faster (the report
+    # and the tests read the plan often)
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    plan = yaml.load(Path(path).read_text(encoding="utf-8"), Loader=loader) or {}  # noqa: S506
     steps, profiles = plan.get("steps"), plan.get("profiles")
     if not isinstance(steps, list) or not isinstance(profiles, dict) or not profiles:
         raise ValueError(f"{path}: expected a list 'steps' and a mapping 'profiles'")

@@ -46,10 +46,11 @@ gc.disable()
 def pytest_collection_finish(session):
     """Collect once (the collector was off since this file's import), freeze what
     collection imported (numba, scipy, sklearn, matplotlib, Hydra: about 270 000 objects)
-    out of the cyclic collector's reach, and collect the young generation less often. numba's compiler makes many short-lived cycles, and every full collection
-    walked the whole heap: in a fresh clone 45 full collections took 11.7 s of the fast
-    set's 72 s CPU (`docs/DEVELOPING.md`). The tests see the same objects; only when
-    cyclic garbage is found changes."""
+    out of the cyclic collector's reach, and collect the young generation less often.
+    numba's compiler makes many short-lived cycles, and every full collection walked the
+    whole heap: in a fresh clone 45 full collections took 11.7 s of the fast set's 72 s
+    CPU (`docs/DEVELOPING.md`). The tests see the same objects; only when cyclic garbage
+    is found changes."""
     gc.collect()
     gc.freeze()
     gc.set_threshold(GC_YOUNG_THRESHOLD, *gc.get_threshold()[1:])

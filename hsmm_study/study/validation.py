@@ -8,6 +8,7 @@ only rows removed, and they are reported in ``StudyData.excluded`` and in the lo
 
 from __future__ import annotations
 
+import itertools
 import logging
 import re
 from collections.abc import Iterable, Sequence
@@ -160,9 +161,15 @@ def _parse_yes_no(frame: pd.DataFrame, column: str, source: str,
 
 def _check_grid(frame: pd.DataFrame, participants: Sequence[str], dims: dict[str, Sequence],
                 source: str, what: str, problems: _Problems) -> None:
-    """Every participant must have one row for every combination of ``dims``."""
+    """Every participant must have one row for every combination of ``dims``. The rows are
+    looked up in one set first: only a participant with a gap is compared in pandas (the
+    message's cells and their order)."""
     expected = pd.MultiIndex.from_product([list(v) for v in dims.values()], names=list(dims))
+    present_rows = set(zip(frame["participant"], *(frame[k] for k in dims), strict=True))
+    cells = list(itertools.product(*(list(v) for v in dims.values())))
     for participant in participants:
+        if all((participant, *cell) in present_rows for cell in cells):
+            continue
         rows = frame[frame["participant"] == participant]
         present = pd.MultiIndex.from_frame(rows[list(dims)]) if len(rows) else expected[:0]
         missing = expected.difference(present)
