@@ -43,13 +43,17 @@ def test_a_package_experiment_is_defined_in_the_module_of_its_name():
 
 
 def test_one_experiment_is_found_without_importing_the_others():
+    # the headline (which runs other experiments) is the cheapest module to import: the
+    # child's imports are most of this test's CPU
     code = ("import sys; from hsmm_study.experiments.registry import experiment; "
-            "experiment('model_inspection'); "
+            "experiment('headline'); "
             "print(sorted(m for m in sys.modules if m.startswith('hsmm_study.experiments.')))")
     shown = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                            check=True).stdout
-    assert "'hsmm_study.experiments.model_inspection'" in shown
-    assert "study_analysis" not in shown and "pepper_trials" not in shown
+    assert "'hsmm_study.experiments.headline'" in shown
+    others = [name for name in experiments() if name != "headline"]
+    assert "model_inspection" in others and "study_analysis" in others
+    assert not [name for name in others if f"'hsmm_study.experiments.{name}'" in shown]
 
 
 @pytest.mark.parametrize("name", sorted(EXPERIMENT_SCHEMAS) + sorted(GROUP_EXPERIMENTS))

@@ -76,8 +76,11 @@ def test_the_study_command_logs_info_to_its_file_not_stderr(tmp_path, capsys, mo
         assert cli.main(args) == 0
         assert capsys.readouterr().err == ""
         assert "repeat=auto: using" in (out / LOG_FILE).read_text()
-        assert cli.main([*args, "--verbose"]) == 0
-        assert "repeat=auto: using" in capsys.readouterr().err
+        # --verbose logs on stderr too: shown by a run that stops at a bad --scale, after
+        # the companion files are looked up (a second whole analysis would check no more)
+        assert cli.main([*args, "--verbose", "--scale", "no_items"]) == 2
+        err = capsys.readouterr().err
+        assert "repeat=auto: using" in err and "error: --scale expects NAME=ITEM" in err
     finally:
         for handler in logging.getLogger().handlers:
             handler.close()
