@@ -119,14 +119,19 @@ def test_toy_dataset_misspelt_or_missing_key(toy):
         compose_toy(extra, f"dataset.pathh={path}")
     with pytest.raises(ConfigCompositionException, match="dataset.n_train"):
         compose_toy(extra, f"dataset.path={path}", "dataset.n_train=many")
-    with pytest.raises(ValueError, match=r"config key dataset\.n_train must be >= 1, found 0"):
-        load_dataset(compose_toy(extra, f"dataset.path={path}", "dataset.n_train=0").dataset)
+    # values the reader refuses, set on one composed config (what an override would set)
+    dataset = compose_toy(extra).dataset
     with pytest.raises(ValueError, match=r"dataset config 'toy' needs values for \['path'\]"):
-        load_dataset(compose_toy(extra).dataset)
+        load_dataset(dataset)
+    dataset.path, n_train = str(path), dataset.n_train
+    dataset.n_train = 0
+    with pytest.raises(ValueError, match=r"config key dataset\.n_train must be >= 1, found 0"):
+        load_dataset(dataset)
+    dataset.n_train = n_train
     # min_length comes with DatasetSchema: the toy's demos have fewer frames than 10**6
+    dataset.min_length = 1_000_000
     with pytest.raises(ValueError, match=r"toy-0.*min_length=1000000"):
-        load_dataset(compose_toy(extra, f"dataset.path={path}", "dataset.min_length=1000000")
-                     .dataset)
+        load_dataset(dataset)
 
 
 def test_registering_another_entry_under_a_known_name_fails():

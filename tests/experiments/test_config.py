@@ -130,12 +130,16 @@ def test_a_slurm_job_runs_its_repeats_on_the_cpus_allocated_to_it(monkeypatch):
     """Issue 19: a job's n_jobs is its Slurm allocation (SLURM_CPUS_PER_TASK, which Slurm
     sets from the launcher's cpus_per_task), else 1; an experiment's own n_jobs and the
     command line still win; validated as an int."""
+    from omegaconf import open_dict
+
     from hsmm_study.config_rules import validate_config
 
     # outside a Slurm job noise_test's n_jobs is 1: the first test
-    cpus = compose_config(["hydra/launcher=slurm"], with_hydra=True).hydra.launcher.cpus_per_task
-    monkeypatch.setenv("SLURM_CPUS_PER_TASK", str(cpus))
-    cfg = compose_config(["experiment=noise_test", "hydra/launcher=slurm"])
+    cfg = compose_config(["experiment=noise_test", "hydra/launcher=slurm"], with_hydra=True)
+    cpus = cfg.hydra.launcher.cpus_per_task
+    with open_dict(cfg):
+        del cfg["hydra"]  # as a job's config (and compose without the Hydra node) has it
+    monkeypatch.setenv("SLURM_CPUS_PER_TASK", str(cpus))  # read when n_jobs is read
     assert cfg.n_jobs == cpus and isinstance(cfg.n_jobs, int)
     validate_config(cfg)
     assert compose_config(["experiment=noise_test", "n_jobs=1"]).n_jobs == 1
