@@ -93,8 +93,8 @@ def test_every_legend_entry_of_a_known_name_has_its_palette_colour(name):
     known = {label: style.colour(label) for label in shown if label in style.COLOURS}
     assert known, f"{name}: no legend entry names a palette entry ({sorted(shown)})"
     assert {label: shown[label] for label in known} == known
-    assert style.legends_over_data(ax.figure) == []
-    assert style.smallest_shown_text(ax.figure).font_points >= style.MIN_FONT_PT
+    assert style.legends_over_data(ax.figure) == []  # after its layout pass, reused:
+    assert style.smallest_shown_text(ax.figure, laid_out=True).font_points >= style.MIN_FONT_PT
 
 
 def test_an_interaction_has_one_colour_in_every_figure_that_draws_interactions():
