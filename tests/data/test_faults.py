@@ -26,33 +26,47 @@ def _one_line(error: pytest.ExceptionInfo) -> str:
 _LOAD_IN_CHILD = """
 import sys
 from hsmm_study.data.safe_npz import load_npz
-try:
-    load_npz(sys.argv[1])
-except ValueError as error:
-    print(error)
+for path in sys.argv[1:]:
+    try:
+        load_npz(path)
+    except ValueError as error:
+        print(error)
+    else:
+        print("loaded")
 """
 
 
-def _load_in_child(path) -> str:
-    """The error of ``load_npz(path)`` in a child process (a hang or a memory blow-up there
-    ends with the timeout instead of taking the test run with it)."""
-    out = subprocess.run([sys.executable, "-c", _LOAD_IN_CHILD, str(path)], timeout=60,
-                         capture_output=True, text=True, check=True)
-    return out.stdout.strip()
+@pytest.fixture(scope="module")
+def special_file_errors(tmp_path_factory) -> dict[str, str]:
+    """The error of ``load_npz`` on each special file (a symlink to /dev/zero, a FIFO),
+    from one child process (a hang or a memory blow-up there ends with the timeout
+    instead of taking the test run with it): {kind: (path, printed line)}."""
+    folder = tmp_path_factory.mktemp("special")
+    paths = {}
+    if os.path.exists("/dev/zero"):
+        paths["dev_zero"] = folder / "zero" / "traj_data.npz"
+        paths["dev_zero"].parent.mkdir()
+        paths["dev_zero"].symlink_to("/dev/zero")
+    if hasattr(os, "mkfifo"):
+        paths["fifo"] = folder / "fifo" / "traj_data.npz"
+        paths["fifo"].parent.mkdir()
+        os.mkfifo(paths["fifo"])
+    out = subprocess.run([sys.executable, "-c", _LOAD_IN_CHILD, *map(str, paths.values())],
+                         timeout=60, capture_output=True, text=True, check=True)
+    return dict(zip(paths, zip(paths.values(), out.stdout.splitlines(), strict=True),
+                    strict=True))
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
-def test_npz_symlink_to_dev_zero_is_refused(tmp_path):
-    link = tmp_path / "traj_data.npz"
-    link.symlink_to("/dev/zero")
-    assert f"{link} is a character device" in _load_in_child(link)
+def test_npz_symlink_to_dev_zero_is_refused(special_file_errors):
+    link, error = special_file_errors["dev_zero"]
+    assert f"{link} is a character device" in error
 
 
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
-def test_npz_fifo_is_refused_without_blocking(tmp_path):
-    fifo = tmp_path / "traj_data.npz"
-    os.mkfifo(fifo)
-    assert f"{fifo} is a FIFO" in _load_in_child(fifo)
+def test_npz_fifo_is_refused_without_blocking(special_file_errors):
+    fifo, error = special_file_errors["fifo"]
+    assert f"{fifo} is a FIFO" in error
 
 
 # --------------------------------------------------------------------------- damaged archives
