@@ -7,7 +7,7 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from hsmm_study.config import EXPERIMENT_SCHEMAS
+from hsmm_study.config import EXPERIMENT_SCHEMAS, GROUP_EXPERIMENTS
 from tests.cli_runs import composition_error
 from tests.experiments.conftest import compose_config
 
@@ -114,6 +114,7 @@ def test_experiments_of_other_layers_are_registered_with_their_group(name, group
     cfg = compose_config([f"experiment={name}"])
     assert cfg.experiment.name == name
     assert cfg[group]._metadata.object_type is schemas.CONFIG_SCHEMA
+    assert GROUP_EXPERIMENTS[name] == (group, schemas.CONFIG_SCHEMA)  # the registry's entry
 
 
 @pytest.mark.parametrize("launcher, target", [

@@ -61,8 +61,9 @@ def test_each_entry_names_the_schema_stored_at_start_up(name):
     entry = experiment(name)
     if name in GROUP_EXPERIMENTS:
         assert (entry.group, entry.schema) == GROUP_EXPERIMENTS[name]
-        cfg = compose_config([f"experiment={name}"])
-        assert cfg[entry.group]._metadata.object_type is entry.schema
+        # the group's node stored for it (what its experiment file composes: test_config)
+        stored = ConfigStore.instance().repo["schema"][entry.group][f"{name}.yaml"]
+        assert stored.node._metadata.object_type is entry.schema
     else:
         assert entry.group is None and entry.schema is EXPERIMENT_SCHEMAS[name]
     repo = ConfigStore.instance().repo["schema"]["experiment"]
