@@ -230,9 +230,36 @@ def test_the_package_uses_public_hydra_and_never_rewrites_sys_argv():
     assert not bad
 
 
+def test_a_swept_bad_key_is_one_line_before_any_job(tmp_path, monkeypatch, capsys):
+    """Hydra composes every job of a sweep before launching one, so a key that one choice
+    lacks is one line and no job runs (the console script's path, in this process)."""
+    from hsmm_study.data import TidyDatasetConfig
+
+    monkeypatch.chdir(tmp_path)
+    sweep = tmp_path / "sweep"
+    code, err = run_cli(monkeypatch, capsys, "-m", "experiment=model_inspection",
+                        "dataset=synthetic,tidy", "dataset.n_demos_per_interaction=3",
+                        f"hydra.sweep.dir={sweep}")
+    assert code == 2, err
+    (line,) = err
+    assert line.startswith("error: config key dataset.n_demos_per_interaction is not in the "
+                           "config; valid keys under dataset: ")
+    assert line.endswith(", ".join(sorted(f.name for f in dataclasses.fields(TidyDatasetConfig))))
+    assert not list(sweep.glob("*/.hydra"))
+
+
+def test_the_installed_script_runs_and_prints_the_one_screen_help():
+    """The installed ``hsmm-study`` (its entry point; the help's content: the tests above)."""
+    script = Path(sys.executable).with_name("hsmm-study")
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    shown = subprocess.run([str(script), "--help"], env=env, capture_output=True, text=True,
+                           timeout=60, check=True)
+    assert len(shown.stdout.splitlines()) <= 40 and "collect" in shown.stdout
+
+
+@pytest.mark.slow
 def test_the_console_script_reports_a_swept_bad_key_before_any_job(tmp_path):
-    """The installed ``hsmm-study``: Hydra composes every job of a sweep before launching
-    one, so a key that one choice lacks is one line and no job runs."""
+    """The installed ``hsmm-study`` in a child process: the sweep test above, from a shell."""
     from hsmm_study.data import TidyDatasetConfig
 
     script = Path(sys.executable).with_name("hsmm-study")
@@ -248,13 +275,3 @@ def test_the_console_script_reports_a_swept_bad_key_before_any_job(tmp_path):
                            "config; valid keys under dataset: ")
     assert line.endswith(", ".join(sorted(f.name for f in dataclasses.fields(TidyDatasetConfig))))
     assert not list(sweep.glob("*/.hydra"))
-
-
-@pytest.mark.slow
-def test_the_installed_script_prints_the_one_screen_help():
-    """The installed ``hsmm-study --help`` (in process: the help tests above; the fast
-    set runs the installed script in the sweep test above)."""
-    script = Path(sys.executable).with_name("hsmm-study")
-    shown = subprocess.run([str(script), "--help"], capture_output=True, text=True,
-                           timeout=60, check=True)
-    assert len(shown.stdout.splitlines()) <= 40 and "collect" in shown.stdout
