@@ -51,22 +51,38 @@ def _pixels(png: bytes) -> np.ndarray:
         return np.asarray(image.convert("RGBA"))
 
 
-def test_save_figure_draws_each_format_once(tmp_path, monkeypatch):
-    """savefig draws a figure that has a layout engine (the "none" placeholder too) once
-    hidden before its real draw; save_figure removes the engine for its saves."""
+@pytest.fixture(scope="module")
+def recorded_save(tmp_path_factory):
+    """One save_figure of :func:`_figure` with the collector enabled before it, each draw
+    recorded: (renderer type, collector enabled); the figure's engine before and after,
+    and whether the collector was enabled right after the save."""
     fig = _figure()
+    engine = fig.get_layout_engine()
     draws = []
     draw = Figure.draw
 
-    def counted(self, renderer):
-        draws.append(type(renderer).__name__)
+    def recorded(self, renderer):
+        draws.append((type(renderer).__name__, gc.isenabled()))
         return draw(self, renderer)
 
-    monkeypatch.setattr(Figure, "draw", counted)
-    engine = fig.get_layout_engine()
-    style.save_figure(fig, tmp_path / "f")
-    assert len(draws) == len(style.FIGURE_FORMATS)
-    assert fig.get_layout_engine() is engine
+    was = gc.isenabled()
+    gc.enable()
+    try:
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(Figure, "draw", recorded)
+            style.save_figure(fig, tmp_path_factory.mktemp("save") / "f")
+        enabled_after = gc.isenabled()
+    finally:
+        (gc.enable if was else gc.disable)()
+    return {"engine": engine, "engine_after": fig.get_layout_engine(), "draws": draws,
+            "enabled_after": enabled_after}
+
+
+def test_save_figure_draws_each_format_once(recorded_save):
+    """savefig draws a figure that has a layout engine (the "none" placeholder too) once
+    hidden before its real draw; save_figure removes the engine for its saves."""
+    assert len(recorded_save["draws"]) == len(style.FIGURE_FORMATS)
+    assert recorded_save["engine_after"] is recorded_save["engine"]
 
 
 def test_save_figure_writes_what_savefig_writes_after_the_same_layout(tmp_path):
@@ -97,21 +113,7 @@ def test_paused_gc_pauses_the_collector_and_restores_its_state(enabled):
         (gc.enable if was else gc.disable)()
 
 
-def test_save_figure_draws_with_the_collector_paused(tmp_path, monkeypatch):
-    fig = _figure()
-    states = []
-    draw = Figure.draw
-
-    def recorded(self, renderer):
-        states.append(gc.isenabled())
-        return draw(self, renderer)
-
-    monkeypatch.setattr(Figure, "draw", recorded)
-    was = gc.isenabled()
-    gc.enable()
-    try:
-        style.save_figure(fig, tmp_path / "f")
-        assert states and not any(states)
-        assert gc.isenabled()
-    finally:
-        (gc.enable if was else gc.disable)()
+def test_save_figure_draws_with_the_collector_paused(recorded_save):
+    states = [enabled for _renderer, enabled in recorded_save["draws"]]
+    assert states and not any(states)
+    assert recorded_save["enabled_after"]
