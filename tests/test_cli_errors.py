@@ -230,22 +230,29 @@ def test_the_package_uses_public_hydra_and_never_rewrites_sys_argv():
     assert not bad
 
 
-def test_a_swept_bad_key_is_one_line_before_any_job(tmp_path, monkeypatch, capsys):
-    """Hydra composes every job of a sweep before launching one, so a key that one choice
-    lacks is one line and no job runs (the console script's path, in this process)."""
+_SWEEP = ["-m", "experiment=model_inspection", "dataset=synthetic,tidy",
+          "dataset.n_demos_per_interaction=3"]
+
+
+def _swept_bad_key_refused(code: int, err: list[str], sweep: Path) -> None:
+    """Exit code 2, one line naming the key the tidy choice lacks, no job's folder."""
     from hsmm_study.data import TidyDatasetConfig
 
-    monkeypatch.chdir(tmp_path)
-    sweep = tmp_path / "sweep"
-    code, err = run_cli(monkeypatch, capsys, "-m", "experiment=model_inspection",
-                        "dataset=synthetic,tidy", "dataset.n_demos_per_interaction=3",
-                        f"hydra.sweep.dir={sweep}")
     assert code == 2, err
     (line,) = err
     assert line.startswith("error: config key dataset.n_demos_per_interaction is not in the "
                            "config; valid keys under dataset: ")
     assert line.endswith(", ".join(sorted(f.name for f in dataclasses.fields(TidyDatasetConfig))))
     assert not list(sweep.glob("*/.hydra"))
+
+
+def test_a_swept_bad_key_is_one_line_before_any_job(tmp_path, monkeypatch, capsys):
+    """Hydra composes every job of a sweep before launching one, so a key that one choice
+    lacks is one line and no job runs (the console script's path, in this process)."""
+    monkeypatch.chdir(tmp_path)
+    sweep = tmp_path / "sweep"
+    code, err = run_cli(monkeypatch, capsys, *_SWEEP, f"hydra.sweep.dir={sweep}")
+    _swept_bad_key_refused(code, err, sweep)
 
 
 def test_the_installed_script_runs_and_prints_the_one_screen_help():
@@ -260,18 +267,9 @@ def test_the_installed_script_runs_and_prints_the_one_screen_help():
 @pytest.mark.slow
 def test_the_console_script_reports_a_swept_bad_key_before_any_job(tmp_path):
     """The installed ``hsmm-study`` in a child process: the sweep test above, from a shell."""
-    from hsmm_study.data import TidyDatasetConfig
-
     script = Path(sys.executable).with_name("hsmm-study")
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
     sweep = tmp_path / "sweep"
-    out = subprocess.run(
-        [str(script), "-m", "experiment=model_inspection", "dataset=synthetic,tidy",
-         "dataset.n_demos_per_interaction=3", f"hydra.sweep.dir={sweep}"],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, check=False)
-    assert out.returncode == 2, out.stderr
-    (line,) = out.stderr.splitlines()
-    assert line.startswith("error: config key dataset.n_demos_per_interaction is not in the "
-                           "config; valid keys under dataset: ")
-    assert line.endswith(", ".join(sorted(f.name for f in dataclasses.fields(TidyDatasetConfig))))
-    assert not list(sweep.glob("*/.hydra"))
+    out = subprocess.run([str(script), *_SWEEP, f"hydra.sweep.dir={sweep}"], cwd=tmp_path,
+                         env=env, capture_output=True, text=True, timeout=300, check=False)
+    _swept_bad_key_refused(out.returncode, out.stderr.splitlines(), sweep)
