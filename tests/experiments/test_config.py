@@ -7,7 +7,7 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from hsmm_study.config import EXPERIMENT_SCHEMAS
+from hsmm_study.config import EXPERIMENT_SCHEMAS, GROUP_EXPERIMENTS
 from tests.cli_runs import composition_error
 from tests.experiments.conftest import compose_config
 
@@ -114,6 +114,7 @@ def test_experiments_of_other_layers_are_registered_with_their_group(name, group
     cfg = compose_config([f"experiment={name}"])
     assert cfg.experiment.name == name
     assert cfg[group]._metadata.object_type is schemas.CONFIG_SCHEMA
+    assert GROUP_EXPERIMENTS[name] == (group, schemas.CONFIG_SCHEMA)  # the registry's entry
 
 
 @pytest.mark.parametrize("launcher, target", [
@@ -130,12 +131,16 @@ def test_a_slurm_job_runs_its_repeats_on_the_cpus_allocated_to_it(monkeypatch):
     """Issue 19: a job's n_jobs is its Slurm allocation (SLURM_CPUS_PER_TASK, which Slurm
     sets from the launcher's cpus_per_task), else 1; an experiment's own n_jobs and the
     command line still win; validated as an int."""
+    from omegaconf import open_dict
+
     from hsmm_study.config_rules import validate_config
 
     # outside a Slurm job noise_test's n_jobs is 1: the first test
-    cpus = compose_config(["hydra/launcher=slurm"], with_hydra=True).hydra.launcher.cpus_per_task
-    monkeypatch.setenv("SLURM_CPUS_PER_TASK", str(cpus))
-    cfg = compose_config(["experiment=noise_test", "hydra/launcher=slurm"])
+    cfg = compose_config(["experiment=noise_test", "hydra/launcher=slurm"], with_hydra=True)
+    cpus = cfg.hydra.launcher.cpus_per_task
+    with open_dict(cfg):
+        del cfg["hydra"]  # as a job's config (and compose without the Hydra node) has it
+    monkeypatch.setenv("SLURM_CPUS_PER_TASK", str(cpus))  # read when n_jobs is read
     assert cfg.n_jobs == cpus and isinstance(cfg.n_jobs, int)
     validate_config(cfg)
     assert compose_config(["experiment=noise_test", "n_jobs=1"]).n_jobs == 1
