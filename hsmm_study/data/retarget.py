@@ -204,15 +204,24 @@ def _excess(angles: np.ndarray, limits: np.ndarray) -> np.ndarray:
 #: Rx(q2), Rz(q3).
 _CHAIN_AXES = np.array([1, 2, 1, 0, 2])
 
+# The kernels below are few and written as scalar loops on arrays allocated once per call:
+# each compiled function, array expression or allocation signature costs compile time of its
+# own (docs/DEVELOPING.md), and the arithmetic, in the same order, gives the same bits.
+
 
 @numba.njit(cache=True)
-def _chain_frames(q, elbow_pitch):  # pragma: no cover - compiled
-    """The frames (5, 3, 3) after each of the chain's rotations (:data:`_CHAIN_AXES`) for
-    angles ``q`` (4,): Ry(q0), Ry(q0) Rz(q1), ..., the products by loops (quick to compile)."""
+def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pragma: no cover
+    """Fill ``r`` (6,) with the palm error (m) and the weighted upper-arm direction error, and
+    ``jac`` (6, 4) with their Jacobian, for angles ``q`` (4,) in the shoulder frame;
+    ``chain`` is :data:`_CHAIN`."""
+    ep = chain[3]
+    reach = chain[4]
+    # rows 3n..3n+2: the frame after the chain's rotation n (:data:`_CHAIN_AXES`), r1 = Ry(q0),
+    # r2 = r1 Rz(q1), r2e, r3, r4, the products by loops
+    frames = np.empty((15, 3))
     rot = np.empty((3, 3))
-    out = np.zeros((5, 3, 3))
     for n in range(5):
-        angle = q[0] if n == 0 else (q[1] if n == 1 else (elbow_pitch if n == 2 else q[n - 1]))
+        angle = q[0] if n == 0 else (q[1] if n == 1 else (ep if n == 2 else q[n - 1]))
         c, s = np.cos(angle), np.sin(angle)
         axis = _CHAIN_AXES[n]
         for i in range(3):
@@ -226,136 +235,81 @@ def _chain_frames(q, elbow_pitch):  # pragma: no cover - compiled
         for i in range(3):
             for j in range(3):
                 if n == 0:
-                    out[0, i, j] = rot[i, j]
+                    frames[i, j] = rot[i, j]
                 else:
+                    total = 0.0
                     for k in range(3):
-                        out[n, i, j] += out[n - 1, i, k] * rot[k, j]
-    return out
-
-
-@numba.njit(cache=True)
-def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pragma: no cover
-    """Fill ``r`` (6,) with the palm error (m) and the weighted upper-arm direction error, and
-    ``jac`` (6, 4) with their Jacobian, for angles ``q`` (4,) in the shoulder frame;
-    ``chain`` is :data:`_CHAIN`."""
-    eo = chain[0:3]
-    ep = chain[3]
-    reach = chain[4]
-    frames = _chain_frames(q, ep)
-    r1, r2, r2e, r3, r4 = frames[0], frames[1], frames[2], frames[3], frames[4]
-    norm = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
-    elbow = np.empty(3)
-    palm = np.empty(3)
-    direction = np.empty(3)
+                        total += frames[3 * n - 3 + i, k] * rot[k, j]
+                    frames[3 * n + i, j] = total
+    norm = np.sqrt(chain[0] * chain[0] + chain[1] * chain[1] + chain[2] * chain[2])
+    # rows: the elbow, the palm, the upper arm's direction, the lever of the forearm's joints,
+    # then the four joint axes
+    points = np.empty((8, 3))
     for k in range(3):
-        elbow[k] = r2[k, 0] * eo[0] + r2[k, 1] * eo[1] + r2[k, 2] * eo[2]
-        palm[k] = elbow[k] + reach * r4[k, 0]
-        direction[k] = elbow[k] / norm
-    axes = np.empty((4, 3))
-    for k in range(3):
-        axes[0, k] = 1.0 if k == 1 else 0.0
-        axes[1, k] = r1[k, 2]
-        axes[2, k] = r2e[k, 0]
-        axes[3, k] = r3[k, 2]
-    lever = np.empty(3)
+        points[0, k] = (frames[3 + k, 0] * chain[0] + frames[3 + k, 1] * chain[1]
+                        + frames[3 + k, 2] * chain[2])
+        points[1, k] = points[0, k] + reach * frames[12 + k, 0]
+        points[2, k] = points[0, k] / norm
+        points[3, k] = points[1, k] - points[0, k]
+        points[4, k] = 1.0 if k == 1 else 0.0
+        points[5, k] = frames[k, 2]  # r1's column 2
+        points[6, k] = frames[6 + k, 0]  # r2e's column 0
+        points[7, k] = frames[9 + k, 2]  # r3's column 2
     for i in range(4):
-        a = axes[i]
-        for k in range(3):
-            lever[k] = palm[k] if i < 2 else palm[k] - elbow[k]
-        jac[0, i] = a[1] * lever[2] - a[2] * lever[1]
-        jac[1, i] = a[2] * lever[0] - a[0] * lever[2]
-        jac[2, i] = a[0] * lever[1] - a[1] * lever[0]
+        a0, a1, a2 = points[4 + i, 0], points[4 + i, 1], points[4 + i, 2]
+        lever = 1 if i < 2 else 3
+        jac[0, i] = a1 * points[lever, 2] - a2 * points[lever, 1]
+        jac[1, i] = a2 * points[lever, 0] - a0 * points[lever, 2]
+        jac[2, i] = a0 * points[lever, 1] - a1 * points[lever, 0]
         if i < 2:
-            jac[3, i] = elbow_weight * (a[1] * direction[2] - a[2] * direction[1])
-            jac[4, i] = elbow_weight * (a[2] * direction[0] - a[0] * direction[2])
-            jac[5, i] = elbow_weight * (a[0] * direction[1] - a[1] * direction[0])
+            jac[3, i] = elbow_weight * (a1 * points[2, 2] - a2 * points[2, 1])
+            jac[4, i] = elbow_weight * (a2 * points[2, 0] - a0 * points[2, 2])
+            jac[5, i] = elbow_weight * (a0 * points[2, 1] - a1 * points[2, 0])
         else:
             jac[3, i] = 0.0
             jac[4, i] = 0.0
             jac[5, i] = 0.0
     for k in range(3):
-        r[k] = palm[k] - palm_target[k]
-        r[3 + k] = elbow_weight * (direction[k] - elbow_target[k])
-
-
-@numba.njit(cache=True)
-def _cholesky_solve(system, rhs):  # pragma: no cover - compiled
-    """x with system x = rhs for a small symmetric positive definite ``system``."""
-    n = rhs.shape[0]
-    low = np.zeros((n, n))
-    for i in range(n):
-        for j in range(i + 1):
-            total = system[i, j]
-            for k in range(j):
-                total -= low[i, k] * low[j, k]
-            if i == j:
-                low[i, i] = np.sqrt(max(total, 1e-300))
-            else:
-                low[i, j] = total / low[j, j]
-    x = rhs.copy()
-    for i in range(n):
-        for k in range(i):
-            x[i] -= low[i, k] * x[k]
-        x[i] /= low[i, i]
-    for i in range(n - 1, -1, -1):
-        for k in range(i + 1, n):
-            x[i] -= low[k, i] * x[k]
-        x[i] /= low[i, i]
-    return x
-
-
-@numba.njit(cache=True)
-def _clip4(q, lower, upper, step):  # pragma: no cover - compiled
-    """``q + step`` (4,) clipped to [lower, upper], as a new array."""
-    out = np.empty(4)
-    for i in range(4):
-        out[i] = min(max(q[i] + step[i], lower[i]), upper[i])
-    return out
-
-
-@numba.njit(cache=True)
-def _cost(r, q, reference, smooth):  # pragma: no cover - compiled
-    """|r|^2 + smooth |q - reference|^2."""
-    total = 0.0
-    for k in range(r.shape[0]):
-        total += r[k] * r[k]
-    for i in range(4):
-        change = q[i] - reference[i]
-        total += smooth * (change * change)
-    return total
+        r[k] = points[1, k] - palm_target[k]
+        r[3 + k] = elbow_weight * (points[2, k] - elbow_target[k])
 
 
 @numba.njit(cache=True)
 def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_target,
-                 elbow_target, elbow_weight, max_iter):  # pragma: no cover - compiled
+                 elbow_target, elbow_weight, max_iter, q):  # pragma: no cover - compiled
     """Projected Levenberg-Marquardt from ``q0`` on the palm and upper-arm residuals plus
-    ``smoothing_weight^2 |q - reference|^2``: angles (4,), cost, palm error (m) and the
-    number of iterations."""
+    ``smoothing_weight^2 |q - reference|^2``: the angles in ``q`` (4,), and the cost and
+    the palm error (m)."""
     smooth = smoothing_weight * smoothing_weight
-    q = np.empty(4)
     for i in range(4):
         q[i] = min(max(q0[i], lower[i]), upper[i])
-    r, jac = np.empty(6), np.empty((6, 4))
-    r_new, jac_new = np.empty(6), np.empty((6, 4))
+    r, r_new = np.empty(6), np.empty(6)
+    jac, jac_new = np.empty((6, 4)), np.empty((6, 4))
+    gradient, step, q_new = np.empty(4), np.empty(4), np.empty(4)
+    system, low = np.empty((4, 4)), np.empty((4, 4))
     _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac)
-    cost = _cost(r, q, reference, smooth)
+    cost = 0.0  # |r|^2 + smooth |q - reference|^2, and cost_new likewise
+    for k in range(6):
+        cost += r[k] * r[k]
+    for i in range(4):
+        change = q[i] - reference[i]
+        cost += smooth * (change * change)
     damping = 1e-6
-    iterations = 0
     for _ in range(max_iter):
-        iterations += 1
         if cost < 1e-26:
             break
-        gradient = np.zeros(4)
-        system = np.zeros((4, 4))
+        for i in range(4):
+            gradient[i] = 0.0
+            for j in range(4):
+                system[i, j] = 0.0
         for i in range(4):
             for k in range(6):
                 gradient[i] += jac[k, i] * r[k]
                 for j in range(4):
                     system[i, j] += jac[k, i] * jac[k, j]
             gradient[i] += smooth * (q[i] - reference[i])
-        rhs = np.empty(4)
         for i in range(4):
-            rhs[i] = -gradient[i]
+            step[i] = -gradient[i]  # the right-hand side, then the step
         for i in range(4):
             pinned = ((q[i] <= lower[i] and gradient[i] > 0.0)
                       or (q[i] >= upper[i] and gradient[i] < 0.0))
@@ -364,27 +318,55 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
                     system[i, j] = 0.0
                     system[j, i] = 0.0
                 system[i, i] = 1.0
-                rhs[i] = 0.0
+                step[i] = 0.0
             else:
                 system[i, i] += damping + smooth
-        step = _cholesky_solve(system, rhs)
-        largest = max(abs(step[0]), abs(step[1]), abs(step[2]), abs(step[3]))
+        # the step: system (symmetric positive definite) by its Cholesky factor ``low``
+        for i in range(4):
+            for j in range(i + 1):
+                total = system[i, j]
+                for k in range(j):
+                    total -= low[i, k] * low[j, k]
+                if i == j:
+                    low[i, i] = np.sqrt(max(total, 1e-300))
+                else:
+                    low[i, j] = total / low[j, j]
+        for i in range(4):
+            for k in range(i):
+                step[i] -= low[i, k] * step[k]
+            step[i] /= low[i, i]
+        for back in range(4):
+            i = 3 - back
+            for k in range(i + 1, 4):
+                step[i] -= low[k, i] * step[k]
+            step[i] /= low[i, i]
+        largest = abs(step[0])
+        for i in range(1, 4):
+            largest = max(largest, abs(step[i]))
         if largest > 0.5:  # at most 0.5 rad per iteration
             scale = 0.5 / largest
             for i in range(4):
                 step[i] *= scale
-        q_new = _clip4(q, lower, upper, step)
-        moved = max(abs(q_new[0] - q[0]), abs(q_new[1] - q[1]), abs(q_new[2] - q[2]),
-                    abs(q_new[3] - q[3]))
+        for i in range(4):
+            q_new[i] = min(max(q[i] + step[i], lower[i]), upper[i])
+        moved = abs(q_new[0] - q[0])
+        for i in range(1, 4):
+            moved = max(moved, abs(q_new[i] - q[i]))
         if moved < 1e-13:
             if damping > 1e4:
                 break
             damping *= 10.0
             continue
         _residual(q_new, chain, palm_target, elbow_target, elbow_weight, r_new, jac_new)
-        cost_new = _cost(r_new, q_new, reference, smooth)
+        cost_new = 0.0
+        for k in range(6):
+            cost_new += r_new[k] * r_new[k]
+        for i in range(4):
+            change = q_new[i] - reference[i]
+            cost_new += smooth * (change * change)
         if cost_new < cost:
-            q = q_new
+            for i in range(4):
+                q[i] = q_new[i]
             for k in range(6):
                 r[k] = r_new[k]
                 for i in range(4):
@@ -398,8 +380,7 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
             damping *= 10.0
             if damping > 1e4:
                 break
-    palm_error = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
-    return q, cost, palm_error, iterations
+    return cost, np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
 
 
 @numba.njit(cache=True)
@@ -411,24 +392,27 @@ def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight
     n = palm_targets.shape[0]
     angles = np.empty((n, 4))
     errors = np.empty(n)
-    previous = np.zeros(4)
+    previous, best, q = np.empty(4), np.empty(4), np.empty(4)
+    for i in range(4):
+        previous[i] = 0.0
     for t in range(n):
         warm = t > 0 and not independent
-        best_q, best_cost, best_error = previous, np.inf, np.inf
-        pull = smoothing_weight if warm else 0.0
+        for i in range(4):
+            best[i] = previous[i]
+        best_cost, best_error = np.inf, np.inf
         if warm:
-            best_q, best_cost, best_error, _ = _solve_frame(
-                previous, previous, pull, lower, upper, chain, palm_targets[t], elbow_targets[t],
-                elbow_weight, max_iter)
+            best_cost, best_error = _solve_frame(
+                previous, previous, smoothing_weight, lower, upper, chain, palm_targets[t],
+                elbow_targets[t], elbow_weight, max_iter, best)
         if not warm or best_error > switch_margin:
             # without the pull: from the previous frame's angles (warm), then from the seeds
             for s in range(-1 if warm else 0, seeds.shape[1]):
                 if best_cost < 1e-20:  # exact: no seed can do better
                     break
                 start = previous if s < 0 else seeds[t, s]
-                q, cost, error, _ = _solve_frame(
+                cost, error = _solve_frame(
                     start, previous, 0.0, lower, upper, chain, palm_targets[t],
-                    elbow_targets[t], elbow_weight, max_iter)
+                    elbow_targets[t], elbow_weight, max_iter, q)
                 if warm:  # replaces the pulled warm start only when it reaches the palm
                     # that the pulled warm start misses by more than the margin
                     better = error <= reach_tolerance
@@ -436,11 +420,13 @@ def _track(palm_targets, elbow_targets, seeds, lower, upper, chain, elbow_weight
                 else:
                     better = cost < best_cost
                 if better:
-                    best_q, best_cost, best_error = q, cost, error
+                    best_cost, best_error = cost, error
+                    for i in range(4):
+                        best[i] = q[i]
         for i in range(4):
-            angles[t, i] = best_q[i]
+            angles[t, i] = best[i]
+            previous[i] = best[i]
         errors[t] = best_error
-        previous = best_q
     return angles, errors
 
 

@@ -15,13 +15,11 @@ step (an active set), so the others still move.
 
 from typing import NamedTuple
 
-import llvmlite.binding
 import numba
 import numpy as np
-from numba import types
-from numba.extending import get_cython_function_address
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
+from hsmm_study.sim._blas import DIMS, SCALARS, TRANS, dgemm, dgemv, dgesv
 from hsmm_study.sim.kinematics import (
     _PALM_REACH,
     _SHOULDER_WORLD,
@@ -30,21 +28,12 @@ from hsmm_study.sim.kinematics import (
     _hand_and_jacobian,
 )
 
-# LAPACK's dgesv (LU with partial pivoting), the routine numba's np.linalg.solve calls, called
-# directly: the same numbers for the 4 x 4 step, without compiling np.linalg.solve's general
-# machinery (about 2 s of the first call). Named by symbol, so the kernel stays cacheable.
-_DGESV = "hsmm_study_sim_ik_dgesv"
-llvmlite.binding.add_symbol(
-    _DGESV, get_cython_function_address("scipy.linalg.cython_lapack", "dgesv"))
-_int_p, _float_p = types.CPointer(types.int32), types.CPointer(types.float64)
-_dgesv = types.ExternalFunction(
-    _DGESV, types.void(_int_p, _int_p, _float_p, _int_p, _int_p, _float_p, _int_p, _int_p))
-
 
 @numba.njit(cache=True)
 def _solve_4x4(a, b, sizes, pivots):  # pragma: no cover - compiled
     """Overwrite ``b`` (4,) with the solution of ``a x = b`` for ``a`` (4, 4) given in
-    column-major order (overwritten); ``sizes`` and ``pivots`` are int32 scratch (4,)."""
+    column-major order (overwritten), by LAPACK's dgesv (as ``np.linalg.solve``);
+    ``sizes`` and ``pivots`` are int32 scratch (4,)."""
     for i in range(4):
         for j in range(4):
             if not np.isfinite(a[i, j]):
@@ -53,8 +42,8 @@ def _solve_4x4(a, b, sizes, pivots):  # pragma: no cover - compiled
             raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
     sizes[0] = 4  # n = lda = ldb
     sizes[1] = 1  # nrhs
-    _dgesv(sizes[0:].ctypes, sizes[1:].ctypes, a.ctypes, sizes[0:].ctypes, pivots.ctypes,
-           b.ctypes, sizes[0:].ctypes, sizes[2:].ctypes)
+    dgesv(sizes[0:].ctypes, sizes[1:].ctypes, a.ctypes, sizes[0:].ctypes, pivots.ctypes,
+          b.ctypes, sizes[0:].ctypes, sizes[2:].ctypes)
     if sizes[2] != 0:
         raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
 
@@ -64,25 +53,34 @@ def _solve(
     target, q_ref, q, lower, upper, weight, damping_sq, n_iter, tol, max_step, shoulder, elbow,
     reach, elbow_pitch
 ):  # pragma: no cover
-    # scalar loops instead of array expressions: each of those would compile its own kernel
+    # scalar loops instead of array expressions (each would compile a kernel of its own), and
+    # BLAS called by symbol (hsmm_study.sim._blas) with the arguments numba's ``jac.T @ jac``
+    # and ``jac.T @ diff`` pass
     diff = np.empty(3)
+    normal = np.empty((4, 4))
+    gradient = np.empty(4)
     rhs = np.empty(4)
     free = np.empty(4, dtype=np.bool_)
     system = np.empty((4, 4))  # column-major: system[j, i] is row i, column j
     step = np.empty(4)
     sizes = np.empty(4, dtype=np.int32)
     pivots = np.empty(4, dtype=np.int32)
+    three, four, inc = DIMS[0:].ctypes, DIMS[1:].ctypes, DIMS[2:].ctypes
+    n_, t_ = TRANS[0:].ctypes, TRANS[1:].ctypes
+    one, zero = SCALARS[0:].ctypes, SCALARS[1:].ctypes
     iteration = 0
     for iteration in range(1, n_iter + 1):  # noqa: B007 - the count is returned
         hand, jac = _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch)
-        normal = jac.T @ jac
+        dgemm(n_, t_, four, four, three, one, jac.ctypes, four, jac.ctypes, four, zero,
+              normal.ctypes, four)  # jac.T @ jac
         diagonal = weight + damping_sq
         for i in range(4):
             for j in range(4):
                 normal[i, j] += diagonal * (1.0 if i == j else 0.0)
         for k in range(3):
             diff[k] = target[k] - hand[k]
-        gradient = jac.T @ diff
+        dgemv(n_, four, three, one, jac.ctypes, four, diff.ctypes, inc, zero, gradient.ctypes,
+              inc)  # jac.T @ diff
         for i in range(4):
             rhs[i] = gradient[i] - weight * (q[i] - q_ref[i])
             free[i] = True

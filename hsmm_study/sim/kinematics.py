@@ -21,6 +21,7 @@ from hsmm_study.data.pepper import (  # re-exported
     TORSO_HEIGHT,
     WRIST_OFFSET,
 )
+from hsmm_study.sim._blas import DIMS, SCALARS, TRANS, dgemm, dgemv
 
 __all__ = [
     "ARM_POINTS",
@@ -151,20 +152,37 @@ def hand_jacobian(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no cover - compiled
-    # The products go through BLAS (``@``), as numpy's do, and the rest is written as
-    # scalar loops: array expressions and array assignments would each compile a kernel.
+    # The products are BLAS's, as numpy's are: dgemm and dgemv called with the arguments
+    # numba's ``@`` passes for C-ordered operands (``r @ m`` is dgemm("n", "n") of m and r,
+    # ``r @ v`` dgemv("t") of r); the rest is scalar loops (quick to compile).
     c0, s0 = np.cos(q[0]), np.sin(q[0])
     c1, s1 = np.cos(q[1]), np.sin(q[1])
     c2, s2 = np.cos(q[2]), np.sin(q[2])
     c3, s3 = np.cos(q[3]), np.sin(q[3])
     ce, se = np.cos(elbow_pitch), np.sin(elbow_pitch)
-    r1 = np.array([[c0, 0.0, s0], [0.0, 1.0, 0.0], [-s0, 0.0, c0]])
-    r2 = r1 @ np.array([[c1, -s1, 0.0], [s1, c1, 0.0], [0.0, 0.0, 1.0]])
-    r2e = r2 @ np.array([[ce, 0.0, se], [0.0, 1.0, 0.0], [-se, 0.0, ce]])
-    r3 = r2e @ np.array([[1.0, 0.0, 0.0], [0.0, c2, -s2], [0.0, s2, c2]])
-    r4 = r3 @ np.array([[c3, -s3, 0.0], [s3, c3, 0.0], [0.0, 0.0, 1.0]])
-    to_elbow = r2 @ elbow
-    to_hand = r4 @ reach
+    # rows 3n..3n+2: the rotations Ry(q0), Rz(q1), Ry(elbow pitch), Rx(q2), Rz(q3) (n < 5);
+    # rows 12 + 3n: the frames r2, r2e, r3, r4 (n = 1..4) after them (r1 is rotation 0)
+    mats = np.zeros((27, 3))
+    for n, axis, c, s in ((0, 1, c0, s0), (1, 2, c1, s1), (2, 1, ce, se), (3, 0, c2, s2),
+                          (4, 2, c3, s3)):
+        i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
+        mats[3 * n + axis, axis] = 1.0
+        mats[3 * n + i, i] = c
+        mats[3 * n + j, j] = c
+        mats[3 * n + i, j] = -s
+        mats[3 * n + j, i] = s
+    three, n_, t_ = DIMS[0:].ctypes, TRANS[0:].ctypes, TRANS[1:].ctypes
+    one, zero, inc = SCALARS[0:].ctypes, SCALARS[1:].ctypes, DIMS[2:].ctypes
+    for n in range(1, 5):  # frame n = frame n - 1 @ rotation n
+        left = mats[0:].ctypes if n == 1 else mats[9 + 3 * n:].ctypes
+        dgemm(n_, n_, three, three, three, one, mats[3 * n:].ctypes, three, left, three, zero,
+              mats[12 + 3 * n:].ctypes, three)
+    to_elbow = np.empty(3)
+    to_hand = np.empty(3)
+    dgemv(t_, three, three, one, mats[15:].ctypes, three, elbow.ctypes, inc, zero,
+          to_elbow.ctypes, inc)
+    dgemv(t_, three, three, one, mats[24:].ctypes, three, reach.ctypes, inc, zero,
+          to_hand.ctypes, inc)
     p2 = np.empty(3)
     hand = np.empty(3)
     axes = np.empty((4, 3))
@@ -172,9 +190,9 @@ def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no co
         p2[k] = shoulder[k] + to_elbow[k]
         hand[k] = p2[k] + to_hand[k]
         axes[0, k] = 1.0 if k == 1 else 0.0
-        axes[1, k] = r1[k, 2]
-        axes[2, k] = r2e[k, 0]
-        axes[3, k] = r3[k, 2]
+        axes[1, k] = mats[k, 2]  # r1's column 2
+        axes[2, k] = mats[18 + k, 0]  # r2e's column 0
+        axes[3, k] = mats[21 + k, 2]  # r3's column 2
     jac = np.empty((3, 4))
     lever = np.empty(3)
     for i in range(4):
