@@ -210,10 +210,11 @@ _CHAIN_AXES = np.array([1, 2, 1, 0, 2])
 
 
 @numba.njit(cache=True)
-def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pragma: no cover
+def _residual(q, chain, palm_target, elbow_target, elbow_weight, reference, smooth, r,
+              jac):  # pragma: no cover - compiled
     """Fill ``r`` (6,) with the palm error (m) and the weighted upper-arm direction error, and
-    ``jac`` (6, 4) with their Jacobian, for angles ``q`` (4,) in the shoulder frame;
-    ``chain`` is :data:`_CHAIN`."""
+    ``jac`` (6, 4) with their Jacobian, for angles ``q`` (4,) in the shoulder frame
+    (``chain`` is :data:`_CHAIN`); the cost |r|^2 + smooth |q - reference|^2."""
     ep = chain[3]
     reach = chain[4]
     # rows 3n..3n+2: the frame after the chain's rotation n (:data:`_CHAIN_AXES`), r1 = Ry(q0),
@@ -221,26 +222,27 @@ def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pra
     frames = np.empty((15, 3))
     rot = np.empty((3, 3))
     for n in range(5):
-        angle = q[0] if n == 0 else (q[1] if n == 1 else (ep if n == 2 else q[n - 1]))
+        angle = (q[0], q[1], ep, q[2], q[3])[n]
         c, s = np.cos(angle), np.sin(angle)
         axis = _CHAIN_AXES[n]
-        for i in range(3):
-            for j in range(3):
-                rot[i, j] = 1.0 if i == j else 0.0
-        i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
+        i, j = (axis + 1) % 3, (axis + 2) % 3  # rot[i, j] = -sin
+        for row in range(3):
+            for col in range(3):
+                rot[row, col] = 0.0
+        rot[axis, axis] = 1.0
         rot[i, i] = c
         rot[j, j] = c
         rot[i, j] = -s
         rot[j, i] = s
-        for i in range(3):
-            for j in range(3):
+        for row in range(3):
+            for col in range(3):
                 if n == 0:
-                    frames[i, j] = rot[i, j]
+                    frames[row, col] = rot[row, col]
                 else:
                     total = 0.0
                     for k in range(3):
-                        total += frames[3 * n - 3 + i, k] * rot[k, j]
-                    frames[3 * n + i, j] = total
+                        total += frames[3 * n - 3 + row, k] * rot[k, col]
+                    frames[3 * n + row, col] = total
     norm = np.sqrt(chain[0] * chain[0] + chain[1] * chain[1] + chain[2] * chain[2])
     # rows: the elbow, the palm, the upper arm's direction, the lever of the forearm's joints,
     # then the four joint axes
@@ -251,13 +253,14 @@ def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pra
         points[1, k] = points[0, k] + reach * frames[12 + k, 0]
         points[2, k] = points[0, k] / norm
         points[3, k] = points[1, k] - points[0, k]
-        points[4, k] = 1.0 if k == 1 else 0.0
+        points[4, k] = 0.0
         points[5, k] = frames[k, 2]  # r1's column 2
         points[6, k] = frames[6 + k, 0]  # r2e's column 0
         points[7, k] = frames[9 + k, 2]  # r3's column 2
+    points[4, 1] = 1.0  # the shoulder pitch's axis, y
     for i in range(4):
         a0, a1, a2 = points[4 + i, 0], points[4 + i, 1], points[4 + i, 2]
-        lever = 1 if i < 2 else 3
+        lever = 1 + 2 * (i // 2)  # the palm for the shoulder's joints, else palm - elbow
         jac[0, i] = a1 * points[lever, 2] - a2 * points[lever, 1]
         jac[1, i] = a2 * points[lever, 0] - a0 * points[lever, 2]
         jac[2, i] = a0 * points[lever, 1] - a1 * points[lever, 0]
@@ -272,6 +275,13 @@ def _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac):  # pra
     for k in range(3):
         r[k] = points[1, k] - palm_target[k]
         r[3 + k] = elbow_weight * (points[2, k] - elbow_target[k])
+    cost = 0.0
+    for k in range(6):
+        cost += r[k] * r[k]
+    for i in range(4):
+        change = q[i] - reference[i]
+        cost += smooth * (change * change)
+    return cost
 
 
 @numba.njit(cache=True)
@@ -287,29 +297,22 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
     jac, jac_new = np.empty((6, 4)), np.empty((6, 4))
     gradient, step, q_new = np.empty(4), np.empty(4), np.empty(4)
     system, low = np.empty((4, 4)), np.empty((4, 4))
-    _residual(q, chain, palm_target, elbow_target, elbow_weight, r, jac)
-    cost = 0.0  # |r|^2 + smooth |q - reference|^2, and cost_new likewise
-    for k in range(6):
-        cost += r[k] * r[k]
-    for i in range(4):
-        change = q[i] - reference[i]
-        cost += smooth * (change * change)
+    cost = _residual(q, chain, palm_target, elbow_target, elbow_weight, reference, smooth, r, jac)
     damping = 1e-6
     for _ in range(max_iter):
         if cost < 1e-26:
             break
         for i in range(4):
-            gradient[i] = 0.0
-            for j in range(4):
-                system[i, j] = 0.0
-        for i in range(4):
+            total = 0.0
             for k in range(6):
-                gradient[i] += jac[k, i] * r[k]
-                for j in range(4):
-                    system[i, j] += jac[k, i] * jac[k, j]
-            gradient[i] += smooth * (q[i] - reference[i])
-        for i in range(4):
+                total += jac[k, i] * r[k]
+            gradient[i] = total + smooth * (q[i] - reference[i])
             step[i] = -gradient[i]  # the right-hand side, then the step
+            for j in range(4):
+                total = 0.0
+                for k in range(6):
+                    total += jac[k, i] * jac[k, j]
+                system[i, j] = total
         for i in range(4):
             pinned = ((q[i] <= lower[i] and gradient[i] > 0.0)
                       or (q[i] >= upper[i] and gradient[i] < 0.0))
@@ -357,13 +360,8 @@ def _solve_frame(q0, reference, smoothing_weight, lower, upper, chain, palm_targ
                 break
             damping *= 10.0
             continue
-        _residual(q_new, chain, palm_target, elbow_target, elbow_weight, r_new, jac_new)
-        cost_new = 0.0
-        for k in range(6):
-            cost_new += r_new[k] * r_new[k]
-        for i in range(4):
-            change = q_new[i] - reference[i]
-            cost_new += smooth * (change * change)
+        cost_new = _residual(q_new, chain, palm_target, elbow_target, elbow_weight, reference,
+                             smooth, r_new, jac_new)
         if cost_new < cost:
             for i in range(4):
                 q[i] = q_new[i]

@@ -4,9 +4,8 @@ They are the routines numba's ``@`` and ``np.linalg.solve`` call for float64 arr
 ``scipy.linalg.cython_blas`` / ``cython_lapack``), so a kernel that calls them with the
 arguments numba would pass gets the same numbers without compiling numba's general product
 and solve machinery (about 1 s and 2 s of a kernel's first compilation). Named by symbol,
-so the kernels stay cacheable. Every argument is a pointer (Fortran's convention):
-:data:`TRANS` holds the ``trans`` characters, :data:`DIMS` the sizes, :data:`SCALARS` alpha
-and beta, so that ``TRANS[1:].ctypes`` points at ``"t"`` and ``DIMS[1:].ctypes`` at 4.
+so the kernels stay cacheable. Every argument is a pointer (Fortran's convention): the
+kernels pass the constant ones as ``N.ctypes`` (``trans`` "n"), ``THREE.ctypes`` (3) and so on.
 """
 
 import llvmlite.binding
@@ -36,8 +35,9 @@ dgemv = _external("blas", "dgemv", _char_p, _int_p, _int_p, _float_p, _float_p, 
 dgesv = _external("lapack", "dgesv", _int_p, _int_p, _float_p, _int_p, _int_p, _float_p, _int_p,
                   _int_p)
 
-TRANS = np.frombuffer(b"nt", dtype=np.uint8).copy()
-DIMS = np.array([3, 4, 1], dtype=np.int32)
-SCALARS = np.array([1.0, 0.0])
-for _a in (TRANS, DIMS, SCALARS):
-    _a.setflags(write=False)  # read by the routines only; kernels see them as constants
+# the constant arguments, one array each (``N.ctypes`` points at "n"), read by the routines only
+N, T = np.frombuffer(b"n", dtype=np.uint8).copy(), np.frombuffer(b"t", dtype=np.uint8).copy()
+THREE, FOUR, INC = (np.array([value], dtype=np.int32) for value in (3, 4, 1))
+ALPHA, BETA = np.array([1.0]), np.array([0.0])
+for _a in (N, T, THREE, FOUR, INC, ALPHA, BETA):
+    _a.setflags(write=False)

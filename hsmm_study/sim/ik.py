@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from hsmm_study.data.pepper import RIGHT_ARM_LIMITS
-from hsmm_study.sim._blas import DIMS, SCALARS, TRANS, dgemm, dgemv, dgesv
+from hsmm_study.sim._blas import ALPHA, BETA, FOUR, INC, THREE, N, T, dgemm, dgemv, dgesv
 from hsmm_study.sim.kinematics import (
     _PALM_REACH,
     _SHOULDER_WORLD,
@@ -65,22 +65,20 @@ def _solve(
     step = np.empty(4)
     sizes = np.empty(4, dtype=np.int32)
     pivots = np.empty(4, dtype=np.int32)
-    three, four, inc = DIMS[0:].ctypes, DIMS[1:].ctypes, DIMS[2:].ctypes
-    n_, t_ = TRANS[0:].ctypes, TRANS[1:].ctypes
-    one, zero = SCALARS[0:].ctypes, SCALARS[1:].ctypes
     iteration = 0
     for iteration in range(1, n_iter + 1):  # noqa: B007 - the count is returned
         hand, jac = _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch)
-        dgemm(n_, t_, four, four, three, one, jac.ctypes, four, jac.ctypes, four, zero,
-              normal.ctypes, four)  # jac.T @ jac
+        dgemm(N.ctypes, T.ctypes, FOUR.ctypes, FOUR.ctypes, THREE.ctypes, ALPHA.ctypes,
+              jac.ctypes, FOUR.ctypes, jac.ctypes, FOUR.ctypes, BETA.ctypes, normal.ctypes,
+              FOUR.ctypes)  # jac.T @ jac
         diagonal = weight + damping_sq
         for i in range(4):
             for j in range(4):
                 normal[i, j] += diagonal * (1.0 if i == j else 0.0)
         for k in range(3):
             diff[k] = target[k] - hand[k]
-        dgemv(n_, four, three, one, jac.ctypes, four, diff.ctypes, inc, zero, gradient.ctypes,
-              inc)  # jac.T @ diff
+        dgemv(N.ctypes, FOUR.ctypes, THREE.ctypes, ALPHA.ctypes, jac.ctypes, FOUR.ctypes,
+              diff.ctypes, INC.ctypes, BETA.ctypes, gradient.ctypes, INC.ctypes)  # jac.T @ diff
         for i in range(4):
             rhs[i] = gradient[i] - weight * (q[i] - q_ref[i])
             free[i] = True

@@ -21,7 +21,7 @@ from hsmm_study.data.pepper import (  # re-exported
     TORSO_HEIGHT,
     WRIST_OFFSET,
 )
-from hsmm_study.sim._blas import DIMS, SCALARS, TRANS, dgemm, dgemv
+from hsmm_study.sim._blas import ALPHA, BETA, INC, THREE, N, T, dgemm, dgemv
 
 __all__ = [
     "ARM_POINTS",
@@ -150,6 +150,11 @@ def hand_jacobian(angles, side: str = "right", wrist_yaw=0.0) -> np.ndarray:
     return np.swapaxes(columns, -1, -2)
 
 
+#: The axes (0=x, 1=y, 2=z) of the chain's rotations: Ry(q0), Rz(q1), Ry(elbow pitch),
+#: Rx(q2), Rz(q3).
+_CHAIN_AXES = np.array([1, 2, 1, 0, 2])
+
+
 @numba.njit(cache=True)
 def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no cover - compiled
     # The products are BLAS's, as numpy's are: dgemm and dgemv called with the arguments
@@ -163,26 +168,25 @@ def _hand_and_jacobian(q, shoulder, elbow, reach, elbow_pitch):  # pragma: no co
     # rows 3n..3n+2: the rotations Ry(q0), Rz(q1), Ry(elbow pitch), Rx(q2), Rz(q3) (n < 5);
     # rows 12 + 3n: the frames r2, r2e, r3, r4 (n = 1..4) after them (r1 is rotation 0)
     mats = np.zeros((27, 3))
-    for n, axis, c, s in ((0, 1, c0, s0), (1, 2, c1, s1), (2, 1, ce, se), (3, 0, c2, s2),
-                          (4, 2, c3, s3)):
-        i, j = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
+    for n in range(5):
+        axis = _CHAIN_AXES[n]
+        i, j = (axis + 1) % 3, (axis + 2) % 3
+        c, s = (c0, c1, ce, c2, c3)[n], (s0, s1, se, s2, s3)[n]
         mats[3 * n + axis, axis] = 1.0
         mats[3 * n + i, i] = c
         mats[3 * n + j, j] = c
         mats[3 * n + i, j] = -s
         mats[3 * n + j, i] = s
-    three, n_, t_ = DIMS[0:].ctypes, TRANS[0:].ctypes, TRANS[1:].ctypes
-    one, zero, inc = SCALARS[0:].ctypes, SCALARS[1:].ctypes, DIMS[2:].ctypes
     for n in range(1, 5):  # frame n = frame n - 1 @ rotation n
-        left = mats[0:].ctypes if n == 1 else mats[9 + 3 * n:].ctypes
-        dgemm(n_, n_, three, three, three, one, mats[3 * n:].ctypes, three, left, three, zero,
-              mats[12 + 3 * n:].ctypes, three)
+        dgemm(N.ctypes, N.ctypes, THREE.ctypes, THREE.ctypes, THREE.ctypes, ALPHA.ctypes,
+              mats[3 * n:].ctypes, THREE.ctypes, mats[(0 if n == 1 else 9 + 3 * n):].ctypes,
+              THREE.ctypes, BETA.ctypes, mats[12 + 3 * n:].ctypes, THREE.ctypes)
     to_elbow = np.empty(3)
     to_hand = np.empty(3)
-    dgemv(t_, three, three, one, mats[15:].ctypes, three, elbow.ctypes, inc, zero,
-          to_elbow.ctypes, inc)
-    dgemv(t_, three, three, one, mats[24:].ctypes, three, reach.ctypes, inc, zero,
-          to_hand.ctypes, inc)
+    dgemv(T.ctypes, THREE.ctypes, THREE.ctypes, ALPHA.ctypes, mats[15:].ctypes, THREE.ctypes,
+          elbow.ctypes, INC.ctypes, BETA.ctypes, to_elbow.ctypes, INC.ctypes)
+    dgemv(T.ctypes, THREE.ctypes, THREE.ctypes, ALPHA.ctypes, mats[24:].ctypes, THREE.ctypes,
+          reach.ctypes, INC.ctypes, BETA.ctypes, to_hand.ctypes, INC.ctypes)
     p2 = np.empty(3)
     hand = np.empty(3)
     axes = np.empty((4, 3))

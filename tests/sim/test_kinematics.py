@@ -198,3 +198,44 @@ def test_ik_step_solve_is_lapacks_dgesv(rng):
         _solve_4x4(np.full((4, 4), np.nan), np.ones(4), sizes, pivots)
     with pytest.raises(np.linalg.LinAlgError, match="singular"):
         _solve_4x4(np.zeros((4, 4)), np.ones(4), sizes, pivots)
+
+
+def test_compiled_hand_products_are_blas_called_as_numbas_matmul(rng):
+    """The compiled chain's products call BLAS by symbol (``sim/_blas``) with the arguments
+    numba's ``@`` passes for C-ordered operands: ``f @ r`` is dgemm of r and f read
+    column-major, ``f @ v`` dgemv("t") of f; the hand is then the same bits as those products
+    by scipy's own dgemm and dgemv (the same Fortran routines) on the same memory."""
+    from scipy.linalg.blas import dgemm, dgemv
+
+    from hsmm_study.sim.kinematics import (
+        _PALM_REACH,
+        _REACH,
+        _SHOULDER_WORLD,
+        ELBOW_OFFSET,
+        ELBOW_PITCH,
+    )
+
+    def rot(axis, angle):
+        c, s = np.cos(angle), np.sin(angle)
+        out = np.zeros((3, 3))
+        i, j = (axis + 1) % 3, (axis + 2) % 3
+        out[axis, axis] = 1.0
+        out[i, i] = out[j, j] = c
+        out[i, j], out[j, i] = -s, s
+        return out
+
+    def matmul(f, r):  # numba's f @ r: dgemm("n", "n", A=r, B=f) on the row-major memory
+        return dgemm(1.0, r.T, f.T).T
+
+    def matvec(f, v):  # numba's f @ v: dgemv("t", A=f) on the row-major memory
+        return dgemv(1.0, f.T, v, trans=1)
+
+    angles = np.vstack([_random_angles(rng, 50), RIGHT_ARM_LIMITS.T, [[0.0, 0.0, 0.0, 0.0]]])
+    for q in angles:
+        r1 = rot(1, q[0])
+        r2 = matmul(r1, rot(2, q[1]))
+        r4 = matmul(matmul(matmul(r2, rot(1, ELBOW_PITCH)), rot(0, q[2])), rot(2, q[3]))
+        for point, reach in (("hand", _REACH), ("palm", _PALM_REACH)):
+            elbow = _SHOULDER_WORLD + matvec(r2, ELBOW_OFFSET)
+            hand, _ = hand_and_jacobian(q, point=point)
+            assert hand.tobytes() == (elbow + matvec(r4, reach)).tobytes()
