@@ -13,8 +13,9 @@ and ``--check`` in the new one.
 rounds, after a warm-up); ``--baseline OLD_CHECKOUT`` runs the same timing alternately
 in processes importing the old checkout's package and this one, so both see the same load.
 ``--compile`` prints, per kernel, the CPU seconds numba takes to compile it with an empty
-cache (fresh processes, each with its own cache directory), alternating with
-``--baseline``'s when given.
+cache (fresh processes, each with its own cache directory, after numba's one-time set-up),
+alternating with ``--baseline``'s when given; a kernel is charged for the allocation
+routines it is the first to compile (they run in the order printed).
 """
 
 from __future__ import annotations
