@@ -1,9 +1,10 @@
 """Shared test fixtures: headless plotting, one BLAS thread, a bytecode cache, a cheaper
-cyclic garbage collector, and the shared real data."""
+cyclic garbage collector, a roomy frame stack, and the shared real data."""
 
 import gc
 import os
 import sys
+import types
 
 # Write bytecode even where PYTHONDONTWRITEBYTECODE=1 is set (as on the project's VMs): the
 # CLI tests' subprocesses then read the package's compiled modules instead of compiling
@@ -55,6 +56,37 @@ def pytest_collection_finish(session):
     gc.freeze()
     gc.set_threshold(GC_YOUNG_THRESHOLD, *gc.get_threshold()[1:])
     gc.enable()
+
+
+#: Slots (8 bytes each) of the frame the tests run above (``pytest_runtestloop``).
+ROOMY_SLOTS = 1 << 16
+
+
+def _call(function, *args):
+    return function(*args)
+
+
+# CPython 3.11 keeps Python frames in 16 KiB chunks and unmaps a chunk when its first frame
+# returns: a call at a chunk's boundary maps and unmaps it each time. Below pytest's frames
+# numba's compiler crossed a boundary 32 900 times compiling ``retarget._track`` (13 600
+# in a plain process), about 7 us each. A frame this large gets a 1 MiB chunk of its own
+# whose free half holds its callees' frames; its pages are touched only as they are used.
+_call_roomy = types.FunctionType(
+    _call.__code__.replace(co_stacksize=_call.__code__.co_stacksize + ROOMY_SLOTS),
+    globals(), "_call_roomy")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtestloop(session):
+    """Run the test loop (the other ``pytest_runtestloop`` implementations, in pluggy's
+    order) from :data:`_call_roomy`'s frame, so the tests' frames stay in one chunk."""
+    for impl in reversed(session.config.hook.pytest_runtestloop.get_hookimpls()):
+        if impl.wrapper or impl.hookwrapper or impl.function is pytest_runtestloop:
+            continue
+        result = _call_roomy(impl.function, *[{"session": session}[a] for a in impl.argnames])
+        if result is not None:
+            return result
+    return None
 
 
 def pytest_configure(config):
