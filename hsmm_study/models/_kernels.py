@@ -880,7 +880,7 @@ def _log_cells_max(B, log_x, k, t, first, stop):
     return _as_float(m ^ ((m >> 63) & 0x7FFFFFFFFFFFFFFF))
 
 
-@njit(inline="always")
+@njit  # called once per kernel: a numba-level copy of this body costs more than a call
 def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, logpmf, lo,
                       hi, low, high):
     """The explicit-duration forward of :func:`_hsmm_rows` (the same quantities, filtered
@@ -1120,7 +1120,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     return new, probs, small[1]
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
     return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
@@ -1128,7 +1128,7 @@ def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
                          np.empty(0), np.inf)
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
 def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c,
                     tol):
     """:func:`hsmm_forward` over ``seqs`` in the upper-bound arithmetic (``hazard`` and
@@ -1151,7 +1151,7 @@ def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, 
                              logpmf, lo, hi, _REF_LOW, _REF_HIGH)
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
 def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
                   lo, hi):
     """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
@@ -1315,7 +1315,7 @@ def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv, hi):
     return path, score
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
 def gaussian_log_density(X, means, chol):
     """Log-density (T, K) of each row of X under N(means[k], chol[k] chol[k]^T), by forward
     substitution with the lower Cholesky factors; the innermost loop runs over time so
@@ -1323,7 +1323,10 @@ def gaussian_log_density(X, means, chol):
     T, D = X.shape
     K = means.shape[0]
     out = np.empty((T, K))
-    XT = np.ascontiguousarray(X.T)
+    XT = np.empty((D, T))  # X transposed by a loop (np.ascontiguousarray compiles slowly)
+    for t in range(T):
+        for i in range(D):
+            XT[i, t] = X[t, i]
     Z = np.empty((D, T))
     q = np.empty(T)
     c0 = -0.5 * D * np.log(2.0 * np.pi)

@@ -329,20 +329,6 @@ _EXP_ZERO = -50.0
 
 
 @njit(cache=True)
-def _features(max_duration):
-    """``u = (d - centre) / scale`` and ``u^2`` for d = 1 … max_duration, and the box
-    ``(b_lo, b_hi)`` of the std range as a function of ``min_std`` (scale^2 / 2 factors)."""
-    centre = 0.5 * (max_duration + 1)
-    scale = max(float(max_duration), 1.0)
-    f0 = np.empty(max_duration)
-    f1 = np.empty(max_duration)
-    for d in range(max_duration):
-        f0[d] = (d + 1 - centre) / scale
-        f1[d] = f0[d] * f0[d]
-    return centre, scale, f0, f1
-
-
-@njit(cache=True)
 def _window(a, b, f0, f1):
     """``(first, stop, m)``: the range of durations whose ``a u + b u^2`` is within
     ``-_EXP_ZERO`` of the largest ``m`` over the grid (``b < 0``: the values fall away from
@@ -454,23 +440,6 @@ def _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter):
 
 
 @njit(cache=True)
-def _start(counts_k, f0, f1, n):
-    t0 = 0.0
-    t1 = 0.0
-    for d in range(f0.shape[0]):
-        t0 += counts_k[d] * f0[d]
-        t1 += counts_k[d] * f1[d]
-    return t0 / n, t1 / n
-
-
-@njit(cache=True)
-def _natural(mean, std, centre, scale, b_lo, b_hi):
-    """``(a, b)`` of the normal ``(mean, std)``, ``b`` projected into the box."""
-    b0 = -(scale ** 2) / (2.0 * std ** 2)
-    return -2.0 * b0 * (mean - centre) / scale, min(max(b0, b_lo), b_hi)
-
-
-@njit(cache=True)
 def _row_ell(counts_k, logpmf_k):
     """``sum_d c_d log p(d)`` over the entries with counts (:func:`_expected_log_likelihood`)."""
     total = 0.0
@@ -521,7 +490,16 @@ def _gaussian_mle_rows(counts, previous, min_std, max_iter, log_rtol, budget, ne
     (``never_worse``), cut by :func:`truncate_negligible`'s rule. One compiled pass per
     row: the moment pmf's normaliser and the Newton sums skip terms below ``_EXP_ZERO``."""
     K, D = counts.shape
-    centre, scale, f0, f1 = _features(D)
+    # the features u = (d - centre) / scale and u^2 for d = 1 … D, and the box (b_lo, b_hi)
+    # of the std range (b = -scale^2 / (2 std^2)); in this body, not in functions of their
+    # own (each compiled function costs a tenth of a second or more)
+    centre = 0.5 * (D + 1)
+    scale = max(float(D), 1.0)
+    f0 = np.empty(D)
+    f1 = np.empty(D)
+    for d in range(D):
+        f0[d] = (d + 1 - centre) / scale
+        f1[d] = f0[d] * f0[d]
     b_lo = -(scale ** 2) / (2.0 * min_std ** 2)
     b_hi = -(scale ** 2) / (2.0 * (100.0 * D) ** 2)
     out = np.empty((K, D))
@@ -567,11 +545,19 @@ def _gaussian_mle_rows(counts, previous, min_std, max_iter, log_rtol, budget, ne
             if c[d] > 0:
                 ell_moment += c[d] * (fitted[d] - lse)
         ell_previous = _row_ell(c, previous[k])
-        if ell_previous > ell_moment:
-            a, b = _natural(prev_mean, prev_std, centre, scale, b_lo, b_hi)
-        else:
-            a, b = _natural(mean, std, centre, scale, b_lo, b_hi)
-        t0, t1 = _start(c, f0, f1, n)
+        # the natural parameters (a, b) of the better start, b projected into the box
+        start_mean, start_std = (prev_mean, prev_std) if ell_previous > ell_moment else (
+            mean, std)
+        b0 = -(scale ** 2) / (2.0 * start_std ** 2)
+        a = -2.0 * b0 * (start_mean - centre) / scale
+        b = min(max(b0, b_lo), b_hi)
+        t0 = 0.0  # the mean statistics of the counts
+        t1 = 0.0
+        for d in range(D):
+            t0 += c[d] * f0[d]
+            t1 += c[d] * f1[d]
+        t0 /= n
+        t1 /= n
         a, b, lse = _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter)
         for d in range(D):
             fitted[d] = a * f0[d] + b * f1[d] - lse

@@ -195,7 +195,7 @@ def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 #: time steps per block of :func:`_moment_sums` (its scratch rows stay in L1)
 _MOMENT_BLOCK = 512
-@njit(cache=True, fastmath=_kernels.REASSOC_FLAGS)  # reassociation vectorises the sums
+@njit(cache=True, fastmath=_kernels.REASSOC_FLAGS, error_model="numpy")  # reassociation vectorises the sums
 def _moment_sums(XcT, W):
     """Per state k the sums over time of ``w_tk``, ``w_tk x_ti`` and ``w_tk x_ti x_tj``
     (``i <= j`` in ``np.triu_indices`` order): (K, 1 + D + D(D+1)/2), from the centred data
