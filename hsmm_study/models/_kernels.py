@@ -82,6 +82,29 @@ def _borrowed(typingctx, arr):
     return arr(arr), codegen
 
 
+# -- allocation (np.zeros and np.full compile four functions each per fastmath flags) -----
+
+
+@njit
+def _full(n, m, value):
+    """``_full(n, m, value)`` (float64) as a loop: one small function per kernel flags
+    instead of numba's ``np.zeros``/``np.full`` (about 0.1 s of compilation each)."""
+    out = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            out[i, j] = value
+    return out
+
+
+@njit
+def _full1(n, value):
+    """``np.full(n, value)`` (float64) as a loop (:func:`_full`)."""
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = value
+    return out
+
+
 # -- the scaled arithmetic (inlined: it takes the flags of the wrapper it is compiled in) ---
 
 
@@ -564,13 +587,13 @@ def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, 
     (T, K), per sequence the bound of :func:`_hmm_rows`; rows of the other sequences are
     ``zero``. A finite ``tol`` stops a sequence as in :func:`_hsmm_forward`."""
     T, K = log_b.shape
-    alpha = np.full((T, K), zero)
-    log_c = np.zeros(T)
-    scaled_b = np.full((T, K), zero)
+    alpha = _full(T, K, zero)
+    log_c = _full1(T, 0.0)
+    scaled_b = _full(T, K, zero)
     row_max = np.empty(T)
     ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     pred = np.empty(K)
-    gap = np.zeros(starts.shape[0])
+    gap = _full1(starts.shape[0], 0.0)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         rows = _check_rows(starts[s], ends[s], tol)
@@ -615,9 +638,9 @@ def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, en
     (T, K) (rows of the other sequences are zero / ``zero``). ``backward_row(a, A, i, nxt,
     trans)`` returns ``beta[t, i]`` and adds row i's transition counts."""
     T, K = alpha.shape
-    gamma = np.zeros((T, K))
-    beta = np.full((T, K), zero)
-    trans = np.zeros((K, K))
+    gamma = _full(T, K, 0.0)
+    beta = _full(T, K, zero)
+    trans = _full(K, K, 0.0)
     nxt = np.empty(K)
     for si in range(seqs.shape[0]):
         s = seqs[si]
@@ -736,15 +759,15 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     bound is set to ``inf`` and its later rows stay zero."""
     T, K = log_b.shape
     D = hazard.shape[1]
-    probs = np.zeros((T, K))
-    log_c = np.zeros(T)
-    scaled_b = np.full((T, K), zero)
-    start = np.full((T, K), zero)
-    end = np.full((T, K), zero)
-    q = np.full((K, D), zero)
+    probs = _full(T, K, 0.0)
+    log_c = _full1(T, 0.0)
+    scaled_b = _full(T, K, zero)
+    start = _full(T, K, zero)
+    end = _full(T, K, zero)
+    q = _full(K, D, zero)
     mass = np.empty(K)
     hm = np.empty(K)
-    gap = np.zeros(starts.shape[0])
+    gap = _full1(starts.shape[0], 0.0)
     row_max = np.empty(T)
     _exps_ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     for si in range(seqs.shape[0]):
@@ -784,18 +807,18 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, e
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
-    bend = np.full((K, T + D), zero)  # bend[k, t]: backward message after a segment ends at t
-    bstart = np.full((T, K), zero)
-    gamma = np.zeros((T, K))
-    dur = np.zeros((K, D))
-    cens = np.zeros((K, D))
-    trans = np.zeros((K, K))
+    bend = _full(K, T + D, zero)  # bend[k, t]: backward message after a segment ends at t
+    bstart = _full(T, K, zero)
+    gamma = _full(T, K, 0.0)
+    dur = _full(K, D, 0.0)
+    cens = _full(K, D, 0.0)
+    trans = _full(K, K, 0.0)
     longest = 0
     for si in range(seqs.shape[0]):
         longest = max(longest, ends[seqs[si]] - starts[seqs[si]])
     Q = np.empty((K, longest + D))
     terms = np.empty(D + 1)
-    largest_bend = np.zeros(starts.shape[0])
+    largest_bend = _full1(starts.shape[0], 0.0)
     # no meminfo: the row slices passed per step cost no reference counting
     Q_v, bend_v, pmf_v, dur_v = _borrowed(Q), _borrowed(bend), _borrowed(pmf), _borrowed(dur)
     for si in range(seqs.shape[0]):
@@ -907,14 +930,14 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
     for j in range(K):
         for k in range(K):
             log_A[j, k] = np.log(A[j, k])
-    probs = np.zeros((T, K))
-    log_c = np.zeros(T)
-    lsb = np.full((T, K), -np.inf)
-    ls = np.full((T, K), -np.inf)
-    le = np.full((T, K), -np.inf)
-    w = np.zeros((K, D))
-    B = np.full((K, T), -np.inf)
-    R = np.zeros(K)
+    probs = _full(T, K, 0.0)
+    log_c = _full1(T, 0.0)
+    lsb = _full(T, K, -np.inf)
+    ls = _full(T, K, -np.inf)
+    le = _full(T, K, -np.inf)
+    w = _full(K, D, 0.0)
+    B = _full(K, T, -np.inf)
+    R = _full1(K, 0.0)
     born = np.zeros(K, dtype=np.int64)  # cells of segments started before are zero
     ref = np.empty(K)
     sw = np.empty(K)
@@ -1109,7 +1132,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     for k in range(K):  # loops, not slice assignments (their broadcast checks compile slowly)
         alpha[0, k] = log_probs[k]
         log_b[1, k] = log_b_row[k]
-    small = np.zeros(3)  # log C of both rows, the (unused) bound
+    small = _full1(3, 0.0)  # log C of both rows, the (unused) bound
     _hmm_rows(_log_mul, _log_vecmat, _log_emit_row, log_b, 1, 2, first, alpha, buf[4:6],
               small, small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
     new = np.empty(K)
@@ -1168,7 +1191,7 @@ def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
     gamma, lbstart, dur, cens, trans, _ = _hsmm_backward(
         _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, 0.0, lsb, ls, le, starts,
         ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
-    start_probs = np.zeros(gamma.shape)
+    start_probs = _full(gamma.shape[0], gamma.shape[1], 0.0)
     for si in range(seqs.shape[0]):
         for t in range(starts[seqs[si]], ends[seqs[si]]):
             for k in range(gamma.shape[1]):
@@ -1185,7 +1208,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
     needed: its hazard range is left empty, ``lo = hi + 1``)."""
     K, D = log_probs.shape
     q = log_probs.copy()
-    buf = np.zeros((12, K))  # one allocation for the scratch rows (a step is microseconds)
+    buf = _full(12, K, 0.0)  # one allocation for the scratch rows (a step is microseconds)
     lsb = buf[0:2]  # row 0: log 1, row 1: this step's normalised emission
     lend = buf[2:4]
     if not first:
@@ -1197,7 +1220,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
         log_b[1, k] = log_b_row[k]
         no_end[k] = hi[k] + 1
     probs = buf[8:10]
-    small = np.zeros(3)  # log C of both rows, the (unused) bound
+    small = _full1(3, 0.0)  # log C of both rows, the (unused) bound
     _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit_row, -np.inf, log_b,
                1, 2, first, q, lsb, small, buf[6:8], lend, probs, small[0:2], small[2:3], 0,
                log_pi, log_A, log_h, log_r, no_end, hi, buf[10], buf[11])

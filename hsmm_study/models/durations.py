@@ -328,7 +328,7 @@ def _expected_log_likelihood(counts: np.ndarray, logpmf: np.ndarray) -> np.ndarr
 _EXP_ZERO = -50.0
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _window(a, b, f0, f1):
     """``(first, stop, m)``: the range of durations whose ``a u + b u^2`` is within
     ``-_EXP_ZERO`` of the largest ``m`` over the grid (``b < 0``: the values fall away from
@@ -385,7 +385,7 @@ def _row_objective(n, t0, t1, a, b, f0, f1, moments):
     return n * (t0 * a + t1 * b - lse), lse
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter):
     """Maximise ``sum_d c_d log p(d)`` over the discretised, truncated normal family for one
     row (``n`` its total count, ``t0, t1`` its mean statistics); the final ``(a, b, lse)``.
@@ -439,7 +439,7 @@ def _newton_row(n, t0, t1, a, b, b_lo, b_hi, f0, f1, max_iter):
     return a, b, lse
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _row_ell(counts_k, logpmf_k):
     """``sum_d c_d log p(d)`` over the entries with counts (:func:`_expected_log_likelihood`)."""
     total = 0.0
@@ -449,7 +449,7 @@ def _row_ell(counts_k, logpmf_k):
     return total
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _cut_row(fitted, counts_k, log_rtol, half_budget, out_k):
     """:func:`truncate_negligible` of one row with counts, into ``out_k``."""
     D = fitted.shape[0]

@@ -251,6 +251,19 @@ def test_compiled_log_density_matches_gaussian_module():
         np.testing.assert_allclose(_kernels.gaussian_log_density(X, params.means, chol),
                                    log_density(X, params.means, params.covariances),
                                    rtol=1e-12, atol=1e-10)
+
+
+@pytest.mark.slow  # compiles a second signature of the kernel (0.3-0.5 s CPU); the package
+# passes contiguous rows (EM's X, the streaming predictor's leader row)
+def test_compiled_log_density_of_a_non_contiguous_view():
+    from hsmm_study.models import _kernels
+    from hsmm_study.models.gaussian import cholesky, log_density
+
+    rng = np.random.default_rng(6)
+    for n_steps, n_states, n_dims in ((40, 4, 5), (1, 3, 6), (7, 1, 1), (300, 8, 12)):
+        params = random_hmm(rng, n_states=n_states, n_dims=n_dims)
+        X = 3.0 * rng.normal(size=(n_steps, n_dims))
+        chol = cholesky(params.covariances)
         # a non-contiguous view (as a leader slice of the joint observation) gives the same
         wide = np.hstack([X, rng.normal(size=(n_steps, 2))])[:, :n_dims]
         np.testing.assert_allclose(_kernels.gaussian_log_density(wide, params.means, chol),
