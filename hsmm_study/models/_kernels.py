@@ -903,7 +903,7 @@ def _log_cells_max(B, log_x, k, t, first, stop):
     return _as_float(m ^ ((m >> 63) & 0x7FFFFFFFFFFFFFFF))
 
 
-@njit  # called once per kernel: a numba-level copy of this body costs more than a call
+@njit(inline="always")
 def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, logpmf, lo,
                       hi, low, high):
     """The explicit-duration forward of :func:`_hsmm_rows` (the same quantities, filtered
@@ -1132,7 +1132,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     for k in range(K):  # loops, not slice assignments (their broadcast checks compile slowly)
         alpha[0, k] = log_probs[k]
         log_b[1, k] = log_b_row[k]
-    small = _full1(3, 0.0)  # log C of both rows, the (unused) bound
+    small = _full1(np.int64(3), 0.0)  # log C of both rows, the (unused) bound
     _hmm_rows(_log_mul, _log_vecmat, _log_emit_row, log_b, 1, 2, first, alpha, buf[4:6],
               small, small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
     new = np.empty(K)
@@ -1208,7 +1208,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
     needed: its hazard range is left empty, ``lo = hi + 1``)."""
     K, D = log_probs.shape
     q = log_probs.copy()
-    buf = _full(12, K, 0.0)  # one allocation for the scratch rows (a step is microseconds)
+    buf = _full(np.int64(12), K, 0.0)  # one allocation for the scratch rows (a step is µs)
     lsb = buf[0:2]  # row 0: log 1, row 1: this step's normalised emission
     lend = buf[2:4]
     if not first:
@@ -1220,7 +1220,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
         log_b[1, k] = log_b_row[k]
         no_end[k] = hi[k] + 1
     probs = buf[8:10]
-    small = _full1(3, 0.0)  # log C of both rows, the (unused) bound
+    small = _full1(np.int64(3), 0.0)  # log C of both rows, the (unused) bound
     _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit_row, -np.inf, log_b,
                1, 2, first, q, lsb, small, buf[6:8], lend, probs, small[0:2], small[2:3], 0,
                log_pi, log_A, log_h, log_r, no_end, hi, buf[10], buf[11])

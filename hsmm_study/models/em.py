@@ -195,7 +195,8 @@ def centred_outer(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 #: time steps per block of :func:`_moment_sums` (its scratch rows stay in L1)
 _MOMENT_BLOCK = 512
-@njit(cache=True, fastmath=_kernels.REASSOC_FLAGS, error_model="numpy")  # reassociation vectorises the sums
+# reassociation vectorises the sums; the flags of the kernels (one set of numba functions)
+@njit(cache=True, fastmath=_kernels.REASSOC_FLAGS, error_model="numpy")
 def _moment_sums(XcT, W):
     """Per state k the sums over time of ``w_tk``, ``w_tk x_ti`` and ``w_tk x_ti x_tj``
     (``i <= j`` in ``np.triu_indices`` order): (K, 1 + D + D(D+1)/2), from the centred data
@@ -206,8 +207,13 @@ def _moment_sums(XcT, W):
     K = W.shape[1]
     n_out = 1 + D + D * (D + 1) // 2
     groups = (K + 3) // 4
-    out = np.zeros((4 * groups, n_out))
-    WT = np.zeros((4 * groups, _MOMENT_BLOCK))  # the block's posteriors, one row per state
+    out = np.empty((4 * groups, n_out))
+    WT = np.empty((4 * groups, _MOMENT_BLOCK))  # the block's posteriors, one row per state
+    for r in range(4 * groups):  # zeros by loops (np.zeros compiles four functions)
+        for i in range(n_out):
+            out[r, i] = 0.0
+        for u in range(_MOMENT_BLOCK):
+            WT[r, u] = 0.0
     Y = np.empty((4, _MOMENT_BLOCK))  # w_tk x_ti of four states
     y0, y1, y2, y3 = Y[0], Y[1], Y[2], Y[3]
     for t0 in range(0, T, _MOMENT_BLOCK):
