@@ -44,16 +44,6 @@ KERNELS = {
 CALLS_PER_SIGNATURE, MAX_BYTES = 40, 4_000_000
 
 
-def _copy(x):
-    if isinstance(x, np.ndarray):
-        c = np.array(x)
-        c.setflags(write=x.flags.writeable)
-        return c
-    if isinstance(x, tuple):
-        return tuple(_copy(v) for v in x)
-    return x
-
-
 def _bits(x):
     """A comparable form of a kernel output: arrays as (dtype, shape, bytes)."""
     if isinstance(x, np.ndarray):
@@ -77,6 +67,7 @@ def _restore(x):
 
 
 def _storable(x):
+    """A copy of a kernel's arguments with each array's writeable flag (part of its type)."""
     if isinstance(x, np.ndarray):
         return ("array", (np.array(x), x.flags.writeable))
     if isinstance(x, tuple):
@@ -120,7 +111,7 @@ class Recorder:
         n = self.counts.get(sig, 0)
         size = sum(a.nbytes for a in args if isinstance(a, np.ndarray))
         keep = n < CALLS_PER_SIGNATURE and size <= MAX_BYTES
-        before = _storable(_copy(args)) if keep else None
+        before = _storable(args) if keep else None
         out = kernel(*args)
         if keep:
             self.counts[sig] = n + 1
@@ -187,7 +178,11 @@ def compare(path: Path) -> int:
         print(f"{key}: {len(calls)} calls, {differ} differ")
     fits = _fits()
     for name, want in sorted(data["fits"].items()):
-        got = fits[name]
+        got = fits.get(name)
+        if got is None:  # recorded with ../shared/data, compared without it
+            bad += 1
+            print(f"fit {name}: not run here (no data)")
+            continue
         same = got[:2] == want[:2]
         bad += not same
         print(f"fit {name}: final log-likelihood {got[2]!r} after {got[3]} iterations, "

@@ -59,7 +59,9 @@ _TINY = np.finfo(np.float64).tiny  # the smallest normal double
 #: sum: up to 10^4 of them move it by less than 2e-18 relative, within its rounding)
 _EXP_ZERO = -50.0
 #: fastmath flags of the kernels whose reductions numba should vectorise (reassociation; no
-#: inf/NaN flags), also used by em._moment_sums
+#: inf/NaN flags), also used by em._moment_sums; those kernels also take
+#: ``error_model="numpy"`` (hsmm_forward_log's ``_vlog`` needs it to vectorise): one set of
+#: flags, so that numba compiles the functions they call once for all of them
 REASSOC_FLAGS = {"nsz", "arcp", "contract", "reassoc"}
 
 

@@ -239,15 +239,21 @@ def test_inference_validation_errors():
         inf.log_emission(params, np.zeros((4, 3)))
 
 
-def test_compiled_log_density_matches_gaussian_module():
-    from hsmm_study.models import _kernels
-    from hsmm_study.models.gaussian import cholesky, log_density
+def _log_density_cases(rng):
+    """``(X, params, chol)`` of four random HMMs and data far from them."""
+    from hsmm_study.models.gaussian import cholesky
 
-    rng = np.random.default_rng(6)
     for n_steps, n_states, n_dims in ((40, 4, 5), (1, 3, 6), (7, 1, 1), (300, 8, 12)):
         params = random_hmm(rng, n_states=n_states, n_dims=n_dims)
         X = 3.0 * rng.normal(size=(n_steps, n_dims))
-        chol = cholesky(params.covariances)
+        yield X, params, cholesky(params.covariances)
+
+
+def test_compiled_log_density_matches_gaussian_module():
+    from hsmm_study.models import _kernels
+    from hsmm_study.models.gaussian import log_density
+
+    for X, params, chol in _log_density_cases(np.random.default_rng(6)):
         np.testing.assert_allclose(_kernels.gaussian_log_density(X, params.means, chol),
                                    log_density(X, params.means, params.covariances),
                                    rtol=1e-12, atol=1e-10)
@@ -257,15 +263,12 @@ def test_compiled_log_density_matches_gaussian_module():
 # passes contiguous rows (EM's X, the streaming predictor's leader row)
 def test_compiled_log_density_of_a_non_contiguous_view():
     from hsmm_study.models import _kernels
-    from hsmm_study.models.gaussian import cholesky, log_density
+    from hsmm_study.models.gaussian import log_density
 
     rng = np.random.default_rng(6)
-    for n_steps, n_states, n_dims in ((40, 4, 5), (1, 3, 6), (7, 1, 1), (300, 8, 12)):
-        params = random_hmm(rng, n_states=n_states, n_dims=n_dims)
-        X = 3.0 * rng.normal(size=(n_steps, n_dims))
-        chol = cholesky(params.covariances)
+    for X, params, chol in _log_density_cases(rng):
         # a non-contiguous view (as a leader slice of the joint observation) gives the same
-        wide = np.hstack([X, rng.normal(size=(n_steps, 2))])[:, :n_dims]
+        wide = np.hstack([X, rng.normal(size=(X.shape[0], 2))])[:, :X.shape[1]]
         np.testing.assert_allclose(_kernels.gaussian_log_density(wide, params.means, chol),
                                    log_density(X, params.means, params.covariances),
                                    rtol=1e-12, atol=1e-10)
