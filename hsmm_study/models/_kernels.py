@@ -46,6 +46,8 @@ change of the wrapper's own file only, so an inlined function elsewhere could le
 compiled kernel behind.
 """
 
+from types import FunctionType, ModuleType
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
@@ -582,18 +584,16 @@ def _zero_rows(x, first, stop, zero):
             x[t, k] = zero
 
 
-@njit(inline="always")
-def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c,
-                 tol):
+def _hmm_forward(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
     """HMM forward over ``seqs``: forward variable (T, K), log C (T,), scaled emissions
     (T, K), per sequence the bound of :func:`_hmm_rows`; rows of the other sequences are
     ``zero``. A finite ``tol`` stops a sequence as in :func:`_hsmm_forward`."""
     T, K = log_b.shape
-    alpha = _full(T, K, zero)
+    alpha = _full(T, K, ar.zero)
     log_c = _full1(T, 0.0)
-    scaled_b = _full(T, K, zero)
+    scaled_b = _full(T, K, ar.zero)
     row_max = np.empty(T)
-    ahead(log_b, starts, ends, seqs, scaled_b, row_max)
+    ar.ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     pred = np.empty(K)
     gap = _full1(starts.shape[0], 0.0)
     for si in range(seqs.shape[0]):
@@ -602,13 +602,13 @@ def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, 
         excess = 0.0
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
-            _hmm_rows(mul, vecmat, emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
+            _hmm_rows(ar.mul, ar.vecmat, ar.emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
                       row_max, log_c, gap, s, pi, A, pred)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
-                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
+                    _zero_rows(scaled_b, stop, ends[s], ar.zero)  # its exponentials ahead
                     break
     return alpha, log_c, scaled_b, gap
 
@@ -634,30 +634,29 @@ def _log_backward_row(a, A, i, nxt, trans):
     return acc
 
 
-@njit(inline="always")
-def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, ends, seqs, A):
+def _hmm_backward(alpha, scaled_b, starts, ends, seqs, A):
     """HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K), messages
     (T, K) (rows of the other sequences are zero / ``zero``). ``backward_row(a, A, i, nxt,
     trans)`` returns ``beta[t, i]`` and adds row i's transition counts."""
     T, K = alpha.shape
     gamma = _full(T, K, 0.0)
-    beta = _full(T, K, zero)
+    beta = _full(T, K, ar.zero)
     trans = _full(K, K, 0.0)
     nxt = np.empty(K)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         t1 = ends[s] - 1
         for k in range(K):
-            beta[t1, k] = one
-            gamma[t1, k] = lin(alpha[t1, k])
+            beta[t1, k] = ar.one
+            gamma[t1, k] = ar.lin(alpha[t1, k])
         for t in range(t1 - 1, starts[s] - 1, -1):
             for j in range(K):
-                nxt[j] = mul(scaled_b[t + 1, j], beta[t + 1, j])
+                nxt[j] = ar.mul(scaled_b[t + 1, j], beta[t + 1, j])
             for i in range(K):
                 a = alpha[t, i]
-                acc = backward_row(a, A, i, nxt, trans)
+                acc = ar.backward_row(a, A, i, nxt, trans)
                 beta[t, i] = acc
-                gamma[t, i] = lin(mul(a, acc))
+                gamma[t, i] = ar.lin(ar.mul(a, acc))
     return gamma, trans, beta
 
 
@@ -748,9 +747,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
             probs[t, k] = lin(mul(mass[k], b))
 
 
-@njit(inline="always")
-def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends, seqs, pi,
-                  A, hazard, ratio, lo, hi, lower_log_c, tol):
+def _hsmm_forward(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol):
     """Explicit-duration forward over ``seqs`` (:func:`_hsmm_rows`): filtered state probs
     (T, K), log C (T,), scaled emissions (T, K), segment start and end masses (T, K), all
     scaled by the forward normalisers, and per sequence the bound.
@@ -763,10 +760,10 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     D = hazard.shape[1]
     probs = _full(T, K, 0.0)
     log_c = _full1(T, 0.0)
-    scaled_b = _full(T, K, zero)
-    start = _full(T, K, zero)
-    end = _full(T, K, zero)
-    q = _full(K, D, zero)
+    scaled_b = _full(T, K, ar.zero)
+    start = _full(T, K, ar.zero)
+    end = _full(T, K, ar.zero)
+    q = _full(K, D, ar.zero)
     mass = np.empty(K)
     hm = np.empty(K)
     gap = _full1(starts.shape[0], 0.0)
@@ -778,21 +775,21 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
         excess = 0.0
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
-            _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
+            _hsmm_rows(ar.mul, ar.lin, ar.vecmat, ar.mass_hazard, ar.emit, ar.zero, log_b, t,
+                       stop,
                        t == starts[s], q, scaled_b, row_max, start, end, probs, log_c, gap,
                        s, pi, A, hazard, ratio, lo, hi, mass, hm)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
-                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
+                    _zero_rows(scaled_b, stop, ends[s], ar.zero)  # its exponentials ahead
                     break
     return probs, log_c, scaled_b, start, end, gap
 
 
-@njit(inline="always")
-def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, end, starts,
-                   ends, seqs, A, pmf, final, final_scale, lo, hi):
+def _hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
+                   lo, hi):
     """Explicit-duration backward with segment posteriors, over the sequences ``seqs``
     (rows of the others are zero / ``zero``).
 
@@ -809,8 +806,8 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, e
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
-    bend = _full(K, T + D, zero)  # bend[k, t]: backward message after a segment ends at t
-    bstart = _full(T, K, zero)
+    bend = _full(K, T + D, ar.zero)  # bend[k, t]: backward message after a segment ends at t
+    bstart = _full(T, K, ar.zero)
     gamma = _full(T, K, 0.0)
     dur = _full(K, D, 0.0)
     cens = _full(K, D, 0.0)
@@ -829,48 +826,48 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, e
         t1 = ends[s]
         for k in range(K):  # products of segments running past the sequence end: zero
             for u in range(t1 - t0, t1 - t0 + D):
-                Q[k, u] = zero
+                Q[k, u] = ar.zero
         bend_max = final_scale[s]
         for t in range(t1 - 1, t0 - 1, -1):
             for k in range(K):
                 if t == t1 - 1:
-                    bend[k, t] = zero  # the final segment is censored (handled below)
+                    bend[k, t] = ar.zero  # the final segment is censored (handled below)
                 else:
-                    acc = dot(A[k], bstart[t + 1], 0, K)
+                    acc = ar.dot(A[k], bstart[t + 1], 0, K)
                     bend[k, t] = acc
                     if not acc <= bend_max:  # NaN or inf propagate
                         bend_max = acc
             n_fin = t1 - t  # duration of a segment from t to the sequence end
             for k in range(K):
                 h_k = hi[k]
-                Q[k, t - t0] = one
+                Q[k, t - t0] = ar.one
                 has_fin = n_fin <= h_k
-                fin_k = final[k, n_fin - 1] if has_fin else zero
+                fin_k = final[k, n_fin - 1] if has_fin else ar.zero
                 st = start[t, k]
                 u = t - t0
                 first = lo[k] - 1
                 stop = _sum_stop(first, h_k, n_fin - 1)
-                bstart[t, k], fin = segments(
+                bstart[t, k], fin = ar.segments(
                     Q_v[k, u : u + D], Q_v[k, u + first : u + stop], scaled_b[t, k],
                     pmf_v[k, first:stop], bend_v[k, t + first : t + stop],
                     dur_v[k, first:stop], st, first, min(h_k, n_fin), n_fin - 1, has_fin,
                     fin_k, final_scale[s], terms)
                 if has_fin:
-                    cens[k, n_fin - 1] += count(st, fin)
+                    cens[k, n_fin - 1] += ar.count(st, fin)
         largest_bend[s] = bend_max
         # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
         for t in range(t0 + 1, t1):
             for j in range(K):
                 e = end[t - 1, j]
-                if e != zero:
+                if e != ar.zero:
                     for k in range(K):
-                        trans[j, k] += lin(mul(mul(e, A[j, k]), bstart[t, k]))
+                        trans[j, k] += ar.lin(ar.mul(ar.mul(e, A[j, k]), bstart[t, k]))
         for k in range(K):
             g = 0.0
             for t in range(t0, t1):
-                g += lin(mul(start[t, k], bstart[t, k]))
+                g += ar.lin(ar.mul(start[t, k], bstart[t, k]))
                 if t > t0:
-                    g -= lin(mul(end[t - 1, k], bend[k, t - 1]))
+                    g -= ar.lin(ar.mul(end[t - 1, k], bend[k, t - 1]))
                 gamma[t, k] = g if g > 0.0 else 0.0
     return gamma, bstart, dur, cens, trans, largest_bend
 
@@ -1067,39 +1064,70 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
 # -- the compiled kernels: each recursion in each arithmetic --------------------------
 
 
-@njit(inline="always")
-def _every(n):
-    """``np.arange(n)`` as a loop (numba's ``arange`` costs 0.2 s of compilation per
-    kernel flags)."""
-    out = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        out[i] = i
-    return out
+def _arithmetic(name, **functions):
+    """A module holding one arithmetic (``mul``, ``lin``, ..., ``zero``, ``one``): the
+    global ``ar`` of a recursion compiled by :func:`_specialised`."""
+    module = ModuleType(f"{__name__}.{name}")
+    module.__dict__.update(functions)
+    return module
 
 
-@njit(cache=True)
+_SCALED = _arithmetic(
+    "scaled", mul=_mul, lin=_lin, vecmat=_vecmat, mass_hazard=_mass_hazard, ahead=_exps_ahead,
+    emit=_normalise, dot=_dot, segments=_segments, count=_count,
+    backward_row=_scaled_backward_row, zero=0.0, one=1.0)
+_UPPER = _arithmetic(
+    "upper", mul=_mul_up, lin=_lin, vecmat=_vecmat_up, mass_hazard=_mass_hazard_up,
+    ahead=_exps_ahead, emit=_normalise_up, zero=0.0)
+_LOG = _arithmetic(
+    "log", mul=_log_mul, lin=_exp, vecmat=_log_vecmat, mass_hazard=_log_mass_hazard,
+    ahead=_no_exps_ahead, emit=_log_emit_row, dot=_lse_row, segments=_log_segments,
+    count=_log_count, backward_row=_log_backward_row, zero=-np.inf, one=0.0)
+#: the arithmetic the recursions' source refers to (:func:`_specialised` binds each kernel's)
+ar = _SCALED
+
+
+def _specialised(recursion, name, arithmetic, doc, inline=False, **options):
+    """``recursion``'s code with ``arithmetic`` as its global ``ar``, compiled as the kernel
+    ``name`` (``njit(cache=True, **options)``) or, ``inline``, as a function that kernels
+    inline. A kernel whose whole body is the recursion compiles faster than one that inlines
+    it: numba copies an inlined function's IR with its whole scope per block (up to 0.4 s
+    per recursion)."""
+    function = FunctionType(recursion.__code__, dict(recursion.__globals__, ar=arithmetic),
+                            name)
+    function.__qualname__ = name
+    function.__doc__ = doc
+    return njit(inline="always")(function) if inline else njit(cache=True, **options)(function)
+
+
+#: the bounds of an upper-bound pass that never stops (the scaled pass's)
+_NO_LOWER = np.empty(0)
+_hmm_forward_scaled = _specialised(
+    _hmm_forward, "_hmm_forward_scaled", _SCALED,
+    "Scaled HMM forward over ``seqs`` (:func:`_hmm_forward`).")
+
+
 def hmm_forward(log_b, starts, ends, pi, A):
     """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
     sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
-    return _hmm_forward(_mul, _vecmat, _exps_ahead, _normalise, 0.0, log_b, starts, ends,
-                        _every(starts.shape[0]), pi, A, np.empty(0), np.inf)
+    return _hmm_forward_scaled(log_b, starts, ends, np.arange(starts.shape[0]), pi, A,
+                               _NO_LOWER, np.inf)
 
 
-@njit(cache=True)
-def hmm_forward_up(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
+hmm_forward_up = _specialised(
+    _hmm_forward, "hmm_forward_up", _UPPER,
     """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
-    :func:`hsmm_forward_up`, also for the early stop)."""
-    return _hmm_forward(_mul_up, _vecmat_up, _exps_ahead, _normalise_up, 0.0, log_b, starts,
-                        ends, seqs, pi, A, lower_log_c, tol)
+    :func:`hsmm_forward_up`, also for the early stop).""")
+_hmm_forward_in_logs = _specialised(_hmm_forward, "_hmm_forward_in_logs", _LOG,
+                                    ":func:`_hmm_forward` in log space.", inline=True)
 
 
 @njit(cache=True)
 def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
     (T, K) and the log scaled emissions (T, K)."""
-    la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _no_exps_ahead, _log_emit_row,
-                                     -np.inf, log_b, starts, ends, seqs, log_pi, log_A,
-                                     np.empty(0), np.inf)
+    la, log_c, lsb, _ = _hmm_forward_in_logs(log_b, starts, ends, seqs, log_pi, log_A,
+                                             np.empty(0), np.inf)
     probs = np.empty(la.shape)
     for t in range(la.shape[0]):  # a loop, not an array expression (compiles faster)
         for k in range(la.shape[1]):
@@ -1107,20 +1135,14 @@ def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     return probs, log_c, la, lsb
 
 
-@njit(cache=True)
-def hmm_backward(alpha, scaled_b, starts, ends, seqs, A):
+hmm_backward = _specialised(
+    _hmm_backward, "hmm_backward", _SCALED,
     """Scaled backward over the sequences ``seqs``: posteriors (T, K), transition counts
-    (K, K), messages (T, K) (rows of the other sequences are zero)."""
-    return _hmm_backward(_mul, _lin, _scaled_backward_row, 0.0, 1.0, alpha, scaled_b,
-                         starts, ends, seqs, A)
-
-
-@njit(cache=True)
-def hmm_backward_log(la, lsb, starts, ends, seqs, log_A):
-    """Log-space HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K),
-    log messages (T, K)."""
-    return _hmm_backward(_log_mul, _exp, _log_backward_row, -np.inf, 0.0, la, lsb, starts,
-                         ends, seqs, log_A)
+    (K, K), messages (T, K) (rows of the other sequences are zero).""")
+hmm_backward_log = _specialised(
+    _hmm_backward, "hmm_backward_log", _LOG,
+    """Log-space HMM backward over ``seqs`` (``alpha``, ``scaled_b``: their logs):
+    posteriors (T, K), transition counts (K, K), log messages (T, K).""")
 
 
 @njit(cache=True)
@@ -1145,24 +1167,24 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     return new, probs, small[1]
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
+_hsmm_forward_scaled = _specialised(
+    _hsmm_forward, "_hsmm_forward_scaled", _SCALED,
+    "Scaled explicit-duration forward over ``seqs`` (:func:`_hsmm_forward`).",
+    fastmath=REASSOC_FLAGS, error_model="numpy")
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
-    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
-                         _every(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
-                         np.empty(0), np.inf)
+    return _hsmm_forward_scaled(log_b, starts, ends, np.arange(starts.shape[0]), pi, A,
+                                hazard, ratio, lo, hi, _NO_LOWER, np.inf)
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
-def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c,
-                    tol):
+hsmm_forward_up = _specialised(
+    _hsmm_forward, "hsmm_forward_up", _UPPER,
     """:func:`hsmm_forward` over ``seqs`` in the upper-bound arithmetic (``hazard`` and
     ``ratio`` raised to at least ``_TINY`` where nonzero): every output times the
     product of its normalisers bounds the exact quantity from above. A sequence stops
     (its bound ``inf``) once its prefix likelihood exceeds that of ``lower_log_c`` (the
-    scaled pass's normalisers) by more than ``2 tol`` (``tol = inf``: never)."""
-    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _normalise_up, 0.0, log_b,
-                         starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
+    scaled pass's normalisers) by more than ``2 tol`` (``tol = inf``: never).""",
+    fastmath=REASSOC_FLAGS, error_model="numpy")
 
 
 @njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
@@ -1176,12 +1198,12 @@ def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, 
                              logpmf, lo, hi, _REF_LOW, _REF_HIGH)
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
-def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
-                  lo, hi):
-    """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
-    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, 1.0, scaled_b, start, end,
-                          starts, ends, seqs, A, pmf, final, final_scale, lo, hi)
+hsmm_backward = _specialised(
+    _hsmm_backward, "hsmm_backward", _SCALED,
+    "Scaled explicit-duration backward (:func:`_hsmm_backward`).",
+    fastmath=REASSOC_FLAGS, error_model="numpy")
+_hsmm_backward_in_logs = _specialised(_hsmm_backward, "_hsmm_backward_in_logs", _LOG,
+                                      ":func:`_hsmm_backward` in log space.", inline=True)
 
 
 @njit(cache=True)
@@ -1190,9 +1212,8 @@ def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
     """Log-space :func:`hsmm_backward` over ``seqs`` (inputs from
     :func:`hsmm_forward_log`): state posteriors (T, K), posterior segment starts (T, K),
     log segment-start messages (T, K), duration, final-segment and transition counts."""
-    gamma, lbstart, dur, cens, trans, _ = _hsmm_backward(
-        _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, 0.0, lsb, ls, le, starts,
-        ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
+    gamma, lbstart, dur, cens, trans, _ = _hsmm_backward_in_logs(
+        lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
     start_probs = _full(gamma.shape[0], gamma.shape[1], 0.0)
     for si in range(seqs.shape[0]):
         for t in range(starts[seqs[si]], ends[seqs[si]]):
