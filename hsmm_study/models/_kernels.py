@@ -1,11 +1,15 @@
 """Compiled (numba) time recursions for the HMM and the explicit-duration HSMM.
 
 All kernels take the concatenated log-emissions (T, K) and the sequence bounds
-``starts``/``ends``. Each recursion is written once, as an ``inline="always"`` function
-that takes its arithmetic as arguments: the HMM and HSMM forward over the rows of one
-sequence (:func:`_hmm_rows`, :func:`_hsmm_rows`; the online filter step is one such row)
-and the HMM and HSMM backward. Each is compiled per arithmetic behind ``cache=True``
-wrappers:
+``starts``/``ends``. Each recursion is written once: the rows of one sequence
+(:func:`_hmm_rows`, :func:`_hsmm_rows`; the online filter step is one such row) as
+``inline="always"`` functions that take their arithmetic as arguments, the HMM and HSMM
+forward and backward over the sequences (:func:`_hmm_forward`, :func:`_hsmm_forward`,
+:func:`_hmm_backward`, :func:`_hsmm_backward`) as plain functions that read it from the
+global ``ar``, a module of the arithmetic's functions (``_SCALED``, ``_UPPER``, ``_LOG``).
+:func:`_specialised` compiles such a function's code with each arithmetic bound to ``ar``,
+as a ``cache=True`` kernel of its own (numba would copy an inlined body into a wrapper,
+which costs more) or, where a kernel does more than the recursion, as an inlined function:
 
 - scaled (``hmm_forward``, ``hsmm_backward``, ...): probabilities with per-step normaliser
   ``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
@@ -34,7 +38,7 @@ ahead of the recursion, and one step's normalisation), ``mass_hazard`` (an HSMM 
 predicted and ending mass), ``segments`` (an HSMM state's segment products advanced one
 step, its backward message and duration counts),
 ``count`` (a linear count from two factors), ``backward_row`` (an HMM backward message
-and its transition counts), plus its zero. ``inference`` runs the scaled kernels and
+and its transition counts), plus its zero and one. ``inference`` runs the scaled kernels and
 recomputes in log space every sequence for which it cannot prove that underflow is
 negligible (``exactness``). Duration loops run over each state's support
 ``lo[k] … hi[k]``. Rows passed per step come from :func:`_borrowed` arrays (no
