@@ -614,7 +614,7 @@ def _hmm_forward(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
                     gap[s] = np.inf
                     _zero_rows(scaled_b, stop, ends[s], ar.zero)  # its exponentials ahead
                     break
-    return alpha, log_c, scaled_b, gap
+    return ar.forward_out(alpha, log_c, scaled_b, gap)
 
 
 @njit(inline="always")
@@ -873,7 +873,8 @@ def _hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, fina
                 if t > t0:
                     g -= ar.lin(ar.mul(end[t - 1, k], bend[k, t - 1]))
                 gamma[t, k] = g if g > 0.0 else 0.0
-    return gamma, bstart, dur, cens, trans, largest_bend
+    return ar.backward_out(gamma, bstart, dur, cens, trans, largest_bend, start, starts, ends,
+                           seqs)
 
 
 # -- the exact HSMM forward: linear cells on a log reference per state -----------------
@@ -1068,6 +1069,43 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
 # -- the compiled kernels: each recursion in each arithmetic --------------------------
 
 
+@njit(inline="always")
+def _forward_out(alpha, log_c, scaled_b, gap):
+    """What the linear arithmetics' HMM forward returns: its outputs."""
+    return alpha, log_c, scaled_b, gap
+
+
+@njit(inline="always")
+def _log_forward_out(la, log_c, lsb, gap):
+    """What the log-space HMM forward returns: filtered probs (T, K), log C (T,), their
+    logs (T, K) and the log scaled emissions (T, K)."""
+    probs = np.empty(la.shape)
+    for t in range(la.shape[0]):  # a loop, not an array expression (compiles faster)
+        for k in range(la.shape[1]):
+            probs[t, k] = np.exp(la[t, k])
+    return probs, log_c, la, lsb
+
+
+@njit(inline="always")
+def _backward_out(gamma, bstart, dur, cens, trans, largest_bend, start, starts, ends, seqs):
+    """What the scaled HSMM backward returns: its outputs."""
+    return gamma, bstart, dur, cens, trans, largest_bend
+
+
+@njit(inline="always")
+def _log_backward_out(gamma, lbstart, dur, cens, trans, largest_bend, ls, starts, ends,
+                      seqs):
+    """What the log-space HSMM backward returns: state posteriors (T, K), posterior
+    segment starts (T, K) (from the log segment starts ``ls`` of the forward), log
+    segment-start messages (T, K), duration, final-segment and transition counts."""
+    start_probs = _full(gamma.shape[0], gamma.shape[1], 0.0)
+    for si in range(seqs.shape[0]):
+        for t in range(starts[seqs[si]], ends[seqs[si]]):
+            for k in range(gamma.shape[1]):
+                start_probs[t, k] = np.exp(ls[t, k] + lbstart[t, k])
+    return gamma, start_probs, lbstart, dur, cens, trans
+
+
 def _arithmetic(name, **functions):
     """A module holding one arithmetic (``mul``, ``lin``, ..., ``zero``, ``one``): the
     global ``ar`` of a recursion compiled by :func:`_specialised`."""
@@ -1079,29 +1117,30 @@ def _arithmetic(name, **functions):
 _SCALED = _arithmetic(
     "scaled", mul=_mul, lin=_lin, vecmat=_vecmat, mass_hazard=_mass_hazard, ahead=_exps_ahead,
     emit=_normalise, dot=_dot, segments=_segments, count=_count,
-    backward_row=_scaled_backward_row, zero=0.0, one=1.0)
+    backward_row=_scaled_backward_row, forward_out=_forward_out, backward_out=_backward_out,
+    zero=0.0, one=1.0)
 _UPPER = _arithmetic(
     "upper", mul=_mul_up, lin=_lin, vecmat=_vecmat_up, mass_hazard=_mass_hazard_up,
-    ahead=_exps_ahead, emit=_normalise_up, zero=0.0)
+    ahead=_exps_ahead, emit=_normalise_up, forward_out=_forward_out, zero=0.0)
 _LOG = _arithmetic(
     "log", mul=_log_mul, lin=_exp, vecmat=_log_vecmat, mass_hazard=_log_mass_hazard,
     ahead=_no_exps_ahead, emit=_log_emit_row, dot=_lse_row, segments=_log_segments,
-    count=_log_count, backward_row=_log_backward_row, zero=-np.inf, one=0.0)
+    count=_log_count, backward_row=_log_backward_row, forward_out=_log_forward_out,
+    backward_out=_log_backward_out, zero=-np.inf, one=0.0)
 #: the arithmetic the recursions' source refers to (:func:`_specialised` binds each kernel's)
 ar = _SCALED
 
 
-def _specialised(recursion, name, arithmetic, doc, inline=False, **options):
+def _specialised(recursion, name, arithmetic, doc, **options):
     """``recursion``'s code with ``arithmetic`` as its global ``ar``, compiled as the kernel
-    ``name`` (``njit(cache=True, **options)``) or, ``inline``, as a function that kernels
-    inline. A kernel whose whole body is the recursion compiles faster than one that inlines
-    it: numba copies an inlined function's IR with its whole scope per block (up to 0.4 s
-    per recursion)."""
+    ``name`` (``njit(cache=True, **options)``). A kernel whose whole body is the recursion
+    compiles faster than one that inlines it: numba copies an inlined function's IR with its
+    whole scope per block (up to 0.4 s per recursion)."""
     function = FunctionType(recursion.__code__, dict(recursion.__globals__, ar=arithmetic),
                             name)
     function.__qualname__ = name
     function.__doc__ = doc
-    return njit(inline="always")(function) if inline else njit(cache=True, **options)(function)
+    return njit(cache=True, **options)(function)
 
 
 #: the bounds of an upper-bound pass that never stops (the scaled pass's)
@@ -1122,21 +1161,15 @@ hmm_forward_up = _specialised(
     _hmm_forward, "hmm_forward_up", _UPPER,
     """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
     :func:`hsmm_forward_up`, also for the early stop).""")
-_hmm_forward_in_logs = _specialised(_hmm_forward, "_hmm_forward_in_logs", _LOG,
-                                    ":func:`_hmm_forward` in log space.", inline=True)
+_hmm_forward_in_logs = _specialised(
+    _hmm_forward, "_hmm_forward_in_logs", _LOG,
+    "Log-space HMM forward over ``seqs`` (:func:`_hmm_forward`, :func:`_log_forward_out`).")
 
 
-@njit(cache=True)
 def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
     (T, K) and the log scaled emissions (T, K)."""
-    la, log_c, lsb, _ = _hmm_forward_in_logs(log_b, starts, ends, seqs, log_pi, log_A,
-                                             np.empty(0), np.inf)
-    probs = np.empty(la.shape)
-    for t in range(la.shape[0]):  # a loop, not an array expression (compiles faster)
-        for k in range(la.shape[1]):
-            probs[t, k] = np.exp(la[t, k])
-    return probs, log_c, la, lsb
+    return _hmm_forward_in_logs(log_b, starts, ends, seqs, log_pi, log_A, _NO_LOWER, np.inf)
 
 
 hmm_backward = _specialised(
@@ -1206,24 +1239,12 @@ hsmm_backward = _specialised(
     _hsmm_backward, "hsmm_backward", _SCALED,
     "Scaled explicit-duration backward (:func:`_hsmm_backward`).",
     fastmath=REASSOC_FLAGS, error_model="numpy")
-_hsmm_backward_in_logs = _specialised(_hsmm_backward, "_hsmm_backward_in_logs", _LOG,
-                                      ":func:`_hsmm_backward` in log space.", inline=True)
-
-
-@njit(cache=True)
-def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
-                      log_final_scale, lo, hi):
-    """Log-space :func:`hsmm_backward` over ``seqs`` (inputs from
-    :func:`hsmm_forward_log`): state posteriors (T, K), posterior segment starts (T, K),
-    log segment-start messages (T, K), duration, final-segment and transition counts."""
-    gamma, lbstart, dur, cens, trans, _ = _hsmm_backward_in_logs(
-        lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
-    start_probs = _full(gamma.shape[0], gamma.shape[1], 0.0)
-    for si in range(seqs.shape[0]):
-        for t in range(starts[seqs[si]], ends[seqs[si]]):
-            for k in range(gamma.shape[1]):
-                start_probs[t, k] = np.exp(ls[t, k] + lbstart[t, k])
-    return gamma, start_probs, lbstart, dur, cens, trans
+hsmm_backward_log = _specialised(
+    _hsmm_backward, "hsmm_backward_log", _LOG,
+    """Log-space :func:`hsmm_backward` over ``seqs`` (inputs from :func:`hsmm_forward_log`:
+    ``scaled_b``, ``start``, ``end`` their logs): state posteriors (T, K), posterior segment
+    starts (T, K), log segment-start messages (T, K), duration, final-segment and
+    transition counts (:func:`_log_backward_out`).""")
 
 
 @njit(cache=True)
