@@ -7,15 +7,16 @@ All kernels take the concatenated log-emissions (T, K) and the sequence bounds
 forward and backward over the sequences (:func:`_hmm_forward`, :func:`_hsmm_forward`,
 :func:`_hmm_backward`, :func:`_hsmm_backward`) as plain functions that read it from the
 global ``ar``, a module of the arithmetic's functions (``_SCALED``, ``_UPPER``, ``_LOG``).
-:func:`_specialised` compiles such a function's code with each arithmetic bound to ``ar``,
+:func:`_specialised` compiles such a function's code with each arithmetic bound to ``ar``
 as a ``cache=True`` kernel of its own (numba would copy an inlined body into a wrapper,
-which costs more) or, where a kernel does more than the recursion, as an inlined function:
+which costs more); what a log-space pass does after the recursion is part of its
+arithmetic (``forward_out``, ``backward_out``):
 
 - scaled (``hmm_forward``, ``hsmm_backward``, ...): probabilities with per-step normaliser
   ``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
-  is shared by the forward and backward passes. Fast; the HSMM wrappers let LLVM
+  is shared by the forward and backward passes. Fast; the HSMM kernels let LLVM
   vectorise the (state, duration) reductions (``REASSOC_FLAGS``; the inlined arithmetic takes
-  the flags of the wrapper it is compiled in).
+  the flags of the kernel it is compiled in).
 - upper bound (``*_forward_up``): the scaled arithmetic with every product of nonzero
   factors that underflows raised to the smallest normal double, so that its results bound
   the exact ones from above (``exactness.upper_certifies`` compares them with the scaled
@@ -45,8 +46,8 @@ negligible (``exactness``). Duration loops run over each state's support
 reference counting). The pure-numpy oracles they are tested against are in
 ``tests/models/oracles.py``.
 
-Everything stays in this one file: numba's disk cache of a wrapper is invalidated by a
-change of the wrapper's own file only, so an inlined function elsewhere could leave a stale
+Everything stays in this one file: numba's disk cache of a kernel is invalidated by a
+change of the kernel's own file only, so an inlined function elsewhere could leave a stale
 compiled kernel behind.
 """
 
