@@ -1,17 +1,22 @@
 """Compiled (numba) time recursions for the HMM and the explicit-duration HSMM.
 
 All kernels take the concatenated log-emissions (T, K) and the sequence bounds
-``starts``/``ends``. Each recursion is written once, as an ``inline="always"`` function
-that takes its arithmetic as arguments: the HMM and HSMM forward over the rows of one
-sequence (:func:`_hmm_rows`, :func:`_hsmm_rows`; the online filter step is one such row)
-and the HMM and HSMM backward. Each is compiled per arithmetic behind ``cache=True``
-wrappers:
+``starts``/``ends``. Each recursion is written once: the rows of one sequence
+(:func:`_hmm_rows`, :func:`_hsmm_rows`; the online filter step is one such row) as
+``inline="always"`` functions that take their arithmetic as arguments, the HMM and HSMM
+forward and backward over the sequences (:func:`_hmm_forward`, :func:`_hsmm_forward`,
+:func:`_hmm_backward`, :func:`_hsmm_backward`) as plain functions that read it from the
+global ``ar``, a module of the arithmetic's functions (``_SCALED``, ``_UPPER``, ``_LOG``).
+:func:`_specialised` compiles such a function's code with each arithmetic bound to ``ar``
+as a ``cache=True`` kernel of its own (numba would copy an inlined body into a wrapper,
+which costs more); what a log-space pass does after the recursion is part of its
+arithmetic (``forward_out``, ``backward_out``):
 
 - scaled (``hmm_forward``, ``hsmm_backward``, ...): probabilities with per-step normaliser
   ``log C_t = log sum_k pred_t(k) b_t(k)``; ``scaled_b[t, k] = exp(log_b[t, k] - log C_t)``
-  is shared by the forward and backward passes. Fast; the HSMM wrappers let LLVM
+  is shared by the forward and backward passes. Fast; the HSMM kernels let LLVM
   vectorise the (state, duration) reductions (``REASSOC_FLAGS``; the inlined arithmetic takes
-  the flags of the wrapper it is compiled in).
+  the flags of the kernel it is compiled in).
 - upper bound (``*_forward_up``): the scaled arithmetic with every product of nonzero
   factors that underflows raised to the smallest normal double, so that its results bound
   the exact ones from above (``exactness.upper_certifies`` compares them with the scaled
@@ -34,17 +39,19 @@ ahead of the recursion, and one step's normalisation), ``mass_hazard`` (an HSMM 
 predicted and ending mass), ``segments`` (an HSMM state's segment products advanced one
 step, its backward message and duration counts),
 ``count`` (a linear count from two factors), ``backward_row`` (an HMM backward message
-and its transition counts), plus its zero. ``inference`` runs the scaled kernels and
+and its transition counts), plus its zero and one. ``inference`` runs the scaled kernels and
 recomputes in log space every sequence for which it cannot prove that underflow is
 negligible (``exactness``). Duration loops run over each state's support
 ``lo[k] … hi[k]``. Rows passed per step come from :func:`_borrowed` arrays (no
 reference counting). The pure-numpy oracles they are tested against are in
 ``tests/models/oracles.py``.
 
-Everything stays in this one file: numba's disk cache of a wrapper is invalidated by a
-change of the wrapper's own file only, so an inlined function elsewhere could leave a stale
+Everything stays in this one file: numba's disk cache of a kernel is invalidated by a
+change of the kernel's own file only, so an inlined function elsewhere could leave a stale
 compiled kernel behind.
 """
+
+from types import FunctionType, ModuleType
 
 import numpy as np
 from llvmlite import ir
@@ -59,7 +66,9 @@ _TINY = np.finfo(np.float64).tiny  # the smallest normal double
 #: sum: up to 10^4 of them move it by less than 2e-18 relative, within its rounding)
 _EXP_ZERO = -50.0
 #: fastmath flags of the kernels whose reductions numba should vectorise (reassociation; no
-#: inf/NaN flags), also used by em._moment_sums
+#: inf/NaN flags), also used by em._moment_sums; those kernels also take
+#: ``error_model="numpy"`` (hsmm_forward_log's ``_vlog`` needs it to vectorise): one set of
+#: flags, so that numba compiles the functions they call once for all of them
 REASSOC_FLAGS = {"nsz", "arcp", "contract", "reassoc"}
 
 
@@ -80,6 +89,29 @@ def _borrowed(typingctx, arr):
         return ary._getvalue()
 
     return arr(arr), codegen
+
+
+# -- allocation (np.zeros and np.full compile four functions each per fastmath flags) -----
+
+
+@njit
+def _full(n, m, value):
+    """``_full(n, m, value)`` (float64) as a loop: one small function per kernel flags
+    instead of numba's ``np.zeros``/``np.full`` (about 0.1 s of compilation each)."""
+    out = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            out[i, j] = value
+    return out
+
+
+@njit
+def _full1(n, value):
+    """``np.full(n, value)`` (float64) as a loop (:func:`_full`)."""
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = value
+    return out
 
 
 # -- the scaled arithmetic (inlined: it takes the flags of the wrapper it is compiled in) ---
@@ -557,35 +589,33 @@ def _zero_rows(x, first, stop, zero):
             x[t, k] = zero
 
 
-@njit(inline="always")
-def _hmm_forward(mul, vecmat, ahead, emit, zero, log_b, starts, ends, seqs, pi, A, lower_log_c,
-                 tol):
+def _hmm_forward(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
     """HMM forward over ``seqs``: forward variable (T, K), log C (T,), scaled emissions
     (T, K), per sequence the bound of :func:`_hmm_rows`; rows of the other sequences are
     ``zero``. A finite ``tol`` stops a sequence as in :func:`_hsmm_forward`."""
     T, K = log_b.shape
-    alpha = np.full((T, K), zero)
-    log_c = np.zeros(T)
-    scaled_b = np.full((T, K), zero)
+    alpha = _full(T, K, ar.zero)
+    log_c = _full1(T, 0.0)
+    scaled_b = _full(T, K, ar.zero)
     row_max = np.empty(T)
-    ahead(log_b, starts, ends, seqs, scaled_b, row_max)
+    ar.ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     pred = np.empty(K)
-    gap = np.zeros(starts.shape[0])
+    gap = _full1(starts.shape[0], 0.0)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         rows = _check_rows(starts[s], ends[s], tol)
         excess = 0.0
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
-            _hmm_rows(mul, vecmat, emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
+            _hmm_rows(ar.mul, ar.vecmat, ar.emit, log_b, t, stop, t == starts[s], alpha, scaled_b,
                       row_max, log_c, gap, s, pi, A, pred)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, alpha, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
-                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
+                    _zero_rows(scaled_b, stop, ends[s], ar.zero)  # its exponentials ahead
                     break
-    return alpha, log_c, scaled_b, gap
+    return ar.forward_out(alpha, log_c, scaled_b, gap)
 
 
 @njit(inline="always")
@@ -609,30 +639,29 @@ def _log_backward_row(a, A, i, nxt, trans):
     return acc
 
 
-@njit(inline="always")
-def _hmm_backward(mul, lin, backward_row, zero, one, alpha, scaled_b, starts, ends, seqs, A):
+def _hmm_backward(alpha, scaled_b, starts, ends, seqs, A):
     """HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K), messages
     (T, K) (rows of the other sequences are zero / ``zero``). ``backward_row(a, A, i, nxt,
     trans)`` returns ``beta[t, i]`` and adds row i's transition counts."""
     T, K = alpha.shape
-    gamma = np.zeros((T, K))
-    beta = np.full((T, K), zero)
-    trans = np.zeros((K, K))
+    gamma = _full(T, K, 0.0)
+    beta = _full(T, K, ar.zero)
+    trans = _full(K, K, 0.0)
     nxt = np.empty(K)
     for si in range(seqs.shape[0]):
         s = seqs[si]
         t1 = ends[s] - 1
         for k in range(K):
-            beta[t1, k] = one
-            gamma[t1, k] = lin(alpha[t1, k])
+            beta[t1, k] = ar.one
+            gamma[t1, k] = ar.lin(alpha[t1, k])
         for t in range(t1 - 1, starts[s] - 1, -1):
             for j in range(K):
-                nxt[j] = mul(scaled_b[t + 1, j], beta[t + 1, j])
+                nxt[j] = ar.mul(scaled_b[t + 1, j], beta[t + 1, j])
             for i in range(K):
                 a = alpha[t, i]
-                acc = backward_row(a, A, i, nxt, trans)
+                acc = ar.backward_row(a, A, i, nxt, trans)
                 beta[t, i] = acc
-                gamma[t, i] = lin(mul(a, acc))
+                gamma[t, i] = ar.lin(ar.mul(a, acc))
     return gamma, trans, beta
 
 
@@ -723,9 +752,7 @@ def _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t_first, t_stop
             probs[t, k] = lin(mul(mass[k], b))
 
 
-@njit(inline="always")
-def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends, seqs, pi,
-                  A, hazard, ratio, lo, hi, lower_log_c, tol):
+def _hsmm_forward(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol):
     """Explicit-duration forward over ``seqs`` (:func:`_hsmm_rows`): filtered state probs
     (T, K), log C (T,), scaled emissions (T, K), segment start and end masses (T, K), all
     scaled by the forward normalisers, and per sequence the bound.
@@ -736,15 +763,15 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
     bound is set to ``inf`` and its later rows stay zero."""
     T, K = log_b.shape
     D = hazard.shape[1]
-    probs = np.zeros((T, K))
-    log_c = np.zeros(T)
-    scaled_b = np.full((T, K), zero)
-    start = np.full((T, K), zero)
-    end = np.full((T, K), zero)
-    q = np.full((K, D), zero)
+    probs = _full(T, K, 0.0)
+    log_c = _full1(T, 0.0)
+    scaled_b = _full(T, K, ar.zero)
+    start = _full(T, K, ar.zero)
+    end = _full(T, K, ar.zero)
+    q = _full(K, D, ar.zero)
     mass = np.empty(K)
     hm = np.empty(K)
-    gap = np.zeros(starts.shape[0])
+    gap = _full1(starts.shape[0], 0.0)
     row_max = np.empty(T)
     _exps_ahead(log_b, starts, ends, seqs, scaled_b, row_max)
     for si in range(seqs.shape[0]):
@@ -753,21 +780,21 @@ def _hsmm_forward(mul, lin, vecmat, mass_hazard, emit, zero, log_b, starts, ends
         excess = 0.0
         for t in range(starts[s], ends[s], rows):
             stop = min(t + rows, ends[s])
-            _hsmm_rows(mul, lin, vecmat, mass_hazard, emit, zero, log_b, t, stop,
+            _hsmm_rows(ar.mul, ar.lin, ar.vecmat, ar.mass_hazard, ar.emit, ar.zero, log_b, t,
+                       stop,
                        t == starts[s], q, scaled_b, row_max, start, end, probs, log_c, gap,
                        s, pi, A, hazard, ratio, lo, hi, mass, hm)
             if tol < np.inf:
                 excess, lost = _exceeds(log_c, lower_log_c, probs, t, stop, excess, tol)
                 if lost:
                     gap[s] = np.inf
-                    _zero_rows(scaled_b, stop, ends[s], zero)  # its exponentials ahead
+                    _zero_rows(scaled_b, stop, ends[s], ar.zero)  # its exponentials ahead
                     break
     return probs, log_c, scaled_b, start, end, gap
 
 
-@njit(inline="always")
-def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, end, starts,
-                   ends, seqs, A, pmf, final, final_scale, lo, hi):
+def _hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
+                   lo, hi):
     """Explicit-duration backward with segment posteriors, over the sequences ``seqs``
     (rows of the others are zero / ``zero``).
 
@@ -784,18 +811,18 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, e
     """
     T, K = scaled_b.shape
     D = pmf.shape[1]
-    bend = np.full((K, T + D), zero)  # bend[k, t]: backward message after a segment ends at t
-    bstart = np.full((T, K), zero)
-    gamma = np.zeros((T, K))
-    dur = np.zeros((K, D))
-    cens = np.zeros((K, D))
-    trans = np.zeros((K, K))
+    bend = _full(K, T + D, ar.zero)  # bend[k, t]: backward message after a segment ends at t
+    bstart = _full(T, K, ar.zero)
+    gamma = _full(T, K, 0.0)
+    dur = _full(K, D, 0.0)
+    cens = _full(K, D, 0.0)
+    trans = _full(K, K, 0.0)
     longest = 0
     for si in range(seqs.shape[0]):
         longest = max(longest, ends[seqs[si]] - starts[seqs[si]])
     Q = np.empty((K, longest + D))
     terms = np.empty(D + 1)
-    largest_bend = np.zeros(starts.shape[0])
+    largest_bend = _full1(starts.shape[0], 0.0)
     # no meminfo: the row slices passed per step cost no reference counting
     Q_v, bend_v, pmf_v, dur_v = _borrowed(Q), _borrowed(bend), _borrowed(pmf), _borrowed(dur)
     for si in range(seqs.shape[0]):
@@ -804,50 +831,51 @@ def _hsmm_backward(mul, lin, dot, segments, count, zero, one, scaled_b, start, e
         t1 = ends[s]
         for k in range(K):  # products of segments running past the sequence end: zero
             for u in range(t1 - t0, t1 - t0 + D):
-                Q[k, u] = zero
+                Q[k, u] = ar.zero
         bend_max = final_scale[s]
         for t in range(t1 - 1, t0 - 1, -1):
             for k in range(K):
                 if t == t1 - 1:
-                    bend[k, t] = zero  # the final segment is censored (handled below)
+                    bend[k, t] = ar.zero  # the final segment is censored (handled below)
                 else:
-                    acc = dot(A[k], bstart[t + 1], 0, K)
+                    acc = ar.dot(A[k], bstart[t + 1], 0, K)
                     bend[k, t] = acc
                     if not acc <= bend_max:  # NaN or inf propagate
                         bend_max = acc
             n_fin = t1 - t  # duration of a segment from t to the sequence end
             for k in range(K):
                 h_k = hi[k]
-                Q[k, t - t0] = one
+                Q[k, t - t0] = ar.one
                 has_fin = n_fin <= h_k
-                fin_k = final[k, n_fin - 1] if has_fin else zero
+                fin_k = final[k, n_fin - 1] if has_fin else ar.zero
                 st = start[t, k]
                 u = t - t0
                 first = lo[k] - 1
                 stop = _sum_stop(first, h_k, n_fin - 1)
-                bstart[t, k], fin = segments(
+                bstart[t, k], fin = ar.segments(
                     Q_v[k, u : u + D], Q_v[k, u + first : u + stop], scaled_b[t, k],
                     pmf_v[k, first:stop], bend_v[k, t + first : t + stop],
                     dur_v[k, first:stop], st, first, min(h_k, n_fin), n_fin - 1, has_fin,
                     fin_k, final_scale[s], terms)
                 if has_fin:
-                    cens[k, n_fin - 1] += count(st, fin)
+                    cens[k, n_fin - 1] += ar.count(st, fin)
         largest_bend[s] = bend_max
         # transitions and state posteriors: gamma_t = sum_{t'<=t} starts - sum_{t'<t} ends
         for t in range(t0 + 1, t1):
             for j in range(K):
                 e = end[t - 1, j]
-                if e != zero:
+                if e != ar.zero:
                     for k in range(K):
-                        trans[j, k] += lin(mul(mul(e, A[j, k]), bstart[t, k]))
+                        trans[j, k] += ar.lin(ar.mul(ar.mul(e, A[j, k]), bstart[t, k]))
         for k in range(K):
             g = 0.0
             for t in range(t0, t1):
-                g += lin(mul(start[t, k], bstart[t, k]))
+                g += ar.lin(ar.mul(start[t, k], bstart[t, k]))
                 if t > t0:
-                    g -= lin(mul(end[t - 1, k], bend[k, t - 1]))
+                    g -= ar.lin(ar.mul(end[t - 1, k], bend[k, t - 1]))
                 gamma[t, k] = g if g > 0.0 else 0.0
-    return gamma, bstart, dur, cens, trans, largest_bend
+    return ar.backward_out(gamma, bstart, dur, cens, trans, largest_bend, start, starts, ends,
+                           seqs)
 
 
 # -- the exact HSMM forward: linear cells on a log reference per state -----------------
@@ -907,14 +935,14 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
     for j in range(K):
         for k in range(K):
             log_A[j, k] = np.log(A[j, k])
-    probs = np.zeros((T, K))
-    log_c = np.zeros(T)
-    lsb = np.full((T, K), -np.inf)
-    ls = np.full((T, K), -np.inf)
-    le = np.full((T, K), -np.inf)
-    w = np.zeros((K, D))
-    B = np.full((K, T), -np.inf)
-    R = np.zeros(K)
+    probs = _full(T, K, 0.0)
+    log_c = _full1(T, 0.0)
+    lsb = _full(T, K, -np.inf)
+    ls = _full(T, K, -np.inf)
+    le = _full(T, K, -np.inf)
+    w = _full(K, D, 0.0)
+    B = _full(K, T, -np.inf)
+    R = _full1(K, 0.0)
     born = np.zeros(K, dtype=np.int64)  # cells of segments started before are zero
     ref = np.empty(K)
     sw = np.empty(K)
@@ -1043,38 +1071,15 @@ def _hsmm_forward_ref(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv,
 
 
 @njit(inline="always")
-def _every(n):
-    """``np.arange(n)`` as a loop (numba's ``arange`` costs 0.2 s of compilation per
-    kernel flags)."""
-    out = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        out[i] = i
-    return out
+def _forward_out(alpha, log_c, scaled_b, gap):
+    """What the linear arithmetics' HMM forward returns: its outputs."""
+    return alpha, log_c, scaled_b, gap
 
 
-@njit(cache=True)
-def hmm_forward(log_b, starts, ends, pi, A):
-    """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
-    sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
-    return _hmm_forward(_mul, _vecmat, _exps_ahead, _normalise, 0.0, log_b, starts, ends,
-                        _every(starts.shape[0]), pi, A, np.empty(0), np.inf)
-
-
-@njit(cache=True)
-def hmm_forward_up(log_b, starts, ends, seqs, pi, A, lower_log_c, tol):
-    """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
-    :func:`hsmm_forward_up`, also for the early stop)."""
-    return _hmm_forward(_mul_up, _vecmat_up, _exps_ahead, _normalise_up, 0.0, log_b, starts,
-                        ends, seqs, pi, A, lower_log_c, tol)
-
-
-@njit(cache=True)
-def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
-    """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
-    (T, K) and the log scaled emissions (T, K)."""
-    la, log_c, lsb, _ = _hmm_forward(_log_mul, _log_vecmat, _no_exps_ahead, _log_emit_row,
-                                     -np.inf, log_b, starts, ends, seqs, log_pi, log_A,
-                                     np.empty(0), np.inf)
+@njit(inline="always")
+def _log_forward_out(la, log_c, lsb, gap):
+    """What the log-space HMM forward returns: filtered probs (T, K), log C (T,), their
+    logs (T, K) and the log scaled emissions (T, K)."""
     probs = np.empty(la.shape)
     for t in range(la.shape[0]):  # a loop, not an array expression (compiles faster)
         for k in range(la.shape[1]):
@@ -1082,20 +1087,100 @@ def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
     return probs, log_c, la, lsb
 
 
-@njit(cache=True)
-def hmm_backward(alpha, scaled_b, starts, ends, seqs, A):
+@njit(inline="always")
+def _backward_out(gamma, bstart, dur, cens, trans, largest_bend, start, starts, ends, seqs):
+    """What the scaled HSMM backward returns: its outputs."""
+    return gamma, bstart, dur, cens, trans, largest_bend
+
+
+@njit(inline="always")
+def _log_backward_out(gamma, lbstart, dur, cens, trans, largest_bend, ls, starts, ends,
+                      seqs):
+    """What the log-space HSMM backward returns: state posteriors (T, K), posterior
+    segment starts (T, K) (from the log segment starts ``ls`` of the forward), log
+    segment-start messages (T, K), duration, final-segment and transition counts."""
+    start_probs = _full(gamma.shape[0], gamma.shape[1], 0.0)
+    for si in range(seqs.shape[0]):
+        for t in range(starts[seqs[si]], ends[seqs[si]]):
+            for k in range(gamma.shape[1]):
+                start_probs[t, k] = np.exp(ls[t, k] + lbstart[t, k])
+    return gamma, start_probs, lbstart, dur, cens, trans
+
+
+def _arithmetic(name, **functions):
+    """A module holding one arithmetic (``mul``, ``lin``, ..., ``zero``, ``one``): the
+    global ``ar`` of a recursion compiled by :func:`_specialised`."""
+    module = ModuleType(f"{__name__}.{name}")
+    module.__dict__.update(functions)
+    return module
+
+
+_SCALED = _arithmetic(
+    "scaled", mul=_mul, lin=_lin, vecmat=_vecmat, mass_hazard=_mass_hazard, ahead=_exps_ahead,
+    emit=_normalise, dot=_dot, segments=_segments, count=_count,
+    backward_row=_scaled_backward_row, forward_out=_forward_out, backward_out=_backward_out,
+    zero=0.0, one=1.0)
+_UPPER = _arithmetic(
+    "upper", mul=_mul_up, lin=_lin, vecmat=_vecmat_up, mass_hazard=_mass_hazard_up,
+    ahead=_exps_ahead, emit=_normalise_up, forward_out=_forward_out, zero=0.0)
+_LOG = _arithmetic(
+    "log", mul=_log_mul, lin=_exp, vecmat=_log_vecmat, mass_hazard=_log_mass_hazard,
+    ahead=_no_exps_ahead, emit=_log_emit_row, dot=_lse_row, segments=_log_segments,
+    count=_log_count, backward_row=_log_backward_row, forward_out=_log_forward_out,
+    backward_out=_log_backward_out, zero=-np.inf, one=0.0)
+#: the arithmetic the recursions' source refers to (:func:`_specialised` binds each kernel's)
+ar = _SCALED
+
+
+def _specialised(recursion, name, arithmetic, doc, **options):
+    """``recursion``'s code with ``arithmetic`` as its global ``ar``, compiled as the kernel
+    ``name`` (``njit(cache=True, **options)``). A kernel whose whole body is the recursion
+    compiles faster than one that inlines it: numba copies an inlined function's IR with its
+    whole scope per block (up to 0.4 s per recursion)."""
+    function = FunctionType(recursion.__code__, dict(recursion.__globals__, ar=arithmetic),
+                            name)
+    function.__qualname__ = name
+    function.__doc__ = doc
+    return njit(cache=True, **options)(function)
+
+
+#: the bounds of an upper-bound pass that never stops (the scaled pass's)
+_NO_LOWER = np.empty(0)
+_hmm_forward_scaled = _specialised(
+    _hmm_forward, "_hmm_forward_scaled", _SCALED,
+    "Scaled HMM forward over ``seqs`` (:func:`_hmm_forward`).")
+
+
+def hmm_forward(log_b, starts, ends, pi, A):
+    """Scaled forward: filtered probs (T, K), log C (T,), scaled emissions (T, K), and per
+    sequence ``sum_t (max_k log_b[t, k] - log C_t)`` (the bound of ``exactness``)."""
+    return _hmm_forward_scaled(log_b, starts, ends, np.arange(starts.shape[0]), pi, A,
+                               _NO_LOWER, np.inf)
+
+
+hmm_forward_up = _specialised(
+    _hmm_forward, "hmm_forward_up", _UPPER,
+    """:func:`hmm_forward` over ``seqs`` in the upper-bound arithmetic (see
+    :func:`hsmm_forward_up`, also for the early stop).""")
+_hmm_forward_in_logs = _specialised(
+    _hmm_forward, "_hmm_forward_in_logs", _LOG,
+    "Log-space HMM forward over ``seqs`` (:func:`_hmm_forward`, :func:`_log_forward_out`).")
+
+
+def hmm_forward_log(log_b, starts, ends, seqs, log_pi, log_A):
+    """Log-space HMM forward over ``seqs``: filtered probs (T, K), log C (T,), their logs
+    (T, K) and the log scaled emissions (T, K)."""
+    return _hmm_forward_in_logs(log_b, starts, ends, seqs, log_pi, log_A, _NO_LOWER, np.inf)
+
+
+hmm_backward = _specialised(
+    _hmm_backward, "hmm_backward", _SCALED,
     """Scaled backward over the sequences ``seqs``: posteriors (T, K), transition counts
-    (K, K), messages (T, K) (rows of the other sequences are zero)."""
-    return _hmm_backward(_mul, _lin, _scaled_backward_row, 0.0, 1.0, alpha, scaled_b,
-                         starts, ends, seqs, A)
-
-
-@njit(cache=True)
-def hmm_backward_log(la, lsb, starts, ends, seqs, log_A):
-    """Log-space HMM backward over ``seqs``: posteriors (T, K), transition counts (K, K),
-    log messages (T, K)."""
-    return _hmm_backward(_log_mul, _exp, _log_backward_row, -np.inf, 0.0, la, lsb, starts,
-                         ends, seqs, log_A)
+    (K, K), messages (T, K) (rows of the other sequences are zero).""")
+hmm_backward_log = _specialised(
+    _hmm_backward, "hmm_backward_log", _LOG,
+    """Log-space HMM backward over ``seqs`` (``alpha``, ``scaled_b``: their logs):
+    posteriors (T, K), transition counts (K, K), log messages (T, K).""")
 
 
 @njit(cache=True)
@@ -1109,7 +1194,7 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     for k in range(K):  # loops, not slice assignments (their broadcast checks compile slowly)
         alpha[0, k] = log_probs[k]
         log_b[1, k] = log_b_row[k]
-    small = np.zeros(3)  # log C of both rows, the (unused) bound
+    small = _full1(np.int64(3), 0.0)  # log C of both rows, the (unused) bound
     _hmm_rows(_log_mul, _log_vecmat, _log_emit_row, log_b, 1, 2, first, alpha, buf[4:6],
               small, small[0:2], small[2:3], 0, log_pi, log_A, buf[6])
     new = np.empty(K)
@@ -1120,24 +1205,24 @@ def hmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A):
     return new, probs, small[1]
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
+_hsmm_forward_scaled = _specialised(
+    _hsmm_forward, "_hsmm_forward_scaled", _SCALED,
+    "Scaled explicit-duration forward over ``seqs`` (:func:`_hsmm_forward`).",
+    fastmath=REASSOC_FLAGS, error_model="numpy")
 def hsmm_forward(log_b, starts, ends, pi, A, hazard, ratio, lo, hi):
     """Scaled explicit-duration forward (:func:`_hsmm_forward` over every sequence)."""
-    return _hsmm_forward(_mul, _lin, _vecmat, _mass_hazard, _normalise, 0.0, log_b, starts, ends,
-                         _every(starts.shape[0]), pi, A, hazard, ratio, lo, hi,
-                         np.empty(0), np.inf)
+    return _hsmm_forward_scaled(log_b, starts, ends, np.arange(starts.shape[0]), pi, A,
+                                hazard, ratio, lo, hi, _NO_LOWER, np.inf)
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
-def hsmm_forward_up(log_b, starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c,
-                    tol):
+hsmm_forward_up = _specialised(
+    _hsmm_forward, "hsmm_forward_up", _UPPER,
     """:func:`hsmm_forward` over ``seqs`` in the upper-bound arithmetic (``hazard`` and
     ``ratio`` raised to at least ``_TINY`` where nonzero): every output times the
     product of its normalisers bounds the exact quantity from above. A sequence stops
     (its bound ``inf``) once its prefix likelihood exceeds that of ``lower_log_c`` (the
-    scaled pass's normalisers) by more than ``2 tol`` (``tol = inf``: never)."""
-    return _hsmm_forward(_mul_up, _lin, _vecmat_up, _mass_hazard_up, _normalise_up, 0.0, log_b,
-                         starts, ends, seqs, pi, A, hazard, ratio, lo, hi, lower_log_c, tol)
+    scaled pass's normalisers) by more than ``2 tol`` (``tol = inf``: never).""",
+    fastmath=REASSOC_FLAGS, error_model="numpy")
 
 
 @njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
@@ -1151,29 +1236,16 @@ def hsmm_forward_log(log_b, starts, ends, seqs, pi, A, hazard, ratio, log_surv, 
                              logpmf, lo, hi, _REF_LOW, _REF_HIGH)
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
-def hsmm_backward(scaled_b, start, end, starts, ends, seqs, A, pmf, final, final_scale,
-                  lo, hi):
-    """Scaled explicit-duration backward (:func:`_hsmm_backward`)."""
-    return _hsmm_backward(_mul, _lin, _dot, _segments, _count, 0.0, 1.0, scaled_b, start, end,
-                          starts, ends, seqs, A, pmf, final, final_scale, lo, hi)
-
-
-@njit(cache=True)
-def hsmm_backward_log(lsb, ls, le, starts, ends, seqs, log_A, logpmf, log_final,
-                      log_final_scale, lo, hi):
-    """Log-space :func:`hsmm_backward` over ``seqs`` (inputs from
-    :func:`hsmm_forward_log`): state posteriors (T, K), posterior segment starts (T, K),
-    log segment-start messages (T, K), duration, final-segment and transition counts."""
-    gamma, lbstart, dur, cens, trans, _ = _hsmm_backward(
-        _log_mul, _exp, _lse_row, _log_segments, _log_count, -np.inf, 0.0, lsb, ls, le, starts,
-        ends, seqs, log_A, logpmf, log_final, log_final_scale, lo, hi)
-    start_probs = np.zeros(gamma.shape)
-    for si in range(seqs.shape[0]):
-        for t in range(starts[seqs[si]], ends[seqs[si]]):
-            for k in range(gamma.shape[1]):
-                start_probs[t, k] = np.exp(ls[t, k] + lbstart[t, k])
-    return gamma, start_probs, lbstart, dur, cens, trans
+hsmm_backward = _specialised(
+    _hsmm_backward, "hsmm_backward", _SCALED,
+    "Scaled explicit-duration backward (:func:`_hsmm_backward`).",
+    fastmath=REASSOC_FLAGS, error_model="numpy")
+hsmm_backward_log = _specialised(
+    _hsmm_backward, "hsmm_backward_log", _LOG,
+    """Log-space :func:`hsmm_backward` over ``seqs`` (inputs from :func:`hsmm_forward_log`:
+    ``scaled_b``, ``start``, ``end`` their logs): state posteriors (T, K), posterior segment
+    starts (T, K), log segment-start messages (T, K), duration, final-segment and
+    transition counts (:func:`_log_backward_out`).""")
 
 
 @njit(cache=True)
@@ -1185,7 +1257,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
     needed: its hazard range is left empty, ``lo = hi + 1``)."""
     K, D = log_probs.shape
     q = log_probs.copy()
-    buf = np.zeros((12, K))  # one allocation for the scratch rows (a step is microseconds)
+    buf = _full(np.int64(12), K, 0.0)  # one allocation for the scratch rows (a step is µs)
     lsb = buf[0:2]  # row 0: log 1, row 1: this step's normalised emission
     lend = buf[2:4]
     if not first:
@@ -1197,7 +1269,7 @@ def hsmm_filter_step_log(log_probs, first, log_b_row, log_pi, log_A, log_h, log_
         log_b[1, k] = log_b_row[k]
         no_end[k] = hi[k] + 1
     probs = buf[8:10]
-    small = np.zeros(3)  # log C of both rows, the (unused) bound
+    small = _full1(np.int64(3), 0.0)  # log C of both rows, the (unused) bound
     _hsmm_rows(_log_mul, _exp, _log_vecmat, _log_mass_hazard, _log_emit_row, -np.inf, log_b,
                1, 2, first, q, lsb, small, buf[6:8], lend, probs, small[0:2], small[2:3], 0,
                log_pi, log_A, log_h, log_r, no_end, hi, buf[10], buf[11])
@@ -1315,7 +1387,7 @@ def hsmm_viterbi(log_b, starts, ends, log_pi, log_A, logpmf, logsurv, hi):
     return path, score
 
 
-@njit(cache=True, fastmath=REASSOC_FLAGS)
+@njit(cache=True, fastmath=REASSOC_FLAGS, error_model="numpy")
 def gaussian_log_density(X, means, chol):
     """Log-density (T, K) of each row of X under N(means[k], chol[k] chol[k]^T), by forward
     substitution with the lower Cholesky factors; the innermost loop runs over time so
@@ -1323,7 +1395,10 @@ def gaussian_log_density(X, means, chol):
     T, D = X.shape
     K = means.shape[0]
     out = np.empty((T, K))
-    XT = np.ascontiguousarray(X.T)
+    XT = np.empty((D, T))  # X transposed by a loop (np.ascontiguousarray compiles slowly)
+    for t in range(T):
+        for i in range(D):
+            XT[i, t] = X[t, i]
     Z = np.empty((D, T))
     q = np.empty(T)
     c0 = -0.5 * D * np.log(2.0 * np.pi)
