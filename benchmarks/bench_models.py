@@ -551,6 +551,11 @@ def main(argv=None):
     parser.add_argument("--only", nargs="*", default=None,
                         help="names of bench_* functions to run (default: all)")
     args = parser.parse_args(argv)
+    known = [b.__name__ for b in BENCHMARKS]
+    unknown = sorted(set(args.only or ()) - set(known))
+    if unknown or args.only == []:
+        parser.error(f"--only {' '.join(unknown) or '(nothing)'}: not a benchmark; the "
+                     f"benchmarks are {', '.join(known)} (names separated by spaces)")
     selected = [b for b in BENCHMARKS if args.only is None or b.__name__ in args.only]
     with threadpool_limits(1):
         _warm_up()
