@@ -12,7 +12,7 @@ from tests.models.oracles import hsmm_oracle
 from tests.models.test_exact_extremes import CASE_PARAMS, CASES
 
 
-@njit(fastmath=_kernels.REASSOC_FLAGS, error_model="numpy")
+@njit(cache=True, fastmath=_kernels.REASSOC_FLAGS, error_model="numpy")
 def _exp_and_log(x, y):
     # the kernels' flags: reassociation must not cost the range reduction its accuracy
     out = np.empty((2, x.shape[0]))
