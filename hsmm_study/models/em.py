@@ -207,13 +207,8 @@ def _moment_sums(XcT, W):
     K = W.shape[1]
     n_out = 1 + D + D * (D + 1) // 2
     groups = (K + 3) // 4
-    out = np.empty((4 * groups, n_out))
-    WT = np.empty((4 * groups, _MOMENT_BLOCK))  # the block's posteriors, one row per state
-    for r in range(4 * groups):  # zeros by loops (np.zeros compiles four functions)
-        for i in range(n_out):
-            out[r, i] = 0.0
-        for u in range(_MOMENT_BLOCK):
-            WT[r, u] = 0.0
+    out = _kernels._full(4 * groups, n_out, 0.0)
+    WT = _kernels._full(4 * groups, _MOMENT_BLOCK, 0.0)  # the block's posteriors, a row a state
     Y = np.empty((4, _MOMENT_BLOCK))  # w_tk x_ti of four states
     y0, y1, y2, y3 = Y[0], Y[1], Y[2], Y[3]
     for t0 in range(0, T, _MOMENT_BLOCK):
